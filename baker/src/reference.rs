@@ -1,0 +1,213 @@
+//! The float64 reference integrator: optical depth, transmittance and single scattering on a
+//! spherical planet with exact ray–sphere geometry. Every LUT error is measured against it,
+//! and the CPU bake backend is this same code run at the bake's sample counts.
+//!
+//! ## Quadrature
+//! A ray segment [0, d] is split at its lowest point t* (the perigee, or an end), where the
+//! density peaks. Each piece is integrated by composite Simpson in x ∈ [0, 1] with
+//! t = t* ± L·x²: nodes crowd where the air is densest, and the Jacobian 2Lx vanishes at t*,
+//! so the two pieces share that node with weight 0. Transmittance from the viewer to each node
+//! is accumulated interval by interval with Simpson's rule on that interval (one extra density
+//! per interval), so a view ray costs O(N) for its own attenuation and O(N·M) with the sun's.
+//! `shaders/integrate.wgsl` is the f32 twin used by the GPU bake.
+
+use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
+use skylut::Atmosphere;
+
+/// Sample counts: Simpson intervals per ray piece (even numbers; odd ones are rounded up).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Samples {
+    /// For the optical depth of a view ray to the top (the optical-depth table).
+    pub optical_depth: u32,
+    /// Along the view ray, for inscatter.
+    pub view: u32,
+    /// Along the sun ray from each scattering point.
+    pub sun: u32,
+}
+
+impl Samples {
+    /// The bake defaults (see `docs/FORMAT.md` for the study behind them).
+    pub const BAKE: Samples = Samples { optical_depth: 256, view: 48, sun: 32 };
+    /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative
+    /// (`tests::reference_is_converged`).
+    pub const REFERENCE: Samples = Samples { optical_depth: 4096, view: 1024, sun: 512 };
+
+    /// Every count doubled (for convergence checks).
+    pub fn doubled(self) -> Samples {
+        Samples { optical_depth: self.optical_depth * 2, view: self.view * 2, sun: self.sun * 2 }
+    }
+}
+
+/// Distance to the lowest point of the segment [0, d] of ray (r, μ): −rμ clamped to [0, d].
+fn lowest_point(r: f64, mu: f64, d: f64) -> f64 {
+    (-r * mu).clamp(0.0, d)
+}
+
+/// Simpson's coefficient of node i of n intervals: 1, 4, 2, 4, …, 4, 1.
+fn simpson_coefficient(i: u32, n: u32) -> f64 {
+    if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 }
+}
+
+/// The quadrature nodes (t, weight) of the segment [0, d] of ray (r, μ), in increasing t,
+/// with `n` Simpson intervals per piece. See the module doc.
+pub fn ray_nodes(r: f64, mu: f64, d: f64, n: u32) -> Vec<(f64, f64)> {
+    let n = (n.max(2) + 1) & !1;
+    let t_low = lowest_point(r, mu, d);
+    let mut nodes = Vec::with_capacity(2 * n as usize + 2);
+    let h = 1.0 / n as f64;
+    // Piece before t*: t = t* − t*·x², visited from x = 1 down to 0 (increasing t).
+    if t_low > 0.0 {
+        for i in (0..=n).rev() {
+            let x = i as f64 * h;
+            nodes.push((t_low * (1.0 - x * x), h / 3.0 * simpson_coefficient(i, n) * 2.0 * t_low * x));
+        }
+    }
+    // Piece after t*: t = t* + (d − t*)·x².
+    let length = d - t_low;
+    if length > 0.0 {
+        for i in 0..=n {
+            let x = i as f64 * h;
+            if i == 0 && t_low > 0.0 {
+                continue; // t* is already the last node of the first piece (weight 0 in both)
+            }
+            nodes.push((t_low + length * x * x, h / 3.0 * simpson_coefficient(i, n) * 2.0 * length * x));
+        }
+    }
+    if nodes.is_empty() {
+        nodes.push((0.0, 0.0));
+    }
+    nodes
+}
+
+/// Extinction optical depth (dimensionless, RGB) of the segment [0, d] (m) of the ray (r, μ).
+pub fn optical_depth(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, n: u32) -> [f64; 3] {
+    let mut tau = [0.0; 3];
+    for (t, w) in ray_nodes(r, mu, d, n) {
+        let sigma = atmosphere.extinction_at(altitude_along_ray(r, mu, t, atmosphere.bottom_radius));
+        for c in 0..3 {
+            tau[c] += w * sigma[c];
+        }
+    }
+    tau
+}
+
+/// Optical depth of the ray (r, μ) to the top of the atmosphere. Meaningful for rays that do not
+/// hit the ground (others pass through the planet, where the density is clamped to its ground value).
+pub fn optical_depth_to_top(atmosphere: &Atmosphere, r: f64, mu: f64, n: u32) -> [f64; 3] {
+    optical_depth(atmosphere, r, mu, distance_to_top(r, mu, atmosphere.top_radius), n)
+}
+
+/// Transmittance of the ray (r, μ) over the segment [0, d].
+pub fn transmittance(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, n: u32) -> [f64; 3] {
+    optical_depth(atmosphere, r, mu, d, n).map(|t| (-t).exp())
+}
+
+/// Fraction of the sun disk above the horizon at radius `r` for a sun at zenith cosine `mu_s`:
+/// Bruneton's smoothstep of μs over ±(bottom/r)·α_sun around the horizon cosine there.
+pub fn sun_visible_fraction(atmosphere: &Atmosphere, r: f64, mu_s: f64) -> f64 {
+    let sin_h = (atmosphere.bottom_radius / r).min(1.0);
+    let cos_h = horizon_mu(r, atmosphere.bottom_radius);
+    let half_width = sin_h * atmosphere.sun_angular_radius;
+    smoothstep(-half_width, half_width, mu_s - cos_h)
+}
+
+/// Transmittance of sunlight to a point at radius `r` with the sun at zenith cosine `mu_s`,
+/// times the visible fraction of the sun disk. With `sun_attenuation` off (the seed paper's
+/// eq. 5) only the visible fraction remains. A sun centre below the geometric horizon uses the
+/// grazing ray's optical depth.
+pub fn sun_transmittance(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32) -> [f64; 3] {
+    let fraction = sun_visible_fraction(atmosphere, r, mu_s);
+    if fraction <= 0.0 {
+        return [0.0; 3];
+    }
+    if !atmosphere.sun_attenuation {
+        return [fraction; 3];
+    }
+    let mu_s = mu_s.max(horizon_mu(r, atmosphere.bottom_radius));
+    optical_depth_to_top(atmosphere, r, mu_s, n).map(|t| fraction * (-t).exp())
+}
+
+/// Phase-free single scattering (W m⁻² nm⁻¹) along the segment [0, d] of the view ray (r, μ),
+/// sun at zenith cosine `mu_s`, view–sun cosine `nu`: E_sun·β·∫ T(x→p) T_sun(p) ρ(p) dt,
+/// Rayleigh and Mie apart. Multiply by the phase functions (sr⁻¹) for radiance.
+pub fn single_scattering(
+    atmosphere: &Atmosphere,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    d: f64,
+    samples: Samples,
+) -> ([f64; 3], [f64; 3]) {
+    let bottom = atmosphere.bottom_radius;
+    let nodes = ray_nodes(r, mu, d, samples.view);
+    let mut rayleigh = [0.0f64; 3];
+    let mut mie = [0.0f64; 3];
+    let mut tau_view = [0.0f64; 3];
+    let mut previous_t = 0.0;
+    let mut previous_sigma = atmosphere.extinction_at(altitude_along_ray(r, mu, 0.0, bottom));
+    for (t, w) in nodes {
+        let h = altitude_along_ray(r, mu, t, bottom);
+        let sigma = atmosphere.extinction_at(h);
+        if t > previous_t {
+            // Simpson on [previous_t, t] for the viewer-to-node optical depth.
+            let mid = atmosphere.extinction_at(altitude_along_ray(r, mu, 0.5 * (previous_t + t), bottom));
+            for c in 0..3 {
+                tau_view[c] += (t - previous_t) / 6.0 * (previous_sigma[c] + 4.0 * mid[c] + sigma[c]);
+            }
+        }
+        previous_t = t;
+        previous_sigma = sigma;
+        if w == 0.0 {
+            continue;
+        }
+        let r_t = radius_along_ray(r, mu, t).max(bottom);
+        let mu_s_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+        let sun = sun_transmittance(atmosphere, r_t, mu_s_t, samples.sun);
+        let rayleigh_density = atmosphere.rayleigh_density.density(h);
+        let mie_density = if atmosphere.mie_enabled { atmosphere.mie_density.density(h) } else { 0.0 };
+        for c in 0..3 {
+            let common = w * (-tau_view[c]).exp() * sun[c];
+            rayleigh[c] += common * rayleigh_density;
+            mie[c] += common * mie_density;
+        }
+    }
+    let mie_on = if atmosphere.mie_enabled { 1.0 } else { 0.0 };
+    (
+        std::array::from_fn(|c| rayleigh[c] * atmosphere.rayleigh_scattering[c] * atmosphere.solar_irradiance[c]),
+        std::array::from_fn(|c| mie[c] * atmosphere.mie_scattering[c] * mie_on * atmosphere.solar_irradiance[c]),
+    )
+}
+
+/// Length (m) of the ray (r, μ) to the ground if it hits it, else to the top.
+pub fn ray_length(atmosphere: &Atmosphere, r: f64, mu: f64) -> f64 {
+    if ray_hits_ground(r, mu, atmosphere.bottom_radius) {
+        distance_to_bottom(r, mu, atmosphere.bottom_radius)
+    } else {
+        distance_to_top(r, mu, atmosphere.top_radius)
+    }
+}
+
+fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
+    let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nodes_integrate_polynomials_exactly() {
+        // ∫_0^d t² dt = d³/3 for any split point: Simpson in x of t(x) = t*±Lx² is exact for
+        // polynomials of degree ≤ 3 in x, and t² is degree 4, so allow the O(h⁴) error.
+        for &(r, mu, d) in &[(6.4e6, 1.0, 1000.0), (6.4e6, -0.1, 200_000.0), (6.4e6, -0.5, 1000.0)] {
+            let nodes = ray_nodes(r, mu, d, 64);
+            let length: f64 = nodes.iter().map(|(_, w)| w).sum();
+            assert!((length - d).abs() < 1e-9 * d, "{length} vs {d}");
+            let t2: f64 = nodes.iter().map(|(t, w)| w * t * t).sum();
+            assert!((t2 / (d * d * d / 3.0) - 1.0).abs() < 1e-6);
+            assert!(nodes.windows(2).all(|p| p[0].0 <= p[1].0));
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! The baked directory on disk: `optical_depth.exr` and `inscatter.exr`, described in
+//! `docs/FORMAT.md`. [`save_luts`] writes both atomically; [`load_luts`] validates version,
+//! kind, sizes, config hash and finiteness, and reports what is wrong as a [`LutError`].
+
+use crate::atmosphere::{Atmosphere, ConfigError};
+use crate::exr_io::{read_table, write_table_atomic, Channel, ExrError, Precision, TableImage};
+use crate::lut::Luts;
+use crate::mapping::LutSizes;
+use std::path::{Path, PathBuf};
+
+/// The format version written into every table; bumped on any incompatible change.
+pub const FORMAT_VERSION: &str = "1";
+/// The mapping identifier written into every table.
+pub const MAPPING: &str = "bruneton2017-distance-texel-centre";
+/// File name of the optical-depth table in a baked directory.
+pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
+/// File name of the inscatter table in a baked directory.
+pub const INSCATTER_FILE: &str = "inscatter.exr";
+
+/// Why a baked directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum LutError {
+    #[error(transparent)]
+    Exr(#[from] ExrError),
+    #[error("{path}: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+    #[error("{path}: embedded atmosphere config: {source}")]
+    Config { path: PathBuf, source: ConfigError },
+    #[error("{0}: cannot create directory: {1}")]
+    Io(PathBuf, std::io::Error),
+}
+
+fn invalid(path: &Path, reason: impl Into<String>) -> LutError {
+    LutError::Invalid { path: path.to_path_buf(), reason: reason.into() }
+}
+
+fn common_attributes(luts: &Luts, kind: &str) -> Vec<(String, String)> {
+    let s = &luts.sizes;
+    vec![
+        ("skylut.format_version".into(), FORMAT_VERSION.into()),
+        ("skylut.kind".into(), kind.into()),
+        ("skylut.mapping".into(), MAPPING.into()),
+        (
+            "skylut.sizes".into(),
+            format!(
+                "optical_depth_mu={} optical_depth_r={} inscatter_nu={} inscatter_mu_s={} inscatter_mu={} inscatter_r={}",
+                s.optical_depth_mu, s.optical_depth_r, s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r
+            ),
+        ),
+        ("skylut.atmosphere".into(), luts.atmosphere.to_toml_string()),
+        ("skylut.config_hash".into(), luts.atmosphere.config_hash()),
+    ]
+}
+
+fn rgb_channels(prefix: &str, data: &[[f32; 3]]) -> Vec<Channel> {
+    ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| Channel {
+            name: if prefix.is_empty() { name.to_string() } else { format!("{prefix}.{name}") },
+            samples: data.iter().map(|v| v[c]).collect(),
+        })
+        .collect()
+}
+
+/// Writes `luts` into `dir` (created if missing) as two EXR files, each atomically.
+pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
+    std::fs::create_dir_all(dir).map_err(|e| LutError::Io(dir.to_path_buf(), e))?;
+    let s = &luts.sizes;
+    let mut attributes = common_attributes(luts, "optical_depth");
+    attributes.push(("skylut.layout".into(), format!(
+        "x = view zenith axis ({} texels), y = view height axis ({} texels); R,G,B = extinction optical depth to the top of the atmosphere",
+        s.optical_depth_mu, s.optical_depth_r
+    )));
+    let optical_depth = TableImage {
+        width: s.optical_depth_mu as usize,
+        height: s.optical_depth_r as usize,
+        precision: Precision::Float,
+        channels: rgb_channels("", &luts.optical_depth),
+        attributes,
+    };
+    let [w, h, d] = s.inscatter_extent();
+    let mut attributes = common_attributes(luts, "inscatter");
+    attributes.push(("skylut.precision".into(), precision_name(luts.precision).into()));
+    attributes.push(("skylut.layout".into(), format!(
+        "3D table of {w}x{h}x{d} texels (x = {} nu slices of {} sun-zenith texels, y = view zenith, z = view height) \
+         stored as {d} slices of {w}x{h} stacked top to bottom; rayleigh.* and mie.* = phase-free inscatter, W m^-2 nm^-1",
+        s.inscatter_nu, s.inscatter_mu_s
+    )));
+    let mut channels = rgb_channels("rayleigh", &luts.rayleigh);
+    channels.extend(rgb_channels("mie", &luts.mie));
+    let inscatter = TableImage {
+        width: w as usize,
+        height: (h * d) as usize,
+        precision: luts.precision,
+        channels,
+        attributes,
+    };
+    write_table_atomic(&dir.join(OPTICAL_DEPTH_FILE), &optical_depth)?;
+    write_table_atomic(&dir.join(INSCATTER_FILE), &inscatter)?;
+    Ok(())
+}
+
+/// The name of a precision as written in headers and on the command line.
+pub fn precision_name(p: Precision) -> &'static str {
+    match p {
+        Precision::Half => "half",
+        Precision::Float => "float",
+    }
+}
+
+fn parse_sizes(path: &Path, text: &str) -> Result<LutSizes, LutError> {
+    let mut values = std::collections::HashMap::new();
+    for pair in text.split_whitespace() {
+        let (k, v) = pair.split_once('=').ok_or_else(|| invalid(path, format!("malformed skylut.sizes entry {pair:?}")))?;
+        let v: u32 = v.parse().map_err(|_| invalid(path, format!("malformed skylut.sizes value {pair:?}")))?;
+        values.insert(k.to_string(), v);
+    }
+    let get = |k: &str| values.get(k).copied().ok_or_else(|| invalid(path, format!("skylut.sizes lacks {k}")));
+    let sizes = LutSizes {
+        optical_depth_mu: get("optical_depth_mu")?,
+        optical_depth_r: get("optical_depth_r")?,
+        inscatter_nu: get("inscatter_nu")?,
+        inscatter_mu_s: get("inscatter_mu_s")?,
+        inscatter_mu: get("inscatter_mu")?,
+        inscatter_r: get("inscatter_r")?,
+    };
+    sizes.validate().map_err(|e| invalid(path, e))?;
+    Ok(sizes)
+}
+
+/// Reads one table and checks its header: version, kind, mapping, config hash, sizes.
+fn read_checked(path: &Path, kind: &str) -> Result<(TableImage, Atmosphere, LutSizes), LutError> {
+    let image = read_table(path)?;
+    let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut table: no {key} attribute")));
+    let version = attribute("skylut.format_version")?;
+    if version != FORMAT_VERSION {
+        return Err(invalid(path, format!("format version {version:?} is not supported (this skylut reads {FORMAT_VERSION:?})")));
+    }
+    let found_kind = attribute("skylut.kind")?;
+    if found_kind != kind {
+        return Err(invalid(path, format!("table kind {found_kind:?}, expected {kind:?}")));
+    }
+    let mapping = attribute("skylut.mapping")?;
+    if mapping != MAPPING {
+        return Err(invalid(path, format!("mapping {mapping:?} is not supported (expected {MAPPING:?})")));
+    }
+    let atmosphere = Atmosphere::from_toml_str(attribute("skylut.atmosphere")?)
+        .map_err(|source| LutError::Config { path: path.to_path_buf(), source })?;
+    let hash = attribute("skylut.config_hash")?;
+    if hash != atmosphere.config_hash() {
+        return Err(invalid(path, format!("config hash {hash} does not match the embedded config ({})", atmosphere.config_hash())));
+    }
+    let sizes = parse_sizes(path, attribute("skylut.sizes")?)?;
+    Ok((image, atmosphere, sizes))
+}
+
+fn rgb_from(path: &Path, image: &TableImage, prefix: &str, texels: usize) -> Result<Vec<[f32; 3]>, LutError> {
+    let mut planes = Vec::new();
+    for c in ["R", "G", "B"] {
+        let name = if prefix.is_empty() { c.to_string() } else { format!("{prefix}.{c}") };
+        let samples = image.channel(&name).ok_or_else(|| invalid(path, format!("missing channel {name}")))?;
+        if samples.len() != texels {
+            return Err(invalid(path, format!("channel {name} has {} samples, expected {texels}", samples.len())));
+        }
+        if let Some((i, v)) = samples.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
+            return Err(invalid(path, format!("channel {name} sample {i} is {v}: tables must be finite and non-negative")));
+        }
+        planes.push(samples);
+    }
+    Ok((0..texels).map(|i| [planes[0][i], planes[1][i], planes[2][i]]).collect())
+}
+
+/// Loads a baked directory, validating both tables and that they belong together.
+pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
+    let od_path = dir.join(OPTICAL_DEPTH_FILE);
+    let in_path = dir.join(INSCATTER_FILE);
+    let (od, atmosphere, sizes) = read_checked(&od_path, "optical_depth")?;
+    let (inscatter, atmosphere_in, sizes_in) = read_checked(&in_path, "inscatter")?;
+    if atmosphere_in.config_hash() != atmosphere.config_hash() {
+        return Err(invalid(&in_path, format!("baked from a different atmosphere than {}", od_path.display())));
+    }
+    if sizes_in != sizes {
+        return Err(invalid(&in_path, format!("sizes differ from those of {}", od_path.display())));
+    }
+    if (od.width, od.height) != (sizes.optical_depth_mu as usize, sizes.optical_depth_r as usize) {
+        return Err(invalid(&od_path, format!("image is {}x{}, sizes say {}x{}", od.width, od.height, sizes.optical_depth_mu, sizes.optical_depth_r)));
+    }
+    let [w, h, d] = sizes.inscatter_extent();
+    if (inscatter.width, inscatter.height) != (w as usize, (h * d) as usize) {
+        return Err(invalid(&in_path, format!("image is {}x{}, sizes say {}x{}", inscatter.width, inscatter.height, w, h * d)));
+    }
+    let texels = (w * h * d) as usize;
+    Ok(Luts {
+        optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
+        rayleigh: rgb_from(&in_path, &inscatter, "rayleigh", texels)?,
+        mie: rgb_from(&in_path, &inscatter, "mie", texels)?,
+        precision: inscatter.precision,
+        atmosphere,
+        sizes,
+    })
+}

@@ -1,0 +1,172 @@
+//! Baked tables in memory and their CPU sampling: optical depth (hence transmittance) and
+//! single-scattered sky radiance.
+//!
+//! A [`Luts`] holds two tables, both over the parameterization of [`crate::mapping`]:
+//! - the optical depth to the top of the atmosphere, τ(r, μ), RGB, over
+//!   `optical_depth_mu × optical_depth_r` texels;
+//! - the phase-free single-scattering inscatter, Rayleigh RGB and Mie RGB kept apart, over
+//!   the 3D texture `(inscatter_nu·inscatter_mu_s) × inscatter_mu × inscatter_r`.
+//!
+//! Texel (x, y[, z]) is stored at index `x + width·(y + height·z)`.
+
+use crate::atmosphere::Atmosphere;
+use crate::exr_io::Precision;
+use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
+use crate::mapping::{inscatter_uvwz, optical_depth_uv, LutSizes, Planet};
+use crate::phase::{mie_phase, rayleigh_phase};
+
+/// The baked tables of one atmosphere.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Luts {
+    /// The atmosphere the tables were baked from.
+    pub atmosphere: Atmosphere,
+    /// Axis sizes.
+    pub sizes: LutSizes,
+    /// Storage precision of the inscatter table (the optical depth is always float).
+    pub precision: Precision,
+    /// Optical depth to the top of the atmosphere (dimensionless), per texel, RGB.
+    pub optical_depth: Vec<[f32; 3]>,
+    /// Rayleigh inscatter, phase-free (W m⁻² nm⁻¹; multiply by a phase function in sr⁻¹).
+    pub rayleigh: Vec<[f32; 3]>,
+    /// Mie inscatter, phase-free (W m⁻² nm⁻¹).
+    pub mie: Vec<[f32; 3]>,
+}
+
+/// Sky radiance and transmittance along one view ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RaySample {
+    /// Single-scattered radiance reaching the viewer, phase applied, sun disk excluded
+    /// (W m⁻² sr⁻¹ nm⁻¹).
+    pub radiance: [f64; 3],
+    /// Transmittance of the ray (to the ground, the top, or the segment's end).
+    pub transmittance: [f64; 3],
+}
+
+impl Luts {
+    /// The planet geometry of the mapping.
+    pub fn planet(&self) -> Planet {
+        planet_of(&self.atmosphere)
+    }
+
+    /// Optical depth τ(r, μ) to the top of the atmosphere for a ray that does not hit the ground,
+    /// bilinearly interpolated. `r` is clamped to [bottom, top].
+    pub fn optical_depth_to_top(&self, r: f64, mu: f64) -> [f64; 3] {
+        let planet = self.planet();
+        let r = r.clamp(planet.bottom_radius, planet.top_radius);
+        let [u, v] = optical_depth_uv(&planet, r, mu, &self.sizes);
+        let (w, h) = (self.sizes.optical_depth_mu as usize, self.sizes.optical_depth_r as usize);
+        let (x0, x1, fx) = texel_pair(u, w);
+        let (y0, y1, fy) = texel_pair(v, h);
+        let at = |x: usize, y: usize| self.optical_depth[x + w * y];
+        let mut out = [0.0; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            let top = lerp(at(x0, y0)[c] as f64, at(x1, y0)[c] as f64, fx);
+            let bottom = lerp(at(x0, y1)[c] as f64, at(x1, y1)[c] as f64, fx);
+            *o = lerp(top, bottom, fy);
+        }
+        out
+    }
+
+    /// Optical depth of the segment of length `d` (m) of the ray (r, μ), from two table lookups:
+    /// τ(r, μ) − τ(r_d, μ_d) for rays that go up at the far end, and τ(r_d, −μ_d) − τ(r, −μ) for
+    /// rays that point down (both terms then look up rays that miss the ground).
+    pub fn optical_depth_segment(&self, r: f64, mu: f64, d: f64, ray_hits_ground: bool) -> [f64; 3] {
+        let r_d = radius_along_ray(r, mu, d);
+        let mu_d = if r_d > 0.0 { ((r * mu + d) / r_d).clamp(-1.0, 1.0) } else { mu };
+        let (a, b) = if ray_hits_ground {
+            (self.optical_depth_to_top(r_d, -mu_d), self.optical_depth_to_top(r, -mu))
+        } else {
+            (self.optical_depth_to_top(r, mu), self.optical_depth_to_top(r_d, mu_d))
+        };
+        std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
+    }
+
+    /// Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top,
+    /// for a sun at zenith cosine `mu_s` and view–sun cosine `nu` (W m⁻² nm⁻¹).
+    /// Zero for a sun below the lowest covered zenith cosine.
+    pub fn inscatter(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> ([f64; 3], [f64; 3]) {
+        let planet = self.planet();
+        if mu_s < planet.mu_s_min {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let r = r.clamp(planet.bottom_radius, planet.top_radius);
+        let [u_nu, u_mu_s, u_mu, u_r] = inscatter_uvwz(&planet, r, mu, mu_s, nu, ray_hits_ground, &self.sizes);
+        let s = &self.sizes;
+        let (w, h, d) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize, s.inscatter_r as usize);
+        let slice = s.inscatter_mu_s as usize;
+        // ν: linear between two slices of the x axis (none to blend with a single slice).
+        let nu_coord = u_nu * (s.inscatter_nu as f64 - 1.0);
+        let k0 = (nu_coord.floor() as usize).min((s.inscatter_nu as usize).saturating_sub(2));
+        let k1 = (k0 + 1).min(s.inscatter_nu as usize - 1);
+        let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
+        let (x0, x1, fx) = texel_pair(u_mu_s, slice);
+        let (y0, y1, fy) = texel_pair(u_mu, h);
+        let (z0, z1, fz) = texel_pair(u_r, d);
+        let trilinear = |table: &[[f32; 3]], k: usize, c: usize| {
+            let at = |x: usize, y: usize, z: usize| table[k * slice + x + w * (y + h * z)][c] as f64;
+            let near = lerp(lerp(at(x0, y0, z0), at(x1, y0, z0), fx), lerp(at(x0, y1, z0), at(x1, y1, z0), fx), fy);
+            let far = lerp(lerp(at(x0, y0, z1), at(x1, y0, z1), fx), lerp(at(x0, y1, z1), at(x1, y1, z1), fx), fy);
+            lerp(near, far, fz)
+        };
+        let sample = |table: &[[f32; 3]]| -> [f64; 3] {
+            std::array::from_fn(|c| lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
+        };
+        (sample(&self.rayleigh), sample(&self.mie))
+    }
+
+    /// Sky radiance and transmittance for a viewer at height `height` (m, clamped to
+    /// [0, top − bottom]) looking along view zenith cosine `mu`, with the sun at zenith cosine
+    /// `mu_s` and view–sun cosine `nu`. With `distance` = `Some(S)` (m) only the first S metres
+    /// of the ray count (cut at the ground or the top): the inscatter is the difference of two
+    /// lookups, S(x) − T(x→p)·S(p), as in Bruneton 2017.
+    pub fn sample(&self, height: f64, mu: f64, mu_s: f64, nu: f64, distance: Option<f64>) -> RaySample {
+        let planet = self.planet();
+        let r = (planet.bottom_radius + height.max(0.0)).min(planet.top_radius);
+        let mu = mu.clamp(-1.0, 1.0);
+        let hits_ground = ray_hits_ground(r, mu, planet.bottom_radius);
+        let full_length = if hits_ground {
+            distance_to_bottom(r, mu, planet.bottom_radius)
+        } else {
+            distance_to_top(r, mu, planet.top_radius)
+        };
+        let d = distance.map_or(full_length, |s| s.clamp(0.0, full_length));
+        let tau = self.optical_depth_segment(r, mu, d, hits_ground);
+        let transmittance = tau.map(|t| (-t).exp());
+        let (mut rayleigh, mut mie) = self.inscatter(r, mu, mu_s, nu, hits_ground);
+        if d < full_length {
+            let r_p = radius_along_ray(r, mu, d);
+            let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
+            let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+            let (rayleigh_p, mie_p) = self.inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
+            for c in 0..3 {
+                rayleigh[c] = (rayleigh[c] - transmittance[c] * rayleigh_p[c]).max(0.0);
+                mie[c] = (mie[c] - transmittance[c] * mie_p[c]).max(0.0);
+            }
+        }
+        let a = &self.atmosphere;
+        let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
+        RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
+    }
+}
+
+/// The mapping's planet for an atmosphere.
+pub fn planet_of(atmosphere: &Atmosphere) -> Planet {
+    Planet {
+        bottom_radius: atmosphere.bottom_radius,
+        top_radius: atmosphere.top_radius,
+        mu_s_min: atmosphere.mu_s_min(),
+    }
+}
+
+/// The two texels a linear filter blends at texture coordinate `u` over `n` texels, and the
+/// weight of the second; clamped to the edge texel centres.
+fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
+    let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+    let i0 = (x.floor() as usize).min(n.saturating_sub(2));
+    let i1 = (i0 + 1).min(n - 1);
+    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
+}
+
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a + (b - a) * t
+}

@@ -1,0 +1,336 @@
+//! The LUT parameterization: how (view height, view zenith, sun zenith, view–sun angle) map
+//! to texture coordinates and back. This is Bruneton 2017's distance-based, horizon-aware
+//! mapping with texel-centre remapping; `docs/FORMAT.md` explains it and
+//! `shaders/mapping.wgsl` is its WGSL twin (the two are tested against each other).
+//!
+//! Notation: `r` is the distance from the planet centre (m), `mu` the cosine of the view
+//! zenith angle, `mu_s` the cosine of the sun zenith angle, `nu` the cosine of the angle
+//! between view and sun directions. Texture coordinates are in [0, 1].
+
+use crate::geometry::distance_to_top;
+use serde::{Deserialize, Serialize};
+
+/// Table sizes. The optical-depth table is `optical_depth_mu × optical_depth_r`; the inscatter
+/// table is a 3D texture of `inscatter_nu·inscatter_mu_s × inscatter_mu × inscatter_r` texels
+/// (the ν axis packed into x).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LutSizes {
+    /// Optical-depth table: samples over the view zenith (x axis).
+    pub optical_depth_mu: u32,
+    /// Optical-depth table: samples over the view height (y axis).
+    pub optical_depth_r: u32,
+    /// Inscatter: samples over the view–sun angle ν (1 = the pure 3D table).
+    pub inscatter_nu: u32,
+    /// Inscatter: samples over the sun zenith.
+    pub inscatter_mu_s: u32,
+    /// Inscatter: samples over the view zenith; even, half for rays that hit the ground.
+    pub inscatter_mu: u32,
+    /// Inscatter: samples over the view height.
+    pub inscatter_r: u32,
+}
+
+impl Default for LutSizes {
+    /// The defaults chosen from the accuracy study in `docs/FORMAT.md`.
+    fn default() -> Self {
+        LutSizes {
+            optical_depth_mu: 256,
+            optical_depth_r: 64,
+            inscatter_nu: 8,
+            inscatter_mu_s: 32,
+            inscatter_mu: 128,
+            inscatter_r: 32,
+        }
+    }
+}
+
+impl LutSizes {
+    /// Width, height and depth of the inscatter 3D texture.
+    pub fn inscatter_extent(&self) -> [u32; 3] {
+        [self.inscatter_nu * self.inscatter_mu_s, self.inscatter_mu, self.inscatter_r]
+    }
+
+    /// Checks that every axis is usable; the error names the axis and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        let axes = [
+            ("optical_depth_mu", self.optical_depth_mu, 2),
+            ("optical_depth_r", self.optical_depth_r, 2),
+            ("inscatter_nu", self.inscatter_nu, 1),
+            ("inscatter_mu_s", self.inscatter_mu_s, 2),
+            ("inscatter_mu", self.inscatter_mu, 4),
+            ("inscatter_r", self.inscatter_r, 2),
+        ];
+        for (name, value, min) in axes {
+            if value < min || value > 4096 {
+                return Err(format!("size {name} = {value}: must be in {min}..=4096"));
+            }
+        }
+        if self.inscatter_mu % 2 != 0 {
+            return Err(format!("size inscatter_mu = {}: must be even (half the rows are ground rays)", self.inscatter_mu));
+        }
+        if self.inscatter_nu * self.inscatter_mu_s > 16384 {
+            return Err(format!(
+                "sizes inscatter_nu × inscatter_mu_s = {}: must be at most 16384",
+                self.inscatter_nu * self.inscatter_mu_s
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The planet geometry the mapping needs (m), plus the lowest covered sun zenith cosine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Planet {
+    pub bottom_radius: f64,
+    pub top_radius: f64,
+    pub mu_s_min: f64,
+}
+
+impl Planet {
+    /// Distance from the ground to the top along the horizontal ray at the ground (m):
+    /// √(top² − bottom²), written H in Bruneton's paper.
+    pub fn horizon_length(&self) -> f64 {
+        ((self.top_radius - self.bottom_radius) * (self.top_radius + self.bottom_radius)).sqrt()
+    }
+
+    /// Distance from the ground sphere along its tangent to the point at radius r:
+    /// ρ = √(r² − bottom²) (m).
+    pub fn rho(&self, r: f64) -> f64 {
+        ((r - self.bottom_radius) * (r + self.bottom_radius)).max(0.0).sqrt()
+    }
+}
+
+/// Maps x ∈ [0, 1] to a texture coordinate so that x = 0 and x = 1 fall on the centres of the
+/// first and last of `n` texels.
+pub fn texel_centre_from_unit(x: f64, n: u32) -> f64 {
+    0.5 / n as f64 + x * (1.0 - 1.0 / n as f64)
+}
+
+/// Inverse of [`texel_centre_from_unit`].
+pub fn unit_from_texel_centre(u: f64, n: u32) -> f64 {
+    (u - 0.5 / n as f64) / (1.0 - 1.0 / n as f64)
+}
+
+/// Optical-depth table coordinates (u over μ, v over r) of the ray (r, μ), which must not hit
+/// the ground. u spreads the texels over the distance to the top, between its smallest value
+/// (straight up) and its largest (the horizon ray), so the horizon gets as many as the zenith.
+pub fn optical_depth_uv(planet: &Planet, r: f64, mu: f64, sizes: &LutSizes) -> [f64; 2] {
+    let h = planet.horizon_length();
+    let rho = planet.rho(r);
+    let d = distance_to_top(r, mu, planet.top_radius);
+    let d_min = planet.top_radius - r;
+    let d_max = rho + h;
+    let x_mu = if d_max > d_min { (d - d_min) / (d_max - d_min) } else { 0.0 };
+    let x_r = rho / h;
+    [
+        texel_centre_from_unit(x_mu.clamp(0.0, 1.0), sizes.optical_depth_mu),
+        texel_centre_from_unit(x_r.clamp(0.0, 1.0), sizes.optical_depth_r),
+    ]
+}
+
+/// Inverse of [`optical_depth_uv`]: the (r, μ) at texture coordinates (u, v).
+pub fn optical_depth_r_mu(planet: &Planet, uv: [f64; 2], sizes: &LutSizes) -> (f64, f64) {
+    let h = planet.horizon_length();
+    let x_mu = unit_from_texel_centre(uv[0], sizes.optical_depth_mu);
+    let x_r = unit_from_texel_centre(uv[1], sizes.optical_depth_r);
+    let rho = h * x_r;
+    let r = (rho * rho + planet.bottom_radius * planet.bottom_radius).sqrt().min(planet.top_radius);
+    let d_min = planet.top_radius - r;
+    let d_max = rho + h;
+    let d = d_min + x_mu * (d_max - d_min);
+    let mu = if d <= 0.0 { 1.0 } else { ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
+    (r, mu)
+}
+
+/// Inscatter table coordinates of (r, μ, μs, ν): `[u_nu, u_mu_s, u_mu, u_r]`, each in [0, 1].
+///
+/// `u_mu` < 0.5 holds rays that hit the ground and `u_mu` ≥ 0.5 rays that do not; each half
+/// is texel-centre remapped on its own, so filtering never mixes the two across the horizon.
+/// `ray_hits_ground` must be the caller's decision for this ray (pass the same value the
+/// geometry uses, so a ray exactly at the horizon is looked up in one half consistently).
+pub fn inscatter_uvwz(
+    planet: &Planet,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    ray_hits_ground: bool,
+    sizes: &LutSizes,
+) -> [f64; 4] {
+    let h = planet.horizon_length();
+    let rho = planet.rho(r);
+    let u_r = texel_centre_from_unit((rho / h).clamp(0.0, 1.0), sizes.inscatter_r);
+
+    let r_mu = r * mu;
+    let discriminant = r_mu * r_mu - (r - planet.bottom_radius) * (r + planet.bottom_radius);
+    let half = sizes.inscatter_mu / 2;
+    let u_mu = if ray_hits_ground {
+        // Distance to the ground, between r − bottom (straight down) and ρ (the horizon).
+        let d = -r_mu - discriminant.max(0.0).sqrt();
+        let d_min = r - planet.bottom_radius;
+        let d_max = rho;
+        let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
+        0.5 - 0.5 * texel_centre_from_unit(x.clamp(0.0, 1.0), half)
+    } else {
+        // Distance to the top, between top − r (straight up) and ρ + H (the horizon).
+        let d = -r_mu + (discriminant + h * h).max(0.0).sqrt();
+        let d_min = planet.top_radius - r;
+        let d_max = rho + h;
+        let x = if d_max > d_min { (d - d_min) / (d_max - d_min) } else { 0.0 };
+        0.5 + 0.5 * texel_centre_from_unit(x.clamp(0.0, 1.0), half)
+    };
+
+    let u_mu_s = texel_centre_from_unit(unit_from_mu_s(planet, mu_s), sizes.inscatter_mu_s);
+    let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
+    [u_nu, u_mu_s, u_mu, u_r]
+}
+
+/// The sun-zenith axis: x = max(1 − a/A, 0) / (1 + a) with a, A the distances to the top from
+/// the ground towards μs and towards μs_min, normalised (Bruneton 2017). It gives more
+/// texels near the horizon and reaches 0 at μs_min.
+fn unit_from_mu_s(planet: &Planet, mu_s: f64) -> f64 {
+    let h = planet.horizon_length();
+    let d_min = planet.top_radius - planet.bottom_radius;
+    let d_max = h;
+    let d = distance_to_top(planet.bottom_radius, mu_s, planet.top_radius);
+    let a = (d - d_min) / (d_max - d_min);
+    let big_d = distance_to_top(planet.bottom_radius, planet.mu_s_min, planet.top_radius);
+    let big_a = (big_d - d_min) / (d_max - d_min);
+    ((1.0 - a / big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0)
+}
+
+fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
+    let h = planet.horizon_length();
+    let d_min = planet.top_radius - planet.bottom_radius;
+    let d_max = h;
+    let big_d = distance_to_top(planet.bottom_radius, planet.mu_s_min, planet.top_radius);
+    let big_a = (big_d - d_min) / (d_max - d_min);
+    let a = (big_a - x * big_a) / (1.0 + x * big_a);
+    let d = d_min + a.min(big_a) * (d_max - d_min);
+    if d <= 0.0 { 1.0 } else { ((h * h - d * d) / (2.0 * planet.bottom_radius * d)).clamp(-1.0, 1.0) }
+}
+
+/// The (r, μ, μs, ν, ray hits ground) that texel (x, y, z) of the inscatter table stands for.
+/// x runs over ν slices of `inscatter_mu_s` texels each. With `inscatter_nu` = 1 the table
+/// is the pure 3D one and ν is taken as μ·μs (sun and view 90° apart in azimuth, the middle of
+/// the possible range).
+pub fn inscatter_texel_r_mu_mu_s_nu(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> (f64, f64, f64, f64, bool) {
+    let h = planet.horizon_length();
+    let nu_index = texel[0] / sizes.inscatter_mu_s;
+    let mu_s_index = texel[0] % sizes.inscatter_mu_s;
+    let u_mu_s = (mu_s_index as f64 + 0.5) / sizes.inscatter_mu_s as f64;
+    let u_mu = (texel[1] as f64 + 0.5) / sizes.inscatter_mu as f64;
+    let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
+
+    let rho = h * unit_from_texel_centre(u_r, sizes.inscatter_r);
+    let r = (rho * rho + planet.bottom_radius * planet.bottom_radius).sqrt().min(planet.top_radius);
+    let half = sizes.inscatter_mu / 2;
+    let (mu, hits_ground) = if u_mu < 0.5 {
+        let d_min = r - planet.bottom_radius;
+        let d_max = rho;
+        let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half);
+        let mu = if d <= 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
+        (mu, true)
+    } else {
+        let d_min = planet.top_radius - r;
+        let d_max = rho + h;
+        let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half);
+        let mu = if d <= 0.0 { 1.0 } else { ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
+        (mu, false)
+    };
+    let mu_s = mu_s_from_unit(planet, unit_from_texel_centre(u_mu_s, sizes.inscatter_mu_s));
+    let spread = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).max(0.0).sqrt();
+    let nu = if sizes.inscatter_nu == 1 {
+        mu * mu_s
+    } else {
+        let u_nu = nu_index as f64 / (sizes.inscatter_nu - 1) as f64;
+        (2.0 * u_nu - 1.0).clamp(mu * mu_s - spread, mu * mu_s + spread)
+    };
+    // The half decides: the outermost ground row is the ray grazing the ground exactly, which
+    // the integrator follows to the tangent point whatever rounding says about μ.
+    (r, mu, mu_s, nu, hits_ground)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atmosphere::Atmosphere;
+
+    fn earth() -> Planet {
+        let a = Atmosphere::earth();
+        Planet { bottom_radius: a.bottom_radius, top_radius: a.top_radius, mu_s_min: a.mu_s_min() }
+    }
+
+    #[test]
+    fn optical_depth_mapping_round_trips() {
+        let p = earth();
+        let s = LutSizes::default();
+        for &h in &[0.0, 10.0, 1000.0, 30_000.0, 99_999.0] {
+            let r = p.bottom_radius + h;
+            let mu_h = crate::geometry::horizon_mu(r, p.bottom_radius);
+            for &mu in &[1.0, 0.5, 0.01, 0.0, mu_h + 1e-6] {
+                if mu < mu_h {
+                    continue;
+                }
+                let uv = optical_depth_uv(&p, r, mu, &s);
+                let (r2, mu2) = optical_depth_r_mu(&p, uv, &s);
+                assert!((r2 - r).abs() < 1e-3, "r {r} -> {r2}");
+                assert!((mu2 - mu).abs() < 1e-6, "h {h} mu {mu} -> {mu2}");
+            }
+        }
+    }
+
+    #[test]
+    fn inscatter_mapping_round_trips_at_texel_centres() {
+        let p = earth();
+        let s = LutSizes { inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 16, inscatter_r: 6, ..LutSizes::default() };
+        let [w, hgt, d] = s.inscatter_extent();
+        for z in 0..d {
+            for y in 0..hgt {
+                for x in 0..w {
+                    let (r, mu, mu_s, nu, ground) = inscatter_texel_r_mu_mu_s_nu(&p, [x, y, z], &s);
+                    let u = inscatter_uvwz(&p, r, mu, mu_s, nu, ground, &s);
+                    let expect_mu = (y as f64 + 0.5) / hgt as f64;
+                    let expect_mu_s = ((x % 8) as f64 + 0.5) / 8.0;
+                    let expect_r = (z as f64 + 0.5) / d as f64;
+                    // At r = bottom the ground half collapses to μ = −1, so skip its u_mu.
+                    if !(z == 0 && ground) {
+                        assert!((u[2] - expect_mu).abs() < 1e-6, "texel {x},{y},{z}: u_mu {} vs {}", u[2], expect_mu);
+                    }
+                    assert!((u[1] - expect_mu_s).abs() < 1e-6, "u_mu_s {} vs {}", u[1], expect_mu_s);
+                    assert!((u[3] - expect_r).abs() < 1e-6);
+                    assert!(mu_s >= p.mu_s_min - 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn horizon_rays_stay_in_their_half() {
+        // Ground rays fill texel rows [0, MU/2 − 1] (row 0 = horizon, row MU/2 − 1 = straight
+        // down); sky rays fill [MU/2, MU − 1] (straight up to horizon). A lookup stays between
+        // the centres of its half's first and last rows, so filtering never mixes the halves.
+        let p = earth();
+        let s = LutSizes::default();
+        let rows = s.inscatter_mu as f64;
+        for h in [0.0, 500.0, 20_000.0, 99_000.0] {
+            let r = p.bottom_radius + h;
+            let mu_h = crate::geometry::horizon_mu(r, p.bottom_radius);
+            for k in 0..=200 {
+                let mu = -1.0 + 2.0 * k as f64 / 200.0;
+                let ground = crate::geometry::ray_hits_ground(r, mu, p.bottom_radius);
+                let u = inscatter_uvwz(&p, r, mu, 0.5, 0.0, ground, &s)[2] * rows;
+                let (lo, hi) = if ground { (0.5, rows / 2.0 - 0.5) } else { (rows / 2.0 + 0.5, rows - 0.5) };
+                assert!(u >= lo - 1e-9 && u <= hi + 1e-9, "h {h} mu {mu}: row {u} outside [{lo}, {hi}]");
+            }
+            if h > 0.0 {
+                let below = inscatter_uvwz(&p, r, mu_h - 1e-9, 0.5, 0.0, true, &s)[2] * rows;
+                let above = inscatter_uvwz(&p, r, mu_h + 1e-9, 0.5, 0.0, false, &s)[2] * rows;
+                // δμ = 1e-9 moves the ground distance by r·√(2|μ_h|δμ) ≈ 30 m of ρ ≈ 80 km at
+                // 500 m: ≈ 0.03 rows; allow 0.05.
+                assert!((below - 0.5).abs() < 0.05, "just below the horizon: row {below}");
+                assert!((above - (rows - 0.5)).abs() < 0.05, "just above the horizon: row {above}");
+            }
+        }
+    }
+}
