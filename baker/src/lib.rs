@@ -1,2 +1,12 @@
-pub fn x(){}
+//! # skylut-baker
+//!
+//! Precomputes the skylut lookup tables: [`bake`] runs the passes on the GPU (wgpu compute,
+//! WGSL in `shaders/`) or the CPU; [`reference`] is the float64 integrator every table is
+//! measured against; [`gpu`] is the headless wgpu harness.
+
+pub mod bake;
 pub mod gpu;
+pub mod reference;
+
+pub use bake::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
+pub use reference::Samples;

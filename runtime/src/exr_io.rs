@@ -254,9 +254,9 @@ pub fn read_table(path: &Path) -> Result<TableImage, ExrError> {
     })
 }
 
-/// No lossless codec expands data more than this (deflate's limit is about
-/// 1032:1), so a file whose header claims more pixel data than
-/// `MAX_EXPANSION * file size` is corrupt.
+/// Deflate (EXR's ZIP codec) cannot expand data more than about 1032:1, so a
+/// file whose header claims more pixel data than `MAX_EXPANSION * file size`
+/// is corrupt. (Files from other tools are held to the same limit.)
 const MAX_EXPANSION: u64 = 1100;
 
 /// Decodes an in-memory EXR file with all layers, channels and attributes.

@@ -93,6 +93,13 @@ impl Planet {
         ((self.top_radius - self.bottom_radius) * (self.top_radius + self.bottom_radius)).sqrt()
     }
 
+    /// Inverse of [`Planet::rho`], clamped to the top: bottom + ρ²/(√(ρ² + bottom²) + bottom),
+    /// a form that keeps small heights exact in f32 too.
+    pub fn radius_from_rho(&self, rho: f64) -> f64 {
+        let h0 = rho * rho / ((rho * rho + self.bottom_radius * self.bottom_radius).sqrt() + self.bottom_radius);
+        (self.bottom_radius + h0).min(self.top_radius)
+    }
+
     /// Distance from the ground sphere along its tangent to the point at radius r:
     /// ρ = √(r² − bottom²) (m).
     pub fn rho(&self, r: f64) -> f64 {
@@ -134,7 +141,7 @@ pub fn optical_depth_r_mu(planet: &Planet, uv: [f64; 2], sizes: &LutSizes) -> (f
     let x_mu = unit_from_texel_centre(uv[0], sizes.optical_depth_mu);
     let x_r = unit_from_texel_centre(uv[1], sizes.optical_depth_r);
     let rho = h * x_r;
-    let r = (rho * rho + planet.bottom_radius * planet.bottom_radius).sqrt().min(planet.top_radius);
+    let r = planet.radius_from_rho(rho);
     let d_min = planet.top_radius - r;
     let d_max = rho + h;
     let d = d_min + x_mu * (d_max - d_min);
@@ -210,11 +217,30 @@ fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
     if d <= 0.0 { 1.0 } else { ((h * h - d * d) / (2.0 * planet.bottom_radius * d)).clamp(-1.0, 1.0) }
 }
 
-/// The (r, μ, μs, ν, ray hits ground) that texel (x, y, z) of the inscatter table stands for.
-/// x runs over ν slices of `inscatter_mu_s` texels each. With `inscatter_nu` = 1 the table
-/// is the pure 3D one and ν is taken as μ·μs (sun and view 90° apart in azimuth, the middle of
-/// the possible range).
-pub fn inscatter_texel_r_mu_mu_s_nu(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> (f64, f64, f64, f64, bool) {
+/// The ray and sun that one inscatter texel stands for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InscatterTexel {
+    /// Distance of the viewer from the planet centre (m).
+    pub r: f64,
+    /// View zenith cosine.
+    pub mu: f64,
+    /// Sun zenith cosine.
+    pub mu_s: f64,
+    /// View–sun cosine.
+    pub nu: f64,
+    /// Whether the ray ends on the ground (else at the top of the atmosphere).
+    pub ray_hits_ground: bool,
+    /// Length of the ray to the ground or the top (m), straight from the mapping. Recomputing it
+    /// from (r, μ) would be ill-conditioned for the ray that grazes the ground: there
+    /// ∂d/∂r is unbounded (0.25 m in r moves d by ~2 km).
+    pub ray_length: f64,
+}
+
+/// The ray and sun that texel (x, y, z) of the inscatter table stands for. x runs over ν
+/// slices of `inscatter_mu_s` texels each. With `inscatter_nu` = 1 the table is the pure 3D
+/// one and ν is taken as μ·μs (sun and view 90° apart in azimuth, the middle of the possible
+/// range).
+pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> InscatterTexel {
     let h = planet.horizon_length();
     let nu_index = texel[0] / sizes.inscatter_mu_s;
     let mu_s_index = texel[0] % sizes.inscatter_mu_s;
@@ -223,23 +249,28 @@ pub fn inscatter_texel_r_mu_mu_s_nu(planet: &Planet, texel: [u32; 3], sizes: &Lu
     let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
 
     let rho = h * unit_from_texel_centre(u_r, sizes.inscatter_r);
-    let r = (rho * rho + planet.bottom_radius * planet.bottom_radius).sqrt().min(planet.top_radius);
+    let r = planet.radius_from_rho(rho);
     let half = sizes.inscatter_mu / 2;
-    let (mu, hits_ground) = if u_mu < 0.5 {
-        let d_min = r - planet.bottom_radius;
+    // μ from the distance d by the law of cosines, written through 1 ± μ, which stays exact
+    // near straight down/up (where μ itself cannot hold the small sine in f32).
+    let h0 = r - planet.bottom_radius;
+    let (mu, sin_view, ray_hits_ground, ray_length) = if u_mu < 0.5 {
+        let d_min = h0;
         let d_max = rho;
         let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half);
-        let mu = if d <= 0.0 { -1.0 } else { (-(rho * rho + d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
-        (mu, true)
+        // 1 + μ = (R² − (r − d)²) / (2rd) = (d − h0)(2R + h0 − d) / (2rd)
+        let one_plus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (2.0 * planet.bottom_radius + h0 - d) / (2.0 * r * d)).clamp(0.0, 2.0) };
+        (one_plus_mu - 1.0, (one_plus_mu * (2.0 - one_plus_mu)).sqrt(), true, d)
     } else {
         let d_min = planet.top_radius - r;
         let d_max = rho + h;
         let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half);
-        let mu = if d <= 0.0 { 1.0 } else { ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0) };
-        (mu, false)
+        // 1 − μ = ((r + d)² − top²) / (2rd) = (d − d_min)(r + d + top) / (2rd)
+        let one_minus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (r + d + planet.top_radius) / (2.0 * r * d)).clamp(0.0, 2.0) };
+        (1.0 - one_minus_mu, (one_minus_mu * (2.0 - one_minus_mu)).sqrt(), false, d)
     };
     let mu_s = mu_s_from_unit(planet, unit_from_texel_centre(u_mu_s, sizes.inscatter_mu_s));
-    let spread = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).max(0.0).sqrt();
+    let spread = sin_view * (1.0 - mu_s * mu_s).max(0.0).sqrt();
     let nu = if sizes.inscatter_nu == 1 {
         mu * mu_s
     } else {
@@ -248,7 +279,7 @@ pub fn inscatter_texel_r_mu_mu_s_nu(planet: &Planet, texel: [u32; 3], sizes: &Lu
     };
     // The half decides: the outermost ground row is the ray grazing the ground exactly, which
     // the integrator follows to the tangent point whatever rounding says about μ.
-    (r, mu, mu_s, nu, hits_ground)
+    InscatterTexel { r, mu, mu_s, nu, ray_hits_ground, ray_length }
 }
 
 #[cfg(test)]
@@ -288,7 +319,14 @@ mod tests {
         for z in 0..d {
             for y in 0..hgt {
                 for x in 0..w {
-                    let (r, mu, mu_s, nu, ground) = inscatter_texel_r_mu_mu_s_nu(&p, [x, y, z], &s);
+                    let InscatterTexel { r, mu, mu_s, nu, ray_hits_ground: ground, ray_length } = inscatter_texel(&p, [x, y, z], &s);
+                    let geometric = if ground {
+                        crate::geometry::distance_to_bottom(r, mu, p.bottom_radius)
+                    } else {
+                        distance_to_top(r, mu, p.top_radius)
+                    };
+                    // Within 2 m: the grazing row is ill-conditioned (see InscatterTexel::ray_length).
+                    assert!((geometric - ray_length).abs() < 2.0 + 1e-9 * ray_length, "{geometric} vs {ray_length}");
                     let u = inscatter_uvwz(&p, r, mu, mu_s, nu, ground, &s);
                     let expect_mu = (y as f64 + 0.5) / hgt as f64;
                     let expect_mu_s = ((x % 8) as f64 + 0.5) / 8.0;

@@ -1,0 +1,201 @@
+//! The bake: fills the optical-depth and inscatter tables of an [`Atmosphere`], on the GPU
+//! (wgpu compute passes whose WGSL lives in `shaders/`) or on the CPU (the float64 reference
+//! integrator at the same sample counts, parallel with rayon).
+
+use crate::gpu::{Gpu, GpuError};
+use crate::reference::{self, Samples};
+use half::f16;
+use rayon::prelude::*;
+use skylut::lut::planet_of;
+use skylut::mapping::{inscatter_texel, optical_depth_r_mu, LutSizes};
+use skylut::{Atmosphere, Luts, Precision};
+use std::time::{Duration, Instant};
+
+/// What to bake.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakeOptions {
+    pub sizes: LutSizes,
+    /// Storage of the inscatter table (the optical depth is always float32).
+    pub precision: Precision,
+    pub samples: Samples,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions { sizes: LutSizes::default(), precision: Precision::Half, samples: Samples::BAKE }
+    }
+}
+
+/// How a bake went: the device and each pass's time.
+#[derive(Clone, Debug)]
+pub struct BakeReport {
+    /// "cpu (2 threads)" or the adapter description.
+    pub device: String,
+    /// (pass name, wall time) in order.
+    pub passes: Vec<(&'static str, Duration)>,
+    /// Notices worth printing (e.g. a half table stored as float because it overflowed).
+    pub notices: Vec<String>,
+}
+
+/// The full WGSL of a bake pass: the shared files followed by the pass itself.
+pub fn bake_shader(pass: &str) -> String {
+    [
+        include_str!("../../shaders/atmosphere.wgsl"),
+        include_str!("../../shaders/geometry.wgsl"),
+        include_str!("../../shaders/mapping.wgsl"),
+        include_str!("../../shaders/integrate.wgsl"),
+        include_str!("../../shaders/bake_common.wgsl"),
+        pass,
+    ]
+    .join("\n")
+}
+
+/// Bakes on the CPU with the float64 integrator.
+pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeReport) {
+    let planet = planet_of(atmosphere);
+    let s = options.sizes;
+    let samples = options.samples;
+
+    let start = Instant::now();
+    let (w, h) = (s.optical_depth_mu, s.optical_depth_r);
+    let optical_depth: Vec<[f32; 3]> = (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let uv = [((i % w) as f64 + 0.5) / w as f64, ((i / w) as f64 + 0.5) / h as f64];
+            let (r, mu) = optical_depth_r_mu(&planet, uv, &s);
+            reference::optical_depth_to_top(atmosphere, r, mu, samples.optical_depth).map(|v| v as f32)
+        })
+        .collect();
+    let optical_depth_time = start.elapsed();
+
+    let start = Instant::now();
+    let [w, h, d] = s.inscatter_extent();
+    let texels: Vec<([f32; 3], [f32; 3])> = (0..w * h * d)
+        .into_par_iter()
+        .map(|i| {
+            let texel = [i % w, (i / w) % h, i / (w * h)];
+            let t = inscatter_texel(&planet, texel, &s);
+            let (rayleigh, mie) = reference::single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+            (rayleigh.map(|v| v as f32), mie.map(|v| v as f32))
+        })
+        .collect();
+    let inscatter_time = start.elapsed();
+    let (rayleigh, mie) = texels.into_iter().unzip();
+    let report = BakeReport {
+        device: format!("cpu ({} threads)", rayon::current_num_threads()),
+        passes: vec![("optical_depth", optical_depth_time), ("inscatter", inscatter_time)],
+        notices: Vec::new(),
+    };
+    finish(atmosphere, options, optical_depth, rayleigh, mie, report)
+}
+
+/// The uniform block of `shaders/bake_common.wgsl`, laid out as WGSL expects.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct BakeUniforms {
+    bottom_radius: f32,
+    top_radius: f32,
+    mu_s_min: f32,
+    sun_angular_radius: f32,
+    rayleigh_scattering: [f32; 4],
+    mie_scattering: [f32; 4],
+    mie_extinction: [f32; 4],
+    absorption_extinction: [f32; 4],
+    solar_irradiance: [f32; 4],
+    densities: [[[f32; 4]; 3]; 3],
+    optical_depth_size: [u32; 4],
+    inscatter_size: [u32; 4],
+    samples: [u32; 4],
+}
+
+fn rgb4(v: [f64; 3], on: bool) -> [f32; 4] {
+    if on { [v[0] as f32, v[1] as f32, v[2] as f32, 0.0] } else { [0.0; 4] }
+}
+
+fn profile4(p: &skylut::DensityProfile) -> [[f32; 4]; 3] {
+    let [lower, upper] = p.layers();
+    let pack = |l: skylut::DensityLayer| [l.exp_term as f32, l.exp_scale as f32, l.linear_term as f32, l.constant_term as f32];
+    [pack(lower), pack(upper), [lower.width as f32, 0.0, 0.0, 0.0]]
+}
+
+/// The bytes of the `Bake` uniform block (`shaders/bake_common.wgsl`) for this bake: the
+/// atmosphere (model switches folded into the coefficients), sizes and sample counts.
+pub fn bake_uniform_bytes(atmosphere: &Atmosphere, options: &BakeOptions) -> Vec<u8> {
+    bytemuck::bytes_of(&uniforms(atmosphere, options)).to_vec()
+}
+
+fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> BakeUniforms {
+    let a = atmosphere;
+    let s = options.sizes;
+    BakeUniforms {
+        bottom_radius: a.bottom_radius as f32,
+        top_radius: a.top_radius as f32,
+        mu_s_min: a.mu_s_min() as f32,
+        sun_angular_radius: a.sun_angular_radius as f32,
+        rayleigh_scattering: rgb4(a.rayleigh_scattering, true),
+        mie_scattering: rgb4(a.mie_scattering, a.mie_enabled),
+        mie_extinction: rgb4(a.mie_extinction, a.mie_enabled),
+        absorption_extinction: rgb4(a.absorption_extinction, a.ozone_enabled),
+        solar_irradiance: rgb4(a.solar_irradiance, true),
+        densities: [profile4(&a.rayleigh_density), profile4(&a.mie_density), profile4(&a.absorption_density)],
+        optical_depth_size: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
+        inscatter_size: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
+        samples: [options.samples.optical_depth, options.samples.view, options.samples.sun, a.sun_attenuation as u32],
+    }
+}
+
+/// Bakes with wgpu compute passes on `gpu`.
+pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
+    let s = options.sizes;
+    let uniforms = bake_uniform_bytes(atmosphere, options);
+    let bytes = uniforms.as_slice();
+
+    let start = Instant::now();
+    let shader = bake_shader(include_str!("../../shaders/bake_optical_depth.wgsl"));
+    let out = gpu.run_compute(&shader, "bake_optical_depth", bytes, [s.optical_depth_mu, s.optical_depth_r, 1], 1)?;
+    let optical_depth = out[0].iter().map(|t| [t[0], t[1], t[2]]).collect();
+    let optical_depth_time = start.elapsed();
+
+    let start = Instant::now();
+    let shader = bake_shader(include_str!("../../shaders/bake_inscatter.wgsl"));
+    let out = gpu.run_compute(&shader, "bake_inscatter", bytes, s.inscatter_extent(), 2)?;
+    let rgb = |v: &Vec<[f32; 4]>| v.iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
+    let (rayleigh, mie) = (rgb(&out[0]), rgb(&out[1]));
+    let inscatter_time = start.elapsed();
+    let report = BakeReport {
+        device: gpu.describe(),
+        passes: vec![("optical_depth", optical_depth_time), ("inscatter", inscatter_time)],
+        notices: Vec::new(),
+    };
+    Ok(finish(atmosphere, options, optical_depth, rayleigh, mie, report))
+}
+
+/// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
+/// saved ones. A half table whose values would overflow f16 (> 65 504) is kept as float and a
+/// notice says so, rather than storing Inf. (Values in f16's subnormal range, < 6.1·10⁻⁵, keep
+/// an absolute precision of 6·10⁻⁸ only; the accuracy study measures what that costs.)
+fn finish(
+    atmosphere: &Atmosphere,
+    options: &BakeOptions,
+    optical_depth: Vec<[f32; 3]>,
+    mut rayleigh: Vec<[f32; 3]>,
+    mut mie: Vec<[f32; 3]>,
+    mut report: BakeReport,
+) -> (Luts, BakeReport) {
+    let mut precision = options.precision;
+    if precision == Precision::Half {
+        let max = rayleigh.iter().chain(&mie).flatten().fold(0.0f32, |m, v| m.max(*v));
+        if max > f16::MAX.to_f32() || !max.is_finite() {
+            report.notices.push(format!(
+                "inscatter reaches {max:e}, beyond half-float range (65504): stored as float instead"
+            ));
+            precision = Precision::Float;
+        } else {
+            for v in rayleigh.iter_mut().chain(mie.iter_mut()).flatten() {
+                *v = f16::from_f32(*v).to_f32();
+            }
+        }
+    }
+    let luts = Luts { atmosphere: atmosphere.clone(), sizes: options.sizes, precision, optical_depth, rayleigh, mie };
+    (luts, report)
+}

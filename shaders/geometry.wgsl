@@ -1,0 +1,43 @@
+// Ray geometry on a spherical planet: the WGSL twin of runtime/src/geometry.rs. A ray starts
+// at distance r (m) from the centre with zenith cosine mu. Discriminants are written as
+// (r·μ)² ± (R − r)(R + r) to stay accurate in f32 near the horizon.
+
+fn distance_to_top(r: f32, mu: f32, top: f32) -> f32 {
+    let discriminant = (r * mu) * (r * mu) + (top - r) * (top + r);
+    if (discriminant < 0.0) {
+        return 0.0;
+    }
+    return max(-r * mu + sqrt(discriminant), 0.0);
+}
+
+fn distance_to_bottom(r: f32, mu: f32, bottom: f32) -> f32 {
+    let discriminant = (r * mu) * (r * mu) - (r - bottom) * (r + bottom);
+    return max(-r * mu - sqrt(max(discriminant, 0.0)), 0.0);
+}
+
+fn ray_hits_ground(r: f32, mu: f32, bottom: f32) -> bool {
+    return mu < 0.0 && (r * mu) * (r * mu) - (r - bottom) * (r + bottom) >= 0.0;
+}
+
+fn horizon_mu(r: f32, bottom: f32) -> f32 {
+    return -sqrt(max((r - bottom) * (r + bottom), 0.0)) / r;
+}
+
+fn radius_along_ray(r: f32, mu: f32, t: f32) -> f32 {
+    return sqrt(max(r * r + t * (t + 2.0 * r * mu), 0.0));
+}
+
+// Altitude (m) of the point at distance t along the ray (r, μ), without the cancellation of
+// r_t − R: (r_t² − R²) / (r_t + R) with r_t² − R² = h0(2R + h0) + t(t + 2rμ).
+fn altitude_along_ray(r: f32, mu: f32, t: f32, bottom: f32) -> f32 {
+    let h0 = r - bottom;
+    let rt = radius_along_ray(r, mu, t);
+    return (h0 * (2.0 * bottom + h0) + t * (t + 2.0 * r * mu)) / (rt + bottom);
+}
+
+fn sun_mu_along_ray(r: f32, mu_s: f32, nu: f32, t: f32, r_t: f32) -> f32 {
+    if (r_t <= 0.0) {
+        return mu_s;
+    }
+    return clamp((r * mu_s + t * nu) / r_t, -1.0, 1.0);
+}

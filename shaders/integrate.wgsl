@@ -1,0 +1,144 @@
+// Quadrature along rays: the f32 twin of baker/src/reference.rs (read its module doc).
+// A segment [0, d] of the ray (r, μ) is split at its lowest point t*; each piece is
+// integrated by composite Simpson in x ∈ [0, 1] with t = t* ± L·x², n intervals per piece.
+// Needs atmosphere.wgsl and geometry.wgsl.
+
+struct Node {
+    t: f32,
+    weight: f32,
+}
+
+struct RayNodes {
+    t_low: f32,       // distance to the lowest point
+    length_after: f32, // length of the piece after it
+    n: u32,           // Simpson intervals per piece (even)
+    count_before: u32, // nodes of the piece before t* (0 or n + 1)
+    count: u32,       // all nodes
+}
+
+fn ray_nodes(r: f32, mu: f32, d: f32, n_requested: u32) -> RayNodes {
+    var nodes: RayNodes;
+    nodes.n = (max(n_requested, 2u) + 1u) & ~1u;
+    nodes.t_low = clamp(-r * mu, 0.0, d);
+    nodes.length_after = d - nodes.t_low;
+    nodes.count_before = 0u;
+    if (nodes.t_low > 0.0) {
+        nodes.count_before = nodes.n + 1u;
+    }
+    var count_after = 0u;
+    if (nodes.length_after > 0.0) {
+        count_after = nodes.n + 1u;
+        if (nodes.t_low > 0.0) {
+            count_after = nodes.n; // t* is shared, with weight 0 in both pieces
+        }
+    }
+    nodes.count = nodes.count_before + count_after;
+    return nodes;
+}
+
+fn simpson_coefficient(i: u32, n: u32) -> f32 {
+    if (i == 0u || i == n) {
+        return 1.0;
+    }
+    if (i % 2u == 1u) {
+        return 4.0;
+    }
+    return 2.0;
+}
+
+// Node k of the ray, in increasing t.
+fn ray_node(nodes: RayNodes, k: u32) -> Node {
+    let h = 1.0 / f32(nodes.n);
+    var node: Node;
+    if (k < nodes.count_before) {
+        let i = nodes.n - k;
+        let x = f32(i) * h;
+        node.t = nodes.t_low * (1.0 - x * x);
+        node.weight = h / 3.0 * simpson_coefficient(i, nodes.n) * 2.0 * nodes.t_low * x;
+    } else {
+        var i = k - nodes.count_before;
+        if (nodes.t_low > 0.0) {
+            i = i + 1u;
+        }
+        let x = f32(i) * h;
+        node.t = nodes.t_low + nodes.length_after * x * x;
+        node.weight = h / 3.0 * simpson_coefficient(i, nodes.n) * 2.0 * nodes.length_after * x;
+    }
+    return node;
+}
+
+fn optical_depth(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> vec3<f32> {
+    let nodes = ray_nodes(r, mu, d, n);
+    var tau = vec3<f32>(0.0);
+    for (var k = 0u; k < nodes.count; k = k + 1u) {
+        let node = ray_node(nodes, k);
+        tau = tau + node.weight * extinction_at(atmosphere, altitude_along_ray(r, mu, node.t, atmosphere.bottom_radius));
+    }
+    return tau;
+}
+
+fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3<f32> {
+    return optical_depth(atmosphere, r, mu, distance_to_top(r, mu, atmosphere.top_radius), n);
+}
+
+// Fraction of the sun disk above the horizon at radius r (Bruneton's smoothstep).
+fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, mu_s: f32) -> f32 {
+    let sin_h = min(atmosphere.bottom_radius / r, 1.0);
+    let cos_h = horizon_mu(r, atmosphere.bottom_radius);
+    let half_width = sin_h * atmosphere.sun_angular_radius;
+    return smoothstep(-half_width, half_width, mu_s - cos_h);
+}
+
+// Sunlight transmittance to radius r (times the visible disk fraction); attenuation off
+// leaves only the fraction (the seed paper's eq. 5).
+fn sun_transmittance(atmosphere: Atmosphere, r: f32, mu_s: f32, n: u32, attenuate: bool) -> vec3<f32> {
+    let fraction = sun_visible_fraction(atmosphere, r, mu_s);
+    if (fraction <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    if (!attenuate) {
+        return vec3<f32>(fraction);
+    }
+    let mu_grazing = max(mu_s, horizon_mu(r, atmosphere.bottom_radius));
+    return fraction * exp(-optical_depth_to_top(atmosphere, r, mu_grazing, n));
+}
+
+struct Inscatter {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+}
+
+// Phase-free single scattering (W m⁻² nm⁻¹) along [0, d] of the view ray (r, μ).
+fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32, d: f32,
+                     view_samples: u32, sun_samples: u32, attenuate: bool) -> Inscatter {
+    let bottom = atmosphere.bottom_radius;
+    let nodes = ray_nodes(r, mu, d, view_samples);
+    var rayleigh = vec3<f32>(0.0);
+    var mie = vec3<f32>(0.0);
+    var tau_view = vec3<f32>(0.0);
+    var previous_t = 0.0;
+    var previous_sigma = extinction_at(atmosphere, altitude_along_ray(r, mu, 0.0, bottom));
+    for (var k = 0u; k < nodes.count; k = k + 1u) {
+        let node = ray_node(nodes, k);
+        let h = altitude_along_ray(r, mu, node.t, bottom);
+        let sigma = extinction_at(atmosphere, h);
+        if (node.t > previous_t) {
+            let mid = extinction_at(atmosphere, altitude_along_ray(r, mu, 0.5 * (previous_t + node.t), bottom));
+            tau_view = tau_view + (node.t - previous_t) / 6.0 * (previous_sigma + 4.0 * mid + sigma);
+        }
+        previous_t = node.t;
+        previous_sigma = sigma;
+        if (node.weight == 0.0) {
+            continue;
+        }
+        let r_t = max(radius_along_ray(r, mu, node.t), bottom);
+        let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node.t, r_t);
+        let weighted = node.weight * exp(-tau_view) * sun_transmittance(atmosphere, r_t, mu_s_t, sun_samples, attenuate);
+        rayleigh = rayleigh + weighted * profile_density(atmosphere.rayleigh_density, h);
+        mie = mie + weighted * profile_density(atmosphere.mie_density, h);
+    }
+    var out: Inscatter;
+    out.rayleigh = rayleigh * atmosphere.rayleigh_scattering.xyz * atmosphere.solar_irradiance.xyz;
+    out.mie = mie * atmosphere.mie_scattering.xyz * atmosphere.solar_irradiance.xyz;
+    return out;
+}

@@ -1,0 +1,189 @@
+// The LUT parameterization: the WGSL twin of runtime/src/mapping.rs (Bruneton 2017's
+// distance-based mapping with texel-centre remap). See docs/FORMAT.md.
+// Needs geometry.wgsl and the `Planet` values below.
+
+struct Planet {
+    bottom_radius: f32,
+    top_radius: f32,
+    mu_s_min: f32,
+    _pad: f32,
+}
+
+// Axis sizes: optical depth (mu, r) and inscatter (nu, mu_s, mu, r).
+struct LutSizes {
+    optical_depth: vec4<u32>,   // x: mu, y: r
+    inscatter: vec4<u32>,       // x: nu, y: mu_s, z: mu, w: r
+}
+
+fn horizon_length(p: Planet) -> f32 {
+    return sqrt((p.top_radius - p.bottom_radius) * (p.top_radius + p.bottom_radius));
+}
+
+fn rho_of(p: Planet, r: f32) -> f32 {
+    return sqrt(max((r - p.bottom_radius) * (r + p.bottom_radius), 0.0));
+}
+
+fn texel_centre_from_unit(x: f32, n: u32) -> f32 {
+    return 0.5 / f32(n) + x * (1.0 - 1.0 / f32(n));
+}
+
+fn unit_from_texel_centre(u: f32, n: u32) -> f32 {
+    return (u - 0.5 / f32(n)) / (1.0 - 1.0 / f32(n));
+}
+
+// Radius from ρ, computed as bottom + ρ²/(√(ρ² + R²) + R) so small heights keep their digits.
+fn radius_from_rho(p: Planet, rho: f32) -> f32 {
+    let h0 = rho * rho / (sqrt(rho * rho + p.bottom_radius * p.bottom_radius) + p.bottom_radius);
+    return min(p.bottom_radius + h0, p.top_radius);
+}
+
+fn optical_depth_uv(p: Planet, r: f32, mu: f32, sizes: LutSizes) -> vec2<f32> {
+    let h = horizon_length(p);
+    let rho = rho_of(p, r);
+    let d = distance_to_top(r, mu, p.top_radius);
+    let d_min = p.top_radius - r;
+    let d_max = rho + h;
+    var x_mu = 0.0;
+    if (d_max > d_min) {
+        x_mu = (d - d_min) / (d_max - d_min);
+    }
+    return vec2<f32>(
+        texel_centre_from_unit(clamp(x_mu, 0.0, 1.0), sizes.optical_depth.x),
+        texel_centre_from_unit(clamp(rho / h, 0.0, 1.0), sizes.optical_depth.y));
+}
+
+// (r, μ) of optical-depth texture coordinates uv.
+fn optical_depth_r_mu(p: Planet, uv: vec2<f32>, sizes: LutSizes) -> vec2<f32> {
+    let h = horizon_length(p);
+    let x_mu = unit_from_texel_centre(uv.x, sizes.optical_depth.x);
+    let x_r = unit_from_texel_centre(uv.y, sizes.optical_depth.y);
+    let rho = h * x_r;
+    let r = radius_from_rho(p, rho);
+    let d_min = p.top_radius - r;
+    let d_max = rho + h;
+    let d = d_min + x_mu * (d_max - d_min);
+    var mu = 1.0;
+    if (d > 0.0) {
+        mu = clamp((h * h - rho * rho - d * d) / (2.0 * r * d), -1.0, 1.0);
+    }
+    return vec2<f32>(r, mu);
+}
+
+fn unit_from_mu_s(p: Planet, mu_s: f32) -> f32 {
+    let h = horizon_length(p);
+    let d_min = p.top_radius - p.bottom_radius;
+    let d_max = h;
+    let d = distance_to_top(p.bottom_radius, mu_s, p.top_radius);
+    let a = (d - d_min) / (d_max - d_min);
+    let big_d = distance_to_top(p.bottom_radius, p.mu_s_min, p.top_radius);
+    let big_a = (big_d - d_min) / (d_max - d_min);
+    return clamp(max(1.0 - a / big_a, 0.0) / (1.0 + a), 0.0, 1.0);
+}
+
+fn mu_s_from_unit(p: Planet, x: f32) -> f32 {
+    let h = horizon_length(p);
+    let d_min = p.top_radius - p.bottom_radius;
+    let d_max = h;
+    let big_d = distance_to_top(p.bottom_radius, p.mu_s_min, p.top_radius);
+    let big_a = (big_d - d_min) / (d_max - d_min);
+    let a = (big_a - x * big_a) / (1.0 + x * big_a);
+    let d = d_min + min(a, big_a) * (d_max - d_min);
+    if (d <= 0.0) {
+        return 1.0;
+    }
+    return clamp((h * h - d * d) / (2.0 * p.bottom_radius * d), -1.0, 1.0);
+}
+
+// Inscatter coordinates (u_nu, u_mu_s, u_mu, u_r) of (r, μ, μs, ν); ground rays in u_mu < 0.5.
+fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, sizes: LutSizes) -> vec4<f32> {
+    let h = horizon_length(p);
+    let rho = rho_of(p, r);
+    let u_r = texel_centre_from_unit(clamp(rho / h, 0.0, 1.0), sizes.inscatter.w);
+    let r_mu = r * mu;
+    let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
+    let half_rows = sizes.inscatter.z / 2u;
+    var u_mu: f32;
+    if (hits_ground) {
+        let d = -r_mu - sqrt(max(discriminant, 0.0));
+        let d_min = r - p.bottom_radius;
+        let d_max = rho;
+        var x = 0.0;
+        if (d_max != d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 - 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    } else {
+        let d = -r_mu + sqrt(max(discriminant + h * h, 0.0));
+        let d_min = p.top_radius - r;
+        let d_max = rho + h;
+        var x = 0.0;
+        if (d_max > d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 + 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    }
+    let u_mu_s = texel_centre_from_unit(unit_from_mu_s(p, mu_s), sizes.inscatter.y);
+    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
+    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
+}
+
+struct InscatterTexel {
+    r: f32,
+    mu: f32,
+    mu_s: f32,
+    nu: f32,
+    hits_ground: bool,
+    ray_length: f32,   // m, to the ground or the top: see InscatterTexel::ray_length in Rust
+}
+
+// What texel (x, y, z) of the inscatter table stands for; ν = μ·μs when there is one ν slice.
+fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTexel {
+    let h = horizon_length(p);
+    let nu_index = texel.x / sizes.inscatter.y;
+    let mu_s_index = texel.x % sizes.inscatter.y;
+    let u_mu_s = (f32(mu_s_index) + 0.5) / f32(sizes.inscatter.y);
+    let u_mu = (f32(texel.y) + 0.5) / f32(sizes.inscatter.z);
+    let u_r = (f32(texel.z) + 0.5) / f32(sizes.inscatter.w);
+    let rho = h * unit_from_texel_centre(u_r, sizes.inscatter.w);
+    let r = radius_from_rho(p, rho);
+    let half_rows = sizes.inscatter.z / 2u;
+    var out: InscatterTexel;
+    out.r = r;
+    // μ through 1 ± μ, exact near straight down/up (see mapping.rs).
+    let h0 = r - p.bottom_radius;
+    var sin_view: f32;
+    if (u_mu < 0.5) {
+        let d_min = h0;
+        let d_max = rho;
+        let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half_rows);
+        var one_plus_mu = 0.0;
+        if (d > 0.0) {
+            one_plus_mu = clamp((d - d_min) * (2.0 * p.bottom_radius + h0 - d) / (2.0 * r * d), 0.0, 2.0);
+        }
+        out.mu = one_plus_mu - 1.0;
+        sin_view = sqrt(one_plus_mu * (2.0 - one_plus_mu));
+        out.hits_ground = true;
+        out.ray_length = d;
+    } else {
+        let d_min = p.top_radius - r;
+        let d_max = rho + h;
+        let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half_rows);
+        var one_minus_mu = 0.0;
+        if (d > 0.0) {
+            one_minus_mu = clamp((d - d_min) * (r + d + p.top_radius) / (2.0 * r * d), 0.0, 2.0);
+        }
+        out.mu = 1.0 - one_minus_mu;
+        sin_view = sqrt(one_minus_mu * (2.0 - one_minus_mu));
+        out.hits_ground = false;
+        out.ray_length = d;
+    }
+    out.mu_s = mu_s_from_unit(p, unit_from_texel_centre(u_mu_s, sizes.inscatter.y));
+    let spread = sin_view * sqrt(max(1.0 - out.mu_s * out.mu_s, 0.0));
+    if (sizes.inscatter.x == 1u) {
+        out.nu = out.mu * out.mu_s;
+    } else {
+        let u_nu = f32(nu_index) / f32(sizes.inscatter.x - 1u);
+        out.nu = clamp(2.0 * u_nu - 1.0, out.mu * out.mu_s - spread, out.mu * out.mu_s + spread);
+    }
+    return out;
+}

@@ -1,0 +1,62 @@
+//! GPU bake vs CPU bake of the same config: the WGSL passes and the float64 integrator run the
+//! same quadrature, so they differ only by f32 rounding. They must agree to 10⁻³ relative
+//! wherever the value is above 10⁻⁶ of the table's maximum (below that, f32 cancellation in
+//! the geometry dominates and the values do not matter for the image).
+
+use skylut::{Atmosphere, LutSizes, Precision};
+use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
+
+fn compare(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]]) -> f64 {
+    assert_eq!(gpu.len(), cpu.len());
+    let max = cpu.iter().flatten().fold(0.0f32, |m, v| m.max(*v)) as f64;
+    let mut worst = 0.0f64;
+    let mut worst_at = 0;
+    for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        for k in 0..3 {
+            let (g, c) = (g[k] as f64, c[k] as f64);
+            assert!(g.is_finite() && g >= 0.0, "{name}[{i}] = {g} on the GPU");
+            if c > 1e-6 * max {
+                let rel = (g - c).abs() / c;
+                if rel > worst {
+                    worst = rel;
+                    worst_at = i;
+                }
+            }
+        }
+    }
+    println!("{name}: max relative difference {worst:.2e} at texel {worst_at} (gpu {:?}, cpu {:?})", gpu[worst_at], cpu[worst_at]);
+    assert!(worst < 1e-3, "{name}: GPU and CPU bakes differ by {worst:.3e} relative at texel {worst_at}");
+    worst
+}
+
+fn check(atmosphere: &Atmosphere) {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let options = BakeOptions {
+        sizes: LutSizes {
+            optical_depth_mu: 64,
+            optical_depth_r: 16,
+            inscatter_nu: 4,
+            inscatter_mu_s: 8,
+            inscatter_mu: 32,
+            inscatter_r: 8,
+        },
+        precision: Precision::Float,
+        samples: Samples::BAKE,
+    };
+    let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
+    println!("GPU: {}", report.device);
+    let (c, _) = bake_cpu(atmosphere, &options);
+    compare("optical_depth", &g.optical_depth, &c.optical_depth);
+    compare("rayleigh", &g.rayleigh, &c.rayleigh);
+    compare("mie", &g.mie, &c.mie);
+}
+
+#[test]
+fn gpu_matches_cpu_earth() {
+    check(&Atmosphere::earth());
+}
+
+#[test]
+fn gpu_matches_cpu_paper() {
+    check(&Atmosphere::paper());
+}

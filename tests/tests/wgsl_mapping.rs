@@ -1,0 +1,88 @@
+//! The LUT parameterization is written twice, in Rust (runtime/src/mapping.rs) and in WGSL
+//! (shaders/mapping.wgsl). This runs the WGSL on the GPU over every texel of a table and
+//! compares with the Rust, both ways (texel → (r, μ, μs, ν) and back to coordinates).
+//! Tolerances: f32 carries ~7 digits; the mapping's worst conditioning is μ near the
+//! horizon, where it stays within 10⁻⁵ absolute, and heights within 0.5 m (an f32 ulp of r).
+
+use skylut::lut::planet_of;
+use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, optical_depth_r_mu, optical_depth_uv, LutSizes};
+use skylut::{Atmosphere, Precision};
+use skylut_baker::bake::{bake_shader, bake_uniform_bytes};
+use skylut_baker::{BakeOptions, Samples};
+
+const ENTRY: &str = r#"
+@group(0) @binding(1) var texel_out: texture_storage_3d<rgba32float, write>;
+@group(0) @binding(2) var coords_out: texture_storage_3d<rgba32float, write>;
+@group(0) @binding(3) var optical_out: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8, 1)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = bake.sizes.inscatter;
+    if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
+        return;
+    }
+    let p = bake_planet();
+    let t = inscatter_texel(p, id, bake.sizes);
+    textureStore(texel_out, id, vec4<f32>(t.r - p.bottom_radius, t.mu, t.mu_s, t.nu));
+    let u = inscatter_uvwz(p, t.r, t.mu, t.mu_s, t.nu, t.hits_ground, bake.sizes);
+    textureStore(coords_out, id, vec4<f32>(u.yzw, select(0.0, 1.0, t.hits_ground)));
+    // Optical-depth mapping on a grid of the same x/y extent.
+    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(f32(s.x * s.y), f32(s.z));
+    let r_mu = optical_depth_r_mu(p, uv, bake.sizes);
+    let back = optical_depth_uv(p, r_mu.x, r_mu.y, bake.sizes);
+    textureStore(optical_out, id, vec4<f32>(r_mu.x - p.bottom_radius, r_mu.y, back));
+}
+"#;
+
+#[test]
+fn wgsl_mapping_matches_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let atmosphere = Atmosphere::earth();
+    let sizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: 8 };
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE };
+    let extent = sizes.inscatter_extent();
+    let out = gpu
+        .run_compute(&bake_shader(ENTRY), "probe", &bake_uniform_bytes(&atmosphere, &options), extent, 3)
+        .expect("probe shader");
+    let planet = planet_of(&atmosphere);
+    let [w, h, _] = extent;
+    let mut worst_mu: f64 = 0.0;
+    for (i, (texel, coords)) in out[0].iter().zip(&out[1]).enumerate() {
+        let i = i as u32;
+        let id = [i % w, (i / w) % h, i / (w * h)];
+        let InscatterTexel { r, mu, mu_s, nu, ray_hits_ground: ground, .. } = inscatter_texel(&planet, id, &sizes);
+        let height = r - planet.bottom_radius;
+        assert!((texel[0] as f64 - height).abs() < 0.5 + 1e-6 * height, "texel {id:?}: height {} vs {height}", texel[0]);
+        worst_mu = worst_mu.max((texel[1] as f64 - mu).abs());
+        assert!((texel[1] as f64 - mu).abs() < 1e-5, "texel {id:?}: mu {} vs {mu}", texel[1]);
+        assert!((texel[2] as f64 - mu_s).abs() < 1e-5, "texel {id:?}: mu_s {} vs {mu_s}", texel[2]);
+        assert!((texel[3] as f64 - nu).abs() < 1e-5, "texel {id:?}: nu {} vs {nu}", texel[3]);
+        assert_eq!(coords[3] == 1.0, ground, "texel {id:?}: ground flag");
+        let u = inscatter_uvwz(&planet, r, mu, mu_s, nu, ground, &sizes);
+        for k in 0..3 {
+            // Coordinates are compared in texels of their axis; 10⁻³ texel is invisible.
+            let n = [sizes.inscatter_mu_s, sizes.inscatter_mu, sizes.inscatter_r][k] as f64;
+            let skip = k == 1 && id[2] == 0 && ground; // the ground half collapses at r = bottom
+            // The rows of rays that exactly graze the ground (y = 0 and y = MU − 1): there the
+            // distance is √(discriminant) with discriminant → 0, so an f32 ulp of r (0.5 m)
+            // moves the coordinate by up to ~0.2 texel. Lookups near the horizon are exact
+            // rays, not this degenerate one, so allow 0.25 texel there.
+            let grazing = k == 1 && (id[1] == 0 || id[1] == sizes.inscatter_mu - 1);
+            let tolerance = if grazing { 0.25 } else { 1e-3 };
+            if !skip {
+                assert!(((coords[k] as f64 - u[k + 1]) * n).abs() < tolerance, "texel {id:?}: coord {k}: {} vs {}", coords[k], u[k + 1]);
+            }
+        }
+    }
+    for (i, od) in out[2].iter().enumerate() {
+        let i = i as u32;
+        let uv = [((i % w) as f64 + 0.5) / w as f64, (((i / w) % h) as f64 + 0.5) / h as f64];
+        let (r, mu) = optical_depth_r_mu(&planet, uv, &sizes);
+        assert!((od[0] as f64 - (r - planet.bottom_radius)).abs() < 0.5 + 1e-6 * r, "optical depth texel {i}: height");
+        assert!((od[1] as f64 - mu).abs() < 1e-5, "optical depth texel {i}: mu {} vs {mu}", od[1]);
+        let back = optical_depth_uv(&planet, r, mu, &sizes);
+        assert!(((od[2] as f64 - back[0]) * sizes.optical_depth_mu as f64).abs() < 1e-2);
+        assert!(((od[3] as f64 - back[1]) * sizes.optical_depth_r as f64).abs() < 1e-3);
+    }
+    println!("worst |Δμ| = {worst_mu:.2e}");
+}
