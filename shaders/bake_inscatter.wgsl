@@ -13,8 +13,18 @@ fn bake_inscatter(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let a = bake.atmosphere;
     let texel = inscatter_texel(bake_planet(), id, bake.sizes);
-    let inscatter = single_scattering(a, texel.r, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
-                                      bake.samples.y, bake.samples.z, bake.samples.w == 1u);
+    let attenuate = bake.samples.w == 1u;
+    var inscatter: Inscatter;
+    if (stores_per_metre(texel.hits_ground) && texel.ray_length <= 0.0) {
+        inscatter = scattering_rate(a, texel.r, texel.mu_s, bake.samples.z, attenuate);
+    } else {
+        inscatter = single_scattering(a, texel.r, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
+                                      bake.samples.y, bake.samples.z, attenuate);
+        if (stores_per_metre(texel.hits_ground)) {
+            inscatter.rayleigh = inscatter.rayleigh / texel.ray_length;
+            inscatter.mie = inscatter.mie / texel.ray_length;
+        }
+    }
     textureStore(rayleigh_out, id, vec4<f32>(inscatter.rayleigh, 0.0));
     textureStore(mie_out, id, vec4<f32>(inscatter.mie, 0.0));
 }

@@ -142,3 +142,19 @@ fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32
     out.mie = mie * atmosphere.mie_scattering.xyz * atmosphere.solar_irradiance.xyz;
     return out;
 }
+
+// Whether the inscatter table stores S/d for rays of this half: twin of
+// skylut::mapping::stores_per_metre.
+fn stores_per_metre(hits_ground: bool) -> bool {
+    return hits_ground;
+}
+
+// Phase-free scattering per metre of ray at radius r: E·β(h)·T_sun, the d → 0 limit of S/d.
+fn scattering_rate(atmosphere: Atmosphere, r: f32, mu_s: f32, sun_samples: u32, attenuate: bool) -> Inscatter {
+    let h = r - atmosphere.bottom_radius;
+    let sun = sun_transmittance(atmosphere, r, mu_s, sun_samples, attenuate) * atmosphere.solar_irradiance.xyz;
+    var out: Inscatter;
+    out.rayleigh = atmosphere.rayleigh_scattering.xyz * profile_density(atmosphere.rayleigh_density, h) * sun;
+    out.mie = atmosphere.mie_scattering.xyz * profile_density(atmosphere.mie_density, h) * sun;
+    return out;
+}

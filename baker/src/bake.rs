@@ -75,7 +75,7 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
         .map(|i| {
             let texel = [i % w, (i / w) % h, i / (w * h)];
             let t = inscatter_texel(&planet, texel, &s);
-            let (rayleigh, mie) = reference::single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+            let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &t, samples);
             (rayleigh.map(|v| v as f32), mie.map(|v| v as f32))
         })
         .collect();

@@ -1,1 +1,338 @@
-fn main(){}
+//! `skylut`: bake atmospheric-scattering LUTs, inspect them, and sample them.
+//!
+//! ```text
+//! skylut bake --preset earth --out luts/earth
+//! skylut info luts/earth
+//! skylut sample --luts luts/earth --queries queries.csv [--reference]
+//! ```
+
+use clap::{Parser, Subcommand, ValueEnum};
+use skylut::{Atmosphere, LutSizes, Precision};
+use skylut_baker::gpu::Gpu;
+use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "skylut", version, about = "Bake, inspect and sample atmospheric-scattering lookup tables")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Bake the optical-depth and inscatter tables of an atmosphere into a directory.
+    Bake(BakeArgs),
+    /// Print what a baked directory holds.
+    Info {
+        /// The baked directory.
+        dir: PathBuf,
+    },
+    /// Sample sky radiance and transmittance for CSV queries (written to stdout).
+    Sample(SampleArgs),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The GPU if wgpu finds an adapter, else the CPU (with a notice).
+    Auto,
+    /// wgpu compute passes; fails if no adapter.
+    Gpu,
+    /// The float64 integrator at the bake's sample counts, on all cores.
+    Cpu,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PrecisionArg {
+    Half,
+    Float,
+}
+
+#[derive(clap::Args)]
+struct BakeArgs {
+    /// A built-in atmosphere: earth or paper.
+    #[arg(long, conflicts_with = "config", required_unless_present = "config")]
+    preset: Option<String>,
+    /// An atmosphere TOML file (every field of skylut::Atmosphere).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
+    /// Table sizes as KEY=N pairs separated by commas, overriding the defaults:
+    /// od_mu, od_r (optical depth), nu, mu_s, mu, r (inscatter). E.g. `nu=1,mu_s=32,mu=128,r=32`.
+    #[arg(long)]
+    sizes: Option<String>,
+    /// Simpson intervals per ray piece as KEY=N pairs: optical_depth, view, sun.
+    #[arg(long)]
+    samples: Option<String>,
+    /// Storage of the inscatter table.
+    #[arg(long, value_enum, default_value = "half")]
+    precision: PrecisionArg,
+}
+
+#[derive(clap::Args)]
+struct SampleArgs {
+    /// The baked directory.
+    #[arg(long)]
+    luts: PathBuf,
+    /// CSV of `height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg[,distance_m]` rows.
+    #[arg(long)]
+    queries: PathBuf,
+    /// Compute the values with the float64 reference integrator instead of the tables.
+    #[arg(long)]
+    reference: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bake(args) => bake(args),
+        Command::Info { dir } => info(&dir),
+        Command::Sample(args) => sample(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("skylut: error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn parse_pairs(text: &str, what: &str, keys: &[&str]) -> Result<Vec<(String, u32)>, String> {
+    let mut out = Vec::new();
+    for pair in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (k, v) = pair.split_once('=').ok_or_else(|| format!("--{what}: {pair:?} is not KEY=N"))?;
+        if !keys.contains(&k) {
+            return Err(format!("--{what}: unknown key {k:?} (known: {})", keys.join(", ")));
+        }
+        let v: u32 = v.parse().map_err(|_| format!("--{what}: {k} = {v:?} is not a positive integer"))?;
+        out.push((k.to_string(), v));
+    }
+    Ok(out)
+}
+
+fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
+    let mut sizes = LutSizes::default();
+    if let Some(text) = &args.sizes {
+        for (k, v) in parse_pairs(text, "sizes", &["od_mu", "od_r", "nu", "mu_s", "mu", "r"])? {
+            match k.as_str() {
+                "od_mu" => sizes.optical_depth_mu = v,
+                "od_r" => sizes.optical_depth_r = v,
+                "nu" => sizes.inscatter_nu = v,
+                "mu_s" => sizes.inscatter_mu_s = v,
+                "mu" => sizes.inscatter_mu = v,
+                _ => sizes.inscatter_r = v,
+            }
+        }
+    }
+    sizes.validate()?;
+    let mut samples = Samples::BAKE;
+    if let Some(text) = &args.samples {
+        for (k, v) in parse_pairs(text, "samples", &["optical_depth", "view", "sun"])? {
+            if !(2..=65536).contains(&v) {
+                return Err(format!("--samples: {k} = {v}: must be in 2..=65536"));
+            }
+            match k.as_str() {
+                "optical_depth" => samples.optical_depth = v,
+                "view" => samples.view = v,
+                _ => samples.sun = v,
+            }
+        }
+    }
+    let precision = match args.precision {
+        PrecisionArg::Half => Precision::Half,
+        PrecisionArg::Float => Precision::Float,
+    };
+    Ok(BakeOptions { sizes, precision, samples })
+}
+
+fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {
+    match (preset, config) {
+        (Some(name), _) => Atmosphere::preset(name).map_err(|e| e.to_string()),
+        (None, Some(path)) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            Atmosphere::from_toml_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+        }
+        (None, None) => Err("give --preset or --config".into()),
+    }
+}
+
+fn bake(args: BakeArgs) -> Result<(), String> {
+    let atmosphere = load_atmosphere(args.preset.as_deref(), args.config.as_deref())?;
+    let options = bake_options(&args)?;
+    let gpu = match args.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(Gpu::new().map_err(|e| e.to_string())?),
+        Backend::Auto => match Gpu::new() {
+            Ok(gpu) => Some(gpu),
+            Err(e) => {
+                eprintln!("skylut: {e}; baking on the CPU instead");
+                None
+            }
+        },
+    };
+    let (luts, report) = match &gpu {
+        Some(gpu) => {
+            println!("adapter: {}", gpu.describe());
+            match bake_gpu(gpu, &atmosphere, &options) {
+                Ok(done) => done,
+                Err(e) if args.backend == Backend::Auto => {
+                    eprintln!("skylut: GPU bake failed ({e}); baking on the CPU instead");
+                    bake_cpu(&atmosphere, &options)
+                }
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+        None => bake_cpu(&atmosphere, &options),
+    };
+    println!("device: {}", report.device);
+    for (pass, time) in &report.passes {
+        println!("pass {pass}: {:.3} s", time.as_secs_f64());
+    }
+    for notice in &report.notices {
+        eprintln!("skylut: {notice}");
+    }
+    skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
+    println!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
+    Ok(())
+}
+
+fn info(dir: &Path) -> Result<(), String> {
+    let luts = skylut::load_luts(dir).map_err(|e| e.to_string())?;
+    let s = luts.sizes;
+    let a = &luts.atmosphere;
+    let file_size = |name: &str| std::fs::metadata(dir.join(name)).map(|m| m.len()).unwrap_or(0);
+    println!("directory: {}", dir.display());
+    println!("format version: {}", skylut::format::FORMAT_VERSION);
+    println!("config hash: {}", a.config_hash());
+    println!(
+        "optical_depth.exr: {} x {} (view zenith x height), float, {} bytes",
+        s.optical_depth_mu,
+        s.optical_depth_r,
+        file_size(skylut::format::OPTICAL_DEPTH_FILE)
+    );
+    let [w, h, d] = s.inscatter_extent();
+    println!(
+        "inscatter.exr: {w} x {h} x {d} (nu {} x sun zenith {}, view zenith {}, height {}), {}, {} bytes",
+        s.inscatter_nu,
+        s.inscatter_mu_s,
+        s.inscatter_mu,
+        s.inscatter_r,
+        skylut::format::precision_name(luts.precision),
+        file_size(skylut::format::INSCATTER_FILE)
+    );
+    println!(
+        "planet: bottom {} m, top {} m; sun zenith covered to {}°",
+        a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
+    );
+    println!(
+        "model: mie {} ({:?}, g = {}), ozone {}, sun attenuation {}",
+        on_off(a.mie_enabled),
+        a.mie_phase,
+        a.mie_g,
+        on_off(a.ozone_enabled),
+        on_off(a.sun_attenuation)
+    );
+    Ok(())
+}
+
+fn on_off(b: bool) -> &'static str {
+    if b { "on" } else { "off" }
+}
+
+/// One CSV query.
+struct Query {
+    height: f64,
+    view_zenith_deg: f64,
+    sun_zenith_deg: f64,
+    azimuth_deg: f64,
+    distance: Option<f64>,
+}
+
+fn parse_query(line_number: usize, line: &str) -> Result<Query, String> {
+    const NAMES: [&str; 5] = ["height_m", "view_zenith_deg", "sun_zenith_deg", "azimuth_deg", "distance_m"];
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    if fields.len() != 4 && fields.len() != 5 {
+        return Err(format!("line {line_number}: expected 4 or 5 comma-separated values, found {}", fields.len()));
+    }
+    let mut values = [0.0; 5];
+    for (i, field) in fields.iter().enumerate() {
+        let v: f64 = field
+            .parse()
+            .map_err(|_| format!("line {line_number}: {} = {field:?} is not a number", NAMES[i]))?;
+        if !v.is_finite() {
+            return Err(format!("line {line_number}: {} = {field} is not finite", NAMES[i]));
+        }
+        values[i] = v;
+    }
+    for i in [1, 2] {
+        if !(0.0..=180.0).contains(&values[i]) {
+            return Err(format!("line {line_number}: {} = {} must be in [0, 180]", NAMES[i], values[i]));
+        }
+    }
+    if fields.len() == 5 && values[4] < 0.0 {
+        return Err(format!("line {line_number}: distance_m = {} must be >= 0", values[4]));
+    }
+    Ok(Query {
+        height: values[0],
+        view_zenith_deg: values[1],
+        sun_zenith_deg: values[2],
+        azimuth_deg: values[3],
+        distance: (fields.len() == 5).then_some(values[4]),
+    })
+}
+
+fn sample(args: SampleArgs) -> Result<(), String> {
+    let luts = skylut::load_luts(&args.luts).map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(&args.queries).map_err(|e| format!("{}: {e}", args.queries.display()))?;
+    let mut queries = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        let is_header = i == 0 && line.starts_with(|c: char| c.is_ascii_alphabetic());
+        if line.is_empty() || line.starts_with('#') || is_header {
+            continue;
+        }
+        queries.push((line.to_string(), parse_query(i + 1, line)?));
+    }
+    let answers: Vec<skylut::RaySample> = {
+        use rayon::prelude::*;
+        queries
+            .par_iter()
+            .map(|(_, q)| {
+                let mu = q.view_zenith_deg.to_radians().cos();
+                let mu_s = q.sun_zenith_deg.to_radians().cos();
+                let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
+                if args.reference {
+                    skylut_baker::reference::sky_sample(&luts.atmosphere, q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE)
+                } else {
+                    luts.sample(q.height, mu, mu_s, nu, q.distance)
+                }
+            })
+            .collect()
+    };
+    let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b\n");
+    for ((_, q), s) in queries.iter().zip(&answers) {
+        let distance = q.distance.map_or(String::new(), |d| d.to_string());
+        out.push_str(&format!(
+            "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            q.height,
+            q.view_zenith_deg,
+            q.sun_zenith_deg,
+            q.azimuth_deg,
+            distance,
+            s.radiance[0],
+            s.radiance[1],
+            s.radiance[2],
+            s.transmittance[0],
+            s.transmittance[1],
+            s.transmittance[2]
+        ));
+    }
+    print!("{out}");
+    Ok(())
+}

@@ -179,6 +179,39 @@ pub fn single_scattering(
     )
 }
 
+/// What the inscatter table stores for one texel: the phase-free single scattering S of its
+/// ray, divided by the ray length for rays that hit the ground (see
+/// [`skylut::mapping::stores_per_metre`]); for a ray of zero length the limit, the scattering
+/// rate at the viewer E·β·ρ·T_sun.
+pub fn inscatter_texel_value(
+    atmosphere: &Atmosphere,
+    texel: &skylut::mapping::InscatterTexel,
+    samples: Samples,
+) -> ([f64; 3], [f64; 3]) {
+    let t = texel;
+    if !skylut::mapping::stores_per_metre(t.ray_hits_ground) {
+        return single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+    }
+    if t.ray_length > 0.0 {
+        let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+        return (rayleigh.map(|v| v / t.ray_length), mie.map(|v| v / t.ray_length));
+    }
+    scattering_rate(atmosphere, t.r, t.mu_s, samples)
+}
+
+/// Phase-free single scattering per metre of ray at radius `r` (W m⁻² nm⁻¹ m⁻¹):
+/// E_sun·β(h)·T_sun, Rayleigh and Mie apart. The d → 0 limit of S/d.
+pub fn scattering_rate(atmosphere: &Atmosphere, r: f64, mu_s: f64, samples: Samples) -> ([f64; 3], [f64; 3]) {
+    let h = r - atmosphere.bottom_radius;
+    let sun = sun_transmittance(atmosphere, r, mu_s, samples.sun);
+    let rayleigh = atmosphere.rayleigh_scattering_at(h);
+    let mie = atmosphere.mie_scattering_at(h);
+    (
+        std::array::from_fn(|c| rayleigh[c] * sun[c] * atmosphere.solar_irradiance[c]),
+        std::array::from_fn(|c| mie[c] * sun[c] * atmosphere.solar_irradiance[c]),
+    )
+}
+
 /// Length (m) of the ray (r, μ) to the ground if it hits it, else to the top.
 pub fn ray_length(atmosphere: &Atmosphere, r: f64, mu: f64) -> f64 {
     if ray_hits_ground(r, mu, atmosphere.bottom_radius) {
@@ -186,6 +219,32 @@ pub fn ray_length(atmosphere: &Atmosphere, r: f64, mu: f64) -> f64 {
     } else {
         distance_to_top(r, mu, atmosphere.top_radius)
     }
+}
+
+/// The reference counterpart of [`skylut::Luts::sample`], with the same clamping: a viewer at
+/// `height` (m, clamped to [0, top − bottom]) looking along view zenith cosine `mu`, sun at
+/// `mu_s` with view–sun cosine `nu`; the ray runs to the ground or the top, or `distance` m
+/// (cut there). Radiance has the phase functions applied and excludes the sun disk. Unlike the
+/// tables, the reference has no lowest covered sun angle: it integrates any sun position.
+pub fn sky_sample(
+    atmosphere: &Atmosphere,
+    height: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    distance: Option<f64>,
+    samples: Samples,
+) -> skylut::RaySample {
+    use skylut::phase::{mie_phase, rayleigh_phase};
+    let r = (atmosphere.bottom_radius + height.max(0.0)).min(atmosphere.top_radius);
+    let mu = mu.clamp(-1.0, 1.0);
+    let full = ray_length(atmosphere, r, mu);
+    let d = distance.map_or(full, |s| s.clamp(0.0, full));
+    let transmittance = transmittance(atmosphere, r, mu, d, samples.optical_depth);
+    let (rayleigh, mie) = single_scattering(atmosphere, r, mu, mu_s, nu, d, samples);
+    let p_r = rayleigh_phase(nu);
+    let p_m = mie_phase(atmosphere.mie_phase, atmosphere.mie_g, nu);
+    skylut::RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
 }
 
 fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {

@@ -12,7 +12,7 @@
 use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
-use crate::mapping::{inscatter_uvwz, optical_depth_uv, LutSizes, Planet};
+use crate::mapping::{inscatter_uvwz, optical_depth_uv, stores_per_metre, LutSizes, Planet};
 use crate::phase::{mie_phase, rayleigh_phase};
 
 /// The baked tables of one atmosphere.
@@ -108,8 +108,17 @@ impl Luts {
             let far = lerp(lerp(at(x0, y0, z1), at(x1, y0, z1), fx), lerp(at(x0, y1, z1), at(x1, y1, z1), fx), fy);
             lerp(near, far, fz)
         };
+        let per_metre = if stores_per_metre(ray_hits_ground) {
+            if ray_hits_ground {
+                distance_to_bottom(r, mu, planet.bottom_radius)
+            } else {
+                distance_to_top(r, mu, planet.top_radius)
+            }
+        } else {
+            1.0
+        };
         let sample = |table: &[[f32; 3]]| -> [f64; 3] {
-            std::array::from_fn(|c| lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
+            std::array::from_fn(|c| per_metre * lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
         };
         (sample(&self.rayleigh), sample(&self.mie))
     }

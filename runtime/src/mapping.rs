@@ -217,6 +217,14 @@ fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
     if d <= 0.0 { 1.0 } else { ((h * h - d * d) / (2.0 * planet.bottom_radius * d)).clamp(-1.0, 1.0) }
 }
 
+/// Whether the inscatter table stores S/d (per metre of ray) rather than S for rays of this
+/// half. Ground rays from low viewers are short and their S ≈ (rate)·d varies like the height
+/// itself, which the ρ = √(r² − R²) axis cannot interpolate (linear in ρ, while d ∝ ρ²); S/d
+/// is smooth there. Lookups multiply by the ray's length again.
+pub fn stores_per_metre(ray_hits_ground: bool) -> bool {
+    ray_hits_ground
+}
+
 /// The ray and sun that one inscatter texel stands for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InscatterTexel {
