@@ -5,6 +5,7 @@ struct Bake {
     atmosphere: Atmosphere,
     sizes: LutSizes,
     samples: vec4<u32>, // x: optical depth, y: view, z: sun (Simpson intervals per piece), w: 1 = sun attenuation on
+    reference_column: vec4<f32>, // x: vertical Rayleigh column from the ground (m), from the optical-depth pass
 }
 
 @group(0) @binding(0) var<uniform> bake: Bake;

@@ -14,17 +14,22 @@ fn bake_inscatter(@builtin(global_invocation_id) id: vec3<u32>) {
     let a = bake.atmosphere;
     let texel = inscatter_texel(bake_planet(), id, bake.sizes);
     let attenuate = bake.samples.w == 1u;
-    var inscatter: Inscatter;
-    if (stores_per_metre(texel.hits_ground) && texel.ray_length <= 0.0) {
-        inscatter = scattering_rate(a, texel.r, texel.mu_s, bake.samples.z, attenuate);
-    } else {
-        inscatter = single_scattering(a, texel.r, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
-                                      bake.samples.y, bake.samples.z, attenuate);
-        if (stores_per_metre(texel.hits_ground)) {
-            inscatter.rayleigh = inscatter.rayleigh / texel.ray_length;
-            inscatter.mie = inscatter.mie / texel.ray_length;
-        }
+    let scattered = single_scattering(a, texel.r, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
+                              bake.samples.y, bake.samples.z, attenuate);
+    let reference_column = bake.reference_column.x;
+    let p = bake_planet();
+    let norm = inscatter_normalization(p, texel.r, texel.mu, texel.hits_ground, texel.ray_length,
+                                       reference_column, a.rayleigh_scattering.xyz);
+    // Where the normalization is 0 (a zero-length ray), store its limit (see
+    // inscatter_texel_value in baker/src/reference.rs).
+    let rate = scattering_rate(a, texel.r, texel.mu_s, bake.samples.z, attenuate);
+    var k = 1.0;
+    if (!texel.hits_ground) {
+        k = reference_column / model_rayleigh_density(p, texel.r, reference_column);
     }
+    var inscatter: Inscatter;
+    inscatter.rayleigh = select(rate.rayleigh * k, scattered.rayleigh / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));
+    inscatter.mie = select(rate.mie * k, scattered.mie / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));
     textureStore(rayleigh_out, id, vec4<f32>(inscatter.rayleigh, 0.0));
     textureStore(mie_out, id, vec4<f32>(inscatter.mie, 0.0));
 }

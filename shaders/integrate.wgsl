@@ -77,6 +77,17 @@ fn optical_depth(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> vec
     return tau;
 }
 
+// Rayleigh column ∫ρ_R dt (m) of the segment [0, d] of the ray (r, μ).
+fn rayleigh_column(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> f32 {
+    let nodes = ray_nodes(r, mu, d, n);
+    var column = 0.0;
+    for (var k = 0u; k < nodes.count; k = k + 1u) {
+        let node = ray_node(nodes, k);
+        column = column + node.weight * profile_density(atmosphere.rayleigh_density, altitude_along_ray(r, mu, node.t, atmosphere.bottom_radius));
+    }
+    return column;
+}
+
 fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3<f32> {
     return optical_depth(atmosphere, r, mu, distance_to_top(r, mu, atmosphere.top_radius), n);
 }
@@ -143,12 +154,6 @@ fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32
     return out;
 }
 
-// Whether the inscatter table stores S/d for rays of this half: twin of
-// skylut::mapping::stores_per_metre.
-fn stores_per_metre(hits_ground: bool) -> bool {
-    return hits_ground;
-}
-
 // Phase-free scattering per metre of ray at radius r: E·β(h)·T_sun, the d → 0 limit of S/d.
 fn scattering_rate(atmosphere: Atmosphere, r: f32, mu_s: f32, sun_samples: u32, attenuate: bool) -> Inscatter {
     let h = r - atmosphere.bottom_radius;
@@ -158,3 +163,4 @@ fn scattering_rate(atmosphere: Atmosphere, r: f32, mu_s: f32, sun_samples: u32, 
     out.mie = atmosphere.mie_scattering.xyz * profile_density(atmosphere.mie_density, h) * sun;
     return out;
 }
+

@@ -6,6 +6,7 @@ use crate::gpu::{Gpu, GpuError};
 use crate::reference::{self, Samples};
 use half::f16;
 use rayon::prelude::*;
+use skylut::geometry::distance_to_top;
 use skylut::lut::planet_of;
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, LutSizes};
 use skylut::{Atmosphere, Luts, Precision};
@@ -58,15 +59,20 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
 
     let start = Instant::now();
     let (w, h) = (s.optical_depth_mu, s.optical_depth_r);
-    let optical_depth: Vec<[f32; 3]> = (0..w * h)
+    let (optical_depth, rayleigh_column): (Vec<[f32; 3]>, Vec<f32>) = (0..w * h)
         .into_par_iter()
         .map(|i| {
             let uv = [((i % w) as f64 + 0.5) / w as f64, ((i / w) as f64 + 0.5) / h as f64];
             let (r, mu) = optical_depth_r_mu(&planet, uv, &s);
-            reference::optical_depth_to_top(atmosphere, r, mu, samples.optical_depth).map(|v| v as f32)
+            let d = distance_to_top(r, mu, atmosphere.top_radius);
+            (
+                reference::optical_depth(atmosphere, r, mu, d, samples.optical_depth).map(|v| v as f32),
+                reference::rayleigh_column(atmosphere, r, mu, d, samples.optical_depth) as f32,
+            )
         })
-        .collect();
+        .unzip();
     let optical_depth_time = start.elapsed();
+    let reference_column = rayleigh_column[0] as f64;
 
     let start = Instant::now();
     let [w, h, d] = s.inscatter_extent();
@@ -75,7 +81,7 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
         .map(|i| {
             let texel = [i % w, (i / w) % h, i / (w * h)];
             let t = inscatter_texel(&planet, texel, &s);
-            let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &t, samples);
+            let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &t, reference_column, samples);
             (rayleigh.map(|v| v as f32), mie.map(|v| v as f32))
         })
         .collect();
@@ -86,7 +92,7 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
         passes: vec![("optical_depth", optical_depth_time), ("inscatter", inscatter_time)],
         notices: Vec::new(),
     };
-    finish(atmosphere, options, optical_depth, rayleigh, mie, report)
+    finish(atmosphere, options, (optical_depth, rayleigh_column), rayleigh, mie, report)
 }
 
 /// The uniform block of `shaders/bake_common.wgsl`, laid out as WGSL expects.
@@ -106,6 +112,7 @@ struct BakeUniforms {
     optical_depth_size: [u32; 4],
     inscatter_size: [u32; 4],
     samples: [u32; 4],
+    reference_column: [f32; 4],
 }
 
 fn rgb4(v: [f64; 3], on: bool) -> [f32; 4] {
@@ -120,11 +127,13 @@ fn profile4(p: &skylut::DensityProfile) -> [[f32; 4]; 3] {
 
 /// The bytes of the `Bake` uniform block (`shaders/bake_common.wgsl`) for this bake: the
 /// atmosphere (model switches folded into the coefficients), sizes and sample counts.
-pub fn bake_uniform_bytes(atmosphere: &Atmosphere, options: &BakeOptions) -> Vec<u8> {
-    bytemuck::bytes_of(&uniforms(atmosphere, options)).to_vec()
+/// `reference_column` is the vertical Rayleigh column the inscatter pass normalizes by (texel 0
+/// of the optical-depth pass's alpha; unused by that pass itself).
+pub fn bake_uniform_bytes(atmosphere: &Atmosphere, options: &BakeOptions, reference_column: f32) -> Vec<u8> {
+    bytemuck::bytes_of(&uniforms(atmosphere, options, reference_column)).to_vec()
 }
 
-fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> BakeUniforms {
+fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions, reference_column: f32) -> BakeUniforms {
     let a = atmosphere;
     let s = options.sizes;
     BakeUniforms {
@@ -141,24 +150,26 @@ fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> BakeUniforms {
         optical_depth_size: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
         inscatter_size: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
         samples: [options.samples.optical_depth, options.samples.view, options.samples.sun, a.sun_attenuation as u32],
+        reference_column: [reference_column, 0.0, 0.0, 0.0],
     }
 }
 
 /// Bakes with wgpu compute passes on `gpu`.
 pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
     let s = options.sizes;
-    let uniforms = bake_uniform_bytes(atmosphere, options);
-    let bytes = uniforms.as_slice();
 
     let start = Instant::now();
     let shader = bake_shader(include_str!("../../shaders/bake_optical_depth.wgsl"));
-    let out = gpu.run_compute(&shader, "bake_optical_depth", bytes, [s.optical_depth_mu, s.optical_depth_r, 1], 1)?;
+    let bytes = bake_uniform_bytes(atmosphere, options, 0.0);
+    let out = gpu.run_compute(&shader, "bake_optical_depth", &bytes, [s.optical_depth_mu, s.optical_depth_r, 1], 1)?;
     let optical_depth = out[0].iter().map(|t| [t[0], t[1], t[2]]).collect();
+    let rayleigh_column: Vec<f32> = out[0].iter().map(|t| t[3]).collect();
     let optical_depth_time = start.elapsed();
 
     let start = Instant::now();
     let shader = bake_shader(include_str!("../../shaders/bake_inscatter.wgsl"));
-    let out = gpu.run_compute(&shader, "bake_inscatter", bytes, s.inscatter_extent(), 2)?;
+    let bytes = bake_uniform_bytes(atmosphere, options, rayleigh_column[0]);
+    let out = gpu.run_compute(&shader, "bake_inscatter", &bytes, s.inscatter_extent(), 2)?;
     let rgb = |v: &Vec<[f32; 4]>| v.iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
     let (rayleigh, mie) = (rgb(&out[0]), rgb(&out[1]));
     let inscatter_time = start.elapsed();
@@ -167,7 +178,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
         passes: vec![("optical_depth", optical_depth_time), ("inscatter", inscatter_time)],
         notices: Vec::new(),
     };
-    Ok(finish(atmosphere, options, optical_depth, rayleigh, mie, report))
+    Ok(finish(atmosphere, options, (optical_depth, rayleigh_column), rayleigh, mie, report))
 }
 
 /// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
@@ -177,7 +188,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
 fn finish(
     atmosphere: &Atmosphere,
     options: &BakeOptions,
-    optical_depth: Vec<[f32; 3]>,
+    (optical_depth, rayleigh_column): (Vec<[f32; 3]>, Vec<f32>),
     mut rayleigh: Vec<[f32; 3]>,
     mut mie: Vec<[f32; 3]>,
     mut report: BakeReport,
@@ -196,6 +207,6 @@ fn finish(
             }
         }
     }
-    let luts = Luts { atmosphere: atmosphere.clone(), sizes: options.sizes, precision, optical_depth, rayleigh, mie };
+    let luts = Luts { atmosphere: atmosphere.clone(), sizes: options.sizes, precision, optical_depth, rayleigh_column, rayleigh, mie };
     (luts, report)
 }

@@ -4,6 +4,7 @@
 //! WGSL in `shaders/`) or the CPU; [`reference`] is the float64 integrator every table is
 //! measured against; [`gpu`] is the headless wgpu harness.
 
+pub mod accuracy;
 pub mod bake;
 pub mod gpu;
 pub mod reference;

@@ -28,9 +28,10 @@ pub struct Samples {
 impl Samples {
     /// The bake defaults (see `docs/FORMAT.md` for the study behind them).
     pub const BAKE: Samples = Samples { optical_depth: 256, view: 48, sun: 32 };
-    /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative
-    /// (`tests::reference_is_converged`).
-    pub const REFERENCE: Samples = Samples { optical_depth: 4096, view: 1024, sun: 512 };
+    /// Converged reference counts: doubling them changes daytime results by < 10⁻⁶ relative
+    /// (`tests/tests/reference.rs`). 1024 sun intervals because grazing sun rays cross the
+    /// kinks of the ozone tent.
+    pub const REFERENCE: Samples = Samples { optical_depth: 4096, view: 1024, sun: 1024 };
 
     /// Every count doubled (for convergence checks).
     pub fn doubled(self) -> Samples {
@@ -89,6 +90,15 @@ pub fn optical_depth(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, n: u32) -
         }
     }
     tau
+}
+
+/// Rayleigh column (m): ∫ ρ_R dt over the segment [0, d] of the ray (r, μ), the Rayleigh
+/// optical depth per unit scattering coefficient. The inscatter table's normalization uses it.
+pub fn rayleigh_column(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, n: u32) -> f64 {
+    ray_nodes(r, mu, d, n)
+        .into_iter()
+        .map(|(t, w)| w * atmosphere.rayleigh_density.density(altitude_along_ray(r, mu, t, atmosphere.bottom_radius)))
+        .sum()
 }
 
 /// Optical depth of the ray (r, μ) to the top of the atmosphere. Meaningful for rays that do not
@@ -180,23 +190,38 @@ pub fn single_scattering(
 }
 
 /// What the inscatter table stores for one texel: the phase-free single scattering S of its
-/// ray, divided by the ray length for rays that hit the ground (see
-/// [`skylut::mapping::stores_per_metre`]); for a ray of zero length the limit, the scattering
-/// rate at the viewer E·β·ρ·T_sun.
+/// ray divided by [`skylut::mapping::inscatter_normalization`]. Where that is 0 (a ray of zero
+/// length), its limit: the scattering rate at the viewer E·β·T_sun for ground rays, and that
+/// rate times c₀ over the model density for sky rays. `reference_column` c₀ is the vertical
+/// Rayleigh column from the ground (texel 0 of the optical-depth table's column channel).
 pub fn inscatter_texel_value(
     atmosphere: &Atmosphere,
     texel: &skylut::mapping::InscatterTexel,
+    reference_column: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
     let t = texel;
-    if !skylut::mapping::stores_per_metre(t.ray_hits_ground) {
-        return single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
-    }
-    if t.ray_length > 0.0 {
-        let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
-        return (rayleigh.map(|v| v / t.ray_length), mie.map(|v| v / t.ray_length));
-    }
-    scattering_rate(atmosphere, t.r, t.mu_s, samples)
+    let planet = skylut::lut::planet_of(atmosphere);
+    let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+    let norm = skylut::mapping::inscatter_normalization(
+        &planet,
+        t.r,
+        t.mu,
+        t.ray_hits_ground,
+        t.ray_length,
+        reference_column,
+        atmosphere.rayleigh_scattering,
+    );
+    let (rate_rayleigh, rate_mie) = scattering_rate(atmosphere, t.r, t.mu_s, samples);
+    let k = if t.ray_hits_ground {
+        1.0
+    } else {
+        reference_column / skylut::mapping::model_rayleigh_density(&planet, t.r, reference_column)
+    };
+    let value = |s: [f64; 3], rate: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|c| if norm[c] > 0.0 { s[c] / norm[c] } else { rate[c] * k })
+    };
+    (value(rayleigh, rate_rayleigh), value(mie, rate_mie))
 }
 
 /// Phase-free single scattering per metre of ray at radius `r` (W m⁻² nm⁻¹ m⁻¹):

@@ -69,14 +69,18 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     let s = &luts.sizes;
     let mut attributes = common_attributes(luts, "optical_depth");
     attributes.push(("skylut.layout".into(), format!(
-        "x = view zenith axis ({} texels), y = view height axis ({} texels); R,G,B = extinction optical depth to the top of the atmosphere",
+        "x = view zenith axis ({} texels), y = view height axis ({} texels); R,G,B = extinction optical depth to the top of the atmosphere; rayleigh_column = integral of the Rayleigh density to the top, m",
         s.optical_depth_mu, s.optical_depth_r
     )));
     let optical_depth = TableImage {
         width: s.optical_depth_mu as usize,
         height: s.optical_depth_r as usize,
         precision: Precision::Float,
-        channels: rgb_channels("", &luts.optical_depth),
+        channels: {
+            let mut channels = rgb_channels("", &luts.optical_depth);
+            channels.push(Channel { name: "rayleigh_column".into(), samples: luts.rayleigh_column.clone() });
+            channels
+        },
         attributes,
     };
     let [w, h, d] = s.inscatter_extent();
@@ -155,18 +159,23 @@ fn read_checked(path: &Path, kind: &str) -> Result<(TableImage, Atmosphere, LutS
     Ok((image, atmosphere, sizes))
 }
 
+/// The samples of channel `name`, checked for count and for finite, non-negative values.
+fn checked_channel<'a>(path: &Path, image: &'a TableImage, name: &str, texels: usize) -> Result<&'a [f32], LutError> {
+    let samples = image.channel(name).ok_or_else(|| invalid(path, format!("missing channel {name}")))?;
+    if samples.len() != texels {
+        return Err(invalid(path, format!("channel {name} has {} samples, expected {texels}", samples.len())));
+    }
+    if let Some((i, v)) = samples.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
+        return Err(invalid(path, format!("channel {name} sample {i} is {v}: tables must be finite and non-negative")));
+    }
+    Ok(samples)
+}
+
 fn rgb_from(path: &Path, image: &TableImage, prefix: &str, texels: usize) -> Result<Vec<[f32; 3]>, LutError> {
     let mut planes = Vec::new();
     for c in ["R", "G", "B"] {
         let name = if prefix.is_empty() { c.to_string() } else { format!("{prefix}.{c}") };
-        let samples = image.channel(&name).ok_or_else(|| invalid(path, format!("missing channel {name}")))?;
-        if samples.len() != texels {
-            return Err(invalid(path, format!("channel {name} has {} samples, expected {texels}", samples.len())));
-        }
-        if let Some((i, v)) = samples.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= 0.0)) {
-            return Err(invalid(path, format!("channel {name} sample {i} is {v}: tables must be finite and non-negative")));
-        }
-        planes.push(samples);
+        planes.push(checked_channel(path, image, &name, texels)?);
     }
     Ok((0..texels).map(|i| [planes[0][i], planes[1][i], planes[2][i]]).collect())
 }
@@ -193,6 +202,7 @@ pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
     let texels = (w * h * d) as usize;
     Ok(Luts {
         optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
+        rayleigh_column: checked_channel(&od_path, &od, "rayleigh_column", od.width * od.height)?.to_vec(),
         rayleigh: rgb_from(&in_path, &inscatter, "rayleigh", texels)?,
         mie: rgb_from(&in_path, &inscatter, "mie", texels)?,
         precision: inscatter.precision,

@@ -12,7 +12,7 @@
 use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
-use crate::mapping::{inscatter_uvwz, optical_depth_uv, stores_per_metre, LutSizes, Planet};
+use crate::mapping::{inscatter_uvwz, optical_depth_uv, inscatter_normalization, LutSizes, Planet};
 use crate::phase::{mie_phase, rayleigh_phase};
 
 /// The baked tables of one atmosphere.
@@ -26,6 +26,8 @@ pub struct Luts {
     pub precision: Precision,
     /// Optical depth to the top of the atmosphere (dimensionless), per texel, RGB.
     pub optical_depth: Vec<[f32; 3]>,
+    /// Rayleigh column to the top of the atmosphere, ∫ρ_R dt (m), per texel of the same table.
+    pub rayleigh_column: Vec<f32>,
     /// Rayleigh inscatter, phase-free (W m⁻² nm⁻¹; multiply by a phase function in sr⁻¹).
     pub rayleigh: Vec<[f32; 3]>,
     /// Mie inscatter, phase-free (W m⁻² nm⁻¹).
@@ -51,20 +53,33 @@ impl Luts {
     /// Optical depth τ(r, μ) to the top of the atmosphere for a ray that does not hit the ground,
     /// bilinearly interpolated. `r` is clamped to [bottom, top].
     pub fn optical_depth_to_top(&self, r: f64, mu: f64) -> [f64; 3] {
+        let (texels, weights) = self.optical_depth_texels(r, mu);
+        std::array::from_fn(|c| texels.iter().zip(weights).map(|(&i, w)| w * self.optical_depth[i][c] as f64).sum())
+    }
+
+    /// Rayleigh column ∫ρ_R dt (m) of the ray (r, μ) to the top, bilinearly interpolated.
+    pub fn rayleigh_column_to_top(&self, r: f64, mu: f64) -> f64 {
+        let (texels, weights) = self.optical_depth_texels(r, mu);
+        texels.iter().zip(weights).map(|(&i, w)| w * self.rayleigh_column[i] as f64).sum()
+    }
+
+    /// The vertical Rayleigh column from the ground (m): texel 0 of the column channel.
+    pub fn reference_column(&self) -> f64 {
+        self.rayleigh_column[0] as f64
+    }
+
+    /// The four texels and bilinear weights of the optical-depth table at (r, μ).
+    fn optical_depth_texels(&self, r: f64, mu: f64) -> ([usize; 4], [f64; 4]) {
         let planet = self.planet();
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let [u, v] = optical_depth_uv(&planet, r, mu, &self.sizes);
         let (w, h) = (self.sizes.optical_depth_mu as usize, self.sizes.optical_depth_r as usize);
         let (x0, x1, fx) = texel_pair(u, w);
         let (y0, y1, fy) = texel_pair(v, h);
-        let at = |x: usize, y: usize| self.optical_depth[x + w * y];
-        let mut out = [0.0; 3];
-        for (c, o) in out.iter_mut().enumerate() {
-            let top = lerp(at(x0, y0)[c] as f64, at(x1, y0)[c] as f64, fx);
-            let bottom = lerp(at(x0, y1)[c] as f64, at(x1, y1)[c] as f64, fx);
-            *o = lerp(top, bottom, fy);
-        }
-        out
+        (
+            [x0 + w * y0, x1 + w * y0, x0 + w * y1, x1 + w * y1],
+            [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
+        )
     }
 
     /// Optical depth of the segment of length `d` (m) of the ray (r, μ), from two table lookups:
@@ -108,17 +123,18 @@ impl Luts {
             let far = lerp(lerp(at(x0, y0, z1), at(x1, y0, z1), fx), lerp(at(x0, y1, z1), at(x1, y1, z1), fx), fy);
             lerp(near, far, fz)
         };
-        let per_metre = if stores_per_metre(ray_hits_ground) {
-            if ray_hits_ground {
-                distance_to_bottom(r, mu, planet.bottom_radius)
-            } else {
-                distance_to_top(r, mu, planet.top_radius)
-            }
-        } else {
-            1.0
-        };
+        let length = if ray_hits_ground { distance_to_bottom(r, mu, planet.bottom_radius) } else { 0.0 };
+        let norm = inscatter_normalization(
+            &planet,
+            r,
+            mu,
+            ray_hits_ground,
+            length,
+            self.reference_column(),
+            self.atmosphere.rayleigh_scattering,
+        );
         let sample = |table: &[[f32; 3]]| -> [f64; 3] {
-            std::array::from_fn(|c| per_metre * lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
+            std::array::from_fn(|c| norm[c] * lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
         };
         (sample(&self.rayleigh), sample(&self.mie))
     }

@@ -217,12 +217,74 @@ fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
     if d <= 0.0 { 1.0 } else { ((h * h - d * d) / (2.0 * planet.bottom_radius * d)).clamp(-1.0, 1.0) }
 }
 
-/// Whether the inscatter table stores S/d (per metre of ray) rather than S for rays of this
-/// half. Ground rays from low viewers are short and their S ≈ (rate)·d varies like the height
-/// itself, which the ρ = √(r² − R²) axis cannot interpolate (linear in ρ, while d ∝ ρ²); S/d
-/// is smooth there. Lookups multiply by the ray's length again.
-pub fn stores_per_metre(ray_hits_ground: bool) -> bool {
-    ray_hits_ground
+/// What the inscatter table divides each ray's single scattering S by, per channel, so that
+/// the stored value interpolates well; lookups multiply it back.
+/// - Ground rays: the ray length d (m). From low viewers they are short and S ≈ rate·d varies
+///   like the height, which the ρ = √(r² − R²) axis cannot interpolate (linear in ρ, while
+///   d ∝ ρ²); S/d is smooth there.
+/// - Sky rays: (1 − e^{−k·m/c₀})/k, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ}),
+///   with m = [`model_rayleigh_column`] a closed-form model of the ray's Rayleigh column,
+///   c₀ the table's vertical Rayleigh column from the ground (`reference_column`, m) and
+///   k = β_R·c₀ the vertical Rayleigh optical depth per channel. Near the top of the
+///   atmosphere all upward rays share a sliver of the μ axis while S still varies like 1/μ,
+///   and S falls off exponentially with height; both would defeat linear interpolation, but
+///   the model — evaluated at the exact (r, μ), not interpolated — carries them.
+///   Without Rayleigh density (c₀ = 0) it is 1.
+pub fn inscatter_normalization(
+    planet: &Planet,
+    r: f64,
+    mu: f64,
+    ray_hits_ground: bool,
+    ray_length: f64,
+    reference_column: f64,
+    rayleigh_scattering: [f64; 3],
+) -> [f64; 3] {
+    if ray_hits_ground {
+        return [ray_length; 3];
+    }
+    if reference_column <= 0.0 {
+        return [1.0; 3];
+    }
+    let m = model_rayleigh_column(planet, r, mu, reference_column) / reference_column;
+    rayleigh_scattering.map(|beta| {
+        let k = beta * reference_column;
+        if k > 0.0 { -(-k * m).exp_m1() / k } else { m }
+    })
+}
+
+/// Model density e^{−h/H} of [`model_rayleigh_column`] at radius r, with H = `scale_height`.
+pub fn model_rayleigh_density(planet: &Planet, r: f64, scale_height: f64) -> f64 {
+    (-(r - planet.bottom_radius) / scale_height).exp()
+}
+
+/// Simpson intervals per ray piece of [`model_rayleigh_column`].
+pub const MODEL_COLUMN_INTERVALS: u32 = 8;
+
+/// A cheap model of the Rayleigh column (m) of the sky ray (r, μ) to the top: the column of an
+/// exponential atmosphere of scale height H (= the vertical column c₀) along the exact ray,
+/// by a fixed 8-interval Simpson rule on each side of the ray's lowest point with t = t* ± L·x²
+/// (the quadrature of `baker/src/reference.rs`, at a tiny count). Only a normalization: it is
+/// a smooth function of (r, μ) that follows the true column's shape, not a converged value.
+pub fn model_rayleigh_column(planet: &Planet, r: f64, mu: f64, scale_height: f64) -> f64 {
+    let d = distance_to_top(r, mu, planet.top_radius);
+    let t_low = (-r * mu).clamp(0.0, d);
+    let n = MODEL_COLUMN_INTERVALS;
+    let step = 1.0 / n as f64;
+    let mut column = 0.0;
+    for (start, length, sign) in [(t_low, t_low, -1.0), (t_low, d - t_low, 1.0)] {
+        for i in 1..=n {
+            let x = i as f64 * step;
+            let t = start + sign * length * x * x;
+            let weight = step / 3.0 * simpson_weight(i, n) * 2.0 * length * x;
+            let h = crate::geometry::altitude_along_ray(r, mu, t, planet.bottom_radius);
+            column += weight * (-h / scale_height).exp();
+        }
+    }
+    column
+}
+
+fn simpson_weight(i: u32, n: u32) -> f64 {
+    if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 }
 }
 
 /// The ray and sun that one inscatter texel stands for.

@@ -42,7 +42,7 @@ fn wgsl_mapping_matches_rust() {
     let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE };
     let extent = sizes.inscatter_extent();
     let out = gpu
-        .run_compute(&bake_shader(ENTRY), "probe", &bake_uniform_bytes(&atmosphere, &options), extent, 3)
+        .run_compute(&bake_shader(ENTRY), "probe", &bake_uniform_bytes(&atmosphere, &options, 0.0), extent, 3)
         .expect("probe shader");
     let planet = planet_of(&atmosphere);
     let [w, h, _] = extent;

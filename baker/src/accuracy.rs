@@ -1,0 +1,126 @@
+//! Measuring a baked set against the float64 reference over a fixed, documented query set.
+//!
+//! The query set ([`standard_queries`]) is deterministic: a fixed-seed generator draws view
+//! heights (half from the fixed levels 0, 10, 100, 1 000, 3 000, 10 000, 20 000, 50 000 and
+//! 99 000 m, half uniform in 0–100 km), view zeniths (30 % within ±1° of the local horizon,
+//! the rest uniform over 0–180°), sun zeniths uniform over 0–102° and azimuths uniform over
+//! 0–180°. Errors are relative, per channel, against [`reference::sky_sample`] at
+//! [`Samples::REFERENCE`].
+
+use crate::reference::{self, Samples};
+use rayon::prelude::*;
+use skylut::geometry::view_sun_cosine;
+use skylut::{Atmosphere, Luts, RaySample};
+
+/// One query: viewer height, view zenith, sun zenith, view–sun azimuth (all degrees but height, m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Query {
+    pub height_m: f64,
+    pub view_zenith_deg: f64,
+    pub sun_zenith_deg: f64,
+    pub azimuth_deg: f64,
+}
+
+impl Query {
+    /// (μ, μs, ν) of the query.
+    pub fn cosines(&self) -> (f64, f64, f64) {
+        let mu = self.view_zenith_deg.to_radians().cos();
+        let mu_s = self.sun_zenith_deg.to_radians().cos();
+        (mu, mu_s, view_sun_cosine(mu, mu_s, self.azimuth_deg.to_radians()))
+    }
+
+    /// Zenith angle of the local horizon seen from this height (degrees).
+    pub fn horizon_zenith_deg(&self, bottom_radius: f64) -> f64 {
+        90.0 + (bottom_radius / (bottom_radius + self.height_m.max(0.0))).acos().to_degrees()
+    }
+}
+
+/// A small fixed-seed generator (SplitMix64), so the query set is the same everywhere.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The standard query set of `n` queries for a planet of radius `bottom_radius` (see the
+/// module doc). Heights stay inside 0–100 km.
+pub fn standard_queries(n: usize, bottom_radius: f64) -> Vec<Query> {
+    const LEVELS: [f64; 9] = [0.0, 10.0, 100.0, 1000.0, 3000.0, 10_000.0, 20_000.0, 50_000.0, 99_000.0];
+    let mut rng = SplitMix(0x5eed_2013);
+    (0..n)
+        .map(|i| {
+            let height_m = if i % 2 == 1 {
+                LEVELS[(rng.next_unit() * LEVELS.len() as f64) as usize % LEVELS.len()]
+            } else {
+                rng.next_unit() * 100_000.0
+            };
+            let probe = Query { height_m, view_zenith_deg: 0.0, sun_zenith_deg: 0.0, azimuth_deg: 0.0 };
+            let view_zenith_deg = if rng.next_unit() < 0.3 {
+                (probe.horizon_zenith_deg(bottom_radius) + (2.0 * rng.next_unit() - 1.0)).clamp(0.0, 180.0)
+            } else {
+                rng.next_unit() * 180.0
+            };
+            Query { height_m, view_zenith_deg, sun_zenith_deg: rng.next_unit() * 102.0, azimuth_deg: rng.next_unit() * 180.0 }
+        })
+        .collect()
+}
+
+/// The tables' answer to a query (no distance: the whole ray).
+pub fn lut_sample(luts: &Luts, q: &Query) -> RaySample {
+    let (mu, mu_s, nu) = q.cosines();
+    luts.sample(q.height_m, mu, mu_s, nu, None)
+}
+
+/// The reference answer to each query, in parallel.
+pub fn reference_samples(atmosphere: &Atmosphere, queries: &[Query], samples: Samples) -> Vec<RaySample> {
+    queries
+        .par_iter()
+        .map(|q| {
+            let (mu, mu_s, nu) = q.cosines();
+            reference::sky_sample(atmosphere, q.height_m, mu, mu_s, nu, None, samples)
+        })
+        .collect()
+}
+
+/// RMS, 99th percentile and maximum of a set of relative errors.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ErrorStats {
+    pub count: usize,
+    pub rms: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+impl ErrorStats {
+    pub fn of(errors: &[f64]) -> ErrorStats {
+        if errors.is_empty() {
+            return ErrorStats::default();
+        }
+        let mut sorted = errors.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        ErrorStats {
+            count: n,
+            rms: (sorted.iter().map(|e| e * e).sum::<f64>() / n as f64).sqrt(),
+            p99: sorted[((0.99 * n as f64) as usize).min(n - 1)],
+            max: sorted[n - 1],
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "n = {}, RMS {:.3} %, p99 {:.3} %, max {:.3} %", self.count, 100.0 * self.rms, 100.0 * self.p99, 100.0 * self.max)
+    }
+}
+
+/// Relative error |a − b| / b per channel, for channels where the reference `b` is above `floor`.
+pub fn relative_errors(a: [f64; 3], b: [f64; 3], floor: f64) -> impl Iterator<Item = f64> {
+    (0..3).filter(move |&c| b[c] > floor).map(move |c| (a[c] - b[c]).abs() / b[c])
+}
