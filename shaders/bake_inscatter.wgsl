@@ -18,14 +18,19 @@ fn bake_inscatter(@builtin(global_invocation_id) id: vec3<u32>) {
                               bake.samples.y, bake.samples.z, attenuate);
     let reference_column = bake.reference_column.x;
     let p = bake_planet();
+    var sun = vec3<f32>(1.0);
+    if (texel.hits_ground && attenuate) {
+        let mu_sun = sun_normalization_mu(p, texel.r, texel.mu_s);
+        sun = exp(-optical_depth_to_top(a, texel.r, mu_sun, bake.samples.x));
+    }
     let norm = inscatter_normalization(p, texel.r, texel.mu, texel.hits_ground, texel.ray_length,
-                                       reference_column, a.rayleigh_scattering.xyz);
+                                       sun, reference_column, a.rayleigh_scattering.xyz);
     // Where the normalization is 0 (a zero-length ray), store its limit (see
     // inscatter_texel_value in baker/src/reference.rs).
     let rate = scattering_rate(a, texel.r, texel.mu_s, bake.samples.z, attenuate);
-    var k = 1.0;
+    var k = 1.0 / max(sun, vec3<f32>(MIN_SUN_TRANSMITTANCE));
     if (!texel.hits_ground) {
-        k = reference_column / model_rayleigh_density(p, texel.r, reference_column);
+        k = vec3<f32>(reference_column / model_rayleigh_density(p, texel.r, reference_column));
     }
     var inscatter: Inscatter;
     inscatter.rayleigh = select(rate.rayleigh * k, scattered.rayleigh / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));

@@ -234,10 +234,19 @@ fn model_rayleigh_column(p: Planet, r: f32, mu: f32, scale_height: f32) -> f32 {
 
 // What the inscatter table divides S by, per channel: twin of
 // skylut::mapping::inscatter_normalization.
+const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
+
+// Sun zenith cosine whose transmittance normalizes ground rays: twin of
+// skylut::mapping::sun_normalization_mu.
+fn sun_normalization_mu(p: Planet, r: f32, mu_s: f32) -> f32 {
+    return max(mu_s, horizon_mu(r, p.bottom_radius));
+}
+
 fn inscatter_normalization(p: Planet, r: f32, mu: f32, hits_ground: bool, ray_length: f32,
-                           reference_column: f32, rayleigh_scattering: vec3<f32>) -> vec3<f32> {
+                           sun_transmittance: vec3<f32>, reference_column: f32,
+                           rayleigh_scattering: vec3<f32>) -> vec3<f32> {
     if (hits_ground) {
-        return vec3<f32>(ray_length);
+        return ray_length * max(sun_transmittance, vec3<f32>(MIN_SUN_TRANSMITTANCE));
     }
     if (reference_column <= 0.0) {
         return vec3<f32>(1.0);

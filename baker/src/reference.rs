@@ -191,8 +191,8 @@ pub fn single_scattering(
 
 /// What the inscatter table stores for one texel: the phase-free single scattering S of its
 /// ray divided by [`skylut::mapping::inscatter_normalization`]. Where that is 0 (a ray of zero
-/// length), its limit: the scattering rate at the viewer E·β·T_sun for ground rays, and that
-/// rate times c₀ over the model density for sky rays. `reference_column` c₀ is the vertical
+/// length), its limit: the scattering rate at the viewer E·β·T_sun over the normalizing sun
+/// transmittance for ground rays, and that rate times c₀ over the model density for sky rays. `reference_column` c₀ is the vertical
 /// Rayleigh column from the ground (texel 0 of the optical-depth table's column channel).
 pub fn inscatter_texel_value(
     atmosphere: &Atmosphere,
@@ -203,23 +203,30 @@ pub fn inscatter_texel_value(
     let t = texel;
     let planet = skylut::lut::planet_of(atmosphere);
     let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
+    let sun = if t.ray_hits_ground && atmosphere.sun_attenuation {
+        let mu_sun = skylut::mapping::sun_normalization_mu(&planet, t.r, t.mu_s);
+        optical_depth_to_top(atmosphere, t.r, mu_sun, samples.optical_depth).map(|tau| (-tau).exp())
+    } else {
+        [1.0; 3]
+    };
     let norm = skylut::mapping::inscatter_normalization(
         &planet,
         t.r,
         t.mu,
         t.ray_hits_ground,
         t.ray_length,
+        sun,
         reference_column,
         atmosphere.rayleigh_scattering,
     );
     let (rate_rayleigh, rate_mie) = scattering_rate(atmosphere, t.r, t.mu_s, samples);
-    let k = if t.ray_hits_ground {
-        1.0
+    let k: [f64; 3] = if t.ray_hits_ground {
+        sun.map(|s| 1.0 / s.max(skylut::mapping::MIN_SUN_TRANSMITTANCE))
     } else {
-        reference_column / skylut::mapping::model_rayleigh_density(&planet, t.r, reference_column)
+        [reference_column / skylut::mapping::model_rayleigh_density(&planet, t.r, reference_column); 3]
     };
     let value = |s: [f64; 3], rate: [f64; 3]| -> [f64; 3] {
-        std::array::from_fn(|c| if norm[c] > 0.0 { s[c] / norm[c] } else { rate[c] * k })
+        std::array::from_fn(|c| if norm[c] > 0.0 { s[c] / norm[c] } else { rate[c] * k[c] })
     };
     (value(rayleigh, rate_rayleigh), value(mie, rate_mie))
 }

@@ -12,7 +12,7 @@
 use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
-use crate::mapping::{inscatter_uvwz, optical_depth_uv, inscatter_normalization, LutSizes, Planet};
+use crate::mapping::{inscatter_normalization, inscatter_uvwz, optical_depth_uv, sun_normalization_mu, LutSizes, Planet};
 use crate::phase::{mie_phase, rayleigh_phase};
 
 /// The baked tables of one atmosphere.
@@ -123,13 +123,20 @@ impl Luts {
             let far = lerp(lerp(at(x0, y0, z1), at(x1, y0, z1), fx), lerp(at(x0, y1, z1), at(x1, y1, z1), fx), fy);
             lerp(near, far, fz)
         };
-        let length = if ray_hits_ground { distance_to_bottom(r, mu, planet.bottom_radius) } else { 0.0 };
+        let (length, sun) = if ray_hits_ground {
+            let tau = self.optical_depth_to_top(r, sun_normalization_mu(&planet, r, mu_s));
+            let sun = if self.atmosphere.sun_attenuation { tau.map(|t| (-t).exp()) } else { [1.0; 3] };
+            (distance_to_bottom(r, mu, planet.bottom_radius), sun)
+        } else {
+            (0.0, [1.0; 3])
+        };
         let norm = inscatter_normalization(
             &planet,
             r,
             mu,
             ray_hits_ground,
             length,
+            sun,
             self.reference_column(),
             self.atmosphere.rayleigh_scattering,
         );

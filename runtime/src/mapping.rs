@@ -219,28 +219,33 @@ fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
 
 /// What the inscatter table divides each ray's single scattering S by, per channel, so that
 /// the stored value interpolates well; lookups multiply it back.
-/// - Ground rays: the ray length d (m). From low viewers they are short and S ≈ rate·d varies
-///   like the height, which the ρ = √(r² − R²) axis cannot interpolate (linear in ρ, while
-///   d ∝ ρ²); S/d is smooth there.
+/// - Ground rays: d·T_sun, the ray length d (m) times the sunlight transmittance at the
+///   viewer `sun_transmittance` (see [`sun_normalization_mu`]). From low viewers ground rays
+///   are short and S ≈ E·β·T_sun·d: d varies like the height, which the ρ = √(r² − R²) axis
+///   cannot interpolate (linear in ρ, while d ∝ ρ²), and T_sun varies exponentially with the
+///   sun zenith near sunset, which the μs axis (≈ 0.9° per texel there) cannot follow. A ground
+///   ray never rises above its viewer, so S/(d·T_sun) stays bounded and smooth.
 /// - Sky rays: (1 − e^{−k·m/c₀})/k, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ}),
-///   with m = [`model_rayleigh_column`] a closed-form model of the ray's Rayleigh column,
+///   with m = [`model_rayleigh_column`] a cheap model of the ray's Rayleigh column,
 ///   c₀ the table's vertical Rayleigh column from the ground (`reference_column`, m) and
 ///   k = β_R·c₀ the vertical Rayleigh optical depth per channel. Near the top of the
 ///   atmosphere all upward rays share a sliver of the μ axis while S still varies like 1/μ,
 ///   and S falls off exponentially with height; both would defeat linear interpolation, but
 ///   the model — evaluated at the exact (r, μ), not interpolated — carries them.
 ///   Without Rayleigh density (c₀ = 0) it is 1.
+#[allow(clippy::too_many_arguments)]
 pub fn inscatter_normalization(
     planet: &Planet,
     r: f64,
     mu: f64,
     ray_hits_ground: bool,
     ray_length: f64,
+    sun_transmittance: [f64; 3],
     reference_column: f64,
     rayleigh_scattering: [f64; 3],
 ) -> [f64; 3] {
     if ray_hits_ground {
-        return [ray_length; 3];
+        return sun_transmittance.map(|t| ray_length * t.max(MIN_SUN_TRANSMITTANCE));
     }
     if reference_column <= 0.0 {
         return [1.0; 3];
@@ -250,6 +255,16 @@ pub fn inscatter_normalization(
         let k = beta * reference_column;
         if k > 0.0 { -(-k * m).exp_m1() / k } else { m }
     })
+}
+
+/// Floor of the sun transmittance in the ground-ray normalization, so that dense atmospheres
+/// (where it underflows) never divide by zero.
+pub const MIN_SUN_TRANSMITTANCE: f64 = 1e-30;
+
+/// The sun zenith cosine whose transmittance normalizes ground rays: μs, raised to the
+/// geometric horizon at radius r when the sun is below it (so it never vanishes).
+pub fn sun_normalization_mu(planet: &Planet, r: f64, mu_s: f64) -> f64 {
+    mu_s.max(crate::geometry::horizon_mu(r, planet.bottom_radius))
 }
 
 /// Model density e^{−h/H} of [`model_rayleigh_column`] at radius r, with H = `scale_height`.

@@ -1,0 +1,165 @@
+//! The `skylut` command line: bake, info and sample, their errors, and byte-identical bakes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SMALL: &str = "od_mu=16,od_r=8,nu=2,mu_s=4,mu=8,r=4";
+const FEW_SAMPLES: &str = "optical_depth=32,view=8,sun=8";
+
+fn skylut(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skylut")).args(args).output().expect("run skylut")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skylut-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn bake(dir: &Path, backend: &str) -> Output {
+    let out = skylut(&[
+        "bake", "--preset", "earth", "--out", dir.to_str().unwrap(), "--backend", backend, "--sizes", SMALL, "--samples", FEW_SAMPLES,
+    ]);
+    assert!(out.status.success(), "bake failed: {}", stderr(&out));
+    out
+}
+
+#[test]
+fn bake_info_and_sample() {
+    let dir = temp("flow");
+    let out = bake(&dir, "cpu");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("pass optical_depth:") && text.contains("pass inscatter:"), "{text}");
+    assert!(text.contains("device: cpu"), "{text}");
+
+    let info = skylut(&["info", dir.to_str().unwrap()]);
+    assert!(info.status.success(), "{}", stderr(&info));
+    let info = String::from_utf8_lossy(&info.stdout);
+    assert!(info.contains("inscatter.exr: 8 x 8 x 4") && info.contains("half"), "{info}");
+
+    let queries = dir.join("q.csv");
+    std::fs::write(
+        &queries,
+        "height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg\n0,0,0,0\n1000,90,45,180,5000\n100000,180,120,30\n",
+    )
+    .unwrap();
+    for extra in [&[][..], &["--reference"][..]] {
+        let mut args = vec!["sample", "--luts", dir.to_str().unwrap(), "--queries", queries.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = skylut(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let csv = String::from_utf8_lossy(&out.stdout);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], "height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b");
+        assert_eq!(lines.len(), 4, "{csv}");
+        for line in &lines[1..] {
+            let fields: Vec<&str> = line.split(',').collect();
+            assert_eq!(fields.len(), 11, "{line}");
+            for v in &fields[5..] {
+                let v: f64 = v.parse().unwrap();
+                assert!(v.is_finite() && v >= 0.0, "{line}");
+            }
+        }
+        assert!(lines[2].starts_with("1000,90,45,180,5000,"), "{}", lines[2]);
+        // Sun 120° is beyond the covered 102°: the tables give no sky light there.
+        if extra.is_empty() {
+            assert!(lines[3].contains(",0e0,0e0,0e0,"), "{}", lines[3]);
+        }
+    }
+}
+
+#[test]
+fn bad_rows_name_their_line() {
+    let dir = temp("badrows");
+    bake(&dir, "cpu");
+    let queries = dir.join("q.csv");
+    for (row, needle) in [
+        ("10,abc,0,0", "line 3: view_zenith_deg = \"abc\" is not a number"),
+        ("10,190,0,0", "line 3: view_zenith_deg = 190 must be in [0, 180]"),
+        ("10,0,0", "line 3: expected 4 or 5"),
+        ("10,0,0,0,-5", "line 3: distance_m = -5 must be >= 0"),
+        ("NaN,0,0,0", "line 3: height_m = NaN is not finite"),
+    ] {
+        std::fs::write(&queries, format!("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg\n0,0,0,0\n{row}\n")).unwrap();
+        let out = skylut(&["sample", "--luts", dir.to_str().unwrap(), "--queries", queries.to_str().unwrap()]);
+        assert!(!out.status.success());
+        assert!(stderr(&out).contains(needle), "{row}: {}", stderr(&out));
+        assert!(out.stdout.is_empty(), "no partial output on error");
+    }
+}
+
+#[test]
+fn bad_bake_arguments_are_named() {
+    let dir = temp("badargs");
+    let out_dir = dir.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--preset", "mars"], "preset = \"mars\""),
+        (&["--preset", "earth", "--sizes", "mu=7"], "inscatter_mu = 7"),
+        (&["--preset", "earth", "--sizes", "depth=3"], "unknown key \"depth\""),
+        (&["--preset", "earth", "--samples", "view=1"], "view = 1"),
+    ];
+    for (args, needle) in cases {
+        let mut all = vec!["bake", "--out", out_dir, "--backend", "cpu"];
+        all.extend_from_slice(args);
+        let out = skylut(&all);
+        assert!(!out.status.success(), "{args:?}");
+        assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("bad.toml");
+    let text = skylut::Atmosphere::earth().to_toml_string().replace("bottom_radius = 6360000.0", "bottom_radius = -1.0");
+    assert!(text.contains("bottom_radius = -1.0"));
+    std::fs::write(&config, text).unwrap();
+    let out = skylut(&["bake", "--config", config.to_str().unwrap(), "--out", out_dir, "--backend", "cpu"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("bottom_radius = -1"), "{}", stderr(&out));
+    assert!(!dir.join("inscatter.exr").exists(), "a failed bake writes nothing");
+}
+
+#[test]
+fn config_file_bake_matches_preset_bake() {
+    let dir = temp("config");
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("earth.toml");
+    std::fs::write(&config, skylut::Atmosphere::earth().to_toml_string()).unwrap();
+    let a = dir.join("a");
+    let out = skylut(&[
+        "bake", "--config", config.to_str().unwrap(), "--out", a.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--samples", FEW_SAMPLES,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let b = dir.join("b");
+    bake(&b, "cpu");
+    for f in ["optical_depth.exr", "inscatter.exr"] {
+        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f}");
+    }
+}
+
+fn assert_identical_bakes(backend: &str) {
+    let (a, b) = (temp(&format!("det-a-{backend}")), temp(&format!("det-b-{backend}")));
+    bake(&a, backend);
+    bake(&b, backend);
+    for f in ["optical_depth.exr", "inscatter.exr"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{backend}: {f} differs between two bakes"
+        );
+    }
+}
+
+#[test]
+fn two_cpu_bakes_are_byte_identical() {
+    assert_identical_bakes("cpu");
+}
+
+#[test]
+fn two_gpu_bakes_are_byte_identical() {
+    if skylut_baker::gpu::gpu_for_tests().is_none() {
+        return;
+    }
+    assert_identical_bakes("gpu");
+}
