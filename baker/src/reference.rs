@@ -52,32 +52,75 @@ fn simpson_coefficient(i: u32, n: u32) -> f64 {
 /// The quadrature nodes (t, weight) of the segment [0, d] of ray (r, μ), in increasing t,
 /// with `n` Simpson intervals per piece. See the module doc.
 pub fn ray_nodes(r: f64, mu: f64, d: f64, n: u32) -> Vec<(f64, f64)> {
-    let n = (n.max(2) + 1) & !1;
-    let t_low = lowest_point(r, mu, d);
-    let mut nodes = Vec::with_capacity(2 * n as usize + 2);
-    let h = 1.0 / n as f64;
-    // Piece before t*: t = t* − t*·x², visited from x = 1 down to 0 (increasing t).
-    if t_low > 0.0 {
-        for i in (0..=n).rev() {
-            let x = i as f64 * h;
-            nodes.push((t_low * (1.0 - x * x), h / 3.0 * simpson_coefficient(i, n) * 2.0 * t_low * x));
-        }
-    }
-    // Piece after t*: t = t* + (d − t*)·x².
-    let length = d - t_low;
-    if length > 0.0 {
-        for i in 0..=n {
-            let x = i as f64 * h;
-            if i == 0 && t_low > 0.0 {
-                continue; // t* is already the last node of the first piece (weight 0 in both)
-            }
-            nodes.push((t_low + length * x * x, h / 3.0 * simpson_coefficient(i, n) * 2.0 * length * x));
-        }
-    }
+    let mut nodes = Vec::with_capacity(2 * n as usize + 4);
+    segment_nodes(r, mu, 0.0, d, n, &mut nodes);
     if nodes.is_empty() {
         nodes.push((0.0, 0.0));
     }
     nodes
+}
+
+/// Appends the nodes of the sub-segment [a, b] of ray (r, μ): split at its lowest point
+/// t* ∈ [a, b], t = t* ∓ L·x² on each side, `n` Simpson intervals per piece.
+fn segment_nodes(r: f64, mu: f64, a: f64, b: f64, n: u32, nodes: &mut Vec<(f64, f64)>) {
+    let n = (n.max(2) + 1) & !1;
+    let t_low = lowest_point(r, mu, b).max(a);
+    let h = 1.0 / n as f64;
+    // Piece before t*: t = t* − (t* − a)·x², visited from x = 1 down to 0 (increasing t).
+    let before = t_low - a;
+    if before > 0.0 {
+        for i in (0..=n).rev() {
+            let x = i as f64 * h;
+            nodes.push((t_low - before * x * x, h / 3.0 * simpson_coefficient(i, n) * 2.0 * before * x));
+        }
+    }
+    // Piece after t*: t = t* + (b − t*)·x².
+    let after = b - t_low;
+    if after > 0.0 {
+        for i in 0..=n {
+            let x = i as f64 * h;
+            if i == 0 && before > 0.0 {
+                continue; // t* is already the last node of the first piece (weight 0 in both)
+            }
+            nodes.push((t_low + after * x * x, h / 3.0 * simpson_coefficient(i, n) * 2.0 * after * x));
+        }
+    }
+}
+
+/// Where the view ray (r, μ) over [0, d] crosses the edges of the planet's shadow, for a sun at
+/// μs, ν: the points where μs(t) − cos θ_h(t) equals 0 or ±(R/r)·α_sun, at which the sun's
+/// visible fraction (a smoothstep) and the grazing clamp of the sun ray have kinks. Found by
+/// scanning 512 points and bisecting each sign change to machine precision.
+fn shadow_crossings(atmosphere: &Atmosphere, r: f64, mu: f64, mu_s: f64, nu: f64, d: f64) -> Vec<f64> {
+    let bottom = atmosphere.bottom_radius;
+    let edge = |t: f64, k: f64| {
+        let r_t = radius_along_ray(r, mu, t).max(bottom);
+        let mu_s_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+        mu_s_t - horizon_mu(r_t, bottom) - k * (bottom / r_t).min(1.0) * atmosphere.sun_angular_radius
+    };
+    let mut crossings = Vec::new();
+    const SCAN: usize = 512;
+    for k in [-1.0, 0.0, 1.0] {
+        let mut t0 = 0.0;
+        let mut g0 = edge(0.0, k);
+        for i in 1..=SCAN {
+            let t1 = d * i as f64 / SCAN as f64;
+            let g1 = edge(t1, k);
+            if (g0 < 0.0) != (g1 < 0.0) {
+                let (mut lo, mut hi) = (t0, t1);
+                for _ in 0..80 {
+                    let mid = 0.5 * (lo + hi);
+                    if (edge(mid, k) < 0.0) == (g0 < 0.0) { lo = mid } else { hi = mid }
+                }
+                crossings.push(0.5 * (lo + hi));
+            }
+            t0 = t1;
+            g0 = g1;
+        }
+    }
+    crossings.retain(|t| *t > 0.0 && *t < d);
+    crossings.sort_by(f64::total_cmp);
+    crossings
 }
 
 /// Extinction optical depth (dimensionless, RGB) of the segment [0, d] (m) of the ray (r, μ).
@@ -149,8 +192,46 @@ pub fn single_scattering(
     d: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, ray_nodes(r, mu, d, samples.view), samples)
+}
+
+/// [`single_scattering`] with the view ray also split where it crosses the edges of the
+/// planet's shadow (see `shadow_crossings`), each piece getting `samples.view` intervals.
+/// Without the split, Simpson's rule converges only slowly across those kinks in twilight;
+/// this is what the reference uses. (The bakes use the plain split, which the WGSL mirrors.)
+pub fn single_scattering_reference(
+    atmosphere: &Atmosphere,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    d: f64,
+    samples: Samples,
+) -> ([f64; 3], [f64; 3]) {
+    let mut bounds = vec![0.0];
+    bounds.extend(shadow_crossings(atmosphere, r, mu, mu_s, nu, d));
+    bounds.push(d);
+    let mut nodes = Vec::new();
+    for pair in bounds.windows(2) {
+        segment_nodes(r, mu, pair[0], pair[1], samples.view, &mut nodes);
+    }
+    if nodes.is_empty() {
+        nodes.push((0.0, 0.0));
+    }
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, nodes, samples)
+}
+
+/// Single scattering over given quadrature nodes (increasing t) of the view ray.
+fn single_scattering_over(
+    atmosphere: &Atmosphere,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    nodes: Vec<(f64, f64)>,
+    samples: Samples,
+) -> ([f64; 3], [f64; 3]) {
     let bottom = atmosphere.bottom_radius;
-    let nodes = ray_nodes(r, mu, d, samples.view);
     let mut rayleigh = [0.0f64; 3];
     let mut mie = [0.0f64; 3];
     let mut tau_view = [0.0f64; 3];
@@ -273,7 +354,7 @@ pub fn sky_sample(
     let full = ray_length(atmosphere, r, mu);
     let d = distance.map_or(full, |s| s.clamp(0.0, full));
     let transmittance = transmittance(atmosphere, r, mu, d, samples.optical_depth);
-    let (rayleigh, mie) = single_scattering(atmosphere, r, mu, mu_s, nu, d, samples);
+    let (rayleigh, mie) = single_scattering_reference(atmosphere, r, mu, mu_s, nu, d, samples);
     let p_r = rayleigh_phase(nu);
     let p_m = mie_phase(atmosphere.mie_phase, atmosphere.mie_g, nu);
     skylut::RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }

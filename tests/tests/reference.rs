@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use skylut::geometry::{distance_to_top, horizon_mu, view_sun_cosine};
 use skylut::{Atmosphere, DensityProfile};
 use skylut_baker::reference::{
-    optical_depth, optical_depth_to_top, ray_length, single_scattering, sun_transmittance, sun_visible_fraction,
+    optical_depth, optical_depth_to_top, ray_length, single_scattering, single_scattering_reference, sun_transmittance, sun_visible_fraction,
     transmittance,
 };
 use skylut_baker::Samples;
@@ -330,8 +330,8 @@ fn single_scattering_change(a: &Atmosphere, q: &Query) -> Option<f64> {
     let mu_s = q.sun_zenith_deg.to_radians().cos();
     let nu = view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
     let d = ray_length(a, r, mu);
-    let (r1, m1) = single_scattering(a, r, mu, mu_s, nu, d, Samples::REFERENCE);
-    let (r2, m2) = single_scattering(a, r, mu, mu_s, nu, d, Samples::REFERENCE.doubled());
+    let (r1, m1) = single_scattering_reference(a, r, mu, mu_s, nu, d, Samples::REFERENCE);
+    let (r2, m2) = single_scattering_reference(a, r, mu, mu_s, nu, d, Samples::REFERENCE.doubled());
     let mut worst: Option<f64> = None;
     for (x, y) in r1.iter().chain(&m1).zip(r2.iter().chain(&m2)) {
         if x.abs().max(y.abs()) > NEGLIGIBLE {
@@ -374,15 +374,15 @@ fn single_scattering_reference_is_converged_by_day() {
 fn single_scattering_reference_convergence_in_twilight() {
     // Twilight (sun zenith > 90°): the view ray crosses the planet's shadow, where the sun's
     // visible fraction is a smoothstep a few 10⁻³ wide in μs, only C¹ at its edges, and the
-    // sun ray grazes the ground. Simpson's O(h⁴) rate does not hold across such features, so
-    // these queries are not held to the 10⁻⁶ daytime contract; they only must not be
-    // unconverged at the 10⁻⁴ level (a tenth of the tables' target accuracy). The printed
-    // numbers show how far from 10⁻⁶ they are.
+    // sun ray grazes the ground. `single_scattering_reference` splits the view ray at those
+    // edges, so each piece is smooth; what remains (measured ≈ 2.5·10⁻⁶) is the grazing sun
+    // rays crossing the kinks of the ozone tent. They are held to 10⁻⁵ — a thousandth of the
+    // tables' 1 % target — rather than the daytime 10⁻⁶.
     let a = Atmosphere::earth();
     let results = convergence_report(&a, &queries(&[90.0, 92.0, 96.0, 100.0]), "twilight");
     assert!(!results.is_empty());
-    let failing: Vec<_> = results.iter().filter(|(_, c)| *c >= 1e-4).collect();
-    assert!(failing.is_empty(), "twilight not converged to 1e-4: {failing:?}");
+    let failing: Vec<_> = results.iter().filter(|(_, c)| *c >= 1e-5).collect();
+    assert!(failing.is_empty(), "twilight not converged to 1e-5: {failing:?}");
 }
 
 #[test]
