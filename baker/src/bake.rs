@@ -182,9 +182,12 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
 }
 
 /// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
-/// saved ones. A half table whose values would overflow f16 (> 65 504) is kept as float and a
-/// notice says so, rather than storing Inf. (Values in f16's subnormal range, < 6.1·10⁻⁵, keep
-/// an absolute precision of 6·10⁻⁸ only; the accuracy study measures what that costs.)
+/// saved ones. Half tables are stored scaled by a power of two chosen so that the largest value
+/// lands near 2¹⁴: that keeps small values (twilight, high altitude) out of f16's subnormal
+/// range (< 6.1·10⁻⁵, where it keeps only an absolute 6·10⁻⁸) while leaving 4× headroom
+/// below its maximum 65 504; the scale is exact and undone on load. A table whose dynamic
+/// range still cannot fit (largest value beyond 65 504 even unscaled, or non-finite) is kept
+/// as float and a notice says so, rather than storing Inf.
 fn finish(
     atmosphere: &Atmosphere,
     options: &BakeOptions,
@@ -194,19 +197,37 @@ fn finish(
     mut report: BakeReport,
 ) -> (Luts, BakeReport) {
     let mut precision = options.precision;
+    let mut storage_scale = 1.0f32;
     if precision == Precision::Half {
         let max = rayleigh.iter().chain(&mie).flatten().fold(0.0f32, |m, v| m.max(*v));
-        if max > f16::MAX.to_f32() || !max.is_finite() {
-            report.notices.push(format!(
-                "inscatter reaches {max:e}, beyond half-float range (65504): stored as float instead"
-            ));
+        if !max.is_finite() || max > 1e30 {
+            report.notices.push(format!("inscatter reaches {max:e}, beyond half-float range even scaled: stored as float instead"));
             precision = Precision::Float;
         } else {
+            storage_scale = half_storage_scale(max);
             for v in rayleigh.iter_mut().chain(mie.iter_mut()).flatten() {
-                *v = f16::from_f32(*v).to_f32();
+                *v = f16::from_f32(*v * storage_scale).to_f32() / storage_scale;
             }
         }
     }
-    let luts = Luts { atmosphere: atmosphere.clone(), sizes: options.sizes, precision, optical_depth, rayleigh_column, rayleigh, mie };
+    let luts = Luts {
+        atmosphere: atmosphere.clone(),
+        sizes: options.sizes,
+        precision,
+        storage_scale,
+        optical_depth,
+        rayleigh_column,
+        rayleigh,
+        mie,
+    };
     (luts, report)
+}
+
+/// The power of two that brings `max` near 2¹⁴ (see [`finish`]); 1 for an all-zero table.
+fn half_storage_scale(max: f32) -> f32 {
+    if max <= 0.0 {
+        return 1.0;
+    }
+    let exponent = (16384.0 / max as f64).log2().floor().clamp(-100.0, 100.0) as i32;
+    2f32.powi(exponent)
 }

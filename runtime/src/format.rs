@@ -86,6 +86,7 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     let [w, h, d] = s.inscatter_extent();
     let mut attributes = common_attributes(luts, "inscatter");
     attributes.push(("skylut.precision".into(), precision_name(luts.precision).into()));
+    attributes.push(("skylut.storage_scale".into(), format!("{:e}", luts.storage_scale)));
     attributes.push(("skylut.layout".into(), format!(
         "3D table of {w}x{h}x{d} texels (x = {} nu slices of {} sun-zenith texels, y = view zenith, z = view height) \
          stored as {d} slices of {w}x{h} stacked top to bottom; rayleigh.* and mie.* = phase-free inscatter, W m^-2 nm^-1",
@@ -93,6 +94,11 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     )));
     let mut channels = rgb_channels("rayleigh", &luts.rayleigh);
     channels.extend(rgb_channels("mie", &luts.mie));
+    for channel in &mut channels {
+        for v in &mut channel.samples {
+            *v *= luts.storage_scale;
+        }
+    }
     let inscatter = TableImage {
         width: w as usize,
         height: (h * d) as usize,
@@ -200,12 +206,24 @@ pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
         return Err(invalid(&in_path, format!("image is {}x{}, sizes say {}x{}", inscatter.width, inscatter.height, w, h * d)));
     }
     let texels = (w * h * d) as usize;
+    let scale_text = inscatter.attribute("skylut.storage_scale").ok_or_else(|| invalid(&in_path, "not a skylut table: no skylut.storage_scale attribute"))?;
+    let storage_scale: f32 = scale_text.parse().map_err(|_| invalid(&in_path, format!("skylut.storage_scale {scale_text:?} is not a number")))?;
+    if !(storage_scale.is_finite() && storage_scale > 0.0 && (storage_scale.log2().fract() == 0.0)) {
+        return Err(invalid(&in_path, format!("skylut.storage_scale {scale_text} must be a positive power of two")));
+    }
+    let unscale = |mut v: Vec<[f32; 3]>| {
+        for x in v.iter_mut().flatten() {
+            *x /= storage_scale;
+        }
+        v
+    };
     Ok(Luts {
         optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
         rayleigh_column: checked_channel(&od_path, &od, "rayleigh_column", od.width * od.height)?.to_vec(),
-        rayleigh: rgb_from(&in_path, &inscatter, "rayleigh", texels)?,
-        mie: rgb_from(&in_path, &inscatter, "mie", texels)?,
+        rayleigh: unscale(rgb_from(&in_path, &inscatter, "rayleigh", texels)?),
+        mie: unscale(rgb_from(&in_path, &inscatter, "mie", texels)?),
         precision: inscatter.precision,
+        storage_scale,
         atmosphere,
         sizes,
     })

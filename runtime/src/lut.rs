@@ -24,6 +24,10 @@ pub struct Luts {
     pub sizes: LutSizes,
     /// Storage precision of the inscatter table (the optical depth is always float).
     pub precision: Precision,
+    /// The power of two the inscatter table's stored samples are multiplied by (1 for float;
+    /// for half, chosen by the bake to keep small values out of f16's subnormals). The
+    /// `rayleigh` and `mie` vectors here are unscaled.
+    pub storage_scale: f32,
     /// Optical depth to the top of the atmosphere (dimensionless), per texel, RGB.
     pub optical_depth: Vec<[f32; 3]>,
     /// Rayleigh column to the top of the atmosphere, ∫ρ_R dt (m), per texel of the same table.
