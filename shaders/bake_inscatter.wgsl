@@ -14,7 +14,7 @@ fn bake_inscatter(@builtin(global_invocation_id) id: vec3<u32>) {
     let a = bake.atmosphere;
     let texel = inscatter_texel(bake_planet(), id, bake.sizes);
     let attenuate = bake.samples.w == 1u;
-    let scattered = single_scattering(a, texel.r, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
+    let scattered = single_scattering(a, texel.r, texel.h0, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
                               bake.samples.y, bake.samples.z, attenuate);
     let reference_column = bake.reference_column.x;
     let p = bake_planet();

@@ -23,6 +23,13 @@ fn horizon_mu(r: f32, bottom: f32) -> f32 {
     return -sqrt(max((r - bottom) * (r + bottom), 0.0)) / r;
 }
 
+// The same from the altitude h (m): −√(h(2R + h))/(R + h). In f32 r − R loses half a metre,
+// which near the ground is a large relative error in the horizon's dip; h keeps its digits.
+fn horizon_mu_at_altitude(h: f32, bottom: f32) -> f32 {
+    let h_clamped = max(h, 0.0);
+    return -sqrt(h_clamped * (2.0 * bottom + h_clamped)) / (bottom + h_clamped);
+}
+
 fn radius_along_ray(r: f32, mu: f32, t: f32) -> f32 {
     return sqrt(max(r * r + t * (t + 2.0 * r * mu), 0.0));
 }
@@ -30,7 +37,11 @@ fn radius_along_ray(r: f32, mu: f32, t: f32) -> f32 {
 // Altitude (m) of the point at distance t along the ray (r, μ), without the cancellation of
 // r_t − R: (r_t² − R²) / (r_t + R) with r_t² − R² = h0(2R + h0) + t(t + 2rμ).
 fn altitude_along_ray(r: f32, mu: f32, t: f32, bottom: f32) -> f32 {
-    let h0 = r - bottom;
+    return altitude_along_ray_from(r, r - bottom, mu, t, bottom);
+}
+
+// The same with the ray's starting altitude h0 given exactly (f32 cannot hold it inside r).
+fn altitude_along_ray_from(r: f32, h0: f32, mu: f32, t: f32, bottom: f32) -> f32 {
     let rt = radius_along_ray(r, mu, t);
     return (h0 * (2.0 * bottom + h0) + t * (t + 2.0 * r * mu)) / (rt + bottom);
 }

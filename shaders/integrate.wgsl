@@ -93,24 +93,25 @@ fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3
 }
 
 // Fraction of the sun disk above the horizon at radius r (Bruneton's smoothstep).
-fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, mu_s: f32) -> f32 {
+// The altitude h = r − bottom is passed separately because f32 cannot hold it inside r.
+fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32) -> f32 {
     let sin_h = min(atmosphere.bottom_radius / r, 1.0);
-    let cos_h = horizon_mu(r, atmosphere.bottom_radius);
+    let cos_h = horizon_mu_at_altitude(h, atmosphere.bottom_radius);
     let half_width = sin_h * atmosphere.sun_angular_radius;
     return smoothstep(-half_width, half_width, mu_s - cos_h);
 }
 
 // Sunlight transmittance to radius r (times the visible disk fraction); attenuation off
 // leaves only the fraction (the seed paper's eq. 5).
-fn sun_transmittance(atmosphere: Atmosphere, r: f32, mu_s: f32, n: u32, attenuate: bool) -> vec3<f32> {
-    let fraction = sun_visible_fraction(atmosphere, r, mu_s);
+fn sun_transmittance(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32, n: u32, attenuate: bool) -> vec3<f32> {
+    let fraction = sun_visible_fraction(atmosphere, r, h, mu_s);
     if (fraction <= 0.0) {
         return vec3<f32>(0.0);
     }
     if (!attenuate) {
         return vec3<f32>(fraction);
     }
-    let mu_grazing = max(mu_s, horizon_mu(r, atmosphere.bottom_radius));
+    let mu_grazing = max(mu_s, horizon_mu_at_altitude(h, atmosphere.bottom_radius));
     return fraction * exp(-optical_depth_to_top(atmosphere, r, mu_grazing, n));
 }
 
@@ -120,7 +121,8 @@ struct Inscatter {
 }
 
 // Phase-free single scattering (W m⁻² nm⁻¹) along [0, d] of the view ray (r, μ).
-fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32, d: f32,
+// h0 is the viewer's altitude r − bottom, given exactly (see altitude_along_ray_from).
+fn single_scattering(atmosphere: Atmosphere, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, d: f32,
                      view_samples: u32, sun_samples: u32, attenuate: bool) -> Inscatter {
     let bottom = atmosphere.bottom_radius;
     let nodes = ray_nodes(r, mu, d, view_samples);
@@ -128,13 +130,13 @@ fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32
     var mie = vec3<f32>(0.0);
     var tau_view = vec3<f32>(0.0);
     var previous_t = 0.0;
-    var previous_sigma = extinction_at(atmosphere, altitude_along_ray(r, mu, 0.0, bottom));
+    var previous_sigma = extinction_at(atmosphere, altitude_along_ray_from(r, h0, mu, 0.0, bottom));
     for (var k = 0u; k < nodes.count; k = k + 1u) {
         let node = ray_node(nodes, k);
-        let h = altitude_along_ray(r, mu, node.t, bottom);
+        let h = altitude_along_ray_from(r, h0, mu, node.t, bottom);
         let sigma = extinction_at(atmosphere, h);
         if (node.t > previous_t) {
-            let mid = extinction_at(atmosphere, altitude_along_ray(r, mu, 0.5 * (previous_t + node.t), bottom));
+            let mid = extinction_at(atmosphere, altitude_along_ray_from(r, h0, mu, 0.5 * (previous_t + node.t), bottom));
             tau_view = tau_view + (node.t - previous_t) / 6.0 * (previous_sigma + 4.0 * mid + sigma);
         }
         previous_t = node.t;
@@ -142,9 +144,9 @@ fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32
         if (node.weight == 0.0) {
             continue;
         }
-        let r_t = max(radius_along_ray(r, mu, node.t), bottom);
+        let r_t = bottom + max(h, 0.0);
         let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node.t, r_t);
-        let weighted = node.weight * exp(-tau_view) * sun_transmittance(atmosphere, r_t, mu_s_t, sun_samples, attenuate);
+        let weighted = node.weight * exp(-tau_view) * sun_transmittance(atmosphere, r_t, h, mu_s_t, sun_samples, attenuate);
         rayleigh = rayleigh + weighted * profile_density(atmosphere.rayleigh_density, h);
         mie = mie + weighted * profile_density(atmosphere.mie_density, h);
     }
@@ -157,7 +159,7 @@ fn single_scattering(atmosphere: Atmosphere, r: f32, mu: f32, mu_s: f32, nu: f32
 // Phase-free scattering per metre of ray at radius r: E·β(h)·T_sun, the d → 0 limit of S/d.
 fn scattering_rate(atmosphere: Atmosphere, r: f32, mu_s: f32, sun_samples: u32, attenuate: bool) -> Inscatter {
     let h = r - atmosphere.bottom_radius;
-    let sun = sun_transmittance(atmosphere, r, mu_s, sun_samples, attenuate) * atmosphere.solar_irradiance.xyz;
+    let sun = sun_transmittance(atmosphere, r, r - atmosphere.bottom_radius, mu_s, sun_samples, attenuate) * atmosphere.solar_irradiance.xyz;
     var out: Inscatter;
     out.rayleigh = atmosphere.rayleigh_scattering.xyz * profile_density(atmosphere.rayleigh_density, h) * sun;
     out.mie = atmosphere.mie_scattering.xyz * profile_density(atmosphere.mie_density, h) * sun;

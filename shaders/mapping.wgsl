@@ -33,8 +33,12 @@ fn unit_from_texel_centre(u: f32, n: u32) -> f32 {
 
 // Radius from ρ, computed as bottom + ρ²/(√(ρ² + R²) + R) so small heights keep their digits.
 fn radius_from_rho(p: Planet, rho: f32) -> f32 {
-    let h0 = rho * rho / (sqrt(rho * rho + p.bottom_radius * p.bottom_radius) + p.bottom_radius);
-    return min(p.bottom_radius + h0, p.top_radius);
+    return min(p.bottom_radius + height_from_rho(p, rho), p.top_radius);
+}
+
+fn height_from_rho(p: Planet, rho: f32) -> f32 {
+    return min(rho * rho / (sqrt(rho * rho + p.bottom_radius * p.bottom_radius) + p.bottom_radius),
+               p.top_radius - p.bottom_radius);
 }
 
 fn optical_depth_uv(p: Planet, r: f32, mu: f32, sizes: LutSizes) -> vec2<f32> {
@@ -129,6 +133,7 @@ fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: b
 
 struct InscatterTexel {
     r: f32,
+    h0: f32,           // r − bottom, exact (f32 cannot hold it inside r)
     mu: f32,
     mu_s: f32,
     nu: f32,
@@ -149,8 +154,9 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
     let half_rows = sizes.inscatter.z / 2u;
     var out: InscatterTexel;
     out.r = r;
+    out.h0 = height_from_rho(p, rho);
     // μ through 1 ± μ, exact near straight down/up (see mapping.rs).
-    let h0 = r - p.bottom_radius;
+    let h0 = out.h0;
     var sin_view: f32;
     if (u_mu < 0.5) {
         let d_min = h0;

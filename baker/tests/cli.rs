@@ -163,3 +163,24 @@ fn two_gpu_bakes_are_byte_identical() {
     }
     assert_identical_bakes("gpu");
 }
+
+/// The reference OpenEXR library (Debian's `openexr` tools) opens both baked tables and sees
+/// lossless ZIP compression. Required in CI (`.ci/run` installs it); skipped elsewhere if absent.
+#[test]
+fn baked_files_open_with_the_reference_openexr_library() {
+    let found = Command::new("exrheader").arg("--help").output().is_ok();
+    if !found {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "exrheader is required in CI (apt-get install openexr)");
+        println!("skipping: exrheader not installed");
+        return;
+    }
+    let dir = temp("exrheader");
+    bake(&dir, "cpu");
+    for (file, channel) in [("optical_depth.exr", "rayleigh_column"), ("inscatter.exr", "rayleigh.B")] {
+        let out = Command::new("exrheader").arg(dir.join(file)).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "exrheader {file}: {}", stderr(&out));
+        assert!(text.contains("zip"), "{file}: {text}");
+        assert!(text.contains("skylut.config_hash") && text.contains(channel), "{file}: {text}");
+    }
+}

@@ -32,6 +32,13 @@ pub fn horizon_mu(r: f64, bottom: f64) -> f64 {
     -((r - bottom) * (r + bottom)).max(0.0).sqrt() / r
 }
 
+/// [`horizon_mu`] from the altitude `h` (m) above the ground: −√(h(2R + h))/(R + h), the form
+/// the f32 shaders use (r − R would lose half a metre there).
+pub fn horizon_mu_at_altitude(h: f64, bottom: f64) -> f64 {
+    let h = h.max(0.0);
+    -(h * (2.0 * bottom + h)).sqrt() / (bottom + h)
+}
+
 /// Altitude (m) above a planet of radius `bottom` of the point at distance `t` along the ray
 /// (r, μ), written to stay accurate when `t` and the altitude are small against `r`.
 pub fn altitude_along_ray(r: f64, mu: f64, t: f64, bottom: f64) -> f64 {

@@ -31,15 +31,19 @@ pub struct LutSizes {
 }
 
 impl Default for LutSizes {
-    /// The defaults chosen from the accuracy study in `docs/FORMAT.md`.
+    /// The defaults chosen from the size study in the README ("Default sizes and accuracy"):
+    /// the smallest tables measured that keep the daytime sky radiance RMS error at a third of
+    /// the 1 % target with the whole set under 4 MiB (2.9 MB in half): 8 ν slices (1 slice —
+    /// the pure 3D table — is 19× worse), 32 sun zeniths (16 is 2.5× worse in twilight),
+    /// 96 view zeniths and 24 heights.
     fn default() -> Self {
         LutSizes {
             optical_depth_mu: 256,
             optical_depth_r: 64,
             inscatter_nu: 8,
             inscatter_mu_s: 32,
-            inscatter_mu: 128,
-            inscatter_r: 32,
+            inscatter_mu: 96,
+            inscatter_r: 24,
         }
     }
 }
