@@ -13,6 +13,8 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod sun_cmd;
+
 #[derive(Parser)]
 #[command(name = "skylut", version, about = "Bake, inspect and sample atmospheric-scattering lookup tables")]
 struct Cli {
@@ -31,6 +33,8 @@ enum Command {
     },
     /// Sample sky radiance and transmittance for CSV queries (written to stdout).
     Sample(SampleArgs),
+    /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
+    Sun(sun_cmd::SunArgs),
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -93,6 +97,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake(args),
         Command::Info { dir } => info(&dir),
         Command::Sample(args) => sample(args),
+        Command::Sun(args) => sun_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -158,10 +158,7 @@ pub fn transmittance(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, n: u32) -
 /// Fraction of the sun disk above the horizon at radius `r` for a sun at zenith cosine `mu_s`:
 /// Bruneton's smoothstep of μs over ±(bottom/r)·α_sun around the horizon cosine there.
 pub fn sun_visible_fraction(atmosphere: &Atmosphere, r: f64, mu_s: f64) -> f64 {
-    let sin_h = (atmosphere.bottom_radius / r).min(1.0);
-    let cos_h = horizon_mu(r, atmosphere.bottom_radius);
-    let half_width = sin_h * atmosphere.sun_angular_radius;
-    smoothstep(-half_width, half_width, mu_s - cos_h)
+    skylut::geometry::sun_visible_fraction(r, mu_s, atmosphere.bottom_radius, atmosphere.sun_angular_radius)
 }
 
 /// Transmittance of sunlight to a point at radius `r` with the sun at zenith cosine `mu_s`,
@@ -360,10 +357,6 @@ pub fn sky_sample(
     skylut::RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
 }
 
-fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
-    let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
-    t * t * (3.0 - 2.0 * t)
-}
 
 #[cfg(test)]
 mod tests {

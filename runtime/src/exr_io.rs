@@ -173,14 +173,23 @@ pub fn write_table_atomic(path: &Path, image: &TableImage) -> Result<(), ExrErro
 /// Every failure (missing, truncated or corrupt file, unsupported layout) is
 /// an `Err`; this function does not panic, even if the decoder does.
 pub fn read_table(path: &Path) -> Result<TableImage, ExrError> {
+    let bytes = fs::read(path).map_err(|e| ExrError::Read {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })?;
+    read_table_from_bytes(path, &bytes)
+}
+
+/// [`read_table`] for a file already in memory (e.g. embedded with `include_bytes!`);
+/// `path` only labels errors.
+pub fn read_table_from_bytes(path: &Path, bytes: &[u8]) -> Result<TableImage, ExrError> {
     let read_err = |reason: String| ExrError::Read {
         path: path.to_owned(),
         reason,
     };
-    let bytes = fs::read(path).map_err(|e| read_err(e.to_string()))?;
 
     // exr can panic on some corrupt input; catch that as a last resort.
-    let image = match panic::catch_unwind(AssertUnwindSafe(|| decode(&bytes))) {
+    let image = match panic::catch_unwind(AssertUnwindSafe(|| decode(bytes))) {
         Ok(result) => result.map_err(read_err)?,
         Err(_) => {
             return Err(read_err(

@@ -3,7 +3,7 @@
 //! kind, sizes, config hash and finiteness, and reports what is wrong as a [`LutError`].
 
 use crate::atmosphere::{Atmosphere, ConfigError};
-use crate::exr_io::{read_table, write_table_atomic, Channel, ExrError, Precision, TableImage};
+use crate::exr_io::{read_table, read_table_from_bytes, write_table_atomic, Channel, ExrError, Precision, TableImage};
 use crate::lut::Luts;
 use crate::mapping::LutSizes;
 use std::path::{Path, PathBuf};
@@ -139,9 +139,8 @@ fn parse_sizes(path: &Path, text: &str) -> Result<LutSizes, LutError> {
     Ok(sizes)
 }
 
-/// Reads one table and checks its header: version, kind, mapping, config hash, sizes.
-fn read_checked(path: &Path, kind: &str) -> Result<(TableImage, Atmosphere, LutSizes), LutError> {
-    let image = read_table(path)?;
+/// Checks one table's header: version, kind, mapping, config hash, sizes.
+fn checked(path: &Path, image: TableImage, kind: &str) -> Result<(TableImage, Atmosphere, LutSizes), LutError> {
     let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut table: no {key} attribute")));
     let version = attribute("skylut.format_version")?;
     if version != FORMAT_VERSION {
@@ -190,8 +189,25 @@ fn rgb_from(path: &Path, image: &TableImage, prefix: &str, texels: usize) -> Res
 pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
     let od_path = dir.join(OPTICAL_DEPTH_FILE);
     let in_path = dir.join(INSCATTER_FILE);
-    let (od, atmosphere, sizes) = read_checked(&od_path, "optical_depth")?;
-    let (inscatter, atmosphere_in, sizes_in) = read_checked(&in_path, "inscatter")?;
+    let od = read_table(&od_path)?;
+    let inscatter = read_table(&in_path)?;
+    luts_from_tables((&od_path, od), (&in_path, inscatter))
+}
+
+/// Loads tables held in memory (the two files' bytes), with the same validation as
+/// [`load_luts`]; `label` names them in errors.
+pub fn load_luts_from_bytes(label: &str, optical_depth: &[u8], inscatter: &[u8]) -> Result<Luts, LutError> {
+    let od_path = Path::new(label).join(OPTICAL_DEPTH_FILE);
+    let in_path = Path::new(label).join(INSCATTER_FILE);
+    let od = read_table_from_bytes(&od_path, optical_depth)?;
+    let table = read_table_from_bytes(&in_path, inscatter)?;
+    luts_from_tables((&od_path, od), (&in_path, table))
+}
+
+fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&Path, TableImage)) -> Result<Luts, LutError> {
+    let (od_path, in_path) = (od_path.to_path_buf(), in_path.to_path_buf());
+    let (od, atmosphere, sizes) = checked(&od_path, od, "optical_depth")?;
+    let (inscatter, atmosphere_in, sizes_in) = checked(&in_path, inscatter, "inscatter")?;
     if atmosphere_in.config_hash() != atmosphere.config_hash() {
         return Err(invalid(&in_path, format!("baked from a different atmosphere than {}", od_path.display())));
     }

@@ -23,9 +23,13 @@ pub mod geometry;
 pub mod lut;
 pub mod mapping;
 pub mod phase;
+pub mod sun;
+pub mod sky;
 
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
 pub use lut::{Luts, RaySample};
 pub use mapping::LutSizes;
+pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
+pub use sky::Sky;

@@ -1,0 +1,217 @@
+//! The CPU API an application calls: sky radiance, transmittance and sunlight for a viewer
+//! anywhere from the ground to space.
+//!
+//! Directions are `glam::Vec3` in the viewer's local frame with **z up** (x east, y north is
+//! the convention of [`crate::sun`], but any right-handed frame with z up works); they need not
+//! be normalized. Heights are metres above the ground. Radiance is W m⁻² sr⁻¹ nm⁻¹ and
+//! irradiance W m⁻² nm⁻¹, per RGB channel at 680/550/440 nm.
+//!
+//! A viewer above the top of the atmosphere is moved along its ray to where the ray enters
+//! the atmosphere; a ray that misses the atmosphere sees no sky (radiance 0, transmittance 1).
+//! A viewer below the ground is clamped to it.
+
+use crate::atmosphere::Atmosphere;
+use crate::format::{load_luts, LutError};
+use crate::geometry::{horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
+use crate::lut::{Luts, RaySample};
+use glam::{DVec3, Vec3};
+use std::path::Path;
+
+/// Baked tables ready to sample.
+#[derive(Clone, Debug)]
+pub struct Sky {
+    luts: Luts,
+}
+
+/// A ray prepared for the tables: inside the atmosphere, or known to miss it.
+struct Entry {
+    /// Height of the (possibly advanced) viewer, m, in [0, top − bottom].
+    height: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    /// Distance travelled from the real viewer to the entry point (m).
+    advanced: f64,
+}
+
+impl Sky {
+    /// Wraps tables already in memory.
+    pub fn new(luts: Luts) -> Sky {
+        Sky { luts }
+    }
+
+    /// Loads a baked directory (see `docs/FORMAT.md`).
+    pub fn load(dir: &Path) -> Result<Sky, LutError> {
+        Ok(Sky::new(load_luts(dir)?))
+    }
+
+    /// The default Earth tables committed under `luts/earth`, embedded in the binary
+    /// (cargo feature `embedded-luts`, on by default).
+    #[cfg(feature = "embedded-luts")]
+    pub fn earth() -> Sky {
+        static OPTICAL_DEPTH: &[u8] = include_bytes!("../../luts/earth/optical_depth.exr");
+        static INSCATTER: &[u8] = include_bytes!("../../luts/earth/inscatter.exr");
+        let luts = crate::format::load_luts_from_bytes("embedded:luts/earth", OPTICAL_DEPTH, INSCATTER)
+            .expect("the embedded Earth tables are validated by the test suite");
+        Sky::new(luts)
+    }
+
+    /// The tables.
+    pub fn luts(&self) -> &Luts {
+        &self.luts
+    }
+
+    /// The atmosphere the tables were baked from.
+    pub fn atmosphere(&self) -> &Atmosphere {
+        &self.luts.atmosphere
+    }
+
+    /// Moves a viewer at `height` looking along `view` to the top of the atmosphere if it is
+    /// above it; `None` if the ray never enters the atmosphere.
+    fn enter(&self, height: f32, view: Vec3, sun: Vec3) -> Option<Entry> {
+        let a = &self.luts.atmosphere;
+        let view = view.as_dvec3().normalize_or(DVec3::Z);
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        let height = (height as f64).max(0.0);
+        let r = a.bottom_radius + height;
+        let (mu, mu_s, nu) = (view.z, sun.z, view.dot(sun).clamp(-1.0, 1.0));
+        if r <= a.top_radius {
+            return Some(Entry { height, mu, mu_s, nu, advanced: 0.0 });
+        }
+        // Nearest intersection with the top sphere: t = −rμ − √((rμ)² − (r² − top²)).
+        let discriminant = (r * mu) * (r * mu) - (r - a.top_radius) * (r + a.top_radius);
+        if mu >= 0.0 || discriminant < 0.0 {
+            return None;
+        }
+        let t = (-r * mu - discriminant.sqrt()).max(0.0);
+        let top = a.top_radius;
+        Some(Entry {
+            height: top - a.bottom_radius,
+            mu: ((r * mu + t) / top).clamp(-1.0, 1.0),
+            mu_s: ((r * mu_s + t * nu) / top).clamp(-1.0, 1.0),
+            nu,
+            advanced: t,
+        })
+    }
+
+    /// Radiance and transmittance along a view ray, to the ground or the top, or over its first
+    /// `distance` metres. The sun disk is not included.
+    pub fn sample(&self, height: f32, view: Vec3, sun: Vec3, distance: Option<f32>) -> RaySample {
+        let Some(e) = self.enter(height, view, sun) else {
+            return RaySample { radiance: [0.0; 3], transmittance: [1.0; 3] };
+        };
+        let distance = distance.map(|d| (d as f64 - e.advanced).max(0.0));
+        self.luts.sample(e.height, e.mu, e.mu_s, e.nu, distance)
+    }
+
+    /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), single scattering with the phase
+    /// functions applied, sun disk excluded.
+    pub fn sky_radiance(&self, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
+        to_vec3(self.sample(height, view, sun, None).radiance)
+    }
+
+    /// Transmittance of the view ray to the ground or the top of the atmosphere, or over its
+    /// first `distance` metres (dimensionless).
+    pub fn transmittance(&self, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
+        to_vec3(self.sample(height, view, Vec3::Z, distance).transmittance)
+    }
+
+    /// Whether the view ray hits the ground (after moving a viewer in space to the atmosphere).
+    pub fn view_hits_ground(&self, height: f32, view: Vec3) -> bool {
+        self.enter(height, view, Vec3::Z).is_some_and(|e| {
+            let bottom = self.luts.atmosphere.bottom_radius;
+            ray_hits_ground(bottom + e.height, e.mu, bottom)
+        })
+    }
+
+    /// Solar irradiance reaching the viewer through the atmosphere (W m⁻² nm⁻¹): E_sun times
+    /// the transmittance of the sun's ray and the visible fraction of the sun disk above the
+    /// horizon. This is the colour and intensity a directional light should use.
+    pub fn sun_irradiance(&self, height: f32, sun: Vec3) -> Vec3 {
+        let a = &self.luts.atmosphere;
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        let height = (height as f64).max(0.0);
+        let r = a.bottom_radius + height;
+        let mu_s = sun.z;
+        let fraction = sun_visible_fraction(r, mu_s, a.bottom_radius, a.sun_angular_radius);
+        if fraction <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let transmittance = if r >= a.top_radius && mu_s >= 0.0 {
+            [1.0; 3]
+        } else {
+            let e = self.enter(height as f32, sun.as_vec3(), sun.as_vec3());
+            match e {
+                None => [1.0; 3],
+                Some(e) => {
+                    let mu = e.mu.max(horizon_mu(a.bottom_radius + e.height, a.bottom_radius));
+                    self.luts.optical_depth_to_top(a.bottom_radius + e.height, mu).map(|t| (-t).exp())
+                }
+            }
+        };
+        Vec3::new(
+            (a.solar_irradiance[0] * transmittance[0] * fraction) as f32,
+            (a.solar_irradiance[1] * transmittance[1] * fraction) as f32,
+            (a.solar_irradiance[2] * transmittance[2] * fraction) as f32,
+        )
+    }
+
+    /// Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹): the
+    /// transmitted irradiance spread over the disk's solid angle π·α² (α the angular radius).
+    /// Multiply by a limb-darkening profile normalized to mean 1 to draw the disk.
+    pub fn sun_radiance(&self, height: f32, sun: Vec3) -> Vec3 {
+        let alpha = self.luts.atmosphere.sun_angular_radius;
+        self.sun_irradiance(height, sun) / (std::f64::consts::PI * alpha * alpha) as f32
+    }
+}
+
+/// View–sun cosine from zenith angles and relative azimuth (radians): re-exported helper.
+pub fn nu_from_angles(view_zenith: f64, sun_zenith: f64, azimuth: f64) -> f64 {
+    view_sun_cosine(view_zenith.cos(), sun_zenith.cos(), azimuth)
+}
+
+fn to_vec3(v: [f64; 3]) -> Vec3 {
+    Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
+}
+
+#[cfg(all(test, feature = "embedded-luts"))]
+mod tests {
+    use super::*;
+
+    fn dir(zenith_deg: f32, azimuth_deg: f32) -> Vec3 {
+        let (z, a) = (zenith_deg.to_radians(), azimuth_deg.to_radians());
+        Vec3::new(z.sin() * a.sin(), z.sin() * a.cos(), z.cos())
+    }
+
+    #[test]
+    fn embedded_tables_load() {
+        let sky = Sky::earth();
+        assert_eq!(sky.atmosphere(), &Atmosphere::earth());
+    }
+
+    #[test]
+    fn viewer_in_space_sees_the_atmosphere_from_its_top() {
+        let sky = Sky::earth();
+        let top = (sky.atmosphere().top_radius - sky.atmosphere().bottom_radius) as f32;
+        let sun = dir(30.0, 0.0);
+        // Straight down from 1000 km equals straight down from the top.
+        let from_space = sky.sample(1_000_000.0, -Vec3::Z, sun, None);
+        let from_top = sky.sample(top, -Vec3::Z, sun, None);
+        for c in 0..3 {
+            assert!((from_space.radiance[c] - from_top.radiance[c]).abs() <= 1e-9 * from_top.radiance[c].max(1e-30));
+        }
+        // Looking up from space: nothing.
+        assert_eq!(sky.sky_radiance(1_000_000.0, Vec3::Z, sun), Vec3::ZERO);
+        assert_eq!(sky.transmittance(1_000_000.0, Vec3::Z, None), Vec3::ONE);
+    }
+
+    #[test]
+    fn sunlight_is_dimmer_and_redder_low_in_the_sky() {
+        let sky = Sky::earth();
+        let high = sky.sun_irradiance(0.0, dir(0.0, 0.0));
+        let low = sky.sun_irradiance(0.0, dir(85.0, 0.0));
+        assert!(low.x < high.x && low.y < high.y && low.z < high.z);
+        assert!(low.z / low.x < high.z / high.x, "low sun is redder: {low} vs {high}");
+        assert_eq!(sky.sun_irradiance(0.0, dir(95.0, 0.0)), Vec3::ZERO, "sun below the horizon");
+    }
+}

@@ -1,0 +1,41 @@
+//! The default tables committed under `luts/earth` (and embedded by `Sky::earth()`) must be
+//! what the current code bakes, so they cannot go stale: this re-bakes them on the CPU
+//! backend (deterministic) and compares. Tolerance 10⁻⁵ relative (plus 10⁻⁹ of the table's
+//! largest value): a re-bake on the same platform is bit-identical, and platforms whose libm
+//! rounds `exp` differently move f64 results by ~10⁻¹⁵, far below the f16 step of 5·10⁻⁴ the
+//! inscatter is stored with — anything above 10⁻⁵ is a real change to the bake.
+
+use skylut::{load_luts, Atmosphere, Sky};
+use skylut_baker::{bake_cpu, BakeOptions};
+use std::path::Path;
+
+fn close(name: &str, committed: &[[f32; 3]], baked: &[[f32; 3]]) {
+    assert_eq!(committed.len(), baked.len(), "{name}: sizes differ");
+    let max = baked.iter().flatten().fold(0.0f32, |m, v| m.max(*v)) as f64;
+    for (i, (a, b)) in committed.iter().zip(baked).enumerate() {
+        for c in 0..3 {
+            let (a, b) = (a[c] as f64, b[c] as f64);
+            assert!(
+                (a - b).abs() <= 1e-5 * b.abs() + 1e-9 * max,
+                "{name}[{i}][{c}]: committed {a} vs freshly baked {b} — re-bake luts/earth (see luts/README.md)"
+            );
+        }
+    }
+}
+
+#[test]
+fn committed_default_tables_match_a_fresh_bake() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
+    let committed = load_luts(&dir).expect("luts/earth must load");
+    let (baked, _) = bake_cpu(&Atmosphere::earth(), &BakeOptions::default());
+    assert_eq!(committed.atmosphere, baked.atmosphere);
+    assert_eq!(committed.sizes, baked.sizes, "luts/earth was baked with other sizes than the defaults");
+    assert_eq!(committed.precision, baked.precision);
+    close("optical_depth", &committed.optical_depth, &baked.optical_depth);
+    close("rayleigh", &committed.rayleigh, &baked.rayleigh);
+    close("mie", &committed.mie, &baked.mie);
+    let total: u64 = ["optical_depth.exr", "inscatter.exr"].iter().map(|f| std::fs::metadata(dir.join(f)).unwrap().len()).sum();
+    assert!(total <= 4 << 20, "luts/earth is {total} bytes, over the 4 MiB budget");
+    // The embedded copy is the same data.
+    assert_eq!(Sky::earth().luts(), &committed);
+}
