@@ -26,6 +26,8 @@ pub mod phase;
 pub mod sun;
 pub mod sky;
 
+/// The vector types of the API.
+pub use glam;
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
