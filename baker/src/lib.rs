@@ -7,6 +7,7 @@
 pub mod accuracy;
 pub mod bake;
 pub mod gpu;
+pub mod image_out;
 pub mod reference;
 
 pub use bake::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
