@@ -13,6 +13,7 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod render_cmd;
 mod sun_cmd;
 
 #[derive(Parser)]
@@ -33,6 +34,8 @@ enum Command {
     },
     /// Sample sky radiance and transmittance for CSV queries (written to stdout).
     Sample(SampleArgs),
+    /// Render a sky image headless through the wgpu renderer (PNG + HDR EXR).
+    Render(render_cmd::RenderArgs),
     /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
     Sun(sun_cmd::SunArgs),
 }
@@ -97,6 +100,7 @@ fn main() -> ExitCode {
         Command::Bake(args) => bake(args),
         Command::Info { dir } => info(&dir),
         Command::Sample(args) => sample(args),
+        Command::Render(args) => render_cmd::run(args),
         Command::Sun(args) => sun_cmd::run(args),
     };
     match result {

@@ -184,3 +184,28 @@ fn baked_files_open_with_the_reference_openexr_library() {
         assert!(text.contains("skylut.config_hash") && text.contains(channel), "{file}: {text}");
     }
 }
+
+#[test]
+fn render_writes_png_and_exr() {
+    if skylut_baker::gpu::gpu_for_tests().is_none() {
+        return;
+    }
+    let dir = temp("render");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("sky.png");
+    for view in ["fisheye", "panorama", "perspective"] {
+        let o = skylut(&["render", "--view", view, "--sun-zenith", "45", "--size", "32x16", "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{view}: {}", stderr(&o));
+        let png = std::fs::read(&out).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        let exr = skylut::exr_io::read_table(&dir.join("sky.exr")).unwrap();
+        assert_eq!((exr.width, exr.height), (32, 16));
+        for c in ["R", "G", "B"] {
+            assert!(exr.channel(c).unwrap().iter().all(|v| v.is_finite() && *v >= 0.0), "{view}: channel {c}");
+        }
+    }
+    let o = skylut(&["render", "--sun-zenith", "45", "--size", "12by4", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success() && stderr(&o).contains("--size \"12by4\""), "{}", stderr(&o));
+    let o = skylut(&["render", "--sun-zenith", "200", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success() && stderr(&o).contains("--sun-zenith 200"), "{}", stderr(&o));
+}

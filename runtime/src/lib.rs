@@ -16,6 +16,7 @@
 //! println!("radiance {:?} W m^-2 sr^-1 nm^-1, transmittance {:?}", s.radiance, s.transmittance);
 //! ```
 
+pub mod aerial;
 pub mod atmosphere;
 pub mod exr_io;
 pub mod format;
@@ -25,9 +26,11 @@ pub mod mapping;
 pub mod phase;
 pub mod sun;
 pub mod sky;
+pub mod render;
 
 /// The vector types of the API.
 pub use glam;
+pub use aerial::{aerial_perspective, AerialError, AerialMode, AerialPerspective};
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
@@ -35,3 +38,4 @@ pub use lut::{Luts, RaySample};
 pub use mapping::LutSizes;
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
 pub use sky::Sky;
+pub use render::{render_cpu, render_to_image, Projection, RenderError, SkyRenderer, SkyView};

@@ -23,15 +23,47 @@ pub struct Sky {
     luts: Luts,
 }
 
-/// A ray prepared for the tables: inside the atmosphere, or known to miss it.
-struct Entry {
+/// A view ray moved into the atmosphere: see [`atmosphere_entry`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Entry {
     /// Height of the (possibly advanced) viewer, m, in [0, top − bottom].
-    height: f64,
-    mu: f64,
-    mu_s: f64,
-    nu: f64,
+    pub height: f64,
+    /// View zenith cosine there.
+    pub mu: f64,
+    /// Sun zenith cosine there.
+    pub mu_s: f64,
+    /// View–sun cosine (unchanged along the ray).
+    pub nu: f64,
     /// Distance travelled from the real viewer to the entry point (m).
-    advanced: f64,
+    pub advanced: f64,
+}
+
+/// Moves a viewer at `height` (m; below the ground clamps to it) looking along `view`, sun
+/// towards `sun` (ENU, any length), to where its ray enters the atmosphere if it is above the
+/// top; `None` if the ray never enters it.
+pub fn atmosphere_entry(a: &Atmosphere, height: f64, view: DVec3, sun: DVec3) -> Option<Entry> {
+    let view = view.normalize_or(DVec3::Z);
+    let sun = sun.normalize_or(DVec3::Z);
+    let height = height.max(0.0);
+    let r = a.bottom_radius + height;
+    let (mu, mu_s, nu) = (view.z, sun.z, view.dot(sun).clamp(-1.0, 1.0));
+    if r <= a.top_radius {
+        return Some(Entry { height, mu, mu_s, nu, advanced: 0.0 });
+    }
+    // Nearest intersection with the top sphere: t = −rμ − √((rμ)² − (r² − top²)).
+    let discriminant = (r * mu) * (r * mu) - (r - a.top_radius) * (r + a.top_radius);
+    if mu >= 0.0 || discriminant < 0.0 {
+        return None;
+    }
+    let t = (-r * mu - discriminant.sqrt()).max(0.0);
+    let top = a.top_radius;
+    Some(Entry {
+        height: top - a.bottom_radius,
+        mu: ((r * mu + t) / top).clamp(-1.0, 1.0),
+        mu_s: ((r * mu_s + t * nu) / top).clamp(-1.0, 1.0),
+        nu,
+        advanced: t,
+    })
 }
 
 impl Sky {
@@ -66,32 +98,8 @@ impl Sky {
         &self.luts.atmosphere
     }
 
-    /// Moves a viewer at `height` looking along `view` to the top of the atmosphere if it is
-    /// above it; `None` if the ray never enters the atmosphere.
     fn enter(&self, height: f32, view: Vec3, sun: Vec3) -> Option<Entry> {
-        let a = &self.luts.atmosphere;
-        let view = view.as_dvec3().normalize_or(DVec3::Z);
-        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
-        let height = (height as f64).max(0.0);
-        let r = a.bottom_radius + height;
-        let (mu, mu_s, nu) = (view.z, sun.z, view.dot(sun).clamp(-1.0, 1.0));
-        if r <= a.top_radius {
-            return Some(Entry { height, mu, mu_s, nu, advanced: 0.0 });
-        }
-        // Nearest intersection with the top sphere: t = −rμ − √((rμ)² − (r² − top²)).
-        let discriminant = (r * mu) * (r * mu) - (r - a.top_radius) * (r + a.top_radius);
-        if mu >= 0.0 || discriminant < 0.0 {
-            return None;
-        }
-        let t = (-r * mu - discriminant.sqrt()).max(0.0);
-        let top = a.top_radius;
-        Some(Entry {
-            height: top - a.bottom_radius,
-            mu: ((r * mu + t) / top).clamp(-1.0, 1.0),
-            mu_s: ((r * mu_s + t * nu) / top).clamp(-1.0, 1.0),
-            nu,
-            advanced: t,
-        })
+        atmosphere_entry(&self.luts.atmosphere, height as f64, view.as_dvec3(), sun.as_dvec3())
     }
 
     /// Radiance and transmittance along a view ray, to the ground or the top, or over its first

@@ -1,0 +1,215 @@
+//! `skylut render`: a headless sky image through the wgpu renderer, written as a tone-mapped
+//! PNG and an HDR EXR; optionally the float64 reference image and a relative-error heat map.
+
+use skylut_baker::image_out::{heat_map, tone_map_srgb, write_exr, write_png};
+use skylut_baker::reference::{sky_sample, Samples};
+use clap::ValueEnum;
+use rayon::prelude::*;
+use skylut::glam::Vec3;
+use skylut::render::{pixel_direction, render_to_image, Projection, SkyView};
+use skylut::sky::atmosphere_entry;
+use skylut::Sky;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ViewArg {
+    /// Equidistant 180° fisheye looking up: the zenith at the image centre, north at the top.
+    Fisheye,
+    /// Equirectangular: azimuth 0–360° across, zenith 0–180° down.
+    Panorama,
+    /// Pinhole camera towards --look-azimuth / --look-elevation with --fov.
+    Perspective,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// A baked directory; without it the embedded default Earth tables are used.
+    #[arg(long)]
+    luts: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "fisheye")]
+    view: ViewArg,
+    /// Output PNG; the EXR is written beside it with the extension .exr.
+    #[arg(long)]
+    out: PathBuf,
+    /// Image size WIDTHxHEIGHT in pixels (default 512x512; panoramas 1024x512).
+    #[arg(long)]
+    size: Option<String>,
+    /// Viewer height above the ground (m); above the top of the atmosphere it is in space.
+    #[arg(long = "height", default_value_t = 2.0, allow_negative_numbers = true)]
+    height_m: f32,
+    /// Sun zenith angle (degrees); or give --time/--lat/--lon.
+    #[arg(long, allow_negative_numbers = true)]
+    sun_zenith: Option<f64>,
+    /// Sun azimuth (degrees from north towards east).
+    #[arg(long, default_value_t = 180.0, allow_negative_numbers = true)]
+    sun_azimuth: f64,
+    /// UTC time (RFC 3339) for the sun position, with --lat and --lon.
+    #[arg(long)]
+    time: Option<String>,
+    #[arg(long, allow_negative_numbers = true)]
+    lat: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    lon: Option<f64>,
+    /// Perspective: vertical field of view (degrees).
+    #[arg(long, default_value_t = 60.0)]
+    fov: f32,
+    /// Perspective: look azimuth (degrees from north towards east).
+    #[arg(long, default_value_t = 180.0, allow_negative_numbers = true)]
+    look_azimuth: f32,
+    /// Perspective: look elevation above the horizontal (degrees).
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    look_elevation: f32,
+    /// Radiance (W m⁻² sr⁻¹ nm⁻¹) multiplier before tone mapping.
+    #[arg(long, default_value_t = 10.0)]
+    exposure: f32,
+    /// Also render the float64 reference on the CPU (slow: seconds per thousand pixels) and
+    /// write it as OUT-reference.png/.exr.
+    #[arg(long)]
+    reference: bool,
+    /// With --reference: write OUT-diff.png, the relative error of the tables' sky radiance
+    /// against the reference (blue 0 → red ≥ 5 %), and print its statistics.
+    #[arg(long, requires = "reference")]
+    diff: bool,
+}
+
+fn sun_direction(args: &RenderArgs) -> Result<Vec3, String> {
+    let (zenith, azimuth) = match (&args.time, args.lat, args.lon, args.sun_zenith) {
+        (Some(time), Some(lat), Some(lon), None) => {
+            let t = skylut::sun::parse_rfc3339_utc(time).map_err(|e| e.to_string())?;
+            let p = skylut::sun_position(t, lat, lon, args.height_m.max(0.0) as f64, None, None).map_err(|e| e.to_string())?;
+            (p.zenith_deg, p.azimuth_deg)
+        }
+        (None, None, None, Some(z)) => (z, args.sun_azimuth),
+        (None, None, None, None) => return Err("give --sun-zenith, or --time with --lat and --lon".into()),
+        _ => return Err("give either --sun-zenith or all of --time, --lat and --lon".into()),
+    };
+    if !(0.0..=180.0).contains(&zenith) {
+        return Err(format!("--sun-zenith {zenith}: must be in [0, 180]"));
+    }
+    let (z, a) = (zenith.to_radians(), azimuth.to_radians());
+    Ok(Vec3::new((z.sin() * a.sin()) as f32, (z.sin() * a.cos()) as f32, z.cos() as f32))
+}
+
+fn view_of(args: &RenderArgs, sun: Vec3) -> Result<SkyView, String> {
+    let (projection, orientation, default_width) = match args.view {
+        ViewArg::Fisheye => (Projection::Fisheye, SkyView::look_up(), 512),
+        ViewArg::Panorama => (Projection::Panorama, skylut::glam::Quat::IDENTITY, 1024),
+        ViewArg::Perspective => {
+            if !(args.fov > 0.0 && args.fov < 180.0) {
+                return Err(format!("--fov {}: must be in (0, 180) degrees", args.fov));
+            }
+            (
+                Projection::Perspective { vertical_fov_rad: args.fov.to_radians() },
+                SkyView::look_towards(args.look_azimuth.to_radians(), args.look_elevation.to_radians()),
+                512,
+            )
+        }
+    };
+    let (width, height) = match &args.size {
+        None => (default_width, 512),
+        Some(text) => {
+            let parsed = text.split_once('x').and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+            parsed.ok_or_else(|| format!("--size {text:?}: expected WIDTHxHEIGHT, e.g. 512x512"))?
+        }
+    };
+    if width == 0 || height == 0 || width > 8192 || height > 8192 {
+        return Err(format!("image size {width}x{height}: each side must be in 1..=8192"));
+    }
+    if !args.height_m.is_finite() || !args.exposure.is_finite() || args.exposure <= 0.0 {
+        return Err(format!("--height {} / --exposure {}: must be finite (exposure > 0)", args.height_m, args.exposure));
+    }
+    Ok(SkyView { projection, width, height, height_m: args.height_m, orientation, sun_direction: sun, exposure: args.exposure })
+}
+
+/// The float64 reference's sky radiance for every pixel (sun disk and ground surface not
+/// included), times the exposure. Viewers in space are moved to the atmosphere as the runtime does.
+fn reference_image(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
+    let a = sky.atmosphere();
+    let samples = Samples { optical_depth: 1024, view: 256, sun: 256 };
+    (0..view.width * view.height)
+        .into_par_iter()
+        .map(|i| {
+            let Some(d) = pixel_direction(view, i % view.width, i / view.width) else { return [0.0; 4] };
+            match atmosphere_entry(a, view.height_m as f64, d.as_dvec3(), view.sun_direction.as_dvec3()) {
+                None => [0.0, 0.0, 0.0, 1.0],
+                Some(e) => {
+                    let s = sky_sample(a, e.height, e.mu, e.mu_s, e.nu, None, samples);
+                    let k = view.exposure as f64;
+                    [(s.radiance[0] * k) as f32, (s.radiance[1] * k) as f32, (s.radiance[2] * k) as f32, 1.0]
+                }
+            }
+        })
+        .collect()
+}
+
+/// The tables' sky radiance alone (no disk, no ground surface), to compare with the reference.
+fn lut_sky_image(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
+    (0..view.width * view.height)
+        .into_par_iter()
+        .map(|i| {
+            let Some(d) = pixel_direction(view, i % view.width, i / view.width) else { return [0.0; 4] };
+            let l = sky.sky_radiance(view.height_m, d, view.sun_direction) * view.exposure;
+            [l.x, l.y, l.z, 1.0]
+        })
+        .collect()
+}
+
+fn sibling(out: &Path, suffix: &str, extension: &str) -> PathBuf {
+    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sky".into());
+    out.with_file_name(format!("{stem}{suffix}.{extension}"))
+}
+
+pub fn run(args: RenderArgs) -> Result<(), String> {
+    let sky = match &args.luts {
+        Some(dir) => Sky::load(dir).map_err(|e| e.to_string())?,
+        None => Sky::earth(),
+    };
+    let sun = sun_direction(&args)?;
+    let view = view_of(&args, sun)?;
+    let start = std::time::Instant::now();
+    let image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
+    println!("rendered {}x{} on the GPU in {:.3} s", view.width, view.height, start.elapsed().as_secs_f64());
+    let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
+    write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;
+    let exr = args.out.with_extension("exr");
+    write_exr(&exr, view.width, view.height, &image, &description)?;
+    println!("wrote {} and {}", args.out.display(), exr.display());
+
+    if args.reference {
+        let start = std::time::Instant::now();
+        let reference = reference_image(&sky, &view);
+        println!("rendered the float64 reference on the CPU in {:.1} s", start.elapsed().as_secs_f64());
+        let png = sibling(&args.out, "-reference", "png");
+        write_png(&png, view.width, view.height, &tone_map_srgb(&reference))?;
+        write_exr(&png.with_extension("exr"), view.width, view.height, &reference, &format!("{description}; float64 reference sky"))?;
+        println!("wrote {}", png.display());
+        if args.diff {
+            let lut = lut_sky_image(&sky, &view);
+            let max = reference.iter().map(|p| p[0].max(p[1]).max(p[2])).fold(0.0f32, f32::max);
+            let errors: Vec<f32> = lut
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| {
+                    (0..3)
+                        .filter(|&c| b[c] > 1e-6 * max)
+                        .map(|c| (a[c] - b[c]).abs() / b[c])
+                        .fold(0.0f32, f32::max)
+                })
+                .collect();
+            let mut sorted = errors.clone();
+            sorted.sort_by(f32::total_cmp);
+            let rms = (sorted.iter().map(|e| e * e).sum::<f32>() / sorted.len() as f32).sqrt();
+            let p99 = sorted[((0.99 * sorted.len() as f32) as usize).min(sorted.len() - 1)];
+            println!(
+                "sky radiance vs reference (worst channel per pixel): RMS {:.3} %, p99 {:.3} %, max {:.3} %",
+                100.0 * rms,
+                100.0 * p99,
+                100.0 * sorted[sorted.len() - 1]
+            );
+            let png = sibling(&args.out, "-diff", "png");
+            write_png(&png, view.width, view.height, &heat_map(&errors, 0.05))?;
+            println!("wrote {}", png.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,862 @@
+//! Drawing the sky with wgpu: [`SkyRenderer`] uploads a [`Luts`] as textures and draws the sky
+//! radiance, the limb-darkened sun disk and the lit ground into an HDR target the caller owns;
+//! [`render_to_image`] does the same headless and reads the image back; [`render_cpu`] is its
+//! CPU twin (the same per-pixel function through the CPU API [`Sky`]), used by the tests.
+//!
+//! The shaders: `shaders/sky.wgsl` is the WGSL library of the CPU API (read its header for the
+//! bind group layout; [`SKY_WGSL`] is it with its dependencies, ready to prepend to your own
+//! shader; [`SkyUniforms`] is its binding 0), `shaders/render_sky.wgsl` the render pass.
+//!
+//! **Filtering.** Every table lookup is filtered manually with `textureLoad` (bilinear in the
+//! optical-depth table, trilinear per ν slice then linear between two ν slices, exactly like
+//! `Luts`), so no sampler and no `FLOAT32_FILTERABLE` feature are needed and GPU results match
+//! the CPU to f32 rounding. There is no hardware-filtered path: skylut always filters manually.
+//!
+//! **Per-frame cost.** The view (orientation quaternion, sun, exposure, projection) is a
+//! 64-byte uniform written once per [`SkyRenderer::render`] call, and every pixel computes its
+//! own view direction, so the seed paper's trick of re-rotating a dome mesh only when the camera
+//! has turned past a threshold buys nothing here. The paper's tessellated dome mesh is
+//! provided too ([`SkyDome`], [`SkyRenderer::render_dome`], perspective views): it gives the
+//! same image as the fullscreen triangle, for users who want the sky as geometry.
+//!
+//! **Per pixel** (W m⁻² sr⁻¹ nm⁻¹, times `exposure`): the single-scattered sky radiance
+//! ([`Sky::sky_radiance`]); below the horizon the ground, albedo/π · E_sun · T_sun(ground
+//! point) · max(μs there, 0) · T(viewer → ground) + the inscatter of the ray to the ground; plus,
+//! where the view is within the sun's angular radius and the ray misses the ground,
+//! [`Sky::sun_radiance`] times a linear limb-darkening law (u = 0.6) of mean 1 over the disk. A
+//! viewer above the atmosphere sees it from outside; rays that miss it are black, the sun disk
+//! unattenuated. Alpha is 1, except 0 outside the fisheye circle (whose rgb is 0).
+
+use crate::lut::Luts;
+use crate::sky::Sky;
+use crate::atmosphere::MiePhase;
+use crate::geometry::{distance_to_bottom, ray_hits_ground};
+use std::sync::{mpsc, Arc};
+use wgpu::util::DeviceExt;
+
+/// glam, re-exported so that users (and the tests) name the same `Quat`/`Vec3` types.
+pub use glam;
+use glam::{DVec3, Mat3, Quat, Vec3};
+
+/// `geometry.wgsl`, `mapping.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
+/// shader that samples the sky (bind group 0, bindings 0–3; see `shaders/sky.wgsl`).
+pub const SKY_WGSL: &str = concat!(
+    include_str!("../../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../../shaders/sky.wgsl"),
+    "\n"
+);
+
+/// [`SKY_WGSL`] followed by the render pass (`shaders/render_sky.wgsl`).
+pub const RENDER_WGSL: &str = concat!(
+    include_str!("../../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../../shaders/sky.wgsl"),
+    "\n",
+    include_str!("../../shaders/render_sky.wgsl"),
+    "\n"
+);
+
+/// Linear limb-darkening coefficient of the sun disk: I(μ)/I(1) = 1 − u(1 − μ).
+pub const LIMB_DARKENING_U: f64 = 0.6;
+
+/// What can go wrong creating a device, building the pipeline or rendering.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("no GPU adapter found (wgpu tried: {0})")]
+    NoAdapter(String),
+    #[error("cannot open GPU device on {adapter}: {reason}")]
+    Device { adapter: String, reason: String },
+    #[error("GPU shader/pipeline error: {0}")]
+    Pipeline(String),
+    #[error("GPU render error: {0}")]
+    Render(String),
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+    #[error("{what} of {size:?} texels exceeds the device's limit of {limit}")]
+    TooLarge { what: &'static str, size: [u32; 3], limit: u32 },
+    #[error("bad view: {0}")]
+    BadView(String),
+}
+
+/// How pixels map to view directions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Pinhole camera looking along −Z of camera space, +Y up, +X right; square pixels.
+    Perspective { vertical_fov_rad: f32 },
+    /// Equidistant fisheye of 180°, the circle inscribed in the image, centred on the camera's
+    /// −Z; with [`SkyView::look_up`] the zenith is at the image centre and north at the top.
+    /// Pixels outside the circle are (0, 0, 0, 0).
+    Fisheye,
+    /// Equirectangular: x is the azimuth 0..360° (from north, +y, towards east, +x), y the
+    /// zenith angle 0..180°, in the ENU frame rotated by the orientation (identity: level).
+    Panorama,
+}
+
+/// One frame's camera, sun and image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkyView {
+    pub projection: Projection,
+    /// Image size in pixels (the render target must have this size).
+    pub width: u32,
+    pub height: u32,
+    /// Viewer height above the ground (m); above the top of the atmosphere it sees it from
+    /// space.
+    pub height_m: f32,
+    /// Rotation from camera space (looking along −Z, +Y up) to east-north-up (z up).
+    pub orientation: Quat,
+    /// Direction towards the sun, ENU (need not be normalized).
+    pub sun_direction: Vec3,
+    /// Factor the radiance (W m⁻² sr⁻¹ nm⁻¹) is multiplied by.
+    pub exposure: f32,
+}
+
+impl SkyView {
+    /// The orientation of a camera looking along `forward` with `up` towards the image top
+    /// (both ENU; `up` need not be orthogonal to `forward`, only not parallel to it).
+    pub fn look_orientation(forward: Vec3, up: Vec3) -> Quat {
+        let back = -forward.normalize();
+        let right = up.cross(back).normalize();
+        let up = back.cross(right);
+        Quat::from_mat3(&Mat3::from_cols(right, up, back)).normalize()
+    }
+
+    /// Looking straight up, north at the image top (so east is on the left, as on a sky map).
+    pub fn look_up() -> Quat {
+        Self::look_orientation(Vec3::Z, Vec3::Y)
+    }
+
+    /// Looking horizontally towards the compass azimuth `azimuth_rad` (0 north, π/2 east),
+    /// tilted up by `elevation_rad`.
+    pub fn look_towards(azimuth_rad: f32, elevation_rad: f32) -> Quat {
+        let (sa, ca) = azimuth_rad.sin_cos();
+        let (se, ce) = elevation_rad.sin_cos();
+        let forward = Vec3::new(ce * sa, ce * ca, se);
+        let horizontal = Vec3::new(sa, ca, 0.0);
+        let up = Vec3::Z * ce - horizontal * se;
+        Self::look_orientation(forward, up)
+    }
+
+    fn validate(&self) -> Result<(), RenderError> {
+        if self.width == 0 || self.height == 0 {
+            return Err(RenderError::BadView(format!("image size {}x{} has a zero side", self.width, self.height)));
+        }
+        if let Projection::Perspective { vertical_fov_rad } = self.projection {
+            if !(vertical_fov_rad > 0.0 && vertical_fov_rad < std::f32::consts::PI) {
+                return Err(RenderError::BadView(format!("vertical_fov_rad = {vertical_fov_rad}: must be in (0, π)")));
+            }
+        }
+        let finite = self.height_m.is_finite()
+            && self.exposure.is_finite()
+            && self.sun_direction.is_finite()
+            && self.orientation.is_finite();
+        if !finite {
+            return Err(RenderError::BadView("height, exposure, sun direction and orientation must be finite".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Binding 0 of `shaders/sky.wgsl` (`SkyUniforms`), 112 bytes in WGSL uniform layout.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SkyUniforms {
+    pub bottom_radius: f32,
+    pub top_radius: f32,
+    pub mu_s_min: f32,
+    pub _pad_planet: f32,
+    /// optical_depth_mu, optical_depth_r, 0, 0
+    pub optical_depth_sizes: [u32; 4],
+    /// inscatter_nu, inscatter_mu_s, inscatter_mu, inscatter_r
+    pub inscatter_sizes: [u32; 4],
+    pub rayleigh_scattering: [f32; 3],
+    pub reference_column: f32,
+    pub solar_irradiance: [f32; 3],
+    pub sun_angular_radius: f32,
+    pub ground_albedo: [f32; 3],
+    pub mie_g: f32,
+    /// 0 Henyey–Greenstein, 1 Cornette–Shanks.
+    pub mie_phase_model: u32,
+    /// 1 when the tables attenuate sunlight before the scattering point.
+    pub sun_attenuation: u32,
+    pub _pad: [u32; 2],
+}
+
+impl SkyUniforms {
+    /// The uniforms of a table set (its textures must be uploaded unscaled, as [`Luts`] holds
+    /// them).
+    pub fn new(luts: &Luts) -> SkyUniforms {
+        let a = &luts.atmosphere;
+        let s = &luts.sizes;
+        let f3 = |v: [f64; 3]| v.map(|x| x as f32);
+        SkyUniforms {
+            bottom_radius: a.bottom_radius as f32,
+            top_radius: a.top_radius as f32,
+            mu_s_min: a.mu_s_min() as f32,
+            _pad_planet: 0.0,
+            optical_depth_sizes: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
+            inscatter_sizes: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
+            rayleigh_scattering: f3(a.rayleigh_scattering),
+            reference_column: luts.reference_column() as f32,
+            solar_irradiance: f3(a.solar_irradiance),
+            sun_angular_radius: a.sun_angular_radius as f32,
+            ground_albedo: f3(a.ground_albedo),
+            mie_g: a.mie_g as f32,
+            mie_phase_model: match a.mie_phase {
+                MiePhase::HenyeyGreenstein => 0,
+                MiePhase::CornetteShanks => 1,
+            },
+            sun_attenuation: a.sun_attenuation as u32,
+            _pad: [0; 2],
+        }
+    }
+}
+
+/// Binding 4 of `shaders/render_sky.wgsl` (`RenderView`), 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct RenderViewUniforms {
+    orientation: [f32; 4],
+    sun_direction: [f32; 3],
+    exposure: f32,
+    height_m: f32,
+    tan_half_fov: f32,
+    width: f32,
+    height: f32,
+    projection: u32,
+    _pad: [u32; 3],
+}
+
+impl RenderViewUniforms {
+    fn new(view: &SkyView) -> RenderViewUniforms {
+        let (projection, tan_half_fov) = match view.projection {
+            Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
+            Projection::Fisheye => (1, 0.0),
+            Projection::Panorama => (2, 0.0),
+        };
+        RenderViewUniforms {
+            orientation: view.orientation.normalize().to_array(),
+            sun_direction: view.sun_direction.normalize_or(Vec3::Z).to_array(),
+            exposure: view.exposure,
+            height_m: view.height_m,
+            tan_half_fov,
+            width: view.width as f32,
+            height: view.height as f32,
+            projection,
+            _pad: [0; 3],
+        }
+    }
+}
+
+/// The sky render pipeline and the tables as textures.
+pub struct SkyRenderer {
+    pipeline: wgpu::RenderPipeline,
+    dome_pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    view_buffer: wgpu::Buffer,
+    target_format: wgpu::TextureFormat,
+    // Kept alive for the bind group.
+    _textures: [wgpu::Texture; 3],
+    _sky_buffer: wgpu::Buffer,
+}
+
+/// Bytes per rgba32float texel.
+const TEXEL_BYTES: u32 = 16;
+
+impl SkyRenderer {
+    /// Uploads `luts` (rgba32float textures: optical depth RGB + Rayleigh column, Rayleigh and
+    /// Mie inscatter unscaled) and builds the pipeline for colour targets of `target_format`
+    /// (a renderable float format such as rgba16float or rgba32float). Validation errors come
+    /// back as [`RenderError::Pipeline`], never as panics.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        luts: &Luts,
+        target_format: wgpu::TextureFormat,
+    ) -> Result<SkyRenderer, RenderError> {
+        let s = &luts.sizes;
+        let od_size = [s.optical_depth_mu, s.optical_depth_r, 1];
+        let in_size = s.inscatter_extent();
+        let limits = device.limits();
+        if od_size[0] > limits.max_texture_dimension_2d || od_size[1] > limits.max_texture_dimension_2d {
+            return Err(RenderError::TooLarge { what: "optical-depth table", size: od_size, limit: limits.max_texture_dimension_2d });
+        }
+        if in_size.iter().any(|&n| n > limits.max_texture_dimension_3d) {
+            return Err(RenderError::TooLarge { what: "inscatter table", size: in_size, limit: limits.max_texture_dimension_3d });
+        }
+        let od_texels: Vec<[f32; 4]> = luts
+            .optical_depth
+            .iter()
+            .zip(&luts.rayleigh_column)
+            .map(|(t, &c)| [t[0], t[1], t[2], c])
+            .collect();
+        let rgb0 = |v: &[[f32; 3]]| -> Vec<[f32; 4]> { v.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect() };
+        let (rayleigh, mie) = (rgb0(&luts.rayleigh), rgb0(&luts.mie));
+        let expected = (in_size[0] * in_size[1] * in_size[2]) as usize;
+        if od_texels.len() != (od_size[0] * od_size[1]) as usize || rayleigh.len() != expected || mie.len() != expected {
+            return Err(RenderError::Pipeline("the tables' lengths disagree with their sizes".into()));
+        }
+
+        let (built, error) = capture_errors(device, || {
+            let upload = |label: &str, size: [u32; 3], dimension: wgpu::TextureDimension, texels: &[[f32; 4]]| {
+                let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension,
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                queue.write_texture(
+                    wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                    bytemuck::cast_slice(texels),
+                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * TEXEL_BYTES), rows_per_image: Some(size[1]) },
+                    extent,
+                );
+                texture
+            };
+            let od = upload("skylut optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
+            let ray = upload("skylut rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
+            let mie = upload("skylut mie inscatter", in_size, wgpu::TextureDimension::D3, &mie);
+
+            let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("skylut sky uniforms"),
+                contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("skylut view uniforms"),
+                size: std::mem::size_of::<RenderViewUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let texture_entry = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension,
+                    multisampled: false,
+                },
+                count: None,
+            };
+            let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            };
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("skylut sky bind group layout"),
+                entries: &[
+                    uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
+                    texture_entry(1, wgpu::TextureViewDimension::D2),
+                    texture_entry(2, wgpu::TextureViewDimension::D3),
+                    texture_entry(3, wgpu::TextureViewDimension::D3),
+                    uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT),
+                ],
+            });
+            let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("skylut sky bind group"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: sky_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
+                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
+                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
+                    wgpu::BindGroupEntry { binding: 4, resource: view_buffer.as_entire_binding() },
+                ],
+            });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("skylut render_sky.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(RENDER_WGSL.into()),
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("skylut sky pipeline layout"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let dome_attributes = [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 0, shader_location: 0 }];
+            let dome_buffers = [Some(wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &dome_attributes,
+            })];
+            let make_pipeline = |label: &str, vs: &str, fs: &str, buffers: &[Option<wgpu::VertexBufferLayout>]| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: wgpu::PipelineCompilationOptions::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fs),
+                        compilation_options: wgpu::PipelineCompilationOptions::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: target_format,
+                            blend: None,
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+            let pipeline = make_pipeline("skylut sky pipeline", "vs_fullscreen", "fs_sky", &[]);
+            let dome_pipeline = make_pipeline("skylut dome pipeline", "vs_dome", "fs_dome", &dome_buffers);
+            (pipeline, dome_pipeline, bind_group, view_buffer, [od, ray, mie], sky_buffer)
+        });
+        if let Some(e) = error {
+            return Err(RenderError::Pipeline(e.to_string()));
+        }
+        let (pipeline, dome_pipeline, bind_group, view_buffer, textures, sky_buffer) = built;
+        Ok(SkyRenderer { pipeline, dome_pipeline, bind_group, view_buffer, target_format, _textures: textures, _sky_buffer: sky_buffer })
+    }
+
+    /// The colour format the pipeline was built for.
+    pub fn target_format(&self) -> wgpu::TextureFormat {
+        self.target_format
+    }
+
+    /// Draws `view` into `target` (a `view.width × view.height` view of a texture of
+    /// [`SkyRenderer::target_format`] with `RENDER_ATTACHMENT` usage), overwriting it. One
+    /// 64-byte uniform write, one render pass with one fullscreen triangle, one submit. Errors
+    /// caught in error scopes (e.g. a target of another format) are returned.
+    pub fn render(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        view: &SkyView,
+    ) -> Result<(), RenderError> {
+        self.draw(device, queue, target, view, None)
+    }
+
+    /// [`SkyRenderer::render`] with the seed paper's dome mesh instead of the fullscreen
+    /// triangle (perspective views only; the image is the same, see [`SkyDome`]). Useful to
+    /// draw the sky as geometry, e.g. behind scenery in a pass of your own.
+    pub fn render_dome(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        view: &SkyView,
+        dome: &SkyDome,
+    ) -> Result<(), RenderError> {
+        if !matches!(view.projection, Projection::Perspective { .. }) {
+            return Err(RenderError::BadView("the dome mesh draws perspective views only".into()));
+        }
+        self.draw(device, queue, target, view, Some(dome))
+    }
+
+    fn draw(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        view: &SkyView,
+        dome: Option<&SkyDome>,
+    ) -> Result<(), RenderError> {
+        view.validate()?;
+        let ((), error) = capture_errors(device, || {
+            queue.write_buffer(&self.view_buffer, 0, bytemuck::bytes_of(&RenderViewUniforms::new(view)));
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut sky") });
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("skylut sky pass"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_viewport(0.0, 0.0, view.width as f32, view.height as f32, 0.0, 1.0);
+                match dome {
+                    None => {
+                        pass.set_pipeline(&self.pipeline);
+                        pass.draw(0..3, 0..1);
+                    }
+                    Some(dome) => {
+                        pass.set_pipeline(&self.dome_pipeline);
+                        pass.set_vertex_buffer(0, dome.vertices.slice(..));
+                        pass.set_index_buffer(dome.indices.slice(..), wgpu::IndexFormat::Uint32);
+                        pass.draw_indexed(0..dome.index_count, 0, 0..1);
+                    }
+                }
+            }
+            queue.submit([encoder.finish()]);
+        });
+        match error {
+            Some(e) => Err(RenderError::Render(e.to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The seed paper's sky dome: a UV sphere of unit ENU directions (`rings` zenith bands ×
+/// `segments` azimuth slices, both poles included, the ground half too), drawn around a
+/// rotation-only perspective camera. The view direction is interpolated perspective-correctly
+/// over each planar triangle, so its normalized value at a pixel is exactly that pixel's ray
+/// direction: the tessellation does not change the image (any rings ≥ 2, segments ≥ 3), and the
+/// paper's re-rotation of the dome past a threshold is not needed either — the camera rotation
+/// is the per-frame uniform.
+pub struct SkyDome {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+impl SkyDome {
+    /// Builds the mesh buffers (rings clamped to ≥ 2, segments to ≥ 3).
+    pub fn new(device: &wgpu::Device, rings: u32, segments: u32) -> SkyDome {
+        let (vertices, indices) = dome_mesh(rings, segments);
+        SkyDome {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("skylut dome vertices"),
+                contents: bytemuck::cast_slice(&vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("skylut dome indices"),
+                contents: bytemuck::cast_slice(&indices),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: indices.len() as u32,
+        }
+    }
+}
+
+/// The dome's vertices (unit ENU directions) and triangle indices.
+pub fn dome_mesh(rings: u32, segments: u32) -> (Vec<[f32; 3]>, Vec<u32>) {
+    let (rings, segments) = (rings.max(2), segments.max(3));
+    let mut vertices = Vec::with_capacity(((rings + 1) * (segments + 1)) as usize);
+    for i in 0..=rings {
+        let zenith = std::f64::consts::PI * i as f64 / rings as f64;
+        for j in 0..=segments {
+            let azimuth = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
+            vertices.push([
+                (zenith.sin() * azimuth.sin()) as f32,
+                (zenith.sin() * azimuth.cos()) as f32,
+                zenith.cos() as f32,
+            ]);
+        }
+    }
+    let mut indices = Vec::with_capacity((rings * segments * 6) as usize);
+    let row = segments + 1;
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a, b, c, d) = (i * row + j, i * row + j + 1, (i + 1) * row + j, (i + 1) * row + j + 1);
+            indices.extend_from_slice(&[a, c, b, b, c, d]);
+        }
+    }
+    (vertices, indices)
+}
+
+/// A headless device: a real GPU if wgpu finds one, else a software adapter (lavapipe,
+/// "llvmpipe"); the adapter's full limits, no optional features. Like the baker's `Gpu::new`.
+pub struct HeadlessGpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
+}
+
+impl HeadlessGpu {
+    /// Opens the device (blocking). `WGPU_BACKEND` narrows the backends.
+    pub fn new() -> Result<HeadlessGpu, RenderError> {
+        let mut instance_desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        instance_desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
+        let instance = wgpu::Instance::new(instance_desc);
+        let mut attempts = Vec::new();
+        let mut adapter = None;
+        for force_fallback_adapter in [false, true] {
+            let options = wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            };
+            match pollster::block_on(instance.request_adapter(&options)) {
+                Ok(found) => {
+                    adapter = Some(found);
+                    break;
+                }
+                Err(e) => attempts.push(format!("force_fallback_adapter={force_fallback_adapter}: {e}")),
+            }
+        }
+        let adapter = adapter.ok_or_else(|| RenderError::NoAdapter(attempts.join("; ")))?;
+        let adapter_info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("skylut render"),
+            required_features: wgpu::Features::empty(),
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device { adapter: adapter_info.name.clone(), reason: e.to_string() })?;
+        device.on_uncaptured_error(Arc::new(|e: wgpu::Error| eprintln!("wgpu: uncaptured error: {e}")));
+        Ok(HeadlessGpu { device, queue, adapter_info })
+    }
+
+    /// e.g. `"llvmpipe (LLVM 15.0.6, 256 bits) [Vulkan, Cpu]"`.
+    pub fn describe(&self) -> String {
+        let info = &self.adapter_info;
+        format!("{} [{:?}, {:?}]", info.name, info.backend, info.device_type)
+    }
+
+    /// Renders `view` into an rgba32float texture and reads it back: `width × height` pixels,
+    /// row by row from the top, radiance × exposure in rgb, alpha 1 (0 outside a fisheye).
+    pub fn render_to_image(&self, renderer: &SkyRenderer, view: &SkyView) -> Result<Vec<[f32; 4]>, RenderError> {
+        self.read_back(renderer, view, None)
+    }
+
+    /// [`HeadlessGpu::render_to_image`] drawn with the dome mesh (perspective views only).
+    pub fn render_dome_to_image(&self, renderer: &SkyRenderer, view: &SkyView, dome: &SkyDome) -> Result<Vec<[f32; 4]>, RenderError> {
+        self.read_back(renderer, view, Some(dome))
+    }
+
+    fn read_back(&self, renderer: &SkyRenderer, view: &SkyView, dome: Option<&SkyDome>) -> Result<Vec<[f32; 4]>, RenderError> {
+        view.validate()?;
+        if renderer.target_format() != wgpu::TextureFormat::Rgba32Float {
+            return Err(RenderError::Render("render_to_image needs a renderer built for rgba32float".into()));
+        }
+        let device = &self.device;
+        let limit = device.limits().max_texture_dimension_2d;
+        if view.width > limit || view.height > limit {
+            return Err(RenderError::TooLarge { what: "image", size: [view.width, view.height, 1], limit });
+        }
+        let (width, height) = (view.width, view.height);
+        let row_bytes = width * TEXEL_BYTES;
+        let padded_row_bytes = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let ((texture, staging), error) = capture_errors(device, || {
+            let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("skylut render target"),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("skylut render readback"),
+                size: padded_row_bytes as u64 * height as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            (texture, staging)
+        });
+        if let Some(e) = error {
+            return Err(RenderError::Render(e.to_string()));
+        }
+        let target = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        match dome {
+            None => renderer.render(device, &self.queue, &target, view)?,
+            Some(dome) => renderer.render_dome(device, &self.queue, &target, view, dome)?,
+        }
+        let ((), error) = capture_errors(device, || {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut render copy") });
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &staging,
+                    layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row_bytes), rows_per_image: Some(height) },
+                },
+                wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            );
+            self.queue.submit([encoder.finish()]);
+        });
+        if let Some(e) = error {
+            return Err(RenderError::Readback(e.to_string()));
+        }
+        let (sender, receiver) = mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+        match receiver.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(RenderError::Readback(format!("mapping the staging buffer: {e}"))),
+            Err(_) => return Err(RenderError::Readback("staging buffer was not mapped after waiting".into())),
+        }
+        let mut pixels = vec![[0.0f32; 4]; (width * height) as usize];
+        {
+            let mapped = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
+            let out: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
+            for (out_row, padded) in out.chunks_exact_mut(row_bytes as usize).zip(mapped.chunks_exact(padded_row_bytes as usize)) {
+                out_row.copy_from_slice(&padded[..row_bytes as usize]);
+            }
+        }
+        staging.unmap();
+        Ok(pixels)
+    }
+}
+
+/// Renders `view` headless (creating a device, uploading `luts`, drawing into an rgba32float
+/// texture and reading it back): `width × height` pixels, row by row from the top. For more
+/// than one image, keep a [`HeadlessGpu`] and a [`SkyRenderer`] and call
+/// [`HeadlessGpu::render_to_image`].
+pub fn render_to_image(luts: &Luts, view: &SkyView) -> Result<Vec<[f32; 4]>, RenderError> {
+    let gpu = HeadlessGpu::new()?;
+    let renderer = SkyRenderer::new(&gpu.device, &gpu.queue, luts, wgpu::TextureFormat::Rgba32Float)?;
+    gpu.render_to_image(&renderer, view)
+}
+
+/// Runs `f` inside validation, internal and out-of-memory error scopes; returns its value and
+/// the first error caught.
+fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
+    let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let value = f();
+    let validation = pollster::block_on(validation.pop());
+    let internal = pollster::block_on(internal.pop());
+    let out_of_memory = pollster::block_on(out_of_memory.pop());
+    (value, validation.or(internal).or(out_of_memory))
+}
+
+// ------------------------------------------------------------------------- CPU twin
+
+/// The ENU view direction of the centre of pixel (x, y) (x right, y down from the top-left),
+/// or `None` outside the fisheye circle. The twin of `pixel_direction` in render_sky.wgsl (same
+/// f32 formulas).
+pub fn pixel_direction(view: &SkyView, x: u32, y: u32) -> Option<Vec3> {
+    let (w, h) = (view.width as f32, view.height as f32);
+    let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+    let dir = match view.projection {
+        Projection::Perspective { vertical_fov_rad } => {
+            let t = (0.5 * vertical_fov_rad).tan();
+            let (nx, ny) = (2.0 * px / w - 1.0, 1.0 - 2.0 * py / h);
+            Vec3::new(nx * t * w / h, ny * t, -1.0)
+        }
+        Projection::Fisheye => {
+            let half = 0.5 * w.min(h);
+            let (qx, qy) = ((px - 0.5 * w) / half, (0.5 * h - py) / half);
+            let rho = (qx * qx + qy * qy).sqrt();
+            if rho > 1.0 {
+                return None;
+            }
+            let theta = rho * 0.5 * std::f32::consts::PI;
+            let s = if rho > 0.0 { theta.sin() / rho } else { 0.0 };
+            Vec3::new(qx * s, qy * s, -theta.cos())
+        }
+        Projection::Panorama => {
+            let azimuth = 2.0 * std::f32::consts::PI * px / w;
+            let zenith = std::f32::consts::PI * py / h;
+            Vec3::new(zenith.sin() * azimuth.sin(), zenith.sin() * azimuth.cos(), zenith.cos())
+        }
+    };
+    Some(rotate(view.orientation.normalize(), dir))
+}
+
+fn rotate(q: Quat, v: Vec3) -> Vec3 {
+    let u = Vec3::new(q.x, q.y, q.z);
+    let t = 2.0 * u.cross(v);
+    v + q.w * t + u.cross(t)
+}
+
+/// Limb darkening normalized to mean 1 over the disk, at `x` = angular distance from the
+/// disk centre / angular radius (0 outside): (1 − u(1 − μ)) / (1 − u/3), μ = √(1 − x²).
+pub fn limb_darkening(x: f64) -> f64 {
+    if x > 1.0 {
+        return 0.0;
+    }
+    let mu = (1.0 - x * x).max(0.0).sqrt();
+    (1.0 - LIMB_DARKENING_U * (1.0 - mu)) / (1.0 - LIMB_DARKENING_U / 3.0)
+}
+
+/// Everything seen along one view ray (W m⁻² sr⁻¹ nm⁻¹): sky, or lit ground, or black space,
+/// plus the limb-darkened sun disk when the view is within the sun's angular radius and the ray
+/// misses the ground. The CPU twin of `sky_view_radiance` in sky.wgsl.
+pub fn view_radiance(sky: &Sky, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
+    let a = sky.atmosphere();
+    let view = view.normalize_or(Vec3::Z);
+    let sun = sun.normalize_or(Vec3::Z);
+    let sample = sky.sample(height, view, sun, None);
+    let mut radiance = DVec3::from_array(sample.radiance);
+    let hits_ground = sky.view_hits_ground(height, view);
+    if hits_ground {
+        // The ground point: the (entered) ray's end. Sky::enter's geometry, in f64.
+        let (bottom, top) = (a.bottom_radius, a.top_radius);
+        let (v, s) = (view.as_dvec3().normalize(), sun.as_dvec3().normalize());
+        let nu = v.dot(s).clamp(-1.0, 1.0);
+        let mut r = bottom + (height as f64).max(0.0);
+        let (mut mu, mut mu_s) = (v.z, s.z);
+        if r > top {
+            let disc = (r * mu) * (r * mu) - (r - top) * (r + top);
+            let root = disc.max(0.0).sqrt();
+            let t = (-r * mu - root).max(0.0);
+            mu_s = ((r * mu_s + t * nu) / top).clamp(-1.0, 1.0);
+            mu = ((r * mu + t) / top).clamp(-1.0, 1.0);
+            r = top;
+        }
+        if ray_hits_ground(r, mu, bottom) {
+            let d = distance_to_bottom(r, mu, bottom);
+            let mu_s_ground = ((r * mu_s + d * nu) / bottom).clamp(-1.0, 1.0);
+            if mu_s_ground > 0.0 {
+                let tau = sky.luts().optical_depth_to_top(bottom, mu_s_ground);
+                let lit: [f64; 3] = std::array::from_fn(|c| {
+                    a.ground_albedo[c] / std::f64::consts::PI
+                        * a.solar_irradiance[c]
+                        * (-tau[c]).exp()
+                        * mu_s_ground
+                        * sample.transmittance[c]
+                });
+                radiance += DVec3::from_array(lit);
+            }
+        }
+    } else {
+        let x = small_angle(view.as_dvec3(), sun.as_dvec3()) / a.sun_angular_radius;
+        if x <= 1.0 {
+            radiance += sky.sun_radiance(height, sun).as_dvec3() * limb_darkening(x);
+        }
+    }
+    radiance.max(DVec3::ZERO).as_vec3()
+}
+
+/// Angle between two unit vectors, accurate for small angles: 2·asin(|a − b|/2).
+fn small_angle(a: DVec3, b: DVec3) -> f64 {
+    2.0 * (0.5 * (a - b).length()).clamp(0.0, 1.0).asin()
+}
+
+/// The CPU twin of [`render_to_image`]: the same pixels, through the CPU API ([`Sky`], f64
+/// inside), for comparing GPU and CPU images.
+pub fn render_cpu(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
+    let sun = view.sun_direction.normalize_or(Vec3::Z);
+    let mut out = Vec::with_capacity((view.width * view.height) as usize);
+    for y in 0..view.height {
+        for x in 0..view.width {
+            out.push(match pixel_direction(view, x, y) {
+                None => [0.0; 4],
+                Some(dir) => {
+                    let l = view_radiance(sky, view.height_m, dir, sun) * view.exposure;
+                    [l.x, l.y, l.z, 1.0]
+                }
+            });
+        }
+    }
+    out
+}

@@ -1,0 +1,450 @@
+// skylut's user-facing WGSL library: sky radiance, transmittance and sunlight from the baked
+// tables, the GPU twin of the CPU API (runtime/src/lut.rs `Luts`, runtime/src/sky.rs `Sky`,
+// runtime/src/phase.rs).
+//
+// Include it after geometry.wgsl and mapping.wgsl (plain concatenation, in that order:
+// geometry.wgsl, mapping.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
+// concatenation, ready to prepend to your shader.
+//
+// ## Bind group (group 0; copy these declarations' numbers if you need another group)
+//
+// | binding | WGSL | content |
+// |---|---|---|
+// | 0 | `var<uniform> sky: SkyUniforms` | below; `skylut::render::SkyUniforms::new(&luts)` fills it |
+// | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` |
+// | 2 | `texture_3d<f32>` | Rayleigh inscatter, phase-free, **unscaled** (W m⁻² nm⁻¹ / N): rgba32float or rgba16float, `(nu·mu_s) × mu × r` |
+// | 3 | `texture_3d<f32>` | Mie inscatter, the same layout |
+//
+// Visibility: whichever stages call these functions. No sampler is bound.
+//
+// ## Filtering: always manual
+//
+// Every lookup is filtered in the shader with `textureLoad` — bilinear in the 2D table,
+// trilinear within each of the two nearest ν slices of the 3D table then linear between them,
+// with the texel pairs clamped to the edge texel centres exactly like `texel_pair` in
+// runtime/src/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
+// textures are not filterable without it), hardware filtering's 8-bit weights never cost
+// accuracy, the ν blend never bleeds across slices, and GPU and CPU results agree to f32
+// rounding. There is no hardware-filtered path to fall back from: skylut always filters
+// manually, on every adapter.
+//
+// Units: metres, radiance W m⁻² sr⁻¹ nm⁻¹, irradiance W m⁻² nm⁻¹, RGB at 680/550/440 nm.
+// Directions are in the viewer's local frame with z up (east-north-up) and need not be
+// normalized.
+
+struct SkyUniforms {
+    planet: Planet,                    // bottom, top radius (m), mu_s_min
+    sizes: LutSizes,
+    rayleigh_scattering: vec3<f32>,    // β_R at the ground (m⁻¹)
+    reference_column: f32,             // Luts::reference_column() (m)
+    solar_irradiance: vec3<f32>,       // E_sun at the top (W m⁻² nm⁻¹)
+    sun_angular_radius: f32,           // rad
+    ground_albedo: vec3<f32>,
+    mie_g: f32,
+    mie_phase_model: u32,              // 0 = Henyey–Greenstein, 1 = Cornette–Shanks
+    sun_attenuation: u32,              // 1 if the tables attenuate sunlight before scattering
+    _pad0: u32,
+    _pad1: u32,
+}
+
+@group(0) @binding(0) var<uniform> sky: SkyUniforms;
+@group(0) @binding(1) var sky_optical_depth_lut: texture_2d<f32>;
+@group(0) @binding(2) var sky_rayleigh_lut: texture_3d<f32>;
+@group(0) @binding(3) var sky_mie_lut: texture_3d<f32>;
+
+const SKY_PI: f32 = 3.14159265358979;
+
+// ---------------------------------------------------------------- phase functions (sr⁻¹)
+
+fn rayleigh_phase(nu: f32) -> f32 {
+    return 3.0 / (16.0 * SKY_PI) * (1.0 + nu * nu);
+}
+
+fn henyey_greenstein_phase(g: f32, nu: f32) -> f32 {
+    let denominator = max(1.0 + g * g - 2.0 * g * nu, 1e-12);
+    return (1.0 - g * g) / (4.0 * SKY_PI * denominator * sqrt(denominator));
+}
+
+fn cornette_shanks_phase(g: f32, nu: f32) -> f32 {
+    let k = 3.0 / (8.0 * SKY_PI) * (1.0 - g * g) / (2.0 + g * g);
+    let denominator = max(1.0 + g * g - 2.0 * g * nu, 1e-12);
+    return k * (1.0 + nu * nu) / (denominator * sqrt(denominator));
+}
+
+fn sky_mie_phase(nu: f32) -> f32 {
+    if (sky.mie_phase_model == 1u) {
+        return cornette_shanks_phase(sky.mie_g, nu);
+    }
+    return henyey_greenstein_phase(sky.mie_g, nu);
+}
+
+// ---------------------------------------------------------------- manual filtering
+
+// The two texels a linear filter blends at coordinate u over n texels and the second's weight,
+// clamped to the edge texel centres: twin of texel_pair in runtime/src/lut.rs.
+struct TexelPair {
+    i0: u32,
+    i1: u32,
+    f: f32,
+}
+
+fn sky_texel_pair(u: f32, n: u32) -> TexelPair {
+    let x = clamp(u * f32(n) - 0.5, 0.0, f32(n - 1u));
+    var out: TexelPair;
+    out.i0 = min(u32(floor(x)), max(n, 2u) - 2u);
+    out.i1 = min(out.i0 + 1u, n - 1u);
+    out.f = 0.0;
+    if (out.i1 != out.i0) {
+        out.f = x - f32(out.i0);
+    }
+    return out;
+}
+
+// Optical depth (RGB) and Rayleigh column (A) to the top for the ray (r, μ), which must not
+// hit the ground; bilinear. Twin of Luts::optical_depth_to_top / rayleigh_column_to_top.
+fn sky_optical_depth_and_column(r_in: f32, mu: f32) -> vec4<f32> {
+    let p = sky.planet;
+    let r = clamp(r_in, p.bottom_radius, p.top_radius);
+    let uv = optical_depth_uv(p, r, mu, sky.sizes);
+    let x = sky_texel_pair(uv.x, sky.sizes.optical_depth.x);
+    let y = sky_texel_pair(uv.y, sky.sizes.optical_depth.y);
+    let a = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, y.i0), 0);
+    let b = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, y.i0), 0);
+    let c = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, y.i1), 0);
+    let d = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, y.i1), 0);
+    return (1.0 - x.f) * (1.0 - y.f) * a + x.f * (1.0 - y.f) * b + (1.0 - x.f) * y.f * c + x.f * y.f * d;
+}
+
+fn sky_optical_depth_to_top(r: f32, mu: f32) -> vec3<f32> {
+    return sky_optical_depth_and_column(r, mu).rgb;
+}
+
+// Transmittance from (r, μ) to the top (a ray that misses the ground).
+fn sky_transmittance_to_top(r: f32, mu: f32) -> vec3<f32> {
+    return exp(-sky_optical_depth_to_top(r, mu));
+}
+
+// Optical depth of the first d metres of the ray (r, μ): twin of Luts::optical_depth_segment.
+fn sky_optical_depth_segment(r: f32, mu: f32, d: f32, hits_ground: bool) -> vec3<f32> {
+    let r_d = radius_along_ray(r, mu, d);
+    var mu_d = mu;
+    if (r_d > 0.0) {
+        mu_d = clamp((r * mu + d) / r_d, -1.0, 1.0);
+    }
+    var tau: vec3<f32>;
+    if (hits_ground) {
+        tau = sky_optical_depth_to_top(r_d, -mu_d) - sky_optical_depth_to_top(r, -mu);
+    } else {
+        tau = sky_optical_depth_to_top(r, mu) - sky_optical_depth_to_top(r_d, mu_d);
+    }
+    return max(tau, vec3<f32>(0.0));
+}
+
+// The 8 texels of one ν slice k, trilinearly, from both tables at once (rayleigh.rgb, mie.rgb).
+struct InscatterPair {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+}
+
+fn sky_inscatter_slice(k: u32, x: TexelPair, y: TexelPair, z: TexelPair) -> InscatterPair {
+    let base = k * sky.sizes.inscatter.y;
+    var rayleigh = vec3<f32>(0.0);
+    var mie = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 8u; corner = corner + 1u) {
+        var ix = x.i0;
+        var wx = 1.0 - x.f;
+        if ((corner & 1u) != 0u) {
+            ix = x.i1;
+            wx = x.f;
+        }
+        var iy = y.i0;
+        var wy = 1.0 - y.f;
+        if ((corner & 2u) != 0u) {
+            iy = y.i1;
+            wy = y.f;
+        }
+        var iz = z.i0;
+        var wz = 1.0 - z.f;
+        if ((corner & 4u) != 0u) {
+            iz = z.i1;
+            wz = z.f;
+        }
+        let w = wx * wy * wz;
+        let texel = vec3<u32>(base + ix, iy, iz);
+        rayleigh = rayleigh + w * textureLoad(sky_rayleigh_lut, texel, 0).rgb;
+        mie = mie + w * textureLoad(sky_mie_lut, texel, 0).rgb;
+    }
+    var out: InscatterPair;
+    out.rayleigh = rayleigh;
+    out.mie = mie;
+    return out;
+}
+
+// Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top, sun at
+// zenith cosine mu_s, view–sun cosine nu (W m⁻² nm⁻¹). Twin of Luts::inscatter.
+fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> InscatterPair {
+    let p = sky.planet;
+    var out: InscatterPair;
+    out.rayleigh = vec3<f32>(0.0);
+    out.mie = vec3<f32>(0.0);
+    if (mu_s < p.mu_s_min) {
+        return out;
+    }
+    let r = clamp(r_in, p.bottom_radius, p.top_radius);
+    let s = sky.sizes.inscatter;
+    let u = inscatter_uvwz(p, r, mu, mu_s, nu, hits_ground, sky.sizes);
+    let nu_coord = u.x * (f32(s.x) - 1.0);
+    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
+    let k1 = min(k0 + 1u, s.x - 1u);
+    var f_nu = 0.0;
+    if (k1 != k0) {
+        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
+    }
+    let x = sky_texel_pair(u.y, s.y);
+    let y = sky_texel_pair(u.z, s.z);
+    let z = sky_texel_pair(u.w, s.w);
+    let a = sky_inscatter_slice(k0, x, y, z);
+    let b = sky_inscatter_slice(k1, x, y, z);
+    var length = 0.0;
+    var sun = vec3<f32>(1.0);
+    if (hits_ground) {
+        if (sky.sun_attenuation != 0u) {
+            sun = exp(-sky_optical_depth_to_top(r, sun_normalization_mu(p, r, mu_s)));
+        }
+        length = distance_to_bottom(r, mu, p.bottom_radius);
+    }
+    let norm = inscatter_normalization(p, r, mu, hits_ground, length, sun, sky.reference_column,
+                                       sky.rayleigh_scattering);
+    out.rayleigh = norm * max(mix(a.rayleigh, b.rayleigh, f_nu), vec3<f32>(0.0));
+    out.mie = norm * max(mix(a.mie, b.mie, f_nu), vec3<f32>(0.0));
+    return out;
+}
+
+// ---------------------------------------------------------------- ray samples
+
+struct SkySample {
+    radiance: vec3<f32>,       // single scattering, phase applied, sun disk excluded
+    transmittance: vec3<f32>,  // of the ray (to the ground, the top, or the segment's end)
+}
+
+// Radiance and transmittance for a viewer at height (m, clamped to [0, top − bottom]) looking
+// along zenith cosine mu, sun at mu_s, view–sun cosine nu. distance < 0: the whole ray; else
+// only its first `distance` metres. Twin of Luts::sample.
+fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -> SkySample {
+    let p = sky.planet;
+    let r = min(p.bottom_radius + max(height, 0.0), p.top_radius);
+    let mu = clamp(mu_in, -1.0, 1.0);
+    let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
+    var full_length: f32;
+    if (hits_ground) {
+        full_length = distance_to_bottom(r, mu, p.bottom_radius);
+    } else {
+        full_length = distance_to_top(r, mu, p.top_radius);
+    }
+    var d = full_length;
+    if (distance >= 0.0) {
+        d = clamp(distance, 0.0, full_length);
+    }
+    let transmittance = exp(-sky_optical_depth_segment(r, mu, d, hits_ground));
+    var s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
+    if (d < full_length) {
+        let r_p = radius_along_ray(r, mu, d);
+        let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
+        let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+        let s_p = sky_inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
+        s.rayleigh = max(s.rayleigh - transmittance * s_p.rayleigh, vec3<f32>(0.0));
+        s.mie = max(s.mie - transmittance * s_p.mie, vec3<f32>(0.0));
+    }
+    var out: SkySample;
+    out.radiance = s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
+    out.transmittance = transmittance;
+    return out;
+}
+
+// A view ray prepared for the tables: a viewer above the top is moved to where its ray enters
+// the atmosphere. Twin of Sky::enter (runtime/src/sky.rs).
+struct SkyEntry {
+    valid: bool,       // false: the ray never enters the atmosphere
+    height: f32,       // of the (possibly advanced) viewer, in [0, top − bottom]
+    mu: f32,
+    mu_s: f32,
+    nu: f32,
+    advanced: f32,     // m travelled from the real viewer to the entry point
+}
+
+fn sky_enter(height_in: f32, view_in: vec3<f32>, sun_in: vec3<f32>) -> SkyEntry {
+    let p = sky.planet;
+    let view = sky_normalize_or_up(view_in);
+    let sun = sky_normalize_or_up(sun_in);
+    let height = max(height_in, 0.0);
+    var e: SkyEntry;
+    e.valid = true;
+    e.height = height;
+    e.mu = view.z;
+    e.mu_s = sun.z;
+    e.nu = clamp(dot(view, sun), -1.0, 1.0);
+    e.advanced = 0.0;
+    let top_height = p.top_radius - p.bottom_radius;
+    if (height <= top_height) {
+        return e;
+    }
+    let r = p.bottom_radius + height;
+    let mu = view.z;
+    let discriminant = (r * mu) * (r * mu) - (r - p.top_radius) * (r + p.top_radius);
+    if (mu >= 0.0 || discriminant < 0.0) {
+        e.valid = false;
+        return e;
+    }
+    let root = sqrt(discriminant);
+    let t = max(-r * mu - root, 0.0);
+    e.height = top_height;
+    // r·μ + t = −√disc: written so, f32 keeps the entry zenith of grazing rays exact.
+    e.mu = clamp(-root / p.top_radius, -1.0, 1.0);
+    e.mu_s = clamp((r * sun.z + t * e.nu) / p.top_radius, -1.0, 1.0);
+    e.advanced = t;
+    return e;
+}
+
+fn sky_normalize_or_up(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if (!(l > 0.0) || l > 3.0e38) {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    return v / l;
+}
+
+// Radiance and transmittance along a view ray (viewer anywhere, in space too), to the ground or
+// the top, or over its first `distance` metres (distance < 0: the whole ray). Sun disk
+// excluded. Twin of Sky::sample.
+fn sky_sample(height: f32, view: vec3<f32>, sun: vec3<f32>, distance: f32) -> SkySample {
+    let e = sky_enter(height, view, sun);
+    if (!e.valid) {
+        var out: SkySample;
+        out.radiance = vec3<f32>(0.0);
+        out.transmittance = vec3<f32>(1.0);
+        return out;
+    }
+    var d = -1.0;
+    if (distance >= 0.0) {
+        d = max(distance - e.advanced, 0.0);
+    }
+    return sky_luts_sample(e.height, e.mu, e.mu_s, e.nu, d);
+}
+
+// Sky radiance along view (W m⁻² sr⁻¹ nm⁻¹), sun disk excluded. Twin of Sky::sky_radiance.
+fn sky_radiance(height: f32, view: vec3<f32>, sun: vec3<f32>) -> vec3<f32> {
+    return sky_sample(height, view, sun, -1.0).radiance;
+}
+
+// Transmittance of the view ray to the ground or the top. Twin of Sky::transmittance.
+fn sky_transmittance(height: f32, view: vec3<f32>, distance: f32) -> vec3<f32> {
+    return sky_sample(height, view, vec3<f32>(0.0, 0.0, 1.0), distance).transmittance;
+}
+
+// Whether the view ray hits the ground. Twin of Sky::view_hits_ground.
+fn sky_view_hits_ground(height: f32, view: vec3<f32>) -> bool {
+    let e = sky_enter(height, view, vec3<f32>(0.0, 0.0, 1.0));
+    if (!e.valid) {
+        return false;
+    }
+    let bottom = sky.planet.bottom_radius;
+    return ray_hits_ground(bottom + e.height, e.mu, bottom);
+}
+
+// Solar irradiance reaching the viewer (W m⁻² nm⁻¹): E_sun times the sun ray's transmittance
+// and the visible fraction of the disk above the horizon. Twin of Sky::sun_irradiance.
+fn sky_sun_irradiance(height_in: f32, sun_in: vec3<f32>) -> vec3<f32> {
+    let p = sky.planet;
+    let sun = sky_normalize_or_up(sun_in);
+    let height = max(height_in, 0.0);
+    let r = p.bottom_radius + height;
+    let mu_s = sun.z;
+    let sin_h = min(p.bottom_radius / r, 1.0);
+    let half_width = sin_h * sky.sun_angular_radius;
+    let x = clamp((mu_s - horizon_mu_at_altitude(height, p.bottom_radius) + half_width) / (2.0 * half_width), 0.0, 1.0);
+    let fraction = x * x * (3.0 - 2.0 * x);
+    if (fraction <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    var transmittance = vec3<f32>(1.0);
+    if (!(r >= p.top_radius && mu_s >= 0.0)) {
+        let e = sky_enter(height, sun, sun);
+        if (e.valid) {
+            let r_e = p.bottom_radius + e.height;
+            let mu = max(e.mu, horizon_mu_at_altitude(e.height, p.bottom_radius));
+            transmittance = sky_transmittance_to_top(r_e, mu);
+        }
+    }
+    return sky.solar_irradiance * transmittance * fraction;
+}
+
+// Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹). Multiply by a
+// limb-darkening profile of mean 1 (sky_limb_darkening) to draw the disk. Twin of
+// Sky::sun_radiance.
+fn sky_sun_radiance(height: f32, sun: vec3<f32>) -> vec3<f32> {
+    let alpha = sky.sun_angular_radius;
+    return sky_sun_irradiance(height, sun) / (SKY_PI * alpha * alpha);
+}
+
+// Limb darkening of the sun disk, normalized to mean 1 over the disk: the linear law
+// I(μ)/I(1) = 1 − u(1 − μ) with u = 0.6, divided by its disk mean 1 − u/3. `x` is the angular
+// distance from the disk centre over the angular radius (0 centre, 1 edge); 0 outside.
+const SKY_LIMB_U: f32 = 0.6;
+
+fn sky_limb_darkening(x: f32) -> f32 {
+    if (x > 1.0) {
+        return 0.0;
+    }
+    let mu = sqrt(max(1.0 - x * x, 0.0));
+    return (1.0 - SKY_LIMB_U * (1.0 - mu)) / (1.0 - SKY_LIMB_U / 3.0);
+}
+
+// Angle (rad) between two unit vectors, accurate for small angles: 2·asin(|a − b|/2).
+fn sky_small_angle(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    return 2.0 * asin(clamp(0.5 * length(a - b), 0.0, 1.0));
+}
+
+// Radiance of the lit ground seen along a view ray that hits it: albedo/π · E_sun ·
+// T_sun(ground point) · max(μs at the ground point, 0) · T(viewer → ground point), plus the
+// ray's inscatter. `e` is the entered ray; `s` its sample.
+fn sky_ground_radiance(e: SkyEntry, s: SkySample) -> vec3<f32> {
+    let p = sky.planet;
+    let r = p.bottom_radius + e.height;
+    let d = distance_to_bottom(r, e.mu, p.bottom_radius);
+    let mu_s_ground = clamp((r * e.mu_s + d * e.nu) / p.bottom_radius, -1.0, 1.0);
+    var lit = vec3<f32>(0.0);
+    if (mu_s_ground > 0.0) {
+        let sun_t = sky_transmittance_to_top(p.bottom_radius, mu_s_ground);
+        lit = sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_t * mu_s_ground;
+    }
+    return lit * s.transmittance + s.radiance;
+}
+
+// Everything seen along one view ray: the sky (or the lit ground below the horizon, or black
+// space), plus the limb-darkened sun disk where the view is within the sun's angular radius
+// and the ray does not hit the ground. The per-pixel function of render_sky.wgsl and of
+// skylut::render::render_cpu.
+fn sky_view_radiance(height: f32, view_in: vec3<f32>, sun_in: vec3<f32>) -> vec3<f32> {
+    let view = sky_normalize_or_up(view_in);
+    let sun = sky_normalize_or_up(sun_in);
+    let e = sky_enter(height, view, sun);
+    var hits_ground = false;
+    var radiance = vec3<f32>(0.0);
+    if (e.valid) {
+        let s = sky_luts_sample(e.height, e.mu, e.mu_s, e.nu, -1.0);
+        let bottom = sky.planet.bottom_radius;
+        hits_ground = ray_hits_ground(bottom + e.height, e.mu, bottom);
+        if (hits_ground) {
+            radiance = sky_ground_radiance(e, s);
+        } else {
+            radiance = s.radiance;
+        }
+    }
+    if (!hits_ground) {
+        let x = sky_small_angle(view, sun) / sky.sun_angular_radius;
+        if (x <= 1.0) {
+            radiance = radiance + sky_sun_radiance(height, sun) * sky_limb_darkening(x);
+        }
+    }
+    return max(radiance, vec3<f32>(0.0));
+}
