@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod render_cmd;
+mod scene;
 mod sun_cmd;
 
 #[derive(Parser)]

@@ -66,6 +66,13 @@ pub struct RenderArgs {
     /// write it as OUT-reference.png/.exr.
     #[arg(long)]
     reference: bool,
+    /// Render the built-in synthetic scene (mountain ranges from 3 to 80 km) in front of the
+    /// sky, seen through the atmosphere with the --aerial mode.
+    #[arg(long)]
+    scene: bool,
+    /// Aerial-perspective mode for --scene: paper, exponential or lut.
+    #[arg(long, default_value = "lut")]
+    aerial: String,
     /// With --reference: write OUT-diff.png, the relative error of the tables' sky radiance
     /// against the reference (blue 0 → red ≥ 5 %), and print its statistics.
     #[arg(long, requires = "reference")]
@@ -154,6 +161,35 @@ fn lut_sky_image(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
         .collect()
 }
 
+/// Draws the synthetic scene over the sky: each scene pixel becomes T·L0 + L_in over its
+/// distance, with the chosen aerial-perspective mode (computed on the CPU).
+fn composite_scene(sky: &Sky, view: &SkyView, mode: skylut::AerialMode, image: &mut [[f32; 4]]) -> Result<(), String> {
+    let (colour, depth) = crate::scene::synthetic_scene(sky, view);
+    let sun = view.sun_direction.normalize_or(Vec3::Z);
+    let results: Vec<Option<[f32; 4]>> = (0..image.len())
+        .into_par_iter()
+        .map(|i| {
+            if !depth[i].is_finite() {
+                return Ok(None);
+            }
+            let d = pixel_direction(view, i as u32 % view.width, i as u32 / view.width).unwrap_or(Vec3::Z).normalize();
+            let (mu, mu_s, nu) = (d.z as f64, sun.z as f64, d.dot(sun).clamp(-1.0, 1.0) as f64);
+            let ap = skylut::aerial_perspective(sky.luts(), mode, view.height_m as f64, mu, mu_s, nu, depth[i] as f64)
+                .map_err(|e| e.to_string())?;
+            let c = colour[i];
+            let seen = ap.apply([c[0] as f64, c[1] as f64, c[2] as f64]);
+            let k = view.exposure as f64;
+            Ok(Some([(seen[0] * k) as f32, (seen[1] * k) as f32, (seen[2] * k) as f32, 1.0]))
+        })
+        .collect::<Result<_, String>>()?;
+    for (pixel, result) in image.iter_mut().zip(results) {
+        if let Some(p) = result {
+            *pixel = p;
+        }
+    }
+    Ok(())
+}
+
 fn sibling(out: &Path, suffix: &str, extension: &str) -> PathBuf {
     let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sky".into());
     out.with_file_name(format!("{stem}{suffix}.{extension}"))
@@ -166,9 +202,15 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     };
     let sun = sun_direction(&args)?;
     let view = view_of(&args, sun)?;
+    let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let start = std::time::Instant::now();
-    let image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
+    let mut image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
     println!("rendered {}x{} on the GPU in {:.3} s", view.width, view.height, start.elapsed().as_secs_f64());
+    if args.scene {
+        let start = std::time::Instant::now();
+        composite_scene(&sky, &view, mode, &mut image)?;
+        println!("scene with aerial perspective ({}) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
+    }
     let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
     write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;
     let exr = args.out.with_extension("exr");
