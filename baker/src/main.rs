@@ -93,6 +93,10 @@ struct SampleArgs {
     /// Compute the values with the float64 reference integrator instead of the tables.
     #[arg(long)]
     reference: bool,
+    /// For rows with distance_m: the aerial-perspective mode (paper, exponential or lut) that
+    /// gives L (inscatter over the segment) and T (its transmittance). Default lut.
+    #[arg(long, default_value = "lut")]
+    aerial: String,
 }
 
 fn main() -> ExitCode {
@@ -309,6 +313,7 @@ fn sample(args: SampleArgs) -> Result<(), String> {
         }
         queries.push((line.to_string(), parse_query(i + 1, line)?));
     }
+    let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let answers: Vec<skylut::RaySample> = {
         use rayon::prelude::*;
         queries
@@ -318,12 +323,17 @@ fn sample(args: SampleArgs) -> Result<(), String> {
                 let mu_s = q.sun_zenith_deg.to_radians().cos();
                 let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
                 if args.reference {
-                    skylut_baker::reference::sky_sample(&luts.atmosphere, q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE)
-                } else {
-                    luts.sample(q.height, mu, mu_s, nu, q.distance)
+                    return Ok(skylut_baker::reference::sky_sample(&luts.atmosphere, q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE));
+                }
+                match q.distance {
+                    None => Ok(luts.sample(q.height, mu, mu_s, nu, None)),
+                    Some(d) => {
+                        let ap = skylut::aerial_perspective(&luts, mode, q.height, mu, mu_s, nu, d).map_err(|e| e.to_string())?;
+                        Ok(skylut::RaySample { radiance: ap.inscatter, transmittance: ap.transmittance })
+                    }
                 }
             })
-            .collect()
+            .collect::<Result<_, String>>()?
     };
     let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b\n");
     for ((_, q), s) in queries.iter().zip(&answers) {

@@ -209,3 +209,24 @@ fn render_writes_png_and_exr() {
     let o = skylut(&["render", "--sun-zenith", "200", "--out", out.to_str().unwrap()]);
     assert!(!o.status.success() && stderr(&o).contains("--sun-zenith 200"), "{}", stderr(&o));
 }
+
+#[test]
+fn sample_distance_rows_use_the_aerial_mode() {
+    let queries = temp("aerial-q");
+    std::fs::create_dir_all(&queries).unwrap();
+    let csv = queries.join("q.csv");
+    std::fs::write(&csv, "10,85,60,90,10000\n10,85,60,90,0\n").unwrap();
+    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
+    let mut seen = Vec::new();
+    for mode in ["paper", "exponential", "lut"] {
+        let out = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap(), "--aerial", mode]);
+        assert!(out.status.success(), "{mode}: {}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        // A zero-length segment: no inscatter, full transmittance, in every mode.
+        assert!(text.lines().nth(2).unwrap().ends_with(",0e0,0e0,0e0,1e0,1e0,1e0"), "{mode}: {text}");
+        seen.push(text.lines().nth(1).unwrap().to_string());
+    }
+    assert!(seen[0] != seen[2], "the modes differ");
+    let out = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap(), "--aerial", "fog"]);
+    assert!(!out.status.success() && stderr(&out).contains("\"fog\""));
+}
