@@ -27,6 +27,8 @@
 //! ```
 
 use crate::atmosphere::{Atmosphere, DensityProfile};
+#[cfg(test)]
+use crate::atmosphere::DensityLayer;
 use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use crate::lut::Luts;
 use crate::phase::{mie_phase, rayleigh_phase};
@@ -44,13 +46,15 @@ pub enum AerialMode {
     Paper,
     /// Exponential density per constituent along the paper's flat-Earth altitude h + y·μ,
     /// integrated in closed form, with the sunlight re-evaluated on a few pieces of the
-    /// segment. Four pieces: 4 optical-depth lookups and about 45 exponentials.
+    /// segment. Four pieces: 4 optical-depth lookups and about 56 exponentials.
     Exponential,
-    /// The baked tables: transmittance from two optical-depth lookups, inscatter from the
-    /// difference of two inscatter lookups (Bruneton 2017), with the rays near the horizon
-    /// and the short segments (where that difference is ill-conditioned) handled explicitly.
-    /// The most accurate for segments longer than a few kilometres; 2–4 times the cost of
-    /// [`Luts::sample`].
+    /// The baked tables, made safe: the optical depth from two optical-depth lookups and the
+    /// inscatter from the difference of two inscatter lookups, S(x) − T·S(p) (Bruneton 2017;
+    /// what [`Luts::sample`] does with a distance), interpolated across a band around the
+    /// horizon so that it is continuous there ([`HORIZON_BAND`]), and blended with the
+    /// Exponential closed form where that is the more accurate of the two — short segments,
+    /// where the difference is ill-conditioned. The most accurate mode at every distance;
+    /// about twice the cost of [`Luts::sample`].
     Lut,
 }
 
@@ -336,6 +340,12 @@ fn attenuation_centroid(x: f64) -> f64 {
 /// whatever ω does. E_k is the sunlight at the piece's attenuation centroid (green channel),
 /// from the optical-depth table along the exact (spherical) sun ray there.
 fn exponential(luts: &Luts, s: &Segment, pieces: usize) -> AerialPerspective {
+    let (transmittance, _, inscatter) = exponential_parts(luts, s, pieces);
+    AerialPerspective { transmittance, inscatter }
+}
+
+/// [`exponential`]'s transmittance, optical depth and inscatter.
+fn exponential_parts(luts: &Luts, s: &Segment, pieces: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let a = &luts.atmosphere;
     let (p_r, p_m) = phases(a, s.nu);
     let mut tau = [0.0f64; 3];
@@ -364,7 +374,7 @@ fn exponential(luts: &Luts, s: &Segment, pieces: usize) -> AerialPerspective {
         }
         y0 = y1;
     }
-    AerialPerspective { transmittance, inscatter }
+    (transmittance, tau, inscatter)
 }
 
 
@@ -378,18 +388,26 @@ pub const HORIZON_BAND: f64 = 0.004;
 /// well-conditioned difference (the tables' measured daytime RMS is 0.34 %, p99 1.3 %).
 const LOOKUP_ERROR: f64 = 0.005;
 
-/// Error floor the blend assumes for [`AerialMode::Exponential`]: its sunlight comes from the
-/// optical-depth table, which is off by up to 2·10⁻³ for a low sun seen from near the ground.
+/// Absolute error of a segment's optical depth from two optical-depth lookups that the blend
+/// assumes. The table's rows are linear in ρ = √(r² − R²) (17.9 km apart by default) while τ is
+/// nearly linear in the height h = ρ²/2R, so bilinear lookups are off by up to Δρ²/(8R) = 6.3 m
+/// of height, Δτ ≈ 6.3 m·β(h)/μ: measured up to 2·10⁻³ at 85° near the ground.
+const OPTICAL_DEPTH_ERROR: f64 = 1e-3;
+
+/// Error floor the blend assumes for [`AerialMode::Exponential`]'s inscatter: its sunlight
+/// comes from the optical-depth table, off by up to 2·10⁻³ for a low sun seen from near the
+/// ground.
 const EXPONENTIAL_FLOOR: f64 = 5e-4;
 
-/// Coefficient of the slant term of the Exponential mode's error model (see [`blend_weight`]).
+/// Coefficient of the slant term of the Exponential mode's inscatter error model
+/// (see [`blend_weights`]).
 const EXPONENTIAL_SLANT: f64 = 0.004;
 
 /// One evaluation of Bruneton 2017's two-lookup difference for a segment.
 #[derive(Clone, Copy, Debug)]
 struct Difference {
-    /// e^{−(τ(x) − τ(p))} per channel.
-    transmittance: [f64; 3],
+    /// τ(x) − τ(p) per channel (dimensionless).
+    optical_depth: [f64; 3],
     /// S(x) − T·S(p), phase applied (W m⁻² sr⁻¹ nm⁻¹).
     inscatter: [f64; 3],
     /// S(x) + T·S(p), phase applied: with `inscatter`, the conditioning of the difference.
@@ -400,7 +418,7 @@ impl Difference {
     fn lerp(a: &Difference, b: &Difference, t: f64) -> Difference {
         let mix = |x: [f64; 3], y: [f64; 3]| std::array::from_fn(|c| x[c] + (y[c] - x[c]) * t);
         Difference {
-            transmittance: mix(a.transmittance, b.transmittance),
+            optical_depth: mix(a.optical_depth, b.optical_depth),
             inscatter: mix(a.inscatter, b.inscatter),
             magnitude: mix(a.magnitude, b.magnitude),
         }
@@ -409,23 +427,23 @@ impl Difference {
 
 /// The difference of two lookups for the first `distance` m of the ray (r, μ), both lookups
 /// in the half of the table `hits_ground` names (what [`Luts::sample`] does with a distance).
-#[allow(clippy::too_many_arguments)]
 fn lut_difference(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, distance: f64, hits_ground: bool) -> Difference {
     let a = &luts.atmosphere;
     let full = if hits_ground { distance_to_bottom(r, mu, a.bottom_radius) } else { distance_to_top(r, mu, a.top_radius) };
     let d = distance.min(full);
-    let transmittance = luts.optical_depth_segment(r, mu, d, hits_ground).map(|t| (-t).exp());
+    let optical_depth = luts.optical_depth_segment(r, mu, d, hits_ground);
     let (p_r, p_m) = phases(a, nu);
     let (rayleigh, mie) = luts.inscatter(r, mu, mu_s, nu, hits_ground);
     if d >= full {
         let l = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
-        return Difference { transmittance, inscatter: l, magnitude: l };
+        return Difference { optical_depth, inscatter: l, magnitude: l };
     }
+    let transmittance = optical_depth.map(|t| (-t).exp());
     let r_p = radius_along_ray(r, mu, d);
     let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
     let (rayleigh_p, mie_p) = luts.inscatter(r_p, mu_p, sun_mu_along_ray(r, mu_s, nu, d, r_p), nu, hits_ground);
     Difference {
-        transmittance,
+        optical_depth,
         inscatter: std::array::from_fn(|c| {
             (rayleigh[c] - transmittance[c] * rayleigh_p[c]).max(0.0) * p_r + (mie[c] - transmittance[c] * mie_p[c]).max(0.0) * p_m
         }),
@@ -465,50 +483,177 @@ fn lut_segment(luts: &Luts, s: &Segment) -> Difference {
     lut_difference(luts, s.r, s.mu, s.mu_s, s.nu, s.length, s.hits_ground)
 }
 
-/// Weight of the two-lookup difference against the Exponential mode's closed form, per
-/// channel, from a model of each one's relative error (inverse-variance weighting):
-/// w = e_exp² / (e_exp² + e_lut²).
+/// The smallest scale height (m) of the atmosphere's exponential constituents (Rayleigh and,
+/// when enabled, Mie); the vertical Rayleigh column c₀ when none is exponential.
+fn smallest_scale_height(luts: &Luts) -> f64 {
+    let a = &luts.atmosphere;
+    let of = |p: &DensityProfile| match *p {
+        DensityProfile::Exponential { scale_height } => Some(scale_height),
+        DensityProfile::Layers { .. } => {
+            let layer = p.layers()[1];
+            (layer.exp_term > 0.0 && layer.exp_scale < 0.0).then(|| -1.0 / layer.exp_scale)
+        }
+        DensityProfile::Tent { .. } => None,
+    };
+    let mie = if a.mie_enabled { of(&a.mie_density) } else { None };
+    [of(&a.rayleigh_density), mie].into_iter().flatten().fold(None, |m: Option<f64>, h| Some(m.map_or(h, |m| m.min(h)))).unwrap_or_else(|| vertical_column(luts))
+}
+
+/// The vertical Rayleigh column from the ground c₀ (m; its scale height for an exponential
+/// profile), or the atmosphere's thickness where the tables hold none.
+fn vertical_column(luts: &Luts) -> f64 {
+    let c0 = luts.reference_column();
+    if c0.is_finite() && c0 > 0.0 { c0 } else { luts.atmosphere.top_radius - luts.atmosphere.bottom_radius }
+}
+
+/// Weights of the two-lookup difference against the Exponential mode's closed form, per
+/// channel, for the inscatter and for the optical depth, from a model of each one's error
+/// (inverse-variance weighting: w = e_exp² / (e_exp² + e_lut²)).
 ///
-/// - e_lut = 0.5 %·√κ with κ = (S(x) + T·S(p)) / (S(x) − T·S(p)) the conditioning of the
-///   difference (κ = 1 for a segment that is the whole ray). The √κ growth is fitted to the
-///   measured error of the plain difference over the test grid of `tests/tests/aerial.rs`.
-/// - e_exp = 5·10⁻⁴ + δ/(2c₀) + 0.004·(S·|μ|/c₀)², with δ = S²(1 − μ²)/(2r) how far the flat-Earth
-///   altitude h + y·μ falls below the true one at the segment's end and c₀ the vertical
-///   Rayleigh column (m, = its scale height for an exponential profile); the second term is
-///   the altitude error against the air's scale height, the third the pieces' error over a
-///   long climb or descent. It overestimates the measured error for long segments (where the
-///   difference is well-conditioned anyway), never underestimates it for short ones.
-fn blend_weight(luts: &Luts, s: &Segment, difference: &Difference) -> [f64; 3] {
-    let mut c0 = luts.reference_column();
-    if !(c0.is_finite() && c0 > 0.0) {
-        c0 = luts.atmosphere.top_radius - luts.atmosphere.bottom_radius;
-    }
+/// With δ = S²(1 − μ²)/(2r) how far the flat-Earth altitude h + y·μ falls below the true one
+/// at the segment's end (m), c₀ the vertical Rayleigh column (m) and H the smallest scale
+/// height:
+/// - inscatter: e_lut = 0.5 %·√κ with κ = (S(x) + T·S(p)) / (S(x) − T·S(p)) the conditioning
+///   of the difference (κ = 1 for a segment that is the whole ray; the √κ growth is fitted to
+///   the measured error of the plain difference over the grid of `tests/tests/aerial.rs`);
+///   e_exp = 5·10⁻⁴ + δ/(2c₀) + 0.004·(S·|μ|/c₀)²: its floor (the sunlight's table), the
+///   altitude error against the air's scale height, and the pieces' error over a long climb
+///   or descent. It overestimates the measured error for long segments (where the difference
+///   is well-conditioned anyway) and does not underestimate it for short ones.
+/// - optical depth (absolute): e_lut = 10⁻³ ([`OPTICAL_DEPTH_ERROR`]); e_exp = τ·δ/(3H), the
+///   relative density error at the mean squared distance S²/3 of the segment (the closed-form
+///   columns are exact in flat geometry, so the curvature is its only error).
+fn blend_weights(luts: &Luts, s: &Segment, difference: &Difference, tau_closed: Option<[f64; 3]>) -> ([f64; 3], [f64; 3]) {
+    let c0 = vertical_column(luts);
     let d = s.length;
     let drop = d * d * (1.0 - s.mu * s.mu) / (2.0 * s.r);
     let climb = d * s.mu.abs() / c0;
     let e_exp = EXPONENTIAL_FLOOR + drop / (2.0 * c0) + EXPONENTIAL_SLANT * climb * climb;
-    std::array::from_fn(|c| {
+    let inscatter = std::array::from_fn(|c| {
         let (l, m) = (difference.inscatter[c], difference.magnitude[c]);
         if !(l > 0.0 && m.is_finite()) {
             return 0.0;
         }
         let e_lut = LOOKUP_ERROR * (m / l).max(1.0).sqrt();
         e_exp * e_exp / (e_exp * e_exp + e_lut * e_lut)
-    })
+    });
+    // Before the closed form is evaluated, bound its optical depth by the tables' (the two
+    // agree to a few per cent wherever the weight is not already 1).
+    let tau = tau_closed.unwrap_or(difference.optical_depth);
+    let relative = drop / (3.0 * smallest_scale_height(luts));
+    let optical_depth = std::array::from_fn(|c| {
+        let e_exp = tau[c] * relative;
+        e_exp * e_exp / (e_exp * e_exp + OPTICAL_DEPTH_ERROR * OPTICAL_DEPTH_ERROR)
+    });
+    (inscatter, optical_depth)
 }
 
-/// [`AerialMode::Lut`]: transmittance from the optical-depth table, inscatter from the
-/// horizon-safe two-lookup difference blended with the Exponential closed form where the
-/// difference is ill-conditioned.
+/// [`AerialMode::Lut`]: the horizon-safe two-lookup difference for the inscatter and the
+/// optical depth, blended with the Exponential closed form where the tables are the less
+/// accurate of the two (short segments: an ill-conditioned inscatter difference, and the
+/// optical-depth table's interpolation error near the ground).
 fn lut(luts: &Luts, s: &Segment) -> AerialPerspective {
     let difference = lut_segment(luts, s);
-    let w = blend_weight(luts, s, &difference);
-    let mut inscatter = difference.inscatter;
-    if w.iter().any(|&w| w < 1.0 - 1e-6) {
-        let closed = exponential(luts, s, EXPONENTIAL_PIECES);
-        for c in 0..3 {
-            inscatter[c] = w[c] * difference.inscatter[c] + (1.0 - w[c]) * closed.inscatter[c];
+    let (w_l, w_t) = blend_weights(luts, s, &difference, None);
+    let pure = |w: &[f64; 3]| w.iter().all(|&w| w >= 1.0 - 1e-6);
+    if pure(&w_l) && pure(&w_t) {
+        return AerialPerspective {
+            transmittance: difference.optical_depth.map(|t| (-t).exp()),
+            inscatter: difference.inscatter,
+        };
+    }
+    let (_, tau_closed, inscatter_closed) = exponential_parts(luts, s, EXPONENTIAL_PIECES);
+    let (w_l, w_t) = blend_weights(luts, s, &difference, Some(tau_closed));
+    AerialPerspective {
+        transmittance: std::array::from_fn(|c| {
+            (-(w_t[c] * difference.optical_depth[c] + (1.0 - w_t[c]) * tau_closed[c])).exp()
+        }),
+        inscatter: std::array::from_fn(|c| w_l[c] * difference.inscatter[c] + (1.0 - w_l[c]) * inscatter_closed[c]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_minus_exp_over_x_is_stable() {
+        assert_eq!(one_minus_exp_over(0.0), 1.0);
+        assert_eq!(one_minus_exp_over(1e-300), 1.0);
+        for x in [1e-12f64, 1e-8, 1e-4, 0.5, 1.0, 30.0, -1e-8, -1.0, -30.0] {
+            // Reference: the series for small |x|, the direct form otherwise (well-conditioned there).
+            let want = if x.abs() < 1e-3 { 1.0 - x / 2.0 + x * x / 6.0 - x * x * x / 24.0 + x * x * x * x / 120.0 } else { (1.0 - (-x).exp()) / x };
+            assert!((one_minus_exp_over(x) / want - 1.0).abs() < 1e-14, "x {x}");
+        }
+        assert!((one_minus_exp_over(1e9) * 1e9 - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn attenuation_centroid_is_continuous_and_has_its_limits() {
+        // The two branches meet at x = 1e-4: the series' next term is x²/720 ≈ 1.4·10⁻¹¹.
+        let x: f64 = 1e-4;
+        assert!((0.5 - x / 12.0 - (1.0 / x - 1.0 / x.exp_m1())).abs() < 1e-11);
+        assert_eq!(attenuation_centroid(0.0), 0.5);
+        assert!((attenuation_centroid(1000.0) - 1e-3).abs() < 1e-15);
+        let mut previous = 0.5;
+        for k in 1..200 {
+            let c = attenuation_centroid(k as f64 * 0.1);
+            assert!(c < previous && c > 0.0);
+            previous = c;
         }
     }
-    AerialPerspective { transmittance: difference.transmittance, inscatter }
+
+    #[test]
+    fn flat_columns_integrate_the_profiles() {
+        let simpson = |p: &DensityProfile, h0: f64, mu: f64, length: f64| {
+            let n = 20_000;
+            let step = length / n as f64;
+            (0..=n)
+                .map(|i| {
+                    let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                    w * step / 3.0 * p.density(h0 + i as f64 * step * mu)
+                })
+                .sum::<f64>()
+        };
+        let tent = DensityProfile::Tent { bottom: 10_000.0, peak: 25_000.0, top: 40_000.0 };
+        let exponential = DensityProfile::Exponential { scale_height: 1200.0 };
+        let layers = DensityProfile::Layers { layers: vec![DensityLayer { width: 0.0, exp_term: 1.0, exp_scale: -1.0 / 8000.0, linear_term: 0.0, constant_term: 0.0 }] };
+        for (h0, mu, length) in [(5_000.0, 0.5, 30_000.0), (38_000.0, -0.3, 50_000.0), (24_999.0, 1e-7, 1e4), (12_000.0, 0.0, 1e5)] {
+            let got = flat_column(&tent, h0, mu, length);
+            let want = simpson(&tent, h0, mu, length);
+            assert!((got - want).abs() <= 1e-7 * want.max(1.0), "tent {h0} {mu}: {got} vs {want}");
+        }
+        for (h0, mu, length) in [(10.0, 0.5, 10_000.0), (2000.0, -0.1, 15_000.0), (10.0, 0.0, 1e5)] {
+            let got = flat_column(&exponential, h0, mu, length);
+            let want = simpson(&exponential, h0, mu, length);
+            assert!((got / want - 1.0).abs() < 1e-9, "exponential {h0} {mu}: {got} vs {want}");
+            // Simpson's rule with 4 intervals on an exponential over 0.6 scale heights: < 1e-5.
+            let got = flat_column(&layers, h0, mu, length);
+            let want = simpson(&layers, h0, mu, length);
+            assert!((got / want - 1.0).abs() < 1e-5, "layers {h0} {mu}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn the_sun_disk_sets_smoothly_at_the_horizon() {
+        let a = Atmosphere::earth();
+        let r = a.bottom_radius + 1000.0;
+        let mu_h = horizon_mu(r, a.bottom_radius);
+        assert_eq!(sun_visible_fraction(&a, r, mu_h + 0.01), 1.0);
+        assert_eq!(sun_visible_fraction(&a, r, mu_h - 0.01), 0.0);
+        assert!((sun_visible_fraction(&a, r, mu_h) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn segments_are_clamped_and_cut() {
+        let a = Atmosphere::earth();
+        let top = a.top_radius - a.bottom_radius;
+        let s = Segment::new(&a, -3.0, 1.5, 2.0, -2.0, f64::INFINITY);
+        assert_eq!((s.height, s.mu, s.mu_s, s.nu), (0.0, 1.0, 1.0, -1.0));
+        assert!((s.length - top).abs() < 1e-6, "straight up from the ground: {}", s.length);
+        let s = Segment::new(&a, 1000.0, -1.0, 0.5, 0.0, 5000.0);
+        assert!(s.hits_ground && (s.length - 1000.0).abs() < 1e-9);
+        let s = Segment::new(&a, f64::INFINITY, 1.0, 0.5, 0.0, 10.0);
+        assert_eq!((s.height, s.length), (top, 0.0));
+    }
 }
