@@ -2,13 +2,14 @@
 //! PNG and an HDR EXR; optionally the float64 reference image and a relative-error heat map.
 
 use skylut_baker::image_out::{heat_map, tone_map_srgb, write_exr, write_png};
-use skylut_baker::reference::{sky_sample, Samples};
+use skylut_baker::reference::{optical_depth_to_top, sky_sample, Samples};
 use clap::ValueEnum;
 use rayon::prelude::*;
-use skylut::glam::Vec3;
-use skylut::render::{pixel_direction, render_to_image, Projection, SkyView};
+use skylut::geometry::{distance_to_bottom, horizon_mu, ray_hits_ground};
+use skylut::glam::{DVec3, Vec3};
+use skylut::render::{limb_darkening, pixel_direction, render_to_image, Projection, SkyView};
 use skylut::sky::atmosphere_entry;
-use skylut::Sky;
+use skylut::{Atmosphere, Sky};
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -62,8 +63,8 @@ pub struct RenderArgs {
     /// Radiance (W m⁻² sr⁻¹ nm⁻¹) multiplier before tone mapping.
     #[arg(long, default_value_t = 10.0)]
     exposure: f32,
-    /// Also render the float64 reference on the CPU (slow: seconds per thousand pixels) and
-    /// write it as OUT-reference.png/.exr.
+    /// Also render the same image on the CPU from the float64 integrator (slow: about a second
+    /// per thousand pixels on 2 cores) and write it as OUT-reference.png/.exr.
     #[arg(long)]
     reference: bool,
     /// Render the built-in synthetic scene (mountain ranges from 3 to 80 km) in front of the
@@ -73,8 +74,8 @@ pub struct RenderArgs {
     /// Aerial-perspective mode for --scene: paper, exponential or lut.
     #[arg(long, default_value = "lut")]
     aerial: String,
-    /// With --reference: write OUT-diff.png, the relative error of the tables' sky radiance
-    /// against the reference (blue 0 → red ≥ 5 %), and print its statistics.
+    /// With --reference: write OUT-diff.png, the per-pixel relative error of the image against
+    /// the reference (worst channel; blue 0 → red ≥ 5 %), and print its statistics.
     #[arg(long, requires = "reference")]
     diff: bool,
 }
@@ -128,43 +129,85 @@ fn view_of(args: &RenderArgs, sun: Vec3) -> Result<SkyView, String> {
     Ok(SkyView { projection, width, height, height_m: args.height_m, orientation, sun_direction: sun, exposure: args.exposure })
 }
 
-/// The float64 reference's sky radiance for every pixel (sun disk and ground surface not
-/// included), times the exposure. Viewers in space are moved to the atmosphere as the runtime does.
-fn reference_image(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
-    let a = sky.atmosphere();
-    let samples = Samples { optical_depth: 1024, view: 256, sun: 256 };
-    (0..view.width * view.height)
-        .into_par_iter()
-        .map(|i| {
-            let Some(d) = pixel_direction(view, i % view.width, i / view.width) else { return [0.0; 4] };
-            match atmosphere_entry(a, view.height_m as f64, d.as_dvec3(), view.sun_direction.as_dvec3()) {
-                None => [0.0, 0.0, 0.0, 1.0],
-                Some(e) => {
-                    let s = sky_sample(a, e.height, e.mu, e.mu_s, e.nu, None, samples);
-                    let k = view.exposure as f64;
-                    [(s.radiance[0] * k) as f32, (s.radiance[1] * k) as f32, (s.radiance[2] * k) as f32, 1.0]
-                }
+/// Everything seen along one view ray, from the float64 integrator: the twin of
+/// `skylut::render::view_radiance` (sky, lit ground through the atmosphere, limb-darkened sun
+/// disk, space), with every table lookup replaced by the reference integral.
+fn reference_view_radiance(a: &Atmosphere, height: f64, view: DVec3, sun: DVec3, samples: Samples) -> [f64; 3] {
+    let (view, sun) = (view.normalize(), sun.normalize());
+    let bottom = a.bottom_radius;
+    let sun_light = |r: f64, mu_s: f64| -> [f64; 3] {
+        let mu = mu_s.max(horizon_mu(r, bottom));
+        optical_depth_to_top(a, r, mu, samples.optical_depth).map(|t| (-t).exp())
+    };
+    let Some(e) = atmosphere_entry(a, height, view, sun) else {
+        // Black space, and the unattenuated sun disk.
+        let x = view.angle_between(sun) / a.sun_angular_radius;
+        let disk = limb_darkening(x) / (std::f64::consts::PI * a.sun_angular_radius * a.sun_angular_radius);
+        return std::array::from_fn(|c| a.solar_irradiance[c] * disk);
+    };
+    let s = sky_sample(a, e.height, e.mu, e.mu_s, e.nu, None, samples);
+    let mut radiance = s.radiance;
+    let r = bottom + e.height;
+    if ray_hits_ground(r, e.mu, bottom) {
+        let d = distance_to_bottom(r, e.mu, bottom);
+        let mu_s_ground = ((r * e.mu_s + d * e.nu) / bottom).clamp(-1.0, 1.0);
+        if mu_s_ground > 0.0 {
+            let t_sun = sun_light(bottom, mu_s_ground);
+            for c in 0..3 {
+                radiance[c] += a.ground_albedo[c] / std::f64::consts::PI * a.solar_irradiance[c] * t_sun[c] * mu_s_ground * s.transmittance[c];
             }
-        })
-        .collect()
+        }
+    } else {
+        let x = view.angle_between(sun) / a.sun_angular_radius;
+        if x <= 1.0 {
+            let r_viewer = bottom + height.max(0.0);
+            let fraction = skylut::geometry::sun_visible_fraction(r_viewer, sun.z, bottom, a.sun_angular_radius);
+            let t_sun = match atmosphere_entry(a, height, sun, sun) {
+                Some(se) if !(r_viewer >= a.top_radius && sun.z >= 0.0) => sun_light(bottom + se.height, se.mu),
+                _ => [1.0; 3], // the sun ray never crosses the atmosphere
+            };
+            let disk = limb_darkening(x) * fraction / (std::f64::consts::PI * a.sun_angular_radius * a.sun_angular_radius);
+            for c in 0..3 {
+                radiance[c] += a.solar_irradiance[c] * t_sun[c] * disk;
+            }
+        }
+    }
+    radiance
 }
 
-/// The tables' sky radiance alone (no disk, no ground surface), to compare with the reference.
-fn lut_sky_image(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
+/// The float64 reference image of `view`: every pixel through [`reference_view_radiance`],
+/// and with `scene`, the scene pixels through the reference's segment integral (T·L0 + L_in).
+fn reference_image(sky: &Sky, view: &SkyView, scene: Option<&(Vec<[f32; 4]>, Vec<f32>)>) -> Vec<[f32; 4]> {
+    let a = sky.atmosphere();
+    let samples = Samples { optical_depth: 1024, view: 256, sun: 256 };
+    let k = view.exposure as f64;
     (0..view.width * view.height)
         .into_par_iter()
         .map(|i| {
             let Some(d) = pixel_direction(view, i % view.width, i / view.width) else { return [0.0; 4] };
-            let l = sky.sky_radiance(view.height_m, d, view.sun_direction) * view.exposure;
-            [l.x, l.y, l.z, 1.0]
+            let (d, sun) = (d.as_dvec3().normalize(), view.sun_direction.as_dvec3().normalize_or(DVec3::Z));
+            let l = match scene.map(|(colour, depth)| (colour[i as usize], depth[i as usize])) {
+                Some((c, depth)) if depth.is_finite() => {
+                    let height = view.height_m as f64;
+                    let s = sky_sample(a, height, d.z, sun.z, d.dot(sun).clamp(-1.0, 1.0), Some(depth as f64), samples);
+                    std::array::from_fn(|ch| s.transmittance[ch] * c[ch] as f64 + s.radiance[ch])
+                }
+                _ => reference_view_radiance(a, view.height_m as f64, d, sun, samples),
+            };
+            [(l[0] * k) as f32, (l[1] * k) as f32, (l[2] * k) as f32, 1.0]
         })
         .collect()
 }
 
 /// Draws the synthetic scene over the sky: each scene pixel becomes T·L0 + L_in over its
 /// distance, with the chosen aerial-perspective mode (computed on the CPU).
-fn composite_scene(sky: &Sky, view: &SkyView, mode: skylut::AerialMode, image: &mut [[f32; 4]]) -> Result<(), String> {
-    let (colour, depth) = crate::scene::synthetic_scene(sky, view);
+fn composite_scene(
+    sky: &Sky,
+    view: &SkyView,
+    mode: skylut::AerialMode,
+    (colour, depth): &(Vec<[f32; 4]>, Vec<f32>),
+    image: &mut [[f32; 4]],
+) -> Result<(), String> {
     let sun = view.sun_direction.normalize_or(Vec3::Z);
     let results: Vec<Option<[f32; 4]>> = (0..image.len())
         .into_par_iter()
@@ -206,9 +249,10 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     let start = std::time::Instant::now();
     let mut image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
     println!("rendered {}x{} on the GPU in {:.3} s", view.width, view.height, start.elapsed().as_secs_f64());
-    if args.scene {
+    let scene = args.scene.then(|| crate::scene::synthetic_scene(&sky, &view));
+    if let Some(scene) = &scene {
         let start = std::time::Instant::now();
-        composite_scene(&sky, &view, mode, &mut image)?;
+        composite_scene(&sky, &view, mode, scene, &mut image)?;
         println!("scene with aerial perspective ({}) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
     }
     let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
@@ -219,14 +263,14 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
 
     if args.reference {
         let start = std::time::Instant::now();
-        let reference = reference_image(&sky, &view);
+        let reference = reference_image(&sky, &view, scene.as_ref());
         println!("rendered the float64 reference on the CPU in {:.1} s", start.elapsed().as_secs_f64());
         let png = sibling(&args.out, "-reference", "png");
         write_png(&png, view.width, view.height, &tone_map_srgb(&reference))?;
         write_exr(&png.with_extension("exr"), view.width, view.height, &reference, &format!("{description}; float64 reference sky"))?;
         println!("wrote {}", png.display());
         if args.diff {
-            let lut = lut_sky_image(&sky, &view);
+            let lut = &image;
             let max = reference.iter().map(|p| p[0].max(p[1]).max(p[2])).fold(0.0f32, f32::max);
             let errors: Vec<f32> = lut
                 .iter()
@@ -243,7 +287,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             let rms = (sorted.iter().map(|e| e * e).sum::<f32>() / sorted.len() as f32).sqrt();
             let p99 = sorted[((0.99 * sorted.len() as f32) as usize).min(sorted.len() - 1)];
             println!(
-                "sky radiance vs reference (worst channel per pixel): RMS {:.3} %, p99 {:.3} %, max {:.3} %",
+                "image vs float64 reference (worst channel per pixel): RMS {:.3} %, p99 {:.3} %, max {:.3} %",
                 100.0 * rms,
                 100.0 * p99,
                 100.0 * sorted[sorted.len() - 1]
