@@ -199,37 +199,23 @@ fn reference_image(sky: &Sky, view: &SkyView, scene: Option<&(Vec<[f32; 4]>, Vec
         .collect()
 }
 
-/// Draws the synthetic scene over the sky: each scene pixel becomes T·L0 + L_in over its
-/// distance, with the chosen aerial-perspective mode (computed on the CPU).
+/// Draws the synthetic scene over the sky on the GPU: the scene's radiance (× exposure, as
+/// the sky renderer writes) where it is, the sky elsewhere, then the `AerialRenderer` pass turns
+/// each scene pixel into T·L0 + L_in over its distance with the chosen mode.
 fn composite_scene(
     sky: &Sky,
     view: &SkyView,
     mode: skylut::AerialMode,
     (colour, depth): &(Vec<[f32; 4]>, Vec<f32>),
-    image: &mut [[f32; 4]],
+    image: &mut Vec<[f32; 4]>,
 ) -> Result<(), String> {
-    let sun = view.sun_direction.normalize_or(Vec3::Z);
-    let results: Vec<Option<[f32; 4]>> = (0..image.len())
-        .into_par_iter()
-        .map(|i| {
-            if !depth[i].is_finite() {
-                return Ok(None);
-            }
-            let d = pixel_direction(view, i as u32 % view.width, i as u32 / view.width).unwrap_or(Vec3::Z).normalize();
-            let (mu, mu_s, nu) = (d.z as f64, sun.z as f64, d.dot(sun).clamp(-1.0, 1.0) as f64);
-            let ap = skylut::aerial_perspective(sky.luts(), mode, view.height_m as f64, mu, mu_s, nu, depth[i] as f64)
-                .map_err(|e| e.to_string())?;
-            let c = colour[i];
-            let seen = ap.apply([c[0] as f64, c[1] as f64, c[2] as f64]);
-            let k = view.exposure as f64;
-            Ok(Some([(seen[0] * k) as f32, (seen[1] * k) as f32, (seen[2] * k) as f32, 1.0]))
-        })
-        .collect::<Result<_, String>>()?;
-    for (pixel, result) in image.iter_mut().zip(results) {
-        if let Some(p) = result {
-            *pixel = p;
-        }
-    }
+    let k = view.exposure;
+    let input: Vec<[f32; 4]> = image
+        .iter()
+        .zip(colour.iter().zip(depth))
+        .map(|(sky_pixel, (c, d))| if d.is_finite() { [c[0] * k, c[1] * k, c[2] * k, 1.0] } else { *sky_pixel })
+        .collect();
+    *image = skylut::aerial_gpu::apply_to_image(sky.luts(), mode, view, &input, depth).map_err(|e| e.to_string())?;
     Ok(())
 }
 
@@ -253,7 +239,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     if let Some(scene) = &scene {
         let start = std::time::Instant::now();
         composite_scene(&sky, &view, mode, scene, &mut image)?;
-        println!("scene with aerial perspective ({}) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
+        println!("scene with aerial perspective ({}, GPU pass) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
     }
     let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
     write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;

@@ -17,6 +17,7 @@
 //! ```
 
 pub mod aerial;
+pub mod aerial_gpu;
 pub mod atmosphere;
 pub mod exr_io;
 pub mod format;
@@ -31,6 +32,7 @@ pub mod render;
 /// The vector types of the API.
 pub use glam;
 pub use aerial::{aerial_perspective, AerialError, AerialMode, AerialPerspective};
+pub use aerial_gpu::AerialRenderer;
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
