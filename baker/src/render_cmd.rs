@@ -234,7 +234,12 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let start = std::time::Instant::now();
     let mut image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
-    println!("rendered {}x{} on the GPU in {:.3} s", view.width, view.height, start.elapsed().as_secs_f64());
+    println!(
+        "rendered {}x{} on the GPU in {:.3} s (LUT filtering: manual textureLoad, so FLOAT32_FILTERABLE is not needed)",
+        view.width,
+        view.height,
+        start.elapsed().as_secs_f64()
+    );
     let scene = args.scene.then(|| crate::scene::synthetic_scene(&sky, &view));
     if let Some(scene) = &scene {
         let start = std::time::Instant::now();
