@@ -13,7 +13,7 @@
 //! is caught in an error scope and returned as a [`GpuError`]; nothing here
 //! panics on a bad shader.
 
-use std::sync::{mpsc, Arc};
+use std::sync::mpsc;
 
 use wgpu::util::DeviceExt;
 
@@ -67,54 +67,18 @@ impl Gpu {
     /// The device is opened with the adapter's full limits (big 3D textures and
     /// big readback buffers need them) and no optional features. Errors that
     /// escape an error scope are printed to stderr instead of panicking.
+    ///
+    /// The device is the runtime's [`skylut::render::HeadlessGpu`] (labelled
+    /// `skylut-baker`); its errors map to [`GpuError::NoAdapter`] and
+    /// [`GpuError::Device`] with the same messages.
     pub fn new() -> Result<Gpu, GpuError> {
-        let mut instance_desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        instance_desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
-        let instance = wgpu::Instance::new(instance_desc);
-
-        // First an ordinary adapter, then the fallback (software) one.
-        let mut attempts = Vec::new();
-        let mut adapter = None;
-        for force_fallback_adapter in [false, true] {
-            let options = wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                force_fallback_adapter,
-                compatible_surface: None,
-                apply_limit_buckets: false,
-            };
-            match pollster::block_on(instance.request_adapter(&options)) {
-                Ok(found) => {
-                    adapter = Some(found);
-                    break;
-                }
-                Err(e) => attempts.push(format!(
-                    "force_fallback_adapter={force_fallback_adapter}: {e}"
-                )),
-            }
-        }
-        let adapter = adapter.ok_or_else(|| GpuError::NoAdapter(attempts.join("; ")))?;
-        let adapter_info = adapter.get_info();
-
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("skylut-baker"),
-            required_features: wgpu::Features::empty(),
-            required_limits: adapter.limits(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| GpuError::Device {
-            adapter: adapter_info.name.clone(),
-            reason: e.to_string(),
+        // The runtime's headless device does exactly this; only the label differs.
+        let gpu = skylut::render::HeadlessGpu::with_label("skylut-baker").map_err(|e| match e {
+            skylut::RenderError::NoAdapter(attempts) => GpuError::NoAdapter(attempts),
+            skylut::RenderError::Device { adapter, reason } => GpuError::Device { adapter, reason },
+            other => GpuError::Device { adapter: "(unknown)".into(), reason: other.to_string() },
         })?;
-
-        // wgpu's default handler panics; ours only reports. `run_compute`
-        // catches its own errors in scopes, so this only sees errors from
-        // other users of `device`.
-        device.on_uncaptured_error(Arc::new(|e: wgpu::Error| {
-            eprintln!("wgpu: uncaptured error: {e}");
-        }));
-
+        let skylut::render::HeadlessGpu { device, queue, adapter_info } = gpu;
         Ok(Gpu {
             device,
             queue,

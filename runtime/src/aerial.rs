@@ -485,7 +485,7 @@ fn lut_segment(luts: &Luts, s: &Segment) -> Difference {
 
 /// The smallest scale height (m) of the atmosphere's exponential constituents (Rayleigh and,
 /// when enabled, Mie); the vertical Rayleigh column c₀ when none is exponential.
-fn smallest_scale_height(luts: &Luts) -> f64 {
+pub(crate) fn smallest_scale_height(luts: &Luts) -> f64 {
     let a = &luts.atmosphere;
     let of = |p: &DensityProfile| match *p {
         DensityProfile::Exponential { scale_height } => Some(scale_height),
@@ -501,7 +501,7 @@ fn smallest_scale_height(luts: &Luts) -> f64 {
 
 /// The vertical Rayleigh column from the ground c₀ (m; its scale height for an exponential
 /// profile), or the atmosphere's thickness where the tables hold none.
-fn vertical_column(luts: &Luts) -> f64 {
+pub(crate) fn vertical_column(luts: &Luts) -> f64 {
     let c0 = luts.reference_column();
     if c0.is_finite() && c0 > 0.0 { c0 } else { luts.atmosphere.top_radius - luts.atmosphere.bottom_radius }
 }

@@ -30,12 +30,11 @@
 //!
 //! [`aerial_perspective`]: crate::aerial::aerial_perspective
 
-use crate::aerial::{aerial_perspective, AerialMode, AerialPerspective};
+use crate::aerial::{aerial_perspective, smallest_scale_height, vertical_column, AerialMode, AerialPerspective};
 use crate::atmosphere::DensityProfile;
 use crate::lut::Luts;
-use crate::render::{pixel_direction, HeadlessGpu, Projection, RenderError, SkyUniforms, SkyView};
+use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_entry, texture_entry, HeadlessGpu, LutTextures, Readback, RenderError, SkyView, TEXEL_BYTES};
 use glam::{DVec3, Vec3};
-use std::sync::mpsc;
 use wgpu::util::DeviceExt;
 
 /// `geometry.wgsl`, `mapping.wgsl`, `atmosphere.wgsl`, `sky.wgsl` and `aerial.wgsl` joined:
@@ -147,107 +146,16 @@ impl AerialUniforms {
     }
 }
 
-/// Twin of aerial.rs `vertical_column`.
-fn vertical_column(luts: &Luts) -> f64 {
-    let c0 = luts.reference_column();
-    if c0.is_finite() && c0 > 0.0 { c0 } else { luts.atmosphere.top_radius - luts.atmosphere.bottom_radius }
-}
-
-/// Twin of aerial.rs `smallest_scale_height`.
-fn smallest_scale_height(luts: &Luts) -> f64 {
-    let a = &luts.atmosphere;
-    let of = |p: &DensityProfile| match *p {
-        DensityProfile::Exponential { scale_height } => Some(scale_height),
-        DensityProfile::Layers { .. } => {
-            let layer = p.layers()[1];
-            (layer.exp_term > 0.0 && layer.exp_scale < 0.0).then(|| -1.0 / layer.exp_scale)
-        }
-        DensityProfile::Tent { .. } => None,
-    };
-    let mie = if a.mie_enabled { of(&a.mie_density) } else { None };
-    [of(&a.rayleigh_density), mie].into_iter().flatten().reduce(f64::min).unwrap_or_else(|| vertical_column(luts))
-}
-
-/// `RenderView` of render_sky.wgsl (binding 4), 64 bytes: the same packing as render.rs's
-/// private `RenderViewUniforms`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-struct ViewUniforms {
-    orientation: [f32; 4],
-    sun_direction: [f32; 3],
-    exposure: f32,
-    height_m: f32,
-    tan_half_fov: f32,
-    width: f32,
-    height: f32,
-    projection: u32,
-    _pad: [u32; 3],
-}
-
-impl ViewUniforms {
-    fn new(view: &SkyView) -> ViewUniforms {
-        let (projection, tan_half_fov) = match view.projection {
-            Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
-            Projection::Fisheye => (1, 0.0),
-            Projection::Panorama => (2, 0.0),
-        };
-        ViewUniforms {
-            orientation: view.orientation.normalize().to_array(),
-            sun_direction: view.sun_direction.normalize_or(Vec3::Z).to_array(),
-            exposure: view.exposure,
-            height_m: view.height_m,
-            tan_half_fov,
-            width: view.width as f32,
-            height: view.height as f32,
-            projection,
-            _pad: [0; 3],
-        }
-    }
-}
-
-/// The checks of render.rs's private `SkyView::validate`.
-fn validate(view: &SkyView) -> Result<(), RenderError> {
-    if view.width == 0 || view.height == 0 {
-        return Err(RenderError::BadView(format!("image size {}x{} has a zero side", view.width, view.height)));
-    }
-    if let Projection::Perspective { vertical_fov_rad } = view.projection {
-        if !(vertical_fov_rad > 0.0 && vertical_fov_rad < std::f32::consts::PI) {
-            return Err(RenderError::BadView(format!("vertical_fov_rad = {vertical_fov_rad}: must be in (0, π)")));
-        }
-    }
-    let finite = view.height_m.is_finite() && view.exposure.is_finite() && view.sun_direction.is_finite() && view.orientation.is_finite();
-    if !finite {
-        return Err(RenderError::BadView("height, exposure, sun direction and orientation must be finite".into()));
-    }
-    Ok(())
-}
-
-/// Runs `f` inside validation, internal and out-of-memory error scopes (render.rs's private
-/// `capture_errors`).
-fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
-    let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
-    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let value = f();
-    let validation = pollster::block_on(validation.pop());
-    let internal = pollster::block_on(internal.pop());
-    let out_of_memory = pollster::block_on(out_of_memory.pop());
-    (value, validation.or(internal).or(out_of_memory))
-}
-
-const TEXEL_BYTES: u32 = 16;
-
 /// The aerial-perspective pipeline and the tables as textures.
 pub struct AerialRenderer {
     pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     inputs_layout: wgpu::BindGroupLayout,
-    view_buffer: wgpu::Buffer,
+    tables: LutTextures,
     mode: AerialMode,
     target_format: wgpu::TextureFormat,
     // Kept alive for the bind group.
-    _textures: [wgpu::Texture; 3],
-    _buffers: [wgpu::Buffer; 2],
+    _aerial_buffer: wgpu::Buffer,
 }
 
 impl AerialRenderer {
@@ -261,108 +169,29 @@ impl AerialRenderer {
         mode: AerialMode,
         target_format: wgpu::TextureFormat,
     ) -> Result<AerialRenderer, RenderError> {
-        let s = &luts.sizes;
-        let od_size = [s.optical_depth_mu, s.optical_depth_r, 1];
-        let in_size = s.inscatter_extent();
-        let limits = device.limits();
-        if od_size[0] > limits.max_texture_dimension_2d || od_size[1] > limits.max_texture_dimension_2d {
-            return Err(RenderError::TooLarge { what: "optical-depth table", size: od_size, limit: limits.max_texture_dimension_2d });
-        }
-        if in_size.iter().any(|&n| n > limits.max_texture_dimension_3d) {
-            return Err(RenderError::TooLarge { what: "inscatter table", size: in_size, limit: limits.max_texture_dimension_3d });
-        }
-        let od_texels: Vec<[f32; 4]> =
-            luts.optical_depth.iter().zip(&luts.rayleigh_column).map(|(t, &c)| [t[0], t[1], t[2], c]).collect();
-        let rgb0 = |v: &[[f32; 3]]| -> Vec<[f32; 4]> { v.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect() };
-        let (rayleigh, mie) = (rgb0(&luts.rayleigh), rgb0(&luts.mie));
-        let expected = (in_size[0] * in_size[1] * in_size[2]) as usize;
-        if od_texels.len() != (od_size[0] * od_size[1]) as usize || rayleigh.len() != expected || mie.len() != expected {
-            return Err(RenderError::Pipeline("the tables' lengths disagree with their sizes".into()));
-        }
-
-        let (built, error) = capture_errors(device, || {
-            let upload = |label: &str, size: [u32; 3], dimension: wgpu::TextureDimension, texels: &[[f32; 4]]| {
-                let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: extent,
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension,
-                    format: wgpu::TextureFormat::Rgba32Float,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                queue.write_texture(
-                    wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                    bytemuck::cast_slice(texels),
-                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * TEXEL_BYTES), rows_per_image: Some(size[1]) },
-                    extent,
-                );
-                texture
-            };
-            let od = upload("skylut aerial optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
-            let ray = upload("skylut aerial rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
-            let mie = upload("skylut aerial mie inscatter", in_size, wgpu::TextureDimension::D3, &mie);
-            let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("skylut aerial sky uniforms"),
-                contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let (built, error) = capture_errors(device, || -> Result<_, RenderError> {
+            let tables = LutTextures::upload(device, queue, luts, "skylut aerial")?;
             let aerial_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("skylut aerial uniforms"),
                 contents: bytemuck::bytes_of(&AerialUniforms::new(luts)),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("skylut aerial view uniforms"),
-                size: std::mem::size_of::<ViewUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let texture_entry = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension,
-                    multisampled: false,
-                },
-                count: None,
-            };
-            let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility,
-                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
-                count: None,
-            };
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut aerial bind group layout"),
-                entries: &[
-                    uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
-                    texture_entry(1, wgpu::TextureViewDimension::D2),
-                    texture_entry(2, wgpu::TextureViewDimension::D3),
-                    texture_entry(3, wgpu::TextureViewDimension::D3),
-                    uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT),
-                    uniform_entry(5, wgpu::ShaderStages::FRAGMENT),
-                ],
+                entries: &[LutTextures::layout_entries().as_slice(), &[uniform_entry(5, wgpu::ShaderStages::FRAGMENT)]].concat(),
             });
             let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut aerial inputs layout"),
                 entries: &[texture_entry(0, wgpu::TextureViewDimension::D2), texture_entry(1, wgpu::TextureViewDimension::D2)],
             });
-            let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skylut aerial bind group"),
                 layout: &layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: sky_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
-                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
-                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
-                    wgpu::BindGroupEntry { binding: 4, resource: view_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 5, resource: aerial_buffer.as_entire_binding() },
-                ],
+                    tables.bind_group_entries().as_slice(),
+                    &[wgpu::BindGroupEntry { binding: 5, resource: aerial_buffer.as_entire_binding() }],
+                ]
+                .concat(),
             });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut aerial_pass.wgsl"),
@@ -395,13 +224,13 @@ impl AerialRenderer {
                 multiview_mask: None,
                 cache: None,
             });
-            (pipeline, bind_group, inputs_layout, view_buffer, [od, ray, mie], [sky_buffer, aerial_buffer])
+            Ok((pipeline, bind_group, inputs_layout, tables, aerial_buffer))
         });
         if let Some(e) = error {
             return Err(RenderError::Pipeline(e.to_string()));
         }
-        let (pipeline, bind_group, inputs_layout, view_buffer, textures, buffers) = built;
-        Ok(AerialRenderer { pipeline, bind_group, inputs_layout, view_buffer, mode, target_format, _textures: textures, _buffers: buffers })
+        let (pipeline, bind_group, inputs_layout, tables, aerial_buffer) = built?;
+        Ok(AerialRenderer { pipeline, bind_group, inputs_layout, tables, mode, target_format, _aerial_buffer: aerial_buffer })
     }
 
     /// The mode the pipeline was built for.
@@ -429,7 +258,7 @@ impl AerialRenderer {
         target: &wgpu::TextureView,
         view: &SkyView,
     ) -> Result<(), RenderError> {
-        validate(view)?;
+        view.validate()?;
         let check = |what: &str, t: &wgpu::TextureView, formats: &[wgpu::TextureFormat]| {
             let texture = t.texture();
             let size = texture.size();
@@ -448,7 +277,7 @@ impl AerialRenderer {
         check("distance", distance, &[wgpu::TextureFormat::R32Float])?;
         check("target", target, &[self.target_format])?;
         let ((), error) = capture_errors(device, || {
-            queue.write_buffer(&self.view_buffer, 0, bytemuck::bytes_of(&ViewUniforms::new(view)));
+            self.tables.write_view(queue, view);
             let inputs = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skylut aerial inputs"),
                 layout: &self.inputs_layout,
@@ -459,19 +288,7 @@ impl AerialRenderer {
             });
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut aerial") });
             {
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("skylut aerial pass"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
+                let mut pass = begin_clear_pass(&mut encoder, "skylut aerial pass", target);
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_bind_group(1, &inputs, &[]);
@@ -496,7 +313,7 @@ impl AerialRenderer {
         colour: &[[f32; 4]],
         distance: &[f32],
     ) -> Result<Vec<[f32; 4]>, RenderError> {
-        validate(view)?;
+        view.validate()?;
         if self.target_format != wgpu::TextureFormat::Rgba32Float {
             return Err(RenderError::Render("apply_to_image needs a renderer built for rgba32float".into()));
         }
@@ -510,14 +327,9 @@ impl AerialRenderer {
             )));
         }
         let device = &gpu.device;
-        let limit = device.limits().max_texture_dimension_2d;
-        if width > limit || height > limit {
-            return Err(RenderError::TooLarge { what: "image", size: [width, height, 1], limit });
-        }
-        let row_bytes = width * TEXEL_BYTES;
-        let padded_row_bytes = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        Readback::check_size(device, width, height)?;
         let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let ((colour_tex, distance_tex, target_tex, staging), error) = capture_errors(device, || {
+        let ((colour_tex, distance_tex, target_tex, readback), error) = capture_errors(device, || {
             let make = |label: &str, format, usage| {
                 device.create_texture(&wgpu::TextureDescriptor {
                     label: Some(label),
@@ -548,13 +360,7 @@ impl AerialRenderer {
             };
             write(&colour_tex, bytemuck::cast_slice(colour), TEXEL_BYTES);
             write(&distance_tex, bytemuck::cast_slice(distance), 4);
-            let staging = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("skylut aerial readback"),
-                size: padded_row_bytes as u64 * height as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
-            (colour_tex, distance_tex, target_tex, staging)
+            (colour_tex, distance_tex, target_tex, Readback::new(device, width, height, "skylut aerial"))
         });
         if let Some(e) = error {
             return Err(RenderError::Render(e.to_string()));
@@ -568,41 +374,7 @@ impl AerialRenderer {
             &target_tex.create_view(&default),
             view,
         )?;
-        let ((), error) = capture_errors(device, || {
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut aerial copy") });
-            encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo { texture: &target_tex, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &staging,
-                    layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row_bytes), rows_per_image: Some(height) },
-                },
-                extent,
-            );
-            gpu.queue.submit([encoder.finish()]);
-        });
-        if let Some(e) = error {
-            return Err(RenderError::Readback(e.to_string()));
-        }
-        let (sender, receiver) = mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |result| {
-            let _ = sender.send(result);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
-        match receiver.try_recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(RenderError::Readback(format!("mapping the staging buffer: {e}"))),
-            Err(_) => return Err(RenderError::Readback("staging buffer was not mapped after waiting".into())),
-        }
-        let mut pixels = vec![[0.0f32; 4]; n];
-        {
-            let mapped = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
-            let out: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
-            for (out_row, padded) in out.chunks_exact_mut(row_bytes as usize).zip(mapped.chunks_exact(padded_row_bytes as usize)) {
-                out_row.copy_from_slice(&padded[..row_bytes as usize]);
-            }
-        }
-        staging.unmap();
-        Ok(pixels)
+        readback.read(device, &gpu.queue, &target_tex)
     }
 }
 

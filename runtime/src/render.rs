@@ -141,7 +141,8 @@ impl SkyView {
         Self::look_orientation(forward, up)
     }
 
-    fn validate(&self) -> Result<(), RenderError> {
+    /// The checks every pass makes on a view before any GPU work.
+    pub(crate) fn validate(&self) -> Result<(), RenderError> {
         if self.width == 0 || self.height == 0 {
             return Err(RenderError::BadView(format!("image size {}x{} has a zero side", self.width, self.height)));
         }
@@ -257,27 +258,30 @@ pub struct SkyRenderer {
     pipeline: wgpu::RenderPipeline,
     dome_pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
-    view_buffer: wgpu::Buffer,
+    tables: LutTextures,
     target_format: wgpu::TextureFormat,
-    // Kept alive for the bind group.
-    _textures: [wgpu::Texture; 3],
-    _sky_buffer: wgpu::Buffer,
 }
 
 /// Bytes per rgba32float texel.
-const TEXEL_BYTES: u32 = 16;
+pub(crate) const TEXEL_BYTES: u32 = 16;
 
-impl SkyRenderer {
-    /// Uploads `luts` (rgba32float textures: optical depth RGB + Rayleigh column, Rayleigh and
-    /// Mie inscatter unscaled) and builds the pipeline for colour targets of `target_format`
-    /// (a renderable float format such as rgba16float or rgba32float). Validation errors come
-    /// back as [`RenderError::Pipeline`], never as panics.
-    pub fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        luts: &Luts,
-        target_format: wgpu::TextureFormat,
-    ) -> Result<SkyRenderer, RenderError> {
+/// Bindings 0–4 of `shaders/sky.wgsl` and `shaders/render_sky.wgsl` as [`SkyRenderer`] and
+/// [`crate::AerialRenderer`] share them: the [`SkyUniforms`] buffer (0), the tables as
+/// rgba32float textures (1: optical depth RGB + Rayleigh column, 2 and 3: Rayleigh and Mie
+/// inscatter unscaled, rgb + 0) and the per-frame `RenderView` buffer (4).
+pub(crate) struct LutTextures {
+    // Kept alive for the bind groups.
+    _textures: [wgpu::Texture; 3],
+    views: [wgpu::TextureView; 3],
+    sky_buffer: wgpu::Buffer,
+    view_buffer: wgpu::Buffer,
+}
+
+impl LutTextures {
+    /// Checks `luts` against the device's limits and its own sizes (errors before any GPU
+    /// work), then creates and fills the textures and buffers, labelled `"{label} optical
+    /// depth"` etc. Opens no error scope: call it inside the caller's [`capture_errors`].
+    pub(crate) fn upload(device: &wgpu::Device, queue: &wgpu::Queue, luts: &Luts, label: &str) -> Result<LutTextures, RenderError> {
         let s = &luts.sizes;
         let od_size = [s.optical_depth_mu, s.optical_depth_r, 1];
         let in_size = s.inscatter_extent();
@@ -301,79 +305,130 @@ impl SkyRenderer {
             return Err(RenderError::Pipeline("the tables' lengths disagree with their sizes".into()));
         }
 
-        let (built, error) = capture_errors(device, || {
-            let upload = |label: &str, size: [u32; 3], dimension: wgpu::TextureDimension, texels: &[[f32; 4]]| {
-                let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: extent,
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension,
-                    format: wgpu::TextureFormat::Rgba32Float,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                queue.write_texture(
-                    wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                    bytemuck::cast_slice(texels),
-                    wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * TEXEL_BYTES), rows_per_image: Some(size[1]) },
-                    extent,
-                );
-                texture
-            };
-            let od = upload("skylut optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
-            let ray = upload("skylut rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
-            let mie = upload("skylut mie inscatter", in_size, wgpu::TextureDimension::D3, &mie);
+        let upload = |what: &str, size: [u32; 3], dimension: wgpu::TextureDimension, texels: &[[f32; 4]]| {
+            let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(&format!("{label} {what}")),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            queue.write_texture(
+                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                bytemuck::cast_slice(texels),
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * TEXEL_BYTES), rows_per_image: Some(size[1]) },
+                extent,
+            );
+            texture
+        };
+        let od = upload("optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
+        let ray = upload("rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
+        let mie = upload("mie inscatter", in_size, wgpu::TextureDimension::D3, &mie);
+        let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+        let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{label} sky uniforms")),
+            contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(&format!("{label} view uniforms")),
+            size: std::mem::size_of::<RenderViewUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(LutTextures { _textures: [od, ray, mie], views, sky_buffer, view_buffer })
+    }
 
-            let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("skylut sky uniforms"),
-                contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("skylut view uniforms"),
-                size: std::mem::size_of::<RenderViewUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let texture_entry = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension,
-                    multisampled: false,
-                },
-                count: None,
-            };
-            let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility,
-                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
-                count: None,
-            };
+    /// The layout entries of bindings 0–4.
+    pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 5] {
+        [
+            uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
+            texture_entry(1, wgpu::TextureViewDimension::D2),
+            texture_entry(2, wgpu::TextureViewDimension::D3),
+            texture_entry(3, wgpu::TextureViewDimension::D3),
+            uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT),
+        ]
+    }
+
+    /// The bind group entries of bindings 0–4.
+    pub(crate) fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 5] {
+        [
+            wgpu::BindGroupEntry { binding: 0, resource: self.sky_buffer.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&self.views[0]) },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.views[1]) },
+            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.views[2]) },
+            wgpu::BindGroupEntry { binding: 4, resource: self.view_buffer.as_entire_binding() },
+        ]
+    }
+
+    /// Writes `view`'s `RenderView` uniform (64 bytes) into binding 4.
+    pub(crate) fn write_view(&self, queue: &wgpu::Queue, view: &SkyView) {
+        queue.write_buffer(&self.view_buffer, 0, bytemuck::bytes_of(&RenderViewUniforms::new(view)));
+    }
+}
+
+/// A render pass `label` over `target` alone, cleared to transparent black first.
+pub(crate) fn begin_clear_pass<'e>(encoder: &'e mut wgpu::CommandEncoder, label: &str, target: &wgpu::TextureView) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// A fragment-stage, unfilterable float texture binding.
+pub(crate) fn texture_entry(binding: u32, view_dimension: wgpu::TextureViewDimension) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture { sample_type: wgpu::TextureSampleType::Float { filterable: false }, view_dimension, multisampled: false },
+        count: None,
+    }
+}
+
+/// A uniform-buffer binding.
+pub(crate) fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    }
+}
+
+impl SkyRenderer {
+    /// Uploads `luts` (rgba32float textures: optical depth RGB + Rayleigh column, Rayleigh and
+    /// Mie inscatter unscaled) and builds the pipeline for colour targets of `target_format`
+    /// (a renderable float format such as rgba16float or rgba32float). Validation errors come
+    /// back as [`RenderError::Pipeline`], never as panics.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        luts: &Luts,
+        target_format: wgpu::TextureFormat,
+    ) -> Result<SkyRenderer, RenderError> {
+        let (built, error) = capture_errors(device, || -> Result<_, RenderError> {
+            let tables = LutTextures::upload(device, queue, luts, "skylut")?;
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut sky bind group layout"),
-                entries: &[
-                    uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
-                    texture_entry(1, wgpu::TextureViewDimension::D2),
-                    texture_entry(2, wgpu::TextureViewDimension::D3),
-                    texture_entry(3, wgpu::TextureViewDimension::D3),
-                    uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT),
-                ],
+                entries: &LutTextures::layout_entries(),
             });
-            let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skylut sky bind group"),
                 layout: &layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: sky_buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
-                    wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
-                    wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
-                    wgpu::BindGroupEntry { binding: 4, resource: view_buffer.as_entire_binding() },
-                ],
+                entries: &tables.bind_group_entries(),
             });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut render_sky.wgsl"),
@@ -419,13 +474,13 @@ impl SkyRenderer {
             };
             let pipeline = make_pipeline("skylut sky pipeline", "vs_fullscreen", "fs_sky", &[]);
             let dome_pipeline = make_pipeline("skylut dome pipeline", "vs_dome", "fs_dome", &dome_buffers);
-            (pipeline, dome_pipeline, bind_group, view_buffer, [od, ray, mie], sky_buffer)
+            Ok((pipeline, dome_pipeline, bind_group, tables))
         });
         if let Some(e) = error {
             return Err(RenderError::Pipeline(e.to_string()));
         }
-        let (pipeline, dome_pipeline, bind_group, view_buffer, textures, sky_buffer) = built;
-        Ok(SkyRenderer { pipeline, dome_pipeline, bind_group, view_buffer, target_format, _textures: textures, _sky_buffer: sky_buffer })
+        let (pipeline, dome_pipeline, bind_group, tables) = built?;
+        Ok(SkyRenderer { pipeline, dome_pipeline, bind_group, tables, target_format })
     }
 
     /// The colour format the pipeline was built for.
@@ -474,22 +529,10 @@ impl SkyRenderer {
     ) -> Result<(), RenderError> {
         view.validate()?;
         let ((), error) = capture_errors(device, || {
-            queue.write_buffer(&self.view_buffer, 0, bytemuck::bytes_of(&RenderViewUniforms::new(view)));
+            self.tables.write_view(queue, view);
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut sky") });
             {
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("skylut sky pass"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
+                let mut pass = begin_clear_pass(&mut encoder, "skylut sky pass", target);
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.set_viewport(0.0, 0.0, view.width as f32, view.height as f32, 0.0, 1.0);
                 match dome {
@@ -574,7 +617,9 @@ pub fn dome_mesh(rings: u32, segments: u32) -> (Vec<[f32; 3]>, Vec<u32>) {
 }
 
 /// A headless device: a real GPU if wgpu finds one, else a software adapter (lavapipe,
-/// "llvmpipe"); the adapter's full limits, no optional features. Like the baker's `Gpu::new`.
+/// "llvmpipe"); the adapter's full limits, no optional features; errors that escape an error
+/// scope are printed to stderr instead of panicking. The baker's `Gpu::new` opens its device
+/// through it.
 pub struct HeadlessGpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
@@ -584,6 +629,11 @@ pub struct HeadlessGpu {
 impl HeadlessGpu {
     /// Opens the device (blocking). `WGPU_BACKEND` narrows the backends.
     pub fn new() -> Result<HeadlessGpu, RenderError> {
+        HeadlessGpu::with_label("skylut render")
+    }
+
+    /// [`HeadlessGpu::new`] with the device labelled `label`.
+    pub fn with_label(label: &str) -> Result<HeadlessGpu, RenderError> {
         let mut instance_desc = wgpu::InstanceDescriptor::new_without_display_handle();
         instance_desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
         let instance = wgpu::Instance::new(instance_desc);
@@ -607,7 +657,7 @@ impl HeadlessGpu {
         let adapter = adapter.ok_or_else(|| RenderError::NoAdapter(attempts.join("; ")))?;
         let adapter_info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("skylut render"),
+            label: Some(label),
             required_features: wgpu::Features::empty(),
             required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
@@ -642,18 +692,12 @@ impl HeadlessGpu {
             return Err(RenderError::Render("render_to_image needs a renderer built for rgba32float".into()));
         }
         let device = &self.device;
-        let limit = device.limits().max_texture_dimension_2d;
-        if view.width > limit || view.height > limit {
-            return Err(RenderError::TooLarge { what: "image", size: [view.width, view.height, 1], limit });
-        }
         let (width, height) = (view.width, view.height);
-        let row_bytes = width * TEXEL_BYTES;
-        let padded_row_bytes = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let ((texture, staging), error) = capture_errors(device, || {
-            let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        Readback::check_size(device, width, height)?;
+        let ((texture, readback), error) = capture_errors(device, || {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("skylut render target"),
-                size: extent,
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -661,13 +705,7 @@ impl HeadlessGpu {
                 usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 view_formats: &[],
             });
-            let staging = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("skylut render readback"),
-                size: padded_row_bytes as u64 * height as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
-            (texture, staging)
+            (texture, Readback::new(device, width, height, "skylut render"))
         });
         if let Some(e) = error {
             return Err(RenderError::Render(e.to_string()));
@@ -677,17 +715,64 @@ impl HeadlessGpu {
             None => renderer.render(device, &self.queue, &target, view)?,
             Some(dome) => renderer.render_dome(device, &self.queue, &target, view, dome)?,
         }
+        readback.read(device, &self.queue, &texture)
+    }
+}
+
+/// Reading an rgba32float `width × height` texture back through a staging buffer with rows
+/// padded to `COPY_BYTES_PER_ROW_ALIGNMENT`.
+pub(crate) struct Readback {
+    staging: wgpu::Buffer,
+    width: u32,
+    height: u32,
+    label: &'static str,
+}
+
+impl Readback {
+    /// An image of `width × height` must fit the device's 2D texture limit.
+    pub(crate) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), RenderError> {
+        let limit = device.limits().max_texture_dimension_2d;
+        if width > limit || height > limit {
+            return Err(RenderError::TooLarge { what: "image", size: [width, height, 1], limit });
+        }
+        Ok(())
+    }
+
+    fn row_bytes(&self) -> (u32, u32) {
+        let row_bytes = self.width * TEXEL_BYTES;
+        (row_bytes, row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT))
+    }
+
+    /// Creates the staging buffer (`"{label} readback"`). Opens no error scope: call it inside
+    /// the caller's [`capture_errors`].
+    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32, label: &'static str) -> Readback {
+        let padded_row_bytes = (width * TEXEL_BYTES).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(&format!("{label} readback")),
+            size: padded_row_bytes as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Readback { staging, width, height, label }
+    }
+
+    /// Copies `texture` (rgba32float, `COPY_SRC`, the readback's size) into the staging
+    /// buffer, waits and returns its pixels row by row from the top; every failure is
+    /// [`RenderError::Readback`].
+    pub(crate) fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>, RenderError> {
+        let (width, height, staging) = (self.width, self.height, &self.staging);
+        let (row_bytes, padded_row_bytes) = self.row_bytes();
         let ((), error) = capture_errors(device, || {
-            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut render copy") });
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(&format!("{} copy", self.label)) });
             encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+                wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
                 wgpu::TexelCopyBufferInfo {
-                    buffer: &staging,
+                    buffer: staging,
                     layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded_row_bytes), rows_per_image: Some(height) },
                 },
                 wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
             );
-            self.queue.submit([encoder.finish()]);
+            queue.submit([encoder.finish()]);
         });
         if let Some(e) = error {
             return Err(RenderError::Readback(e.to_string()));
@@ -702,7 +787,7 @@ impl HeadlessGpu {
             Ok(Err(e)) => return Err(RenderError::Readback(format!("mapping the staging buffer: {e}"))),
             Err(_) => return Err(RenderError::Readback("staging buffer was not mapped after waiting".into())),
         }
-        let mut pixels = vec![[0.0f32; 4]; (width * height) as usize];
+        let mut pixels = vec![[0.0f32; 4]; width as usize * height as usize];
         {
             let mapped = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
             let out: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
@@ -727,7 +812,7 @@ pub fn render_to_image(luts: &Luts, view: &SkyView) -> Result<Vec<[f32; 4]>, Ren
 
 /// Runs `f` inside validation, internal and out-of-memory error scopes; returns its value and
 /// the first error caught.
-fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
+pub(crate) fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
     let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
     let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
