@@ -19,8 +19,9 @@
 //
 // ## Filtering: always manual
 //
-// Every lookup is filtered in the shader with `textureLoad` — bilinear in the 2D table,
-// trilinear within each of the two nearest ν slices of the 3D table then linear between them,
+// Every lookup is filtered in the shader with `textureLoad` — in the 2D table linear in μ and
+// quadratic over the three nearest r rows, in the 3D table trilinear within each of the two
+// nearest ν slices then linear between them,
 // with the texel pairs clamped to the edge texel centres exactly like `texel_pair` in
 // runtime/src/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
 // textures are not filterable without it), hardware filtering's 8-bit weights never cost
@@ -101,18 +102,36 @@ fn sky_texel_pair(u: f32, n: u32) -> TexelPair {
 }
 
 // Optical depth (RGB) and Rayleigh column (A) to the top for the ray (r, μ), which must not
-// hit the ground; bilinear. Twin of Luts::optical_depth_to_top / rayleigh_column_to_top.
+// hit the ground; linear over the two nearest μ columns, quadratic (Lagrange) over the three
+// nearest r rows (rows are even in ρ = √(r² − R²), τ is ~linear in h ≈ ρ²/2R), linear in r for
+// tables under 3 rows; clamped at ≥ 0. Twin of Luts::optical_depth_to_top /
+// rayleigh_column_to_top (Luts::optical_depth_texels).
 fn sky_optical_depth_and_column(r_in: f32, mu: f32) -> vec4<f32> {
     let p = sky.planet;
     let r = clamp(r_in, p.bottom_radius, p.top_radius);
     let uv = optical_depth_uv(p, r, mu, sky.sizes);
     let x = sky_texel_pair(uv.x, sky.sizes.optical_depth.x);
-    let y = sky_texel_pair(uv.y, sky.sizes.optical_depth.y);
-    let a = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, y.i0), 0);
-    let b = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, y.i0), 0);
-    let c = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, y.i1), 0);
-    let d = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, y.i1), 0);
-    return (1.0 - x.f) * (1.0 - y.f) * a + x.f * (1.0 - y.f) * b + (1.0 - x.f) * y.f * c + x.f * y.f * d;
+    let h = sky.sizes.optical_depth.y;
+    var rows: vec3<u32>;
+    var wy: vec3<f32>;
+    if (h >= 3u) {
+        let y = clamp(uv.y * f32(h) - 0.5, 0.0, f32(h - 1u));
+        let j = clamp(u32(floor(y + 0.5)), 1u, h - 2u); // Rust's round (WGSL's is half-to-even)
+        let t = y - f32(j);
+        rows = vec3<u32>(j - 1u, j, j + 1u);
+        wy = vec3<f32>(0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0));
+    } else {
+        let yp = sky_texel_pair(uv.y, h);
+        rows = vec3<u32>(yp.i0, yp.i1, yp.i1);
+        wy = vec3<f32>(1.0 - yp.f, yp.f, 0.0);
+    }
+    var sum = vec4<f32>(0.0);
+    for (var k = 0u; k < 3u; k++) {
+        let a = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, rows[k]), 0);
+        let b = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, rows[k]), 0);
+        sum = sum + wy[k] * ((1.0 - x.f) * a + x.f * b);
+    }
+    return max(sum, vec4<f32>(0.0));
 }
 
 fn sky_optical_depth_to_top(r: f32, mu: f32) -> vec3<f32> {

@@ -390,13 +390,16 @@ const LOOKUP_ERROR: f64 = 0.005;
 
 /// Absolute error of a segment's optical depth from two optical-depth lookups that the blend
 /// assumes. The table's rows are linear in ρ = √(r² − R²) (17.9 km apart by default) while τ is
-/// nearly linear in the height h = ρ²/2R, so bilinear lookups are off by up to Δρ²/(8R) = 6.3 m
-/// of height, Δτ ≈ 6.3 m·β(h)/μ: measured up to 2·10⁻³ at 85° near the ground.
+/// nearly linear in the height h = ρ²/2R; linear interpolation over the rows was off by up to
+/// Δρ²/(8R) = 6.3 m of height (2·10⁻³ at 85° near the ground), the quadratic one of
+/// `Luts::optical_depth_texels` by ~10⁻⁴. The value is kept from the linear tables (retuning
+/// the blend is a separate change).
 const OPTICAL_DEPTH_ERROR: f64 = 1e-3;
 
 /// Error floor the blend assumes for [`AerialMode::Exponential`]'s inscatter: its sunlight
-/// comes from the optical-depth table, off by up to 2·10⁻³ for a low sun seen from near the
-/// ground.
+/// comes from the optical-depth table (off by up to 2·10⁻³ for a low sun seen from near the
+/// ground with the former linear interpolation over r, ~10⁻⁴ with the quadratic one; the value
+/// is kept from the former).
 const EXPONENTIAL_FLOOR: f64 = 5e-4;
 
 /// Coefficient of the slant term of the Exponential mode's inscatter error model

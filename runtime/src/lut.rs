@@ -55,16 +55,22 @@ impl Luts {
     }
 
     /// Optical depth τ(r, μ) to the top of the atmosphere for a ray that does not hit the ground,
-    /// bilinearly interpolated. `r` is clamped to [bottom, top].
+    /// interpolated linearly in μ and quadratically in r (see `optical_depth_texels`), clamped
+    /// at ≥ 0. `r` is clamped to [bottom, top].
     pub fn optical_depth_to_top(&self, r: f64, mu: f64) -> [f64; 3] {
         let (texels, weights) = self.optical_depth_texels(r, mu);
-        std::array::from_fn(|c| texels.iter().zip(weights).map(|(&i, w)| w * self.optical_depth[i][c] as f64).sum())
+        std::array::from_fn(|c| {
+            let tau: f64 = texels.iter().zip(weights).map(|(&i, w)| w * self.optical_depth[i][c] as f64).sum();
+            tau.max(0.0)
+        })
     }
 
-    /// Rayleigh column ∫ρ_R dt (m) of the ray (r, μ) to the top, bilinearly interpolated.
+    /// Rayleigh column ∫ρ_R dt (m) of the ray (r, μ) to the top, interpolated like
+    /// [`Luts::optical_depth_to_top`] and clamped at ≥ 0.
     pub fn rayleigh_column_to_top(&self, r: f64, mu: f64) -> f64 {
         let (texels, weights) = self.optical_depth_texels(r, mu);
-        texels.iter().zip(weights).map(|(&i, w)| w * self.rayleigh_column[i] as f64).sum()
+        let column: f64 = texels.iter().zip(weights).map(|(&i, w)| w * self.rayleigh_column[i] as f64).sum();
+        column.max(0.0)
     }
 
     /// The vertical Rayleigh column from the ground (m): texel 0 of the column channel.
@@ -72,17 +78,30 @@ impl Luts {
         self.rayleigh_column[0] as f64
     }
 
-    /// The four texels and bilinear weights of the optical-depth table at (r, μ).
-    fn optical_depth_texels(&self, r: f64, mu: f64) -> ([usize; 4], [f64; 4]) {
+    /// The six texels and weights of the optical-depth table at (r, μ): linear over the two
+    /// nearest μ columns, quadratic (Lagrange) over the three nearest r rows. The rows are evenly
+    /// spaced in ρ = √(r² − R²) while τ is close to linear in the height h ≈ ρ²/2R, so linear
+    /// interpolation over ρ would be off by up to Δρ²/(8R) of height (6.3 m with 64 rows);
+    /// the quadratic is exact for τ quadratic in ρ (≈ linear in h). Tables with fewer than 3 rows fall back to
+    /// linear. Twin of `sky_optical_depth_and_column` in shaders/sky.wgsl.
+    fn optical_depth_texels(&self, r: f64, mu: f64) -> ([usize; 6], [f64; 6]) {
         let planet = self.planet();
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let [u, v] = optical_depth_uv(&planet, r, mu, &self.sizes);
         let (w, h) = (self.sizes.optical_depth_mu as usize, self.sizes.optical_depth_r as usize);
         let (x0, x1, fx) = texel_pair(u, w);
-        let (y0, y1, fy) = texel_pair(v, h);
+        let y = (v * h as f64 - 0.5).clamp(0.0, (h - 1) as f64);
+        let (rows, wy) = if h >= 3 {
+            let j = (y.round() as usize).clamp(1, h - 2);
+            let t = y - j as f64;
+            ([j - 1, j, j + 1], [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
+        } else {
+            let (y0, y1, fy) = texel_pair(v, h);
+            ([y0, y1, y1], [1.0 - fy, fy, 0.0])
+        };
         (
-            [x0 + w * y0, x1 + w * y0, x0 + w * y1, x1 + w * y1],
-            [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy],
+            std::array::from_fn(|k| (if k % 2 == 0 { x0 } else { x1 }) + w * rows[k / 2]),
+            std::array::from_fn(|k| (if k % 2 == 0 { 1.0 - fx } else { fx }) * wy[k / 2]),
         )
     }
 

@@ -7,8 +7,9 @@
 //! bind group layout; [`SKY_WGSL`] is it with its dependencies, ready to prepend to your own
 //! shader; [`SkyUniforms`] is its binding 0), `shaders/render_sky.wgsl` the render pass.
 //!
-//! **Filtering.** Every table lookup is filtered manually with `textureLoad` (bilinear in the
-//! optical-depth table, trilinear per ν slice then linear between two ν slices, exactly like
+//! **Filtering.** Every table lookup is filtered manually with `textureLoad` (linear in μ and
+//! quadratic over three r rows in the optical-depth table, trilinear per ν slice then linear
+//! between two ν slices, exactly like
 //! `Luts`), so no sampler and no `FLOAT32_FILTERABLE` feature are needed and GPU results match
 //! the CPU to f32 rounding. There is no hardware-filtered path: skylut always filters manually.
 //!

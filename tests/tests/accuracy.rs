@@ -3,8 +3,10 @@
 //! with 30 % within 1° of the horizon, sun zeniths 0–102°, all azimuths).
 //!
 //! Requirements (issue 2): transmittance within 10⁻³ relative for view zenith ≤ 85° — the
-//! optical-depth table is smooth there and bilinear interpolation of 256 × 64 texels has an
-//! O(h²) error of ~10⁻⁴ of τ ≤ 0.5, so 10⁻³ has margin without hiding a broken mapping; and
+//! optical-depth table is smooth there and its 256 × 64 texels, linear in μ and quadratic over
+//! the three nearest r rows (exact for τ linear in the height), leave a measured 5·10⁻⁵ (linear
+//! in r left 9·10⁻⁴, from rows even in ρ while τ is ~linear in h ∝ ρ²); asserted at 2·10⁻⁴,
+//! margin without hiding a broken mapping or a return to linear rows; and
 //! sky radiance RMS relative error ≤ 1 % for sun zenith ≤ 90°, the accuracy at which a
 //! tone-mapped sky shows no visible difference (≈ 1 % is the just-noticeable luminance step).
 
@@ -57,6 +59,6 @@ fn default_tables_match_the_reference() {
     for (e, what) in worst.iter().take(5) {
         println!("  {:.2} % at {what}", 100.0 * e);
     }
-    assert!(t.max < 1e-3, "transmittance error {t}");
+    assert!(t.max < 2e-4, "transmittance error {t}");
     assert!(d.rms <= 0.01, "radiance error {d}");
 }

@@ -496,25 +496,28 @@ fn accuracy_against_the_reference() {
                     assert!(l.rms <= 0.02, "lut S {distance}: L {l}");
                     // Transmittance away from the horizon: short segments take the closed form's
                     // (exact but for the curvature), long ones two optical-depth lookups. Those
-                    // interpolate linearly in ρ = √(r² − R²) over rows Δρ = 17.9 km apart, while
-                    // τ is ~linear in the height h = ρ²/2R: an error up to Δρ²/(8R) = 6.3 m of
-                    // height, i.e. Δτ ≤ 6.3 m·β(h)/μ = 2.2·10⁻³ at 85° from the ground (blue).
-                    assert!(t85.max <= 2.5e-3, "lut S {distance}: T (view zenith <= 85°) {t85}");
+                    // interpolate quadratically over the three nearest rows in ρ = √(r² − R²),
+                    // exact for τ linear in the height h ≈ ρ²/2R (linear interpolation left up
+                    // to Δρ²/(8R) = 6.3 m of height, 2.2·10⁻³ at 85°): measured ≤ 1.2·10⁻⁴, so
+                    // 10⁻³, the tables' own transmittance requirement (tests/accuracy.rs).
+                    assert!(t85.max <= 1e-3, "lut S {distance}: T (view zenith <= 85°) {t85}");
                     // The horizon handling: near the horizon no worse than 10× the error at 60°.
                     assert!(lh.rms <= 10.0 * l60.rms, "lut S {distance}: horizon {lh} vs 60° {l60}");
                 }
                 "paper" if distance <= 100.0 => {
                     // Over 100 m the Mie density (H = 1.2 km) changes by at most 8 % straight up,
                     // so the segment's mean density is within ~4 % of the viewer's; the sunlight
-                    // at the viewer is within 0.2 % (optical-depth table): 5 %.
+                    // at the viewer is within 0.01 % (optical-depth table): 5 %.
                     assert!(l.max <= 0.05, "paper S {distance}: L {l}");
                     assert!(t.max <= 1e-4, "paper S {distance}: T {t}");
                 }
                 "exponential" if distance <= 1000.0 => {
                     // Within 1 km the flat-Earth altitude is off by < 8 cm and the densities are
-                    // integrated exactly; what is left is the sunlight from the optical-depth
-                    // table (≤ 0.2 % for a sun 85° from the zenith seen from 10 m): 0.5 %.
-                    assert!(l.max <= 0.005, "exponential S {distance}: L {l}");
+                    // integrated exactly; what is left is the sunlight, from the optical-depth
+                    // table (≤ 10⁻⁴ with its quadratic interpolation over r) and held constant
+                    // on each of the 4 pieces: measured ≤ 0.008 % to 100 m, 0.033 % at 1 km;
+                    // 0.1 %.
+                    assert!(l.max <= 0.001, "exponential S {distance}: L {l}");
                     assert!(t.max <= 1e-6, "exponential S {distance}: T {t}");
                 }
                 _ => {}
