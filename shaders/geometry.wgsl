@@ -10,9 +10,14 @@ fn distance_to_top(r: f32, mu: f32, top: f32) -> f32 {
     return max(-r * mu + sqrt(discriminant), 0.0);
 }
 
+// Written as (r − R)(r + R)/(−rμ + √disc), the conjugate of −rμ − √disc, which cancels in f32
+// for short ground rays from low viewers (0.5 m on a 13 m ray seen from 10 m).
 fn distance_to_bottom(r: f32, mu: f32, bottom: f32) -> f32 {
+    if (mu >= 0.0) {
+        return 0.0;
+    }
     let discriminant = (r * mu) * (r * mu) - (r - bottom) * (r + bottom);
-    return max(-r * mu - sqrt(max(discriminant, 0.0)), 0.0);
+    return max((r - bottom) * (r + bottom) / (-r * mu + sqrt(max(discriminant, 0.0))), 0.0);
 }
 
 fn ray_hits_ground(r: f32, mu: f32, bottom: f32) -> bool {

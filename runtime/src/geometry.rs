@@ -17,9 +17,14 @@ pub fn distance_to_top(r: f64, mu: f64, top: f64) -> f64 {
 
 /// Distance (m) from a point at radius `r` along zenith cosine `mu` to the ground sphere of
 /// radius `bottom`; only meaningful when [`ray_hits_ground`] is true.
+/// Written as (r − R)(r + R)/(−rμ + √disc), the conjugate of −rμ − √disc, which does not
+/// cancel for short ground rays (the WGSL twin needs that in f32).
 pub fn distance_to_bottom(r: f64, mu: f64, bottom: f64) -> f64 {
+    if mu >= 0.0 {
+        return 0.0;
+    }
     let discriminant = (r * mu) * (r * mu) - (r - bottom) * (r + bottom);
-    (-r * mu - discriminant.max(0.0).sqrt()).max(0.0)
+    ((r - bottom) * (r + bottom) / (-r * mu + discriminant.max(0.0).sqrt())).max(0.0)
 }
 
 /// Whether the ray (r, μ) meets the ground sphere of radius `bottom` (r ≥ bottom).
