@@ -28,10 +28,10 @@ pub struct Samples {
 impl Samples {
     /// The bake defaults (see `docs/FORMAT.md` for the study behind them).
     pub const BAKE: Samples = Samples { optical_depth: 256, view: 48, sun: 32 };
-    /// Converged reference counts: doubling them changes daytime results by < 10⁻⁶ relative
-    /// (`tests/tests/reference.rs`). 1024 sun intervals because grazing sun rays cross the
-    /// kinks of the ozone tent.
-    pub const REFERENCE: Samples = Samples { optical_depth: 4096, view: 1024, sun: 1024 };
+    /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative, by day
+    /// and in twilight (`tests/tests/reference.rs`; measured ≤ 1.2·10⁻⁷), given the reference's
+    /// splits of view and sun rays at the shadow edges and at the density profiles' kinks.
+    pub const REFERENCE: Samples = Samples { optical_depth: 4096, view: 1024, sun: 512 };
 
     /// Every count doubled (for convergence checks).
     pub fn doubled(self) -> Samples {
@@ -177,6 +177,86 @@ pub fn sun_transmittance(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32) -> 
     optical_depth_to_top(atmosphere, r, mu_s, n).map(|t| fraction * (-t).exp())
 }
 
+/// Altitudes (m) where a density profile has a kink: a tent's bottom, peak and top, the
+/// boundary between two layers. Exponential profiles have none.
+fn kink_altitudes(atmosphere: &Atmosphere) -> Vec<f64> {
+    let mut kinks = Vec::new();
+    let profiles = [
+        (&atmosphere.rayleigh_density, true),
+        (&atmosphere.mie_density, atmosphere.mie_enabled),
+        (&atmosphere.absorption_density, atmosphere.ozone_enabled),
+    ];
+    for (profile, on) in profiles {
+        match profile {
+            _ if !on => {}
+            skylut::DensityProfile::Exponential { .. } => {}
+            skylut::DensityProfile::Tent { bottom, peak, top } => kinks.extend([*bottom, *peak, *top]),
+            skylut::DensityProfile::Layers { layers } => kinks.extend(layers.iter().take(1).map(|l| l.width)),
+        }
+    }
+    kinks.retain(|h| *h > 0.0);
+    kinks
+}
+
+/// Distances t ∈ (0, d) where the ray (r, μ) crosses the altitudes `kinks`:
+/// the roots of r² + t² + 2rμt = (R + h)².
+fn kink_crossings(atmosphere: &Atmosphere, r: f64, mu: f64, d: f64, kinks: &[f64]) -> Vec<f64> {
+    let mut crossings = Vec::new();
+    for h in kinks {
+        let rk = atmosphere.bottom_radius + h;
+        let discriminant = (r * mu) * (r * mu) - (r - rk) * (r + rk);
+        if discriminant < 0.0 {
+            continue;
+        }
+        for t in [-r * mu - discriminant.sqrt(), -r * mu + discriminant.sqrt()] {
+            if t > 0.0 && t < d {
+                crossings.push(t);
+            }
+        }
+    }
+    crossings
+}
+
+/// Nodes of [0, d] split at the given interior points (each piece as in [`ray_nodes`]).
+fn split_nodes(r: f64, mu: f64, d: f64, n: u32, mut splits: Vec<f64>) -> Vec<(f64, f64)> {
+    splits.retain(|t| *t > 0.0 && *t < d);
+    splits.sort_by(f64::total_cmp);
+    let mut bounds = vec![0.0];
+    bounds.extend(splits);
+    bounds.push(d);
+    let mut nodes = Vec::new();
+    for pair in bounds.windows(2) {
+        segment_nodes(r, mu, pair[0], pair[1], n, &mut nodes);
+    }
+    if nodes.is_empty() {
+        nodes.push((0.0, 0.0));
+    }
+    nodes
+}
+
+/// [`sun_transmittance`] with the sun ray split where it crosses the density profiles' kinks
+/// (the ozone tent's 10, 25 and 40 km), so Simpson's rule converges at its O(h⁴) rate: the
+/// reference's version.
+fn sun_transmittance_reference(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32, kinks: &[f64]) -> [f64; 3] {
+    let fraction = sun_visible_fraction(atmosphere, r, mu_s);
+    if fraction <= 0.0 {
+        return [0.0; 3];
+    }
+    if !atmosphere.sun_attenuation {
+        return [fraction; 3];
+    }
+    let mu = mu_s.max(horizon_mu(r, atmosphere.bottom_radius));
+    let d = distance_to_top(r, mu, atmosphere.top_radius);
+    let mut tau = [0.0; 3];
+    for (t, w) in split_nodes(r, mu, d, n, kink_crossings(atmosphere, r, mu, d, kinks)) {
+        let sigma = atmosphere.extinction_at(altitude_along_ray(r, mu, t, atmosphere.bottom_radius));
+        for c in 0..3 {
+            tau[c] += w * sigma[c];
+        }
+    }
+    tau.map(|t| fraction * (-t).exp())
+}
+
 /// Phase-free single scattering (W m⁻² nm⁻¹) along the segment [0, d] of the view ray (r, μ),
 /// sun at zenith cosine `mu_s`, view–sun cosine `nu`: E_sun·β·∫ T(x→p) T_sun(p) ρ(p) dt,
 /// Rayleigh and Mie apart. Multiply by the phase functions (sr⁻¹) for radiance.
@@ -189,7 +269,7 @@ pub fn single_scattering(
     d: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
-    single_scattering_over(atmosphere, r, mu, mu_s, nu, ray_nodes(r, mu, d, samples.view), samples)
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, ray_nodes(r, mu, d, samples.view), samples, None)
 }
 
 /// [`single_scattering`] with the view ray also split where it crosses the edges of the
@@ -205,20 +285,16 @@ pub fn single_scattering_reference(
     d: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
-    let mut bounds = vec![0.0];
-    bounds.extend(shadow_crossings(atmosphere, r, mu, mu_s, nu, d));
-    bounds.push(d);
-    let mut nodes = Vec::new();
-    for pair in bounds.windows(2) {
-        segment_nodes(r, mu, pair[0], pair[1], samples.view, &mut nodes);
-    }
-    if nodes.is_empty() {
-        nodes.push((0.0, 0.0));
-    }
-    single_scattering_over(atmosphere, r, mu, mu_s, nu, nodes, samples)
+    let kinks = kink_altitudes(atmosphere);
+    let mut splits = shadow_crossings(atmosphere, r, mu, mu_s, nu, d);
+    splits.extend(kink_crossings(atmosphere, r, mu, d, &kinks));
+    let nodes = split_nodes(r, mu, d, samples.view, splits);
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, nodes, samples, Some(&kinks))
 }
 
-/// Single scattering over given quadrature nodes (increasing t) of the view ray.
+/// Single scattering over given quadrature nodes (increasing t) of the view ray; with `kinks`,
+/// sun rays are split at those altitudes (the reference), else integrated as the bake does.
+#[allow(clippy::too_many_arguments)]
 fn single_scattering_over(
     atmosphere: &Atmosphere,
     r: f64,
@@ -227,6 +303,7 @@ fn single_scattering_over(
     nu: f64,
     nodes: Vec<(f64, f64)>,
     samples: Samples,
+    kinks: Option<&[f64]>,
 ) -> ([f64; 3], [f64; 3]) {
     let bottom = atmosphere.bottom_radius;
     let mut rayleigh = [0.0f64; 3];
@@ -251,7 +328,10 @@ fn single_scattering_over(
         }
         let r_t = radius_along_ray(r, mu, t).max(bottom);
         let mu_s_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
-        let sun = sun_transmittance(atmosphere, r_t, mu_s_t, samples.sun);
+        let sun = match kinks {
+            Some(kinks) => sun_transmittance_reference(atmosphere, r_t, mu_s_t, samples.sun, kinks),
+            None => sun_transmittance(atmosphere, r_t, mu_s_t, samples.sun),
+        };
         let rayleigh_density = atmosphere.rayleigh_density.density(h);
         let mie_density = if atmosphere.mie_enabled { atmosphere.mie_density.density(h) } else { 0.0 };
         for c in 0..3 {

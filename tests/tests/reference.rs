@@ -374,15 +374,15 @@ fn single_scattering_reference_is_converged_by_day() {
 fn single_scattering_reference_convergence_in_twilight() {
     // Twilight (sun zenith > 90°): the view ray crosses the planet's shadow, where the sun's
     // visible fraction is a smoothstep a few 10⁻³ wide in μs, only C¹ at its edges, and the
-    // sun ray grazes the ground. `single_scattering_reference` splits the view ray at those
-    // edges, so each piece is smooth; what remains (measured ≈ 2.5·10⁻⁶) is the grazing sun
-    // rays crossing the kinks of the ozone tent. They are held to 10⁻⁵ — a thousandth of the
-    // tables' 1 % target — rather than the daytime 10⁻⁶.
+    // sun rays graze the ground and cross the ozone tent's kinks. `single_scattering_reference`
+    // splits view rays at the shadow edges and view and sun rays at the kinks, so each piece is
+    // smooth and Simpson's O(h⁴) rate holds: twilight is held to the same 10⁻⁶ contract
+    // (measured ≤ 1.2·10⁻⁷).
     let a = Atmosphere::earth();
     let results = convergence_report(&a, &queries(&[90.0, 92.0, 96.0, 100.0]), "twilight");
     assert!(!results.is_empty());
-    let failing: Vec<_> = results.iter().filter(|(_, c)| *c >= 1e-5).collect();
-    assert!(failing.is_empty(), "twilight not converged to 1e-5: {failing:?}");
+    let failing: Vec<_> = results.iter().filter(|(_, c)| *c >= 1e-6).collect();
+    assert!(failing.is_empty(), "twilight not converged to 1e-6: {failing:?}");
 }
 
 #[test]
