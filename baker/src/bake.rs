@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use skylut::geometry::distance_to_top;
 use skylut::lut::planet_of;
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, LutSizes};
+use skylut::atmosphere::AtmosphereUniforms;
 use skylut::{Atmosphere, Luts, Precision};
 use std::time::{Duration, Instant};
 
@@ -99,30 +100,11 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct BakeUniforms {
-    bottom_radius: f32,
-    top_radius: f32,
-    mu_s_min: f32,
-    sun_angular_radius: f32,
-    rayleigh_scattering: [f32; 4],
-    mie_scattering: [f32; 4],
-    mie_extinction: [f32; 4],
-    absorption_extinction: [f32; 4],
-    solar_irradiance: [f32; 4],
-    densities: [[[f32; 4]; 3]; 3],
+    atmosphere: AtmosphereUniforms,
     optical_depth_size: [u32; 4],
     inscatter_size: [u32; 4],
     samples: [u32; 4],
     reference_column: [f32; 4],
-}
-
-fn rgb4(v: [f64; 3], on: bool) -> [f32; 4] {
-    if on { [v[0] as f32, v[1] as f32, v[2] as f32, 0.0] } else { [0.0; 4] }
-}
-
-fn profile4(p: &skylut::DensityProfile) -> [[f32; 4]; 3] {
-    let [lower, upper] = p.layers();
-    let pack = |l: skylut::DensityLayer| [l.exp_term as f32, l.exp_scale as f32, l.linear_term as f32, l.constant_term as f32];
-    [pack(lower), pack(upper), [lower.width as f32, 0.0, 0.0, 0.0]]
 }
 
 /// The bytes of the `Bake` uniform block (`shaders/bake_common.wgsl`) for this bake: the
@@ -137,16 +119,7 @@ fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions, reference_column: f3
     let a = atmosphere;
     let s = options.sizes;
     BakeUniforms {
-        bottom_radius: a.bottom_radius as f32,
-        top_radius: a.top_radius as f32,
-        mu_s_min: a.mu_s_min() as f32,
-        sun_angular_radius: a.sun_angular_radius as f32,
-        rayleigh_scattering: rgb4(a.rayleigh_scattering, true),
-        mie_scattering: rgb4(a.mie_scattering, a.mie_enabled),
-        mie_extinction: rgb4(a.mie_extinction, a.mie_enabled),
-        absorption_extinction: rgb4(a.absorption_extinction, a.ozone_enabled),
-        solar_irradiance: rgb4(a.solar_irradiance, true),
-        densities: [profile4(&a.rayleigh_density), profile4(&a.mie_density), profile4(&a.absorption_density)],
+        atmosphere: AtmosphereUniforms::new(a),
         optical_depth_size: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
         inscatter_size: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
         samples: [options.samples.optical_depth, options.samples.view, options.samples.sun, a.sun_attenuation as u32],

@@ -13,6 +13,7 @@
 //! is caught in an error scope and returned as a [`GpuError`]; nothing here
 //! panics on a bad shader.
 
+use skylut::render::capture_errors;
 use std::sync::mpsc;
 
 use wgpu::util::DeviceExt;
@@ -414,22 +415,6 @@ impl Gpu {
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
     }
-}
-
-/// Runs `f` with validation, internal and out-of-memory error scopes pushed on
-/// `device`, and returns its result together with the first error caught.
-///
-/// Scopes are thread-local and popped in reverse order of pushing; popping
-/// gives a future that is ready at once on native backends.
-fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
-    let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
-    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let value = f();
-    let validation = pollster::block_on(validation.pop());
-    let internal = pollster::block_on(internal.pop());
-    let out_of_memory = pollster::block_on(out_of_memory.pop());
-    (value, validation.or(internal).or(out_of_memory))
 }
 
 /// Adapter policy for tests that need a GPU.

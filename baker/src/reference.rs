@@ -166,15 +166,7 @@ pub fn sun_visible_fraction(atmosphere: &Atmosphere, r: f64, mu_s: f64) -> f64 {
 /// eq. 5) only the visible fraction remains. A sun centre below the geometric horizon uses the
 /// grazing ray's optical depth.
 pub fn sun_transmittance(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32) -> [f64; 3] {
-    let fraction = sun_visible_fraction(atmosphere, r, mu_s);
-    if fraction <= 0.0 {
-        return [0.0; 3];
-    }
-    if !atmosphere.sun_attenuation {
-        return [fraction; 3];
-    }
-    let mu_s = mu_s.max(horizon_mu(r, atmosphere.bottom_radius));
-    optical_depth_to_top(atmosphere, r, mu_s, n).map(|t| fraction * (-t).exp())
+    sun_transmittance_split(atmosphere, r, mu_s, n, &[])
 }
 
 /// Altitudes (m) where a density profile has a kink: a tent's bottom, peak and top, the
@@ -234,10 +226,10 @@ fn split_nodes(r: f64, mu: f64, d: f64, n: u32, mut splits: Vec<f64>) -> Vec<(f6
     nodes
 }
 
-/// [`sun_transmittance`] with the sun ray split where it crosses the density profiles' kinks
-/// (the ozone tent's 10, 25 and 40 km), so Simpson's rule converges at its O(h⁴) rate: the
-/// reference's version.
-fn sun_transmittance_reference(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32, kinks: &[f64]) -> [f64; 3] {
+/// [`sun_transmittance`] with the sun ray split where it crosses the altitudes `kinks` (the
+/// density profiles' kinks, e.g. the ozone tent's 10, 25 and 40 km), so Simpson's rule
+/// converges at its O(h⁴) rate there: the reference passes them, the bake none.
+fn sun_transmittance_split(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32, kinks: &[f64]) -> [f64; 3] {
     let fraction = sun_visible_fraction(atmosphere, r, mu_s);
     if fraction <= 0.0 {
         return [0.0; 3];
@@ -269,7 +261,7 @@ pub fn single_scattering(
     d: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
-    single_scattering_over(atmosphere, r, mu, mu_s, nu, ray_nodes(r, mu, d, samples.view), samples, None)
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, ray_nodes(r, mu, d, samples.view), samples, &[])
 }
 
 /// [`single_scattering`] with the view ray also split where it crosses the edges of the
@@ -289,11 +281,11 @@ pub fn single_scattering_reference(
     let mut splits = shadow_crossings(atmosphere, r, mu, mu_s, nu, d);
     splits.extend(kink_crossings(atmosphere, r, mu, d, &kinks));
     let nodes = split_nodes(r, mu, d, samples.view, splits);
-    single_scattering_over(atmosphere, r, mu, mu_s, nu, nodes, samples, Some(&kinks))
+    single_scattering_over(atmosphere, r, mu, mu_s, nu, nodes, samples, &kinks)
 }
 
-/// Single scattering over given quadrature nodes (increasing t) of the view ray; with `kinks`,
-/// sun rays are split at those altitudes (the reference), else integrated as the bake does.
+/// Single scattering over given quadrature nodes (increasing t) of the view ray; sun rays are
+/// split at the altitudes `kinks` (the reference; the bake passes none).
 #[allow(clippy::too_many_arguments)]
 fn single_scattering_over(
     atmosphere: &Atmosphere,
@@ -303,7 +295,7 @@ fn single_scattering_over(
     nu: f64,
     nodes: Vec<(f64, f64)>,
     samples: Samples,
-    kinks: Option<&[f64]>,
+    kinks: &[f64],
 ) -> ([f64; 3], [f64; 3]) {
     let bottom = atmosphere.bottom_radius;
     let mut rayleigh = [0.0f64; 3];
@@ -328,10 +320,7 @@ fn single_scattering_over(
         }
         let r_t = radius_along_ray(r, mu, t).max(bottom);
         let mu_s_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
-        let sun = match kinks {
-            Some(kinks) => sun_transmittance_reference(atmosphere, r_t, mu_s_t, samples.sun, kinks),
-            None => sun_transmittance(atmosphere, r_t, mu_s_t, samples.sun),
-        };
+        let sun = sun_transmittance_split(atmosphere, r_t, mu_s_t, samples.sun, kinks);
         let rayleigh_density = atmosphere.rayleigh_density.density(h);
         let mie_density = if atmosphere.mie_enabled { atmosphere.mie_density.density(h) } else { 0.0 };
         for c in 0..3 {

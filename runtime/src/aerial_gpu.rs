@@ -31,7 +31,7 @@
 //! [`aerial_perspective`]: crate::aerial::aerial_perspective
 
 use crate::aerial::{aerial_perspective, smallest_scale_height, vertical_column, AerialMode, AerialPerspective};
-use crate::atmosphere::DensityProfile;
+use crate::atmosphere::{AtmosphereUniforms, DensityProfile};
 use crate::lut::Luts;
 use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_entry, texture_entry, HeadlessGpu, LutTextures, Readback, RenderError, SkyView, TEXEL_BYTES};
 use glam::{DVec3, Vec3};
@@ -88,21 +88,8 @@ pub fn wgsl_mode(mode: AerialMode) -> u32 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct AerialUniforms {
-    // `Atmosphere` of atmosphere.wgsl.
-    pub bottom_radius: f32,
-    pub top_radius: f32,
-    pub mu_s_min: f32,
-    pub sun_angular_radius: f32,
-    pub rayleigh_scattering: [f32; 4],
-    /// Zero when Mie is disabled.
-    pub mie_scattering: [f32; 4],
-    pub mie_extinction: [f32; 4],
-    /// Zero when ozone is disabled.
-    pub absorption_extinction: [f32; 4],
-    pub solar_irradiance: [f32; 4],
-    /// Rayleigh, Mie, ozone: lower layer, upper layer (exp_term, exp_scale, linear, constant),
-    /// (width of the lower, 0, 0, 0).
-    pub densities: [[[f32; 4]; 3]; 3],
+    /// `Atmosphere` of atmosphere.wgsl.
+    pub atmosphere: AtmosphereUniforms,
     /// Rayleigh, Mie, ozone: 0 exponential, 1 tent, 2 layers, 3 off; w unused.
     pub profile_kinds: [u32; 4],
     /// Per profile: exponential (H, 0, 0, 0), tent (bottom, peak, top, 0), else 0.
@@ -115,12 +102,6 @@ pub struct AerialUniforms {
 impl AerialUniforms {
     pub fn new(luts: &Luts) -> AerialUniforms {
         let a = &luts.atmosphere;
-        let rgb4 = |v: [f64; 3], on: bool| if on { [v[0] as f32, v[1] as f32, v[2] as f32, 0.0] } else { [0.0; 4] };
-        let layers = |p: &DensityProfile| {
-            let [lower, upper] = p.layers();
-            let pack = |l: crate::DensityLayer| [l.exp_term as f32, l.exp_scale as f32, l.linear_term as f32, l.constant_term as f32];
-            [pack(lower), pack(upper), [lower.width as f32, 0.0, 0.0, 0.0]]
-        };
         let kind = |p: &DensityProfile, on: bool| match (on, p) {
             (false, _) => (3, [0.0; 4]),
             (true, DensityProfile::Exponential { scale_height }) => (0, [*scale_height as f32, 0.0, 0.0, 0.0]),
@@ -129,16 +110,7 @@ impl AerialUniforms {
         };
         let kinds = [kind(&a.rayleigh_density, true), kind(&a.mie_density, a.mie_enabled), kind(&a.absorption_density, a.ozone_enabled)];
         AerialUniforms {
-            bottom_radius: a.bottom_radius as f32,
-            top_radius: a.top_radius as f32,
-            mu_s_min: a.mu_s_min() as f32,
-            sun_angular_radius: a.sun_angular_radius as f32,
-            rayleigh_scattering: rgb4(a.rayleigh_scattering, true),
-            mie_scattering: rgb4(a.mie_scattering, a.mie_enabled),
-            mie_extinction: rgb4(a.mie_extinction, a.mie_enabled),
-            absorption_extinction: rgb4(a.absorption_extinction, a.ozone_enabled),
-            solar_irradiance: rgb4(a.solar_irradiance, true),
-            densities: [layers(&a.rayleigh_density), layers(&a.mie_density), layers(&a.absorption_density)],
+            atmosphere: AtmosphereUniforms::new(a),
             profile_kinds: [kinds[0].0, kinds[1].0, kinds[2].0, 0],
             profiles: [kinds[0].1, kinds[1].1, kinds[2].1],
             columns: [vertical_column(luts) as f32, smallest_scale_height(luts) as f32, 0.0, 0.0],

@@ -374,6 +374,50 @@ impl Atmosphere {
     }
 }
 
+/// The `Atmosphere` struct of `shaders/atmosphere.wgsl`, laid out as WGSL expects (f32,
+/// 16-byte rows): the model switches are folded into the coefficients (Mie off zeroes the Mie
+/// coefficients, ozone off the absorption), each density profile is packed as its two layers
+/// (exp_term, exp_scale, linear_term, constant_term) and (lower layer's width, 0, 0, 0).
+/// Shared by the bake passes and the aerial-perspective pass.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct AtmosphereUniforms {
+    pub bottom_radius: f32,
+    pub top_radius: f32,
+    pub mu_s_min: f32,
+    pub sun_angular_radius: f32,
+    pub rayleigh_scattering: [f32; 4],
+    pub mie_scattering: [f32; 4],
+    pub mie_extinction: [f32; 4],
+    pub absorption_extinction: [f32; 4],
+    pub solar_irradiance: [f32; 4],
+    /// Rayleigh, Mie, ozone.
+    pub densities: [[[f32; 4]; 3]; 3],
+}
+
+impl AtmosphereUniforms {
+    pub fn new(a: &Atmosphere) -> AtmosphereUniforms {
+        let rgb4 = |v: [f64; 3], on: bool| if on { [v[0] as f32, v[1] as f32, v[2] as f32, 0.0] } else { [0.0; 4] };
+        let layers = |p: &DensityProfile| {
+            let [lower, upper] = p.layers();
+            let pack = |l: DensityLayer| [l.exp_term as f32, l.exp_scale as f32, l.linear_term as f32, l.constant_term as f32];
+            [pack(lower), pack(upper), [lower.width as f32, 0.0, 0.0, 0.0]]
+        };
+        AtmosphereUniforms {
+            bottom_radius: a.bottom_radius as f32,
+            top_radius: a.top_radius as f32,
+            mu_s_min: a.mu_s_min() as f32,
+            sun_angular_radius: a.sun_angular_radius as f32,
+            rayleigh_scattering: rgb4(a.rayleigh_scattering, true),
+            mie_scattering: rgb4(a.mie_scattering, a.mie_enabled),
+            mie_extinction: rgb4(a.mie_extinction, a.mie_enabled),
+            absorption_extinction: rgb4(a.absorption_extinction, a.ozone_enabled),
+            solar_irradiance: rgb4(a.solar_irradiance, true),
+            densities: [layers(&a.rayleigh_density), layers(&a.mie_density), layers(&a.absorption_density)],
+        }
+    }
+}
+
 fn scale(v: [f64; 3], s: f64) -> [f64; 3] {
     [v[0] * s, v[1] * s, v[2] * s]
 }

@@ -812,8 +812,9 @@ pub fn render_to_image(luts: &Luts, view: &SkyView) -> Result<Vec<[f32; 4]>, Ren
 }
 
 /// Runs `f` inside validation, internal and out-of-memory error scopes; returns its value and
-/// the first error caught.
-pub(crate) fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
+/// the first error caught. Scopes are thread-local and popped in reverse order of pushing;
+/// popping gives a future that is ready at once on native backends. (The baker uses it too.)
+pub fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Option<wgpu::Error>) {
     let out_of_memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
     let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
