@@ -6,6 +6,8 @@
 
 pub mod accuracy;
 pub mod bake;
+pub mod eval;
+pub mod eval_report;
 pub mod gpu;
 pub mod image_out;
 pub mod reference;

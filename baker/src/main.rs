@@ -13,6 +13,7 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod eval_cmd;
 mod render_cmd;
 mod scene;
 mod sun_cmd;
@@ -37,6 +38,9 @@ enum Command {
     Sample(SampleArgs),
     /// Render a sky image headless through the wgpu renderer (PNG + HDR EXR).
     Render(render_cmd::RenderArgs),
+    /// Sweep table configurations, measure cost and error against the float64 reference, and
+    /// write ACCURACY.md with CSV data and plots.
+    Eval(eval_cmd::EvalArgs),
     /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
     Sun(sun_cmd::SunArgs),
 }
@@ -107,6 +111,7 @@ fn main() -> ExitCode {
         Command::Sample(args) => sample(args),
         Command::Render(args) => render_cmd::run(args),
         Command::Sun(args) => sun_cmd::run(args),
+        Command::Eval(args) => eval_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

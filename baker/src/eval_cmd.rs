@@ -1,0 +1,98 @@
+//! `skylut eval`: the speed/accuracy sweep of `skylut_baker::eval`, written as ACCURACY.md.
+
+use skylut::Atmosphere;
+use skylut_baker::eval::{aerial_study, measure, reference_set, sweep, Backends, EvalResults};
+use skylut_baker::eval_report::write_all;
+use skylut_baker::gpu::Gpu;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// Directory that receives ACCURACY.md and accuracy/ (CSV, plots, reference cache).
+    #[arg(long, default_value = "docs")]
+    out: PathBuf,
+    /// Size of the query set (at least 2000 for the study; fewer only with --quick).
+    #[arg(long, default_value_t = 2000)]
+    queries: usize,
+    /// A three-configuration sweep at small sizes (seconds, for tests); not the study.
+    #[arg(long)]
+    quick: bool,
+    /// Backends that bake each configuration: gpu, cpu or both (comma separated).
+    #[arg(long, default_value = "gpu,cpu")]
+    backends: String,
+    /// Only the configurations whose names contain one of these (comma separated).
+    #[arg(long)]
+    only: Option<String>,
+}
+
+pub fn run(args: EvalArgs) -> Result<(), String> {
+    if !args.quick && args.queries < 2000 {
+        return Err(format!("--queries {}: the study needs at least 2000 (use --quick for a smoke run)", args.queries));
+    }
+    if args.queries == 0 {
+        return Err("--queries 0: need at least one query".into());
+    }
+    let mut backends = Backends { gpu: false, cpu: false };
+    for b in args.backends.split(',').map(str::trim) {
+        match b {
+            "gpu" => backends.gpu = true,
+            "cpu" => backends.cpu = true,
+            other => return Err(format!("--backends: unknown backend {other:?} (known: gpu, cpu)")),
+        }
+    }
+    let gpu = if backends.gpu {
+        match Gpu::new() {
+            Ok(gpu) => Some(gpu),
+            Err(e) if backends.cpu => {
+                eprintln!("skylut: {e}; evaluating the CPU backend only");
+                None
+            }
+            Err(e) => return Err(e.to_string()),
+        }
+    } else {
+        None
+    };
+    let atmosphere = Atmosphere::earth();
+    let cache = args.out.join("accuracy").join(if args.quick { "reference-quick.csv" } else { "reference.csv" });
+    let (queries, reference) = reference_set(&atmosphere, args.queries, Some(&cache))?;
+    let scratch = std::env::temp_dir().join(format!("skylut-eval-{}", std::process::id()));
+    let mut configs = sweep(args.quick);
+    if let Some(only) = &args.only {
+        let names: Vec<&str> = only.split(',').map(str::trim).collect();
+        configs.retain(|c| c.axis == "default" || names.iter().any(|n| c.name.contains(n)));
+    }
+    let mut rows = Vec::new();
+    let mut default_luts = None;
+    for config in &configs {
+        let (m, luts) = measure(&atmosphere, config, gpu.as_ref(), backends, &queries, &reference, &scratch)?;
+        eprintln!(
+            "{:>20}: {:.2} MB, bake gpu {:?} cpu {:?} s, sky RMS {:.3} %, twilight RMS {:.2} %",
+            m.config.name,
+            m.table_bytes as f64 / 1e6,
+            m.bake_gpu_s.map(|s| (s * 100.0).round() / 100.0),
+            m.bake_cpu_s.map(|s| (s * 100.0).round() / 100.0),
+            100.0 * m.errors.sky.all.rms,
+            100.0 * m.errors.twilight.all.rms
+        );
+        if config.axis == "default" {
+            default_luts = Some(luts);
+        }
+        rows.push(m);
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    let default_luts = default_luts.ok_or("the sweep has no default configuration")?;
+    let aerial = if args.quick { Vec::new() } else { aerial_study(&default_luts) };
+    let results = EvalResults {
+        date: chrono::Utc::now().format("%Y-%m-%d").to_string(),
+        adapter: gpu.as_ref().map(|g| g.describe()),
+        cpu_threads: rayon::current_num_threads(),
+        queries: queries.len(),
+        quick: args.quick,
+        rows,
+        aerial,
+    };
+    for path in write_all(&args.out, &results, "")? {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}

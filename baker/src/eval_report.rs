@@ -1,0 +1,460 @@
+//! Writing the results of [`crate::eval`]: CSV data, PNG plots (plotters) and the generated
+//! `ACCURACY.md`.
+
+use crate::eval::{pareto_front, write_atomic, ChannelErrors, Measured};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Percent with three decimals.
+pub fn pct(e: f64) -> String {
+    format!("{:.3}", 100.0 * e)
+}
+
+/// Bytes as MB (10⁶) with two decimals.
+pub fn mb(bytes: u64) -> String {
+    format!("{:.2}", bytes as f64 / 1e6)
+}
+
+fn secs(s: Option<f64>) -> String {
+    s.map_or("—".into(), |s| format!("{s:.2}"))
+}
+
+/// Sizes, precision and sample counts of a configuration in one short string.
+pub fn describe_options(o: &crate::BakeOptions) -> String {
+    let s = &o.sizes;
+    format!(
+        "od {}×{}; ν{} μs{} μ{} r{}; {}; samples {}/{}/{}",
+        s.optical_depth_mu,
+        s.optical_depth_r,
+        s.inscatter_nu,
+        s.inscatter_mu_s,
+        s.inscatter_mu,
+        s.inscatter_r,
+        precision_name(o.precision),
+        o.samples.optical_depth,
+        o.samples.view,
+        o.samples.sun
+    )
+}
+
+/// The sweep as CSV: one row per configuration, per-channel RMS/p99/max for every group.
+pub fn sweep_csv(rows: &[Measured]) -> String {
+    let groups = ["sky", "horizon", "twilight", "transmittance"];
+    let mut header = String::from(
+        "name,axis,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,table_bytes,file_bytes,bake_gpu_s,bake_cpu_s,cpu_samples_per_s,gpu_frame_ms",
+    );
+    for g in groups {
+        for ch in ["all", "r", "g", "b"] {
+            for stat in ["rms", "p99", "max"] {
+                header += &format!(",{g}_{ch}_{stat}");
+            }
+        }
+    }
+    let mut out = header + "\n";
+    for m in rows {
+        let o = &m.config.options;
+        let s = &o.sizes;
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
+        out += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
+            m.config.name,
+            m.config.axis,
+            s.optical_depth_mu,
+            s.optical_depth_r,
+            s.inscatter_nu,
+            s.inscatter_mu_s,
+            s.inscatter_mu,
+            s.inscatter_r,
+            precision_name(o.precision),
+            o.samples.optical_depth,
+            o.samples.view,
+            o.samples.sun,
+            m.table_bytes,
+            m.file_bytes,
+            opt(m.bake_gpu_s),
+            opt(m.bake_cpu_s),
+            m.cpu_samples_per_s,
+            opt(m.gpu_frame_ms)
+        );
+        let e = &m.errors;
+        for g in [&e.sky, &e.horizon, &e.twilight, &e.transmittance] {
+            for stats in std::iter::once(&g.all).chain(&g.channels) {
+                out += &format!(",{:.6e},{:.6e},{:.6e}", stats.rms, stats.p99, stats.max);
+            }
+        }
+        out += "\n";
+    }
+    out
+}
+
+/// The main table of ACCURACY.md: cost and pooled errors per configuration.
+pub fn sweep_table(rows: &[Measured]) -> String {
+    let mut out = String::from(
+        "| config | what | table MB | file MB | bake GPU s | bake CPU s | CPU Msamples/s | GPU ms/frame | sky RMS % | sky p99 % | sky max % | horizon RMS % | horizon p99 % | twilight RMS % | twilight p99 % | T max % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in rows {
+        let e = &m.errors;
+        out += &format!(
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            if m.config.axis == "default" { format!("**{}**", m.config.name) } else { m.config.name.clone() },
+            describe_options(&m.config.options),
+            mb(m.table_bytes),
+            mb(m.file_bytes),
+            secs(m.bake_gpu_s),
+            secs(m.bake_cpu_s),
+            m.cpu_samples_per_s / 1e6,
+            m.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
+            pct(e.sky.all.rms),
+            pct(e.sky.all.p99),
+            pct(e.sky.all.max),
+            pct(e.horizon.all.rms),
+            pct(e.horizon.all.p99),
+            pct(e.twilight.all.rms),
+            pct(e.twilight.all.p99),
+            pct(e.transmittance.all.max),
+        );
+    }
+    out
+}
+
+/// Per-channel RMS / p99 / max (%) of every group, one row per configuration.
+pub fn channel_table(rows: &[Measured]) -> String {
+    let mut out = String::from("| config | group | R RMS / p99 / max % | G RMS / p99 / max % | B RMS / p99 / max % |\n|---|---|---|---|---|\n");
+    for m in rows {
+        let e = &m.errors;
+        for (name, g) in [("sky", &e.sky), ("horizon", &e.horizon), ("twilight", &e.twilight), ("transmittance", &e.transmittance)] {
+            out += &format!("| {} | {name} |{}\n", m.config.name, channel_cells(g));
+        }
+    }
+    out
+}
+
+fn channel_cells(g: &ChannelErrors) -> String {
+    g.channels.iter().map(|s| format!(" {} / {} / {} |", pct(s.rms), pct(s.p99), pct(s.max))).collect()
+}
+
+/// Registers a sans-serif TrueType font for the plots' text (plotters draws text with
+/// ab_glyph and has no font of its own). `SKYLUT_PLOT_FONT` may name one; otherwise the
+/// usual DejaVu / Liberation locations are tried.
+pub fn register_plot_font() -> Result<(), String> {
+    let mut candidates: Vec<String> = std::env::var("SKYLUT_PLOT_FONT").into_iter().collect();
+    candidates.extend(
+        [
+            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/TTF/DejaVuSans.ttf",
+            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+        ]
+        .map(String::from),
+    );
+    for path in &candidates {
+        if let Ok(bytes) = std::fs::read(path) {
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+                .map_err(|_| format!("{path}: not a usable TrueType font"));
+        }
+    }
+    Err(format!(
+        "no font for the plots: tried {} (install fonts-dejavu-core or set SKYLUT_PLOT_FONT to a .ttf)",
+        candidates.join(", ")
+    ))
+}
+
+/// One point of a scatter plot.
+pub struct PlotPoint {
+    pub label: String,
+    pub x: f64,
+    pub y: f64,
+    pub highlight: bool,
+}
+
+/// A log–log scatter of `points` with the Pareto front (lower-left envelope) drawn as a line,
+/// front points ringed and the highlighted (default) point in red, written as a PNG.
+pub fn pareto_plot(path: &Path, title: &str, x_desc: &str, y_desc: &str, points: &[PlotPoint]) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let finite: Vec<&PlotPoint> = points.iter().filter(|p| p.x > 0.0 && p.y > 0.0 && p.x.is_finite() && p.y.is_finite()).collect();
+    if finite.is_empty() {
+        return Err(err(&"no positive points to plot"));
+    }
+    let (x0, x1) = finite.iter().fold((f64::MAX, 0.0f64), |(a, b), p| (a.min(p.x), b.max(p.x)));
+    let (y0, y1) = finite.iter().fold((f64::MAX, 0.0f64), |(a, b), p| (a.min(p.y), b.max(p.y)));
+    let front = pareto_front(&finite.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>());
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| err(&e))?;
+    }
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (960, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 1.5..y1 * 1.5).log_scale())
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(front.iter().map(|&i| (finite[i].x, finite[i].y)), ShapeStyle::from(&GREEN).stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label("Pareto front")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN.stroke_width(2)));
+        chart
+            .draw_series(front.iter().map(|&i| Circle::new((finite[i].x, finite[i].y), 8, GREEN.stroke_width(2))))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(finite.iter().filter(|p| !p.highlight).map(|p| Circle::new((p.x, p.y), 4, BLUE.filled())))
+            .map_err(|e| err(&e))?
+            .label("configuration")
+            .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE.filled()));
+        chart
+            .draw_series(finite.iter().filter(|p| p.highlight).map(|p| Circle::new((p.x, p.y), 6, RED.filled())))
+            .map_err(|e| err(&e))?
+            .label("default")
+            .legend(|(x, y)| Circle::new((x + 10, y), 6, RED.filled()));
+        chart
+            .draw_series(finite.iter().map(|p| Text::new(p.label.clone(), (p.x, p.y), ("sans-serif", 13).into_font())))
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(&e))
+}
+
+/// Writes `text` atomically, mapping the error to a message naming the path.
+pub fn write_text(path: &Path, text: &str) -> Result<(), String> {
+    write_atomic(path, text.as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// `half` or `float`.
+pub fn precision_name(p: skylut::Precision) -> &'static str {
+    match p {
+        skylut::Precision::Half => "half",
+        skylut::Precision::Float => "float",
+    }
+}
+
+/// The sky-radiance RMS target a "just right" configuration meets: 1 %, about the
+/// just-noticeable luminance step of a tone-mapped sky.
+pub const SKY_RMS_TARGET: f64 = 0.01;
+
+fn find<'a>(rows: &'a [Measured], name: &str) -> Option<&'a Measured> {
+    rows.iter().find(|m| m.config.name == name)
+}
+
+/// The generated summary: what the defaults cost, how wrong they are, where the errors
+/// concentrate, and what to change — every number read off `results`.
+pub fn summary(results: &crate::eval::EvalResults) -> String {
+    let rows = &results.rows;
+    let Some(d) = find(rows, "default") else { return "No default configuration was measured.\n".into() };
+    let e = &d.errors;
+    let mut out = String::new();
+    out += &format!(
+        "- **Cost of the defaults** ({}): {} MB of tables ({} MB as EXR files); bake {} s on the GPU ({}) and {} s on the CPU ({} threads); {:.2} M CPU samples per second on one thread; {} ms per 1920×1080 sky frame on that GPU.\n",
+        describe_options(&d.config.options),
+        mb(d.table_bytes),
+        mb(d.file_bytes),
+        secs(d.bake_gpu_s),
+        results.adapter.as_deref().unwrap_or("none"),
+        secs(d.bake_cpu_s),
+        results.cpu_threads,
+        d.cpu_samples_per_s / 1e6,
+        d.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
+    );
+    out += &format!(
+        "- **How wrong, by day** (sun zenith ≤ 90°, all view directions, {} channel values): sky radiance RMS {} %, p99 {} %, max {} %; within ±1° of the horizon RMS {} %, p99 {} %; view-ray transmittance max {} %.\n",
+        e.sky.all.count,
+        pct(e.sky.all.rms),
+        pct(e.sky.all.p99),
+        pct(e.sky.all.max),
+        pct(e.horizon.all.rms),
+        pct(e.horizon.all.p99),
+        pct(e.transmittance.all.max),
+    );
+    let twilight_verdict = if e.twilight.all.rms > 0.05 {
+        "**not accurate**: the sun axis has too few texels just below the horizon for a radiance that falls by orders of magnitude there; use the tables in twilight for a plausible glow only, or bake more sun zeniths"
+    } else {
+        "usable"
+    };
+    out += &format!(
+        "- **Twilight** (sun zenith 90–102°, reference ≥ 10⁻⁶): RMS {} %, p99 {} % — {twilight_verdict}.\n",
+        pct(e.twilight.all.rms),
+        pct(e.twilight.all.p99)
+    );
+    let worst_channel = (0..3).max_by(|&a, &b| e.sky.channels[a].rms.total_cmp(&e.sky.channels[b].rms)).unwrap_or(0);
+    out += &format!(
+        "- **Where the errors concentrate**: twilight first, then the horizon band ({:.1}× the whole sky's RMS); by channel the largest day RMS is {} ({} %).\n",
+        e.horizon.all.rms / e.sky.all.rms.max(1e-12),
+        ["red (680 nm)", "green (550 nm)", "blue (440 nm)"][worst_channel],
+        pct(e.sky.channels[worst_channel].rms),
+    );
+    // More accuracy: the single-axis change that buys the most day error per extra byte.
+    let mut gains: Vec<(&Measured, f64)> = rows
+        .iter()
+        .filter(|m| m.config.axis != "default" && m.config.axis != "combined" && m.errors.sky.all.rms < e.sky.all.rms)
+        .map(|m| {
+            let extra = (m.table_bytes as f64 - d.table_bytes as f64).max(1.0);
+            (m, (e.sky.all.rms - m.errors.sky.all.rms) / extra)
+        })
+        .collect();
+    gains.sort_by(|a, b| b.1.total_cmp(&a.1));
+    if let Some((best, _)) = gains.first() {
+        out += &format!(
+            "- **For more accuracy**: the best single change per byte is `{}` (sky RMS {} → {} %, twilight RMS {} → {} %, {} → {} MB).",
+            best.config.name,
+            pct(e.sky.all.rms),
+            pct(best.errors.sky.all.rms),
+            pct(e.twilight.all.rms),
+            pct(best.errors.twilight.all.rms),
+            mb(d.table_bytes),
+            mb(best.table_bytes)
+        );
+        if let Some((second, _)) = gains.get(1) {
+            out += &format!(" Next: `{}` (sky RMS {} %, {} MB).", second.config.name, pct(second.errors.sky.all.rms), mb(second.table_bytes));
+        }
+        out += "\n";
+    }
+    let cheapest = rows
+        .iter()
+        .filter(|m| m.errors.sky.all.rms <= SKY_RMS_TARGET)
+        .min_by_key(|m| m.table_bytes);
+    if let Some(c) = cheapest {
+        out += &format!(
+            "- **For less memory and a faster bake**: the smallest configuration measured that keeps the day RMS within {} % is `{}` ({} MB, sky RMS {} %, horizon p99 {} %, bake {} s GPU); the runtime's cost per pixel hardly depends on the table size ({} ms per frame there vs {} ms). Scene profiles (below) shrink the tables further by dropping what a scene never looks up.\n",
+            pct(SKY_RMS_TARGET),
+            c.config.name,
+            mb(c.table_bytes),
+            pct(c.errors.sky.all.rms),
+            pct(c.errors.horizon.all.p99),
+            secs(c.bake_gpu_s),
+            c.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
+            d.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
+        );
+    }
+    if let Some(f) = find(rows, "float") {
+        out += &format!(
+            "- **Half vs float**: float storage changes the day RMS from {} % to {} % for {:.1}× the bytes: half (with its power-of-two storage scale) is not the limit.\n",
+            pct(e.sky.all.rms),
+            pct(f.errors.sky.all.rms),
+            f.table_bytes as f64 / d.table_bytes as f64
+        );
+    }
+    out
+}
+
+/// The aerial-perspective table of ACCURACY.md.
+pub fn aerial_table(rows: &[crate::eval::AerialRow]) -> String {
+    let mut out = String::from("| mode | S (m) | T RMS % | T max % | L RMS % | L p99 % | L max % | CPU ns/call |\n|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        out += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
+            r.mode.name(),
+            r.distance_m,
+            pct(r.transmittance.rms),
+            pct(r.transmittance.max),
+            pct(r.inscatter.rms),
+            pct(r.inscatter.p99),
+            pct(r.inscatter.max),
+            r.cpu_ns_per_call
+        );
+    }
+    out
+}
+
+/// Writes everything of one eval run under `out`: `ACCURACY.md`, `accuracy/sweep.csv`,
+/// `accuracy/aerial.csv` and the two plots. Returns the paths written.
+pub fn write_all(out: &Path, results: &crate::eval::EvalResults, extra_sections: &str) -> Result<Vec<std::path::PathBuf>, String> {
+    register_plot_font()?;
+    let data = out.join("accuracy");
+    let rows = &results.rows;
+    let bake_time = |m: &Measured| m.bake_gpu_s.or(m.bake_cpu_s).unwrap_or(0.0);
+    let backend = if rows.iter().all(|m| m.bake_gpu_s.is_some()) { "GPU" } else { "CPU" };
+    let point = |m: &Measured, x: f64| PlotPoint { label: m.config.name.clone(), x, y: 100.0 * m.errors.sky.all.rms, highlight: m.config.axis == "default" };
+    let time_plot = data.join("error_vs_bake_time.png");
+    let bytes_plot = data.join("error_vs_bytes.png");
+    pareto_plot(
+        &time_plot,
+        "Sky radiance RMS error vs bake time",
+        &format!("{backend} bake time (s)"),
+        "sky radiance RMS error (%)",
+        &rows.iter().map(|m| point(m, bake_time(m))).collect::<Vec<_>>(),
+    )?;
+    pareto_plot(
+        &bytes_plot,
+        "Sky radiance RMS error vs table bytes",
+        "table bytes (MB)",
+        "sky radiance RMS error (%)",
+        &rows.iter().map(|m| point(m, m.table_bytes as f64 / 1e6)).collect::<Vec<_>>(),
+    )?;
+    let sweep = data.join("sweep.csv");
+    write_text(&sweep, &sweep_csv(rows))?;
+    let aerial = data.join("aerial.csv");
+    let mut aerial_csv = String::from("mode,distance_m,t_rms,t_max,l_rms,l_p99,l_max,cpu_ns_per_call\n");
+    for r in &results.aerial {
+        aerial_csv += &format!(
+            "{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.1}\n",
+            r.mode.name(),
+            r.distance_m,
+            r.transmittance.rms,
+            r.transmittance.max,
+            r.inscatter.rms,
+            r.inscatter.p99,
+            r.inscatter.max,
+            r.cpu_ns_per_call
+        );
+    }
+    write_text(&aerial, &aerial_csv)?;
+    let md = out.join("ACCURACY.md");
+    write_text(&md, &accuracy_md(results, extra_sections))?;
+    Ok(vec![md, sweep, aerial, time_plot, bytes_plot])
+}
+
+/// The text of ACCURACY.md.
+pub fn accuracy_md(results: &crate::eval::EvalResults, extra_sections: &str) -> String {
+    let rows = &results.rows;
+    let mut md = String::from("# Accuracy and cost of skylut's tables\n\n");
+    md += &format!(
+        "<!-- Generated by `skylut eval` — do not edit by hand; rerun `cargo run --release -p skylut-baker -- eval --out docs`. -->\n\n_Generated by `skylut eval` on {}; GPU: {}; CPU bake on {} threads; {} queries{}._\n\n",
+        results.date,
+        results.adapter.as_deref().unwrap_or("none"),
+        results.cpu_threads,
+        results.queries,
+        if results.quick { " — QUICK RUN: small tables, not the study" } else { "" }
+    );
+    md += "## Summary\n\n";
+    md += &summary(results);
+    md += "\n## How it is measured\n\n";
+    md += &format!(
+        "Each configuration is baked (on every backend asked for; errors come from the GPU bake when there is one) and compared with the float64 reference integrator (`skylut_baker::reference`, at `Samples::REFERENCE`, converged to < 10⁻⁶ relative) over a fixed query set of {} queries (`skylut_baker::accuracy::standard_queries`, a fixed-seed SplitMix64 generator): viewer heights half at the levels 0, 10, 100, 1 000, 3 000, 10 000, 20 000, 50 000 and 99 000 m and half uniform in 0–100 km; view zeniths 30 % within ±1° of the local horizon and the rest uniform over 0–180° (up to the nadir); sun zeniths uniform over 0–102°; view–sun azimuths uniform over 0–180° (by symmetry that covers every azimuth). The queries and their reference answers are in `accuracy/reference.csv`, so a bake of your own can be checked against them.\n\n",
+        results.queries
+    );
+    md += &format!(
+        "Errors are relative, |table − reference| / reference, per channel (R, G, B at 680, 550, 440 nm), as RMS, 99th percentile and maximum, for four groups: **sky** — sky radiance (single scattering, phase applied, sun disk excluded) with the sun zenith ≤ 90°, every view direction; **horizon** — those views within ±1° of the horizon; **twilight** — sun zenith 90–102°, where the reference radiance is ≥ {:e} W m⁻² sr⁻¹ nm⁻¹; **T** — the view ray's transmittance (to the ground or the top of the atmosphere) where the reference is ≥ {:e}.\n\n",
+        crate::eval::TWILIGHT_FLOOR,
+        crate::eval::TRANSMITTANCE_FLOOR
+    );
+    md += "Costs: **table MB** — the tables as stored (optical depth 4 float channels; inscatter Rayleigh + Mie RGB, 2 or 4 bytes each; the GPU runtime uploads them as rgba32float, 16 bytes per texel); **file MB** — the two ZIP-compressed EXR files; **bake s** — wall time of the whole bake (both passes, upload and readback) per backend; **CPU Msamples/s** — `Luts::sample` calls per second on one thread over the query set; **GPU ms/frame** — median time of a 1920×1080 perspective sky frame (`SkyRenderer`, rgba16float target, submit to completion) on the adapter. Timings on a machine shared with other work vary by ±10–20 %: compare ratios within one run, not across runs.\n\n";
+    md += "## The sweep\n\nOne axis at a time around the default (`nu`, `mu_s`, `mu`, `r` are the inscatter axes ν, μs, μ, r; `od` the optical-depth table; `samples` the bake's Simpson intervals for optical depth / view ray / sun ray), then combined sizes.\n\n";
+    md += &sweep_table(rows);
+    md += "\n![error vs bake time](accuracy/error_vs_bake_time.png)\n\n![error vs bytes](accuracy/error_vs_bytes.png)\n\n";
+    md += "The green line joins the Pareto front (no other configuration is both cheaper and more accurate); the red point is the default. Data: `accuracy/sweep.csv`.\n\n";
+    md += "### Per channel\n\n";
+    md += &channel_table(rows);
+    md += "\n## Aerial perspective modes\n\nWith the default tables, each mode of `skylut::aerial_perspective` against the reference's segment integral over 1 134 segments (heights 10 m, 2 km, 10 km × view zeniths 0°, 60°, 85°, 89.5°, 90°, 90.5°, 95° × sun zeniths 20°, 60°, 85° × azimuths 0°, 90°, 180°) per distance S; T is the segment's transmittance, L its inscattered radiance. `docs/AERIAL.md` explains the modes. Data: `accuracy/aerial.csv`.\n\n";
+    md += &aerial_table(&results.aerial);
+    md += "\n";
+    md += extra_sections;
+    md
+}
