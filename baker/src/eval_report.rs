@@ -456,5 +456,84 @@ pub fn accuracy_md(results: &crate::eval::EvalResults, extra_sections: &str) -> 
     md += &aerial_table(&results.aerial);
     md += "\n";
     md += extra_sections;
+    md += &defaults_section(rows);
+    md
+}
+
+/// Why the defaults are what they are, read off the sweep.
+pub fn defaults_section(rows: &[Measured]) -> String {
+    let Some(d) = find(rows, "default") else { return String::new() };
+    let points: Vec<(f64, f64)> = rows.iter().map(|m| (m.table_bytes as f64, m.errors.sky.all.rms)).collect();
+    let front = pareto_front(&points);
+    let on_front = front.iter().any(|&i| rows[i].config.axis == "default");
+    let mut md = String::from("## Choosing the defaults\n\n");
+    md += &format!(
+        "The default (`{}`) is the configuration the runtime embeds and `skylut bake` uses without `--sizes`. Criteria: day sky RMS well inside the 1 % target (a third of it, leaving room for the horizon band and the aerial-perspective difference of two lookups), no axis where one more step buys a large gain cheaply, and the whole set under 4 MiB so it can be embedded. In this run it is {} the bytes Pareto front.\n\n",
+        describe_options(&d.config.options),
+        if on_front { "on" } else { "**not** on" }
+    );
+    md += "Per axis, one step down / the default / one step up (day sky RMS %, twilight RMS %, table MB):\n\n| axis | smaller | default | larger |\n|---|---|---|---|\n";
+    let mut axes: Vec<&str> = rows.iter().map(|m| m.config.axis).filter(|a| *a != "default" && *a != "combined").collect();
+    axes.dedup();
+    let cell = |m: &Measured| format!("`{}`: {} / {} / {}", m.config.name, pct(m.errors.sky.all.rms), pct(m.errors.twilight.all.rms), mb(m.table_bytes));
+    for axis in axes {
+        let of_axis: Vec<&Measured> = rows.iter().filter(|m| m.config.axis == axis).collect();
+        let smaller: Vec<String> = of_axis.iter().filter(|m| m.table_bytes < d.table_bytes || (m.table_bytes == d.table_bytes && m.config.name.contains("128/"))).map(|m| cell(m)).collect();
+        let larger: Vec<String> = of_axis.iter().filter(|m| !(m.table_bytes < d.table_bytes || (m.table_bytes == d.table_bytes && m.config.name.contains("128/")))).map(|m| cell(m)).collect();
+        md += &format!("| {axis} | {} | {} | {} |\n", smaller.join("<br>"), cell(d), larger.join("<br>"));
+    }
+    md += "\n";
+    md
+}
+
+/// One profile's row of ACCURACY.md.
+pub struct ProfileRow {
+    pub plan: crate::profile::Plan,
+    pub verified: crate::profile::Verified,
+}
+
+/// The scene-profile section: what each profile baked, its bytes and bake time against the
+/// full default set, and the error it achieved over its own domain.
+pub fn profile_section(rows: &[ProfileRow], full: Option<&Measured>) -> String {
+    let mut md = String::from(
+        "## Scene profiles\n\n`skylut bake --profile NAME` (built-ins `ground`, `flight`, `orbit`, or a TOML file; `--day-only`, `--no-mie`, `--no-ozone`, `--no-aerial`, `--target` adjust them) bakes only what a scene uses: effects it does not show are switched off and their tables skipped (no Mie: no Mie table, and the GPU pipelines are built without the Mie path), the inscatter table covers only the viewer heights it has (plus the scene points that table-based aerial perspective looks up), a day-only scene gets no twilight rows, and the sizes are the smallest the error model (fitted to the sweep above, `skylut_baker::profile::ErrorModel`) predicts to meet the target with a 20 % margin. Each plan below was then baked and measured against the reference over the standard queries inside its domain (viewer heights ≤ its highest viewer; sun zenith ≤ 90° if day-only).\n\n",
+    );
+    md += "| profile | sizes ν×μs×μ×r | table heights | sun to | aerial mode | table MB | vs full | bake GPU s | bake CPU s | vs full (GPU) | queries | predicted sky RMS % | sky RMS % | sky p99 % | horizon p99 % | twilight RMS % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for r in rows {
+        let p = &r.plan;
+        let s = &p.options.sizes;
+        let v = &r.verified;
+        let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) if b > 0.0 => format!("{:.2}×", a / b),
+            _ => "—".into(),
+        };
+        md += &format!(
+            "| {} | {}×{}×{}×{} | {} | {:.2}° | {} | {} | {:.3}× | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            p.profile.name,
+            s.inscatter_nu,
+            s.inscatter_mu_s,
+            s.inscatter_mu,
+            s.inscatter_r,
+            p.options.domain.max_view_height.map_or("all".into(), |h| format!("0–{:.0} m", h)),
+            p.atmosphere.max_sun_zenith_deg,
+            p.aerial_mode.map_or("none", |m| m.name()),
+            mb(p.bytes),
+            p.bytes as f64 / p.full_bytes as f64,
+            secs(v.bake_gpu_s),
+            secs(v.bake_cpu_s),
+            ratio(v.bake_gpu_s, full.and_then(|f| f.bake_gpu_s)),
+            v.queries,
+            pct(p.predicted_sky_rms),
+            pct(v.errors.sky.all.rms),
+            pct(v.errors.sky.all.p99),
+            pct(v.errors.horizon.all.p99),
+            if p.profile.twilight { pct(v.errors.twilight.all.rms) } else { "—".into() },
+        );
+    }
+    md += "\nWhy each plan is what it is:\n\n";
+    for r in rows {
+        md += &format!("- `{}`: {}.\n", r.plan.profile.name, r.plan.reasons.join("; "));
+    }
+    md += "\n";
     md
 }

@@ -8,6 +8,7 @@ pub mod accuracy;
 pub mod bake;
 pub mod eval;
 pub mod eval_report;
+pub mod profile;
 pub mod gpu;
 pub mod image_out;
 pub mod reference;
