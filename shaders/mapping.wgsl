@@ -1,12 +1,18 @@
 // The LUT parameterization: the WGSL twin of runtime/src/mapping.rs (Bruneton 2017's
 // distance-based mapping with texel-centre remap). See docs/FORMAT.md.
 // Needs geometry.wgsl and the `Planet` values below.
+//
+// The inscatter table's parameterization (skylut::mapping::Parameterization) is chosen when
+// the pipeline is built, not per pixel: the pipeline-overridable constant below is false for
+// the default horizon-aware mapping and true for the linear one (skylut::Luts::wgsl_constants
+// gives the value for a baked set). The optical-depth functions ignore it.
+override SKYLUT_LINEAR_MAPPING: bool = false;
 
 struct Planet {
     bottom_radius: f32,
     top_radius: f32,
     mu_s_min: f32,
-    _pad: f32,
+    max_view_height: f32,   // m: the inscatter table's height axis spans [0, max_view_height]
 }
 
 // Axis sizes: optical depth (mu, r) and inscatter (nu, mu_s, mu, r).
@@ -27,8 +33,27 @@ fn texel_centre_from_unit(x: f32, n: u32) -> f32 {
     return 0.5 / f32(n) + x * (1.0 - 1.0 / f32(n));
 }
 
+// A single texel (n = 1) stands for x = 0.
 fn unit_from_texel_centre(u: f32, n: u32) -> f32 {
+    if (n <= 1u) {
+        return 0.0;
+    }
     return (u - 0.5 / f32(n)) / (1.0 - 1.0 / f32(n));
+}
+
+// ρ at the top of the inscatter height range: √(h(2R + h)), h = max_view_height.
+fn inscatter_rho_max(p: Planet) -> f32 {
+    let h = p.max_view_height;
+    return sqrt(h * (2.0 * p.bottom_radius + h));
+}
+
+// Unit height coordinate of the inscatter table, clamped to [0, 1]: twin of
+// Planet::inscatter_unit_r.
+fn inscatter_unit_r(p: Planet, r: f32) -> f32 {
+    if (SKYLUT_LINEAR_MAPPING) {
+        return clamp((r - p.bottom_radius) / p.max_view_height, 0.0, 1.0);
+    }
+    return clamp(rho_of(p, r) / inscatter_rho_max(p), 0.0, 1.0);
 }
 
 // Radius from ρ, computed as bottom + ρ²/(√(ρ² + R²) + R) so small heights keep their digits.
@@ -99,10 +124,17 @@ fn mu_s_from_unit(p: Planet, x: f32) -> f32 {
 }
 
 // Inscatter coordinates (u_nu, u_mu_s, u_mu, u_r) of (r, μ, μs, ν); ground rays in u_mu < 0.5.
+// Linear parameterization: u_mu = (μ + 1)/2 over the whole axis, μs linear over [μs_min, 1].
 fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, sizes: LutSizes) -> vec4<f32> {
+    let u_r = texel_centre_from_unit(inscatter_unit_r(p, r), sizes.inscatter.w);
+    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
+    if (SKYLUT_LINEAR_MAPPING) {
+        let u_mu_lin = texel_centre_from_unit(clamp((mu + 1.0) / 2.0, 0.0, 1.0), sizes.inscatter.z);
+        let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+        return vec4<f32>(u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter.y), u_mu_lin, u_r);
+    }
     let h = horizon_length(p);
     let rho = rho_of(p, r);
-    let u_r = texel_centre_from_unit(clamp(rho / h, 0.0, 1.0), sizes.inscatter.w);
     let r_mu = r * mu;
     let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
     let half_rows = sizes.inscatter.z / 2u;
@@ -127,7 +159,6 @@ fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: b
         u_mu = 0.5 + 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
     }
     let u_mu_s = texel_centre_from_unit(unit_from_mu_s(p, mu_s), sizes.inscatter.y);
-    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
     return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
 }
 
@@ -149,41 +180,59 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
     let u_mu_s = (f32(mu_s_index) + 0.5) / f32(sizes.inscatter.y);
     let u_mu = (f32(texel.y) + 0.5) / f32(sizes.inscatter.z);
     let u_r = (f32(texel.z) + 0.5) / f32(sizes.inscatter.w);
-    let rho = h * unit_from_texel_centre(u_r, sizes.inscatter.w);
-    let r = radius_from_rho(p, rho);
-    let half_rows = sizes.inscatter.z / 2u;
+    let x_r = unit_from_texel_centre(u_r, sizes.inscatter.w);
     var out: InscatterTexel;
-    out.r = r;
-    out.h0 = height_from_rho(p, rho);
-    // μ through 1 ± μ, exact near straight down/up (see mapping.rs).
-    let h0 = out.h0;
     var sin_view: f32;
-    if (u_mu < 0.5) {
-        let d_min = h0;
-        let d_max = rho;
-        let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half_rows);
-        var one_plus_mu = 0.0;
-        if (d > 0.0) {
-            one_plus_mu = clamp((d - d_min) * (2.0 * p.bottom_radius + h0 - d) / (2.0 * r * d), 0.0, 2.0);
+    if (SKYLUT_LINEAR_MAPPING) {
+        // Height linear over [0, max_view_height]; μ = 2x − 1 (1 − μ² = 4x(1 − x)); the ray's
+        // own μ decides ground or sky; μs linear over [μs_min, 1].
+        out.h0 = p.max_view_height * x_r;
+        out.r = min(p.bottom_radius + out.h0, p.top_radius);
+        let x = unit_from_texel_centre(u_mu, sizes.inscatter.z);
+        out.mu = 2.0 * x - 1.0;
+        sin_view = 2.0 * sqrt(max(x * (1.0 - x), 0.0));
+        out.hits_ground = ray_hits_ground(out.r, out.mu, p.bottom_radius);
+        if (out.hits_ground) {
+            out.ray_length = distance_to_bottom(out.r, out.mu, p.bottom_radius);
+        } else {
+            out.ray_length = distance_to_top(out.r, out.mu, p.top_radius);
         }
-        out.mu = one_plus_mu - 1.0;
-        sin_view = sqrt(one_plus_mu * (2.0 - one_plus_mu));
-        out.hits_ground = true;
-        out.ray_length = d;
+        out.mu_s = p.mu_s_min + unit_from_texel_centre(u_mu_s, sizes.inscatter.y) * (1.0 - p.mu_s_min);
     } else {
-        let d_min = p.top_radius - r;
-        let d_max = rho + h;
-        let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half_rows);
-        var one_minus_mu = 0.0;
-        if (d > 0.0) {
-            one_minus_mu = clamp((d - d_min) * (r + d + p.top_radius) / (2.0 * r * d), 0.0, 2.0);
+        let rho = inscatter_rho_max(p) * x_r;
+        let r = radius_from_rho(p, rho);
+        let half_rows = sizes.inscatter.z / 2u;
+        out.r = r;
+        out.h0 = height_from_rho(p, rho);
+        // μ through 1 ± μ, exact near straight down/up (see mapping.rs).
+        let h0 = out.h0;
+        if (u_mu < 0.5) {
+            let d_min = h0;
+            let d_max = rho;
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half_rows);
+            var one_plus_mu = 0.0;
+            if (d > 0.0) {
+                one_plus_mu = clamp((d - d_min) * (2.0 * p.bottom_radius + h0 - d) / (2.0 * r * d), 0.0, 2.0);
+            }
+            out.mu = one_plus_mu - 1.0;
+            sin_view = sqrt(one_plus_mu * (2.0 - one_plus_mu));
+            out.hits_ground = true;
+            out.ray_length = d;
+        } else {
+            let d_min = p.top_radius - r;
+            let d_max = rho + h;
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half_rows);
+            var one_minus_mu = 0.0;
+            if (d > 0.0) {
+                one_minus_mu = clamp((d - d_min) * (r + d + p.top_radius) / (2.0 * r * d), 0.0, 2.0);
+            }
+            out.mu = 1.0 - one_minus_mu;
+            sin_view = sqrt(one_minus_mu * (2.0 - one_minus_mu));
+            out.hits_ground = false;
+            out.ray_length = d;
         }
-        out.mu = 1.0 - one_minus_mu;
-        sin_view = sqrt(one_minus_mu * (2.0 - one_minus_mu));
-        out.hits_ground = false;
-        out.ray_length = d;
+        out.mu_s = mu_s_from_unit(p, unit_from_texel_centre(u_mu_s, sizes.inscatter.y));
     }
-    out.mu_s = mu_s_from_unit(p, unit_from_texel_centre(u_mu_s, sizes.inscatter.y));
     let spread = sin_view * sqrt(max(1.0 - out.mu_s * out.mu_s, 0.0));
     if (sizes.inscatter.x == 1u) {
         out.nu = out.mu * out.mu_s;

@@ -13,9 +13,18 @@
 // | 0 | `var<uniform> sky: SkyUniforms` | below; `skylut::render::SkyUniforms::new(&luts)` fills it |
 // | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` |
 // | 2 | `texture_3d<f32>` | Rayleigh inscatter, phase-free, **unscaled** (W m⁻² nm⁻¹ / N): rgba32float or rgba16float, `(nu·mu_s) × mu × r` |
-// | 3 | `texture_3d<f32>` | Mie inscatter, the same layout |
+// | 3 | `texture_3d<f32>` | Mie inscatter, the same layout (any 1-texel texture when `SKYLUT_HAS_MIE` is false) |
 //
 // Visibility: whichever stages call these functions. No sampler is bound.
+//
+// ## Pipeline-overridable constants: only the paths the baked set supports
+//
+// `SKYLUT_HAS_MIE` (below) and `SKYLUT_LINEAR_MAPPING` (mapping.wgsl) select the shader paths
+// when the pipeline is built: build it with `skylut::Luts::wgsl_constants()` as the
+// stage's `PipelineCompilationOptions::constants`. A set baked with Mie disabled has no Mie
+// table: with `SKYLUT_HAS_MIE = false` the Mie texture is never read (bind a 1-texel dummy)
+// and Mie inscatter is 0. The defaults (true, false) suit the default tables.
+override SKYLUT_HAS_MIE: bool = true;
 //
 // ## Filtering: always manual
 //
@@ -34,7 +43,7 @@
 // normalized.
 
 struct SkyUniforms {
-    planet: Planet,                    // bottom, top radius (m), mu_s_min
+    planet: Planet,                    // bottom, top radius (m), mu_s_min, inscatter max view height (m)
     sizes: LutSizes,
     rayleigh_scattering: vec3<f32>,    // β_R at the ground (m⁻¹)
     reference_column: f32,             // Luts::reference_column() (m)
@@ -191,7 +200,9 @@ fn sky_inscatter_slice(k: u32, x: TexelPair, y: TexelPair, z: TexelPair) -> Insc
         let w = wx * wy * wz;
         let texel = vec3<u32>(base + ix, iy, iz);
         rayleigh = rayleigh + w * textureLoad(sky_rayleigh_lut, texel, 0).rgb;
-        mie = mie + w * textureLoad(sky_mie_lut, texel, 0).rgb;
+        if (SKYLUT_HAS_MIE) {
+            mie = mie + w * textureLoad(sky_mie_lut, texel, 0).rgb;
+        }
     }
     var out: InscatterPair;
     out.rayleigh = rayleigh;
@@ -200,7 +211,8 @@ fn sky_inscatter_slice(k: u32, x: TexelPair, y: TexelPair, z: TexelPair) -> Insc
 }
 
 // Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top, sun at
-// zenith cosine mu_s, view–sun cosine nu (W m⁻² nm⁻¹). Twin of Luts::inscatter.
+// zenith cosine mu_s, view–sun cosine nu (W m⁻² nm⁻¹); Mie 0 without a Mie table. Above the
+// table's max view height the height coordinate clamps to its top row. Twin of Luts::inscatter.
 fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> InscatterPair {
     let p = sky.planet;
     var out: InscatterPair;

@@ -7,8 +7,8 @@ use crate::reference::{self, Samples};
 use half::f16;
 use rayon::prelude::*;
 use skylut::geometry::distance_to_top;
-use skylut::lut::planet_of;
-use skylut::mapping::{inscatter_texel, optical_depth_r_mu, LutSizes};
+use skylut::lut::{planet_for, planet_of};
+use skylut::mapping::{inscatter_texel, optical_depth_r_mu, wgsl_linear_mapping_constant, LutDomain, LutSizes};
 use skylut::atmosphere::AtmosphereUniforms;
 use skylut::{Atmosphere, Luts, Precision};
 use std::time::{Duration, Instant};
@@ -20,11 +20,23 @@ pub struct BakeOptions {
     /// Storage of the inscatter table (the optical depth is always float32).
     pub precision: Precision,
     pub samples: Samples,
+    /// Parameterization and covered view heights of the inscatter table (the optical-depth
+    /// table always covers the whole atmosphere, horizon-aware).
+    pub domain: LutDomain,
 }
 
 impl Default for BakeOptions {
     fn default() -> Self {
-        BakeOptions { sizes: LutSizes::default(), precision: Precision::Half, samples: Samples::BAKE }
+        BakeOptions { sizes: LutSizes::default(), precision: Precision::Half, samples: Samples::BAKE, domain: LutDomain::default() }
+    }
+}
+
+impl BakeOptions {
+    /// Checks the sizes and the domain against `atmosphere`; the error names the bad value.
+    /// [`bake_cpu`] and [`bake_gpu`] expect options that pass.
+    pub fn validate(&self, atmosphere: &Atmosphere) -> Result<(), String> {
+        self.sizes.validate()?;
+        self.domain.validate(atmosphere.bottom_radius, atmosphere.top_radius)
     }
 }
 
@@ -52,8 +64,11 @@ pub fn bake_shader(pass: &str) -> String {
     .join("\n")
 }
 
-/// Bakes on the CPU with the float64 integrator.
+/// Bakes on the CPU with the float64 integrator. With `mie_enabled` off the Mie table is not
+/// kept (its integrand is zero and shares the Rayleigh quadrature nodes, so nothing is saved
+/// by skipping it in the integrator).
 pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeReport) {
+    // The optical-depth table: always horizon-aware over the whole atmosphere.
     let planet = planet_of(atmosphere);
     let s = options.sizes;
     let samples = options.samples;
@@ -77,11 +92,12 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
 
     let start = Instant::now();
     let [w, h, d] = s.inscatter_extent();
+    let inscatter_planet = planet_for(atmosphere, &options.domain);
     let texels: Vec<([f32; 3], [f32; 3])> = (0..w * h * d)
         .into_par_iter()
         .map(|i| {
             let texel = [i % w, (i / w) % h, i / (w * h)];
-            let t = inscatter_texel(&planet, texel, &s);
+            let t = inscatter_texel(&inscatter_planet, texel, &s);
             let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &t, reference_column, samples);
             (rayleigh.map(|v| v as f32), mie.map(|v| v as f32))
         })
@@ -104,6 +120,7 @@ struct BakeUniforms {
     optical_depth_size: [u32; 4],
     inscatter_size: [u32; 4],
     samples: [u32; 4],
+    /// x: vertical Rayleigh column (m); y: the inscatter table's max view height (m).
     reference_column: [f32; 4],
 }
 
@@ -123,8 +140,20 @@ fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions, reference_column: f3
         optical_depth_size: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
         inscatter_size: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
         samples: [options.samples.optical_depth, options.samples.view, options.samples.sun, a.sun_attenuation as u32],
-        reference_column: [reference_column, 0.0, 0.0, 0.0],
+        reference_column: [
+            reference_column,
+            options.domain.view_height_range(a.bottom_radius, a.top_radius) as f32,
+            0.0,
+            0.0,
+        ],
     }
+}
+
+/// The pipeline-overridable constants of the bake passes for `options`
+/// (`SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`): the parameterization is chosen when
+/// the pipeline is built, not per texel.
+pub fn bake_constants(options: &BakeOptions) -> [(&'static str, f64); 1] {
+    [wgsl_linear_mapping_constant(options.domain.parameterization)]
 }
 
 /// Bakes with wgpu compute passes on `gpu`.
@@ -142,7 +171,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
     let start = Instant::now();
     let shader = bake_shader(include_str!("../../shaders/bake_inscatter.wgsl"));
     let bytes = bake_uniform_bytes(atmosphere, options, rayleigh_column[0]);
-    let out = gpu.run_compute(&shader, "bake_inscatter", &bytes, s.inscatter_extent(), 2)?;
+    let out = gpu.run_compute_with_constants(&shader, "bake_inscatter", &bytes, s.inscatter_extent(), 2, &bake_constants(options))?;
     let rgb = |v: &Vec<[f32; 4]>| v.iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
     let (rayleigh, mie) = (rgb(&out[0]), rgb(&out[1]));
     let inscatter_time = start.elapsed();
@@ -169,6 +198,9 @@ fn finish(
     mut mie: Vec<[f32; 3]>,
     mut report: BakeReport,
 ) -> (Luts, BakeReport) {
+    if !atmosphere.mie_enabled {
+        mie = Vec::new();
+    }
     let mut precision = options.precision;
     let mut storage_scale = 1.0f32;
     if precision == Precision::Half {
@@ -186,6 +218,7 @@ fn finish(
     let luts = Luts {
         atmosphere: atmosphere.clone(),
         sizes: options.sizes,
+        domain: options.domain,
         precision,
         storage_scale,
         optical_depth,

@@ -123,7 +123,22 @@ impl Gpu {
         size: [u32; 3],
         outputs: usize,
     ) -> Result<Vec<Vec<[f32; 4]>>, GpuError> {
-        self.run_compute_staged(wgsl, entry, uniforms, size, outputs, MAX_STAGING_BYTES)
+        self.run_compute_staged(wgsl, entry, uniforms, size, outputs, &[], MAX_STAGING_BYTES)
+    }
+
+    /// [`Gpu::run_compute`] with values for the shader's pipeline-overridable constants
+    /// (`override` declarations, e.g. `SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`),
+    /// as wgpu takes them (name, value; booleans 0.0 or 1.0).
+    pub fn run_compute_with_constants(
+        &self,
+        wgsl: &str,
+        entry: &str,
+        uniforms: &[u8],
+        size: [u32; 3],
+        outputs: usize,
+        constants: &[(&str, f64)],
+    ) -> Result<Vec<Vec<[f32; 4]>>, GpuError> {
+        self.run_compute_staged(wgsl, entry, uniforms, size, outputs, constants, MAX_STAGING_BYTES)
     }
 
     /// [`Gpu::run_compute`] with a chosen cap on the staging buffer size (the
@@ -135,6 +150,7 @@ impl Gpu {
         uniforms: &[u8],
         size: [u32; 3],
         outputs: usize,
+        constants: &[(&str, f64)],
         max_staging_bytes: u64,
     ) -> Result<Vec<Vec<[f32; 4]>>, GpuError> {
         let device = &self.device;
@@ -251,7 +267,7 @@ impl Gpu {
                 layout: Some(&pipeline_layout),
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                 cache: None,
             });
 
@@ -514,6 +530,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 bytemuck::cast_slice(&[1.0f32, 2.0]),
                 [w, h, d],
                 2,
+                &[],
                 staging,
             )
             .expect("run_compute");

@@ -80,6 +80,14 @@ struct BakeArgs {
     /// Storage of the inscatter table.
     #[arg(long, value_enum, default_value = "half")]
     precision: PrecisionArg,
+    /// Mapping of the inscatter table: horizon-aware (Bruneton 2017, the default) or linear
+    /// (naive, for accuracy studies). The optical-depth table is always horizon-aware.
+    #[arg(long, default_value = "horizon-aware")]
+    parameterization: String,
+    /// Highest view height (m) the inscatter table covers; default the whole atmosphere.
+    /// Lookups from higher viewers read its top row.
+    #[arg(long)]
+    max_view_height: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -162,7 +170,11 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         PrecisionArg::Half => Precision::Half,
         PrecisionArg::Float => Precision::Float,
     };
-    Ok(BakeOptions { sizes, precision, samples })
+    let domain = skylut::LutDomain {
+        parameterization: skylut::Parameterization::from_name(&args.parameterization).map_err(|e| format!("--parameterization: {e}"))?,
+        max_view_height: args.max_view_height,
+    };
+    Ok(BakeOptions { sizes, precision, samples, domain })
 }
 
 fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {
@@ -179,6 +191,7 @@ fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosp
 fn bake(args: BakeArgs) -> Result<(), String> {
     let atmosphere = load_atmosphere(args.preset.as_deref(), args.config.as_deref())?;
     let options = bake_options(&args)?;
+    options.validate(&atmosphere)?;
     let gpu = match args.backend {
         Backend::Cpu => None,
         Backend::Gpu => Some(Gpu::new().map_err(|e| e.to_string())?),
@@ -239,6 +252,12 @@ fn info(dir: &Path) -> Result<(), String> {
         s.inscatter_r,
         skylut::format::precision_name(luts.precision),
         file_size(skylut::format::INSCATTER_FILE)
+    );
+    println!(
+        "inscatter domain: {} mapping, view heights 0–{} m{}",
+        luts.domain.parameterization.name(),
+        luts.planet().max_view_height,
+        if luts.has_mie() { "" } else { ", no Mie table" }
     );
     println!(
         "planet: bottom {} m, top {} m; sun zenith covered to {}°",

@@ -174,7 +174,9 @@ impl AerialRenderer {
                 bind_group_layouts: &[Some(&layout), Some(&inputs_layout)],
                 immediate_size: 0,
             });
-            let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64)];
+            // The aerial mode and the shader paths the baked set supports (see crate::render).
+            let [linear, has_mie] = luts.wgsl_constants();
+            let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64), linear, has_mie];
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("skylut aerial pipeline"),
                 layout: Some(&pipeline_layout),

@@ -5,13 +5,54 @@
 use crate::atmosphere::{Atmosphere, ConfigError};
 use crate::exr_io::{read_table, read_table_from_bytes, write_table_atomic, Channel, ExrError, Precision, TableImage};
 use crate::lut::Luts;
-use crate::mapping::LutSizes;
+use crate::mapping::{LutDomain, LutSizes, Parameterization};
 use std::path::{Path, PathBuf};
 
 /// The format version written into every table; bumped on any incompatible change.
 pub const FORMAT_VERSION: &str = "1";
-/// The mapping identifier written into every table.
+/// The mapping identifier written into every table. For the default [`LutDomain`] the
+/// `skylut.mapping` attribute is exactly this; otherwise it is followed by
+/// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
+/// non-default settings (see [`mapping_attribute`]), so that readers predating them reject
+/// such files instead of misreading them.
 pub const MAPPING: &str = "bruneton2017-distance-texel-centre";
+
+/// The `skylut.mapping` attribute of a set with inscatter domain `domain`: [`MAPPING`], then
+/// its non-default keys.
+pub fn mapping_attribute(domain: &LutDomain) -> String {
+    let mut text = MAPPING.to_string();
+    if domain.parameterization != Parameterization::default() {
+        text += &format!(" parameterization={}", domain.parameterization.name());
+    }
+    if let Some(h) = domain.max_view_height {
+        text += &format!(" max_view_height={h}");
+    }
+    text
+}
+
+/// Inverse of [`mapping_attribute`]: missing keys give the defaults (files written before the
+/// domain existed); an unknown identifier, key or parameterization name is an error naming it.
+/// The range of `max_view_height` is checked by the caller, which knows the atmosphere.
+pub fn parse_mapping_attribute(text: &str) -> Result<LutDomain, String> {
+    let mut words = text.split_whitespace();
+    let id = words.next().unwrap_or("");
+    if id != MAPPING {
+        return Err(format!("mapping {id:?} is not supported (expected {MAPPING:?})"));
+    }
+    let mut domain = LutDomain::default();
+    for pair in words {
+        let (k, v) = pair.split_once('=').ok_or_else(|| format!("malformed skylut.mapping entry {pair:?}"))?;
+        match k {
+            "parameterization" => domain.parameterization = Parameterization::from_name(v)?,
+            "max_view_height" => {
+                domain.max_view_height =
+                    Some(v.parse().map_err(|_| format!("skylut.mapping max_view_height {v:?} is not a number"))?)
+            }
+            _ => return Err(format!("unknown skylut.mapping key {k:?} (known: parameterization, max_view_height)")),
+        }
+    }
+    Ok(domain)
+}
 /// File name of the optical-depth table in a baked directory.
 pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
 /// File name of the inscatter table in a baked directory.
@@ -39,7 +80,7 @@ fn common_attributes(luts: &Luts, kind: &str) -> Vec<(String, String)> {
     vec![
         ("skylut.format_version".into(), FORMAT_VERSION.into()),
         ("skylut.kind".into(), kind.into()),
-        ("skylut.mapping".into(), MAPPING.into()),
+        ("skylut.mapping".into(), mapping_attribute(&luts.domain)),
         (
             "skylut.sizes".into(),
             format!(
@@ -63,8 +104,12 @@ fn rgb_channels(prefix: &str, data: &[[f32; 3]]) -> Vec<Channel> {
         .collect()
 }
 
-/// Writes `luts` into `dir` (created if missing) as two EXR files, each atomically.
+/// Writes `luts` into `dir` (created if missing) as two EXR files, each atomically. A set
+/// without a Mie table ([`Luts::has_mie`]) is written without the `mie.*` channels.
 pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
+    luts.domain
+        .validate(luts.atmosphere.bottom_radius, luts.atmosphere.top_radius)
+        .map_err(|e| invalid(dir, e))?;
     std::fs::create_dir_all(dir).map_err(|e| LutError::Io(dir.to_path_buf(), e))?;
     let s = &luts.sizes;
     let mut attributes = common_attributes(luts, "optical_depth");
@@ -89,11 +134,13 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     attributes.push(("skylut.storage_scale".into(), format!("{:e}", luts.storage_scale)));
     attributes.push(("skylut.layout".into(), format!(
         "3D table of {w}x{h}x{d} texels (x = {} nu slices of {} sun-zenith texels, y = view zenith, z = view height) \
-         stored as {d} slices of {w}x{h} stacked top to bottom; rayleigh.* and mie.* = phase-free inscatter, W m^-2 nm^-1",
-        s.inscatter_nu, s.inscatter_mu_s
+         stored as {d} slices of {w}x{h} stacked top to bottom; {} = phase-free inscatter, W m^-2 nm^-1",
+        s.inscatter_nu, s.inscatter_mu_s, if luts.has_mie() { "rayleigh.* and mie.*" } else { "rayleigh.* (no Mie table: Mie disabled)" }
     )));
     let mut channels = rgb_channels("rayleigh", &luts.rayleigh);
-    channels.extend(rgb_channels("mie", &luts.mie));
+    if luts.has_mie() {
+        channels.extend(rgb_channels("mie", &luts.mie));
+    }
     for channel in &mut channels {
         for v in &mut channel.samples {
             *v *= luts.storage_scale;
@@ -139,8 +186,9 @@ fn parse_sizes(path: &Path, text: &str) -> Result<LutSizes, LutError> {
     Ok(sizes)
 }
 
-/// Checks one table's header: version, kind, mapping, config hash, sizes.
-fn checked(path: &Path, image: TableImage, kind: &str) -> Result<(TableImage, Atmosphere, LutSizes), LutError> {
+/// Checks one table's header: version, kind, mapping (and inscatter domain), config hash,
+/// sizes.
+fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutError> {
     let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut table: no {key} attribute")));
     let version = attribute("skylut.format_version")?;
     if version != FORMAT_VERSION {
@@ -150,18 +198,26 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<(TableImage, At
     if found_kind != kind {
         return Err(invalid(path, format!("table kind {found_kind:?}, expected {kind:?}")));
     }
-    let mapping = attribute("skylut.mapping")?;
-    if mapping != MAPPING {
-        return Err(invalid(path, format!("mapping {mapping:?} is not supported (expected {MAPPING:?})")));
-    }
+    let domain = parse_mapping_attribute(attribute("skylut.mapping")?).map_err(|e| invalid(path, e))?;
     let atmosphere = Atmosphere::from_toml_str(attribute("skylut.atmosphere")?)
         .map_err(|source| LutError::Config { path: path.to_path_buf(), source })?;
     let hash = attribute("skylut.config_hash")?;
     if hash != atmosphere.config_hash() {
         return Err(invalid(path, format!("config hash {hash} does not match the embedded config ({})", atmosphere.config_hash())));
     }
+    domain
+        .validate(atmosphere.bottom_radius, atmosphere.top_radius)
+        .map_err(|e| invalid(path, format!("skylut.mapping: {e}")))?;
     let sizes = parse_sizes(path, attribute("skylut.sizes")?)?;
-    Ok((image, atmosphere, sizes))
+    Ok(Checked { image, atmosphere, sizes, domain })
+}
+
+/// One table's validated header.
+struct Checked {
+    image: TableImage,
+    atmosphere: Atmosphere,
+    sizes: LutSizes,
+    domain: LutDomain,
 }
 
 /// The samples of channel `name`, checked for count and for finite, non-negative values.
@@ -206,8 +262,12 @@ pub fn load_luts_from_bytes(label: &str, optical_depth: &[u8], inscatter: &[u8])
 
 fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&Path, TableImage)) -> Result<Luts, LutError> {
     let (od_path, in_path) = (od_path.to_path_buf(), in_path.to_path_buf());
-    let (od, atmosphere, sizes) = checked(&od_path, od, "optical_depth")?;
-    let (inscatter, atmosphere_in, sizes_in) = checked(&in_path, inscatter, "inscatter")?;
+    let Checked { image: od, atmosphere, sizes, domain } = checked(&od_path, od, "optical_depth")?;
+    let Checked { image: inscatter, atmosphere: atmosphere_in, sizes: sizes_in, domain: domain_in } =
+        checked(&in_path, inscatter, "inscatter")?;
+    if domain_in != domain {
+        return Err(invalid(&in_path, format!("skylut.mapping differs from that of {}", od_path.display())));
+    }
     if atmosphere_in.config_hash() != atmosphere.config_hash() {
         return Err(invalid(&in_path, format!("baked from a different atmosphere than {}", od_path.display())));
     }
@@ -237,10 +297,12 @@ fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&
         optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
         rayleigh_column: checked_channel(&od_path, &od, "rayleigh_column", od.width * od.height)?.to_vec(),
         rayleigh: unscale(rgb_from(&in_path, &inscatter, "rayleigh", texels)?),
-        mie: unscale(rgb_from(&in_path, &inscatter, "mie", texels)?),
+        // Sets baked with Mie disabled have no Mie channels (older ones hold zeros: ignored).
+        mie: if atmosphere.mie_enabled { unscale(rgb_from(&in_path, &inscatter, "mie", texels)?) } else { Vec::new() },
         precision: inscatter.precision,
         storage_scale,
         atmosphere,
         sizes,
+        domain,
     })
 }

@@ -37,7 +37,7 @@ pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MieP
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
 pub use lut::{Luts, RaySample};
-pub use mapping::LutSizes;
+pub use mapping::{LutDomain, LutSizes, Parameterization};
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
 pub use sky::Sky;
 pub use render::{render_cpu, render_to_image, Projection, RenderError, SkyRenderer, SkyView};

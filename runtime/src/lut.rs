@@ -5,14 +5,17 @@
 //! - the optical depth to the top of the atmosphere, τ(r, μ), RGB, over
 //!   `optical_depth_mu × optical_depth_r` texels;
 //! - the phase-free single-scattering inscatter, Rayleigh RGB and Mie RGB kept apart, over
-//!   the 3D texture `(inscatter_nu·inscatter_mu_s) × inscatter_mu × inscatter_r`.
+//!   the 3D texture `(inscatter_nu·inscatter_mu_s) × inscatter_mu × inscatter_r`, in the
+//!   parameterization and over the view heights of its [`LutDomain`]. A set baked from an
+//!   atmosphere with `mie_enabled = false` has no Mie table (`mie` is empty) and its lookups
+//!   return Mie = 0.
 //!
 //! Texel (x, y[, z]) is stored at index `x + width·(y + height·z)`.
 
 use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
-use crate::mapping::{inscatter_normalization, inscatter_uvwz, optical_depth_uv, sun_normalization_mu, LutSizes, Planet};
+use crate::mapping::{inscatter_normalization, inscatter_uvwz, optical_depth_uv, sun_normalization_mu, LutDomain, LutSizes, Planet};
 use crate::phase::{mie_phase, rayleigh_phase};
 
 /// The baked tables of one atmosphere.
@@ -22,6 +25,8 @@ pub struct Luts {
     pub atmosphere: Atmosphere,
     /// Axis sizes.
     pub sizes: LutSizes,
+    /// Parameterization and covered view heights of the inscatter table.
+    pub domain: LutDomain,
     /// Storage precision of the inscatter table (the optical depth is always float).
     pub precision: Precision,
     /// The power of two the inscatter table's stored samples are multiplied by (1 for float;
@@ -34,7 +39,8 @@ pub struct Luts {
     pub rayleigh_column: Vec<f32>,
     /// Rayleigh inscatter, phase-free (W m⁻² nm⁻¹; multiply by a phase function in sr⁻¹).
     pub rayleigh: Vec<[f32; 3]>,
-    /// Mie inscatter, phase-free (W m⁻² nm⁻¹).
+    /// Mie inscatter, phase-free (W m⁻² nm⁻¹); empty when the atmosphere has Mie disabled
+    /// (see [`Luts::has_mie`]).
     pub mie: Vec<[f32; 3]>,
 }
 
@@ -49,9 +55,26 @@ pub struct RaySample {
 }
 
 impl Luts {
-    /// The planet geometry of the mapping.
+    /// The planet geometry of the mapping, with this set's inscatter domain.
     pub fn planet(&self) -> Planet {
-        planet_of(&self.atmosphere)
+        planet_for(&self.atmosphere, &self.domain)
+    }
+
+    /// Whether the set holds a Mie inscatter table (false when baked with Mie disabled; the
+    /// GPU paths are then built without the Mie lookups).
+    pub fn has_mie(&self) -> bool {
+        !self.mie.is_empty()
+    }
+
+    /// The WGSL pipeline-overridable constants a pipeline sampling these tables through
+    /// `shaders/mapping.wgsl` and `shaders/sky.wgsl` must be built with:
+    /// `SKYLUT_LINEAR_MAPPING` (the parameterization) and `SKYLUT_HAS_MIE`, as wgpu's
+    /// `PipelineCompilationOptions::constants` take them (1.0 = true).
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 2] {
+        [
+            crate::mapping::wgsl_linear_mapping_constant(self.domain.parameterization),
+            (crate::mapping::WGSL_HAS_MIE, if self.has_mie() { 1.0 } else { 0.0 }),
+        ]
     }
 
     /// Optical depth τ(r, μ) to the top of the atmosphere for a ray that does not hit the ground,
@@ -121,7 +144,9 @@ impl Luts {
 
     /// Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top,
     /// for a sun at zenith cosine `mu_s` and view–sun cosine `nu` (W m⁻² nm⁻¹).
-    /// Zero for a sun below the lowest covered zenith cosine.
+    /// Zero for a sun below the lowest covered zenith cosine; Mie zero without a Mie table.
+    /// Above the domain's `max_view_height` the height coordinate clamps to the table's top
+    /// row (see [`Luts::sample`]).
     pub fn inscatter(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> ([f64; 3], [f64; 3]) {
         let planet = self.planet();
         if mu_s < planet.mu_s_min {
@@ -166,7 +191,8 @@ impl Luts {
         let sample = |table: &[[f32; 3]]| -> [f64; 3] {
             std::array::from_fn(|c| norm[c] * lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
         };
-        (sample(&self.rayleigh), sample(&self.mie))
+        let mie = if self.has_mie() { sample(&self.mie) } else { [0.0; 3] };
+        (sample(&self.rayleigh), mie)
     }
 
     /// Sky radiance and transmittance for a viewer at height `height` (m, clamped to
@@ -174,6 +200,13 @@ impl Luts {
     /// `mu_s` and view–sun cosine `nu`. With `distance` = `Some(S)` (m) only the first S metres
     /// of the ray count (cut at the ground or the top): the inscatter is the difference of two
     /// lookups, S(x) − T(x→p)·S(p), as in Bruneton 2017.
+    ///
+    /// Heights above the inscatter domain's `max_view_height` (a restricted table, see
+    /// [`LutDomain`]) read the inscatter table's top row: its height coordinate clamps there,
+    /// while the view/sun coordinates and the normalization use the exact query ray, and the
+    /// transmittance (from the optical-depth table, which always covers the whole atmosphere)
+    /// stays exact. Such lookups — including the far end p of a segment — are outside the
+    /// table's accuracy; restrict a table only to scenes whose viewers stay below it.
     pub fn sample(&self, height: f64, mu: f64, mu_s: f64, nu: f64, distance: Option<f64>) -> RaySample {
         let planet = self.planet();
         let r = (planet.bottom_radius + height.max(0.0)).min(planet.top_radius);
@@ -204,12 +237,21 @@ impl Luts {
     }
 }
 
-/// The mapping's planet for an atmosphere.
+/// The mapping's planet for an atmosphere, with the default inscatter domain (horizon-aware,
+/// the whole atmosphere).
 pub fn planet_of(atmosphere: &Atmosphere) -> Planet {
+    planet_for(atmosphere, &LutDomain::default())
+}
+
+/// The mapping's planet for an atmosphere and an inscatter domain (assumed valid, see
+/// [`LutDomain::validate`]).
+pub fn planet_for(atmosphere: &Atmosphere, domain: &LutDomain) -> Planet {
     Planet {
         bottom_radius: atmosphere.bottom_radius,
         top_radius: atmosphere.top_radius,
         mu_s_min: atmosphere.mu_s_min(),
+        max_view_height: domain.view_height_range(atmosphere.bottom_radius, atmosphere.top_radius),
+        parameterization: domain.parameterization,
     }
 }
 

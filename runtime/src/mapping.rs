@@ -3,6 +3,12 @@
 //! mapping with texel-centre remapping; `docs/FORMAT.md` explains it and
 //! `shaders/mapping.wgsl` is its WGSL twin (the two are tested against each other).
 //!
+//! The inscatter table's domain is configurable ([`LutDomain`]): its parameterization
+//! ([`Parameterization::HorizonAware`], the default, or a naive [`Parameterization::Linear`]
+//! one for accuracy studies) and the highest view height it covers (`max_view_height`). The
+//! optical-depth table always uses the horizon-aware mapping over the whole atmosphere: sun
+//! transmittance is needed at every scattering point, whatever the viewer's height.
+//!
 //! Notation: `r` is the distance from the planet centre (m), `mu` the cosine of the view
 //! zenith angle, `mu_s` the cosine of the sun zenith angle, `nu` the cosine of the angle
 //! between view and sun directions. Texture coordinates are in [0, 1].
@@ -26,7 +32,8 @@ pub struct LutSizes {
     pub inscatter_mu_s: u32,
     /// Inscatter: samples over the view zenith; even, half for rays that hit the ground.
     pub inscatter_mu: u32,
-    /// Inscatter: samples over the view height.
+    /// Inscatter: samples over the view height (1 = a single row at height 0, for scenes
+    /// viewed from the ground only).
     pub inscatter_r: u32,
 }
 
@@ -62,7 +69,7 @@ impl LutSizes {
             ("inscatter_nu", self.inscatter_nu, 1),
             ("inscatter_mu_s", self.inscatter_mu_s, 2),
             ("inscatter_mu", self.inscatter_mu, 4),
-            ("inscatter_r", self.inscatter_r, 2),
+            ("inscatter_r", self.inscatter_r, 1),
         ];
         for (name, value, min) in axes {
             if value < min || value > 4096 {
@@ -82,15 +89,132 @@ impl LutSizes {
     }
 }
 
-/// The planet geometry the mapping needs (m), plus the lowest covered sun zenith cosine.
+/// How the inscatter table's axes are spread over (r, μ, μs). The optical-depth table is
+/// always [`Parameterization::HorizonAware`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Parameterization {
+    /// Bruneton 2017's distance-based mapping: height even in ρ = √(r² − R²), view zenith
+    /// split at the horizon into a ground half and a sky half that are never filtered across,
+    /// sun zenith crowded near the horizon. The default.
+    #[default]
+    HorizonAware,
+    /// The naive mapping, for accuracy studies: height linear over [0, max_view_height],
+    /// `u_μ = (μ + 1)/2` over one axis with no ground/sky split (so filtering mixes ground and
+    /// sky rays across the horizon), μs linear over [μs_min, 1]. ν as in the default.
+    Linear,
+}
+
+impl Parameterization {
+    /// The name used in files, configs and on the command line: "horizon-aware" or "linear".
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameterization::HorizonAware => "horizon-aware",
+            Parameterization::Linear => "linear",
+        }
+    }
+
+    /// Parses [`Parameterization::name`]; the error names the unknown value.
+    pub fn from_name(name: &str) -> Result<Parameterization, String> {
+        match name {
+            "horizon-aware" => Ok(Parameterization::HorizonAware),
+            "linear" => Ok(Parameterization::Linear),
+            other => Err(format!("unknown parameterization {other:?} (known: horizon-aware, linear)")),
+        }
+    }
+}
+
+/// What the inscatter table covers and how: its [`Parameterization`] and the highest view
+/// height it holds. `Default` is the full horizon-aware table of earlier versions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LutDomain {
+    /// Mapping of the inscatter axes.
+    pub parameterization: Parameterization,
+    /// Highest viewer height the inscatter table covers (m above the ground); `None` = the
+    /// whole atmosphere (top − bottom). Must be > 0 and ≤ top − bottom. The height axis spans
+    /// [0, max_view_height]; lookups from higher viewers read its top row (see
+    /// [`crate::Luts::sample`]).
+    pub max_view_height: Option<f64>,
+}
+
+impl LutDomain {
+    /// Whether this is the default domain (full atmosphere, horizon-aware).
+    pub fn is_default(&self) -> bool {
+        *self == LutDomain::default()
+    }
+
+    /// Checks `max_view_height` against the atmosphere's thickness `top − bottom` (m); the
+    /// error names the value.
+    pub fn validate(&self, bottom_radius: f64, top_radius: f64) -> Result<(), String> {
+        if let Some(h) = self.max_view_height {
+            let thickness = top_radius - bottom_radius;
+            if !(h.is_finite() && h > 0.0 && h <= thickness) {
+                return Err(format!(
+                    "max_view_height = {h} m: must be > 0 and at most the atmosphere's thickness top − bottom = {thickness} m"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The covered view-height range (m): `max_view_height`, or top − bottom when `None`.
+    pub fn view_height_range(&self, bottom_radius: f64, top_radius: f64) -> f64 {
+        self.max_view_height.unwrap_or(top_radius - bottom_radius)
+    }
+}
+
+/// Names of the WGSL pipeline-overridable constants that select the shader paths a baked set
+/// needs (declared in `shaders/mapping.wgsl` and `shaders/sky.wgsl`).
+pub const WGSL_LINEAR_MAPPING: &str = "SKYLUT_LINEAR_MAPPING";
+/// See [`WGSL_LINEAR_MAPPING`]; false when the set has no Mie table.
+pub const WGSL_HAS_MIE: &str = "SKYLUT_HAS_MIE";
+
+/// The value of `SKYLUT_LINEAR_MAPPING` (as wgpu's pipeline constants take it: 1.0 = true).
+pub fn wgsl_linear_mapping_constant(parameterization: Parameterization) -> (&'static str, f64) {
+    (WGSL_LINEAR_MAPPING, if parameterization == Parameterization::Linear { 1.0 } else { 0.0 })
+}
+
+/// The planet geometry the mapping needs (m), the lowest covered sun zenith cosine and the
+/// inscatter table's domain (see [`LutDomain`]; `crate::lut::planet_of` gives the default).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Planet {
     pub bottom_radius: f64,
     pub top_radius: f64,
     pub mu_s_min: f64,
+    /// Highest view height the inscatter table covers (m), in (0, top − bottom].
+    pub max_view_height: f64,
+    /// Mapping of the inscatter table (the optical-depth table ignores it).
+    pub parameterization: Parameterization,
 }
 
 impl Planet {
+    /// ρ at the top of the inscatter table's height range, √(h·(2R + h)) with h =
+    /// `max_view_height` (= [`Planet::horizon_length`] for the full range, to the bit).
+    pub fn inscatter_rho_max(&self) -> f64 {
+        let h = self.max_view_height;
+        (h * (2.0 * self.bottom_radius + h)).sqrt()
+    }
+
+    /// The inscatter height axis' unit coordinate of radius r, clamped to [0, 1] (heights
+    /// above `max_view_height` clamp to the top row): ρ/ρ_max horizon-aware, h/max_view_height
+    /// linear.
+    pub fn inscatter_unit_r(&self, r: f64) -> f64 {
+        let x = match self.parameterization {
+            Parameterization::HorizonAware => self.rho(r) / self.inscatter_rho_max(),
+            Parameterization::Linear => (r - self.bottom_radius) / self.max_view_height,
+        };
+        x.clamp(0.0, 1.0)
+    }
+
+    /// Inverse of [`Planet::inscatter_unit_r`]: the radius (m) at unit coordinate x.
+    pub fn inscatter_radius_from_unit(&self, x: f64) -> f64 {
+        match self.parameterization {
+            Parameterization::HorizonAware => self.radius_from_rho(self.inscatter_rho_max() * x),
+            Parameterization::Linear => (self.bottom_radius + self.max_view_height * x).min(self.top_radius),
+        }
+    }
+
     /// Distance from the ground to the top along the horizontal ray at the ground (m):
     /// √(top² − bottom²), written H in Bruneton's paper.
     pub fn horizon_length(&self) -> f64 {
@@ -117,8 +241,11 @@ pub fn texel_centre_from_unit(x: f64, n: u32) -> f64 {
     0.5 / n as f64 + x * (1.0 - 1.0 / n as f64)
 }
 
-/// Inverse of [`texel_centre_from_unit`].
+/// Inverse of [`texel_centre_from_unit`]. A single texel (`n` = 1) stands for x = 0.
 pub fn unit_from_texel_centre(u: f64, n: u32) -> f64 {
+    if n <= 1 {
+        return 0.0;
+    }
     (u - 0.5 / n as f64) / (1.0 - 1.0 / n as f64)
 }
 
@@ -153,12 +280,15 @@ pub fn optical_depth_r_mu(planet: &Planet, uv: [f64; 2], sizes: &LutSizes) -> (f
     (r, mu)
 }
 
-/// Inscatter table coordinates of (r, μ, μs, ν): `[u_nu, u_mu_s, u_mu, u_r]`, each in [0, 1].
+/// Inscatter table coordinates of (r, μ, μs, ν): `[u_nu, u_mu_s, u_mu, u_r]`, each in [0, 1],
+/// in the planet's [`Parameterization`]. The height coordinate clamps at `max_view_height`.
 ///
-/// `u_mu` < 0.5 holds rays that hit the ground and `u_mu` ≥ 0.5 rays that do not; each half
-/// is texel-centre remapped on its own, so filtering never mixes the two across the horizon.
-/// `ray_hits_ground` must be the caller's decision for this ray (pass the same value the
-/// geometry uses, so a ray exactly at the horizon is looked up in one half consistently).
+/// Horizon-aware: `u_mu` < 0.5 holds rays that hit the ground and `u_mu` ≥ 0.5 rays that do
+/// not; each half is texel-centre remapped on its own, so filtering never mixes the two across
+/// the horizon. `ray_hits_ground` must be the caller's decision for this ray (pass the same
+/// value the geometry uses, so a ray exactly at the horizon is looked up in one half
+/// consistently). Linear: `u_mu` = (μ + 1)/2 texel-centre remapped over the whole axis and
+/// `ray_hits_ground` is not used by the coordinates.
 pub fn inscatter_uvwz(
     planet: &Planet,
     r: f64,
@@ -168,9 +298,15 @@ pub fn inscatter_uvwz(
     ray_hits_ground: bool,
     sizes: &LutSizes,
 ) -> [f64; 4] {
+    let u_r = texel_centre_from_unit(planet.inscatter_unit_r(r), sizes.inscatter_r);
+    let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
+    if planet.parameterization == Parameterization::Linear {
+        let u_mu = texel_centre_from_unit(((mu + 1.0) / 2.0).clamp(0.0, 1.0), sizes.inscatter_mu);
+        let x_mu_s = ((mu_s - planet.mu_s_min) / (1.0 - planet.mu_s_min)).clamp(0.0, 1.0);
+        return [u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter_mu_s), u_mu, u_r];
+    }
     let h = planet.horizon_length();
     let rho = planet.rho(r);
-    let u_r = texel_centre_from_unit((rho / h).clamp(0.0, 1.0), sizes.inscatter_r);
 
     let r_mu = r * mu;
     let discriminant = r_mu * r_mu - (r - planet.bottom_radius) * (r + planet.bottom_radius);
@@ -192,7 +328,6 @@ pub fn inscatter_uvwz(
     };
 
     let u_mu_s = texel_centre_from_unit(unit_from_mu_s(planet, mu_s), sizes.inscatter_mu_s);
-    let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
     [u_nu, u_mu_s, u_mu, u_r]
 }
 
@@ -337,28 +472,46 @@ pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> In
     let u_mu = (texel[1] as f64 + 0.5) / sizes.inscatter_mu as f64;
     let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
 
-    let rho = h * unit_from_texel_centre(u_r, sizes.inscatter_r);
-    let r = planet.radius_from_rho(rho);
-    let half = sizes.inscatter_mu / 2;
-    // μ from the distance d by the law of cosines, written through 1 ± μ, which stays exact
-    // near straight down/up (where μ itself cannot hold the small sine in f32).
-    let h0 = r - planet.bottom_radius;
-    let (mu, sin_view, ray_hits_ground, ray_length) = if u_mu < 0.5 {
-        let d_min = h0;
-        let d_max = rho;
-        let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half);
-        // 1 + μ = (R² − (r − d)²) / (2rd) = (d − h0)(2R + h0 − d) / (2rd)
-        let one_plus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (2.0 * planet.bottom_radius + h0 - d) / (2.0 * r * d)).clamp(0.0, 2.0) };
-        (one_plus_mu - 1.0, (one_plus_mu * (2.0 - one_plus_mu)).sqrt(), true, d)
+    let x_r = unit_from_texel_centre(u_r, sizes.inscatter_r);
+    let r = planet.inscatter_radius_from_unit(x_r);
+    let (mu, sin_view, ray_hits_ground, ray_length, mu_s) = if planet.parameterization == Parameterization::Linear {
+        // μ = 2x − 1, so 1 − μ² = 4x(1 − x) exactly; the ray's own μ decides ground or sky.
+        let x = unit_from_texel_centre(u_mu, sizes.inscatter_mu);
+        let mu = 2.0 * x - 1.0;
+        let ground = crate::geometry::ray_hits_ground(r, mu, planet.bottom_radius);
+        let length = if ground {
+            crate::geometry::distance_to_bottom(r, mu, planet.bottom_radius)
+        } else {
+            distance_to_top(r, mu, planet.top_radius)
+        };
+        let x_s = unit_from_texel_centre(u_mu_s, sizes.inscatter_mu_s);
+        let mu_s = planet.mu_s_min + x_s * (1.0 - planet.mu_s_min);
+        (mu, 2.0 * (x * (1.0 - x)).max(0.0).sqrt(), ground, length, mu_s)
     } else {
-        let d_min = planet.top_radius - r;
-        let d_max = rho + h;
-        let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half);
-        // 1 − μ = ((r + d)² − top²) / (2rd) = (d − d_min)(r + d + top) / (2rd)
-        let one_minus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (r + d + planet.top_radius) / (2.0 * r * d)).clamp(0.0, 2.0) };
-        (1.0 - one_minus_mu, (one_minus_mu * (2.0 - one_minus_mu)).sqrt(), false, d)
+        let rho = planet.inscatter_rho_max() * x_r;
+        let half = sizes.inscatter_mu / 2;
+        // μ from the distance d by the law of cosines, written through 1 ± μ, which stays exact
+        // near straight down/up (where μ itself cannot hold the small sine in f32).
+        let h0 = r - planet.bottom_radius;
+        let (mu, sin_view, ground, length) = if u_mu < 0.5 {
+            let d_min = h0;
+            let d_max = rho;
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half);
+            // 1 + μ = (R² − (r − d)²) / (2rd) = (d − h0)(2R + h0 − d) / (2rd)
+            let one_plus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (2.0 * planet.bottom_radius + h0 - d) / (2.0 * r * d)).clamp(0.0, 2.0) };
+            (one_plus_mu - 1.0, (one_plus_mu * (2.0 - one_plus_mu)).sqrt(), true, d)
+        } else {
+            let d_min = planet.top_radius - r;
+            let d_max = rho + h;
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half);
+            // 1 − μ = ((r + d)² − top²) / (2rd) = (d − d_min)(r + d + top) / (2rd)
+            let one_minus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (r + d + planet.top_radius) / (2.0 * r * d)).clamp(0.0, 2.0) };
+            (1.0 - one_minus_mu, (one_minus_mu * (2.0 - one_minus_mu)).sqrt(), false, d)
+        };
+        // The half decides: the outermost ground row is the ray grazing the ground exactly,
+        // which the integrator follows to the tangent point whatever rounding says about μ.
+        (mu, sin_view, ground, length, mu_s_from_unit(planet, unit_from_texel_centre(u_mu_s, sizes.inscatter_mu_s)))
     };
-    let mu_s = mu_s_from_unit(planet, unit_from_texel_centre(u_mu_s, sizes.inscatter_mu_s));
     let spread = sin_view * (1.0 - mu_s * mu_s).max(0.0).sqrt();
     let nu = if sizes.inscatter_nu == 1 {
         mu * mu_s
@@ -366,8 +519,6 @@ pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> In
         let u_nu = nu_index as f64 / (sizes.inscatter_nu - 1) as f64;
         (2.0 * u_nu - 1.0).clamp(mu * mu_s - spread, mu * mu_s + spread)
     };
-    // The half decides: the outermost ground row is the ray grazing the ground exactly, which
-    // the integrator follows to the tangent point whatever rounding says about μ.
     InscatterTexel { r, mu, mu_s, nu, ray_hits_ground, ray_length }
 }
 
@@ -378,7 +529,7 @@ mod tests {
 
     fn earth() -> Planet {
         let a = Atmosphere::earth();
-        Planet { bottom_radius: a.bottom_radius, top_radius: a.top_radius, mu_s_min: a.mu_s_min() }
+        crate::lut::planet_of(&a)
     }
 
     #[test]
@@ -458,6 +609,105 @@ mod tests {
                 assert!((below - 0.5).abs() < 0.05, "just below the horizon: row {below}");
                 assert!((above - (rows - 0.5)).abs() < 0.05, "just above the horizon: row {above}");
             }
+        }
+    }
+
+    fn planet_with(parameterization: Parameterization, max_view_height: Option<f64>) -> Planet {
+        crate::lut::planet_for(&Atmosphere::earth(), &LutDomain { parameterization, max_view_height })
+    }
+
+    #[test]
+    fn default_domain_is_the_full_horizon_aware_table_to_the_bit() {
+        for a in [Atmosphere::earth(), Atmosphere::paper()] {
+            let p = crate::lut::planet_of(&a);
+            assert_eq!(p.parameterization, Parameterization::HorizonAware);
+            assert_eq!(p.max_view_height, a.top_radius - a.bottom_radius);
+            assert_eq!(p.inscatter_rho_max().to_bits(), p.horizon_length().to_bits());
+        }
+    }
+
+    /// Every texel of the linear and the restricted tables maps back to its own centre, and
+    /// each texel's ray decides ground or sky from its own (r, μ).
+    #[test]
+    fn linear_and_restricted_mappings_round_trip_at_texel_centres() {
+        let s = LutSizes { inscatter_nu: 3, inscatter_mu_s: 8, inscatter_mu: 16, inscatter_r: 5, ..LutSizes::default() };
+        for (param, max_h) in [
+            (Parameterization::Linear, None),
+            (Parameterization::Linear, Some(20_000.0)),
+            (Parameterization::HorizonAware, Some(20_000.0)),
+        ] {
+            let p = planet_with(param, max_h);
+            let [w, hgt, d] = s.inscatter_extent();
+            for z in 0..d {
+                for y in 0..hgt {
+                    for x in 0..w {
+                        let t = inscatter_texel(&p, [x, y, z], &s);
+                        let height = t.r - p.bottom_radius;
+                        assert!(height >= 0.0 && height <= p.max_view_height + 1e-6, "{param:?}: height {height}");
+                        if param == Parameterization::Linear {
+                            assert_eq!(t.ray_hits_ground, crate::geometry::ray_hits_ground(t.r, t.mu, p.bottom_radius));
+                            let expect_h = p.max_view_height * z as f64 / (d - 1) as f64;
+                            assert!((height - expect_h).abs() < 1e-6, "linear heights are even: {height} vs {expect_h}");
+                        }
+                        let u = inscatter_uvwz(&p, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, &s);
+                        let expect = [((x % 8) as f64 + 0.5) / 8.0, (y as f64 + 0.5) / hgt as f64, (z as f64 + 0.5) / d as f64];
+                        let collapsed = param == Parameterization::HorizonAware && z == 0 && t.ray_hits_ground;
+                        for k in 0..3 {
+                            if k == 1 && collapsed {
+                                continue;
+                            }
+                            assert!((u[k + 1] - expect[k]).abs() < 1e-6, "{param:?} {max_h:?} texel {x},{y},{z}: coord {k} {} vs {}", u[k + 1], expect[k]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn heights_above_the_domain_clamp_to_its_top_row() {
+        let s = LutSizes { inscatter_r: 4, ..LutSizes::default() };
+        for param in [Parameterization::HorizonAware, Parameterization::Linear] {
+            let p = planet_with(param, Some(20_000.0));
+            for h in [20_000.0, 35_000.0, 100_000.0] {
+                let u = inscatter_uvwz(&p, p.bottom_radius + h, 0.3, 0.5, 0.1, false, &s);
+                assert!((u[3] - 3.5 / 4.0).abs() < 1e-12, "{param:?} at {h} m: u_r {}", u[3]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_single_height_row_sits_at_the_ground_without_nan() {
+        let s = LutSizes { inscatter_r: 1, inscatter_mu: 8, inscatter_mu_s: 4, inscatter_nu: 2, ..LutSizes::default() };
+        assert!(s.validate().is_ok());
+        for param in [Parameterization::HorizonAware, Parameterization::Linear] {
+            let p = planet_with(param, Some(10.0));
+            for y in 0..8 {
+                let t = inscatter_texel(&p, [1, y, 0], &s);
+                assert_eq!(t.r, p.bottom_radius, "{param:?}");
+                assert!(t.mu.is_finite() && t.mu_s.is_finite() && t.nu.is_finite() && t.ray_length.is_finite());
+                let u = inscatter_uvwz(&p, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, &s);
+                assert_eq!(u[3], 0.5);
+                assert!(u.iter().all(|v| v.is_finite()));
+            }
+        }
+        assert_eq!(unit_from_texel_centre(0.5, 1), 0.0);
+    }
+
+    #[test]
+    fn domain_validation_names_the_value() {
+        let a = Atmosphere::earth();
+        let ok = |h: f64| LutDomain { max_view_height: Some(h), ..LutDomain::default() }.validate(a.bottom_radius, a.top_radius);
+        assert!(ok(20_000.0).is_ok());
+        assert!(ok(a.top_radius - a.bottom_radius).is_ok());
+        for bad in [0.0, -5.0, 100_001.0, f64::NAN, f64::INFINITY] {
+            let e = ok(bad).unwrap_err();
+            assert!(e.contains("max_view_height") && e.contains(&format!("{bad}")), "{e}");
+        }
+        let e = Parameterization::from_name("log").unwrap_err();
+        assert!(e.contains("\"log\""), "{e}");
+        for p in [Parameterization::HorizonAware, Parameterization::Linear] {
+            assert_eq!(Parameterization::from_name(p.name()), Ok(p));
         }
     }
 }

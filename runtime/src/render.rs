@@ -13,6 +13,16 @@
 //! `Luts`), so no sampler and no `FLOAT32_FILTERABLE` feature are needed and GPU results match
 //! the CPU to f32 rounding. There is no hardware-filtered path: skylut always filters manually.
 //!
+//! **Shader paths.** The runtime builds only the shader paths the baked set supports: the
+//! inscatter parameterization (`SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`) and whether
+//! there is a Mie table (`SKYLUT_HAS_MIE` of `shaders/sky.wgsl`) are WGSL pipeline-overridable
+//! constants fixed when [`SkyRenderer::new`] (and [`crate::AerialRenderer::new`]) build their
+//! pipelines from [`Luts::wgsl_constants`] — never per-pixel branches on a uniform. A set baked
+//! with Mie disabled has no Mie texture: a 1-texel dummy is bound at binding 3 and the shader
+//! never reads it. Pipelines of your own that prepend [`SKY_WGSL`] must pass the same
+//! constants (the WGSL defaults suit the default tables). The inscatter table's max view
+//! height is a uniform ([`SkyUniforms::max_view_height`]).
+//!
 //! **Per-frame cost.** The view (orientation quaternion, sun, exposure, projection) is a
 //! 64-byte uniform written once per [`SkyRenderer::render`] call, and every pixel computes its
 //! own view direction, so the seed paper's trick of re-rotating a dome mesh only when the camera
@@ -170,7 +180,8 @@ pub struct SkyUniforms {
     pub bottom_radius: f32,
     pub top_radius: f32,
     pub mu_s_min: f32,
-    pub _pad_planet: f32,
+    /// The inscatter table's max view height (m): `Luts::planet().max_view_height`.
+    pub max_view_height: f32,
     /// optical_depth_mu, optical_depth_r, 0, 0
     pub optical_depth_sizes: [u32; 4],
     /// inscatter_nu, inscatter_mu_s, inscatter_mu, inscatter_r
@@ -199,7 +210,7 @@ impl SkyUniforms {
             bottom_radius: a.bottom_radius as f32,
             top_radius: a.top_radius as f32,
             mu_s_min: a.mu_s_min() as f32,
-            _pad_planet: 0.0,
+            max_view_height: luts.planet().max_view_height as f32,
             optical_depth_sizes: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
             inscatter_sizes: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
             rayleigh_scattering: f3(a.rayleigh_scattering),
@@ -302,7 +313,8 @@ impl LutTextures {
         let rgb0 = |v: &[[f32; 3]]| -> Vec<[f32; 4]> { v.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect() };
         let (rayleigh, mie) = (rgb0(&luts.rayleigh), rgb0(&luts.mie));
         let expected = (in_size[0] * in_size[1] * in_size[2]) as usize;
-        if od_texels.len() != (od_size[0] * od_size[1]) as usize || rayleigh.len() != expected || mie.len() != expected {
+        let mie_ok = mie.len() == expected || !luts.has_mie();
+        if od_texels.len() != (od_size[0] * od_size[1]) as usize || rayleigh.len() != expected || !mie_ok {
             return Err(RenderError::Pipeline("the tables' lengths disagree with their sizes".into()));
         }
 
@@ -328,7 +340,13 @@ impl LutTextures {
         };
         let od = upload("optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
         let ray = upload("rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
-        let mie = upload("mie inscatter", in_size, wgpu::TextureDimension::D3, &mie);
+        // Without a Mie table the shaders are built with SKYLUT_HAS_MIE = false and never read
+        // binding 3: a 1-texel dummy fills it.
+        let mie = if luts.has_mie() {
+            upload("mie inscatter", in_size, wgpu::TextureDimension::D3, &mie)
+        } else {
+            upload("mie inscatter (dummy, no Mie table)", [1, 1, 1], wgpu::TextureDimension::D3, &[[0.0; 4]])
+        };
         let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
         let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(&format!("{label} sky uniforms")),
@@ -446,6 +464,8 @@ impl SkyRenderer {
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &dome_attributes,
             })];
+            // Only the shader paths this set supports (module docs, "Shader paths").
+            let constants = luts.wgsl_constants();
             let make_pipeline = |label: &str, vs: &str, fs: &str, buffers: &[Option<wgpu::VertexBufferLayout>]| {
                 device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                     label: Some(label),
@@ -462,7 +482,7 @@ impl SkyRenderer {
                     fragment: Some(wgpu::FragmentState {
                         module: &module,
                         entry_point: Some(fs),
-                        compilation_options: wgpu::PipelineCompilationOptions::default(),
+                        compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                         targets: &[Some(wgpu::ColorTargetState {
                             format: target_format,
                             blend: None,

@@ -12,6 +12,7 @@ fn small_luts(atmosphere: &Atmosphere) -> Luts {
         sizes: LutSizes { optical_depth_mu: 32, optical_depth_r: 8, inscatter_nu: 2, inscatter_mu_s: 8, inscatter_mu: 16, inscatter_r: 4 },
         precision: Precision::Half,
         samples: Samples { optical_depth: 64, view: 16, sun: 16 },
+        ..BakeOptions::default()
     };
     bake_cpu(atmosphere, &options).0
 }

@@ -11,6 +11,7 @@ fn small_options() -> BakeOptions {
         sizes: LutSizes { optical_depth_mu: 16, optical_depth_r: 8, inscatter_nu: 2, inscatter_mu_s: 4, inscatter_mu: 8, inscatter_r: 4 },
         precision: Precision::Half,
         samples: Samples { optical_depth: 32, view: 8, sun: 8 },
+        ..BakeOptions::default()
     }
 }
 

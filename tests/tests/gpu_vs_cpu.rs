@@ -3,7 +3,7 @@
 //! wherever the value is above 10⁻⁶ of the table's maximum (below that, f32 cancellation in
 //! the geometry dominates and the values do not matter for the image).
 
-use skylut::{Atmosphere, LutSizes, Precision};
+use skylut::{Atmosphere, LutDomain, LutSizes, Parameterization, Precision};
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 
 fn compare(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]]) -> f64 {
@@ -29,26 +29,33 @@ fn compare(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]]) -> f64 {
     worst
 }
 
+const SIZES: LutSizes = LutSizes {
+    optical_depth_mu: 64,
+    optical_depth_r: 16,
+    inscatter_nu: 4,
+    inscatter_mu_s: 8,
+    inscatter_mu: 32,
+    inscatter_r: 8,
+};
+
 fn check(atmosphere: &Atmosphere) {
+    check_with(atmosphere, SIZES, LutDomain::default());
+}
+
+fn check_with(atmosphere: &Atmosphere, sizes: LutSizes, domain: LutDomain) {
     let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
-    let options = BakeOptions {
-        sizes: LutSizes {
-            optical_depth_mu: 64,
-            optical_depth_r: 16,
-            inscatter_nu: 4,
-            inscatter_mu_s: 8,
-            inscatter_mu: 32,
-            inscatter_r: 8,
-        },
-        precision: Precision::Float,
-        samples: Samples::BAKE,
-    };
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain };
     let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
-    println!("GPU: {}", report.device);
+    println!("GPU: {}; {domain:?}", report.device);
     let (c, _) = bake_cpu(atmosphere, &options);
+    assert_eq!((g.domain, c.domain), (domain, domain));
     compare("optical_depth", &g.optical_depth, &c.optical_depth);
     compare("rayleigh", &g.rayleigh, &c.rayleigh);
-    compare("mie", &g.mie, &c.mie);
+    assert_eq!(g.has_mie(), atmosphere.mie_enabled);
+    assert_eq!(c.has_mie(), atmosphere.mie_enabled);
+    if atmosphere.mie_enabled {
+        compare("mie", &g.mie, &c.mie);
+    }
 }
 
 #[test]
@@ -59,4 +66,20 @@ fn gpu_matches_cpu_earth() {
 #[test]
 fn gpu_matches_cpu_paper() {
     check(&Atmosphere::paper());
+}
+
+#[test]
+fn gpu_matches_cpu_linear() {
+    check_with(&Atmosphere::earth(), SIZES, LutDomain { parameterization: Parameterization::Linear, max_view_height: None });
+}
+
+#[test]
+fn gpu_matches_cpu_restricted_heights() {
+    let domain = LutDomain { parameterization: Parameterization::HorizonAware, max_view_height: Some(20_000.0) };
+    check_with(&Atmosphere::earth(), LutSizes { inscatter_r: 4, ..SIZES }, domain);
+}
+
+#[test]
+fn gpu_matches_cpu_without_mie() {
+    check_with(&Atmosphere { mie_enabled: false, ..Atmosphere::earth() }, SIZES, LutDomain::default());
 }

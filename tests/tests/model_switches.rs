@@ -9,6 +9,7 @@ fn options() -> BakeOptions {
         sizes: LutSizes { optical_depth_mu: 32, optical_depth_r: 8, inscatter_nu: 2, inscatter_mu_s: 8, inscatter_mu: 16, inscatter_r: 4 },
         precision: Precision::Float,
         samples: Samples { optical_depth: 128, view: 16, sun: 16 },
+        ..BakeOptions::default()
     }
 }
 
@@ -20,11 +21,11 @@ fn switches_change_what_they_should() {
 
     let no_mie = Atmosphere { mie_enabled: false, ..earth.clone() };
     let (luts, _) = bake_cpu(&no_mie, &options());
-    assert!(luts.mie.iter().flatten().all(|v| *v == 0.0), "Mie off: no Mie inscatter");
+    assert!(!luts.has_mie() && luts.mie.is_empty(), "Mie off: no Mie table");
     assert!(luts.rayleigh.iter().flatten().any(|v| *v > 0.0));
     if let Some(gpu) = &gpu {
         let (g, _) = bake_gpu(gpu, &no_mie, &options()).unwrap();
-        assert!(g.mie.iter().flatten().all(|v| *v == 0.0), "GPU: Mie off");
+        assert!(!g.has_mie(), "GPU: Mie off, no Mie table");
     }
 
     // Ozone off: the zenith optical depth from the ground (texel 0) loses exactly the ozone

@@ -3,11 +3,14 @@
 //! compares with the Rust, both ways (texel → (r, μ, μs, ν) and back to coordinates).
 //! Tolerances: f32 carries ~7 digits; the mapping's worst conditioning is μ near the
 //! horizon, where it stays within 10⁻⁵ absolute, and heights within 0.5 m (an f32 ulp of r).
+//! Run for the default domain and for the other inscatter domains (linear parameterization,
+//! a restricted view-height range, a single height row), each with the pipeline constant the
+//! bake uses (`skylut_baker::bake::bake_constants`).
 
-use skylut::lut::planet_of;
-use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, optical_depth_r_mu, optical_depth_uv, LutSizes};
+use skylut::lut::{planet_for, planet_of};
+use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, optical_depth_r_mu, optical_depth_uv, LutDomain, LutSizes, Parameterization};
 use skylut::{Atmosphere, Precision};
-use skylut_baker::bake::{bake_shader, bake_uniform_bytes};
+use skylut_baker::bake::{bake_constants, bake_shader, bake_uniform_bytes};
 use skylut_baker::{BakeOptions, Samples};
 
 const ENTRY: &str = r#"
@@ -34,17 +37,48 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 "#;
 
+const SIZES: LutSizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: 8 };
+
 #[test]
 fn wgsl_mapping_matches_rust() {
     let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    check(&gpu, SIZES, LutDomain::default());
+}
+
+#[test]
+fn wgsl_linear_mapping_matches_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    check(&gpu, SIZES, LutDomain { parameterization: Parameterization::Linear, max_view_height: None });
+    check(&gpu, SIZES, LutDomain { parameterization: Parameterization::Linear, max_view_height: Some(20_000.0) });
+}
+
+#[test]
+fn wgsl_restricted_and_single_row_mappings_match_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let restricted = LutDomain { parameterization: Parameterization::HorizonAware, max_view_height: Some(20_000.0) };
+    check(&gpu, LutSizes { inscatter_r: 4, ..SIZES }, restricted);
+    for parameterization in [Parameterization::HorizonAware, Parameterization::Linear] {
+        check(&gpu, LutSizes { inscatter_r: 1, ..SIZES }, LutDomain { parameterization, max_view_height: Some(10.0) });
+    }
+}
+
+fn check(gpu: &skylut_baker::gpu::Gpu, sizes: LutSizes, domain: LutDomain) {
+    println!("{domain:?}, inscatter_r = {}", sizes.inscatter_r);
     let atmosphere = Atmosphere::earth();
-    let sizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: 8 };
-    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE };
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain };
     let extent = sizes.inscatter_extent();
     let out = gpu
-        .run_compute(&bake_shader(ENTRY), "probe", &bake_uniform_bytes(&atmosphere, &options, 0.0), extent, 3)
+        .run_compute_with_constants(
+            &bake_shader(ENTRY),
+            "probe",
+            &bake_uniform_bytes(&atmosphere, &options, 0.0),
+            extent,
+            3,
+            &bake_constants(&options),
+        )
         .expect("probe shader");
-    let planet = planet_of(&atmosphere);
+    let planet = planet_for(&atmosphere, &domain);
+    let linear = domain.parameterization == Parameterization::Linear;
     let [w, h, _] = extent;
     let mut worst_mu: f64 = 0.0;
     for (i, (texel, coords)) in out[0].iter().zip(&out[1]).enumerate() {
@@ -62,20 +96,24 @@ fn wgsl_mapping_matches_rust() {
         for k in 0..3 {
             // Coordinates are compared in texels of their axis; 10⁻³ texel is invisible.
             let n = [sizes.inscatter_mu_s, sizes.inscatter_mu, sizes.inscatter_r][k] as f64;
-            let skip = k == 1 && id[2] == 0 && ground; // the ground half collapses at r = bottom
+            // The ground half of the horizon-aware table collapses at r = bottom.
+            let skip = !linear && k == 1 && id[2] == 0 && ground;
             // The rows of rays that exactly graze the ground (y = 0 and y = MU − 1): there the
             // distance is √(discriminant) with discriminant → 0, so an f32 ulp of r (0.5 m)
             // moves the coordinate by up to ~0.2 texel. Lookups near the horizon are exact
             // rays, not this degenerate one, so allow 0.25 texel there.
             // Next to them the same √ makes the μ coordinate's f32 error fall off only slowly
             // (measured 1.2·10⁻³ texel one row in); 10⁻² texel there, 10⁻³ on the other axes.
-            let grazing = k == 1 && (id[1] == 0 || id[1] == sizes.inscatter_mu - 1);
-            let tolerance = if grazing { 0.25 } else if k == 1 { 1e-2 } else { 1e-3 };
+            // (The linear μ coordinate has no such √: 10⁻³ texel everywhere.)
+            let grazing = !linear && k == 1 && (id[1] == 0 || id[1] == sizes.inscatter_mu - 1);
+            let tolerance = if grazing { 0.25 } else if k == 1 && !linear { 1e-2 } else { 1e-3 };
             if !skip {
                 assert!(((coords[k] as f64 - u[k + 1]) * n).abs() < tolerance, "texel {id:?}: coord {k}: {} vs {}", coords[k], u[k + 1]);
             }
         }
     }
+    // The optical-depth table is horizon-aware over the whole atmosphere whatever the domain.
+    let planet = planet_of(&atmosphere);
     for (i, od) in out[2].iter().enumerate() {
         let i = i as u32;
         let uv = [((i % w) as f64 + 0.5) / w as f64, (((i / w) % h) as f64 + 0.5) / h as f64];
