@@ -93,6 +93,17 @@ pub fn sweep(quick: bool) -> Vec<Config> {
         out.push(Config::new(label, "samples", BakeOptions { samples, ..d }));
     }
     out.push(Config::new("float", "precision", BakeOptions { precision: Precision::Float, ..d }));
+    let linear = skylut::mapping::LutDomain { parameterization: skylut::mapping::Parameterization::Linear, ..d.domain };
+    out.push(Config::new("linear", "mapping", BakeOptions { domain: linear, ..d }));
+    out.push(Config::new(
+        "linear,mu=192,r=48",
+        "mapping",
+        BakeOptions {
+            domain: linear,
+            sizes: LutSizes { inscatter_mu: 192, inscatter_r: 48, ..d.sizes },
+            ..d
+        },
+    ));
     let combined = [("small", [4, 16, 48, 12]), ("medium", [8, 16, 64, 16]), ("large", [8, 64, 128, 32])];
     for (name, [nu, mu_s, mu, r]) in combined {
         let sizes = LutSizes { inscatter_nu: nu, inscatter_mu_s: mu_s, inscatter_mu: mu, inscatter_r: r, ..d.sizes };

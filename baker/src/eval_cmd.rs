@@ -2,7 +2,8 @@
 
 use skylut::Atmosphere;
 use skylut_baker::eval::{aerial_study, measure, reference_set, sweep, Backends, EvalResults};
-use skylut_baker::eval_report::write_all;
+use skylut_baker::eval_report::{profile_section, sweep_csv, write_all, ProfileRow};
+use skylut_baker::profile::{domain_reference, plan, verify, ErrorModel, Profile};
 use skylut_baker::gpu::Gpu;
 use std::path::PathBuf;
 
@@ -82,6 +83,36 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let _ = std::fs::remove_dir_all(&scratch);
     let default_luts = default_luts.ok_or("the sweep has no default configuration")?;
     let aerial = if args.quick { Vec::new() } else { aerial_study(&default_luts) };
+
+    // Scene profiles, planned with the model of this run's sweep.
+    let model = ErrorModel::from_sweep_csv(&sweep_csv(&rows))?;
+    let mut profile_rows = Vec::new();
+    let profiles: Vec<Profile> = if args.quick {
+        vec![Profile { target_rms: 0.5, ..Profile::builtin("ground").map_err(|e| e.to_string())? }]
+    } else {
+        let day = |p: Profile| Profile { name: format!("{}+day", p.name), twilight: false, ..p };
+        let no_mie = |p: Profile| Profile { name: format!("{}+no-mie", p.name), mie: false, ..p };
+        let ground = Profile::builtin("ground").map_err(|e| e.to_string())?;
+        let flight = Profile::builtin("flight").map_err(|e| e.to_string())?;
+        let orbit = Profile::builtin("orbit").map_err(|e| e.to_string())?;
+        vec![ground.clone(), day(ground), flight.clone(), day(flight.clone()), no_mie(day(flight)), orbit]
+    };
+    for profile in profiles {
+        let plan = plan(&atmosphere, &profile, &model).map_err(|e| e.to_string())?;
+        let (q, r) = domain_reference(&plan, &atmosphere, (&queries, &reference));
+        let (_, verified) = verify(&plan, gpu.as_ref(), backends.cpu, &q, &r)?;
+        eprintln!(
+            "{:>20}: {:.3} MB, predicted {:.3} %, measured sky RMS {:.3} % over {} queries",
+            plan.profile.name,
+            plan.bytes as f64 / 1e6,
+            100.0 * plan.predicted_sky_rms,
+            100.0 * verified.errors.sky.all.rms,
+            verified.queries
+        );
+        profile_rows.push(ProfileRow { plan, verified });
+    }
+    let full = rows.iter().find(|m| m.config.axis == "default");
+    let extra = profile_section(&profile_rows, full);
     let results = EvalResults {
         date: chrono::Utc::now().format("%Y-%m-%d").to_string(),
         adapter: gpu.as_ref().map(|g| g.describe()),
@@ -91,7 +122,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         rows,
         aerial,
     };
-    for path in write_all(&args.out, &results, "")? {
+    for path in write_all(&args.out, &results, &extra)? {
         println!("wrote {}", path.display());
     }
     Ok(())

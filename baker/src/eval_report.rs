@@ -23,7 +23,8 @@ fn secs(s: Option<f64>) -> String {
 pub fn describe_options(o: &crate::BakeOptions) -> String {
     let s = &o.sizes;
     format!(
-        "od {}×{}; ν{} μs{} μ{} r{}; {}; samples {}/{}/{}",
+        "{}od {}×{}; ν{} μs{} μ{} r{}; {}; samples {}/{}/{}",
+        if o.domain.parameterization == skylut::mapping::Parameterization::Linear { "**linear mapping**; " } else { "" },
         s.optical_depth_mu,
         s.optical_depth_r,
         s.inscatter_nu,
@@ -41,7 +42,7 @@ pub fn describe_options(o: &crate::BakeOptions) -> String {
 pub fn sweep_csv(rows: &[Measured]) -> String {
     let groups = ["sky", "horizon", "twilight", "transmittance"];
     let mut header = String::from(
-        "name,axis,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,table_bytes,file_bytes,bake_gpu_s,bake_cpu_s,cpu_samples_per_s,gpu_frame_ms",
+        "name,axis,mapping,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,table_bytes,file_bytes,bake_gpu_s,bake_cpu_s,cpu_samples_per_s,gpu_frame_ms",
     );
     for g in groups {
         for ch in ["all", "r", "g", "b"] {
@@ -56,9 +57,10 @@ pub fn sweep_csv(rows: &[Measured]) -> String {
         let s = &o.sizes;
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
-            m.config.name,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
+            m.config.name.replace(',', ";"),
             m.config.axis,
+            mapping_name(o.domain.parameterization),
             s.optical_depth_mu,
             s.optical_depth_r,
             s.inscatter_nu,
@@ -536,4 +538,12 @@ pub fn profile_section(rows: &[ProfileRow], full: Option<&Measured>) -> String {
     }
     md += "\n";
     md
+}
+
+/// `horizon-aware` or `linear`.
+pub fn mapping_name(p: skylut::mapping::Parameterization) -> &'static str {
+    match p {
+        skylut::mapping::Parameterization::HorizonAware => "horizon-aware",
+        skylut::mapping::Parameterization::Linear => "linear",
+    }
 }

@@ -92,6 +92,31 @@ struct BakeArgs {
     /// Lookups from higher viewers read its top row.
     #[arg(long)]
     max_view_height: Option<f64>,
+    /// Bake only what a scene uses: a built-in profile (ground, flight, orbit) or a profile
+    /// TOML file. Picks the smallest sizes the error model predicts to meet the profile's
+    /// target and writes plan.toml next to the tables. Excludes --sizes, --samples,
+    /// --precision, --parameterization and --max-view-height.
+    #[arg(long, conflicts_with_all = ["sizes", "samples", "parameterization", "max_view_height"])]
+    profile: Option<String>,
+    /// With --profile: the sun never sets (no twilight rows).
+    #[arg(long, requires = "profile")]
+    day_only: bool,
+    /// With --profile: no Mie particles (no Mie table).
+    #[arg(long, requires = "profile")]
+    no_mie: bool,
+    /// With --profile: no ozone layer.
+    #[arg(long, requires = "profile")]
+    no_ozone: bool,
+    /// With --profile: no aerial perspective.
+    #[arg(long, requires = "profile")]
+    no_aerial: bool,
+    /// With --profile: the accuracy target, RMS relative error of the day sky (e.g. 0.01).
+    #[arg(long, requires = "profile")]
+    target: Option<f64>,
+    /// With --profile: measure the baked tables against the float64 reference over the
+    /// standard queries in the profile's domain (a minute or two) and print the errors.
+    #[arg(long, requires = "profile")]
+    verify: bool,
 }
 
 #[derive(clap::Args)]
@@ -194,8 +219,17 @@ fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosp
 }
 
 fn bake(args: BakeArgs) -> Result<(), String> {
-    let atmosphere = load_atmosphere(args.preset.as_deref(), args.config.as_deref())?;
-    let options = bake_options(&args)?;
+    let mut atmosphere = load_atmosphere(args.preset.as_deref(), args.config.as_deref())?;
+    let mut options = bake_options(&args)?;
+    let plan = match &args.profile {
+        Some(name) => {
+            let plan = profile_plan(&args, name, &atmosphere)?;
+            atmosphere = plan.atmosphere.clone();
+            options = BakeOptions { precision: options.precision, ..plan.options };
+            Some(plan)
+        }
+        None => None,
+    };
     options.validate(&atmosphere)?;
     let gpu = match args.backend {
         Backend::Cpu => None,
@@ -231,7 +265,88 @@ fn bake(args: BakeArgs) -> Result<(), String> {
     }
     skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
     println!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
+    if let Some(plan) = plan {
+        let path = args.out.join("plan.toml");
+        skylut_baker::eval::write_atomic(&path, plan.describe().as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+        if args.verify {
+            let thickness = atmosphere.top_radius - atmosphere.bottom_radius;
+            let queries: Vec<_> = skylut_baker::accuracy::standard_queries(2000, atmosphere.bottom_radius)
+                .into_iter()
+                .filter(|q| plan.profile.covers(q, thickness))
+                .collect();
+            let reference = skylut_baker::accuracy::reference_samples(&atmosphere, &queries, Samples::REFERENCE);
+            let e = skylut_baker::eval::group_errors(&luts, &queries, &reference, &|_| true);
+            println!("verified over {} queries in the profile's domain:", queries.len());
+            println!("  sky radiance (day): {}", e.sky.all);
+            println!("  horizon band (day): {}", e.horizon.all);
+            if plan.profile.twilight {
+                println!("  twilight: {}", e.twilight.all);
+            }
+            println!("  transmittance: {}", e.transmittance.all);
+            if e.sky.all.rms > plan.profile.target_rms {
+                return Err(format!(
+                    "profile {}: measured sky RMS {:.3} % misses the target {:.3} %",
+                    plan.profile.name,
+                    100.0 * e.sky.all.rms,
+                    100.0 * plan.profile.target_rms
+                ));
+            }
+        }
+    }
     Ok(())
+}
+
+/// The profile named by `--profile` with the command line's adjustments, planned for
+/// `atmosphere`; prints the plan.
+fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<skylut_baker::profile::Plan, String> {
+    use skylut_baker::profile::{plan, ErrorModel, Profile};
+    let mut profile = if name.ends_with(".toml") {
+        let text = std::fs::read_to_string(name).map_err(|e| format!("--profile {name}: {e}"))?;
+        Profile::from_toml_str(&text).map_err(|e| format!("--profile {name}: {e}"))?
+    } else {
+        Profile::builtin(name).map_err(|e| format!("--profile: {e}"))?
+    };
+    if args.day_only {
+        profile.twilight = false;
+        profile.name += "+day";
+    }
+    if args.no_mie {
+        profile.mie = false;
+        profile.name += "+no-mie";
+    }
+    if args.no_ozone {
+        profile.ozone = false;
+        profile.name += "+no-ozone";
+    }
+    if args.no_aerial {
+        profile.aerial = None;
+        profile.name += "+no-aerial";
+    }
+    if let Some(t) = args.target {
+        profile.target_rms = t;
+    }
+    let model = ErrorModel::committed()?;
+    let plan = plan(atmosphere, &profile, &model).map_err(|e| format!("--profile {name}: {e}"))?;
+    let s = &plan.options.sizes;
+    println!(
+        "profile {}: inscatter ν{} μs{} μ{} r{}, heights {}, sun to {:.2}°, aerial mode {}, {:.2} MB ({:.1} % of the full default set), predicted day sky RMS {:.3} %",
+        plan.profile.name,
+        s.inscatter_nu,
+        s.inscatter_mu_s,
+        s.inscatter_mu,
+        s.inscatter_r,
+        plan.options.domain.max_view_height.map_or("all".to_string(), |h| format!("0–{h:.0} m")),
+        plan.atmosphere.max_sun_zenith_deg,
+        plan.aerial_mode.map_or("none", |m| m.name()),
+        plan.bytes as f64 / 1e6,
+        100.0 * plan.bytes as f64 / plan.full_bytes as f64,
+        100.0 * plan.predicted_sky_rms
+    );
+    for reason in &plan.reasons {
+        println!("  {reason}");
+    }
+    Ok(plan)
 }
 
 fn info(dir: &Path) -> Result<(), String> {

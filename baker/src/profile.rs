@@ -440,10 +440,37 @@ pub struct Verified {
     pub errors: crate::eval::GroupErrors,
 }
 
-/// Bakes `plan` (GPU if given, and CPU if `cpu`) and measures it against the float64
-/// reference over the standard query set's queries inside the profile's domain (`n` queries
-/// drawn in all). Returns the tables of the last bake and the measurement.
-pub fn verify(plan: &Plan, gpu: Option<&crate::gpu::Gpu>, cpu: bool, n: usize) -> Result<(skylut::Luts, Verified), String> {
+/// The standard queries inside `plan`'s domain and their reference answers: taken from
+/// `base` (queries and reference of `base_atmosphere`) when the plan's atmosphere has the same
+/// physics (the covered sun range does not change the reference), else computed.
+pub fn domain_reference(
+    plan: &Plan,
+    base_atmosphere: &Atmosphere,
+    base: (&[Query], &[skylut::RaySample]),
+) -> (Vec<Query>, Vec<skylut::RaySample>) {
+    let a = &plan.atmosphere;
+    let thickness = a.top_radius - a.bottom_radius;
+    let same_physics = Atmosphere { max_sun_zenith_deg: base_atmosphere.max_sun_zenith_deg, ..a.clone() } == *base_atmosphere;
+    let keep = |q: &Query| plan.profile.covers(q, thickness);
+    if same_physics {
+        base.0.iter().zip(base.1).filter(|(q, _)| keep(q)).map(|(q, r)| (*q, *r)).unzip()
+    } else {
+        let queries: Vec<Query> = base.0.iter().filter(|q| keep(q)).copied().collect();
+        let reference = crate::accuracy::reference_samples(a, &queries, crate::Samples::REFERENCE);
+        (queries, reference)
+    }
+}
+
+/// Bakes `plan` (on the GPU if given, and on the CPU if `cpu` or no GPU) and measures the
+/// tables against `reference` over `queries` (see [`domain_reference`]). Returns the tables
+/// of the GPU bake when there is one.
+pub fn verify(
+    plan: &Plan,
+    gpu: Option<&crate::gpu::Gpu>,
+    cpu: bool,
+    queries: &[Query],
+    reference: &[skylut::RaySample],
+) -> Result<(skylut::Luts, Verified), String> {
     use std::time::Instant;
     let a = &plan.atmosphere;
     let mut luts = None;
@@ -462,13 +489,7 @@ pub fn verify(plan: &Plan, gpu: Option<&crate::gpu::Gpu>, cpu: bool, n: usize) -
         luts.get_or_insert(l);
     }
     let luts = luts.expect("one backend baked");
-    let thickness = a.top_radius - a.bottom_radius;
-    let queries: Vec<Query> = crate::accuracy::standard_queries(n, a.bottom_radius)
-        .into_iter()
-        .filter(|q| plan.profile.covers(q, thickness))
-        .collect();
-    let reference = crate::accuracy::reference_samples(a, &queries, crate::Samples::REFERENCE);
-    let errors = crate::eval::group_errors(&luts, &queries, &reference, &|_| true);
+    let errors = crate::eval::group_errors(&luts, queries, reference, &|_| true);
     Ok((luts, Verified { bake_gpu_s, bake_cpu_s, queries: queries.len(), errors }))
 }
 

@@ -334,7 +334,7 @@ pub fn inscatter_uvwz(
 /// The sun-zenith axis: x = max(1 − a/A, 0) / (1 + a) with a, A the distances to the top from
 /// the ground towards μs and towards μs_min, normalised (Bruneton 2017). It gives more
 /// texels near the horizon and reaches 0 at μs_min.
-fn unit_from_mu_s(planet: &Planet, mu_s: f64) -> f64 {
+pub fn unit_from_mu_s(planet: &Planet, mu_s: f64) -> f64 {
     let h = planet.horizon_length();
     let d_min = planet.top_radius - planet.bottom_radius;
     let d_max = h;
