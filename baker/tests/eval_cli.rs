@@ -70,7 +70,7 @@ fn bake_with_a_profile() {
     assert!(!o.status.success() && text(&o).contains("moon"), "{}", text(&o));
     let o = skylut(&["bake", "--preset", "earth", "--profile", "ground", "--sizes", "nu=2", "--out", dir]);
     assert!(!o.status.success(), "{}", text(&o));
-    let o = skylut(&["bake", "--preset", "earth", "--profile", "ground", "--target", "-1", "--out", dir]);
+    let o = skylut(&["bake", "--preset", "earth", "--profile", "ground", "--target=-1", "--out", dir]);
     assert!(!o.status.success() && text(&o).contains("target_rms"), "{}", text(&o));
     assert!(!out.join("inscatter.exr").exists(), "a refused bake wrote tables");
 }
