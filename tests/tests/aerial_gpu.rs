@@ -330,3 +330,37 @@ fn bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
     v.into_iter().flat_map(f32::to_ne_bytes).collect()
 }
 
+
+/// The aerial pass is built with the shader paths of the baked set (`SKYLUT_HAS_MIE`,
+/// `SKYLUT_LINEAR_MAPPING`, see skylut::render): a Mie-less set and a linear one give the CPU
+/// twin's pixels in every mode, with the tolerance of the module doc. Small tables.
+#[test]
+fn sets_without_mie_or_with_the_linear_mapping_match_cpu() {
+    use skylut::{Atmosphere, LutDomain, LutSizes, Parameterization, Precision};
+    use skylut_baker::{bake_cpu, BakeOptions, Samples};
+    let Some(gpu) = gpu() else { return };
+    let earth = Atmosphere::earth();
+    let no_mie = Atmosphere { mie_enabled: false, ..earth.clone() };
+    let linear = LutDomain { parameterization: Parameterization::Linear, max_view_height: None };
+    for (label, atmosphere, domain) in [("no Mie", &no_mie, LutDomain::default()), ("linear", &earth, linear)] {
+        let options = BakeOptions {
+            sizes: LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: 8 },
+            precision: Precision::Float,
+            samples: Samples { optical_depth: 64, view: 16, sun: 16 },
+            domain,
+        };
+        let sky = Sky::new(bake_cpu(atmosphere, &options).0);
+        let view = panorama(2000.0, 60.0);
+        let distance = distances(&view, 1.0, 200e3);
+        let colour = vec![[0.05f32, 0.04, 0.03, 1.0]; distance.len()];
+        for mode in AerialMode::ALL {
+            let renderer = AerialRenderer::new(&gpu.device, &gpu.queue, sky.luts(), mode, wgpu::TextureFormat::Rgba32Float)
+                .expect("build the aerial renderer");
+            let g = renderer.apply_to_image(&gpu, &view, &colour, &distance).expect("apply");
+            let c = apply_cpu(sky.luts(), mode, &view, &colour, &distance);
+            let s = compare(&sky, &view, &format!("{label} {mode}"), &g, &c, &colour, &distance);
+            println!("{label} {mode}: {} compared, worst relative {:.2e}, worst err/allowed {:.3} at {}", s.compared, s.worst_relative, s.worst_scaled, s.worst_pixel);
+            assert!(s.compared > 0);
+        }
+    }
+}

@@ -521,3 +521,51 @@ fn dome_mesh_gives_the_fullscreen_image() {
     };
     assert!(gpu.render_dome_to_image(&renderer, &fisheye, &dome).is_err(), "the dome draws perspective views only");
 }
+
+/// Sets baked with Mie disabled (no Mie table: the pipeline is built with
+/// `SKYLUT_HAS_MIE = false` and a 1-texel dummy at binding 3), with the linear
+/// parameterization (`SKYLUT_LINEAR_MAPPING = true`), and restricted to low viewers render on
+/// the GPU like their CPU twin, with the tolerance of the module doc. Small tables: the
+/// comparison is of the two implementations on the same texels, not of accuracy.
+#[test]
+fn sets_without_mie_or_with_other_domains_render_like_the_cpu() {
+    use skylut::{Atmosphere, LutDomain, LutSizes, Parameterization, Precision};
+    use skylut_baker::{bake_cpu, BakeOptions, Samples};
+    if skylut_baker::gpu::gpu_for_tests().is_none() {
+        return;
+    }
+    let gpu = HeadlessGpu::new().expect("gpu_for_tests found an adapter, so must HeadlessGpu");
+    let earth = Atmosphere::earth();
+    let no_mie = Atmosphere { mie_enabled: false, ..earth.clone() };
+    let cases = [
+        ("no Mie", &no_mie, LutDomain::default(), 4),
+        ("linear", &earth, LutDomain { parameterization: Parameterization::Linear, max_view_height: None }, 4),
+        ("restricted to 20 km", &earth, LutDomain { max_view_height: Some(20_000.0), ..LutDomain::default() }, 4),
+        ("linear, ground only", &earth, LutDomain { parameterization: Parameterization::Linear, max_view_height: Some(10.0) }, 1),
+    ];
+    for (label, atmosphere, domain, rows) in cases {
+        let options = BakeOptions {
+            sizes: LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: rows },
+            precision: Precision::Float,
+            samples: Samples { optical_depth: 64, view: 16, sun: 16 },
+            domain,
+        };
+        let sky = Sky::new(bake_cpu(atmosphere, &options).0);
+        assert_eq!(sky.luts().has_mie(), atmosphere.mie_enabled);
+        let renderer = SkyRenderer::new(&gpu.device, &gpu.queue, sky.luts(), wgpu::TextureFormat::Rgba32Float).expect("build the renderer");
+        for (height_m, sun_zenith) in [(0.0, 60.0), (1000.0, 88.0), (15_000.0, 30.0)] {
+            let view = SkyView {
+                projection: Projection::Panorama,
+                width: 48,
+                height: 24,
+                height_m,
+                orientation: Quat::IDENTITY,
+                sun_direction: sun_dir(sun_zenith, 135.0),
+                exposure: 1.0,
+            };
+            let image = gpu.render_to_image(&renderer, &view).expect("render");
+            let c = compare(&sky, &image, &view, &format!("{label}, {height_m} m, sun {sun_zenith}°"));
+            assert!(c.compared > 0);
+        }
+    }
+}
