@@ -710,4 +710,13 @@ mod tests {
             assert_eq!(Parameterization::from_name(p.name()), Ok(p));
         }
     }
+
+    #[test]
+    fn domain_serde_names() {
+        let d: LutDomain = toml::from_str("parameterization = \"linear\"\nmax_view_height = 20000.0").unwrap();
+        assert_eq!(d, LutDomain { parameterization: Parameterization::Linear, max_view_height: Some(20_000.0) });
+        let d: LutDomain = toml::from_str("parameterization = \"horizon-aware\"").unwrap();
+        assert!(d.is_default());
+        assert!(toml::from_str::<LutDomain>("parameterization = \"log\"").is_err());
+    }
 }
