@@ -17,6 +17,11 @@ pub const FORMAT_VERSION: &str = "1";
 /// such files instead of misreading them.
 pub const MAPPING: &str = "bruneton2017-distance-texel-centre";
 
+/// File name of the optical-depth table in a baked directory.
+pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
+/// File name of the inscatter table in a baked directory.
+pub const INSCATTER_FILE: &str = "inscatter.exr";
+
 /// The `skylut.mapping` attribute of a set with inscatter domain `domain`: [`MAPPING`], then
 /// its non-default keys.
 pub fn mapping_attribute(domain: &LutDomain) -> String {
@@ -53,10 +58,6 @@ pub fn parse_mapping_attribute(text: &str) -> Result<LutDomain, String> {
     }
     Ok(domain)
 }
-/// File name of the optical-depth table in a baked directory.
-pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
-/// File name of the inscatter table in a baked directory.
-pub const INSCATTER_FILE: &str = "inscatter.exr";
 
 /// Why a baked directory cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -110,6 +111,9 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     luts.domain
         .validate(luts.atmosphere.bottom_radius, luts.atmosphere.top_radius)
         .map_err(|e| invalid(dir, e))?;
+    if luts.atmosphere.mie_enabled && !luts.has_mie() {
+        return Err(invalid(dir, "the atmosphere has Mie enabled but the set holds no Mie table"));
+    }
     std::fs::create_dir_all(dir).map_err(|e| LutError::Io(dir.to_path_buf(), e))?;
     let s = &luts.sizes;
     let mut attributes = common_attributes(luts, "optical_depth");

@@ -185,18 +185,34 @@ fn a_restricted_table_is_accurate_inside_its_domain() {
     assert!(r.rms <= 0.01, "restricted {r}");
 }
 
-/// The measurement of the README's parameterization comparison (not a check; run with
+/// The measurement of the parameterization comparison (not a check; run with
 /// `--ignored --nocapture`): sky radiance error, sun zenith ≤ 90°, 600 standard queries, the
-/// default sizes baked on the CPU, horizon-aware vs linear.
+/// default sizes baked on the CPU, horizon-aware vs linear; overall, and split at 0.1 in μ
+/// from the local horizon. Within that band the linear table's μ filter can blend a ground
+/// texel with a sky texel (one linear μ row is Δμ = 2/95 ≈ 0.021 and the horizon moves by
+/// ≤ 0.037 between the two lowest height rows) — and those texels are normalized differently
+/// (ground rays by d·T_sun in metres, sky rays by a dimensionless column model), so a blend
+/// is off by the ratio of the two normalizations.
 #[test]
 #[ignore]
 fn measure_horizon_aware_vs_linear() {
     let atmosphere = Atmosphere::earth();
     let queries = standard_queries(600, atmosphere.bottom_radius);
     let reference = reference_samples(&atmosphere, &queries, Samples::REFERENCE);
+    let near = |q: &Query| {
+        let r = atmosphere.bottom_radius + q.height_m;
+        (q.cosines().0 - skylut::geometry::horizon_mu(r, atmosphere.bottom_radius)).abs() <= 0.1
+    };
     for parameterization in [Parameterization::HorizonAware, Parameterization::Linear] {
         let options = BakeOptions { domain: LutDomain { parameterization, max_view_height: None }, ..BakeOptions::default() };
         let (luts, _) = bake_cpu(&atmosphere, &options);
-        println!("{parameterization:?}: {}", day_errors(&luts, &queries, &reference));
+        let split = |keep: &dyn Fn(&Query) -> bool| {
+            let (q, r): (Vec<Query>, Vec<skylut::RaySample>) =
+                queries.iter().zip(&reference).filter(|(q, _)| keep(q)).map(|(q, r)| (*q, *r)).unzip();
+            day_errors(&luts, &q, &r)
+        };
+        println!("{parameterization:?}: all {}", day_errors(&luts, &queries, &reference));
+        println!("{parameterization:?}: |mu - mu_horizon| > 0.1: {}", split(&|q| !near(q)));
+        println!("{parameterization:?}: |mu - mu_horizon| <= 0.1: {}", split(&near));
     }
 }
