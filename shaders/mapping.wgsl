@@ -300,6 +300,10 @@ fn sun_normalization_mu(p: Planet, r: f32, mu_s: f32) -> f32 {
 fn inscatter_normalization(p: Planet, r: f32, mu: f32, hits_ground: bool, ray_length: f32,
                            sun_transmittance: vec3<f32>, reference_column: f32,
                            rayleigh_scattering: vec3<f32>) -> vec3<f32> {
+    // The naive linear table stores S itself (see mapping.rs).
+    if (SKYLUT_LINEAR_MAPPING) {
+        return vec3<f32>(1.0);
+    }
     if (hits_ground) {
         return ray_length * max(sun_transmittance, vec3<f32>(MIN_SUN_TRANSMITTANCE));
     }

@@ -98,7 +98,7 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
         .map(|i| {
             let texel = [i % w, (i / w) % h, i / (w * h)];
             let t = inscatter_texel(&inscatter_planet, texel, &s);
-            let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &t, reference_column, samples);
+            let (rayleigh, mie) = reference::inscatter_texel_value(atmosphere, &inscatter_planet, &t, reference_column, samples);
             (rayleigh.map(|v| v as f32), mie.map(|v| v as f32))
         })
         .collect();

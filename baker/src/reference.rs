@@ -341,14 +341,17 @@ fn single_scattering_over(
 /// length), its limit: the scattering rate at the viewer E·β·T_sun over the normalizing sun
 /// transmittance for ground rays, and that rate times c₀ over the model density for sky rays. `reference_column` c₀ is the vertical
 /// Rayleigh column from the ground (texel 0 of the optical-depth table's column channel).
+/// `planet` is the inscatter table's (`skylut::lut::planet_for` its domain): the linear
+/// parameterization stores S unnormalized.
 pub fn inscatter_texel_value(
     atmosphere: &Atmosphere,
+    planet: &skylut::mapping::Planet,
     texel: &skylut::mapping::InscatterTexel,
     reference_column: f64,
     samples: Samples,
 ) -> ([f64; 3], [f64; 3]) {
     let t = texel;
-    let planet = skylut::lut::planet_of(atmosphere);
+    let planet = *planet;
     let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
     let sun = if t.ray_hits_ground && atmosphere.sun_attenuation {
         let mu_sun = skylut::mapping::sun_normalization_mu(&planet, t.r, t.mu_s);

@@ -383,6 +383,12 @@ pub fn inscatter_normalization(
     reference_column: f64,
     rayleigh_scattering: [f64; 3],
 ) -> [f64; 3] {
+    if planet.parameterization == Parameterization::Linear {
+        // The naive table stores S itself: the two normalizations below have different units
+        // (m for ground rays, none for sky rays), and a linear μ axis blends ground and sky
+        // texels across the horizon, where their ratio (~10⁵) would be blended in too.
+        return [1.0; 3];
+    }
     if ray_hits_ground {
         return sun_transmittance.map(|t| ray_length * t.max(MIN_SUN_TRANSMITTANCE));
     }
