@@ -10,5 +10,5 @@ pub mod gpu;
 pub mod image_out;
 pub mod reference;
 
-pub use bake::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
+pub use bake::{bake_cpu, bake_gpu, half_storage, BakeOptions, BakeReport, HalfStorage};
 pub use reference::Samples;

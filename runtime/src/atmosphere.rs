@@ -299,20 +299,30 @@ impl Atmosphere {
                 &format!("must exceed bottom_radius ({})", self.bottom_radius),
             ));
         }
-        let coefficients = |name: &str, v: [f64; 3]| {
+        let bounded = |name: &str, v: [f64; 3], max: f64, why: &str| {
             for (i, c) in v.iter().enumerate() {
                 if !(c.is_finite() && *c >= 0.0) {
                     return Err(ConfigError::new(format!("{name}[{i}]"), c, "must be finite and >= 0"));
                 }
+                if *c > max {
+                    return Err(ConfigError::new(format!("{name}[{i}]"), c, &format!("must be <= {max:e} ({why})")));
+                }
             }
             Ok(())
         };
-        coefficients("rayleigh_scattering", self.rayleigh_scattering)?;
-        coefficients("mie_scattering", self.mie_scattering)?;
-        coefficients("mie_extinction", self.mie_extinction)?;
-        coefficients("absorption_extinction", self.absorption_extinction)?;
-        coefficients("solar_irradiance", self.solar_irradiance)?;
-        coefficients("ground_albedo", self.ground_albedo)?;
+        // The tables are float32: optical depths (coefficient × path, paths up to ~10⁸ m) and
+        // inscatter (∝ the solar irradiance) must stay far inside its range (3.4·10³⁸), or
+        // table differences become ∞ − ∞. The bounds are far beyond any physical atmosphere:
+        // 10 m⁻¹ is a 10 cm mean free path (the thickest fog is ~0.4 m⁻¹), and the Sun gives
+        // ~2 W m⁻² nm⁻¹ at Earth.
+        const COEFFICIENT: (f64, &str) = (10.0, "a 10 cm mean free path; the tables are float32");
+        const IRRADIANCE: (f64, &str) = (1e20, "the tables are float32; the Sun gives ~2 W m-2 nm-1 at Earth");
+        bounded("rayleigh_scattering", self.rayleigh_scattering, COEFFICIENT.0, COEFFICIENT.1)?;
+        bounded("mie_scattering", self.mie_scattering, COEFFICIENT.0, COEFFICIENT.1)?;
+        bounded("mie_extinction", self.mie_extinction, COEFFICIENT.0, COEFFICIENT.1)?;
+        bounded("absorption_extinction", self.absorption_extinction, COEFFICIENT.0, COEFFICIENT.1)?;
+        bounded("solar_irradiance", self.solar_irradiance, IRRADIANCE.0, IRRADIANCE.1)?;
+        bounded("ground_albedo", self.ground_albedo, f64::MAX, "")?;
         for i in 0..3 {
             if self.mie_extinction[i] < self.mie_scattering[i] {
                 return Err(ConfigError::new(
@@ -466,6 +476,8 @@ mod tests {
         assert_eq!(field_of(|a| a.mie_density = DensityProfile::Exponential { scale_height: 0.0 }), "mie_density.scale_height");
         assert_eq!(field_of(|a| a.mie_extinction[2] = 1e-6), "mie_extinction[2]");
         assert_eq!(field_of(|a| a.solar_irradiance[2] = f64::INFINITY), "solar_irradiance[2]");
+        assert_eq!(field_of(|a| a.solar_irradiance[0] = 1e21), "solar_irradiance[0]");
+        assert_eq!(field_of(|a| a.absorption_extinction[1] = 11.0), "absorption_extinction[1]");
         assert_eq!(field_of(|a| a.max_sun_zenith_deg = 80.0), "max_sun_zenith_deg");
         assert_eq!(
             field_of(|a| a.absorption_density = DensityProfile::Tent { bottom: 1.0, peak: 1.0, top: 2.0 }),

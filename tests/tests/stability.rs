@@ -1,0 +1,383 @@
+//! Numerical stability over the whole input domain: property tests (proptest) that every
+//! runtime and baker function returns finite, non-negative values — transmittance in [0, 1],
+//! texture coordinates in [0, 1], cosines in [−1, 1] — for viewers from 1 km below the ground
+//! to 10⁸ m, any view and sun angle with a consistent ν, any distance in [0, 10¹²] m and +∞, on
+//! every atmosphere of `extreme_atmospheres` (Earth, the paper's, vacuum, Mars-like,
+//! 10× and 100× dense, a 1 km and a 70 000 km planet).
+//!
+//! Then, per atmosphere: validation, a small CPU and a small GPU bake with finite non-negative
+//! tables, exact zeros in vacuum, and a loose comparison with the reference where it is cheap.
+//! The fixed edge cases (exact ground, top, horizon…) are in `extremes.rs`.
+
+mod extreme_atmospheres;
+
+use extreme_atmospheres::*;
+use proptest::prelude::*;
+use skylut::geometry::{
+    altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, horizon_mu_at_altitude, radius_along_ray,
+    ray_hits_ground, sun_mu_along_ray, sun_visible_fraction, view_sun_cosine,
+};
+use skylut::glam::Vec3;
+use skylut::mapping::{inscatter_uvwz, optical_depth_uv};
+use skylut::phase::{cornette_shanks_phase, henyey_greenstein_phase, mie_phase, rayleigh_phase};
+use skylut::{aerial_perspective, AerialMode, Atmosphere, Luts, Precision, Sky};
+use skylut_baker::reference::sky_sample;
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+/// The small CPU bakes of every atmosphere, made once for all the property tests.
+fn baked() -> &'static [(&'static str, Luts)] {
+    static LUTS: OnceLock<Vec<(&'static str, Luts)>> = OnceLock::new();
+    LUTS.get_or_init(|| all().into_iter().map(|(name, a)| (name, small_luts(&a))).collect())
+}
+
+/// A height (m) from a selector and a unit draw: below the ground (−1 km..0), anywhere in the
+/// atmosphere, log-uniform from 1 mm to 10⁸ m, or exactly 0 / the top.
+fn height_of(a: &Atmosphere, kind: u8, x: f64) -> f64 {
+    let top = a.top_radius - a.bottom_radius;
+    match kind {
+        0 => -1000.0 * x,
+        1 => top * x,
+        2 => 10f64.powf(-3.0 + 11.0 * x),
+        3 => 0.0,
+        _ => top,
+    }
+}
+
+/// A view zenith cosine from a selector and a draw: any angle, straight up or down, exactly
+/// horizontal, or within 10⁻⁶ of the horizon cosine at that height (either side).
+fn view_mu_of(a: &Atmosphere, height: f64, kind: u8, x: f64) -> f64 {
+    let r = a.bottom_radius + height.clamp(0.0, a.top_radius - a.bottom_radius);
+    match kind {
+        0 => (PI * x).cos(),
+        1 => 1.0,
+        2 => -1.0,
+        3 => 0.0,
+        _ => (horizon_mu(r, a.bottom_radius) + 2e-6 * (x - 0.5)).clamp(-1.0, 1.0),
+    }
+}
+
+/// A segment length: none (the whole ray), 0, +∞, or log-uniform in [10⁻³, 10¹²] m.
+fn distance_of(kind: u8, x: f64) -> Option<f64> {
+    match kind {
+        0 => None,
+        1 => Some(0.0),
+        2 => Some(f64::INFINITY),
+        3 => Some(1e12),
+        _ => Some(10f64.powf(-3.0 + 15.0 * x)),
+    }
+}
+
+/// One query of the domain, drawn from unit values and selectors.
+#[derive(Clone, Copy, Debug)]
+struct Query {
+    atmosphere: usize,
+    height: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    /// Azimuth between view and sun (rad), from which ν was derived.
+    azimuth: f64,
+    distance: Option<f64>,
+}
+
+fn query(atmosphere: usize, sel: (u8, u8, u8), x: (f64, f64, f64, f64, f64)) -> Query {
+    let a = &baked()[atmosphere].1.atmosphere;
+    let height = height_of(a, sel.0, x.0);
+    let mu = view_mu_of(a, height, sel.1, x.1);
+    // The sun anywhere, with extra weight on the horizon band and beyond the covered range.
+    let mu_s = if x.2 < 0.2 { (x.2 - 0.1) * 0.02 } else { (PI * x.2).cos() };
+    let azimuth = 2.0 * PI * x.3;
+    let nu = view_sun_cosine(mu, mu_s, azimuth);
+    Query { atmosphere, height, mu, mu_s, nu, azimuth, distance: distance_of(sel.2, x.4) }
+}
+
+prop_compose! {
+    fn any_query()(
+        atmosphere in 0..8usize,
+        sel in (0..5u8, 0..5u8, 0..5u8),
+        x in (0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64),
+    ) -> Query {
+        query(atmosphere, sel, x)
+    }
+}
+
+/// A unit direction (z up) from a zenith cosine and an azimuth.
+fn direction(mu: f64, azimuth: f64) -> Vec3 {
+    let s = (1.0 - mu * mu).max(0.0).sqrt();
+    Vec3::new((s * azimuth.sin()) as f32, (s * azimuth.cos()) as f32, mu as f32)
+}
+
+fn finite_vec3(what: &str, v: Vec3) -> Result<(), TestCaseError> {
+    prop_assert!(v.is_finite() && v.min_element() >= 0.0, "{}: {}", what, v);
+    Ok(())
+}
+
+proptest! {
+    // ~2 s for all of them in release on 2 cores: the lookups cost microseconds.
+    #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+
+    /// `Luts::sample`, with and without a distance.
+    #[test]
+    fn luts_sample_is_finite_everywhere(q in any_query()) {
+        let luts = &baked()[q.atmosphere].1;
+        let s = luts.sample(q.height, q.mu, q.mu_s, q.nu, q.distance);
+        check_sample(&format!("{q:?}"), &s).map_err(TestCaseError::fail)?;
+    }
+
+    /// The `Sky` API, viewers in space included (heights to 10⁸ m).
+    #[test]
+    fn sky_api_is_finite_everywhere(q in any_query(), view_az in 0.0..(2.0 * PI), d in 0.0..1.0f64) {
+        let sky = Sky::new(baked()[q.atmosphere].1.clone());
+        let view = direction(q.mu, view_az);
+        let sun = direction(q.mu_s, view_az + q.azimuth);
+        let h = q.height as f32;
+        let what = format!("{q:?}");
+        finite_vec3(&what, sky.sky_radiance(h, view, sun))?;
+        let t = sky.transmittance(h, view, q.distance.map(|d| d as f32));
+        finite_vec3(&what, t)?;
+        prop_assert!(t.max_element() <= 1.0, "{}: transmittance {}", what, t);
+        finite_vec3(&what, sky.sun_irradiance(h, sun))?;
+        finite_vec3(&what, sky.sun_radiance(h, sun))?;
+        let s = sky.sample(h, view, sun, Some(10f32.powf(-3.0 + 15.0 * d as f32)));
+        check_sample(&what, &s).map_err(TestCaseError::fail)?;
+        let _ = sky.view_hits_ground(h, view);
+    }
+
+    /// `aerial_perspective` in every mode; an infinite distance is the whole ray.
+    #[test]
+    fn aerial_perspective_is_finite_everywhere(q in any_query()) {
+        let luts = &baked()[q.atmosphere].1;
+        let distance = q.distance.unwrap_or(f64::INFINITY);
+        for mode in AerialMode::ALL {
+            let ap = aerial_perspective(luts, mode, q.height, q.mu, q.mu_s, q.nu, distance)
+                .map_err(|e| TestCaseError::fail(format!("{q:?} {mode}: {e}")))?;
+            let s = skylut::RaySample { radiance: ap.inscatter, transmittance: ap.transmittance };
+            check_sample(&format!("{q:?} {mode}"), &s).map_err(TestCaseError::fail)?;
+        }
+    }
+
+    /// Ray geometry: distances finite and ≥ 0, cosines in [−1, 1], radii ≥ 0, from the ground
+    /// to 10⁸ m above it, on every planet.
+    #[test]
+    fn geometry_is_finite_everywhere(q in any_query(), t in 0.0..1.0f64) {
+        let a = &baked()[q.atmosphere].1.atmosphere;
+        let (bottom, top) = (a.bottom_radius, a.top_radius);
+        let r = bottom + q.height.max(0.0);
+        let t = 10f64.powf(-3.0 + 15.0 * t);
+        let what = format!("{q:?} t {t}");
+        let values = [
+            distance_to_top(r, q.mu, top),
+            distance_to_bottom(r, q.mu, bottom),
+            radius_along_ray(r, q.mu, t),
+            sun_visible_fraction(r, q.mu_s, bottom, a.sun_angular_radius),
+        ];
+        check_non_negative(&what, &values).map_err(TestCaseError::fail)?;
+        prop_assert!(values[3] <= 1.0, "{}: visible fraction {}", what, values[3]);
+        for mu in [horizon_mu(r, bottom), horizon_mu_at_altitude(q.height, bottom), view_sun_cosine(q.mu, q.mu_s, t)] {
+            prop_assert!(mu.is_finite() && (-1.0..=1.0).contains(&mu), "{}: cosine {}", what, mu);
+        }
+        let r_t = radius_along_ray(r, q.mu, t);
+        let mu_s_t = sun_mu_along_ray(r, q.mu_s, q.nu, t, r_t);
+        prop_assert!(mu_s_t.is_finite() && (-1.0..=1.0).contains(&mu_s_t), "{}: sun cosine {}", what, mu_s_t);
+        prop_assert!(altitude_along_ray(r, q.mu, t, bottom).is_finite(), "{}", what);
+        if ray_hits_ground(r, q.mu, bottom) {
+            // The ground hit is no further than the horizon's tangent point.
+            let rho = ((r - bottom) * (r + bottom)).sqrt();
+            prop_assert!(distance_to_bottom(r, q.mu, bottom) <= rho * (1.0 + 1e-12) + 1e-9, "{}", what);
+        }
+    }
+
+    /// The mapping: finite coordinates in [0, 1] for every (r, μ, μs, ν) the lookups pass it
+    /// (r clamped to [bottom, top] as `Luts` does).
+    #[test]
+    fn mapping_coordinates_are_in_the_unit_square(q in any_query()) {
+        let luts = &baked()[q.atmosphere].1;
+        let planet = luts.planet();
+        let r = (planet.bottom_radius + q.height.max(0.0)).min(planet.top_radius);
+        let ground = ray_hits_ground(r, q.mu, planet.bottom_radius);
+        let what = format!("{q:?}");
+        let od = optical_depth_uv(&planet, r, q.mu, &luts.sizes);
+        for u in od.into_iter().chain(inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, ground, &luts.sizes)) {
+            prop_assert!(u.is_finite() && (0.0..=1.0).contains(&u), "{}: coordinate {}", what, u);
+        }
+        for both in [true, false] {
+            for u in inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, both, &luts.sizes) {
+                prop_assert!(u.is_finite() && (0.0..=1.0).contains(&u), "{} ground={}: coordinate {}", what, both, u);
+            }
+        }
+    }
+
+    /// Phase functions: finite and ≥ 0 for every ν ∈ [−1, 1] and g ∈ (−1, 1), up to
+    /// |g| = 1 − 10⁻⁹.
+    #[test]
+    fn phase_functions_are_finite_and_non_negative(nu in -1.0..=1.0f64, g in -(1.0 - 1e-9)..=(1.0 - 1e-9)) {
+        let values = [rayleigh_phase(nu), henyey_greenstein_phase(g, nu), cornette_shanks_phase(g, nu)];
+        check_non_negative(&format!("nu {nu} g {g}"), &values).map_err(TestCaseError::fail)?;
+        for model in [skylut::MiePhase::HenyeyGreenstein, skylut::MiePhase::CornetteShanks] {
+            let p = mie_phase(model, g, nu);
+            prop_assert!(p.is_finite() && p >= 0.0);
+        }
+    }
+}
+
+proptest! {
+    // The reference integrates every query from scratch: few cases, small sample counts.
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// `reference::sky_sample` at reduced sample counts.
+    #[test]
+    fn reference_sky_sample_is_finite_everywhere(q in any_query()) {
+        let a = &baked()[q.atmosphere].1.atmosphere;
+        let s = sky_sample(a, q.height, q.mu, q.mu_s, q.nu, q.distance, SMALL_SAMPLES);
+        check_sample(&format!("{q:?}"), &s).map_err(TestCaseError::fail)?;
+    }
+}
+
+/// Per atmosphere: it validates, its small CPU bake and GPU bake have finite non-negative
+/// tables, and a grid of lookups through every API is finite and non-negative.
+#[test]
+fn every_atmosphere_validates_and_bakes_finite_tables() {
+    let gpu = skylut_baker::gpu::gpu_for_tests();
+    for (name, a) in all() {
+        a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (cpu, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
+        check_tables(&format!("{name} cpu"), &cpu).unwrap();
+        println!("{name}: cpu bake {:?}, notices {:?}", cpu.precision, report.notices);
+        if let Some(gpu) = &gpu {
+            let (luts, report) = skylut_baker::bake_gpu(gpu, &a, &small_options(Precision::Half))
+                .unwrap_or_else(|e| panic!("{name}: gpu bake: {e}"));
+            check_tables(&format!("{name} gpu"), &luts).unwrap();
+            println!("{name}: gpu bake {:?}, notices {:?}", luts.precision, report.notices);
+        }
+    }
+}
+
+/// Vacuum: exactly no inscatter and transmittance exactly 1, from the tables (every API) and
+/// from the reference.
+#[test]
+fn vacuum_scatters_nothing_and_transmits_everything() {
+    let luts = &baked()[2].1;
+    assert_eq!(baked()[2].0, "vacuum");
+    assert!(luts.rayleigh.iter().chain(&luts.mie).all(|t| *t == [0.0; 3]), "vacuum inscatter table not all zero");
+    assert!(luts.optical_depth.iter().all(|t| *t == [0.0; 3]), "vacuum optical depth not all zero");
+    let sky = Sky::new(luts.clone());
+    let top = luts.atmosphere.top_radius - luts.atmosphere.bottom_radius;
+    for height in [-10.0, 0.0, 0.5 * top, top, 1e6, 1e8] {
+        for view_zenith in [0.0, 60.0, 90.0, 91.0, 120.0, 180.0] {
+            for sun_zenith in [0.0, 89.0, 90.0, 95.0, 150.0] {
+                let (mu, mu_s) = (f64::to_radians(view_zenith).cos(), f64::to_radians(sun_zenith).cos());
+                let nu = view_sun_cosine(mu, mu_s, 0.7);
+                let what = format!("h {height} view {view_zenith} sun {sun_zenith}");
+                for distance in [None, Some(1.0), Some(5e4), Some(f64::INFINITY)] {
+                    let s = luts.sample(height, mu, mu_s, nu, distance);
+                    assert_eq!((s.radiance, s.transmittance), ([0.0; 3], [1.0; 3]), "{what} {distance:?}");
+                    let r = sky_sample(&luts.atmosphere, height, mu, mu_s, nu, distance, SMALL_SAMPLES);
+                    assert_eq!((r.radiance, r.transmittance), ([0.0; 3], [1.0; 3]), "reference {what} {distance:?}");
+                }
+                for mode in AerialMode::ALL {
+                    for distance in [1.0, 5e4, f64::INFINITY] {
+                        let ap = aerial_perspective(luts, mode, height, mu, mu_s, nu, distance).unwrap();
+                        assert_eq!((ap.inscatter, ap.transmittance), ([0.0; 3], [1.0; 3]), "{mode} {what} {distance}");
+                    }
+                }
+                let view = direction(mu, 0.0);
+                let sun = direction(mu_s, 0.7);
+                assert_eq!(sky.sky_radiance(height as f32, view, sun), Vec3::ZERO, "{what}");
+                assert_eq!(sky.transmittance(height as f32, view, None), Vec3::ONE, "{what}");
+                // Unattenuated sunlight wherever the disk is above the horizon.
+                let e = sky.sun_irradiance(height as f32, sun);
+                if e != Vec3::ZERO {
+                    let fraction = e.x as f64 / luts.atmosphere.solar_irradiance[0];
+                    assert!(fraction > 0.0 && fraction <= 1.0 + 1e-6, "{what}: {e}");
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Half-float storage of the inscatter table (`skylut_baker::half_storage`, used by the bake's
+// `finish`): every branch of the policy.
+
+/// Earth, 100× Earth and Mars bake to half with no notice, and the policy's guarantee holds:
+/// every value within 2³⁰ of the table's largest (`HALF_NEGLIGIBLE`) is stored within 2⁻⁸
+/// relative of its float value, subnormal or not (the scale puts the max in (2¹³, 2¹⁴], so those
+/// values are ≥ 2⁻¹⁷ scaled, where f16's absolute step 2⁻²⁴ is ≤ 2⁻⁷ of them, half of it the
+/// rounding error).
+#[test]
+fn half_tables_keep_every_value_that_matters() {
+    use skylut_baker::bake::HALF_NEGLIGIBLE;
+    for (name, a) in [("earth", Atmosphere::earth()), ("dense100", dense(100.0)), ("mars", mars())] {
+        let (half, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
+        let (float, _) = skylut_baker::bake_cpu(&a, &small_options(Precision::Float));
+        assert_eq!(half.precision, Precision::Half, "{name}");
+        assert!(report.notices.is_empty(), "{name}: {:?}", report.notices);
+        let pairs = || half.rayleigh.iter().chain(&half.mie).flatten().zip(float.rayleigh.iter().chain(&float.mie).flatten());
+        let max = float.rayleigh.iter().chain(&float.mie).flatten().fold(0.0f32, |m, v| m.max(*v));
+        let mut subnormal = 0;
+        for (&h, &f) in pairs() {
+            if f > 0.0 && f >= max * HALF_NEGLIGIBLE {
+                assert!(((h - f) / f).abs() <= 1.0 / 256.0, "{name}: {f} stored as {h} (max {max})");
+                subnormal += (f * half.storage_scale < 6.1e-5) as usize;
+            }
+        }
+        println!("{name}: {subnormal} values that matter are f16 subnormals, all within 2^-8");
+    }
+}
+
+/// A table too faint for any f32 scale (solar irradiance 10⁻³⁶: the largest value ~10⁻³⁶
+/// needs a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is stored as
+/// float, with a notice, and keeps its values exactly.
+#[test]
+fn faint_tables_are_stored_as_float_with_a_notice() {
+    let a = Atmosphere { solar_irradiance: [1e-36; 3], ..Atmosphere::earth() };
+    a.validate().unwrap();
+    let (luts, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
+    assert_eq!(luts.precision, Precision::Float);
+    assert_eq!(luts.storage_scale, 1.0);
+    assert!(report.notices.iter().any(|n| n.contains("stored as float")), "{:?}", report.notices);
+    check_tables("faint", &luts).unwrap();
+    let (float, _) = skylut_baker::bake_cpu(&a, &small_options(Precision::Float));
+    assert_eq!(luts.rayleigh, float.rayleigh);
+}
+
+/// The branches on synthetic tables: non-finite or negative values (float), a few coarse
+/// subnormals (half, with a notice), many (float), and an all-zero table (half, scale 1).
+#[test]
+fn half_storage_policy_branches() {
+    use skylut_baker::bake::{HALF_BANDED_LIMIT, HALF_NEGLIGIBLE};
+    use skylut_baker::half_storage;
+    for bad in [f32::INFINITY, f32::NAN, -1.0] {
+        let plan = half_storage(&[1.0, bad]);
+        assert_eq!(plan.scale, None, "{bad}");
+        assert!(plan.notice.unwrap().contains("stored as float"), "{bad}");
+    }
+    // The largest value 2⁻¹²⁰: the scale clamps at 2¹²⁷, leaving it at 2⁷; a value 2⁻²⁸ below it
+    // (it matters: 2⁻²⁸ > HALF_NEGLIGIBLE) lands at 2⁻²¹ scaled, a subnormal with 2⁻⁴ error.
+    let max = 2f32.powi(-120);
+    let coarse = max * 2f32.powi(-28);
+    assert!(coarse >= max * HALF_NEGLIGIBLE);
+    let table = |n_coarse: usize| {
+        let mut v = vec![max; 1000 - n_coarse];
+        v.extend(std::iter::repeat_n(coarse, n_coarse));
+        v
+    };
+    let few = (HALF_BANDED_LIMIT * 1000.0) as usize / 2;
+    let plan = half_storage(&table(few));
+    assert_eq!(plan.scale, Some(2f32.powi(127)));
+    assert!(plan.notice.as_deref().unwrap().contains("kept as half"), "{plan:?}");
+    let plan = half_storage(&table(4 * few));
+    assert_eq!(plan.scale, None);
+    assert!(plan.notice.as_deref().unwrap().contains("stored as float"), "{plan:?}");
+    // Values that do not matter (2⁻³¹ below the max) may be subnormal without a notice.
+    let mut v = vec![1.0f32; 10];
+    v.push(2f32.powi(-31));
+    assert_eq!(half_storage(&v).notice, None);
+    assert_eq!(half_storage(&[0.0; 4]), skylut_baker::HalfStorage { scale: Some(1.0), notice: None });
+    // The largest value lands in (2¹³, 2¹⁴].
+    for max in [1e-30f32, 0.5, 16384.0, 3e38] {
+        let scaled = max * half_storage(&[max]).scale.unwrap();
+        assert!(scaled > 8192.0 && scaled <= 16384.0, "{max}: {scaled}");
+    }
+}
