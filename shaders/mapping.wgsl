@@ -202,14 +202,22 @@ fn one_minus_exp_neg(x: f32) -> f32 {
     return 1.0 - exp(-x);
 }
 
+// Twin of skylut::mapping::model_scale_height: at least (top − bottom)/50, so the model
+// density never underflows.
+const MODEL_MAX_SCALE_HEIGHTS: f32 = 50.0;
+fn model_scale_height(p: Planet, scale_height: f32) -> f32 {
+    return max(scale_height, (p.top_radius - p.bottom_radius) / MODEL_MAX_SCALE_HEIGHTS);
+}
+
 // Model density e^{−h/H} at radius r: twin of skylut::mapping::model_rayleigh_density.
 fn model_rayleigh_density(p: Planet, r: f32, scale_height: f32) -> f32 {
-    return exp(-(r - p.bottom_radius) / scale_height);
+    return exp(-(r - p.bottom_radius) / model_scale_height(p, scale_height));
 }
 
 // Cheap model of a sky ray's Rayleigh column (m): twin of
 // skylut::mapping::model_rayleigh_column (read its doc). Needs geometry.wgsl.
-fn model_rayleigh_column(p: Planet, r: f32, mu: f32, scale_height: f32) -> f32 {
+fn model_rayleigh_column(p: Planet, r: f32, mu: f32, requested_scale_height: f32) -> f32 {
+    let scale_height = model_scale_height(p, requested_scale_height);
     let d = distance_to_top(r, mu, p.top_radius);
     let t_low = clamp(-r * mu, 0.0, d);
     let n = 8u;

@@ -34,6 +34,12 @@ enum Command {
         dir: PathBuf,
     },
     /// Sample sky radiance and transmittance for CSV queries (written to stdout).
+    ///
+    /// Every finite row with zeniths in [0, 180] and a distance >= 0 gets finite, non-negative
+    /// values (T in [0, 1]). Clamping: the height is clamped to [0, top - bottom] (below the
+    /// ground is on it; above the top is at the top, same zenith angle), and distance_m is cut
+    /// where the ray meets the ground or leaves the top. Sun zeniths beyond the tables' covered
+    /// range give L = 0 (except with --reference).
     Sample(SampleArgs),
     /// Render a sky image headless through the wgpu renderer (PNG + HDR EXR).
     Render(render_cmd::RenderArgs),
@@ -87,7 +93,8 @@ struct SampleArgs {
     /// The baked directory.
     #[arg(long)]
     luts: PathBuf,
-    /// CSV of `height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg[,distance_m]` rows.
+    /// CSV of `height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg[,distance_m]` rows; heights
+    /// are clamped to [0, top - bottom] (see above), zeniths must be in [0, 180], distances >= 0.
     #[arg(long)]
     queries: PathBuf,
     /// Compute the values with the float64 reference integrator instead of the tables.

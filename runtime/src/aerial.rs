@@ -290,8 +290,15 @@ fn paper(luts: &Luts, s: &Segment) -> AerialPerspective {
 fn flat_column(profile: &DensityProfile, h0: f64, mu: f64, length: f64) -> f64 {
     match *profile {
         DensityProfile::Exponential { scale_height } => {
-            // H·ρ(h₀)·(1 − e^{−Lμ/H})/μ = L·ρ(h₀)·(1 − e^{−x})/x with x = Lμ/H.
-            length * (-h0 / scale_height).exp() * one_minus_exp_over(length * mu / scale_height)
+            // H·ρ(h₀)·(1 − e^{−Lμ/H})/μ = L·ρ(h₀)·(1 − e^{−x})/x with x = Lμ/H, written from the
+            // line's lower end, L·ρ(h_low)·(1 − e^{−|x|})/|x|: the same value, but for a
+            // descending line the original form multiplied e^{−h₀/H} (0 once h₀/H > 745) by
+            // (e^{|x|} − 1)/|x| (∞ once |x| > 709), 0·∞ = NaN (50 km up, 95° view zenith, a
+            // 100 m scale height). The exponent is capped at MAX_COLUMN_EXPONENT so the column
+            // stays finite where the flat-Earth altitude falls far below the ground (its
+            // transmittance is 0 long before).
+            let (h_low, x) = if mu >= 0.0 { (h0, length * mu / scale_height) } else { (h0 + length * mu, -length * mu / scale_height) };
+            length * (-h_low / scale_height).min(MAX_COLUMN_EXPONENT).exp() * one_minus_exp_over(x)
         }
         DensityProfile::Tent { bottom, peak, top } => {
             let h1 = h0 + length * mu;
@@ -321,6 +328,10 @@ fn flat_column(profile: &DensityProfile, h0: f64, mu: f64, length: f64) -> f64 {
         }
     }
 }
+
+/// Largest exponent of e in [`flat_column`]'s density (e⁶⁰⁰ ≈ 4·10²⁶⁰: times any length and
+/// coefficient it stays finite in f64).
+const MAX_COLUMN_EXPONENT: f64 = 600.0;
 
 /// Where, as a fraction of a piece, the attenuation-weighted middle of the piece lies when
 /// its optical depth `x` grows linearly along it: the mean of y under e^{−x·y} on [0, 1],
@@ -538,17 +549,25 @@ fn blend_weights(luts: &Luts, s: &Segment, difference: &Difference, tau_closed: 
             return 0.0;
         }
         let e_lut = LOOKUP_ERROR * (m / l).max(1.0).sqrt();
-        e_exp * e_exp / (e_exp * e_exp + e_lut * e_lut)
+        inverse_variance_weight(e_exp, e_lut)
     });
     // Before the closed form is evaluated, bound its optical depth by the tables' (the two
     // agree to a few per cent wherever the weight is not already 1).
     let tau = tau_closed.unwrap_or(difference.optical_depth);
     let relative = drop / (3.0 * smallest_scale_height(luts));
     let optical_depth = std::array::from_fn(|c| {
-        let e_exp = tau[c] * relative;
-        e_exp * e_exp / (e_exp * e_exp + OPTICAL_DEPTH_ERROR * OPTICAL_DEPTH_ERROR)
+        inverse_variance_weight(tau[c] * relative, OPTICAL_DEPTH_ERROR)
     });
     (inscatter, optical_depth)
+}
+
+/// Weight e_exp²/(e_exp² + e_lut²) of the estimate with error `e_lut` against the one with
+/// error `e_exp` (`e_lut` > 0), written 1/(1 + (e_lut/e_exp)²) so that a huge e_exp (the
+/// closed form's optical depth through a flat-Earth line far below the ground) gives 1, not
+/// ∞/∞ = NaN, and e_exp = 0 gives 0.
+fn inverse_variance_weight(e_exp: f64, e_lut: f64) -> f64 {
+    let ratio = e_lut / e_exp;
+    1.0 / (1.0 + ratio * ratio)
 }
 
 /// [`AerialMode::Lut`]: the horizon-safe two-lookup difference for the inscatter and the

@@ -271,20 +271,38 @@ pub fn sun_normalization_mu(planet: &Planet, r: f64, mu_s: f64) -> f64 {
     mu_s.max(crate::geometry::horizon_mu(r, planet.bottom_radius))
 }
 
-/// Model density e^{−h/H} of [`model_rayleigh_column`] at radius r, with H = `scale_height`.
+/// Model density e^{−h/H} of [`model_rayleigh_column`] at radius r, with H =
+/// [`model_scale_height`] of `scale_height`.
 pub fn model_rayleigh_density(planet: &Planet, r: f64, scale_height: f64) -> f64 {
-    (-(r - planet.bottom_radius) / scale_height).exp()
+    (-(r - planet.bottom_radius) / model_scale_height(planet, scale_height)).exp()
+}
+
+/// Most scale heights the model spans from the ground to the top of the atmosphere (50, so
+/// the model density stays ≥ e^{−50} ≈ 2·10⁻²² there, far inside f32's normal range).
+pub const MODEL_MAX_SCALE_HEIGHTS: f64 = 50.0;
+
+/// The scale height (m) the normalization model uses for a requested `scale_height` (the
+/// vertical column c₀): at least (top − bottom)/[`MODEL_MAX_SCALE_HEIGHTS`]. Without the floor
+/// an atmosphere much thicker than its Rayleigh scale height (100 m of scale height under a
+/// 100 km top) had a model density e^{−1000} = 0 at the top: the bake's d → 0 limit divided
+/// 0 by 0 (NaN texels) and the GPU's f32 underflowed already 10 km up. Earth's c₀ (8 km, top
+/// 100 km up: 12.5 scale heights) is unaffected; the model is only a normalization, so a
+/// larger scale height just leaves more of the height variation to the table.
+pub fn model_scale_height(planet: &Planet, scale_height: f64) -> f64 {
+    scale_height.max((planet.top_radius - planet.bottom_radius) / MODEL_MAX_SCALE_HEIGHTS)
 }
 
 /// Simpson intervals per ray piece of [`model_rayleigh_column`].
 pub const MODEL_COLUMN_INTERVALS: u32 = 8;
 
 /// A cheap model of the Rayleigh column (m) of the sky ray (r, μ) to the top: the column of an
-/// exponential atmosphere of scale height H (= the vertical column c₀) along the exact ray,
+/// exponential atmosphere of scale height H (the vertical column c₀, floored by
+/// [`model_scale_height`]) along the exact ray,
 /// by a fixed 8-interval Simpson rule on each side of the ray's lowest point with t = t* ± L·x²
 /// (the quadrature of `baker/src/reference.rs`, at a tiny count). Only a normalization: it is
 /// a smooth function of (r, μ) that follows the true column's shape, not a converged value.
 pub fn model_rayleigh_column(planet: &Planet, r: f64, mu: f64, scale_height: f64) -> f64 {
+    let scale_height = model_scale_height(planet, scale_height);
     let d = distance_to_top(r, mu, planet.top_radius);
     let t_low = (-r * mu).clamp(0.0, d);
     let n = MODEL_COLUMN_INTERVALS;

@@ -3,7 +3,7 @@
 //! texture coordinates in [0, 1], cosines in [−1, 1] — for viewers from 1 km below the ground
 //! to 10⁸ m, any view and sun angle with a consistent ν, any distance in [0, 10¹²] m and +∞, on
 //! every atmosphere of `extreme_atmospheres` (Earth, the paper's, vacuum, Mars-like,
-//! 10× and 100× dense, a 1 km and a 70 000 km planet).
+//! 10× and 100× dense, a 1 km and a 70 000 km planet, 10 m scale heights).
 //!
 //! Then, per atmosphere: validation, a small CPU and a small GPU bake with finite non-negative
 //! tables, exact zeros in vacuum, and a loose comparison with the reference where it is cheap.
@@ -28,7 +28,9 @@ use std::sync::OnceLock;
 /// The small CPU bakes of every atmosphere, made once for all the property tests.
 fn baked() -> &'static [(&'static str, Luts)] {
     static LUTS: OnceLock<Vec<(&'static str, Luts)>> = OnceLock::new();
-    LUTS.get_or_init(|| all().into_iter().map(|(name, a)| (name, small_luts(&a))).collect())
+    LUTS.get_or_init(|| {
+        all().into_iter().map(|(name, a)| (name, small_luts(&a))).collect()
+    })
 }
 
 /// A height (m) from a selector and a unit draw: below the ground (−1 km..0), anywhere in the
@@ -94,7 +96,7 @@ fn query(atmosphere: usize, sel: (u8, u8, u8), x: (f64, f64, f64, f64, f64)) -> 
 
 prop_compose! {
     fn any_query()(
-        atmosphere in 0..8usize,
+        atmosphere in 0..ATMOSPHERES,
         sel in (0..5u8, 0..5u8, 0..5u8),
         x in (0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64),
     ) -> Query {
@@ -239,6 +241,7 @@ proptest! {
 #[test]
 fn every_atmosphere_validates_and_bakes_finite_tables() {
     let gpu = skylut_baker::gpu::gpu_for_tests();
+    assert_eq!(all().len(), ATMOSPHERES);
     for (name, a) in all() {
         a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
         let (cpu, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
@@ -249,6 +252,34 @@ fn every_atmosphere_validates_and_bakes_finite_tables() {
                 .unwrap_or_else(|e| panic!("{name}: gpu bake: {e}"));
             check_tables(&format!("{name} gpu"), &luts).unwrap();
             println!("{name}: gpu bake {:?}, notices {:?}", luts.precision, report.notices);
+            lookup_grid(&format!("{name} gpu"), &luts);
+        }
+        lookup_grid(&format!("{name} cpu"), &cpu);
+    }
+}
+
+/// Every lookup API over a coarse grid of the domain: finite, non-negative, T ∈ [0, 1].
+fn lookup_grid(what: &str, luts: &Luts) {
+    let a = &luts.atmosphere;
+    let sky = Sky::new(luts.clone());
+    for height in [-1000.0, 0.0, 1.0, 0.5 * (a.top_radius - a.bottom_radius), a.top_radius - a.bottom_radius, 1e6, 1e8] {
+        for view_zenith in (0..=12).map(|k| k as f64 * 15.0) {
+            for sun_zenith in (0..=12).map(|k| k as f64 * 15.0) {
+                let (mu, mu_s) = (view_zenith.to_radians().cos(), sun_zenith.to_radians().cos());
+                let nu = view_sun_cosine(mu, mu_s, 1.0);
+                let q = format!("{what} h {height} view {view_zenith} sun {sun_zenith}");
+                for distance in [None, Some(10.0), Some(1e5), Some(f64::INFINITY)] {
+                    assert_sample(&format!("{q} d {distance:?}"), &luts.sample(height, mu, mu_s, nu, distance));
+                    for mode in AerialMode::ALL {
+                        let ap = aerial_perspective(luts, mode, height, mu, mu_s, nu, distance.unwrap_or(f64::INFINITY)).unwrap();
+                        assert_sample(&format!("{q} {mode} d {distance:?}"), &skylut::RaySample { radiance: ap.inscatter, transmittance: ap.transmittance });
+                    }
+                }
+                let (view, sun) = (direction(mu, 0.0), direction(mu_s, 1.0));
+                for v in [sky.sky_radiance(height as f32, view, sun), sky.transmittance(height as f32, view, None), sky.sun_irradiance(height as f32, sun), sky.sun_radiance(height as f32, sun)] {
+                    assert!(v.is_finite() && v.min_element() >= 0.0, "{q}: {v}");
+                }
+            }
         }
     }
 }
@@ -379,5 +410,76 @@ fn half_storage_policy_branches() {
     for max in [1e-30f32, 0.5, 16384.0, 3e38] {
         let scaled = max * half_storage(&[max]).scale.unwrap();
         assert!(scaled > 8192.0 && scaled <= 16384.0, "{max}: {scaled}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tables against the reference in the extreme atmospheres.
+
+/// Dense, thin (Mars), tiny, huge and steep atmospheres: at the tables' texel centres a lookup
+/// must return what the bake integrated there, so the tables agree with the reference
+/// integrator run at the bake's sample counts (the same quadrature): the optical depth to 10⁻⁶
+/// relative (f32 storage, 6·10⁻⁸, plus the mapping's f64 round trip), the sky-ray inscatter to
+/// 10⁻³ relative (f16 storage rounds by ≤ 2⁻¹² ≈ 2.4·10⁻⁴; the normalization is recomputed
+/// from the same (r, μ)) plus 10⁻⁹ of the largest value. This checks the mapping, its inverse,
+/// the storage scale and the normalization round trip at those geometries and optical depths
+/// (no 0/0, no underflow), without the tables' interpolation error. Not more: away from texel
+/// centres the small tables' error depends on their sizes (the sized accuracy study is Earth's,
+/// `accuracy.rs` and the README); for 100× Earth, interpolating between texels whose
+/// transmittances differ by e⁻⁵⁰ has no meaningful relative tolerance; and in media opaque
+/// within a quadrature interval the bake's quadrature itself is unresolved (`extremes.rs`,
+/// eq. 9's S → ∞), so agreement with the converged reference is not expected there.
+#[test]
+fn tables_match_the_reference_at_texel_centres() {
+    use skylut::geometry::distance_to_top;
+    use skylut::mapping::{inscatter_texel, optical_depth_r_mu};
+    use skylut_baker::reference::{optical_depth, single_scattering};
+    for name in ["mars", "dense10", "dense100", "tiny", "huge", "steep"] {
+        let a = &all().into_iter().find(|(n, _)| *n == name).unwrap().1;
+        // One ν slice (the pure 3D table, ν = μ·μs at the texels): with several, a texel's ν
+        // is clamped to what its μ and μs allow, so a lookup there blends in other slices.
+        let options = skylut_baker::BakeOptions { sizes: skylut::LutSizes { inscatter_nu: 1, ..SMALL_SIZES }, ..small_options(Precision::Half) };
+        let luts = &skylut_baker::bake_cpu(a, &options).0;
+        let planet = luts.planet();
+        let s = luts.sizes;
+        for (i, j) in [(3, 0), (10, 3), (20, 5), (31, 7)] {
+            let uv = [(i as f64 + 0.5) / s.optical_depth_mu as f64, (j as f64 + 0.5) / s.optical_depth_r as f64];
+            let (r, mu) = optical_depth_r_mu(&planet, uv, &s);
+            let want = optical_depth(a, r, mu, distance_to_top(r, mu, a.top_radius), SMALL_SAMPLES.optical_depth);
+            let got = luts.optical_depth_to_top(r, mu);
+            for c in 0..3 {
+                assert!((got[c] - want[c]).abs() <= 1e-6 * want[c] + 1e-30, "{name} od ({i}, {j}) c {c}: {got:?} vs {want:?}");
+            }
+        }
+        // (got, want, what) for every compared texel and channel.
+        let mut pairs = Vec::new();
+        for x in [1, s.inscatter_mu_s / 2, s.inscatter_mu_s - 1] {
+            for slice in 0..s.inscatter_nu {
+                // Sky rays only, away from the grazing row: a ground ray's normalization holds the
+                // sun's transmittance, which the bake takes from the reference and the lookup from
+                // the optical-depth table, interpolated between its rows (measured 0.4 % for Mars
+                // with the sun at the zenith, ~10 % near the horizon through its dust, τ ≈ 15):
+                // not the same number even at a texel centre (see the report).
+                for y in [s.inscatter_mu / 2 + 2, s.inscatter_mu / 2 + 5, s.inscatter_mu - 1] {
+                    for z in 0..s.inscatter_r {
+                        let t = inscatter_texel(&planet, [slice * s.inscatter_mu_s + x, y, z], &s);
+                        let (rayleigh, mie) = luts.inscatter(t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground);
+                        let (want_r, want_m) = single_scattering(a, t.r, t.mu, t.mu_s, t.nu, t.ray_length, SMALL_SAMPLES);
+                        for c in 0..3 {
+                            pairs.push((rayleigh[c], want_r[c], format!("rayleigh texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));
+                            pairs.push((mie[c], want_m[c], format!("mie texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));
+                        }
+                    }
+                }
+            }
+        }
+        // Absolute floor: values more than 2³⁰ below the largest are outside what f16 keeps
+        // next to it, and the mapping's f64 round trip leaves ~10⁻¹⁵ weights on neighbours.
+        let floor = 1e-9 * pairs.iter().fold(0.0f64, |m, p| m.max(p.1));
+        for (got, want, what) in &pairs {
+            assert!((got - want).abs() <= 1e-3 * want + floor, "{name} {what}: {got} vs {want}");
+        }
+        let compared = pairs.len() / 6;
+        assert_eq!(compared, 36, "{name}");
     }
 }

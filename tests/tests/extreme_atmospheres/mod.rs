@@ -89,7 +89,20 @@ pub fn huge_planet() -> Atmosphere {
     Atmosphere { bottom_radius: 70_000_000.0, top_radius: 70_100_000.0, ..Atmosphere::earth() }
 }
 
-/// Every atmosphere of the stability tests, named.
+/// Earth's air with Rayleigh and Mie scale heights of 10 m under Earth's 100 km top: the
+/// density at the top is e⁻¹⁰⁰⁰⁰, which underflowed the inscatter normalization's model (NaN
+/// and ∞ texels, CPU and GPU) and the Exponential aerial mode's closed-form columns (NaN).
+pub fn steep() -> Atmosphere {
+    Atmosphere {
+        rayleigh_density: DensityProfile::Exponential { scale_height: 10.0 },
+        mie_density: DensityProfile::Exponential { scale_height: 10.0 },
+        ..Atmosphere::earth()
+    }
+}
+
+/// Every atmosphere of the stability tests, named ([`ATMOSPHERES`] of them).
+pub const ATMOSPHERES: usize = 9;
+
 pub fn all() -> Vec<(&'static str, Atmosphere)> {
     vec![
         ("earth", Atmosphere::earth()),
@@ -100,6 +113,7 @@ pub fn all() -> Vec<(&'static str, Atmosphere)> {
         ("dense100", dense(100.0)),
         ("tiny", tiny_planet()),
         ("huge", huge_planet()),
+        ("steep", steep()),
     ]
 }
 
