@@ -143,7 +143,16 @@ fn aerial_tent_mean(q: vec4<f32>, profile: DensityProfile, h0: f32, dh: f32) -> 
 // ∫₀^length ρ(h₀ + y·μ) dy (m) along the flat-Earth line. Twin of aerial.rs `flat_column`.
 fn aerial_flat_column(kind: u32, q: vec4<f32>, profile: DensityProfile, h0: f32, mu: f32, length: f32) -> f32 {
     if (kind == 0u) {
-        return length * exp(-h0 / q.x) * aerial_one_minus_exp_over(length * mu / q.x);
+        // From the line's lower end, exponent capped: see aerial.rs `flat_column`. The cap is 40
+        // here (e⁴⁰ ≈ 2·10¹⁷): times a length (≤ 10⁸ m), a coefficient (≤ 10 m⁻¹) and the blend's
+        // relative error factor it stays inside f32, whose infinities WGSL does not promise.
+        var h_low = h0;
+        var x = length * mu / q.x;
+        if (mu < 0.0) {
+            h_low = h0 + length * mu;
+            x = -x;
+        }
+        return length * exp(min(-h_low / q.x, 40.0)) * aerial_one_minus_exp_over(x);
     }
     if (kind == 1u) {
         return length * aerial_tent_mean(q, profile, h0, length * mu);
@@ -320,16 +329,28 @@ fn aerial_blend_weights(s: AerialSegment, difference: AerialDifference, tau: vec
         let m = difference.magnitude[c];
         if (l > 0.0 && m < 3.0e38) {
             let e_lut = AERIAL_LOOKUP_ERROR * sqrt(max(m / l, 1.0));
-            w.inscatter[c] = e_exp * e_exp / (e_exp * e_exp + e_lut * e_lut);
+            w.inscatter[c] = aerial_inverse_variance_weight(e_exp, e_lut);
         } else {
             w.inscatter[c] = 0.0;
         }
     }
     let relative = drop / (3.0 * aerial.columns.y);
     let e_tau = tau * relative;
-    let e2 = AERIAL_OPTICAL_DEPTH_ERROR * AERIAL_OPTICAL_DEPTH_ERROR;
-    w.optical_depth = e_tau * e_tau / (e_tau * e_tau + vec3<f32>(e2));
+    for (var c = 0; c < 3; c = c + 1) {
+        w.optical_depth[c] = aerial_inverse_variance_weight(e_tau[c], AERIAL_OPTICAL_DEPTH_ERROR);
+    }
     return w;
+}
+
+// e_exp²/(e_exp² + e_lut²) as 1/(1 + (e_lut/e_exp)²): 1 for a huge e_exp instead of ∞/∞,
+// 0 for e_exp = 0 (tested, not divided: WGSL promises no infinities). Twin of aerial.rs
+// `inverse_variance_weight`.
+fn aerial_inverse_variance_weight(e_exp: f32, e_lut: f32) -> f32 {
+    if (e_exp <= 0.0) {
+        return 0.0;
+    }
+    let ratio = e_lut / e_exp;
+    return 1.0 / (1.0 + ratio * ratio);
 }
 
 // AerialMode::Lut. Twin of aerial.rs `lut`.

@@ -566,6 +566,9 @@ fn blend_weights(luts: &Luts, s: &Segment, difference: &Difference, tau_closed: 
 /// closed form's optical depth through a flat-Earth line far below the ground) gives 1, not
 /// ∞/∞ = NaN, and e_exp = 0 gives 0.
 fn inverse_variance_weight(e_exp: f64, e_lut: f64) -> f64 {
+    if e_exp <= 0.0 {
+        return 0.0;
+    }
     let ratio = e_lut / e_exp;
     1.0 / (1.0 + ratio * ratio)
 }

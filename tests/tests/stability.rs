@@ -483,3 +483,62 @@ fn tables_match_the_reference_at_texel_centres() {
         assert_eq!(compared, 36, "{name}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The GPU runtime passes (WGSL twins of the lookups) on the extreme atmospheres.
+
+/// The sky pass and every aerial-perspective pass on the GPU give finite, non-negative pixels
+/// for every extreme atmosphere (the CPU twins are compared with them on Earth in `render.rs`
+/// and `aerial_gpu.rs`): panoramas from the ground, 10 m, mid-atmosphere, the top and space,
+/// sun high and below the horizon, distances from 0 to 10³⁰ m and +∞.
+#[test]
+fn gpu_passes_are_finite_on_every_atmosphere() {
+    use skylut::aerial_gpu::AerialRenderer;
+    use skylut::render::{HeadlessGpu, Projection, SkyRenderer, SkyView};
+    if skylut_baker::gpu::gpu_for_tests().is_none() {
+        return;
+    }
+    let gpu = HeadlessGpu::new().expect("gpu_for_tests found an adapter, so must HeadlessGpu");
+    // Earth's and the paper's passes are covered there; 10× Earth lies between Earth and 100×.
+    for (name, luts) in baked().iter().filter(|(n, _)| !["earth", "paper", "dense10"].contains(n)) {
+        let a = &luts.atmosphere;
+        let top = (a.top_radius - a.bottom_radius) as f32;
+        let sky = SkyRenderer::new(&gpu.device, &gpu.queue, luts, wgpu::TextureFormat::Rgba32Float).unwrap();
+        let aerial: Vec<AerialRenderer> = AerialMode::ALL
+            .into_iter()
+            .map(|mode| AerialRenderer::new(&gpu.device, &gpu.queue, luts, mode, wgpu::TextureFormat::Rgba32Float).unwrap())
+            .collect();
+        for height in [0.0, 10.0, top, 1e6] {
+            for sun_zenith in [30.0f32, 95.0] {
+                let z = sun_zenith.to_radians();
+                let view = SkyView {
+                    projection: Projection::Panorama,
+                    width: 24,
+                    height: 12,
+                    height_m: height,
+                    orientation: skylut::glam::Quat::IDENTITY,
+                    sun_direction: Vec3::new(z.sin() * 0.6, z.sin() * 0.8, z.cos()),
+                    exposure: 1.0,
+                };
+                let what = format!("{name} h {height} sun {sun_zenith}");
+                let image = gpu.render_to_image(&sky, &view).unwrap();
+                assert!(image.iter().flatten().all(|v| v.is_finite() && *v >= 0.0), "{what}: sky pass");
+                let n = (view.width * view.height) as usize;
+                let colour = vec![[0.01f32, 0.02, 0.03, 1.0]; n];
+                let distance: Vec<f32> = (0..n)
+                    .map(|i| match i % 7 {
+                        0 => 0.0,
+                        1 => f32::INFINITY,
+                        2 => 1e30,
+                        k => 10f32.powi(k as i32 - 1),
+                    })
+                    .collect();
+                for renderer in &aerial {
+                    let out = renderer.apply_to_image(&gpu, &view, &colour, &distance).unwrap();
+                    let bad = out.iter().position(|p| !p.iter().all(|v| v.is_finite() && *v >= 0.0));
+                    assert!(bad.is_none(), "{what} {}: pixel {:?} = {:?}", renderer.mode(), bad, bad.map(|i| out[i]));
+                }
+            }
+        }
+    }
+}
