@@ -613,6 +613,24 @@ mod tests {
         assert!((one_minus_exp_over(1e9) * 1e9 - 1.0).abs() < 1e-15);
     }
 
+    /// A descending line through an atmosphere of 10 m scale height from 50 km up: the closed
+    /// form once gave 0·∞ = NaN (e^{−5000} times (e^{8700} − 1)/8700). Now finite, and equal to
+    /// the same column written from the lower end; an ascending line is unchanged.
+    #[test]
+    fn flat_columns_are_finite_for_steep_profiles() {
+        let steep = DensityProfile::Exponential { scale_height: 10.0 };
+        let column = flat_column(&steep, 50_000.0, -0.087, 1e6);
+        assert!(column.is_finite() && column > 0.0, "{column}");
+        // Where nothing under- or overflows both forms agree: L·ρ(h₁)·(1 − e^{−|x|})/|x|.
+        let moderate = DensityProfile::Exponential { scale_height: 1000.0 };
+        let (h0, mu, l) = (5000.0, -0.1, 20_000.0);
+        let direct = l * (-h0 / 1000.0f64).exp() * one_minus_exp_over(l * mu / 1000.0);
+        assert!((flat_column(&moderate, h0, mu, l) / direct - 1.0).abs() < 1e-13);
+        assert_eq!(flat_column(&moderate, h0, 0.1, l), l * (-h0 / 1000.0f64).exp() * one_minus_exp_over(l * 0.1 / 1000.0));
+        assert_eq!(inverse_variance_weight(f64::INFINITY, 1e-3), 1.0);
+        assert_eq!(inverse_variance_weight(0.0, 1e-3), 0.0);
+    }
+
     #[test]
     fn attenuation_centroid_is_continuous_and_has_its_limits() {
         // The two branches meet at x = 1e-4: the series' next term is x²/720 ≈ 1.4·10⁻¹¹.

@@ -210,6 +210,25 @@ proptest! {
         }
     }
 
+    /// The inverse mappings: every texture coordinate in [0, 1]² gives a finite (r, μ) with r in
+    /// [bottom, top] and μ in [−1, 1]; every texel of the inscatter table a finite ray and sun
+    /// (cosines in [−1, 1], length ≥ 0).
+    #[test]
+    fn inverse_mappings_are_finite(atmosphere in 0..ATMOSPHERES, u in 0.0..=1.0f64, v in 0.0..=1.0f64, texel in (0..16u32, 0..16u32, 0..4u32)) {
+        use skylut::mapping::{inscatter_texel, optical_depth_r_mu};
+        let luts = &baked()[atmosphere].1;
+        let planet = luts.planet();
+        let (r, mu) = optical_depth_r_mu(&planet, [u, v], &luts.sizes);
+        prop_assert!(r.is_finite() && r >= planet.bottom_radius && r <= planet.top_radius, "{} {} {}: r {}", atmosphere, u, v, r);
+        prop_assert!(mu.is_finite() && (-1.0..=1.0).contains(&mu), "{} {} {}: mu {}", atmosphere, u, v, mu);
+        let t = inscatter_texel(&planet, [texel.0, texel.1, texel.2], &luts.sizes);
+        prop_assert!(t.r.is_finite() && t.r >= planet.bottom_radius && t.r <= planet.top_radius, "{:?}", t);
+        for c in [t.mu, t.mu_s, t.nu] {
+            prop_assert!(c.is_finite() && (-1.0..=1.0).contains(&c), "{:?}", t);
+        }
+        prop_assert!(t.ray_length.is_finite() && t.ray_length >= 0.0, "{:?}", t);
+    }
+
     /// Phase functions: finite and ≥ 0 for every ν ∈ [−1, 1] and g ∈ (−1, 1), up to
     /// |g| = 1 − 10⁻⁹.
     #[test]
