@@ -117,7 +117,7 @@ fn finite_vec3(what: &str, v: Vec3) -> Result<(), TestCaseError> {
 
 proptest! {
     // ~2 s for all of them in release on 2 cores: the lookups cost microseconds.
-    #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 4096, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// `Luts::sample`, with and without a distance.
     #[test]
@@ -244,7 +244,7 @@ proptest! {
 
 proptest! {
     // The reference integrates every query from scratch: few cases, small sample counts.
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// `reference::sky_sample` at reduced sample counts.
     #[test]
