@@ -8,6 +8,8 @@ pub mod accuracy;
 pub mod bake;
 pub mod gpu;
 pub mod image_out;
+pub mod raymarch;
+pub mod raymarch_gpu;
 pub mod reference;
 
 pub use bake::{bake_cpu, bake_gpu, BakeOptions, BakeReport};

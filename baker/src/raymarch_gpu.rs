@@ -1,0 +1,335 @@
+//! The ray-marching baseline on the GPU: [`RaymarchRenderer`] draws `shaders/raymarch.wgsl` as a
+//! fullscreen pass into an HDR target, with the projections and view of
+//! [`skylut::SkyRenderer`] (a [`SkyView`]), so the same frame can be rendered from the tables
+//! and by ray marching and compared pixel for pixel, or timed
+//! (`baker/benches/gpu_render.rs`). [`render_to_image`] renders headless and reads back.
+//!
+//! The `RenderView` uniform packing and the readback are copied from `skylut::render` (whose
+//! versions are crate-private there); they must stay in step with `shaders/render_sky.wgsl`.
+
+use crate::raymarch::{RaymarchAtmosphere, RaymarchSteps};
+use skylut::atmosphere::AtmosphereUniforms;
+use skylut::glam::Vec3;
+use skylut::render::{capture_errors, HeadlessGpu};
+use skylut::{Atmosphere, MiePhase, Projection, RenderError, SkyView};
+use std::sync::mpsc;
+use wgpu::util::DeviceExt;
+
+/// `shaders/atmosphere.wgsl`, `geometry.wgsl` and `raymarch.wgsl` joined.
+pub const RAYMARCH_WGSL: &str = concat!(
+    include_str!("../../shaders/atmosphere.wgsl"),
+    "\n",
+    include_str!("../../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../../shaders/raymarch.wgsl"),
+    "\n"
+);
+
+/// Binding 0 of `shaders/raymarch.wgsl` (`Raymarch`), 272 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct RaymarchUniforms {
+    atmosphere: AtmosphereUniforms,
+    ground_albedo: [f32; 3],
+    mie_g: f32,
+    view_steps: u32,
+    sun_steps: u32,
+    mie_phase_model: u32,
+    sun_attenuation: u32,
+}
+
+impl RaymarchUniforms {
+    fn new(a: &RaymarchAtmosphere, steps: RaymarchSteps) -> RaymarchUniforms {
+        RaymarchUniforms {
+            atmosphere: a.uniforms,
+            ground_albedo: a.ground_albedo,
+            mie_g: a.mie_g,
+            view_steps: steps.view,
+            sun_steps: steps.sun,
+            mie_phase_model: match a.mie_phase {
+                MiePhase::HenyeyGreenstein => 0,
+                MiePhase::CornetteShanks => 1,
+            },
+            sun_attenuation: a.sun_attenuation as u32,
+        }
+    }
+}
+
+/// Binding 1 (`RenderView`, 64 bytes): a copy of `skylut::render::RenderViewUniforms`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+struct RenderViewUniforms {
+    orientation: [f32; 4],
+    sun_direction: [f32; 3],
+    exposure: f32,
+    height_m: f32,
+    tan_half_fov: f32,
+    width: f32,
+    height: f32,
+    projection: u32,
+    _pad: [u32; 3],
+}
+
+impl RenderViewUniforms {
+    fn new(view: &SkyView) -> RenderViewUniforms {
+        let (projection, tan_half_fov) = match view.projection {
+            Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
+            Projection::Fisheye => (1, 0.0),
+            Projection::Panorama => (2, 0.0),
+        };
+        RenderViewUniforms {
+            orientation: view.orientation.normalize().to_array(),
+            sun_direction: view.sun_direction.normalize_or(Vec3::Z).to_array(),
+            exposure: view.exposure,
+            height_m: view.height_m,
+            tan_half_fov,
+            width: view.width as f32,
+            height: view.height as f32,
+            projection,
+            _pad: [0; 3],
+        }
+    }
+}
+
+/// The checks `SkyView::validate` makes (crate-private in skylut), before any GPU work.
+fn validate_view(view: &SkyView) -> Result<(), RenderError> {
+    if view.width == 0 || view.height == 0 {
+        return Err(RenderError::BadView(format!("image size {}x{} has a zero side", view.width, view.height)));
+    }
+    if let Projection::Perspective { vertical_fov_rad } = view.projection {
+        if !(vertical_fov_rad > 0.0 && vertical_fov_rad < std::f32::consts::PI) {
+            return Err(RenderError::BadView(format!("vertical_fov_rad = {vertical_fov_rad}: must be in (0, π)")));
+        }
+    }
+    if !(view.height_m.is_finite() && view.exposure.is_finite() && view.sun_direction.is_finite() && view.orientation.is_finite()) {
+        return Err(RenderError::BadView("height, exposure, sun direction and orientation must be finite".into()));
+    }
+    Ok(())
+}
+
+/// The ray-march pipeline for one atmosphere.
+pub struct RaymarchRenderer {
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    params_buffer: wgpu::Buffer,
+    view_buffer: wgpu::Buffer,
+    atmosphere: RaymarchAtmosphere,
+    target_format: wgpu::TextureFormat,
+}
+
+impl RaymarchRenderer {
+    /// Builds the pipeline for colour targets of `target_format` (a renderable float format).
+    pub fn new(device: &wgpu::Device, atmosphere: &Atmosphere, target_format: wgpu::TextureFormat) -> Result<RaymarchRenderer, RenderError> {
+        let atmosphere = RaymarchAtmosphere::new(atmosphere);
+        let (built, error) = capture_errors(device, || {
+            let params_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("skylut raymarch uniforms"),
+                contents: bytemuck::bytes_of(&RaymarchUniforms::new(&atmosphere, RaymarchSteps::new(1, 1))),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            });
+            let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("skylut raymarch view"),
+                size: std::mem::size_of::<RenderViewUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let uniform = |binding| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                count: None,
+            };
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("skylut raymarch layout"),
+                entries: &[uniform(0), uniform(1)],
+            });
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("skylut raymarch bind group"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: params_buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: view_buffer.as_entire_binding() },
+                ],
+            });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("skylut raymarch.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(RAYMARCH_WGSL.into()),
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("skylut raymarch pipeline layout"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("skylut raymarch pipeline"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_raymarch"),
+                    compilation_options: wgpu::PipelineCompilationOptions::default(),
+                    targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            (pipeline, bind_group, params_buffer, view_buffer)
+        });
+        if let Some(e) = error {
+            return Err(RenderError::Pipeline(e.to_string()));
+        }
+        let (pipeline, bind_group, params_buffer, view_buffer) = built;
+        Ok(RaymarchRenderer { pipeline, bind_group, params_buffer, view_buffer, atmosphere, target_format })
+    }
+
+    /// The colour format the pipeline was built for.
+    pub fn target_format(&self) -> wgpu::TextureFormat {
+        self.target_format
+    }
+
+    /// Draws `view` ray-marched with `steps` into `target` (a `width × height` view of a
+    /// texture of [`RaymarchRenderer::target_format`]), overwriting it: two uniform writes, one
+    /// fullscreen triangle, one submit. Bad steps or views are errors naming the value.
+    pub fn render(&self, device: &wgpu::Device, queue: &wgpu::Queue, target: &wgpu::TextureView, view: &SkyView, steps: RaymarchSteps) -> Result<(), RenderError> {
+        validate_view(view)?;
+        steps.validate().map_err(RenderError::BadView)?;
+        let ((), error) = capture_errors(device, || {
+            queue.write_buffer(&self.params_buffer, 0, bytemuck::bytes_of(&RaymarchUniforms::new(&self.atmosphere, steps)));
+            queue.write_buffer(&self.view_buffer, 0, bytemuck::bytes_of(&RenderViewUniforms::new(view)));
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut raymarch") });
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("skylut raymarch pass"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_viewport(0.0, 0.0, view.width as f32, view.height as f32, 0.0, 1.0);
+                pass.draw(0..3, 0..1);
+            }
+            queue.submit([encoder.finish()]);
+        });
+        match error {
+            Some(e) => Err(RenderError::Render(e.to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// An rgba32float render target of `width × height` usable as a copy source.
+pub fn render_target(device: &wgpu::Device, width: u32, height: u32) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("skylut raymarch target"),
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// Renders `view` ray-marched with `steps` on `gpu` (a renderer built for rgba32float) and
+/// reads it back: `width × height` pixels, row by row from the top, radiance × exposure in rgb.
+pub fn render_to_image(gpu: &HeadlessGpu, renderer: &RaymarchRenderer, view: &SkyView, steps: RaymarchSteps) -> Result<Vec<[f32; 4]>, RenderError> {
+    validate_view(view)?;
+    if renderer.target_format() != wgpu::TextureFormat::Rgba32Float {
+        return Err(RenderError::Render("render_to_image needs a renderer built for rgba32float".into()));
+    }
+    let device = &gpu.device;
+    let (width, height) = (view.width, view.height);
+    let limit = device.limits().max_texture_dimension_2d;
+    if width > limit || height > limit {
+        return Err(RenderError::TooLarge { what: "image", size: [width, height, 1], limit });
+    }
+    const TEXEL_BYTES: u32 = 16;
+    let row_bytes = width * TEXEL_BYTES;
+    let padded = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let ((texture, staging), error) = capture_errors(device, || {
+        let texture = render_target(device, width, height);
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("skylut raymarch readback"),
+            size: padded as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        (texture, staging)
+    });
+    if let Some(e) = error {
+        return Err(RenderError::Render(e.to_string()));
+    }
+    let target = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    renderer.render(device, &gpu.queue, &target, view, steps)?;
+    let ((), error) = capture_errors(device, || {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut raymarch copy") });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &staging,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(height) },
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        gpu.queue.submit([encoder.finish()]);
+    });
+    if let Some(e) = error {
+        return Err(RenderError::Readback(e.to_string()));
+    }
+    let (sender, receiver) = mpsc::channel();
+    staging.map_async(wgpu::MapMode::Read, .., move |result| {
+        let _ = sender.send(result);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
+    match receiver.try_recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(RenderError::Readback(format!("mapping the staging buffer: {e}"))),
+        Err(_) => return Err(RenderError::Readback("staging buffer was not mapped after waiting".into())),
+    }
+    let mut pixels = vec![[0.0f32; 4]; width as usize * height as usize];
+    {
+        let mapped = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
+        let out: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
+        for (out_row, padded_row) in out.chunks_exact_mut(row_bytes as usize).zip(mapped.chunks_exact(padded as usize)) {
+            out_row.copy_from_slice(&padded_row[..row_bytes as usize]);
+        }
+    }
+    staging.unmap();
+    Ok(pixels)
+}
+
+/// The CPU twin of [`render_to_image`]: every pixel through
+/// [`RaymarchAtmosphere::view_radiance`] (f32, same formulas).
+pub fn render_cpu(atmosphere: &Atmosphere, view: &SkyView, steps: RaymarchSteps) -> Vec<[f32; 4]> {
+    let marcher = RaymarchAtmosphere::new(atmosphere);
+    let mut out = Vec::with_capacity((view.width * view.height) as usize);
+    for y in 0..view.height {
+        for x in 0..view.width {
+            out.push(match skylut::render::pixel_direction(view, x, y) {
+                None => [0.0; 4],
+                Some(dir) => {
+                    let l = marcher.view_radiance(view.height_m, dir, view.sun_direction, steps);
+                    [l[0] * view.exposure, l[1] * view.exposure, l[2] * view.exposure, 1.0]
+                }
+            });
+        }
+    }
+    out
+}
