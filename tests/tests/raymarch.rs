@@ -180,3 +180,46 @@ fn matched_error_study_is_deterministic_and_consistent() {
     assert!(a.rows[0].rms > a.lut.rms, "{:?} vs {}", a.rows[0], a.lut);
     let _ = RaymarchAtmosphere::new(&atmosphere);
 }
+
+/// End to end: the ray-marched frame at 256 × 32 steps against `SkyRenderer`'s frame from the
+/// default tables, same `SkyView` (so the shader's projection, orientation, sun, ground and
+/// disk conventions are the renderer's). Each differs from the reference by its own error: over
+/// the standard queries the tables' daytime sky radiance is off by at most 4.52 % and the
+/// 256 × 32 march by at most 1.35 % (docs/BENCHMARKS.md), so the two frames must agree within
+/// 6 % per pixel and channel — skipping, as above, pixels within 10⁻³ rad of the horizon or of
+/// the sun disk's edge — and their RMS difference must stay below 1 % (the tables' RMS 0.34 %
+/// plus the march's 0.16 %, with margin for this view's share of low-sun/horizon pixels).
+#[test]
+fn ray_marched_frame_matches_the_lut_frame() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let gpu = HeadlessGpu { device: gpu.device, queue: gpu.queue, adapter_info: gpu.adapter_info };
+    let sky = skylut::Sky::earth();
+    let atmosphere = sky.atmosphere();
+    let lut = skylut::SkyRenderer::new(&gpu.device, &gpu.queue, sky.luts(), wgpu::TextureFormat::Rgba32Float).unwrap();
+    let march = RaymarchRenderer::new(&gpu.device, atmosphere, wgpu::TextureFormat::Rgba32Float).unwrap();
+    let view = SkyView { width: 48, height: 32, ..test_view() };
+    let want = gpu.render_to_image(&lut, &view).unwrap();
+    let got = raymarch_gpu::render_to_image(&gpu, &march, &view, RaymarchSteps::new(256, 32)).unwrap();
+    let sun = view.sun_direction.normalize();
+    let alpha = atmosphere.sun_angular_radius as f32;
+    let horizon = skylut::geometry::horizon_mu(atmosphere.bottom_radius + view.height_m as f64, atmosphere.bottom_radius);
+    let mut errors = Vec::new();
+    for y in 0..view.height {
+        for x in 0..view.width {
+            let dir = skylut::render::pixel_direction(&view, x, y).unwrap();
+            if (dir.z as f64 - horizon).abs() <= 1e-3 || (dir.angle_between(sun) - alpha).abs() <= 1e-3 {
+                continue;
+            }
+            let i = (y * view.width + x) as usize;
+            for c in 0..3 {
+                let (g, w) = (got[i][c] as f64, want[i][c] as f64);
+                let e = (g - w).abs() / w;
+                assert!(e < 0.06, "pixel ({x}, {y}) channel {c}: ray march {g:e}, tables {w:e}");
+                errors.push(e);
+            }
+        }
+    }
+    let stats = skylut_baker::accuracy::ErrorStats::of(&errors);
+    println!("ray march 256 x 32 vs tables, {} values: {stats}", errors.len());
+    assert!(stats.rms < 0.01, "{stats}");
+}
