@@ -34,7 +34,7 @@ fn frame(width: u32, height: u32) -> SkyView {
 /// The steps timed: the cheapest rungs everywhere, the study's matched rung and its
 /// neighbours (docs/BENCHMARKS.md) at the small size unless SKYLUT_BENCH_FULL=1.
 const CHEAP: [RaymarchSteps; 3] = [RaymarchSteps::new(4, 2), RaymarchSteps::new(8, 4), RaymarchSteps::new(16, 8)];
-const COSTLY: [RaymarchSteps; 3] = [RaymarchSteps::new(64, 16), RaymarchSteps::new(128, 32), RaymarchSteps::new(256, 32)];
+const COSTLY: [RaymarchSteps; 4] = [RaymarchSteps::new(64, 16), RaymarchSteps::new(96, 24), RaymarchSteps::new(128, 32), RaymarchSteps::new(256, 32)];
 
 fn wait(gpu: &HeadlessGpu) {
     gpu.device.poll(wgpu::PollType::wait_indefinitely()).expect("device poll");

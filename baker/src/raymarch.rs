@@ -370,12 +370,13 @@ pub fn raymarch_sample(atmosphere: &Atmosphere, height: f64, mu: f64, mu_s: f64,
 
 /// The (N, M) ladder of the matched-error study: from what a mobile game might afford to what
 /// no real-time renderer would.
-pub const STUDY_LADDER: [RaymarchSteps; 8] = [
+pub const STUDY_LADDER: [RaymarchSteps; 9] = [
     RaymarchSteps::new(4, 2),
     RaymarchSteps::new(8, 4),
     RaymarchSteps::new(16, 8),
     RaymarchSteps::new(32, 8),
     RaymarchSteps::new(64, 16),
+    RaymarchSteps::new(96, 24),
     RaymarchSteps::new(128, 32),
     RaymarchSteps::new(256, 32),
     RaymarchSteps::new(512, 64),
