@@ -32,8 +32,10 @@ fn max_relative(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|c| (a[c] - b[c]).abs() / b[c]).fold(0.0, f64::max)
 }
 
-/// The midpoint rule's error is O(Δt²): each 4× refinement of both counts must cut the error
-/// at least 8× (16× in theory, measured 13–19×; a first-order bug — e.g. the transmittance
+/// The midpoint rule's error is O(Δt²): from 32 × 8 on (at 8 × 2 the steps, 12–200 km, are
+/// longer than the densities' scale lengths along these rays, the asymptotic regime has not
+/// begun, and the first refinement gains only 5–11×), each 4× refinement of both counts must
+/// cut the error at least 8× (16× in theory, measured 13–34×; a first-order bug — e.g. the transmittance
 /// taken at a step's start instead of its midpoint, O(Δt) — would give 4×), until the error
 /// reaches the f32 floor (3·10⁻⁵ covers ~N·ε accumulated over 2048 terms, ε = 6·10⁻⁸, with the
 /// exp of optical depths up to ~1). At 2048 × 512 the error bound: the midpoint rule's relative
@@ -47,7 +49,7 @@ fn cpu_ray_march_converges_to_the_reference() {
         for ray in &RAYS {
             let (mu, mu_s, nu) = cosines(ray);
             let want = sky_sample(&atmosphere, ray.0, mu, mu_s, nu, None, Samples::REFERENCE);
-            let ladder = [(8, 2), (32, 8), (128, 32), (512, 128), (2048, 512)];
+            let ladder = [(32, 8), (128, 32), (512, 128), (2048, 512)];
             let errors: Vec<f64> = ladder
                 .iter()
                 .map(|&(n, m)| max_relative(raymarch_sample(&atmosphere, ray.0, mu, mu_s, nu, RaymarchSteps::new(n, m)).radiance, want.radiance))
