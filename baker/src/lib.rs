@@ -11,6 +11,8 @@ pub mod eval_report;
 pub mod profile;
 pub mod gpu;
 pub mod image_out;
+pub mod raymarch;
+pub mod raymarch_gpu;
 pub mod reference;
 
 pub use bake::{bake_cpu, bake_gpu, half_storage, BakeOptions, BakeReport, HalfStorage};
