@@ -209,7 +209,7 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
         if (u_mu < 0.5) {
             let d_min = h0;
             let d_max = rho;
-            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half_rows);
+            let d = d_min + (d_max - d_min) * clamp(unit_from_texel_centre(1.0 - 2.0 * u_mu, half_rows), 0.0, 1.0);
             var one_plus_mu = 0.0;
             if (d > 0.0) {
                 one_plus_mu = clamp((d - d_min) * (2.0 * p.bottom_radius + h0 - d) / (2.0 * r * d), 0.0, 2.0);
@@ -221,7 +221,7 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
         } else {
             let d_min = p.top_radius - r;
             let d_max = rho + h;
-            let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half_rows);
+            let d = d_min + (d_max - d_min) * clamp(unit_from_texel_centre(2.0 * u_mu - 1.0, half_rows), 0.0, 1.0);
             var one_minus_mu = 0.0;
             if (d > 0.0) {
                 one_minus_mu = clamp((d - d_min) * (r + d + p.top_radius) / (2.0 * r * d), 0.0, 2.0);

@@ -87,6 +87,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     // Scene profiles, planned with the model of this run's sweep.
     let model = ErrorModel::from_sweep_csv(&sweep_csv(&rows))?;
     let mut profile_rows = Vec::new();
+    let mut profile_failures = Vec::new();
     let profiles: Vec<Profile> = if args.quick {
         vec![Profile { target_rms: 0.5, ..Profile::builtin("ground").map_err(|e| e.to_string())? }]
     } else {
@@ -98,9 +99,25 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         vec![ground.clone(), day(ground), flight.clone(), day(flight.clone()), no_mie(day(flight)), orbit]
     };
     for profile in profiles {
-        let plan = plan(&atmosphere, &profile, &model).map_err(|e| e.to_string())?;
+        // A profile that cannot be planned or baked is reported, not fatal: the sweep above
+        // took long to measure.
+        let plan = match plan(&atmosphere, &profile, &model) {
+            Ok(plan) => plan,
+            Err(e) => {
+                eprintln!("skylut: profile {}: {e}", profile.name);
+                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
+                continue;
+            }
+        };
         let (q, r) = domain_reference(&plan, &atmosphere, (&queries, &reference));
-        let (_, verified) = verify(&plan, gpu.as_ref(), backends.cpu, &q, &r)?;
+        let verified = match verify(&plan, gpu.as_ref(), backends.cpu, &q, &r) {
+            Ok((_, v)) => v,
+            Err(e) => {
+                eprintln!("skylut: profile {}: {e}", profile.name);
+                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
+                continue;
+            }
+        };
         eprintln!(
             "{:>20}: {:.3} MB, predicted {:.3} %, measured sky RMS {:.3} % over {} queries",
             plan.profile.name,
@@ -112,7 +129,34 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         profile_rows.push(ProfileRow { plan, verified });
     }
     let full = rows.iter().find(|m| m.config.axis == "default");
-    let extra = profile_section(&profile_rows, full);
+    let mut extra = String::new();
+    if !args.quick {
+        let study = skylut_baker::raymarch::matched_error_study_with(
+            &atmosphere,
+            &default_luts,
+            &queries,
+            &reference,
+            &skylut_baker::raymarch::STUDY_LADDER,
+        );
+        extra += "## Against per-pixel ray marching\n\nThe same daytime sky radiance (sun zenith ≤ 90°, every view direction of the query set) from a Nishita-style ray march with N midpoint steps along the view ray and M along each sun ray (`skylut_baker::raymarch`, f32, the CPU twin of `shaders/raymarch.wgsl`), against the same reference, next to the default tables. CPU cost per sample on one thread, same run; `docs/BENCHMARKS.md` has the GPU frame times (criterion, `cargo bench -p skylut-baker`).\n\n";
+        extra += &study.to_markdown();
+        if let Some(m) = study.matched {
+            extra += &format!(
+                "\nThe cheapest ray march at least as accurate as the tables (RMS and p99) is {} × {}: {:.0}× the tables' CPU cost per sample.\n\n",
+                m.n,
+                m.m,
+                m.cpu_ns_per_sample / study.lut_cpu_ns_per_sample
+            );
+        } else {
+            extra += "\nNo ray march of the ladder is as accurate as the tables.\n\n";
+        }
+    }
+    extra += &profile_section(&profile_rows, full);
+    if !profile_failures.is_empty() {
+        extra += "Profiles that could not be planned or baked:\n\n";
+        extra += &profile_failures.concat();
+        extra += "\n";
+    }
     let results = EvalResults {
         date: chrono::Utc::now().format("%Y-%m-%d").to_string(),
         adapter: gpu.as_ref().map(|g| g.describe()),

@@ -41,7 +41,8 @@ impl Samples {
 
 /// Distance to the lowest point of the segment [0, d] of ray (r, μ): −rμ clamped to [0, d].
 fn lowest_point(r: f64, mu: f64, d: f64) -> f64 {
-    (-r * mu).clamp(0.0, d)
+    // max: a ray length a rounding below zero (e.g. a texel-centre remap of −1e-16) is 0.
+    (-r * mu).clamp(0.0, d.max(0.0))
 }
 
 /// Simpson's coefficient of node i of n intervals: 1, 4, 2, 4, …, 4, 1.
@@ -58,6 +59,17 @@ pub fn ray_nodes(r: f64, mu: f64, d: f64, n: u32) -> Vec<(f64, f64)> {
         nodes.push((0.0, 0.0));
     }
     nodes
+}
+
+#[cfg(test)]
+mod node_tests {
+    /// A ray length a rounding below zero (seen: −1.7·10⁻¹⁰ m for a grazing texel of a
+    /// 48-row table) integrates to nothing instead of panicking in a clamp.
+    #[test]
+    fn negative_rounding_lengths_give_an_empty_ray() {
+        let nodes = super::ray_nodes(6_360_000.0, -0.01, -1.7e-10, 16);
+        assert!(nodes.iter().all(|&(t, w)| t == 0.0 && w == 0.0), "{nodes:?}");
+    }
 }
 
 /// Appends the nodes of the sub-segment [a, b] of ray (r, μ): split at its lowest point

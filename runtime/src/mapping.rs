@@ -520,14 +520,14 @@ pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> In
         let (mu, sin_view, ground, length) = if u_mu < 0.5 {
             let d_min = h0;
             let d_max = rho;
-            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half);
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half).clamp(0.0, 1.0);
             // 1 + μ = (R² − (r − d)²) / (2rd) = (d − h0)(2R + h0 − d) / (2rd)
             let one_plus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (2.0 * planet.bottom_radius + h0 - d) / (2.0 * r * d)).clamp(0.0, 2.0) };
             (one_plus_mu - 1.0, (one_plus_mu * (2.0 - one_plus_mu)).sqrt(), true, d)
         } else {
             let d_min = planet.top_radius - r;
             let d_max = rho + h;
-            let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half);
+            let d = d_min + (d_max - d_min) * unit_from_texel_centre(2.0 * u_mu - 1.0, half).clamp(0.0, 1.0);
             // 1 − μ = ((r + d)² − top²) / (2rd) = (d − d_min)(r + d + top) / (2rd)
             let one_minus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (r + d + planet.top_radius) / (2.0 * r * d)).clamp(0.0, 2.0) };
             (1.0 - one_minus_mu, (one_minus_mu * (2.0 - one_minus_mu)).sqrt(), false, d)
