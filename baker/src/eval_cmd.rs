@@ -63,9 +63,27 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         configs.retain(|c| c.axis == "default" || names.iter().any(|n| c.name.contains(n)));
     }
     let mut rows = Vec::new();
+    let mut failed: Vec<String> = Vec::new();
     let mut default_luts = None;
     for config in &configs {
-        let (m, luts) = measure(&atmosphere, config, gpu.as_ref(), backends, &queries, &reference, &scratch)?;
+        // A configuration that fails (an error, or a panic in the bake) is reported and skipped,
+        // so one bad corner does not throw away the rest of a long sweep.
+        let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            measure(&atmosphere, config, gpu.as_ref(), backends, &queries, &reference, &scratch)
+        }));
+        let (m, luts) = match attempt {
+            Ok(Ok(done)) => done,
+            Ok(Err(e)) => {
+                eprintln!("skylut: configuration {} failed: {e}", config.name);
+                failed.push(format!("- `{}`: {e}\n", config.name));
+                continue;
+            }
+            Err(_) => {
+                eprintln!("skylut: configuration {} panicked (see above)", config.name);
+                failed.push(format!("- `{}`: the bake panicked (a bug: see the eval's stderr)\n", config.name));
+                continue;
+            }
+        };
         eprintln!(
             "{:>20}: {:.2} MB, bake gpu {:?} cpu {:?} s, sky RMS {:.3} %, twilight RMS {:.2} %",
             m.config.name,
@@ -130,6 +148,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     }
     let full = rows.iter().find(|m| m.config.axis == "default");
     let mut extra = String::new();
+    if !failed.is_empty() {
+        extra += "## Configurations that failed\n\n";
+        extra += &failed.concat();
+        extra += "\n";
+    }
     if !args.quick {
         let study = skylut_baker::raymarch::matched_error_study_with(
             &atmosphere,

@@ -9,7 +9,8 @@
 //!   table-based aerial perspective, the heights of the scene points it is applied to), and a
 //!   scene that stays within a few metres of the ground gets a single height row;
 //! - a day-only scene gets no twilight rows: the sun axis stops where the sun disk sets for
-//!   the highest viewer;
+//!   the highest viewer, and its sizes need only meet the daytime target (a scene with
+//!   twilight also keeps the twilight error no worse than the full default set's);
 //! - the sizes are the smallest (in bytes) that the [`ErrorModel`], fitted to the `skylut
 //!   eval` sweep (`docs/accuracy/sweep.csv`), predicts to meet the accuracy target.
 //!
@@ -137,10 +138,10 @@ struct SweepPoint {
 /// a product of per-axis factors. For each inscatter axis a ∈ {ν, μs, μ, r}, f_a(n) is
 /// log E(n) − log E(default) from the sweep rows that vary only that axis, piecewise linear
 /// in log n between measured sizes; beyond the largest size measured it stays flat (no gain
-/// assumed), below the smallest it continues with the last slope. A prediction is
+/// assumed), and below the smallest the model makes no prediction (no such plan is made). A prediction is
 /// E(sizes) = E(default) · exp(Σ_a f_a(n_a^eff)), where n^eff is the size the axis would need
-/// over the full domain for the same texel spacing (a table over fewer heights or a day-only
-/// sun range packs its texels closer). Axes interact, so this is first order: it picks the
+/// over the full domain for the same texel spacing: a table over fewer heights packs its rows
+/// closer (even in ρ); the sun axis of a day-only table gets no such credit (see [`plan`]). Axes interact, so this is first order: it picks the
 /// candidates, and `--verify` / ACCURACY.md measure the result.
 #[derive(Clone, Debug)]
 pub struct ErrorModel {
@@ -225,28 +226,39 @@ impl ErrorModel {
         (self.default.sizes, self.default.sky_rms, self.default.twilight_rms)
     }
 
-    fn factor(&self, axis: usize, n_eff: f64, twilight: bool) -> f64 {
+    /// f_a(n) (see the type's doc), or `None` below the smallest size measured: extrapolating
+    /// down was measured to be far too optimistic (μs = 8 by day: predicted 0.66 %, measured
+    /// 2.3 %), since errors grow faster than any slope seen near the default.
+    fn factor(&self, axis: usize, n_eff: f64, twilight: bool) -> Option<f64> {
         let pts = &self.axes[axis];
         let pick = |p: &(f64, f64, f64)| if twilight { p.2 } else { p.1 };
         if pts.len() < 2 {
-            return 0.0;
+            return (n_eff.ln() >= pts.first().map_or(f64::NEG_INFINITY, |p| p.0 - 1e-9)).then_some(0.0);
         }
         let x = n_eff.max(1.0).ln();
+        if x < pts[0].0 - 1e-9 {
+            return None;
+        }
         if x >= pts[pts.len() - 1].0 {
-            return pick(&pts[pts.len() - 1]);
+            return Some(pick(&pts[pts.len() - 1]));
         }
         let i = pts.iter().rposition(|p| p.0 <= x).unwrap_or(0).min(pts.len() - 2);
         let (a, b) = (&pts[i], &pts[i + 1]);
         let t = (x - a.0) / (b.0 - a.0);
-        pick(a) + t * (pick(b) - pick(a))
+        Some(pick(a) + t * (pick(b) - pick(a)))
     }
 
     /// Predicted (day sky RMS, twilight RMS) for inscatter sizes given as effective sizes
-    /// over the full domain: `[ν, μs, μ, r]`.
-    pub fn predict(&self, n_eff: [f64; 4]) -> (f64, f64) {
-        let sky: f64 = (0..4).map(|a| self.factor(a, n_eff[a], false)).sum();
-        let twilight: f64 = (0..4).map(|a| self.factor(a, n_eff[a], true)).sum();
-        (self.default.sky_rms * sky.exp(), self.default.twilight_rms * twilight.exp())
+    /// over the full domain, `[ν, μs, μ, r]`; `None` where an axis is below the sweep's
+    /// smallest size (the model does not extrapolate down).
+    pub fn predict(&self, n_eff: [f64; 4]) -> Option<(f64, f64)> {
+        let mut sky = 0.0;
+        let mut twilight = 0.0;
+        for a in 0..4 {
+            sky += self.factor(a, n_eff[a], false)?;
+            twilight += self.factor(a, n_eff[a], true)?;
+        }
+        Some((self.default.sky_rms * sky.exp(), self.default.twilight_rms * twilight.exp()))
     }
 }
 
@@ -350,12 +362,6 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
     }
     a.validate().map_err(|e| bad(&e.field, &e.value, &e.reason))?;
 
-    // Fraction of the full sun axis (in the mapping's unit) the day-only range keeps.
-    let mu_s_fraction = {
-        let full = skylut::mapping::Planet { mu_s_min: base.mu_s_min(), ..skylut::lut::planet_of(base) };
-        let x = |mu_s: f64| skylut::mapping::unit_from_mu_s(&full, mu_s);
-        (x(1.0) - x(a.mu_s_min())).clamp(1e-3, 1.0)
-    };
     let (default_sizes, _, default_twilight) = model.default_point();
     let full_bytes = crate::eval::table_bytes(&default_sizes, Precision::Half);
     let bytes_of = |s: &LutSizes| {
@@ -377,8 +383,13 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
                     } else {
                         r_eff(&a, covered, r)
                     };
-                    let n_mu_s = if profile.twilight { mu_s as f64 } else { mu_s as f64 / mu_s_fraction };
-                    let (sky, twilight) = model.predict([nu as f64, n_mu_s, mu as f64, n_r]);
+                    // No credit for a day-only sun axis: its μs mapping (Bruneton's, with μs_min
+                    // near the horizon) spreads texels differently, and crediting it with the
+                    // full table's density over the day range (n / fraction of the axis) was
+                    // measured to miss the target 3× (2.3–2.6 % RMS vs 1 %). A day-only plan
+                    // gains from dropping the twilight requirement instead.
+                    let n_mu_s = mu_s as f64;
+                    let Some((sky, twilight)) = model.predict([nu as f64, n_mu_s, mu as f64, n_r]) else { continue };
                     // A single row reads the sky at the ground for every viewer: over a range
                     // of h the Rayleigh column above changes by ≈ h/H, half of it on average.
                     let sky = if r == 1 { sky + 0.5 * covered / rayleigh_scale_height(&a) } else { sky };

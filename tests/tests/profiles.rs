@@ -32,20 +32,19 @@ fn synthetic_sweep() -> String {
 }
 
 #[test]
-fn error_model_interpolates_power_laws_and_assumes_no_gain_beyond_the_sweep() {
+fn error_model_interpolates_power_laws_and_never_extrapolates_a_gain() {
     let model = ErrorModel::from_sweep_csv(&synthetic_sweep()).unwrap();
-    let (sky, twilight) = model.predict([8.0, 32.0, 96.0, 24.0]);
+    let (sky, twilight) = model.predict([8.0, 32.0, 96.0, 24.0]).unwrap();
     assert!((sky - 0.003).abs() < 1e-12 && (twilight - 0.03).abs() < 1e-12, "{sky} {twilight}");
     // Between measured sizes: exact for the power laws (within rounding).
-    let (sky, _) = model.predict([8.0, 20.0, 96.0, 18.0]);
+    let (sky, _) = model.predict([8.0, 20.0, 96.0, 18.0]).unwrap();
     let want = 0.003 * (32.0 / 20.0) * (24.0f64 / 18.0).powi(2);
     assert!((sky / want - 1.0).abs() < 1e-9, "{sky} vs {want}");
     // Beyond the largest measured size no further gain is assumed.
-    let (sky, _) = model.predict([8.0, 256.0, 96.0, 24.0]);
+    let (sky, _) = model.predict([8.0, 256.0, 96.0, 24.0]).unwrap();
     assert!((sky / (0.003 * 0.5) - 1.0).abs() < 1e-9, "{sky}");
-    // Below the smallest the last slope continues (μs ∝ 1/n).
-    let (sky, _) = model.predict([8.0, 8.0, 96.0, 24.0]);
-    assert!((sky / (0.003 * 4.0) - 1.0).abs() < 1e-9, "{sky}");
+    // Below the smallest measured size it makes no prediction.
+    assert_eq!(model.predict([8.0, 8.0, 96.0, 24.0]), None);
 }
 
 #[test]
