@@ -305,7 +305,12 @@ pub fn summary(results: &crate::eval::EvalResults) -> String {
     // More accuracy: the single-axis change that buys the most day error per extra byte.
     let mut gains: Vec<(&Measured, f64)> = rows
         .iter()
-        .filter(|m| m.config.axis != "default" && m.config.axis != "combined" && m.errors.sky.all.rms < e.sky.all.rms)
+        .filter(|m| {
+            m.config.axis != "default"
+                && m.config.axis != "combined"
+                && m.table_bytes > d.table_bytes
+                && m.errors.sky.all.rms < 0.95 * e.sky.all.rms
+        })
         .map(|m| {
             let extra = (m.table_bytes as f64 - d.table_bytes as f64).max(1.0);
             (m, (e.sky.all.rms - m.errors.sky.all.rms) / extra)
@@ -344,6 +349,41 @@ pub fn summary(results: &crate::eval::EvalResults) -> String {
             c.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
             d.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
         );
+    }
+    // Transmittance comes from the optical-depth table alone.
+    if let Some(od) = rows
+        .iter()
+        .filter(|m| m.config.axis == "optical_depth" && m.table_bytes > d.table_bytes)
+        .min_by(|a, b| a.errors.transmittance.all.rms.total_cmp(&b.errors.transmittance.all.rms))
+    {
+        out += &format!(
+            "- **Transmittance** depends on the optical-depth table alone: `{}` takes the view-ray transmittance RMS from {} % to {} % (max {} → {} %) for {} → {} MB.\n",
+            od.config.name,
+            pct(e.transmittance.all.rms),
+            pct(od.errors.transmittance.all.rms),
+            pct(e.transmittance.all.max),
+            pct(od.errors.transmittance.all.max),
+            mb(d.table_bytes),
+            mb(od.table_bytes)
+        );
+    }
+    // Sample counts cost bake time only.
+    if let Some(few) = rows
+        .iter()
+        .filter(|m| m.config.axis == "samples")
+        .min_by(|a, b| a.config.options.samples.view.cmp(&b.config.options.samples.view))
+    {
+        if let (Some(t_few), Some(t_d)) = (few.bake_gpu_s.or(few.bake_cpu_s), d.bake_gpu_s.or(d.bake_cpu_s)) {
+            out += &format!(
+                "- **Bake sample counts** cost bake time only: `{}` bakes {:.1}× faster with day sky RMS {} % (vs {} %) and twilight RMS {} % (vs {} %).\n",
+                few.config.name,
+                t_d / t_few.max(1e-9),
+                pct(few.errors.sky.all.rms),
+                pct(e.sky.all.rms),
+                pct(few.errors.twilight.all.rms),
+                pct(e.twilight.all.rms)
+            );
+        }
     }
     if let Some(f) = find(rows, "float") {
         out += &format!(
@@ -474,6 +514,27 @@ pub fn defaults_section(rows: &[Measured]) -> String {
         describe_options(&d.config.options),
         if on_front { "on" } else { "**not** on" }
     );
+    let dominating: Vec<&Measured> = rows
+        .iter()
+        .filter(|m| m.config.axis != "default" && m.table_bytes <= d.table_bytes && m.errors.sky.all.rms <= d.errors.sky.all.rms)
+        .collect();
+    for m in &dominating {
+        md += &format!(
+            "`{}` is at most as large ({} vs {} MB) with day sky RMS {} % vs {} %, but its view-ray transmittance RMS is {} % vs {} % and its twilight RMS {} % vs {} %. ",
+            m.config.name,
+            mb(m.table_bytes),
+            mb(d.table_bytes),
+            pct(m.errors.sky.all.rms),
+            pct(d.errors.sky.all.rms),
+            pct(m.errors.transmittance.all.rms),
+            pct(d.errors.transmittance.all.rms),
+            pct(m.errors.twilight.all.rms),
+            pct(d.errors.twilight.all.rms)
+        );
+    }
+    if !dominating.is_empty() {
+        md += "\n\n";
+    }
     md += "Per axis, one step down / the default / one step up (day sky RMS %, twilight RMS %, table MB):\n\n| axis | smaller | default | larger |\n|---|---|---|---|\n";
     let mut axes: Vec<&str> = rows.iter().map(|m| m.config.axis).filter(|a| *a != "default" && *a != "combined").collect();
     axes.dedup();
