@@ -2,7 +2,7 @@
 // baker/src/raymarch.rs (`RaymarchAtmosphere::view_radiance`), drawn as a fullscreen sky pass
 // with the projections and view conventions of render_sky.wgsl, so the same frame can be
 // rendered from the LUTs (skylut::SkyRenderer) and by ray marching. Appended after
-// atmosphere.wgsl and geometry.wgsl. Driver: baker/src/raymarch_gpu.rs.
+// atmosphere.wgsl, geometry.wgsl and view.wgsl. Driver: baker/src/raymarch_gpu.rs.
 //
 // Per pixel: N midpoint steps along the view ray and, from each, M midpoint steps towards the
 // sun (see raymarch.rs for the quadrature); N and M are uniforms. Output: radiance
@@ -10,7 +10,7 @@
 // disk, alpha 1 (0 outside a fisheye circle).
 //
 // Bindings (group 0): 0 the `Raymarch` uniform block, 1 the `RenderView` block of
-// render_sky.wgsl (same layout, 64 bytes).
+// view.wgsl (64 bytes), which also gives the fullscreen triangle and pixel_direction.
 
 struct Raymarch {
     atmosphere: Atmosphere,
@@ -22,19 +22,6 @@ struct Raymarch {
     sun_attenuation: u32,   // 1: sunlight attenuated before the scattering point
 }
 
-struct RenderView {
-    orientation: vec4<f32>,    // unit quaternion (x, y, z, w): camera space → east-north-up
-    sun_direction: vec3<f32>,  // ENU, towards the sun
-    exposure: f32,
-    height_m: f32,             // viewer height above the ground
-    tan_half_fov: f32,         // perspective: tan(vertical fov / 2)
-    width: f32,                // image size (pixels)
-    height: f32,
-    projection: u32,           // 0 perspective, 1 fisheye (equidistant 180°), 2 panorama
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-}
 
 @group(0) @binding(0) var<uniform> rm: Raymarch;
 @group(0) @binding(1) var<uniform> render_view: RenderView;
@@ -237,58 +224,9 @@ fn rm_view_radiance(height: f32, view_in: vec3<f32>, sun_in: vec3<f32>) -> vec3<
 
 // ---------------------------------------------------------------- the fullscreen pass
 
-struct VertexOut {
-    @builtin(position) position: vec4<f32>,
-}
-
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) index: u32) -> VertexOut {
-    let x = f32((index << 1u) & 2u) * 2.0 - 1.0;
-    let y = f32(index & 2u) * 2.0 - 1.0;
-    var out: VertexOut;
-    out.position = vec4<f32>(x, y, 0.0, 1.0);
-    return out;
-}
-
-fn rm_rotate_by_quat(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
-    let t = 2.0 * cross(q.xyz, v);
-    return v + q.w * t + cross(q.xyz, t);
-}
-
-// View direction (ENU) of the pixel centre, or w = 0 outside the fisheye circle: a copy of
-// pixel_direction in render_sky.wgsl (twin of skylut::render::pixel_direction).
-fn rm_pixel_direction(pixel: vec2<f32>) -> vec4<f32> {
-    let w = render_view.width;
-    let h = render_view.height;
-    var dir: vec3<f32>;
-    if (render_view.projection == 0u) {
-        let ndc = vec2<f32>(2.0 * pixel.x / w - 1.0, 1.0 - 2.0 * pixel.y / h);
-        let t = render_view.tan_half_fov;
-        dir = vec3<f32>(ndc.x * t * w / h, ndc.y * t, -1.0);
-    } else if (render_view.projection == 1u) {
-        let half_size = 0.5 * min(w, h);
-        let q = vec2<f32>((pixel.x - 0.5 * w) / half_size, (0.5 * h - pixel.y) / half_size);
-        let rho = length(q);
-        if (rho > 1.0) {
-            return vec4<f32>(0.0);
-        }
-        let theta = rho * 0.5 * RM_PI;
-        var across = vec2<f32>(0.0);
-        if (rho > 0.0) {
-            across = q / rho * sin(theta);
-        }
-        dir = vec3<f32>(across, -cos(theta));
-    } else {
-        let azimuth = 2.0 * RM_PI * pixel.x / w;
-        let zenith = RM_PI * pixel.y / h;
-        dir = vec3<f32>(sin(zenith) * sin(azimuth), sin(zenith) * cos(azimuth), cos(zenith));
-    }
-    return vec4<f32>(rm_rotate_by_quat(render_view.orientation, dir), 1.0);
-}
-
 @fragment
 fn fs_raymarch(in: VertexOut) -> @location(0) vec4<f32> {
-    let d = rm_pixel_direction(in.position.xy);
+    let d = pixel_direction(in.position.xy);
     if (d.w == 0.0) {
         return vec4<f32>(0.0);
     }

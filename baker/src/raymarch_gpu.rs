@@ -4,22 +4,21 @@
 //! and by ray marching and compared pixel for pixel, or timed
 //! (`baker/benches/gpu_render.rs`). [`render_to_image`] renders headless and reads back.
 //!
-//! The `RenderView` uniform packing and the readback are copied from `skylut::render` (whose
-//! versions are crate-private there); they must stay in step with `shaders/render_sky.wgsl`.
+//! The `RenderView` uniform packing, the view checks and the readback are `skylut::render`'s.
 
 use crate::raymarch::{RaymarchAtmosphere, RaymarchSteps};
 use skylut::atmosphere::AtmosphereUniforms;
-use skylut::glam::Vec3;
-use skylut::render::{capture_errors, HeadlessGpu};
-use skylut::{Atmosphere, MiePhase, Projection, RenderError, SkyView};
-use std::sync::mpsc;
+use skylut::render::{capture_errors, HeadlessGpu, Readback, RenderViewUniforms};
+use skylut::{Atmosphere, MiePhase, RenderError, SkyView};
 use wgpu::util::DeviceExt;
 
-/// `shaders/atmosphere.wgsl`, `geometry.wgsl` and `raymarch.wgsl` joined.
+/// `shaders/atmosphere.wgsl`, `geometry.wgsl`, `view.wgsl` and `raymarch.wgsl` joined.
 pub const RAYMARCH_WGSL: &str = concat!(
     include_str!("../../shaders/atmosphere.wgsl"),
     "\n",
     include_str!("../../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../../shaders/view.wgsl"),
     "\n",
     include_str!("../../shaders/raymarch.wgsl"),
     "\n"
@@ -53,58 +52,6 @@ impl RaymarchUniforms {
             sun_attenuation: a.sun_attenuation as u32,
         }
     }
-}
-
-/// Binding 1 (`RenderView`, 64 bytes): a copy of `skylut::render::RenderViewUniforms`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-struct RenderViewUniforms {
-    orientation: [f32; 4],
-    sun_direction: [f32; 3],
-    exposure: f32,
-    height_m: f32,
-    tan_half_fov: f32,
-    width: f32,
-    height: f32,
-    projection: u32,
-    _pad: [u32; 3],
-}
-
-impl RenderViewUniforms {
-    fn new(view: &SkyView) -> RenderViewUniforms {
-        let (projection, tan_half_fov) = match view.projection {
-            Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
-            Projection::Fisheye => (1, 0.0),
-            Projection::Panorama => (2, 0.0),
-        };
-        RenderViewUniforms {
-            orientation: view.orientation.normalize().to_array(),
-            sun_direction: view.sun_direction.normalize_or(Vec3::Z).to_array(),
-            exposure: view.exposure,
-            height_m: view.height_m,
-            tan_half_fov,
-            width: view.width as f32,
-            height: view.height as f32,
-            projection,
-            _pad: [0; 3],
-        }
-    }
-}
-
-/// The checks `SkyView::validate` makes (crate-private in skylut), before any GPU work.
-fn validate_view(view: &SkyView) -> Result<(), RenderError> {
-    if view.width == 0 || view.height == 0 {
-        return Err(RenderError::BadView(format!("image size {}x{} has a zero side", view.width, view.height)));
-    }
-    if let Projection::Perspective { vertical_fov_rad } = view.projection {
-        if !(vertical_fov_rad > 0.0 && vertical_fov_rad < std::f32::consts::PI) {
-            return Err(RenderError::BadView(format!("vertical_fov_rad = {vertical_fov_rad}: must be in (0, π)")));
-        }
-    }
-    if !(view.height_m.is_finite() && view.exposure.is_finite() && view.sun_direction.is_finite() && view.orientation.is_finite()) {
-        return Err(RenderError::BadView("height, exposure, sun direction and orientation must be finite".into()));
-    }
-    Ok(())
 }
 
 /// The ray-march pipeline for one atmosphere.
@@ -199,7 +146,7 @@ impl RaymarchRenderer {
     /// texture of [`RaymarchRenderer::target_format`]), overwriting it: two uniform writes, one
     /// fullscreen triangle, one submit. Bad steps or views are errors naming the value.
     pub fn render(&self, device: &wgpu::Device, queue: &wgpu::Queue, target: &wgpu::TextureView, view: &SkyView, steps: RaymarchSteps) -> Result<(), RenderError> {
-        validate_view(view)?;
+        view.validate()?;
         steps.validate().map_err(RenderError::BadView)?;
         let ((), error) = capture_errors(device, || {
             queue.write_buffer(&self.params_buffer, 0, bytemuck::bytes_of(&RaymarchUniforms::new(&self.atmosphere, steps)));
@@ -250,69 +197,21 @@ pub fn render_target(device: &wgpu::Device, width: u32, height: u32) -> wgpu::Te
 /// Renders `view` ray-marched with `steps` on `gpu` (a renderer built for rgba32float) and
 /// reads it back: `width × height` pixels, row by row from the top, radiance × exposure in rgb.
 pub fn render_to_image(gpu: &HeadlessGpu, renderer: &RaymarchRenderer, view: &SkyView, steps: RaymarchSteps) -> Result<Vec<[f32; 4]>, RenderError> {
-    validate_view(view)?;
+    view.validate()?;
     if renderer.target_format() != wgpu::TextureFormat::Rgba32Float {
         return Err(RenderError::Render("render_to_image needs a renderer built for rgba32float".into()));
     }
     let device = &gpu.device;
     let (width, height) = (view.width, view.height);
-    let limit = device.limits().max_texture_dimension_2d;
-    if width > limit || height > limit {
-        return Err(RenderError::TooLarge { what: "image", size: [width, height, 1], limit });
-    }
-    const TEXEL_BYTES: u32 = 16;
-    let row_bytes = width * TEXEL_BYTES;
-    let padded = row_bytes.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let ((texture, staging), error) = capture_errors(device, || {
-        let texture = render_target(device, width, height);
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("skylut raymarch readback"),
-            size: padded as u64 * height as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        (texture, staging)
-    });
+    Readback::check_size(device, width, height)?;
+    let ((texture, readback), error) =
+        capture_errors(device, || (render_target(device, width, height), Readback::new(device, width, height, "skylut raymarch")));
     if let Some(e) = error {
         return Err(RenderError::Render(e.to_string()));
     }
     let target = texture.create_view(&wgpu::TextureViewDescriptor::default());
     renderer.render(device, &gpu.queue, &target, view, steps)?;
-    let ((), error) = capture_errors(device, || {
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut raymarch copy") });
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &staging,
-                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(padded), rows_per_image: Some(height) },
-            },
-            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-        );
-        gpu.queue.submit([encoder.finish()]);
-    });
-    if let Some(e) = error {
-        return Err(RenderError::Readback(e.to_string()));
-    }
-    let (sender, receiver) = mpsc::channel();
-    staging.map_async(wgpu::MapMode::Read, .., move |result| {
-        let _ = sender.send(result);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Readback(e.to_string()))?;
-    match receiver.try_recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(RenderError::Readback(format!("mapping the staging buffer: {e}"))),
-        Err(_) => return Err(RenderError::Readback("staging buffer was not mapped after waiting".into())),
-    }
-    let mut pixels = vec![[0.0f32; 4]; width as usize * height as usize];
-    {
-        let mapped = staging.get_mapped_range(..).map_err(|e| RenderError::Readback(e.to_string()))?;
-        let out: &mut [u8] = bytemuck::cast_slice_mut(&mut pixels);
-        for (out_row, padded_row) in out.chunks_exact_mut(row_bytes as usize).zip(mapped.chunks_exact(padded as usize)) {
-            out_row.copy_from_slice(&padded_row[..row_bytes as usize]);
-        }
-    }
-    staging.unmap();
-    Ok(pixels)
+    readback.read(device, &gpu.queue, &texture)
 }
 
 /// The CPU twin of [`render_to_image`]: every pixel through

@@ -53,8 +53,8 @@ pub const AERIAL_WGSL: &str = concat!(
     "\n"
 );
 
-/// [`AERIAL_WGSL`] followed by `render_sky.wgsl` (for `RenderView`, `vs_fullscreen` and
-/// `pixel_direction`) and the pass (`aerial_pass.wgsl`).
+/// [`AERIAL_WGSL`] followed by `view.wgsl` (`RenderView`, `vs_fullscreen`, `pixel_direction`),
+/// `render_sky.wgsl` (the `render_view` binding) and the pass (`aerial_pass.wgsl`).
 pub const AERIAL_PASS_WGSL: &str = concat!(
     include_str!("../../shaders/geometry.wgsl"),
     "\n",
@@ -65,6 +65,8 @@ pub const AERIAL_PASS_WGSL: &str = concat!(
     include_str!("../../shaders/sky.wgsl"),
     "\n",
     include_str!("../../shaders/aerial.wgsl"),
+    "\n",
+    include_str!("../../shaders/view.wgsl"),
     "\n",
     include_str!("../../shaders/render_sky.wgsl"),
     "\n",

@@ -60,13 +60,16 @@ pub const SKY_WGSL: &str = concat!(
     "\n"
 );
 
-/// [`SKY_WGSL`] followed by the render pass (`shaders/render_sky.wgsl`).
+/// [`SKY_WGSL`] followed by the camera (`shaders/view.wgsl`) and the render pass
+/// (`shaders/render_sky.wgsl`).
 pub const RENDER_WGSL: &str = concat!(
     include_str!("../../shaders/geometry.wgsl"),
     "\n",
     include_str!("../../shaders/mapping.wgsl"),
     "\n",
     include_str!("../../shaders/sky.wgsl"),
+    "\n",
+    include_str!("../../shaders/view.wgsl"),
     "\n",
     include_str!("../../shaders/render_sky.wgsl"),
     "\n"
@@ -152,8 +155,9 @@ impl SkyView {
         Self::look_orientation(forward, up)
     }
 
-    /// The checks every pass makes on a view before any GPU work.
-    pub(crate) fn validate(&self) -> Result<(), RenderError> {
+    /// The checks every pass makes on a view before any GPU work (also for passes of your
+    /// own that take a `SkyView`, such as the baker's ray-march baseline).
+    pub fn validate(&self) -> Result<(), RenderError> {
         if self.width == 0 || self.height == 0 {
             return Err(RenderError::BadView(format!("image size {}x{} has a zero side", self.width, self.height)));
         }
@@ -229,10 +233,12 @@ impl SkyUniforms {
     }
 }
 
-/// Binding 4 of `shaders/render_sky.wgsl` (`RenderView`), 64 bytes.
+/// Binding 4 of `shaders/render_sky.wgsl` (`RenderView`), 64 bytes: the camera, sun and image
+/// of a [`SkyView`] as the WGSL `pixel_direction` expects them (public for other passes that
+/// draw the same views, e.g. the baker's ray march).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-struct RenderViewUniforms {
+pub struct RenderViewUniforms {
     orientation: [f32; 4],
     sun_direction: [f32; 3],
     exposure: f32,
@@ -245,7 +251,8 @@ struct RenderViewUniforms {
 }
 
 impl RenderViewUniforms {
-    fn new(view: &SkyView) -> RenderViewUniforms {
+    /// The uniform block of `view`.
+    pub fn new(view: &SkyView) -> RenderViewUniforms {
         let (projection, tan_half_fov) = match view.projection {
             Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
             Projection::Fisheye => (1, 0.0),
@@ -742,7 +749,7 @@ impl HeadlessGpu {
 
 /// Reading an rgba32float `width × height` texture back through a staging buffer with rows
 /// padded to `COPY_BYTES_PER_ROW_ALIGNMENT`.
-pub(crate) struct Readback {
+pub struct Readback {
     staging: wgpu::Buffer,
     width: u32,
     height: u32,
@@ -751,7 +758,7 @@ pub(crate) struct Readback {
 
 impl Readback {
     /// An image of `width × height` must fit the device's 2D texture limit.
-    pub(crate) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), RenderError> {
+    pub fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), RenderError> {
         let limit = device.limits().max_texture_dimension_2d;
         if width > limit || height > limit {
             return Err(RenderError::TooLarge { what: "image", size: [width, height, 1], limit });
@@ -766,7 +773,7 @@ impl Readback {
 
     /// Creates the staging buffer (`"{label} readback"`). Opens no error scope: call it inside
     /// the caller's [`capture_errors`].
-    pub(crate) fn new(device: &wgpu::Device, width: u32, height: u32, label: &'static str) -> Readback {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, label: &'static str) -> Readback {
         let padded_row_bytes = (width * TEXEL_BYTES).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(&format!("{label} readback")),
@@ -780,7 +787,7 @@ impl Readback {
     /// Copies `texture` (rgba32float, `COPY_SRC`, the readback's size) into the staging
     /// buffer, waits and returns its pixels row by row from the top; every failure is
     /// [`RenderError::Readback`].
-    pub(crate) fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>, RenderError> {
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue, texture: &wgpu::Texture) -> Result<Vec<[f32; 4]>, RenderError> {
         let (width, height, staging) = (self.width, self.height, &self.staging);
         let (row_bytes, padded_row_bytes) = self.row_bytes();
         let ((), error) = capture_errors(device, || {
