@@ -136,17 +136,14 @@ pub struct GroupErrors {
 }
 
 /// Errors of `luts` over `queries` against `reference` (same order), grouped as in the module
-/// doc. `keep` selects the queries that count (e.g. a scene profile's domain).
-pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample], keep: &dyn Fn(&Query) -> bool) -> GroupErrors {
+/// doc (a scene profile passes only the queries of its domain).
+pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample]) -> GroupErrors {
     let bottom = luts.atmosphere.bottom_radius;
     let mut sky: [Vec<f64>; 3] = Default::default();
     let mut horizon: [Vec<f64>; 3] = Default::default();
     let mut twilight: [Vec<f64>; 3] = Default::default();
     let mut transmittance: [Vec<f64>; 3] = Default::default();
     for (q, want) in queries.iter().zip(reference) {
-        if !keep(q) {
-            continue;
-        }
         let got = lut_sample(luts, q);
         for c in 0..3 {
             let one = |a: f64, b: f64, floor: f64| relative_errors([a; 3], [b; 3], floor).next();
@@ -193,12 +190,42 @@ pub struct Measured {
     pub errors: GroupErrors,
 }
 
-/// Bytes of a table set as stored (see [`Measured::table_bytes`]).
-pub fn table_bytes(sizes: &LutSizes, precision: Precision) -> u64 {
+/// Bytes of a table set as stored (see [`Measured::table_bytes`]); without a Mie table the
+/// inscatter has 3 channels instead of 6.
+pub fn table_bytes(sizes: &LutSizes, precision: Precision, has_mie: bool) -> u64 {
     let od = sizes.optical_depth_mu as u64 * sizes.optical_depth_r as u64 * 4 * 4;
     let [w, h, d] = sizes.inscatter_extent();
     let per_value = if precision == Precision::Half { 2 } else { 4 };
-    od + w as u64 * h as u64 * d as u64 * 6 * per_value
+    let channels = if has_mie { 6 } else { 3 };
+    od + w as u64 * h as u64 * d as u64 * channels * per_value
+}
+
+/// Bakes `options` on `gpu` if given and on the CPU if `cpu` (or when there is no GPU), timing
+/// each bake (wall time, s). Returns the GPU bake's tables when there is one — the product
+/// path — else the CPU bake's.
+pub fn bake_timed(
+    atmosphere: &Atmosphere,
+    options: &BakeOptions,
+    gpu: Option<&Gpu>,
+    cpu: bool,
+) -> Result<(Luts, Option<f64>, Option<f64>), String> {
+    let mut luts = None;
+    let mut bake_gpu_s = None;
+    if let Some(gpu) = gpu {
+        let start = Instant::now();
+        let (l, _) = bake_gpu(gpu, atmosphere, options).map_err(|e| format!("GPU bake: {e}"))?;
+        bake_gpu_s = Some(start.elapsed().as_secs_f64());
+        luts = Some(l);
+    }
+    let mut bake_cpu_s = None;
+    if cpu || luts.is_none() {
+        let start = Instant::now();
+        let (l, _) = bake_cpu(atmosphere, options);
+        bake_cpu_s = Some(start.elapsed().as_secs_f64());
+        luts.get_or_insert(l);
+    }
+    let luts = luts.expect("the CPU bakes when no GPU did");
+    Ok((luts, bake_gpu_s, bake_cpu_s))
 }
 
 /// The query set with its reference answers, cached in `cache` (a CSV written by this
@@ -339,22 +366,12 @@ pub fn measure(
     reference: &[RaySample],
     scratch: &Path,
 ) -> Result<(Measured, Luts), String> {
-    let mut luts = None;
-    let mut bake_gpu_s = None;
-    if let (Some(gpu), true) = (gpu, backends.gpu) {
-        let start = Instant::now();
-        let (l, _) = bake_gpu(gpu, atmosphere, &config.options).map_err(|e| format!("{}: GPU bake: {e}", config.name))?;
-        bake_gpu_s = Some(start.elapsed().as_secs_f64());
-        luts = Some(l);
+    if !backends.gpu && !backends.cpu {
+        return Err(format!("{}: no backend baked it", config.name));
     }
-    let mut bake_cpu_s = None;
-    if backends.cpu {
-        let start = Instant::now();
-        let (l, _) = bake_cpu(atmosphere, &config.options);
-        bake_cpu_s = Some(start.elapsed().as_secs_f64());
-        luts.get_or_insert(l);
-    }
-    let luts = luts.ok_or_else(|| format!("{}: no backend baked it", config.name))?;
+    let gpu = if backends.gpu { gpu } else { None };
+    let (luts, bake_gpu_s, bake_cpu_s) =
+        bake_timed(atmosphere, &config.options, gpu, backends.cpu).map_err(|e| format!("{}: {e}", config.name))?;
     let dir = scratch.join(config.name.replace(['/', '='], "_"));
     skylut::save_luts(&dir, &luts).map_err(|e| e.to_string())?;
     let file_bytes = [skylut::format::OPTICAL_DEPTH_FILE, skylut::format::INSCATTER_FILE]
@@ -368,13 +385,13 @@ pub fn measure(
     };
     let measured = Measured {
         config: config.clone(),
-        table_bytes: table_bytes(&luts.sizes, luts.precision),
+        table_bytes: table_bytes(&luts.sizes, luts.precision, luts.has_mie()),
         file_bytes,
         bake_gpu_s,
         bake_cpu_s,
         cpu_samples_per_s: cpu_samples_per_s(&luts, queries),
         gpu_frame_ms,
-        errors: group_errors(&luts, queries, reference, &|_| true),
+        errors: group_errors(&luts, queries, reference),
     };
     Ok((measured, luts))
 }

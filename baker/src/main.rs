@@ -283,7 +283,7 @@ fn bake(args: BakeArgs) -> Result<(), String> {
                 .filter(|q| plan.profile.covers(q, thickness))
                 .collect();
             let reference = skylut_baker::accuracy::reference_samples(&atmosphere, &queries, Samples::REFERENCE);
-            let e = skylut_baker::eval::group_errors(&luts, &queries, &reference, &|_| true);
+            let e = skylut_baker::eval::group_errors(&luts, &queries, &reference);
             println!("verified over {} queries in the profile's domain:", queries.len());
             println!("  sky radiance (day): {}", e.sky.all);
             println!("  horizon band (day): {}", e.horizon.all);

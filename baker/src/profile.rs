@@ -363,12 +363,8 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
     a.validate().map_err(|e| bad(&e.field, &e.value, &e.reason))?;
 
     let (default_sizes, _, default_twilight) = model.default_point();
-    let full_bytes = crate::eval::table_bytes(&default_sizes, Precision::Half);
-    let bytes_of = |s: &LutSizes| {
-        let od = s.optical_depth_mu as u64 * s.optical_depth_r as u64 * 16;
-        let [w, h, d] = s.inscatter_extent();
-        od + w as u64 * h as u64 * d as u64 * if a.mie_enabled { 12 } else { 6 }
-    };
+    let full_bytes = crate::eval::table_bytes(&default_sizes, Precision::Half, true);
+    let bytes_of = |s: &LutSizes| crate::eval::table_bytes(s, Precision::Half, a.mie_enabled);
     let single_row_ok = covered <= 0.0125 * rayleigh_scale_height(&a);
     let mut best: Option<(u64, LutSizes, f64, f64)> = None;
     for nu in [1, 2, 4, 8, 16] {
@@ -482,25 +478,8 @@ pub fn verify(
     queries: &[Query],
     reference: &[skylut::RaySample],
 ) -> Result<(skylut::Luts, Verified), String> {
-    use std::time::Instant;
-    let a = &plan.atmosphere;
-    let mut luts = None;
-    let mut bake_gpu_s = None;
-    if let Some(gpu) = gpu {
-        let start = Instant::now();
-        let (l, _) = crate::bake_gpu(gpu, a, &plan.options).map_err(|e| e.to_string())?;
-        bake_gpu_s = Some(start.elapsed().as_secs_f64());
-        luts = Some(l);
-    }
-    let mut bake_cpu_s = None;
-    if cpu || luts.is_none() {
-        let start = Instant::now();
-        let (l, _) = crate::bake_cpu(a, &plan.options);
-        bake_cpu_s = Some(start.elapsed().as_secs_f64());
-        luts.get_or_insert(l);
-    }
-    let luts = luts.expect("one backend baked");
-    let errors = crate::eval::group_errors(&luts, queries, reference, &|_| true);
+    let (luts, bake_gpu_s, bake_cpu_s) = crate::eval::bake_timed(&plan.atmosphere, &plan.options, gpu, cpu)?;
+    let errors = crate::eval::group_errors(&luts, queries, reference);
     Ok((luts, Verified { bake_gpu_s, bake_cpu_s, queries: queries.len(), errors }))
 }
 

@@ -3,7 +3,7 @@
 //! when measured against the float64 reference.
 
 use skylut::Atmosphere;
-use skylut_baker::eval::{group_errors, pareto_front};
+use skylut_baker::eval::pareto_front;
 use skylut_baker::profile::{domain_reference, plan, verify, ErrorModel, Profile};
 
 #[test]
@@ -105,8 +105,8 @@ fn the_ground_plan_meets_its_target() {
     let reference = skylut_baker::accuracy::reference_samples(&earth, &queries, skylut_baker::Samples::REFERENCE);
     let (q, r) = domain_reference(&plan, &earth, (&queries, &reference));
     assert_eq!(q.len(), queries.len());
-    let (luts, verified) = verify(&plan, None, true, &q, &r).unwrap();
-    let e = group_errors(&luts, &q, &r, &|_| true);
+    let (_, verified) = verify(&plan, None, true, &q, &r).unwrap();
+    let e = &verified.errors;
     println!("ground plan {:?}: {} queries, sky {}, horizon {}, twilight {}", plan.options.sizes, q.len(), e.sky.all, e.horizon.all, e.twilight.all);
     assert!(verified.queries > 200, "too few queries in the ground domain: {}", verified.queries);
     assert!(e.sky.all.rms <= profile.target_rms, "ground plan misses its target: {}", e.sky.all);
