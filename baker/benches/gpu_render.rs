@@ -1,5 +1,5 @@
 //! (c) GPU sky render: `SkyRenderer` (the tables) vs the ray-march shader
-//! (`shaders/raymarch.wgsl`) drawing the same frame — a 1920×1080 perspective view (60°
+//! (`runtime/shaders/raymarch.wgsl`) drawing the same frame — a 1920×1080 perspective view (60°
 //! vertical field of view, 10° above the horizon, viewer at 500 m, sun 20° high, in view) —
 //! timed as one render call plus waiting for the device to finish (no readback). Skipped with a
 //! message without an adapter.

@@ -1,19 +1,19 @@
 //! # skylut-baker
 //!
-//! Precomputes the skylut lookup tables: [`bake`] runs the passes on the GPU (wgpu compute,
-//! WGSL in `shaders/`) or the CPU; [`reference`] is the float64 integrator every table is
-//! measured against; [`gpu`] is the headless wgpu harness.
+//! Precomputes the skylut lookup tables. The source folders follow the stages:
+//! - [`bake`]: the bake passes, on the GPU (wgpu compute, WGSL in `runtime/shaders/`) or the
+//!   CPU, the headless wgpu harness ([`gpu`]) and the half-float storage policy;
+//! - [`reference`]: the float64 integrator every table is measured against;
+//! - [`study`]: what measures the tables — the query sets and errors ([`accuracy`]), the
+//!   speed/accuracy sweep ([`eval`], [`eval_report`]), scene profiles ([`profile`]), the
+//!   ray-march baseline ([`raymarch`], [`raymarch_gpu`]) and image output ([`image_out`]);
+//! - `bin/skylut/`: the command-line tool.
 
-pub mod accuracy;
 pub mod bake;
-pub mod eval;
-pub mod eval_report;
-pub mod profile;
-pub mod gpu;
-pub mod image_out;
-pub mod raymarch;
-pub mod raymarch_gpu;
 pub mod reference;
+pub mod study;
 
+pub use bake::gpu;
 pub use bake::{bake_cpu, bake_gpu, half_storage, BakeOptions, BakeReport, HalfStorage};
 pub use reference::Samples;
+pub use study::{accuracy, eval, eval_report, image_out, profile, raymarch, raymarch_gpu};

@@ -216,7 +216,7 @@ fn sample_distance_rows_use_the_aerial_mode() {
     std::fs::create_dir_all(&queries).unwrap();
     let csv = queries.join("q.csv");
     std::fs::write(&csv, "10,85,60,90,10000\n10,85,60,90,0\n").unwrap();
-    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
+    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     let mut seen = Vec::new();
     for mode in ["paper", "exponential", "lut"] {
         let out = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap(), "--aerial", mode]);

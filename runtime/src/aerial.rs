@@ -16,7 +16,7 @@
 //!
 //! ```no_run
 //! use skylut::aerial::{aerial_perspective, AerialMode};
-//! let luts = skylut::load_luts(std::path::Path::new("luts/earth")).unwrap();
+//! let luts = skylut::load_luts(std::path::Path::new("runtime/luts/earth")).unwrap();
 //! let mu = 88f64.to_radians().cos();
 //! let mu_s = 60f64.to_radians().cos();
 //! let nu = skylut::geometry::view_sun_cosine(mu, mu_s, 0.5);

@@ -3,7 +3,7 @@
 //! distance S to the scene point and writes `T·L₀ + L_in·exposure`, where T and L_in are those
 //! of [`aerial_perspective`] for the pixel's view ray in the chosen [`AerialMode`], the view
 //! direction of each pixel being the sky renderer's ([`crate::render::pixel_direction`], the
-//! same `pixel_direction` of `shaders/render_sky.wgsl`) for the same [`SkyView`].
+//! same `pixel_direction` of `runtime/shaders/render_sky.wgsl`) for the same [`SkyView`].
 //! [`apply_to_image`] does the same headless; [`apply_cpu`] is its CPU twin (f64, through
 //! [`aerial_perspective`]), used by the tests.
 //!
@@ -22,9 +22,9 @@
 //! and the distance travelled is subtracted from the pixel's distance; rays that never enter
 //! it, and points before the entry, keep their colour.
 //!
-//! **Shaders.** `shaders/aerial.wgsl` is the WGSL library (the three modes,
+//! **Shaders.** `runtime/shaders/aerial.wgsl` is the WGSL library (the three modes,
 //! `aerial_perspective(mode, …)`; [`AERIAL_WGSL`] with its dependencies; bind group 0
-//! bindings 0–3 of `sky.wgsl` plus binding 5, [`AerialUniforms`]); `shaders/aerial_pass.wgsl`
+//! bindings 0–3 of `sky.wgsl` plus binding 5, [`AerialUniforms`]); `runtime/shaders/aerial_pass.wgsl`
 //! the pass (bindings 0–4 of the sky renderer's group 0 + 5; group 1: colour, distance). The
 //! mode is a pipeline-override constant, so each renderer compiles one mode only.
 //!
@@ -41,36 +41,36 @@ use wgpu::util::DeviceExt;
 /// the WGSL library to prepend to a shader that computes aerial perspective (group 0,
 /// bindings 0–3 and 5).
 pub const AERIAL_WGSL: &str = concat!(
-    include_str!("../../shaders/geometry.wgsl"),
+    include_str!("../shaders/geometry.wgsl"),
     "\n",
-    include_str!("../../shaders/mapping.wgsl"),
+    include_str!("../shaders/mapping.wgsl"),
     "\n",
-    include_str!("../../shaders/atmosphere.wgsl"),
+    include_str!("../shaders/atmosphere.wgsl"),
     "\n",
-    include_str!("../../shaders/sky.wgsl"),
+    include_str!("../shaders/sky.wgsl"),
     "\n",
-    include_str!("../../shaders/aerial.wgsl"),
+    include_str!("../shaders/aerial.wgsl"),
     "\n"
 );
 
 /// [`AERIAL_WGSL`] followed by `view.wgsl` (`RenderView`, `vs_fullscreen`, `pixel_direction`),
 /// `render_sky.wgsl` (the `render_view` binding) and the pass (`aerial_pass.wgsl`).
 pub const AERIAL_PASS_WGSL: &str = concat!(
-    include_str!("../../shaders/geometry.wgsl"),
+    include_str!("../shaders/geometry.wgsl"),
     "\n",
-    include_str!("../../shaders/mapping.wgsl"),
+    include_str!("../shaders/mapping.wgsl"),
     "\n",
-    include_str!("../../shaders/atmosphere.wgsl"),
+    include_str!("../shaders/atmosphere.wgsl"),
     "\n",
-    include_str!("../../shaders/sky.wgsl"),
+    include_str!("../shaders/sky.wgsl"),
     "\n",
-    include_str!("../../shaders/aerial.wgsl"),
+    include_str!("../shaders/aerial.wgsl"),
     "\n",
-    include_str!("../../shaders/view.wgsl"),
+    include_str!("../shaders/view.wgsl"),
     "\n",
-    include_str!("../../shaders/render_sky.wgsl"),
+    include_str!("../shaders/render_sky.wgsl"),
     "\n",
-    include_str!("../../shaders/aerial_pass.wgsl"),
+    include_str!("../shaders/aerial_pass.wgsl"),
     "\n"
 );
 
@@ -86,7 +86,7 @@ pub fn wgsl_mode(mode: AerialMode) -> u32 {
     }
 }
 
-/// Binding 5 of `shaders/aerial.wgsl` (`AerialParams`), 320 bytes in WGSL uniform layout.
+/// Binding 5 of `runtime/shaders/aerial.wgsl` (`AerialParams`), 320 bytes in WGSL uniform layout.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct AerialUniforms {

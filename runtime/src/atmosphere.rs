@@ -384,7 +384,7 @@ impl Atmosphere {
     }
 }
 
-/// The `Atmosphere` struct of `shaders/atmosphere.wgsl`, laid out as WGSL expects (f32,
+/// The `Atmosphere` struct of `runtime/shaders/atmosphere.wgsl`, laid out as WGSL expects (f32,
 /// 16-byte rows): the model switches are folded into the coefficients (Mie off zeroes the Mie
 /// coefficients, ozone off the absorption), each density profile is packed as its two layers
 /// (exp_term, exp_scale, linear_term, constant_term) and (lower layer's width, 0, 0, 0).

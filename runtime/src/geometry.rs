@@ -3,7 +3,7 @@
 //!
 //! The discriminants are written as `(r·μ)² − (r − R)(r + R)` instead of `r²(μ² − 1) + R²`,
 //! which keeps them accurate in f32 near the horizon (no cancellation between two ~4·10¹³ m²
-//! terms). The WGSL twin is `shaders/geometry.wgsl`.
+//! terms). The WGSL twin is `runtime/shaders/geometry.wgsl`.
 
 /// Distance (m) from a point at radius `r` along zenith cosine `mu` to the sphere of radius
 /// `top` (the top of the atmosphere), or 0 when the ray never reaches it.

@@ -7,7 +7,7 @@
 //! W m⁻² sr⁻¹ nm⁻¹, irradiance in W m⁻² nm⁻¹, per RGB channel at 680/550/440 nm.
 //!
 //! ```no_run
-//! let luts = skylut::load_luts(std::path::Path::new("luts/earth")).unwrap();
+//! let luts = skylut::load_luts(std::path::Path::new("runtime/luts/earth")).unwrap();
 //! // Viewer at 1 km, looking 10° above the horizon, sun 45° high, 90° away in azimuth.
 //! let mu = 80f64.to_radians().cos();
 //! let mu_s = 45f64.to_radians().cos();

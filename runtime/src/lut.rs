@@ -67,7 +67,7 @@ impl Luts {
     }
 
     /// The WGSL pipeline-overridable constants a pipeline sampling these tables through
-    /// `shaders/mapping.wgsl` and `shaders/sky.wgsl` must be built with:
+    /// `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl` must be built with:
     /// `SKYLUT_LINEAR_MAPPING` (the parameterization) and `SKYLUT_HAS_MIE`, as wgpu's
     /// `PipelineCompilationOptions::constants` take them (1.0 = true).
     pub fn wgsl_constants(&self) -> [(&'static str, f64); 2] {
@@ -106,7 +106,7 @@ impl Luts {
     /// spaced in ρ = √(r² − R²) while τ is close to linear in the height h ≈ ρ²/2R, so linear
     /// interpolation over ρ would be off by up to Δρ²/(8R) of height (6.3 m with 64 rows);
     /// the quadratic is exact for τ quadratic in ρ (≈ linear in h). Tables with fewer than 3 rows fall back to
-    /// linear. Twin of `sky_optical_depth_and_column` in shaders/sky.wgsl.
+    /// linear. Twin of `sky_optical_depth_and_column` in runtime/shaders/sky.wgsl.
     fn optical_depth_texels(&self, r: f64, mu: f64) -> ([usize; 6], [f64; 6]) {
         let planet = self.planet();
         let r = r.clamp(planet.bottom_radius, planet.top_radius);

@@ -1,7 +1,7 @@
 //! The LUT parameterization: how (view height, view zenith, sun zenith, view–sun angle) map
 //! to texture coordinates and back. This is Bruneton 2017's distance-based, horizon-aware
 //! mapping with texel-centre remapping; `docs/FORMAT.md` explains it and
-//! `shaders/mapping.wgsl` is its WGSL twin (the two are tested against each other).
+//! `runtime/shaders/mapping.wgsl` is its WGSL twin (the two are tested against each other).
 //!
 //! The inscatter table's domain is configurable ([`LutDomain`]): its parameterization
 //! ([`Parameterization::HorizonAware`], the default, or a naive [`Parameterization::Linear`]
@@ -165,7 +165,7 @@ impl LutDomain {
 }
 
 /// Names of the WGSL pipeline-overridable constants that select the shader paths a baked set
-/// needs (declared in `shaders/mapping.wgsl` and `shaders/sky.wgsl`).
+/// needs (declared in `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl`).
 pub const WGSL_LINEAR_MAPPING: &str = "SKYLUT_LINEAR_MAPPING";
 /// See [`WGSL_LINEAR_MAPPING`]; false when the set has no Mie table.
 pub const WGSL_HAS_MIE: &str = "SKYLUT_HAS_MIE";

@@ -3,9 +3,9 @@
 //! [`render_to_image`] does the same headless and reads the image back; [`render_cpu`] is its
 //! CPU twin (the same per-pixel function through the CPU API [`Sky`]), used by the tests.
 //!
-//! The shaders: `shaders/sky.wgsl` is the WGSL library of the CPU API (read its header for the
+//! The shaders: `runtime/shaders/sky.wgsl` is the WGSL library of the CPU API (read its header for the
 //! bind group layout; [`SKY_WGSL`] is it with its dependencies, ready to prepend to your own
-//! shader; [`SkyUniforms`] is its binding 0), `shaders/render_sky.wgsl` the render pass.
+//! shader; [`SkyUniforms`] is its binding 0), `runtime/shaders/render_sky.wgsl` the render pass.
 //!
 //! **Filtering.** Every table lookup is filtered manually with `textureLoad` (linear in μ and
 //! quadratic over three r rows in the optical-depth table, trilinear per ν slice then linear
@@ -14,8 +14,8 @@
 //! the CPU to f32 rounding. There is no hardware-filtered path: skylut always filters manually.
 //!
 //! **Shader paths.** The runtime builds only the shader paths the baked set supports: the
-//! inscatter parameterization (`SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`) and whether
-//! there is a Mie table (`SKYLUT_HAS_MIE` of `shaders/sky.wgsl`) are WGSL pipeline-overridable
+//! inscatter parameterization (`SKYLUT_LINEAR_MAPPING` of `runtime/shaders/mapping.wgsl`) and whether
+//! there is a Mie table (`SKYLUT_HAS_MIE` of `runtime/shaders/sky.wgsl`) are WGSL pipeline-overridable
 //! constants fixed when [`SkyRenderer::new`] (and [`crate::AerialRenderer::new`]) build their
 //! pipelines from [`Luts::wgsl_constants`] — never per-pixel branches on a uniform. A set baked
 //! with Mie disabled has no Mie texture: a 1-texel dummy is bound at binding 3 and the shader
@@ -50,28 +50,28 @@ pub use glam;
 use glam::{DVec3, Mat3, Quat, Vec3};
 
 /// `geometry.wgsl`, `mapping.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
-/// shader that samples the sky (bind group 0, bindings 0–3; see `shaders/sky.wgsl`).
+/// shader that samples the sky (bind group 0, bindings 0–3; see `runtime/shaders/sky.wgsl`).
 pub const SKY_WGSL: &str = concat!(
-    include_str!("../../shaders/geometry.wgsl"),
+    include_str!("../shaders/geometry.wgsl"),
     "\n",
-    include_str!("../../shaders/mapping.wgsl"),
+    include_str!("../shaders/mapping.wgsl"),
     "\n",
-    include_str!("../../shaders/sky.wgsl"),
+    include_str!("../shaders/sky.wgsl"),
     "\n"
 );
 
-/// [`SKY_WGSL`] followed by the camera (`shaders/view.wgsl`) and the render pass
-/// (`shaders/render_sky.wgsl`).
+/// [`SKY_WGSL`] followed by the camera (`runtime/shaders/view.wgsl`) and the render pass
+/// (`runtime/shaders/render_sky.wgsl`).
 pub const RENDER_WGSL: &str = concat!(
-    include_str!("../../shaders/geometry.wgsl"),
+    include_str!("../shaders/geometry.wgsl"),
     "\n",
-    include_str!("../../shaders/mapping.wgsl"),
+    include_str!("../shaders/mapping.wgsl"),
     "\n",
-    include_str!("../../shaders/sky.wgsl"),
+    include_str!("../shaders/sky.wgsl"),
     "\n",
-    include_str!("../../shaders/view.wgsl"),
+    include_str!("../shaders/view.wgsl"),
     "\n",
-    include_str!("../../shaders/render_sky.wgsl"),
+    include_str!("../shaders/render_sky.wgsl"),
     "\n"
 );
 
@@ -177,7 +177,7 @@ impl SkyView {
     }
 }
 
-/// Binding 0 of `shaders/sky.wgsl` (`SkyUniforms`), 112 bytes in WGSL uniform layout.
+/// Binding 0 of `runtime/shaders/sky.wgsl` (`SkyUniforms`), 112 bytes in WGSL uniform layout.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SkyUniforms {
@@ -233,7 +233,7 @@ impl SkyUniforms {
     }
 }
 
-/// Binding 4 of `shaders/render_sky.wgsl` (`RenderView`), 64 bytes: the camera, sun and image
+/// Binding 4 of `runtime/shaders/render_sky.wgsl` (`RenderView`), 64 bytes: the camera, sun and image
 /// of a [`SkyView`] as the WGSL `pixel_direction` expects them (public for other passes that
 /// draw the same views, e.g. the baker's ray march).
 #[repr(C)]
@@ -284,7 +284,7 @@ pub struct SkyRenderer {
 /// Bytes per rgba32float texel.
 pub(crate) const TEXEL_BYTES: u32 = 16;
 
-/// Bindings 0–4 of `shaders/sky.wgsl` and `shaders/render_sky.wgsl` as [`SkyRenderer`] and
+/// Bindings 0–4 of `runtime/shaders/sky.wgsl` and `runtime/shaders/render_sky.wgsl` as [`SkyRenderer`] and
 /// [`crate::AerialRenderer`] share them: the [`SkyUniforms`] buffer (0), the tables as
 /// rgba32float textures (1: optical depth RGB + Rayleigh column, 2 and 3: Rayleigh and Mie
 /// inscatter unscaled, rgb + 0) and the per-frame `RenderView` buffer (4).

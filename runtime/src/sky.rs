@@ -77,12 +77,12 @@ impl Sky {
         Ok(Sky::new(load_luts(dir)?))
     }
 
-    /// The default Earth tables committed under `luts/earth`, embedded in the binary
+    /// The default Earth tables committed under `runtime/luts/earth`, embedded in the binary
     /// (cargo feature `embedded-luts`, on by default).
     #[cfg(feature = "embedded-luts")]
     pub fn earth() -> Sky {
-        static OPTICAL_DEPTH: &[u8] = include_bytes!("../../luts/earth/optical_depth.exr");
-        static INSCATTER: &[u8] = include_bytes!("../../luts/earth/inscatter.exr");
+        static OPTICAL_DEPTH: &[u8] = include_bytes!("../luts/earth/optical_depth.exr");
+        static INSCATTER: &[u8] = include_bytes!("../luts/earth/inscatter.exr");
         let luts = crate::format::load_luts_from_bytes("embedded:luts/earth", OPTICAL_DEPTH, INSCATTER)
             .expect("the embedded Earth tables are validated by the test suite");
         Sky::new(luts)

@@ -25,13 +25,13 @@ fn small_luts(atmosphere: &Atmosphere) -> Luts {
     bake_cpu(atmosphere, &options).0
 }
 
-/// The default Earth tables: the committed `luts/earth` (the default bake), else a fresh bake.
+/// The default Earth tables: the committed `runtime/luts/earth` (the default bake), else a fresh bake.
 fn earth_luts() -> Luts {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     match skylut::load_luts(&dir) {
         Ok(luts) if luts.atmosphere == Atmosphere::earth() && luts.sizes == LutSizes::default() => luts,
         other => {
-            println!("luts/earth unusable ({:?}); baking the default tables on the CPU", other.err());
+            println!("runtime/luts/earth unusable ({:?}); baking the default tables on the CPU", other.err());
             bake_cpu(&Atmosphere::earth(), &BakeOptions::default()).0
         }
     }

@@ -1,5 +1,5 @@
-//! The aerial-perspective GPU pass (runtime/src/aerial_gpu.rs, shaders/aerial.wgsl,
-//! shaders/aerial_pass.wgsl) against its CPU twin: per pixel, the CPU side is
+//! The aerial-perspective GPU pass (runtime/src/aerial_gpu.rs, runtime/shaders/aerial.wgsl,
+//! runtime/shaders/aerial_pass.wgsl) against its CPU twin: per pixel, the CPU side is
 //! `skylut::aerial::aerial_perspective` (f64) for the view direction of
 //! `skylut::render::pixel_direction`, applied as T·L₀ + L_in (`skylut::aerial_gpu::apply_cpu`).
 //!

@@ -1,4 +1,4 @@
-//! The default tables committed under `luts/earth` (and embedded by `Sky::earth()`) must be
+//! The default tables committed under `runtime/luts/earth` (and embedded by `Sky::earth()`) must be
 //! what the current code bakes, so they cannot go stale: this re-bakes them on the CPU
 //! backend (deterministic) and compares. Tolerance 10⁻⁵ relative (plus 10⁻⁹ of the table's
 //! largest value): a re-bake on the same platform is bit-identical, and platforms whose libm
@@ -17,7 +17,7 @@ fn close(name: &str, committed: &[[f32; 3]], baked: &[[f32; 3]]) {
             let (a, b) = (a[c] as f64, b[c] as f64);
             assert!(
                 (a - b).abs() <= 1e-5 * b.abs() + 1e-9 * max,
-                "{name}[{i}][{c}]: committed {a} vs freshly baked {b} — re-bake luts/earth (see luts/README.md)"
+                "{name}[{i}][{c}]: committed {a} vs freshly baked {b} — re-bake runtime/luts/earth (see runtime/luts/README.md)"
             );
         }
     }
@@ -25,17 +25,17 @@ fn close(name: &str, committed: &[[f32; 3]], baked: &[[f32; 3]]) {
 
 #[test]
 fn committed_default_tables_match_a_fresh_bake() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
-    let committed = load_luts(&dir).expect("luts/earth must load");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
+    let committed = load_luts(&dir).expect("runtime/luts/earth must load");
     let (baked, _) = bake_cpu(&Atmosphere::earth(), &BakeOptions::default());
     assert_eq!(committed.atmosphere, baked.atmosphere);
-    assert_eq!(committed.sizes, baked.sizes, "luts/earth was baked with other sizes than the defaults");
+    assert_eq!(committed.sizes, baked.sizes, "runtime/luts/earth was baked with other sizes than the defaults");
     assert_eq!(committed.precision, baked.precision);
     close("optical_depth", &committed.optical_depth, &baked.optical_depth);
     close("rayleigh", &committed.rayleigh, &baked.rayleigh);
     close("mie", &committed.mie, &baked.mie);
     let total: u64 = ["optical_depth.exr", "inscatter.exr"].iter().map(|f| std::fs::metadata(dir.join(f)).unwrap().len()).sum();
-    assert!(total <= 4 << 20, "luts/earth is {total} bytes, over the 4 MiB budget");
+    assert!(total <= 4 << 20, "runtime/luts/earth is {total} bytes, over the 4 MiB budget");
     // The embedded copy is the same data.
     assert_eq!(Sky::earth().luts(), &committed);
 }

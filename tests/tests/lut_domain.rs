@@ -69,10 +69,10 @@ fn each_option_round_trips_through_the_files() {
 
 /// Files written before the domain existed carry `skylut.mapping` = the bare identifier and,
 /// with Mie disabled, all-zero Mie channels: they load with the default domain and no Mie
-/// table. The committed luts/earth is such a file.
+/// table. The committed runtime/luts/earth is such a file.
 #[test]
 fn old_style_headers_load_as_the_defaults() {
-    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luts/earth");
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     for file in [OPTICAL_DEPTH_FILE, INSCATTER_FILE] {
         assert_eq!(read_table(&committed.join(file)).unwrap().attribute("skylut.mapping"), Some(MAPPING));
     }

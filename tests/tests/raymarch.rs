@@ -1,4 +1,4 @@
-//! The per-pixel ray-marching baseline (`skylut_baker::raymarch`, `shaders/raymarch.wgsl`):
+//! The per-pixel ray-marching baseline (`skylut_baker::raymarch`, `runtime/shaders/raymarch.wgsl`):
 //! it converges to the float64 reference as its step counts grow, its WGSL twin draws the same
 //! pixels as the CPU code, and the matched-error study is deterministic and picks what it says.
 

@@ -1,5 +1,5 @@
 //! The LUT parameterization is written twice, in Rust (runtime/src/mapping.rs) and in WGSL
-//! (shaders/mapping.wgsl). This runs the WGSL on the GPU over every texel of a table and
+//! (runtime/shaders/mapping.wgsl). This runs the WGSL on the GPU over every texel of a table and
 //! compares with the Rust, both ways (texel → (r, μ, μs, ν) and back to coordinates).
 //! Tolerances: f32 carries ~7 digits; the mapping's worst conditioning is μ near the
 //! horizon, where it stays within 10⁻⁵ absolute, and heights within 0.5 m (an f32 ulp of r).

@@ -1,9 +1,9 @@
 //! `skylut`: bake atmospheric-scattering LUTs, inspect them, and sample them.
 //!
 //! ```text
-//! skylut bake --preset earth --out luts/earth
-//! skylut info luts/earth
-//! skylut sample --luts luts/earth --queries queries.csv [--reference]
+//! skylut bake --preset earth --out runtime/luts/earth
+//! skylut info runtime/luts/earth
+//! skylut sample --luts runtime/luts/earth --queries queries.csv [--reference]
 //! ```
 
 use clap::{Parser, Subcommand, ValueEnum};

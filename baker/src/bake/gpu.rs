@@ -127,7 +127,7 @@ impl Gpu {
     }
 
     /// [`Gpu::run_compute`] with values for the shader's pipeline-overridable constants
-    /// (`override` declarations, e.g. `SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`),
+    /// (`override` declarations, e.g. `SKYLUT_LINEAR_MAPPING` of `runtime/shaders/mapping.wgsl`),
     /// as wgpu takes them (name, value; booleans 0.0 or 1.0).
     pub fn run_compute_with_constants(
         &self,

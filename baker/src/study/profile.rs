@@ -151,7 +151,7 @@ pub struct ErrorModel {
 }
 
 /// The sweep the default error model is fitted to (written by `skylut eval`).
-pub const SWEEP_CSV: &str = include_str!("../../docs/accuracy/sweep.csv");
+pub const SWEEP_CSV: &str = include_str!("../../../docs/accuracy/sweep.csv");
 
 impl ErrorModel {
     /// The model of the committed sweep ([`SWEEP_CSV`]).

@@ -1,6 +1,8 @@
 //! The bake: fills the optical-depth and inscatter tables of an [`Atmosphere`], on the GPU
-//! (wgpu compute passes whose WGSL lives in `shaders/`) or on the CPU (the float64 reference
+//! (wgpu compute passes whose WGSL lives in `runtime/shaders/`) or on the CPU (the float64 reference
 //! integrator at the same sample counts, parallel with rayon).
+
+pub mod gpu;
 
 use crate::gpu::{Gpu, GpuError};
 use crate::reference::{self, Samples};
@@ -54,11 +56,11 @@ pub struct BakeReport {
 /// The full WGSL of a bake pass: the shared files followed by the pass itself.
 pub fn bake_shader(pass: &str) -> String {
     [
-        include_str!("../../shaders/atmosphere.wgsl"),
-        include_str!("../../shaders/geometry.wgsl"),
-        include_str!("../../shaders/mapping.wgsl"),
-        include_str!("../../shaders/integrate.wgsl"),
-        include_str!("../../shaders/bake_common.wgsl"),
+        include_str!("../../../runtime/shaders/atmosphere.wgsl"),
+        include_str!("../../../runtime/shaders/geometry.wgsl"),
+        include_str!("../../../runtime/shaders/mapping.wgsl"),
+        include_str!("../../../runtime/shaders/integrate.wgsl"),
+        include_str!("../../../runtime/shaders/bake_common.wgsl"),
         pass,
     ]
     .join("\n")
@@ -112,7 +114,7 @@ pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeRe
     finish(atmosphere, options, (optical_depth, rayleigh_column), rayleigh, mie, report)
 }
 
-/// The uniform block of `shaders/bake_common.wgsl`, laid out as WGSL expects.
+/// The uniform block of `runtime/shaders/bake_common.wgsl`, laid out as WGSL expects.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct BakeUniforms {
@@ -124,7 +126,7 @@ struct BakeUniforms {
     reference_column: [f32; 4],
 }
 
-/// The bytes of the `Bake` uniform block (`shaders/bake_common.wgsl`) for this bake: the
+/// The bytes of the `Bake` uniform block (`runtime/shaders/bake_common.wgsl`) for this bake: the
 /// atmosphere (model switches folded into the coefficients), sizes and sample counts.
 /// `reference_column` is the vertical Rayleigh column the inscatter pass normalizes by (texel 0
 /// of the optical-depth pass's alpha; unused by that pass itself).
@@ -150,7 +152,7 @@ fn uniforms(atmosphere: &Atmosphere, options: &BakeOptions, reference_column: f3
 }
 
 /// The pipeline-overridable constants of the bake passes for `options`
-/// (`SKYLUT_LINEAR_MAPPING` of `shaders/mapping.wgsl`): the parameterization is chosen when
+/// (`SKYLUT_LINEAR_MAPPING` of `runtime/shaders/mapping.wgsl`): the parameterization is chosen when
 /// the pipeline is built, not per texel.
 pub fn bake_constants(options: &BakeOptions) -> [(&'static str, f64); 1] {
     [wgsl_linear_mapping_constant(options.domain.parameterization)]
@@ -161,7 +163,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
     let s = options.sizes;
 
     let start = Instant::now();
-    let shader = bake_shader(include_str!("../../shaders/bake_optical_depth.wgsl"));
+    let shader = bake_shader(include_str!("../../../runtime/shaders/bake_optical_depth.wgsl"));
     let bytes = bake_uniform_bytes(atmosphere, options, 0.0);
     let out = gpu.run_compute(&shader, "bake_optical_depth", &bytes, [s.optical_depth_mu, s.optical_depth_r, 1], 1)?;
     let optical_depth = out[0].iter().map(|t| [t[0], t[1], t[2]]).collect();
@@ -169,7 +171,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
     let optical_depth_time = start.elapsed();
 
     let start = Instant::now();
-    let shader = bake_shader(include_str!("../../shaders/bake_inscatter.wgsl"));
+    let shader = bake_shader(include_str!("../../../runtime/shaders/bake_inscatter.wgsl"));
     let bytes = bake_uniform_bytes(atmosphere, options, rayleigh_column[0]);
     let out = gpu.run_compute_with_constants(&shader, "bake_inscatter", &bytes, s.inscatter_extent(), 2, &bake_constants(options))?;
     let rgb = |v: &Vec<[f32; 4]>| v.iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();

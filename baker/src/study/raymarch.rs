@@ -15,7 +15,7 @@
 //! O(Δt²) too, with a larger constant). No Simpson, no splitting at the perigee or at kinks.
 //!
 //! ## f32, on purpose
-//! All arithmetic is `f32`, in the same order as `shaders/raymarch.wgsl`, so this is the CPU
+//! All arithmetic is `f32`, in the same order as `runtime/shaders/raymarch.wgsl`, so this is the CPU
 //! twin of the shader a game would run (the GPU test compares them to f32 rounding) and its
 //! cost is that of f32 code a CPU-side implementation would write. Radii (~6.4·10⁶ m) carry
 //! 0.5 m of rounding in f32, so altitudes are computed from the exactly known viewer altitude
@@ -299,7 +299,7 @@ impl RaymarchAtmosphere {
     }
 
     /// Everything seen along one view ray, ray-marched (W m⁻² sr⁻¹ nm⁻¹): the CPU twin of
-    /// `rm_view_radiance` in `shaders/raymarch.wgsl`, and the ray-marched counterpart of
+    /// `rm_view_radiance` in `runtime/shaders/raymarch.wgsl`, and the ray-marched counterpart of
     /// `skylut::render::view_radiance`: sky, or the lit ground (albedo/π·E·T_sun·μs·T_view +
     /// inscatter) below the horizon, plus the limb-darkened sun disk where the view is within
     /// the sun's radius and misses the ground. Viewer anywhere (above the top: entered).

@@ -9,7 +9,7 @@
 //! so the two pieces share that node with weight 0. Transmittance from the viewer to each node
 //! is accumulated interval by interval with Simpson's rule on that interval (one extra density
 //! per interval), so a view ray costs O(N) for its own attenuation and O(N·M) with the sun's.
-//! `shaders/integrate.wgsl` is the f32 twin used by the GPU bake.
+//! `runtime/shaders/integrate.wgsl` is the f32 twin used by the GPU bake.
 
 use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use skylut::Atmosphere;

@@ -1,4 +1,4 @@
-//! The ray-marching baseline on the GPU: [`RaymarchRenderer`] draws `shaders/raymarch.wgsl` as a
+//! The ray-marching baseline on the GPU: [`RaymarchRenderer`] draws `runtime/shaders/raymarch.wgsl` as a
 //! fullscreen pass into an HDR target, with the projections and view of
 //! [`skylut::SkyRenderer`] (a [`SkyView`]), so the same frame can be rendered from the tables
 //! and by ray marching and compared pixel for pixel, or timed
@@ -12,19 +12,19 @@ use skylut::render::{capture_errors, HeadlessGpu, Readback, RenderViewUniforms};
 use skylut::{Atmosphere, MiePhase, RenderError, SkyView};
 use wgpu::util::DeviceExt;
 
-/// `shaders/atmosphere.wgsl`, `geometry.wgsl`, `view.wgsl` and `raymarch.wgsl` joined.
+/// `runtime/shaders/atmosphere.wgsl`, `geometry.wgsl`, `view.wgsl` and `raymarch.wgsl` joined.
 pub const RAYMARCH_WGSL: &str = concat!(
-    include_str!("../../shaders/atmosphere.wgsl"),
+    include_str!("../../../runtime/shaders/atmosphere.wgsl"),
     "\n",
-    include_str!("../../shaders/geometry.wgsl"),
+    include_str!("../../../runtime/shaders/geometry.wgsl"),
     "\n",
-    include_str!("../../shaders/view.wgsl"),
+    include_str!("../../../runtime/shaders/view.wgsl"),
     "\n",
-    include_str!("../../shaders/raymarch.wgsl"),
+    include_str!("../../../runtime/shaders/raymarch.wgsl"),
     "\n"
 );
 
-/// Binding 0 of `shaders/raymarch.wgsl` (`Raymarch`), 272 bytes.
+/// Binding 0 of `runtime/shaders/raymarch.wgsl` (`Raymarch`), 272 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 struct RaymarchUniforms {

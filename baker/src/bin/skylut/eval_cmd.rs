@@ -161,7 +161,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             &reference,
             &skylut_baker::raymarch::STUDY_LADDER,
         );
-        extra += "## Against per-pixel ray marching\n\nThe same daytime sky radiance (sun zenith ≤ 90°, every view direction of the query set) from a Nishita-style ray march with N midpoint steps along the view ray and M along each sun ray (`skylut_baker::raymarch`, f32, the CPU twin of `shaders/raymarch.wgsl`), against the same reference, next to the default tables. CPU cost per sample on one thread, same run; `docs/BENCHMARKS.md` has the GPU frame times (criterion, `cargo bench -p skylut-baker`).\n\n";
+        extra += "## Against per-pixel ray marching\n\nThe same daytime sky radiance (sun zenith ≤ 90°, every view direction of the query set) from a Nishita-style ray march with N midpoint steps along the view ray and M along each sun ray (`skylut_baker::raymarch`, f32, the CPU twin of `runtime/shaders/raymarch.wgsl`), against the same reference, next to the default tables. CPU cost per sample on one thread, same run; `docs/BENCHMARKS.md` has the GPU frame times (criterion, `cargo bench -p skylut-baker`).\n\n";
         extra += &study.to_markdown();
         if let Some(m) = study.matched {
             extra += &format!(
