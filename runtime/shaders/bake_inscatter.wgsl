@@ -1,40 +1,108 @@
-// Bake pass 2: phase-free single-scattering inscatter over (ν·μs, μ, r), Rayleigh and Mie
-// into two 3D textures. One invocation per texel, integrating the view ray to the ground or
-// the top with the sun's transmittance at each node.
+// Bake pass 2: encoded single-scattering inscatter over (ν·μs, μ, r), Rayleigh and Mie into
+// two 3D textures. One invocation per texel: the view ray is cut at its lowest point and at the
+// planet's umbra and penumbra, each piece integrated by Gauss–Legendre in x with t = a + L·x²;
+// the view ray's and the sun's transmittance to each node come from the optical-depth table of
+// pass 1 (bound as sky.wgsl's `sky_optical_depth_lut`, read with the runtime's interpolation).
+// The twin of baker/src/bake/cpu.rs + quadrature.rs. Needs atmosphere, geometry, mapping,
+// integrate (sun_visible_fraction), normalization, sky and bake_common.
 
-@group(0) @binding(1) var rayleigh_out: texture_storage_3d<rgba32float, write>;
-@group(0) @binding(2) var mie_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(1) var rayleigh_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(2) var mie_out: texture_storage_3d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
-fn bake_inscatter(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     let s = bake.sizes.inscatter;
     if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
         return;
     }
     let a = bake.atmosphere;
-    let texel = inscatter_texel(bake_planet(), id, bake.sizes);
-    let attenuate = bake.samples.w == 1u;
-    let scattered = single_scattering(a, texel.r, texel.h0, texel.mu, texel.mu_s, texel.nu, texel.ray_length,
-                              bake.samples.y, bake.samples.z, attenuate);
-    let reference_column = bake.reference_column.x;
     let p = bake_planet();
-    var sun = vec3<f32>(1.0);
-    if (texel.hits_ground && attenuate) {
-        let mu_sun = sun_normalization_mu(p, texel.r, texel.mu_s);
-        sun = exp(-optical_depth_to_top(a, texel.r, mu_sun, bake.samples.x));
+    let bottom = a.bottom_radius;
+    let texel = inscatter_texel(p, id, bake.sizes);
+    let r = texel.r;
+    let h0 = texel.h0;
+    let mu = texel.mu;
+    let mu_s = texel.mu_s;
+    let nu = texel.nu;
+    let d = max(texel.ray_length, MIN_RAY_LENGTH);
+    let t_low = clamp(-r * mu, 0.0, d);
+
+    // Cuts: 0, t*, the umbra's and penumbra's ends, d.
+    var cuts: array<f32, 6>;
+    cuts[0] = 0.0;
+    cuts[1] = t_low;
+    cuts[2] = d;
+    var count = 3u;
+    for (var side = 0u; side < 2u; side = side + 1u) {
+        var alpha = a.sun_angular_radius;
+        if (side == 1u) {
+            alpha = -alpha;
+        }
+        let cone = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, alpha);
+        if (cone.z > 0.0) {
+            cuts[count] = cone.x;
+            cuts[count + 1u] = cone.y;
+            count = count + 2u;
+        }
     }
-    let norm = inscatter_normalization(p, texel.r, texel.mu, texel.hits_ground, texel.ray_length,
-                                       sun, reference_column, a.rayleigh_scattering.xyz);
-    // Where the normalization is 0 (a zero-length ray), store its limit (see
-    // inscatter_texel_value in baker/src/reference.rs).
-    let rate = scattering_rate(a, texel.r, texel.mu_s, bake.samples.z, attenuate);
-    var k = 1.0 / max(sun, vec3<f32>(MIN_SUN_TRANSMITTANCE));
-    if (!texel.hits_ground) {
-        k = vec3<f32>(reference_column / model_rayleigh_density(p, texel.r, reference_column));
+    sort_cuts(&cuts, min(count, 6u));
+
+    var mu_viewer = mu;
+    if (texel.hits_ground) {
+        mu_viewer = -mu;
     }
-    var inscatter: Inscatter;
-    inscatter.rayleigh = select(rate.rayleigh * k, scattered.rayleigh / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));
-    inscatter.mie = select(rate.mie * k, scattered.mie / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));
-    textureStore(rayleigh_out, id, vec4<f32>(inscatter.rayleigh, 0.0));
-    textureStore(mie_out, id, vec4<f32>(inscatter.mie, 0.0));
+    let tau_viewer = sky_optical_depth_to_top(r, mu_viewer);
+    var rayleigh = vec3<f32>(0.0);
+    var mie = vec3<f32>(0.0);
+    for (var piece = 0u; piece + 1u < min(count, 6u); piece = piece + 1u) {
+        let pa = cuts[piece];
+        let pb = cuts[piece + 1u];
+        let length = pb - pa;
+        if (length <= 0.0) {
+            continue;
+        }
+        for (var i = 0u; i < bake.view_nodes; i = i + 1u) {
+            let rule = bake.gauss_legendre[i];
+            let x = rule.x;
+            var t = pa + length * x * x;
+            if (pb <= t_low) {
+                t = pb - length * x * x;
+            }
+            let weight = rule.y * 2.0 * length * x;
+            let r_t = max(radius_along_ray(r, mu, t), bottom);
+            let h_t = max(altitude_along_ray_from(r, h0, mu, t, bottom), 0.0);
+            let mu_s_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            let fraction = sun_visible_fraction(a, r_t, h_t, mu_s_t);
+            if (fraction <= 0.0) {
+                continue;
+            }
+            var sun = vec3<f32>(1.0);
+            if (bake.sun_attenuation == 1u) {
+                sun = exp(-sky_optical_depth_to_top(r_t, max(mu_s_t, horizon_mu_at_altitude(h_t, bottom))));
+            }
+            let mu_t = clamp((r * mu + t) / r_t, -1.0, 1.0);
+            var tau_view: vec3<f32>;
+            if (texel.hits_ground) {
+                tau_view = max(sky_optical_depth_to_top(r_t, -mu_t) - tau_viewer, vec3<f32>(0.0));
+            } else {
+                tau_view = max(tau_viewer - sky_optical_depth_to_top(r_t, mu_t), vec3<f32>(0.0));
+            }
+            let carried = weight * fraction * sun * exp(-tau_view);
+            rayleigh = rayleigh + carried * profile_density(a.rayleigh_density, h_t);
+            mie = mie + carried * profile_density(a.mie_density, h_t);
+        }
+    }
+    rayleigh = rayleigh * a.rayleigh_scattering.xyz * a.solar_irradiance.xyz;
+    mie = mie * a.mie_scattering.xyz * a.solar_irradiance.xyz;
+
+    var sun_viewer = vec3<f32>(1.0);
+    if (texel.hits_ground && bake.sun_attenuation == 1u) {
+        sun_viewer = exp(-sky_optical_depth_to_top(r, max(mu_s, horizon_mu_at_altitude(h0, bottom))));
+    }
+    // The vertical Rayleigh column c₀ is texel 0 of pass 1's column channel, as on load.
+    let reference_column = textureLoad(sky_optical_depth_lut, vec2<u32>(0u, 0u), 0).a;
+    let norm = inscatter_normalization(p, r, h0, mu, mu_s, nu, texel.hits_ground, texel.ray_length, sun_viewer,
+                                       reference_column, a.rayleigh_scattering.xyz, a.sun_angular_radius);
+    textureStore(rayleigh_out, id, vec4<f32>(encode_inscatter(rayleigh, norm), 0.0));
+    textureStore(mie_out, id, vec4<f32>(encode_inscatter(mie, norm), 0.0));
 }

@@ -1,8 +1,8 @@
 // Bake pass 1: optical depth to the top of the atmosphere over (view zenith, view height).
 // One invocation per texel; writes RGB optical depth (dimensionless) and, in alpha, the
-// Rayleigh column ∫ρ_R dt (m) into a 1-deep 3D texture.
+// Rayleigh column ∫ρ_R dt (m) into a 2D texture that pass 2 reads where it is.
 
-@group(0) @binding(1) var optical_depth_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(1) var optical_depth_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_optical_depth(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -13,7 +13,8 @@ fn bake_optical_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(sizes.xy);
     let r_mu = optical_depth_r_mu(bake_planet(), uv, bake.sizes);
     let d = distance_to_top(r_mu.x, r_mu.y, bake.atmosphere.top_radius);
-    let tau = optical_depth(bake.atmosphere, r_mu.x, r_mu.y, d, bake.samples.x);
-    let column = rayleigh_column(bake.atmosphere, r_mu.x, r_mu.y, d, bake.samples.x);
-    textureStore(optical_depth_out, vec3<u32>(id.xy, 0u), vec4<f32>(tau, column));
+    let n = bake.optical_depth_intervals;
+    let tau = optical_depth(bake.atmosphere, r_mu.x, r_mu.y, d, n);
+    let column = rayleigh_column(bake.atmosphere, r_mu.x, r_mu.y, d, n);
+    textureStore(optical_depth_out, id.xy, vec4<f32>(tau, column));
 }

@@ -1,4 +1,5 @@
-// Quadrature along rays: the f32 twin of baker/src/reference.rs (read its module doc).
+// Quadrature along rays for the optical-depth pass: the f32 twin of baker/src/reference's
+// optical_depth and rayleigh_column (read its module doc), and the sun disk's visible fraction.
 // A segment [0, d] of the ray (r, μ) is split at its lowest point t*; each piece is
 // integrated by composite Simpson in x ∈ [0, 1] with t = t* ± L·x², n intervals per piece.
 // Needs atmosphere.wgsl and geometry.wgsl.
@@ -100,69 +101,3 @@ fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32) -> f3
     let half_width = sin_h * atmosphere.sun_angular_radius;
     return smoothstep(-half_width, half_width, mu_s - cos_h);
 }
-
-// Sunlight transmittance to radius r (times the visible disk fraction); attenuation off
-// leaves only the fraction (the seed paper's eq. 5).
-fn sun_transmittance(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32, n: u32, attenuate: bool) -> vec3<f32> {
-    let fraction = sun_visible_fraction(atmosphere, r, h, mu_s);
-    if (fraction <= 0.0) {
-        return vec3<f32>(0.0);
-    }
-    if (!attenuate) {
-        return vec3<f32>(fraction);
-    }
-    let mu_grazing = max(mu_s, horizon_mu_at_altitude(h, atmosphere.bottom_radius));
-    return fraction * exp(-optical_depth_to_top(atmosphere, r, mu_grazing, n));
-}
-
-struct Inscatter {
-    rayleigh: vec3<f32>,
-    mie: vec3<f32>,
-}
-
-// Phase-free single scattering (W m⁻² nm⁻¹) along [0, d] of the view ray (r, μ).
-// h0 is the viewer's altitude r − bottom, given exactly (see altitude_along_ray_from).
-fn single_scattering(atmosphere: Atmosphere, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, d: f32,
-                     view_samples: u32, sun_samples: u32, attenuate: bool) -> Inscatter {
-    let bottom = atmosphere.bottom_radius;
-    let nodes = ray_nodes(r, mu, d, view_samples);
-    var rayleigh = vec3<f32>(0.0);
-    var mie = vec3<f32>(0.0);
-    var tau_view = vec3<f32>(0.0);
-    var previous_t = 0.0;
-    var previous_sigma = extinction_at(atmosphere, altitude_along_ray_from(r, h0, mu, 0.0, bottom));
-    for (var k = 0u; k < nodes.count; k = k + 1u) {
-        let node = ray_node(nodes, k);
-        let h = altitude_along_ray_from(r, h0, mu, node.t, bottom);
-        let sigma = extinction_at(atmosphere, h);
-        if (node.t > previous_t) {
-            let mid = extinction_at(atmosphere, altitude_along_ray_from(r, h0, mu, 0.5 * (previous_t + node.t), bottom));
-            tau_view = tau_view + (node.t - previous_t) / 6.0 * (previous_sigma + 4.0 * mid + sigma);
-        }
-        previous_t = node.t;
-        previous_sigma = sigma;
-        if (node.weight == 0.0) {
-            continue;
-        }
-        let r_t = bottom + max(h, 0.0);
-        let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node.t, r_t);
-        let weighted = node.weight * exp(-tau_view) * sun_transmittance(atmosphere, r_t, h, mu_s_t, sun_samples, attenuate);
-        rayleigh = rayleigh + weighted * profile_density(atmosphere.rayleigh_density, h);
-        mie = mie + weighted * profile_density(atmosphere.mie_density, h);
-    }
-    var out: Inscatter;
-    out.rayleigh = rayleigh * atmosphere.rayleigh_scattering.xyz * atmosphere.solar_irradiance.xyz;
-    out.mie = mie * atmosphere.mie_scattering.xyz * atmosphere.solar_irradiance.xyz;
-    return out;
-}
-
-// Phase-free scattering per metre of ray at radius r: E·β(h)·T_sun, the d → 0 limit of S/d.
-fn scattering_rate(atmosphere: Atmosphere, r: f32, mu_s: f32, sun_samples: u32, attenuate: bool) -> Inscatter {
-    let h = r - atmosphere.bottom_radius;
-    let sun = sun_transmittance(atmosphere, r, r - atmosphere.bottom_radius, mu_s, sun_samples, attenuate) * atmosphere.solar_irradiance.xyz;
-    var out: Inscatter;
-    out.rayleigh = atmosphere.rayleigh_scattering.xyz * profile_density(atmosphere.rayleigh_density, h) * sun;
-    out.mie = atmosphere.mie_scattering.xyz * profile_density(atmosphere.mie_density, h) * sun;
-    return out;
-}
-

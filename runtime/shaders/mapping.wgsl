@@ -243,14 +243,6 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
     return out;
 }
 
-// 1 − e^{−x} without cancellation for small x (WGSL has no expm1).
-fn one_minus_exp_neg(x: f32) -> f32 {
-    if (x < 1e-2) {
-        return x * (1.0 - x * (0.5 - x / 6.0));
-    }
-    return 1.0 - exp(-x);
-}
-
 // Twin of skylut::mapping::model_scale_height: at least (top − bottom)/50, so the model
 // density never underflows.
 const MODEL_MAX_SCALE_HEIGHTS: f32 = 50.0;
@@ -258,75 +250,3 @@ fn model_scale_height(p: Planet, scale_height: f32) -> f32 {
     return max(scale_height, (p.top_radius - p.bottom_radius) / MODEL_MAX_SCALE_HEIGHTS);
 }
 
-// Model density e^{−h/H} at radius r: twin of skylut::mapping::model_rayleigh_density.
-fn model_rayleigh_density(p: Planet, r: f32, scale_height: f32) -> f32 {
-    return exp(-(r - p.bottom_radius) / model_scale_height(p, scale_height));
-}
-
-// Cheap model of a sky ray's Rayleigh column (m): twin of
-// skylut::mapping::model_rayleigh_column (read its doc). Needs geometry.wgsl.
-fn model_rayleigh_column(p: Planet, r: f32, mu: f32, requested_scale_height: f32) -> f32 {
-    let scale_height = model_scale_height(p, requested_scale_height);
-    let d = distance_to_top(r, mu, p.top_radius);
-    let t_low = clamp(-r * mu, 0.0, d);
-    let n = 8u;
-    let step = 1.0 / f32(n);
-    var column = 0.0;
-    for (var piece = 0u; piece < 2u; piece = piece + 1u) {
-        var length = t_low;
-        var sign = -1.0;
-        if (piece == 1u) {
-            length = d - t_low;
-            sign = 1.0;
-        }
-        for (var i = 1u; i <= n; i = i + 1u) {
-            let x = f32(i) * step;
-            let t = t_low + sign * length * x * x;
-            var c = 2.0;
-            if (i == n) {
-                c = 1.0;
-            } else if (i % 2u == 1u) {
-                c = 4.0;
-            }
-            let weight = step / 3.0 * c * 2.0 * length * x;
-            column = column + weight * exp(-altitude_along_ray(r, mu, t, p.bottom_radius) / scale_height);
-        }
-    }
-    return column;
-}
-
-// What the inscatter table divides S by, per channel: twin of
-// skylut::mapping::inscatter_normalization.
-const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
-
-// Sun zenith cosine whose transmittance normalizes ground rays: twin of
-// skylut::mapping::sun_normalization_mu.
-fn sun_normalization_mu(p: Planet, r: f32, mu_s: f32) -> f32 {
-    return max(mu_s, horizon_mu(r, p.bottom_radius));
-}
-
-fn inscatter_normalization(p: Planet, r: f32, mu: f32, hits_ground: bool, ray_length: f32,
-                           sun_transmittance: vec3<f32>, reference_column: f32,
-                           rayleigh_scattering: vec3<f32>) -> vec3<f32> {
-    // The naive linear table stores S itself (see mapping.rs).
-    if (SKYLUT_LINEAR_MAPPING) {
-        return vec3<f32>(1.0);
-    }
-    if (hits_ground) {
-        return ray_length * max(sun_transmittance, vec3<f32>(MIN_SUN_TRANSMITTANCE));
-    }
-    if (reference_column <= 0.0) {
-        return vec3<f32>(1.0);
-    }
-    let m = model_rayleigh_column(p, r, mu, reference_column) / reference_column;
-    var out: vec3<f32>;
-    for (var c = 0; c < 3; c = c + 1) {
-        let k = rayleigh_scattering[c] * reference_column;
-        if (k > 0.0) {
-            out[c] = one_minus_exp_neg(k * m) / k;
-        } else {
-            out[c] = m;
-        }
-    }
-    return out;
-}

@@ -2,8 +2,8 @@
 // tables, the GPU twin of the CPU API (runtime/src/lut.rs `Luts`, runtime/src/sky.rs `Sky`,
 // runtime/src/phase.rs).
 //
-// Include it after geometry.wgsl and mapping.wgsl (plain concatenation, in that order:
-// geometry.wgsl, mapping.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
+// Include it after geometry.wgsl, mapping.wgsl and normalization.wgsl (plain concatenation, in
+// that order: geometry.wgsl, mapping.wgsl, normalization.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
 // concatenation, ready to prepend to your shader.
 //
 // ## Bind group (group 0; copy these declarations' numbers if you need another group)
@@ -168,22 +168,22 @@ fn sky_optical_depth_segment(r: f32, mu: f32, d: f32, hits_ground: bool) -> vec3
     return max(tau, vec3<f32>(0.0));
 }
 
-// The 8 texels of one ν slice k, trilinearly, from both tables at once (rayleigh.rgb, mie.rgb).
+// The stored ratio (rayleigh.rgb, mie.rgb) of one sun-zenith column ix: bilinear over (μ, r)
+// in ν slices k0 and k1, linear between them.
 struct InscatterPair {
     rayleigh: vec3<f32>,
     mie: vec3<f32>,
 }
 
-fn sky_inscatter_slice(k: u32, x: TexelPair, y: TexelPair, z: TexelPair) -> InscatterPair {
-    let base = k * sky.sizes.inscatter.y;
+fn sky_inscatter_column(ix: u32, k0: u32, k1: u32, f_nu: f32, y: TexelPair, z: TexelPair) -> InscatterPair {
     var rayleigh = vec3<f32>(0.0);
     var mie = vec3<f32>(0.0);
     for (var corner = 0u; corner < 8u; corner = corner + 1u) {
-        var ix = x.i0;
-        var wx = 1.0 - x.f;
+        var k = k0;
+        var wk = 1.0 - f_nu;
         if ((corner & 1u) != 0u) {
-            ix = x.i1;
-            wx = x.f;
+            k = k1;
+            wk = f_nu;
         }
         var iy = y.i0;
         var wy = 1.0 - y.f;
@@ -197,17 +197,26 @@ fn sky_inscatter_slice(k: u32, x: TexelPair, y: TexelPair, z: TexelPair) -> Insc
             iz = z.i1;
             wz = z.f;
         }
-        let w = wx * wy * wz;
-        let texel = vec3<u32>(base + ix, iy, iz);
+        let w = wk * wy * wz;
+        let texel = vec3<u32>(k * sky.sizes.inscatter.y + ix, iy, iz);
         rayleigh = rayleigh + w * textureLoad(sky_rayleigh_lut, texel, 0).rgb;
         if (SKYLUT_HAS_MIE) {
             mie = mie + w * textureLoad(sky_mie_lut, texel, 0).rgb;
         }
     }
     var out: InscatterPair;
-    out.rayleigh = rayleigh;
-    out.mie = mie;
+    out.rayleigh = max(rayleigh, vec3<f32>(0.0));
+    out.mie = max(mie, vec3<f32>(0.0));
     return out;
+}
+
+// The sunlight transmittance to radius r that normalizes ground rays: twin of
+// Luts::sun_transmittance_for_normalization.
+fn sky_sun_transmittance_for_normalization(r: f32, mu_s: f32) -> vec3<f32> {
+    if (sky.sun_attenuation == 0u) {
+        return vec3<f32>(1.0);
+    }
+    return exp(-sky_optical_depth_to_top(r, max(mu_s, horizon_mu(r, sky.planet.bottom_radius))));
 }
 
 // Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top, sun at
@@ -234,20 +243,20 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
     let x = sky_texel_pair(u.y, s.y);
     let y = sky_texel_pair(u.z, s.z);
     let z = sky_texel_pair(u.w, s.w);
-    let a = sky_inscatter_slice(k0, x, y, z);
-    let b = sky_inscatter_slice(k1, x, y, z);
-    var length = 0.0;
+    let a = sky_inscatter_column(x.i0, k0, k1, f_nu, y, z);
+    let b = sky_inscatter_column(x.i1, k0, k1, f_nu, y, z);
+    var length: f32;
     var sun = vec3<f32>(1.0);
     if (hits_ground) {
-        if (sky.sun_attenuation != 0u) {
-            sun = exp(-sky_optical_depth_to_top(r, sun_normalization_mu(p, r, mu_s)));
-        }
+        sun = sky_sun_transmittance_for_normalization(r, mu_s);
         length = distance_to_bottom(r, mu, p.bottom_radius);
+    } else {
+        length = distance_to_top(r, mu, p.top_radius);
     }
-    let norm = inscatter_normalization(p, r, mu, hits_ground, length, sun, sky.reference_column,
-                                       sky.rayleigh_scattering);
-    out.rayleigh = norm * max(mix(a.rayleigh, b.rayleigh, f_nu), vec3<f32>(0.0));
-    out.mie = norm * max(mix(a.mie, b.mie, f_nu), vec3<f32>(0.0));
+    let norm = inscatter_normalization(p, r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, length, sun,
+                                       sky.reference_column, sky.rayleigh_scattering, sky.sun_angular_radius);
+    out.rayleigh = decode_inscatter(sun_axis_blend(a.rayleigh, b.rayleigh, x.f), norm);
+    out.mie = decode_inscatter(sun_axis_blend(a.mie, b.mie, x.f), norm);
     return out;
 }
 

@@ -37,13 +37,15 @@ use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_e
 use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
-/// `geometry.wgsl`, `mapping.wgsl`, `atmosphere.wgsl`, `sky.wgsl` and `aerial.wgsl` joined:
+/// `geometry.wgsl`, `mapping.wgsl`, `normalization.wgsl`, `atmosphere.wgsl`, `sky.wgsl` and `aerial.wgsl` joined:
 /// the WGSL library to prepend to a shader that computes aerial perspective (group 0,
 /// bindings 0–3 and 5).
 pub const AERIAL_WGSL: &str = concat!(
     include_str!("../shaders/geometry.wgsl"),
     "\n",
     include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/normalization.wgsl"),
     "\n",
     include_str!("../shaders/atmosphere.wgsl"),
     "\n",
@@ -59,6 +61,8 @@ pub const AERIAL_PASS_WGSL: &str = concat!(
     include_str!("../shaders/geometry.wgsl"),
     "\n",
     include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/normalization.wgsl"),
     "\n",
     include_str!("../shaders/atmosphere.wgsl"),
     "\n",
@@ -177,8 +181,8 @@ impl AerialRenderer {
                 immediate_size: 0,
             });
             // The aerial mode and the shader paths the baked set supports (see crate::render).
-            let [linear, has_mie] = luts.wgsl_constants();
-            let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64), linear, has_mie];
+            let [linear, has_mie, shadow_model, geometric_sun] = luts.wgsl_constants();
+            let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64), linear, has_mie, shadow_model, geometric_sun];
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("skylut aerial pipeline"),
                 layout: Some(&pipeline_layout),

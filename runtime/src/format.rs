@@ -6,10 +6,14 @@ use crate::atmosphere::{Atmosphere, ConfigError};
 use crate::exr_io::{read_table, read_table_from_bytes, write_table_atomic, Channel, ExrError, Precision, TableImage};
 use crate::lut::Luts;
 use crate::mapping::{LutDomain, LutSizes, Parameterization};
+use crate::normalization::InscatterEncoding;
 use std::path::{Path, PathBuf};
 
 /// The format version written into every table; bumped on any incompatible change.
-pub const FORMAT_VERSION: &str = "1";
+/// Version 2 (skylut 0.2) stores the inscatter normalized by the shadow-aware model of
+/// [`crate::normalization`] and records its [`InscatterEncoding`] in `skylut.encoding`;
+/// version-1 files (normalized by the ray-only model) are refused with a message to re-bake.
+pub const FORMAT_VERSION: &str = "2";
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -59,6 +63,33 @@ pub fn parse_mapping_attribute(text: &str) -> Result<LutDomain, String> {
     Ok(domain)
 }
 
+/// The `skylut.encoding` attribute: `shadow_model=on|off sun_interpolation=geometric|linear`.
+pub fn encoding_attribute(encoding: &InscatterEncoding) -> String {
+    format!(
+        "shadow_model={} sun_interpolation={}",
+        if encoding.shadow_model { "on" } else { "off" },
+        if encoding.geometric_sun { "geometric" } else { "linear" }
+    )
+}
+
+/// Inverse of [`encoding_attribute`]; an unknown key or value is an error naming it, a missing
+/// key takes its default.
+pub fn parse_encoding_attribute(text: &str) -> Result<InscatterEncoding, String> {
+    let mut encoding = InscatterEncoding::default();
+    for pair in text.split_whitespace() {
+        let (k, v) = pair.split_once('=').ok_or_else(|| format!("malformed skylut.encoding entry {pair:?}"))?;
+        match (k, v) {
+            ("shadow_model", "on") => encoding.shadow_model = true,
+            ("shadow_model", "off") => encoding.shadow_model = false,
+            ("sun_interpolation", "geometric") => encoding.geometric_sun = true,
+            ("sun_interpolation", "linear") => encoding.geometric_sun = false,
+            ("shadow_model" | "sun_interpolation", _) => return Err(format!("skylut.encoding {k} = {v:?} is not known")),
+            _ => return Err(format!("unknown skylut.encoding key {k:?} (known: shadow_model, sun_interpolation)")),
+        }
+    }
+    Ok(encoding)
+}
+
 /// Why a baked directory cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum LutError {
@@ -82,6 +113,7 @@ fn common_attributes(luts: &Luts, kind: &str) -> Vec<(String, String)> {
         ("skylut.format_version".into(), FORMAT_VERSION.into()),
         ("skylut.kind".into(), kind.into()),
         ("skylut.mapping".into(), mapping_attribute(&luts.domain)),
+        ("skylut.encoding".into(), encoding_attribute(&luts.encoding)),
         (
             "skylut.sizes".into(),
             format!(
@@ -195,6 +227,12 @@ fn parse_sizes(path: &Path, text: &str) -> Result<LutSizes, LutError> {
 fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutError> {
     let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut table: no {key} attribute")));
     let version = attribute("skylut.format_version")?;
+    if version == "1" {
+        return Err(invalid(
+            path,
+            format!("format version \"1\" (skylut 0.1, inscatter normalized without the shadow model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
+        ));
+    }
     if version != FORMAT_VERSION {
         return Err(invalid(path, format!("format version {version:?} is not supported (this skylut reads {FORMAT_VERSION:?})")));
     }
@@ -203,6 +241,7 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         return Err(invalid(path, format!("table kind {found_kind:?}, expected {kind:?}")));
     }
     let domain = parse_mapping_attribute(attribute("skylut.mapping")?).map_err(|e| invalid(path, e))?;
+    let encoding = parse_encoding_attribute(attribute("skylut.encoding")?).map_err(|e| invalid(path, e))?;
     let atmosphere = Atmosphere::from_toml_str(attribute("skylut.atmosphere")?)
         .map_err(|source| LutError::Config { path: path.to_path_buf(), source })?;
     let hash = attribute("skylut.config_hash")?;
@@ -213,7 +252,7 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         .validate(atmosphere.bottom_radius, atmosphere.top_radius)
         .map_err(|e| invalid(path, format!("skylut.mapping: {e}")))?;
     let sizes = parse_sizes(path, attribute("skylut.sizes")?)?;
-    Ok(Checked { image, atmosphere, sizes, domain })
+    Ok(Checked { image, atmosphere, sizes, domain, encoding })
 }
 
 /// One table's validated header.
@@ -222,6 +261,7 @@ struct Checked {
     atmosphere: Atmosphere,
     sizes: LutSizes,
     domain: LutDomain,
+    encoding: InscatterEncoding,
 }
 
 /// The samples of channel `name`, checked for count and for finite, non-negative values.
@@ -266,11 +306,14 @@ pub fn load_luts_from_bytes(label: &str, optical_depth: &[u8], inscatter: &[u8])
 
 fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&Path, TableImage)) -> Result<Luts, LutError> {
     let (od_path, in_path) = (od_path.to_path_buf(), in_path.to_path_buf());
-    let Checked { image: od, atmosphere, sizes, domain } = checked(&od_path, od, "optical_depth")?;
-    let Checked { image: inscatter, atmosphere: atmosphere_in, sizes: sizes_in, domain: domain_in } =
+    let Checked { image: od, atmosphere, sizes, domain, encoding } = checked(&od_path, od, "optical_depth")?;
+    let Checked { image: inscatter, atmosphere: atmosphere_in, sizes: sizes_in, domain: domain_in, encoding: encoding_in } =
         checked(&in_path, inscatter, "inscatter")?;
     if domain_in != domain {
         return Err(invalid(&in_path, format!("skylut.mapping differs from that of {}", od_path.display())));
+    }
+    if encoding_in != encoding {
+        return Err(invalid(&in_path, format!("skylut.encoding differs from that of {}", od_path.display())));
     }
     if atmosphere_in.config_hash() != atmosphere.config_hash() {
         return Err(invalid(&in_path, format!("baked from a different atmosphere than {}", od_path.display())));
@@ -308,5 +351,6 @@ fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&
         atmosphere,
         sizes,
         domain,
+        encoding,
     })
 }

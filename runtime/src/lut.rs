@@ -15,7 +15,8 @@
 use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
-use crate::mapping::{inscatter_normalization, inscatter_uvwz, optical_depth_uv, sun_normalization_mu, LutDomain, LutSizes, Planet};
+use crate::mapping::{inscatter_uvwz, optical_depth_uv, LutDomain, LutSizes, Planet};
+use crate::normalization::{decode_inscatter, inscatter_normalization, sun_axis_blend, InscatterEncoding, NormalizationModel};
 use crate::phase::{mie_phase, rayleigh_phase};
 
 /// The baked tables of one atmosphere.
@@ -27,6 +28,8 @@ pub struct Luts {
     pub sizes: LutSizes,
     /// Parameterization and covered view heights of the inscatter table.
     pub domain: LutDomain,
+    /// How the inscatter values are normalized and interpolated along the sun axis.
+    pub encoding: InscatterEncoding,
     /// Storage precision of the inscatter table (the optical depth is always float).
     pub precision: Precision,
     /// The power of two the inscatter table's stored samples are multiplied by (1 for float;
@@ -68,12 +71,16 @@ impl Luts {
 
     /// The WGSL pipeline-overridable constants a pipeline sampling these tables through
     /// `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl` must be built with:
-    /// `SKYLUT_LINEAR_MAPPING` (the parameterization) and `SKYLUT_HAS_MIE`, as wgpu's
+    /// `SKYLUT_LINEAR_MAPPING` (the parameterization), `SKYLUT_HAS_MIE`, `SKYLUT_SHADOW_MODEL` and
+    /// `SKYLUT_GEOMETRIC_SUN` (the [`InscatterEncoding`] of `normalization.wgsl`), as wgpu's
     /// `PipelineCompilationOptions::constants` take them (1.0 = true).
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 2] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 4] {
+        let flag = |on: bool| if on { 1.0 } else { 0.0 };
         [
             crate::mapping::wgsl_linear_mapping_constant(self.domain.parameterization),
-            (crate::mapping::WGSL_HAS_MIE, if self.has_mie() { 1.0 } else { 0.0 }),
+            (crate::mapping::WGSL_HAS_MIE, flag(self.has_mie())),
+            (crate::normalization::WGSL_SHADOW_MODEL, flag(self.encoding.shadow_model)),
+            (crate::normalization::WGSL_GEOMETRIC_SUN, flag(self.encoding.geometric_sun)),
         ]
     }
 
@@ -142,11 +149,36 @@ impl Luts {
         std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
     }
 
+    /// The constants of this set's inscatter normalization ([`crate::normalization`]).
+    pub fn normalization_model(&self) -> NormalizationModel {
+        NormalizationModel {
+            planet: self.planet(),
+            reference_column: self.reference_column(),
+            rayleigh_scattering: self.atmosphere.rayleigh_scattering,
+            sun_angular_radius: self.atmosphere.sun_angular_radius,
+            encoding: self.encoding,
+        }
+    }
+
+    /// The sunlight transmittance to radius r that the normalization of ground rays uses: from
+    /// the optical-depth table along μs raised to the geometric horizon at r (so it never
+    /// vanishes below it), 1 when the atmosphere does not attenuate sunlight.
+    pub fn sun_transmittance_for_normalization(&self, r: f64, mu_s: f64) -> [f64; 3] {
+        if !self.atmosphere.sun_attenuation {
+            return [1.0; 3];
+        }
+        let mu = mu_s.max(crate::geometry::horizon_mu(r, self.atmosphere.bottom_radius));
+        self.optical_depth_to_top(r, mu).map(|t| (-t).exp())
+    }
+
     /// Phase-free inscatter (Rayleigh, Mie) of the whole ray (r, μ) to the ground or the top,
     /// for a sun at zenith cosine `mu_s` and view–sun cosine `nu` (W m⁻² nm⁻¹).
     /// Zero for a sun below the lowest covered zenith cosine; Mie zero without a Mie table.
     /// Above the domain's `max_view_height` the height coordinate clamps to the table's top
-    /// row (see [`Luts::sample`]).
+    /// row (see [`Luts::sample`]). The stored ratio is blended trilinearly over (ν, μ, r)
+    /// within each of the two nearest sun-zenith columns, then between them (geometrically
+    /// with [`InscatterEncoding::geometric_sun`]), and decoded with the normalization model
+    /// evaluated at the exact query.
     pub fn inscatter(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> ([f64; 3], [f64; 3]) {
         let planet = self.planet();
         if mu_s < planet.mu_s_min {
@@ -165,34 +197,25 @@ impl Luts {
         let (x0, x1, fx) = texel_pair(u_mu_s, slice);
         let (y0, y1, fy) = texel_pair(u_mu, h);
         let (z0, z1, fz) = texel_pair(u_r, d);
-        let trilinear = |table: &[[f32; 3]], k: usize, c: usize| {
-            let at = |x: usize, y: usize, z: usize| table[k * slice + x + w * (y + h * z)][c] as f64;
-            let near = lerp(lerp(at(x0, y0, z0), at(x1, y0, z0), fx), lerp(at(x0, y1, z0), at(x1, y1, z0), fx), fy);
-            let far = lerp(lerp(at(x0, y0, z1), at(x1, y0, z1), fx), lerp(at(x0, y1, z1), at(x1, y1, z1), fx), fy);
-            lerp(near, far, fz)
+        // One sun-zenith column x: bilinear over (μ, r) in each ν slice, linear between slices.
+        let column = |table: &[[f32; 3]], x: usize, c: usize| {
+            let at = |k: usize, y: usize, z: usize| table[k * slice + x + w * (y + h * z)][c] as f64;
+            let slice_value = |k: usize| lerp(lerp(at(k, y0, z0), at(k, y1, z0), fy), lerp(at(k, y0, z1), at(k, y1, z1), fy), fz);
+            lerp(slice_value(k0), slice_value(k1), f_nu).max(0.0)
         };
-        let (length, sun) = if ray_hits_ground {
-            let tau = self.optical_depth_to_top(r, sun_normalization_mu(&planet, r, mu_s));
-            let sun = if self.atmosphere.sun_attenuation { tau.map(|t| (-t).exp()) } else { [1.0; 3] };
-            (distance_to_bottom(r, mu, planet.bottom_radius), sun)
+        let geometric = self.encoding.geometric_sun;
+        let stored = |table: &[[f32; 3]]| -> [f64; 3] {
+            std::array::from_fn(|c| sun_axis_blend(column(table, x0, c), column(table, x1, c), fx, geometric))
+        };
+        let length = if ray_hits_ground {
+            distance_to_bottom(r, mu, planet.bottom_radius)
         } else {
-            (0.0, [1.0; 3])
+            distance_to_top(r, mu, planet.top_radius)
         };
-        let norm = inscatter_normalization(
-            &planet,
-            r,
-            mu,
-            ray_hits_ground,
-            length,
-            sun,
-            self.reference_column(),
-            self.atmosphere.rayleigh_scattering,
-        );
-        let sample = |table: &[[f32; 3]]| -> [f64; 3] {
-            std::array::from_fn(|c| norm[c] * lerp(trilinear(table, k0, c), trilinear(table, k1, c), f_nu).max(0.0))
-        };
-        let mie = if self.has_mie() { sample(&self.mie) } else { [0.0; 3] };
-        (sample(&self.rayleigh), mie)
+        let sun = if ray_hits_ground { self.sun_transmittance_for_normalization(r, mu_s) } else { [1.0; 3] };
+        let norm = inscatter_normalization(&self.normalization_model(), r, mu, mu_s, nu, ray_hits_ground, length, sun);
+        let mie = if self.has_mie() { decode_inscatter(stored(&self.mie), norm) } else { [0.0; 3] };
+        (decode_inscatter(stored(&self.rayleigh), norm), mie)
     }
 
     /// Sky radiance and transmittance for a viewer at height `height` (m, clamped to

@@ -356,68 +356,6 @@ fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
     if d <= 0.0 { 1.0 } else { ((h * h - d * d) / (2.0 * planet.bottom_radius * d)).clamp(-1.0, 1.0) }
 }
 
-/// What the inscatter table divides each ray's single scattering S by, per channel, so that
-/// the stored value interpolates well; lookups multiply it back.
-/// - Ground rays: d·T_sun, the ray length d (m) times the sunlight transmittance at the
-///   viewer `sun_transmittance` (see [`sun_normalization_mu`]). From low viewers ground rays
-///   are short and S ≈ E·β·T_sun·d: d varies like the height, which the ρ = √(r² − R²) axis
-///   cannot interpolate (linear in ρ, while d ∝ ρ²), and T_sun varies exponentially with the
-///   sun zenith near sunset, which the μs axis (≈ 0.9° per texel there) cannot follow. A ground
-///   ray never rises above its viewer, so S/(d·T_sun) stays bounded and smooth.
-/// - Sky rays: (1 − e^{−k·m/c₀})/k, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ}),
-///   with m = [`model_rayleigh_column`] a cheap model of the ray's Rayleigh column,
-///   c₀ the table's vertical Rayleigh column from the ground (`reference_column`, m) and
-///   k = β_R·c₀ the vertical Rayleigh optical depth per channel. Near the top of the
-///   atmosphere all upward rays share a sliver of the μ axis while S still varies like 1/μ,
-///   and S falls off exponentially with height; both would defeat linear interpolation, but
-///   the model — evaluated at the exact (r, μ), not interpolated — carries them.
-///   Without Rayleigh density (c₀ = 0) it is 1.
-#[allow(clippy::too_many_arguments)]
-pub fn inscatter_normalization(
-    planet: &Planet,
-    r: f64,
-    mu: f64,
-    ray_hits_ground: bool,
-    ray_length: f64,
-    sun_transmittance: [f64; 3],
-    reference_column: f64,
-    rayleigh_scattering: [f64; 3],
-) -> [f64; 3] {
-    if planet.parameterization == Parameterization::Linear {
-        // The naive table stores S itself: the two normalizations below have different units
-        // (m for ground rays, none for sky rays), and a linear μ axis blends ground and sky
-        // texels across the horizon, where their ratio (~10⁵) would be blended in too.
-        return [1.0; 3];
-    }
-    if ray_hits_ground {
-        return sun_transmittance.map(|t| ray_length * t.max(MIN_SUN_TRANSMITTANCE));
-    }
-    if reference_column <= 0.0 {
-        return [1.0; 3];
-    }
-    let m = model_rayleigh_column(planet, r, mu, reference_column) / reference_column;
-    rayleigh_scattering.map(|beta| {
-        let k = beta * reference_column;
-        if k > 0.0 { -(-k * m).exp_m1() / k } else { m }
-    })
-}
-
-/// Floor of the sun transmittance in the ground-ray normalization, so that dense atmospheres
-/// (where it underflows) never divide by zero.
-pub const MIN_SUN_TRANSMITTANCE: f64 = 1e-30;
-
-/// The sun zenith cosine whose transmittance normalizes ground rays: μs, raised to the
-/// geometric horizon at radius r when the sun is below it (so it never vanishes).
-pub fn sun_normalization_mu(planet: &Planet, r: f64, mu_s: f64) -> f64 {
-    mu_s.max(crate::geometry::horizon_mu(r, planet.bottom_radius))
-}
-
-/// Model density e^{−h/H} of [`model_rayleigh_column`] at radius r, with H =
-/// [`model_scale_height`] of `scale_height`.
-pub fn model_rayleigh_density(planet: &Planet, r: f64, scale_height: f64) -> f64 {
-    (-(r - planet.bottom_radius) / model_scale_height(planet, scale_height)).exp()
-}
-
 /// Most scale heights the model spans from the ground to the top of the atmosphere (50, so
 /// the model density stays ≥ e^{−50} ≈ 2·10⁻²² there, far inside f32's normal range).
 pub const MODEL_MAX_SCALE_HEIGHTS: f64 = 50.0;
@@ -431,38 +369,6 @@ pub const MODEL_MAX_SCALE_HEIGHTS: f64 = 50.0;
 /// larger scale height just leaves more of the height variation to the table.
 pub fn model_scale_height(planet: &Planet, scale_height: f64) -> f64 {
     scale_height.max((planet.top_radius - planet.bottom_radius) / MODEL_MAX_SCALE_HEIGHTS)
-}
-
-/// Simpson intervals per ray piece of [`model_rayleigh_column`].
-pub const MODEL_COLUMN_INTERVALS: u32 = 8;
-
-/// A cheap model of the Rayleigh column (m) of the sky ray (r, μ) to the top: the column of an
-/// exponential atmosphere of scale height H (the vertical column c₀, floored by
-/// [`model_scale_height`]) along the exact ray,
-/// by a fixed 8-interval Simpson rule on each side of the ray's lowest point with t = t* ± L·x²
-/// (the quadrature of `baker/src/reference.rs`, at a tiny count). Only a normalization: it is
-/// a smooth function of (r, μ) that follows the true column's shape, not a converged value.
-pub fn model_rayleigh_column(planet: &Planet, r: f64, mu: f64, scale_height: f64) -> f64 {
-    let scale_height = model_scale_height(planet, scale_height);
-    let d = distance_to_top(r, mu, planet.top_radius);
-    let t_low = (-r * mu).clamp(0.0, d);
-    let n = MODEL_COLUMN_INTERVALS;
-    let step = 1.0 / n as f64;
-    let mut column = 0.0;
-    for (start, length, sign) in [(t_low, t_low, -1.0), (t_low, d - t_low, 1.0)] {
-        for i in 1..=n {
-            let x = i as f64 * step;
-            let t = start + sign * length * x * x;
-            let weight = step / 3.0 * simpson_weight(i, n) * 2.0 * length * x;
-            let h = crate::geometry::altitude_along_ray(r, mu, t, planet.bottom_radius);
-            column += weight * (-h / scale_height).exp();
-        }
-    }
-    column
-}
-
-fn simpson_weight(i: u32, n: u32) -> f64 {
-    if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 }
 }
 
 /// The ray and sun that one inscatter texel stands for.

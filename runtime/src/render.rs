@@ -49,12 +49,14 @@ use wgpu::util::DeviceExt;
 pub use glam;
 use glam::{DVec3, Mat3, Quat, Vec3};
 
-/// `geometry.wgsl`, `mapping.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
+/// `geometry.wgsl`, `mapping.wgsl`, `normalization.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
 /// shader that samples the sky (bind group 0, bindings 0–3; see `runtime/shaders/sky.wgsl`).
 pub const SKY_WGSL: &str = concat!(
     include_str!("../shaders/geometry.wgsl"),
     "\n",
     include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/normalization.wgsl"),
     "\n",
     include_str!("../shaders/sky.wgsl"),
     "\n"
@@ -66,6 +68,8 @@ pub const RENDER_WGSL: &str = concat!(
     include_str!("../shaders/geometry.wgsl"),
     "\n",
     include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/normalization.wgsl"),
     "\n",
     include_str!("../shaders/sky.wgsl"),
     "\n",

@@ -5,18 +5,18 @@
 //! horizon, where it stays within 10⁻⁵ absolute, and heights within 0.5 m (an f32 ulp of r).
 //! Run for the default domain and for the other inscatter domains (linear parameterization,
 //! a restricted view-height range, a single height row), each with the pipeline constant the
-//! bake uses (`skylut_baker::bake::bake_constants`).
+//! bake uses (`skylut_baker::bake::gpu_bake::run_probe` builds the pipeline as the bake does).
 
 use skylut::lut::{planet_for, planet_of};
 use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, optical_depth_r_mu, optical_depth_uv, LutDomain, LutSizes, Parameterization};
 use skylut::{Atmosphere, Precision};
-use skylut_baker::bake::{bake_constants, bake_shader, bake_uniform_bytes};
+use skylut_baker::bake::gpu_bake::run_probe;
 use skylut_baker::{BakeOptions, Samples};
 
 const ENTRY: &str = r#"
-@group(0) @binding(1) var texel_out: texture_storage_3d<rgba32float, write>;
-@group(0) @binding(2) var coords_out: texture_storage_3d<rgba32float, write>;
-@group(0) @binding(3) var optical_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(1) var texel_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(2) var coords_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(3) var optical_out: texture_storage_3d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -65,18 +65,9 @@ fn wgsl_restricted_and_single_row_mappings_match_rust() {
 fn check(gpu: &skylut_baker::gpu::Gpu, sizes: LutSizes, domain: LutDomain) {
     println!("{domain:?}, inscatter_r = {}", sizes.inscatter_r);
     let atmosphere = Atmosphere::earth();
-    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain };
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain, ..BakeOptions::default() };
     let extent = sizes.inscatter_extent();
-    let out = gpu
-        .run_compute_with_constants(
-            &bake_shader(ENTRY),
-            "probe",
-            &bake_uniform_bytes(&atmosphere, &options, 0.0),
-            extent,
-            3,
-            &bake_constants(&options),
-        )
-        .expect("probe shader");
+    let out = run_probe(gpu, &atmosphere, &options, ENTRY, "probe", extent, 3).expect("probe shader");
     let planet = planet_for(&atmosphere, &domain);
     let linear = domain.parameterization == Parameterization::Linear;
     let [w, h, _] = extent;

@@ -54,7 +54,7 @@ const TEXEL_BYTES: u32 = 16;
 const WORKGROUP: [u32; 2] = [8, 8];
 /// Upper bound for one staging (readback) buffer. Bigger outputs are read back
 /// in slabs of whole z-slices, so memory use stays bounded.
-const MAX_STAGING_BYTES: u64 = 256 << 20;
+pub(crate) const MAX_STAGING_BYTES: u64 = 256 << 20;
 
 impl Gpu {
     /// Opens a device for baking. Blocking.
@@ -313,7 +313,7 @@ impl Gpu {
     /// the staging rows are padded. The texture is read in slabs of whole
     /// z-slices so that no staging buffer is bigger than `max_staging_bytes`
     /// (normally [`MAX_STAGING_BYTES`]) or the device's `max_buffer_size`.
-    fn read_texture(
+    pub(crate) fn read_texture(
         &self,
         texture: &wgpu::Texture,
         max_staging_bytes: u64,
@@ -426,7 +426,7 @@ impl Gpu {
     }
 
     /// Blocks until all submitted work is done and its callbacks have run.
-    fn wait(&self) -> Result<(), wgpu::PollError> {
+    pub(crate) fn wait(&self) -> Result<(), wgpu::PollError> {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())

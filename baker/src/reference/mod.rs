@@ -1,6 +1,6 @@
 //! The float64 reference integrator: optical depth, transmittance and single scattering on a
 //! spherical planet with exact ray–sphere geometry. Every LUT error is measured against it,
-//! and the CPU bake backend is this same code run at the bake's sample counts.
+//! and the bakes take their optical-depth table from its `optical_depth` quadrature.
 //!
 //! ## Quadrature
 //! A ray segment [0, d] is split at its lowest point t* (the perigee, or an end), where the
@@ -26,8 +26,11 @@ pub struct Samples {
 }
 
 impl Samples {
-    /// The bake defaults (see `docs/FORMAT.md` for the study behind them).
-    pub const BAKE: Samples = Samples { optical_depth: 256, view: 48, sun: 32 };
+    /// The bake defaults (`docs/ACCURACY.md` has the study behind them): 256 Simpson intervals
+    /// per piece of an optical-depth ray, 12 Gauss–Legendre nodes per piece of a view ray (the
+    /// bake's own quadrature, `skylut_baker::bake::quadrature`), and 32 Simpson intervals per
+    /// sun-ray piece for the opt-in nested bake only.
+    pub const BAKE: Samples = Samples { optical_depth: 256, view: 12, sun: 32 };
     /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative, by day
     /// and in twilight (`tests/tests/reference.rs`; measured ≤ 1.2·10⁻⁷), given the reference's
     /// splits of view and sun rays at the shadow edges and at the density profiles' kinks.
@@ -345,64 +348,6 @@ fn single_scattering_over(
     (
         std::array::from_fn(|c| rayleigh[c] * atmosphere.rayleigh_scattering[c] * atmosphere.solar_irradiance[c]),
         std::array::from_fn(|c| mie[c] * atmosphere.mie_scattering[c] * mie_on * atmosphere.solar_irradiance[c]),
-    )
-}
-
-/// What the inscatter table stores for one texel: the phase-free single scattering S of its
-/// ray divided by [`skylut::mapping::inscatter_normalization`]. Where that is 0 (a ray of zero
-/// length), its limit: the scattering rate at the viewer E·β·T_sun over the normalizing sun
-/// transmittance for ground rays, and that rate times c₀ over the model density for sky rays. `reference_column` c₀ is the vertical
-/// Rayleigh column from the ground (texel 0 of the optical-depth table's column channel).
-/// `planet` is the inscatter table's (`skylut::lut::planet_for` its domain): the linear
-/// parameterization stores S unnormalized.
-pub fn inscatter_texel_value(
-    atmosphere: &Atmosphere,
-    planet: &skylut::mapping::Planet,
-    texel: &skylut::mapping::InscatterTexel,
-    reference_column: f64,
-    samples: Samples,
-) -> ([f64; 3], [f64; 3]) {
-    let t = texel;
-    let planet = *planet;
-    let (rayleigh, mie) = single_scattering(atmosphere, t.r, t.mu, t.mu_s, t.nu, t.ray_length, samples);
-    let sun = if t.ray_hits_ground && atmosphere.sun_attenuation {
-        let mu_sun = skylut::mapping::sun_normalization_mu(&planet, t.r, t.mu_s);
-        optical_depth_to_top(atmosphere, t.r, mu_sun, samples.optical_depth).map(|tau| (-tau).exp())
-    } else {
-        [1.0; 3]
-    };
-    let norm = skylut::mapping::inscatter_normalization(
-        &planet,
-        t.r,
-        t.mu,
-        t.ray_hits_ground,
-        t.ray_length,
-        sun,
-        reference_column,
-        atmosphere.rayleigh_scattering,
-    );
-    let (rate_rayleigh, rate_mie) = scattering_rate(atmosphere, t.r, t.mu_s, samples);
-    let k: [f64; 3] = if t.ray_hits_ground {
-        sun.map(|s| 1.0 / s.max(skylut::mapping::MIN_SUN_TRANSMITTANCE))
-    } else {
-        [reference_column / skylut::mapping::model_rayleigh_density(&planet, t.r, reference_column); 3]
-    };
-    let value = |s: [f64; 3], rate: [f64; 3]| -> [f64; 3] {
-        std::array::from_fn(|c| if norm[c] > 0.0 { s[c] / norm[c] } else { rate[c] * k[c] })
-    };
-    (value(rayleigh, rate_rayleigh), value(mie, rate_mie))
-}
-
-/// Phase-free single scattering per metre of ray at radius `r` (W m⁻² nm⁻¹ m⁻¹):
-/// E_sun·β(h)·T_sun, Rayleigh and Mie apart. The d → 0 limit of S/d.
-pub fn scattering_rate(atmosphere: &Atmosphere, r: f64, mu_s: f64, samples: Samples) -> ([f64; 3], [f64; 3]) {
-    let h = r - atmosphere.bottom_radius;
-    let sun = sun_transmittance(atmosphere, r, mu_s, samples.sun);
-    let rayleigh = atmosphere.rayleigh_scattering_at(h);
-    let mie = atmosphere.mie_scattering_at(h);
-    (
-        std::array::from_fn(|c| rayleigh[c] * sun[c] * atmosphere.solar_irradiance[c]),
-        std::array::from_fn(|c| mie[c] * sun[c] * atmosphere.solar_irradiance[c]),
     )
 }
 

@@ -71,6 +71,34 @@ pub fn standard_queries(n: usize, bottom_radius: f64) -> Vec<Query> {
         .collect()
 }
 
+/// The dense low-sun query set of `n` queries (issue 8's sunset/twilight groups; the
+/// standard set draws sun zeniths over 0–102°, so sunset is ~10 % of it and the horizon band
+/// at sunset ~3 %): sun zeniths uniform over 80–102°, a third of the views within ±1° of the
+/// local horizon (the rest uniform over 0–180°), heights half from the fixed levels of
+/// [`standard_queries`] with the ground twice as likely (ground viewers are most of the
+/// users) and half uniform in 0–100 km, azimuths uniform over 0–180°. Its own seed, so it
+/// shares no draws with the standard set.
+pub fn low_sun_queries(n: usize, bottom_radius: f64) -> Vec<Query> {
+    const LEVELS: [f64; 10] = [0.0, 0.0, 10.0, 100.0, 1000.0, 3000.0, 10_000.0, 20_000.0, 50_000.0, 99_000.0];
+    let mut rng = SplitMix(0x5005_e7_2026);
+    (0..n)
+        .map(|i| {
+            let height_m = if i % 2 == 1 {
+                LEVELS[(rng.next_unit() * LEVELS.len() as f64) as usize % LEVELS.len()]
+            } else {
+                rng.next_unit() * 100_000.0
+            };
+            let probe = Query { height_m, view_zenith_deg: 0.0, sun_zenith_deg: 0.0, azimuth_deg: 0.0 };
+            let view_zenith_deg = if i % 3 == 0 {
+                (probe.horizon_zenith_deg(bottom_radius) + (2.0 * rng.next_unit() - 1.0)).clamp(0.0, 180.0)
+            } else {
+                rng.next_unit() * 180.0
+            };
+            Query { height_m, view_zenith_deg, sun_zenith_deg: 80.0 + 22.0 * rng.next_unit(), azimuth_deg: rng.next_unit() * 180.0 }
+        })
+        .collect()
+}
+
 /// The tables' answer to a query (no distance: the whole ray).
 pub fn lut_sample(luts: &Luts, q: &Query) -> RaySample {
     let (mu, mu_s, nu) = q.cosines();

@@ -412,7 +412,7 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
         parameterization: Parameterization::HorizonAware,
         max_view_height: (covered < thickness).then_some(covered.max(1.0)),
     };
-    let options = BakeOptions { sizes, precision: Precision::Half, samples: crate::Samples::BAKE, domain };
+    let options = BakeOptions { sizes, precision: Precision::Half, samples: crate::Samples::BAKE, domain, ..BakeOptions::default() };
     Ok(Plan {
         profile: profile.clone(),
         atmosphere: a,

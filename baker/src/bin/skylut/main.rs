@@ -211,7 +211,7 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         parameterization: skylut::Parameterization::from_name(&args.parameterization).map_err(|e| format!("--parameterization: {e}"))?,
         max_view_height: args.max_view_height,
     };
-    Ok(BakeOptions { sizes, precision, samples, domain })
+    Ok(BakeOptions { sizes, precision, samples, domain, ..BakeOptions::default() })
 }
 
 fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {

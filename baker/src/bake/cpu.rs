@@ -1,0 +1,123 @@
+//! The CPU bake: the passes of [`crate::bake`] in float64, parallel with rayon.
+
+use super::quadrature::{gauss_legendre, view_ray_cuts, view_ray_nodes};
+use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
+use crate::reference;
+use rayon::prelude::*;
+use skylut::geometry::{altitude_along_ray, distance_to_top, horizon_mu, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
+use skylut::lut::{planet_for, planet_of};
+use skylut::mapping::{inscatter_texel, optical_depth_r_mu, InscatterTexel};
+use skylut::normalization::{encode_inscatter, inscatter_normalization, MIN_RAY_LENGTH};
+use skylut::{Atmosphere, Luts};
+use std::time::Instant;
+
+/// Bakes on the CPU. With `mie_enabled` off the Mie table is not kept.
+pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeReport) {
+    let start = Instant::now();
+    let (optical_depth, rayleigh_column) = optical_depth_pass(atmosphere, options);
+    let optical_depth_time = start.elapsed();
+
+    let start = Instant::now();
+    let mut luts = optical_depth_luts(atmosphere, options, optical_depth, rayleigh_column);
+    let (rayleigh, mie) = single_scattering_pass(&luts, options);
+    luts.rayleigh = rayleigh;
+    luts.mie = mie;
+    let report = BakeReport {
+        device: format!("cpu ({} threads)", rayon::current_num_threads()),
+        passes: vec![("optical_depth", optical_depth_time), ("single_scattering", start.elapsed())],
+        notices: Vec::new(),
+    };
+    finish(luts, options, report)
+}
+
+/// Pass 1: optical depth (RGB) and Rayleigh column to the top over the optical-depth table
+/// (always horizon-aware over the whole atmosphere), by the reference quadrature.
+fn optical_depth_pass(atmosphere: &Atmosphere, options: &BakeOptions) -> (Vec<[f32; 3]>, Vec<f32>) {
+    let planet = planet_of(atmosphere);
+    let s = options.sizes;
+    let n = options.samples.optical_depth;
+    let (w, h) = (s.optical_depth_mu, s.optical_depth_r);
+    (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let uv = [((i % w) as f64 + 0.5) / w as f64, ((i / w) as f64 + 0.5) / h as f64];
+            let (r, mu) = optical_depth_r_mu(&planet, uv, &s);
+            let d = distance_to_top(r, mu, atmosphere.top_radius);
+            (
+                reference::optical_depth(atmosphere, r, mu, d, n).map(|v| v as f32),
+                reference::rayleigh_column(atmosphere, r, mu, d, n) as f32,
+            )
+        })
+        .unzip()
+}
+
+/// Pass 2: the encoded single scattering (Rayleigh, Mie) of every inscatter texel, reading
+/// transmittances from `tables` (the optical-depth table of pass 1).
+fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let planet = planet_for(&tables.atmosphere, &options.domain);
+    let rule = gauss_legendre(options.samples.view);
+    let [w, h, d] = options.sizes.inscatter_extent();
+    let model = tables.normalization_model();
+    (0..w * h * d)
+        .into_par_iter()
+        .map(|i| {
+            let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &options.sizes);
+            let (rayleigh, mie) = texel_single_scattering(tables, &t, &rule, options);
+            let sun = if t.ray_hits_ground { tables.sun_transmittance_for_normalization(t.r, t.mu_s) } else { [1.0; 3] };
+            let norm = inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
+            let store = |s: [f64; 3]| encode_inscatter(s, norm).map(|v| v as f32);
+            (store(rayleigh), store(mie))
+        })
+        .unzip()
+}
+
+/// Phase-free single scattering (W m⁻² nm⁻¹; Rayleigh, Mie) of one texel's ray, of length at
+/// least [`MIN_RAY_LENGTH`] (the encoding's d → 0 limit): E·β·Σ w·ρ(h)·T_view·T_sun·f_disk
+/// over the nodes of [`super::quadrature`], T from the optical-depth table.
+pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, rule: &[(f64, f64)], options: &BakeOptions) -> ([f64; 3], [f64; 3]) {
+    let a = &tables.atmosphere;
+    let bottom = a.bottom_radius;
+    let (r, mu, mu_s, nu) = (t.r, t.mu, t.mu_s, t.nu);
+    let d = t.ray_length.max(MIN_RAY_LENGTH);
+    let t_low = (-r * mu).clamp(0.0, d);
+    let cuts = view_ray_cuts(r, mu, mu_s, nu, d, bottom, a.sun_angular_radius);
+    // τ from the viewer to the top along the ray (sky rays) or along its reverse (ground rays):
+    // the optical depth to a node is then one more lookup and a difference.
+    let tau_viewer = tables.optical_depth_to_top(r, if t.ray_hits_ground { -mu } else { mu });
+    let (mut rayleigh, mut mie) = ([0.0; 3], [0.0; 3]);
+    for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {
+        let r_t = radius_along_ray(r, mu, node).max(bottom);
+        let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node, r_t);
+        let fraction = sun_visible_fraction(r_t, mu_s_t, bottom, a.sun_angular_radius);
+        if fraction <= 0.0 {
+            continue;
+        }
+        let sun: [f64; 3] = if !a.sun_attenuation {
+            [1.0; 3]
+        } else if options.nested_sun {
+            reference::sun_transmittance(a, r_t, mu_s_t, options.samples.sun).map(|v| v / fraction)
+        } else {
+            tables.optical_depth_to_top(r_t, mu_s_t.max(horizon_mu(r_t, bottom))).map(|tau| (-tau).exp())
+        };
+        let mu_t = ((r * mu + node) / r_t).clamp(-1.0, 1.0);
+        let tau_view: [f64; 3] = if t.ray_hits_ground {
+            let far = tables.optical_depth_to_top(r_t, -mu_t);
+            std::array::from_fn(|c| (far[c] - tau_viewer[c]).max(0.0))
+        } else {
+            let far = tables.optical_depth_to_top(r_t, mu_t);
+            std::array::from_fn(|c| (tau_viewer[c] - far[c]).max(0.0))
+        };
+        let h = altitude_along_ray(r, mu, node, bottom);
+        let rayleigh_density = a.rayleigh_density.density(h);
+        let mie_density = if a.mie_enabled { a.mie_density.density(h) } else { 0.0 };
+        for c in 0..3 {
+            let common = weight * fraction * sun[c] * (-tau_view[c]).exp();
+            rayleigh[c] += common * rayleigh_density;
+            mie[c] += common * mie_density;
+        }
+    }
+    (
+        std::array::from_fn(|c| rayleigh[c] * a.rayleigh_scattering[c] * a.solar_irradiance[c]),
+        std::array::from_fn(|c| mie[c] * a.mie_scattering[c] * a.solar_irradiance[c]),
+    )
+}

@@ -1,0 +1,199 @@
+//! The GPU bake: the two passes of [`crate::bake`] as one [`Chain`] — optical depth into a 2D
+//! texture, then single scattering reading it in place — and one readback of both tables.
+
+use super::graph::{Binding, Chain, Pass};
+use super::quadrature::{gauss_legendre, MAX_NODES};
+use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
+use crate::gpu::{Gpu, GpuError};
+use skylut::atmosphere::AtmosphereUniforms;
+use skylut::render::SkyUniforms;
+use skylut::{Atmosphere, Luts};
+use std::time::Instant;
+
+/// The `Bake` uniform block of `runtime/shaders/bake_common.wgsl` (group 1, binding 0).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct BakeUniforms {
+    pub atmosphere: AtmosphereUniforms,
+    /// optical_depth_mu, optical_depth_r, 0, 0
+    pub optical_depth_sizes: [u32; 4],
+    /// inscatter_nu, inscatter_mu_s, inscatter_mu, inscatter_r
+    pub inscatter_sizes: [u32; 4],
+    /// Simpson intervals per piece of an optical-depth ray.
+    pub optical_depth_intervals: u32,
+    /// Gauss–Legendre nodes per piece of a view ray.
+    pub view_nodes: u32,
+    /// 1 when sunlight is attenuated before the scattering point.
+    pub sun_attenuation: u32,
+    pub _pad0: u32,
+    /// The inscatter table's max view height (m).
+    pub max_view_height: f32,
+    pub _pad1: [f32; 3],
+    /// (node x in (0, 1), weight, 0, 0) of the Gauss–Legendre rule on [0, 1].
+    pub gauss_legendre: [[f32; 4]; MAX_NODES as usize],
+}
+
+impl BakeUniforms {
+    pub fn new(atmosphere: &Atmosphere, options: &BakeOptions) -> BakeUniforms {
+        let s = options.sizes;
+        let mut rule = [[0.0f32; 4]; MAX_NODES as usize];
+        for (slot, (x, w)) in rule.iter_mut().zip(gauss_legendre(options.samples.view.min(MAX_NODES))) {
+            *slot = [x as f32, w as f32, 0.0, 0.0];
+        }
+        BakeUniforms {
+            atmosphere: AtmosphereUniforms::new(atmosphere),
+            optical_depth_sizes: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
+            inscatter_sizes: [s.inscatter_nu, s.inscatter_mu_s, s.inscatter_mu, s.inscatter_r],
+            optical_depth_intervals: options.samples.optical_depth,
+            view_nodes: options.samples.view.min(MAX_NODES),
+            sun_attenuation: atmosphere.sun_attenuation as u32,
+            _pad0: 0,
+            max_view_height: options.domain.view_height_range(atmosphere.bottom_radius, atmosphere.top_radius) as f32,
+            _pad1: [0.0; 3],
+            gauss_legendre: rule,
+        }
+    }
+}
+
+/// WGSL files, in the order each pass's module concatenates them.
+const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
+const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
+const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
+const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
+const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
+const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
+const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
+
+/// The WGSL module of pass 1 (`bake_optical_depth`).
+pub fn optical_depth_shader() -> String {
+    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_optical_depth.wgsl")].join("\n")
+}
+
+/// The WGSL module of pass 2 (`bake_single_scattering`).
+pub fn single_scattering_shader() -> String {
+    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_inscatter.wgsl")]
+        .join("\n")
+}
+
+/// The sky.wgsl uniforms (group 0, binding 0) that pass 2's optical-depth lookups read: only
+/// the planet and the sizes matter there (c₀ is read from the texture itself).
+fn sky_uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> SkyUniforms {
+    let stub = optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0]);
+    SkyUniforms::new(&stub)
+}
+
+/// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
+/// encoded and run together) and the readback.
+pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
+    let s = options.sizes;
+    let start = Instant::now();
+    let bake = BakeUniforms::new(atmosphere, options);
+    let sky = sky_uniforms(atmosphere, options);
+    let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(&bake), bytemuck::bytes_of(&sky));
+    let [w, h, d] = s.inscatter_extent();
+    let mut chain = Chain::new(gpu);
+    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
+    chain.texture("rayleigh", [w, h, d])?;
+    chain.texture("mie", [w, h, d])?;
+    let (od_shader, ss_shader) = (optical_depth_shader(), single_scattering_shader());
+    let constants = stub_constants(atmosphere, options);
+    chain.run(&[
+        Pass {
+            label: "bake optical depth",
+            wgsl: &od_shader,
+            entry: "bake_optical_depth",
+            constants: &[],
+            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
+            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
+        },
+        Pass {
+            label: "bake single scattering",
+            wgsl: &ss_shader,
+            entry: "bake_single_scattering",
+            constants: &constants,
+            groups: vec![
+                vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))],
+                vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("rayleigh")), (2, Binding::Write("mie"))],
+            ],
+            invocations: [w, h, d],
+        },
+    ])?;
+    let passes_time = start.elapsed();
+
+    let start = Instant::now();
+    let optical_depth = chain.read("optical_depth")?;
+    let rgb = |v: Vec<[f32; 4]>| v.into_iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
+    let mut luts = optical_depth_luts(
+        atmosphere,
+        options,
+        optical_depth.iter().map(|t| [t[0], t[1], t[2]]).collect(),
+        optical_depth.iter().map(|t| t[3]).collect(),
+    );
+    luts.rayleigh = rgb(chain.read("rayleigh")?);
+    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?) } else { Vec::new() };
+    let report = BakeReport {
+        device: gpu.describe(),
+        passes: vec![("optical_depth + single_scattering", passes_time), ("readback", start.elapsed())],
+        notices: Vec::new(),
+    };
+    Ok(finish(luts, options, report))
+}
+
+/// The pipeline constants of pass 2: the mapping and encoding switches of the set being baked.
+fn stub_constants(atmosphere: &Atmosphere, options: &BakeOptions) -> Vec<(&'static str, f64)> {
+    let stub = optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0]);
+    let [linear, _, shadow_model, geometric_sun] = stub.wgsl_constants();
+    vec![linear, shadow_model, geometric_sun]
+}
+
+/// Runs a test probe against the bake's WGSL library: the optical-depth pass, then `entry`
+/// from `probe_wgsl` (appended to pass 2's library, with its bindings: group 0 = sky.wgsl's
+/// uniforms and the optical-depth table, group 1 = `bake` and 3D storage outputs at bindings
+/// 1..=`outputs` of size `invocations`). Returns each output's texels. For the twin tests of
+/// the WGSL mapping and normalization.
+pub fn run_probe(
+    gpu: &Gpu,
+    atmosphere: &Atmosphere,
+    options: &BakeOptions,
+    probe_wgsl: &str,
+    entry: &str,
+    invocations: [u32; 3],
+    outputs: usize,
+) -> Result<Vec<Vec<[f32; 4]>>, GpuError> {
+    let s = options.sizes;
+    let bake = BakeUniforms::new(atmosphere, options);
+    let sky = sky_uniforms(atmosphere, options);
+    let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(&bake), bytemuck::bytes_of(&sky));
+    let mut chain = Chain::new(gpu);
+    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
+    let names: Vec<String> = (0..outputs).map(|i| format!("out{i}")).collect();
+    for name in &names {
+        chain.texture(name, invocations)?;
+    }
+    let od_shader = optical_depth_shader();
+    let library = [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, probe_wgsl].join("\n");
+    let constants = stub_constants(atmosphere, options);
+    let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
+    for (i, name) in names.iter().enumerate() {
+        group1.push((i as u32 + 1, Binding::Write(name)));
+    }
+    chain.run(&[
+        Pass {
+            label: "bake optical depth",
+            wgsl: &od_shader,
+            entry: "bake_optical_depth",
+            constants: &[],
+            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
+            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
+        },
+        Pass {
+            label: "probe",
+            wgsl: &library,
+            entry,
+            constants: &constants,
+            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))], group1],
+            invocations,
+        },
+    ])?;
+    names.iter().map(|name| chain.read(name)).collect()
+}

@@ -1,0 +1,198 @@
+//! A short chain of compute passes whose textures stay on the GPU, in the style of wgpu's
+//! `hello_compute` example: declare the textures, encode every pass into one command buffer,
+//! submit once, then read back only the tables the bake keeps.
+//!
+//! Each pass names, per bind group, its bindings: a uniform block (bytes), a texture it reads
+//! (`texture_2d<f32>` / `texture_3d<f32>`, `textureLoad` only) or a texture it writes
+//! (`texture_storage_*<rgba32float, write>`). A texture written by one pass and read by a
+//! later one never leaves the GPU.
+
+use super::gpu::{Gpu, GpuError, MAX_STAGING_BYTES};
+use skylut::render::capture_errors;
+use std::collections::HashMap;
+use wgpu::util::DeviceExt;
+
+/// Format of every texture of a chain.
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// One binding of a pass.
+#[derive(Clone, Copy, Debug)]
+pub enum Binding<'a> {
+    /// A uniform block (padded to 16 bytes).
+    Uniform(&'a [u8]),
+    /// A chain texture the pass reads with `textureLoad`.
+    Read(&'a str),
+    /// A chain texture the pass writes as a storage texture.
+    Write(&'a str),
+}
+
+/// One compute dispatch of a chain.
+pub struct Pass<'a> {
+    pub label: &'a str,
+    /// The whole WGSL module.
+    pub wgsl: &'a str,
+    pub entry: &'a str,
+    /// Pipeline-overridable constants.
+    pub constants: &'a [(&'a str, f64)],
+    /// Bind groups by index: (binding number, what is bound). An empty group is allowed.
+    pub groups: Vec<Vec<(u32, Binding<'a>)>>,
+    /// Invocations in x, y, z (dispatched in 8×8×1 workgroups).
+    pub invocations: [u32; 3],
+}
+
+/// Textures of a chain by name.
+pub struct Chain<'g> {
+    gpu: &'g Gpu,
+    textures: HashMap<String, wgpu::Texture>,
+}
+
+impl<'g> Chain<'g> {
+    pub fn new(gpu: &'g Gpu) -> Chain<'g> {
+        Chain { gpu, textures: HashMap::new() }
+    }
+
+    /// Declares a texture: `size[2]` = 0 makes it 2D, else 3D. Checked against the adapter's
+    /// limits before any GPU work.
+    pub fn texture(&mut self, name: &str, size: [u32; 3]) -> Result<(), GpuError> {
+        let limits = self.gpu.device.limits();
+        let (dimension, limit) = if size[2] == 0 {
+            (wgpu::TextureDimension::D2, limits.max_texture_dimension_2d)
+        } else {
+            (wgpu::TextureDimension::D3, limits.max_texture_dimension_3d)
+        };
+        let depth = size[2].max(1);
+        if size[0] > limit || size[1] > limit || depth > limit {
+            return Err(GpuError::TooLarge { width: size[0], height: size[1], depth, limit });
+        }
+        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(name),
+            size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: depth },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension,
+            format: FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        self.textures.insert(name.to_string(), texture);
+        Ok(())
+    }
+
+    fn get(&self, name: &str) -> Result<&wgpu::Texture, GpuError> {
+        self.textures.get(name).ok_or_else(|| GpuError::Pipeline(format!("pass uses undeclared texture {name:?}")))
+    }
+
+    /// Encodes `passes` in order into one command buffer and submits it, then waits for the
+    /// GPU. Validation errors (shader, layout) come back as [`GpuError::Pipeline`].
+    pub fn run(&self, passes: &[Pass]) -> Result<(), GpuError> {
+        let device = &self.gpu.device;
+        let mut resolved = Vec::new();
+        for pass in passes {
+            for group in &pass.groups {
+                for (_, binding) in group {
+                    if let Binding::Read(name) | Binding::Write(name) = binding {
+                        resolved.push(self.get(name)?);
+                    }
+                }
+            }
+        }
+        drop(resolved);
+        let (result, errors) = capture_errors(device, || -> Result<(), GpuError> {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut bake chain") });
+            for pass in passes {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(pass.label),
+                    source: wgpu::ShaderSource::Wgsl(pass.wgsl.into()),
+                });
+                let mut layouts = Vec::new();
+                let mut groups = Vec::new();
+                for group in &pass.groups {
+                    let (layout, bind_group) = self.bind_group(pass.label, group)?;
+                    layouts.push(layout);
+                    groups.push(bind_group);
+                }
+                let layout_refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
+                let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some(pass.label),
+                    bind_group_layouts: &layout_refs,
+                    immediate_size: 0,
+                });
+                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(pass.label),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(pass.entry),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: pass.constants, ..Default::default() },
+                    cache: None,
+                });
+                let mut compute = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(pass.label), timestamp_writes: None });
+                compute.set_pipeline(&pipeline);
+                for (i, group) in groups.iter().enumerate() {
+                    compute.set_bind_group(i as u32, group, &[]);
+                }
+                let [x, y, z] = pass.invocations;
+                compute.dispatch_workgroups(x.div_ceil(8), y.div_ceil(8), z.max(1));
+            }
+            self.gpu.queue.submit([encoder.finish()]);
+            Ok(())
+        });
+        if let Some(e) = errors {
+            return Err(GpuError::Pipeline(e.to_string()));
+        }
+        result?;
+        self.gpu.wait().map_err(|e| GpuError::Pipeline(format!("waiting for the bake chain: {e}")))
+    }
+
+    fn bind_group(&self, label: &str, group: &[(u32, Binding)]) -> Result<(wgpu::BindGroupLayout, wgpu::BindGroup), GpuError> {
+        let device = &self.gpu.device;
+        let mut layout_entries = Vec::new();
+        let mut buffers = Vec::new();
+        let mut views = Vec::new();
+        for &(binding, what) in group {
+            let ty = match what {
+                Binding::Uniform(bytes) => {
+                    let mut padded = bytes.to_vec();
+                    padded.resize(bytes.len().div_ceil(16).max(1) * 16, 0);
+                    buffers.push((binding, device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents: &padded,
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    })));
+                    wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }
+                }
+                Binding::Read(name) | Binding::Write(name) => {
+                    let texture = self.get(name)?;
+                    let view_dimension = match texture.dimension() {
+                        wgpu::TextureDimension::D3 => wgpu::TextureViewDimension::D3,
+                        _ => wgpu::TextureViewDimension::D2,
+                    };
+                    views.push((binding, texture.create_view(&wgpu::TextureViewDescriptor::default())));
+                    match what {
+                        Binding::Read(_) => wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension,
+                            multisampled: false,
+                        },
+                        _ => wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format: FORMAT, view_dimension },
+                    }
+                }
+            };
+            layout_entries.push(wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None });
+        }
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(label), entries: &layout_entries });
+        let mut entries = Vec::new();
+        for (binding, buffer) in &buffers {
+            entries.push(wgpu::BindGroupEntry { binding: *binding, resource: buffer.as_entire_binding() });
+        }
+        for (binding, view) in &views {
+            entries.push(wgpu::BindGroupEntry { binding: *binding, resource: wgpu::BindingResource::TextureView(view) });
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: &layout, entries: &entries });
+        Ok((layout, bind_group))
+    }
+
+    /// Reads a chain texture back: RGBA texels, x fastest, then y, then z.
+    pub fn read(&self, name: &str) -> Result<Vec<[f32; 4]>, GpuError> {
+        self.gpu.read_texture(self.get(name)?, MAX_STAGING_BYTES)
+    }
+}

@@ -1,0 +1,113 @@
+//! The quadrature of the inscatter bake along a view ray (the WGSL twin is
+//! `bake_view_nodes` / `bake_piece_node` in `runtime/shaders/bake_inscatter.wgsl`).
+//!
+//! The ray [0, d] is cut at its lowest point t* (where the density peaks) and where it
+//! enters or leaves the planet's umbra and penumbra (`skylut::normalization::shadow_cone_interval`,
+//! closed form): within each piece the integrand — density × view transmittance × sunlight
+//! transmittance × visible fraction of the sun disk — is smooth, so a Gauss–Legendre rule
+//! converges fast. Each piece [a, b] is integrated in x ∈ [0, 1] with t = a + (b − a)·x²
+//! (nodes crowd at the end nearer t*, where the air is densest, t = b − (b − a)·x² on the side
+//! before t*), Jacobian 2(b − a)·x. With 12 nodes per piece the bake is within 0.15 % RMS
+//! (1.3 % max) of the float64 reference at the texel centres in twilight and much better by
+//! day (measured by `skylut eval`'s bake-samples configurations and asserted in
+//! `tests/tests/accuracy.rs`).
+
+use skylut::normalization::shadow_cone_interval;
+
+/// Most pieces a view ray is cut into: t*, and two ends each of the umbra and penumbra.
+pub const MAX_PIECES: usize = 6;
+
+/// Most Gauss–Legendre nodes per piece (the GPU bake's uniform block holds this many).
+pub const MAX_NODES: u32 = 32;
+
+/// Nodes x ∈ (0, 1) and weights (summing to 1) of the `n`-point Gauss–Legendre rule on [0, 1],
+/// by Newton's iteration on the Legendre polynomial (to 1e-15).
+pub fn gauss_legendre(n: u32) -> Vec<(f64, f64)> {
+    let n = n.max(1) as usize;
+    (0..n)
+        .map(|i| {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut derivative = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                derivative = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let step = p1 / derivative;
+                x -= step;
+                if step.abs() < 1e-15 {
+                    break;
+                }
+            }
+            (0.5 * (1.0 - x), 1.0 / ((1.0 - x * x) * derivative * derivative))
+        })
+        .collect()
+}
+
+/// The cuts of the view ray [0, d] (r, μ) for a sun at μs, ν: 0, t*, the umbra's and the
+/// penumbra's ends, d — sorted, without duplicates.
+pub fn view_ray_cuts(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<f64> {
+    let mut cuts = vec![0.0, (-r * mu).clamp(0.0, d), d];
+    for alpha in [sun_angular_radius, -sun_angular_radius] {
+        if let Some((a, b)) = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, alpha) {
+            cuts.extend([a, b]);
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    cuts
+}
+
+/// The nodes (t, weight) of the view ray [0, d], `rule` being [`gauss_legendre`]'s output.
+pub fn view_ray_nodes(cuts: &[f64], t_low: f64, rule: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut nodes = Vec::with_capacity(rule.len() * (cuts.len().max(1) - 1));
+    for piece in cuts.windows(2) {
+        let (a, b) = (piece[0], piece[1]);
+        let length = b - a;
+        if length <= 0.0 {
+            continue;
+        }
+        for &(x, w) in rule {
+            let t = if b <= t_low { b - length * x * x } else { a + length * x * x };
+            nodes.push((t, w * 2.0 * length * x));
+        }
+    }
+    nodes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_is_exact_for_degree_2n_minus_1() {
+        for n in [1u32, 4, 8, 12, 16, 32] {
+            let rule = gauss_legendre(n);
+            assert_eq!(rule.len(), n as usize);
+            for degree in 0..(2 * n) {
+                let integral: f64 = rule.iter().map(|(x, w)| w * x.powi(degree as i32)).sum();
+                let exact = 1.0 / (degree as f64 + 1.0);
+                assert!((integral - exact).abs() < 1e-12, "n {n} degree {degree}: {integral} vs {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn nodes_integrate_the_ray_length_and_stay_on_it() {
+        let rule = gauss_legendre(12);
+        for (r, mu, mu_s, nu, d) in [
+            (6_360_010.0, 0.01, -0.02, -0.9, 1_100_000.0),
+            (6_400_000.0, -0.2, 0.5, 0.1, 300_000.0),
+            (6_360_000.0, 1.0, 0.2, 0.2, 100_000.0),
+        ] {
+            let cuts = view_ray_cuts(r, mu, mu_s, nu, d, 6_360_000.0, 0.004675);
+            let nodes = view_ray_nodes(&cuts, (-r * mu).clamp(0.0, d), &rule);
+            let length: f64 = nodes.iter().map(|n| n.1).sum();
+            assert!((length / d - 1.0).abs() < 1e-12, "{length} vs {d}");
+            assert!(nodes.iter().all(|&(t, w)| t > 0.0 && t < d && w > 0.0));
+        }
+    }
+}

@@ -1,0 +1,232 @@
+// What the inscatter table stores: S divided by a cheap model N of it, evaluated exactly at
+// the query. The WGSL twin of runtime/src/normalization.rs (read its module doc for the
+// model); tested against it in tests/tests/wgsl_normalization.rs.
+// Needs geometry.wgsl and mapping.wgsl (Planet, model_scale_height).
+//
+// Pipeline-overridable constants (skylut::Luts::wgsl_constants gives a set's values):
+// SKYLUT_SHADOW_MODEL cuts the model at the planet's umbra and penumbra (InscatterEncoding::
+// shadow_model); SKYLUT_GEOMETRIC_SUN blends the two nearest sun-zenith texels geometrically
+// (InscatterEncoding::geometric_sun, used by sky.wgsl).
+override SKYLUT_SHADOW_MODEL: bool = true;
+override SKYLUT_GEOMETRIC_SUN: bool = true;
+
+const MIN_RAY_LENGTH: f32 = 1.0;
+const PENUMBRA_WEIGHT: f32 = 0.5;
+const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
+
+// Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
+// radius shrinks by alpha per metre (alpha > 0: umbra; < 0: penumbra's outer edge), clipped to
+// [0, d]; z = 1 when the interval is not empty. h0 = r − bottom given exactly (f32 loses it
+// inside r). Twin of skylut::normalization::shadow_cone_interval.
+fn shadow_cone_interval(r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, bottom: f32, d: f32, alpha: f32) -> vec3<f32> {
+    let none = vec3<f32>(0.0, 0.0, 0.0);
+    let k = 1.0 + alpha * alpha;
+    let a = 1.0 - k * nu * nu;
+    let b = r * mu - k * r * mu_s * nu - alpha * bottom * nu;
+    // r²(1 − kμs²) − 2αRrμs − R², with r² − R² = h0(2R + h0) kept exact.
+    let c = h0 * (2.0 * bottom + h0) - k * (r * mu_s) * (r * mu_s) - 2.0 * alpha * bottom * r * mu_s;
+    var lo: f32;
+    var hi: f32;
+    let far = 1e30;
+    if (abs(a) < 1e-7) {
+        if (abs(b) < 1e-30) {
+            if (c >= 0.0) {
+                return none;
+            }
+            lo = -far;
+            hi = far;
+        } else if (b > 0.0) {
+            lo = -far;
+            hi = -c / (2.0 * b);
+        } else {
+            lo = -c / (2.0 * b);
+            hi = far;
+        }
+    } else if (a > 0.0) {
+        let discriminant = b * b - a * c;
+        if (discriminant <= 0.0) {
+            return none;
+        }
+        let root = sqrt(discriminant);
+        var q = -(b + root);
+        if (b < 0.0) {
+            q = -(b - root);
+        }
+        var t1 = -root / a;
+        var t2 = root / a;
+        if (q != 0.0) {
+            t1 = q / a;
+            t2 = c / q;
+        }
+        lo = min(t1, t2);
+        hi = max(t1, t2);
+    } else {
+        return none;
+    }
+    let behind = -r * mu_s;
+    if (nu > 0.0) {
+        hi = min(hi, behind / nu);
+        if (alpha > 0.0) {
+            lo = max(lo, (-bottom / alpha - r * mu_s) / nu);
+        }
+    } else if (nu < 0.0) {
+        lo = max(lo, behind / nu);
+        if (alpha > 0.0) {
+            hi = min(hi, (-bottom / alpha - r * mu_s) / nu);
+        }
+    } else if (mu_s >= 0.0) {
+        return none;
+    }
+    lo = max(lo, 0.0);
+    hi = min(hi, d);
+    if (hi > lo) {
+        return vec3<f32>(lo, hi, 1.0);
+    }
+    return none;
+}
+
+// Column ∫ e^{−h/H} dt (m) of the model atmosphere over [t0, t1] of the ray (r, μ):
+// twin of skylut::normalization::model_column.
+fn model_column(p: Planet, r: f32, h0: f32, mu: f32, t0: f32, t1: f32, scale_height: f32) -> f32 {
+    if (t1 <= t0) {
+        return 0.0;
+    }
+    let t_low = clamp(-r * mu, t0, t1);
+    let n = 8u;
+    let step = 1.0 / f32(n);
+    var column = 0.0;
+    for (var piece = 0u; piece < 2u; piece = piece + 1u) {
+        var length = t_low - t0;
+        var sign = -1.0;
+        if (piece == 1u) {
+            length = t1 - t_low;
+            sign = 1.0;
+        }
+        if (length <= 0.0) {
+            continue;
+        }
+        for (var i = 1u; i <= n; i = i + 1u) {
+            let x = f32(i) * step;
+            var c = 2.0;
+            if (i == n) {
+                c = 1.0;
+            } else if (i % 2u == 1u) {
+                c = 4.0;
+            }
+            let t = t_low + sign * length * x * x;
+            let h = altitude_along_ray_from(r, h0, mu, t, p.bottom_radius);
+            column = column + step / 3.0 * c * 2.0 * length * x * exp(-h / scale_height);
+        }
+    }
+    return column;
+}
+
+// 1 − e^{−x} without cancellation for small x (WGSL has no expm1): the model of a short piece
+// is ~x/k, which 1 − exp(−x) in f32 would get only to ~6·10⁻⁸/x relative.
+fn one_minus_exp_neg(x: f32) -> f32 {
+    if (x < 1e-2) {
+        return x * (1.0 - x * (0.5 - x / 6.0));
+    }
+    return 1.0 - exp(-x);
+}
+
+// Sorts the first `count` entries of a cut list (at most 6) in place.
+fn sort_cuts(cuts: ptr<function, array<f32, 6>>, count: u32) {
+    for (var i = 1u; i < count; i = i + 1u) {
+        var j = i;
+        while (j > 0u && (*cuts)[j - 1u] > (*cuts)[j]) {
+            let swap = (*cuts)[j];
+            (*cuts)[j] = (*cuts)[j - 1u];
+            (*cuts)[j - 1u] = swap;
+            j = j - 1u;
+        }
+    }
+}
+
+// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν); sun_at_viewer is
+// the sunlight transmittance to the viewer (ground rays). Twin of
+// skylut::normalization::inscatter_normalization.
+fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool,
+                           ray_length: f32, sun_at_viewer: vec3<f32>, reference_column: f32,
+                           rayleigh_scattering: vec3<f32>, sun_angular_radius: f32) -> vec3<f32> {
+    if (SKYLUT_LINEAR_MAPPING || reference_column <= 0.0) {
+        return vec3<f32>(1.0);
+    }
+    let d = max(ray_length, MIN_RAY_LENGTH);
+    let c0 = reference_column;
+    let scale_height = model_scale_height(p, c0);
+    var cuts: array<f32, 6>;
+    cuts[0] = 0.0;
+    cuts[1] = d;
+    var count = 2u;
+    var umbra = vec3<f32>(0.0);
+    var penumbra = vec3<f32>(0.0);
+    if (SKYLUT_SHADOW_MODEL) {
+        umbra = shadow_cone_interval(r, h0, mu, mu_s, nu, p.bottom_radius, d, sun_angular_radius);
+        penumbra = shadow_cone_interval(r, h0, mu, mu_s, nu, p.bottom_radius, d, -sun_angular_radius);
+        if (umbra.z > 0.0) {
+            cuts[count] = umbra.x;
+            cuts[count + 1u] = umbra.y;
+            count = count + 2u;
+        }
+        if (penumbra.z > 0.0) {
+            cuts[count] = penumbra.x;
+            cuts[count + 1u] = penumbra.y;
+            count = count + 2u;
+        }
+        sort_cuts(&cuts, count);
+    }
+    var column = vec3<f32>(0.0);
+    var m_a = 0.0; // column from the viewer to the current cut, in units of c₀
+    for (var i = 0u; i + 1u < count; i = i + 1u) {
+        let a = cuts[i];
+        let b = cuts[i + 1u];
+        if (b <= a) {
+            continue;
+        }
+        let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
+        let middle = 0.5 * (a + b);
+        var weight = 1.0;
+        if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
+            weight = 0.0;
+        } else if (penumbra.z > 0.0 && middle > penumbra.x && middle < penumbra.y) {
+            weight = PENUMBRA_WEIGHT;
+        }
+        if (weight > 0.0) {
+            for (var c = 0; c < 3; c = c + 1) {
+                let k = rayleigh_scattering[c] * c0;
+                if (k > 0.0) {
+                    column[c] = column[c] + weight * exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
+                } else {
+                    column[c] = column[c] + weight * (m_b - m_a);
+                }
+            }
+        }
+        m_a = m_b;
+    }
+    if (hits_ground) {
+        column = column * max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+    }
+    return column;
+}
+
+// S/N (0 where N is 0): twin of skylut::normalization::encode_inscatter.
+fn encode_inscatter(scattering: vec3<f32>, norm: vec3<f32>) -> vec3<f32> {
+    return select(vec3<f32>(0.0), scattering / max(norm, vec3<f32>(1e-37)), norm > vec3<f32>(0.0));
+}
+
+// N·stored: twin of skylut::normalization::decode_inscatter.
+fn decode_inscatter(stored: vec3<f32>, norm: vec3<f32>) -> vec3<f32> {
+    return norm * max(stored, vec3<f32>(0.0));
+}
+
+// Blend of the two sun-zenith neighbours: twin of skylut::normalization::sun_axis_blend.
+fn sun_axis_blend(a: vec3<f32>, b: vec3<f32>, f: f32) -> vec3<f32> {
+    let linear = mix(a, b, f);
+    if (!SKYLUT_GEOMETRIC_SUN) {
+        return linear;
+    }
+    let positive = a > vec3<f32>(0.0) & b > vec3<f32>(0.0);
+    let geometric = a * pow(max(b, vec3<f32>(1e-37)) / max(a, vec3<f32>(1e-37)), vec3<f32>(f));
+    return select(linear, geometric, positive);
+}

@@ -1,0 +1,374 @@
+//! What the inscatter table stores: the phase-free single scattering S of a ray divided by a
+//! cheap model N of it that the runtime evaluates exactly at the query, so that the stored
+//! ratio S/N is smooth enough to interpolate linearly (one encode, [`encode_inscatter`], used by
+//! every bake; one decode, [`decode_inscatter`], used by every lookup). The WGSL twin is
+//! `runtime/shaders/normalization.wgsl`, tested against this file.
+//!
+//! ## The model N (per channel, W m⁻² nm⁻¹ per unit of stored value)
+//!
+//! N = Σ over the sunlit pieces [a, b] of the ray of w·(e^{−k·m(a)} − e^{−k·m(b)})/k, times the
+//! sunlight transmittance at the viewer for rays that end on the ground, where
+//! - m(t) is the Rayleigh column from the viewer to distance t of a model atmosphere (exponential,
+//!   scale height H = the vertical Rayleigh column c₀, floored by
+//!   [`crate::mapping::model_scale_height`]), in units of c₀;
+//! - k = β_R·c₀ is the vertical Rayleigh optical depth of the channel: the closed form is the
+//!   integral of e^{−k·m} dm, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ});
+//! - the pieces are cut where the ray crosses the planet's **umbra** (no part of the sun disk
+//!   visible, weight 0) and **penumbra** (part of it, weight ½) — both cones along the sun
+//!   direction, solved in closed form by [`shadow_cone_interval`]. By day no piece is cut and N
+//!   is the model of earlier versions; at sunset and in twilight N follows the Earth's shadow
+//!   as it sweeps over the ray, which is what made S vary by orders of magnitude within one
+//!   texel of the sun axis;
+//! - ground rays also carry the sunlight transmittance to the viewer `sun_at_viewer` (from the
+//!   optical-depth table), which varies exponentially with the sun zenith near sunset.
+//!
+//! Sets baked without the shadow model ([`InscatterEncoding::shadow_model`] = false) treat the
+//! whole ray as sunlit (the model of format version 1, for the accuracy study).
+
+use crate::geometry::altitude_along_ray;
+use crate::mapping::{model_scale_height, Parameterization, Planet};
+use serde::{Deserialize, Serialize};
+
+/// How the stored inscatter values are encoded and interpolated along the sun axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InscatterEncoding {
+    /// Cut the normalization model at the planet's umbra and penumbra (default true).
+    pub shadow_model: bool,
+    /// Interpolate between the two nearest sun-zenith texels geometrically, a^{1−f}·b^f,
+    /// instead of linearly (default true): the stored ratio still varies close to
+    /// exponentially with the sun zenith in twilight (sunlight grazing the ground).
+    pub geometric_sun: bool,
+}
+
+impl Default for InscatterEncoding {
+    fn default() -> Self {
+        InscatterEncoding { shadow_model: true, geometric_sun: true }
+    }
+}
+
+/// Name of the WGSL pipeline-overridable constant for [`InscatterEncoding::shadow_model`]
+/// (`runtime/shaders/normalization.wgsl`).
+pub const WGSL_SHADOW_MODEL: &str = "SKYLUT_SHADOW_MODEL";
+/// Name of the WGSL constant for [`InscatterEncoding::geometric_sun`].
+pub const WGSL_GEOMETRIC_SUN: &str = "SKYLUT_GEOMETRIC_SUN";
+
+/// What [`inscatter_normalization`] needs besides the ray: the set's constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalizationModel {
+    /// The inscatter table's planet (its parameterization: linear tables store S itself).
+    pub planet: Planet,
+    /// Vertical Rayleigh column from the ground c₀ (m); 0 = no Rayleigh (N = 1 for sky rays).
+    pub reference_column: f64,
+    /// Rayleigh scattering at the ground β_R (m⁻¹).
+    pub rayleigh_scattering: [f64; 3],
+    /// Angular radius of the sun (rad): the umbra and penumbra cones open by it.
+    pub sun_angular_radius: f64,
+    pub encoding: InscatterEncoding,
+}
+
+/// Shortest ray length (m) the encoding evaluates: texels whose ray has length 0 (the ground
+/// row looking straight down, the top row looking up) store the ratio S/N of a 1 m ray, its
+/// d → 0 limit to ~10⁻⁴ relative (both S and N are linear in d there).
+pub const MIN_RAY_LENGTH: f64 = 1.0;
+
+/// Weight of a penumbra piece in the model: the mean of the sun disk's visible fraction across
+/// the penumbra.
+pub const PENUMBRA_WEIGHT: f64 = 0.5;
+
+/// The interval of distances t ∈ [0, d] along the ray (r, μ) (viewer at radius r, view–sun
+/// cosine ν, sun zenith cosine μs) inside the cone behind the planet (radius `bottom`) whose
+/// radius shrinks by `alpha` per metre behind it: the umbra for `alpha` = the sun's angular
+/// radius, the outer edge of the penumbra for `alpha` = −(angular radius). A point p is inside
+/// when p·s < 0 and |p − (p·s)s| < R + α·(p·s) (to first order in α this is where Bruneton's
+/// visible-fraction smoothstep is 0, resp. below 1), a quadratic in t solved in closed form.
+pub fn shadow_cone_interval(r: f64, mu: f64, mu_s: f64, nu: f64, bottom: f64, d: f64, alpha: f64) -> Option<(f64, f64)> {
+    // |p|² − (p·s)² − (R + α p·s)² = A t² + 2B t + C with p·s = r μs + t ν.
+    let k = 1.0 + alpha * alpha;
+    let a = 1.0 - k * nu * nu;
+    let b = r * mu - k * r * mu_s * nu - alpha * bottom * nu;
+    let c = r * r * (1.0 - k * mu_s * mu_s) - 2.0 * alpha * bottom * r * mu_s - bottom * bottom;
+    let (mut lo, mut hi) = if a.abs() < 1e-12 {
+        // View along the shadow axis: linear in t.
+        if b.abs() < 1e-30 {
+            if c >= 0.0 {
+                return None;
+            }
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else if b > 0.0 {
+            (f64::NEG_INFINITY, -c / (2.0 * b))
+        } else {
+            (-c / (2.0 * b), f64::INFINITY)
+        }
+    } else if a > 0.0 {
+        let discriminant = b * b - a * c;
+        if discriminant <= 0.0 {
+            return None;
+        }
+        let root = discriminant.sqrt();
+        // The conjugate form of the first root keeps it accurate when b·b ≫ a·c.
+        let q = -(b + b.signum() * root);
+        let (t1, t2) = if q != 0.0 { (q / a, c / q) } else { (-root / a, root / a) };
+        (t1.min(t2), t1.max(t2))
+    } else {
+        // A < 0 only within α of the axis direction (|ν| > 1/√(1+α²)): the view runs along the
+        // cone's side, which a ray through the atmosphere meets only beyond its tip.
+        return None;
+    };
+    // Behind the planet (p·s < 0) and, for the umbra, before the cone's tip (R + α p·s > 0).
+    let behind = -r * mu_s;
+    let tip = if alpha > 0.0 { Some(-bottom / alpha - r * mu_s) } else { None };
+    if nu > 0.0 {
+        hi = hi.min(behind / nu);
+        if let Some(tip) = tip {
+            lo = lo.max(tip / nu);
+        }
+    } else if nu < 0.0 {
+        lo = lo.max(behind / nu);
+        if let Some(tip) = tip {
+            hi = hi.min(tip / nu);
+        }
+    } else if mu_s >= 0.0 {
+        return None;
+    }
+    let (lo, hi) = (lo.max(0.0), hi.min(d));
+    (hi > lo).then_some((lo, hi))
+}
+
+/// The ray [0, d] cut at the umbra's and the penumbra's ends into consecutive pieces [a, b]
+/// with their model weight: 1 in full sun, [`PENUMBRA_WEIGHT`] in the penumbra, 0 in the
+/// umbra. At most 5 pieces.
+pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<(f64, f64, f64)> {
+    let umbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, sun_angular_radius);
+    let penumbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, -sun_angular_radius);
+    let mut cuts = vec![0.0, d];
+    for (a, b) in [umbra, penumbra].into_iter().flatten() {
+        cuts.extend([a, b]);
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let inside = |interval: Option<(f64, f64)>, t: f64| interval.is_some_and(|(a, b)| t > a && t < b);
+    cuts.windows(2)
+        .filter(|p| p[1] > p[0])
+        .filter_map(|p| {
+            let middle = 0.5 * (p[0] + p[1]);
+            let weight = if inside(umbra, middle) {
+                0.0
+            } else if inside(penumbra, middle) {
+                PENUMBRA_WEIGHT
+            } else {
+                1.0
+            };
+            Some((p[0], p[1], weight))
+        })
+        .collect()
+}
+
+/// Simpson intervals per piece of [`model_column`].
+pub const MODEL_COLUMN_INTERVALS: u32 = 8;
+
+/// Column ∫ e^{−h/H} dt (m) of the exponential model atmosphere of scale height H (m) over the
+/// segment [t0, t1] of the ray (r, μ): split at the segment's lowest point, each piece by
+/// 8-interval Simpson in x with t = t* ± L·x² (nodes crowd where the air is densest). Only a
+/// normalization: smooth in its arguments, not a converged value.
+pub fn model_column(planet: &Planet, r: f64, mu: f64, t0: f64, t1: f64, scale_height: f64) -> f64 {
+    if t1 <= t0 {
+        return 0.0;
+    }
+    let t_low = (-r * mu).clamp(t0, t1);
+    let n = MODEL_COLUMN_INTERVALS;
+    let step = 1.0 / n as f64;
+    let mut column = 0.0;
+    for (length, sign) in [(t_low - t0, -1.0), (t1 - t_low, 1.0)] {
+        if length <= 0.0 {
+            continue;
+        }
+        for i in 1..=n {
+            let x = i as f64 * step;
+            let coefficient = if i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let t = t_low + sign * length * x * x;
+            let h = altitude_along_ray(r, mu, t, planet.bottom_radius);
+            column += step / 3.0 * coefficient * 2.0 * length * x * (-h / scale_height).exp();
+        }
+    }
+    column
+}
+
+/// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
+/// zenith cosine μs and view–sun cosine ν; `sun_at_viewer` is the sunlight transmittance to the
+/// viewer (used by ground rays; [`crate::Luts::sun_transmittance_for_normalization`] gives it).
+/// Linear tables store S itself (N = 1).
+#[allow(clippy::too_many_arguments)]
+pub fn inscatter_normalization(
+    model: &NormalizationModel,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    ray_hits_ground: bool,
+    ray_length: f64,
+    sun_at_viewer: [f64; 3],
+) -> [f64; 3] {
+    let planet = &model.planet;
+    if planet.parameterization == Parameterization::Linear || model.reference_column <= 0.0 {
+        return [1.0; 3];
+    }
+    let d = ray_length.max(MIN_RAY_LENGTH);
+    let c0 = model.reference_column;
+    let scale_height = model_scale_height(planet, c0);
+    let pieces = if model.encoding.shadow_model {
+        model_pieces(r, mu, mu_s, nu, d, planet.bottom_radius, model.sun_angular_radius)
+    } else {
+        vec![(0.0, d, 1.0)]
+    };
+    // Columns (in units of c₀) from the viewer to each piece's ends, accumulated piece by
+    // piece (umbra pieces included: the view ray is attenuated there too).
+    let mut m_a = 0.0;
+    let ends: Vec<(f64, f64, f64)> = pieces
+        .iter()
+        .map(|&(a, b, w)| {
+            let m_b = m_a + model_column(planet, r, mu, a, b, scale_height) / c0;
+            let end = (m_a, m_b, w);
+            m_a = m_b;
+            end
+        })
+        .collect();
+    std::array::from_fn(|c| {
+        let k = model.rayleigh_scattering[c] * c0;
+        let column: f64 = ends
+            .iter()
+            .map(|&(m_a, m_b, w)| w * if k > 0.0 { -(-k * m_a).exp() * (-k * (m_b - m_a)).exp_m1() } else { m_b - m_a })
+            .sum();
+        let n = if k > 0.0 { column / k } else { column };
+        if ray_hits_ground { n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) } else { n }
+    })
+}
+
+/// Floor of the sun transmittance in the ground-ray normalization, so that dense atmospheres
+/// (where it underflows) never divide by zero.
+pub const MIN_SUN_TRANSMITTANCE: f64 = 1e-30;
+
+/// The stored value of a ray whose single scattering is S (per channel) and whose model is
+/// `norm` ([`inscatter_normalization`]): S/N, and 0 where N is 0 (a ray wholly in the umbra,
+/// where S is 0 too).
+pub fn encode_inscatter(scattering: [f64; 3], norm: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|c| if norm[c] > 0.0 { scattering[c] / norm[c] } else { 0.0 })
+}
+
+/// Inverse of [`encode_inscatter`]: S = N·stored (stored values below 0, from interpolation
+/// overshoot, count as 0).
+pub fn decode_inscatter(stored: [f64; 3], norm: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|c| norm[c] * stored[c].max(0.0))
+}
+
+/// Blend of the two sun-zenith neighbours `a`, `b` at weight `f` of `b`: geometric
+/// (a^{1−f}·b^f) when `geometric` and both are positive, else linear.
+pub fn sun_axis_blend(a: f64, b: f64, f: f64, geometric: bool) -> f64 {
+    if geometric && a > 0.0 && b > 0.0 {
+        a * (b / a).powf(f)
+    } else {
+        a + (b - a) * f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R: f64 = 6_360_000.0;
+    const ALPHA: f64 = 0.004675;
+
+    /// Brute force: is the point at t inside the cone?
+    fn inside(r: f64, mu: f64, mu_s: f64, nu: f64, t: f64, alpha: f64) -> bool {
+        let p2 = r * r + 2.0 * r * mu * t + t * t;
+        let ps = r * mu_s + t * nu;
+        let radius = R + alpha * ps;
+        ps < 0.0 && radius > 0.0 && p2 - ps * ps < radius * radius
+    }
+
+    #[test]
+    fn cone_intervals_match_brute_force() {
+        let mut checked = 0;
+        for h in [0.0, 1000.0, 30_000.0, 100_000.0] {
+            for mu in [-0.3, -0.05, 0.0, 0.02, 0.3, 0.9] {
+                for mu_s in [-0.2, -0.1, -0.02, 0.0, 0.05] {
+                    for nu in [-1.0, -0.7, 0.0, 0.5, 0.99] {
+                        // ν must be possible for (μ, μs).
+                        let spread = ((1.0 - mu * mu) * (1.0f64 - mu_s * mu_s)).sqrt();
+                        let nu = (nu as f64).clamp(mu * mu_s - spread, mu * mu_s + spread);
+                        let r = R + h;
+                        let d = 2_000_000.0;
+                        for alpha in [ALPHA, -ALPHA] {
+                            let interval = shadow_cone_interval(r, mu, mu_s, nu, R, d, alpha);
+                            for i in 0..=400 {
+                                let t = d * i as f64 / 400.0;
+                                let got = interval.is_some_and(|(a, b)| t >= a && t <= b);
+                                let want = inside(r, mu, mu_s, nu, t, alpha);
+                                // Within 10 m of an end either answer is fine.
+                                let near_end = interval.is_some_and(|(a, b)| (t - a).abs() < 10.0 || (t - b).abs() < 10.0);
+                                if !near_end {
+                                    assert_eq!(got, want, "h {h} mu {mu} mu_s {mu_s} nu {nu} alpha {alpha} t {t}: {interval:?}");
+                                    checked += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100_000);
+    }
+
+    #[test]
+    fn a_daylit_ray_is_one_piece_and_a_night_ray_none() {
+        assert_eq!(model_pieces(R + 10.0, 0.5, 0.7, 0.3, 100_000.0, R, ALPHA), vec![(0.0, 100_000.0, 1.0)]);
+        // Sun 30° below the horizon, looking down at the ground from 10 m: all in the umbra.
+        assert_eq!(model_pieces(R + 10.0, -0.5, -0.5, 0.0, 20.0, R, ALPHA), vec![(0.0, 20.0, 0.0)]);
+    }
+
+    #[test]
+    fn closed_form_model_is_the_integral_of_its_integrand() {
+        // N = ∫ e^{−k m(t)} dm(t)/… : check against a fine Riemann sum of the same model.
+        let planet = Planet {
+            bottom_radius: R,
+            top_radius: R + 100_000.0,
+            mu_s_min: -0.2,
+            max_view_height: 100_000.0,
+            parameterization: Parameterization::HorizonAware,
+        };
+        let model = NormalizationModel {
+            planet,
+            reference_column: 8000.0,
+            rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
+            sun_angular_radius: ALPHA,
+            encoding: InscatterEncoding { shadow_model: false, geometric_sun: false },
+        };
+        let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
+        let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]);
+        let steps = 200_000;
+        for c in 0..3 {
+            let beta = model.rayleigh_scattering[c];
+            let (mut column, mut sum) = (0.0, 0.0);
+            for i in 0..steps {
+                let t = d * (i as f64 + 0.5) / steps as f64;
+                let rho = (-altitude_along_ray(r, mu, t, R) / 8000.0).exp();
+                let dt = d / steps as f64;
+                sum += (-beta * (column + 0.5 * rho * dt)).exp() * rho * dt / 8000.0;
+                column += rho * dt;
+            }
+            // Simpson-8 on each side of the perigee: ~1e-3 relative for this 900 km ray.
+            assert!((n[c] / sum - 1.0).abs() < 5e-3, "channel {c}: {} vs {sum}", n[c]);
+        }
+    }
+
+    #[test]
+    fn encode_and_decode_are_inverse() {
+        let norm = [2.0, 0.5, 0.0];
+        let s = [3.0, 1.0, 0.0];
+        let stored = encode_inscatter(s, norm);
+        assert_eq!(decode_inscatter(stored, norm), [3.0, 1.0, 0.0]);
+        assert_eq!(sun_axis_blend(1.0, 4.0, 0.5, true), 2.0);
+        assert_eq!(sun_axis_blend(1.0, 4.0, 0.5, false), 2.5);
+        assert_eq!(sun_axis_blend(0.0, 4.0, 0.5, true), 2.0);
+    }
+}

@@ -1,0 +1,83 @@
+//! The inscatter normalization is written twice, in Rust (runtime/src/normalization.rs) and in
+//! WGSL (runtime/shaders/normalization.wgsl). This evaluates the WGSL on the GPU for the ray of
+//! every texel of a table (day, sunset and twilight suns, ground and sky rays, every height)
+//! and compares it with the Rust. Tolerance: 10⁻³ relative where the model is above 10⁻⁶ of
+//! its largest value over the same channel — the bakes' GPU-vs-CPU agreement target, which an
+//! f32 evaluation of the same closed form (sums of 16-node Simpson columns, a quadratic for each
+//! shadow cone) meets with margin; smaller values are rays almost wholly in the umbra, where
+//! a 1 m shift of the cone's end (an f32 ulp of r) changes the model by its own size and the
+//! stored ratio is 0 anyway.
+
+use skylut::lut::planet_for;
+use skylut::mapping::{inscatter_texel, LutSizes};
+use skylut::normalization::{inscatter_normalization, InscatterEncoding};
+use skylut::{Atmosphere, Precision};
+use skylut_baker::bake::gpu_bake::run_probe;
+use skylut_baker::BakeOptions;
+
+const ENTRY: &str = r#"
+@group(1) @binding(1) var norm_out: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8, 1)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = bake.sizes.inscatter;
+    if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
+        return;
+    }
+    let p = bake_planet();
+    let t = inscatter_texel(p, id, bake.sizes);
+    // A stand-in sunlight transmittance so the ground-ray factor is exercised.
+    let sun = vec3<f32>(0.5, 0.25, 0.125);
+    let n = inscatter_normalization(p, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length, sun,
+                                    8000.0, bake.atmosphere.rayleigh_scattering.xyz, bake.atmosphere.sun_angular_radius);
+    textureStore(norm_out, id, vec4<f32>(n, 0.0));
+}
+"#;
+
+const SIZES: LutSizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 16, inscatter_mu: 32, inscatter_r: 8 };
+
+#[test]
+fn wgsl_normalization_matches_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let atmosphere = Atmosphere::earth();
+    for encoding in [InscatterEncoding::default(), InscatterEncoding { shadow_model: false, geometric_sun: true }] {
+        let options = BakeOptions { sizes: SIZES, precision: Precision::Float, encoding, ..BakeOptions::default() };
+        let extent = SIZES.inscatter_extent();
+        let out = run_probe(&gpu, &atmosphere, &options, ENTRY, "probe", extent, 1).expect("probe shader");
+        let planet = planet_for(&atmosphere, &options.domain);
+        let model = skylut::normalization::NormalizationModel {
+            planet,
+            reference_column: 8000.0,
+            rayleigh_scattering: atmosphere.rayleigh_scattering,
+            sun_angular_radius: atmosphere.sun_angular_radius,
+            encoding,
+        };
+        let [w, h, _] = extent;
+        let want: Vec<[f64; 3]> = (0..out[0].len() as u32)
+            .map(|i| {
+                let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &SIZES);
+                inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, [0.5, 0.25, 0.125])
+            })
+            .collect();
+        let largest: [f64; 3] = std::array::from_fn(|c| want.iter().map(|v| v[c]).fold(0.0, f64::max));
+        let (mut worst, mut compared) = (0.0f64, 0);
+        let mut failures = Vec::new();
+        for (i, (got, want)) in out[0].iter().zip(&want).enumerate() {
+            for c in 0..3 {
+                if want[c] < 1e-6 * largest[c] {
+                    continue;
+                }
+                let e = (got[c] as f64 - want[c]).abs() / want[c];
+                worst = worst.max(e);
+                compared += 1;
+                if e >= 1e-3 {
+                    let t = inscatter_texel(&planet, [i as u32 % w, (i as u32 / w) % h, i as u32 / (w * h)], &SIZES);
+                    failures.push(format!("texel {i} channel {c}: WGSL {} vs Rust {} ({t:?})", got[c], want[c]));
+                }
+            }
+        }
+        println!("{encoding:?}: {compared} values, worst relative difference {worst:.2e}");
+        assert!(failures.is_empty(), "{encoding:?}: {} of {compared} values differ by ≥ 1e-3:\n{}", failures.len(), failures[..failures.len().min(12)].join("\n"));
+        assert!(compared > 10_000);
+    }
+}
