@@ -33,7 +33,7 @@ fn bake_info_and_sample() {
     let dir = temp("flow");
     let out = bake(&dir, "cpu");
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("pass optical_depth:") && text.contains("pass inscatter:"), "{text}");
+    assert!(text.contains("pass optical_depth:") && text.contains("pass single_scattering:"), "{text}");
     assert!(text.contains("device: cpu"), "{text}");
 
     let info = skylut(&["info", dir.to_str().unwrap()]);

@@ -122,13 +122,13 @@ fn sample_help_documents_the_clamping() {
     assert!(help.contains("below the") && help.contains("above the top"), "{help}");
 }
 
-/// An atmosphere whose inscatter no f32 scale fits into half floats (sunlight 10⁻³⁶) is stored
+/// An atmosphere whose inscatter no f32 scale fits into half floats (sunlight 10⁻³⁸) is stored
 /// as float, and `skylut bake` says so on stderr; `info` reports float.
 #[test]
 fn bake_prints_the_half_float_notice() {
     let dir = temp("notice");
     let config = dir.join("faint.toml");
-    let atmosphere = skylut::Atmosphere { solar_irradiance: [1e-36; 3], ..skylut::Atmosphere::earth() };
+    let atmosphere = skylut::Atmosphere { solar_irradiance: [1e-38; 3], ..skylut::Atmosphere::earth() };
     std::fs::write(&config, atmosphere.to_toml_string()).unwrap();
     let luts = dir.join("luts");
     let out = skylut(&[

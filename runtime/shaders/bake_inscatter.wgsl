@@ -28,7 +28,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     let t_low = clamp(-r * mu, 0.0, d);
 
     // Cuts: 0, t*, the umbra's and penumbra's ends, d.
-    var cuts: array<f32, 6>;
+    var cuts: array<f32, 8>; // 0, t*, d and up to 4 cone ends
     cuts[0] = 0.0;
     cuts[1] = t_low;
     cuts[2] = d;
@@ -45,7 +45,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
             count = count + 2u;
         }
     }
-    sort_cuts(&cuts, min(count, 6u));
+    sort_cuts(&cuts, count);
 
     var mu_viewer = mu;
     if (texel.hits_ground) {
@@ -54,7 +54,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     let tau_viewer = sky_optical_depth_to_top(r, mu_viewer);
     var rayleigh = vec3<f32>(0.0);
     var mie = vec3<f32>(0.0);
-    for (var piece = 0u; piece + 1u < min(count, 6u); piece = piece + 1u) {
+    for (var piece = 0u; piece + 1u < count; piece = piece + 1u) {
         let pa = cuts[piece];
         let pb = cuts[piece + 1u];
         let length = pb - pa;

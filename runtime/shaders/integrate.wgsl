@@ -96,8 +96,5 @@ fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3
 // Fraction of the sun disk above the horizon at radius r (Bruneton's smoothstep).
 // The altitude h = r − bottom is passed separately because f32 cannot hold it inside r.
 fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32) -> f32 {
-    let sin_h = min(atmosphere.bottom_radius / r, 1.0);
-    let cos_h = horizon_mu_at_altitude(h, atmosphere.bottom_radius);
-    let half_width = sin_h * atmosphere.sun_angular_radius;
-    return smoothstep(-half_width, half_width, mu_s - cos_h);
+    return sun_disk_fraction(r, h, mu_s, atmosphere.bottom_radius, atmosphere.sun_angular_radius);
 }

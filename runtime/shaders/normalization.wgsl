@@ -11,7 +11,8 @@ override SKYLUT_SHADOW_MODEL: bool = true;
 override SKYLUT_GEOMETRIC_SUN: bool = true;
 
 const MIN_RAY_LENGTH: f32 = 1.0;
-const PENUMBRA_WEIGHT: f32 = 0.5;
+// Twin of skylut::normalization::NEAR_AXIS.
+const NEAR_AXIS: f32 = 1e-5;
 const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
@@ -20,67 +21,82 @@ const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
 // inside r). Twin of skylut::normalization::shadow_cone_interval.
 fn shadow_cone_interval(r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, bottom: f32, d: f32, alpha: f32) -> vec3<f32> {
     let none = vec3<f32>(0.0, 0.0, 0.0);
+    let far = 1e30;
+    // The valid range: behind the planet (r μs + t ν < 0) and, for the umbra, before the tip.
+    var lo = 0.0;
+    var hi = d;
+    if (nu > 0.0) {
+        hi = min(hi, -r * mu_s / nu);
+    } else if (nu < 0.0) {
+        lo = max(lo, -r * mu_s / nu);
+    } else if (mu_s >= 0.0) {
+        return none;
+    }
+    if (alpha > 0.0) {
+        let q_tip = -bottom / alpha;
+        if (nu > 0.0) {
+            lo = max(lo, (q_tip - r * mu_s) / nu);
+        } else if (nu < 0.0) {
+            hi = min(hi, (q_tip - r * mu_s) / nu);
+        } else if (r * mu_s <= q_tip) {
+            return none;
+        }
+    }
+    if (hi <= lo) {
+        return none;
+    }
     let k = 1.0 + alpha * alpha;
     let a = 1.0 - k * nu * nu;
     let b = r * mu - k * r * mu_s * nu - alpha * bottom * nu;
-    // r²(1 − kμs²) − 2αRrμs − R², with r² − R² = h0(2R + h0) kept exact.
+    // r² − R² = h0(2R + h0) kept exact.
     let c = h0 * (2.0 * bottom + h0) - k * (r * mu_s) * (r * mu_s) - 2.0 * alpha * bottom * r * mu_s;
-    var lo: f32;
-    var hi: f32;
-    let far = 1e30;
-    if (abs(a) < 1e-7) {
+    var x0 = -far;
+    var x1 = far;
+    if (abs(a) < NEAR_AXIS) {
         if (abs(b) < 1e-30) {
             if (c >= 0.0) {
                 return none;
             }
-            lo = -far;
-            hi = far;
         } else if (b > 0.0) {
-            lo = -far;
-            hi = -c / (2.0 * b);
+            x1 = -c / (2.0 * b);
         } else {
-            lo = -c / (2.0 * b);
-            hi = far;
+            x0 = -c / (2.0 * b);
         }
-    } else if (a > 0.0) {
+    } else {
         let discriminant = b * b - a * c;
         if (discriminant <= 0.0) {
-            return none;
+            if (a > 0.0) {
+                return none;
+            }
+        } else {
+            let root = sqrt(discriminant);
+            var q = -(b + root);
+            if (b < 0.0) {
+                q = -(b - root);
+            }
+            var t1 = -root / a;
+            var t2 = root / a;
+            if (q != 0.0) {
+                t1 = q / a;
+                t2 = c / q;
+            }
+            let t_min = min(t1, t2);
+            let t_max = max(t1, t2);
+            if (a > 0.0) {
+                x0 = t_min;
+                x1 = t_max;
+            } else if (t_min > lo) {
+                // Inside outside the roots: the valid range holds one side.
+                x1 = t_min;
+            } else {
+                x0 = t_max;
+            }
         }
-        let root = sqrt(discriminant);
-        var q = -(b + root);
-        if (b < 0.0) {
-            q = -(b - root);
-        }
-        var t1 = -root / a;
-        var t2 = root / a;
-        if (q != 0.0) {
-            t1 = q / a;
-            t2 = c / q;
-        }
-        lo = min(t1, t2);
-        hi = max(t1, t2);
-    } else {
-        return none;
     }
-    let behind = -r * mu_s;
-    if (nu > 0.0) {
-        hi = min(hi, behind / nu);
-        if (alpha > 0.0) {
-            lo = max(lo, (-bottom / alpha - r * mu_s) / nu);
-        }
-    } else if (nu < 0.0) {
-        lo = max(lo, behind / nu);
-        if (alpha > 0.0) {
-            hi = min(hi, (-bottom / alpha - r * mu_s) / nu);
-        }
-    } else if (mu_s >= 0.0) {
-        return none;
-    }
-    lo = max(lo, 0.0);
-    hi = min(hi, d);
-    if (hi > lo) {
-        return vec3<f32>(lo, hi, 1.0);
+    let out_lo = max(x0, lo);
+    let out_hi = min(x1, hi);
+    if (out_hi > out_lo) {
+        return vec3<f32>(out_lo, out_hi, 1.0);
     }
     return none;
 }
@@ -130,8 +146,8 @@ fn one_minus_exp_neg(x: f32) -> f32 {
     return 1.0 - exp(-x);
 }
 
-// Sorts the first `count` entries of a cut list (at most 6) in place.
-fn sort_cuts(cuts: ptr<function, array<f32, 6>>, count: u32) {
+// Sorts the first `count` entries of a cut list (at most 8) in place.
+fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     for (var i = 1u; i < count; i = i + 1u) {
         var j = i;
         while (j > 0u && (*cuts)[j - 1u] > (*cuts)[j]) {
@@ -155,7 +171,7 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
     let d = max(ray_length, MIN_RAY_LENGTH);
     let c0 = reference_column;
     let scale_height = model_scale_height(p, c0);
-    var cuts: array<f32, 6>;
+    var cuts: array<f32, 8>;
     cuts[0] = 0.0;
     cuts[1] = d;
     var count = 2u;
@@ -190,7 +206,10 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
             weight = 0.0;
         } else if (penumbra.z > 0.0 && middle > penumbra.x && middle < penumbra.y) {
-            weight = PENUMBRA_WEIGHT;
+            // The visible fraction of the sun disk at the piece's middle.
+            let r_m = radius_along_ray(r, mu, middle);
+            let h_m = max(altitude_along_ray_from(r, h0, mu, middle, p.bottom_radius), 0.0);
+            weight = sun_disk_fraction(r_m, h_m, sun_mu_along_ray(r, mu_s, nu, middle, r_m), p.bottom_radius, sun_angular_radius);
         }
         if (weight > 0.0) {
             for (var c = 0; c < 3; c = c + 1) {

@@ -14,8 +14,9 @@
 //! - k = β_R·c₀ is the vertical Rayleigh optical depth of the channel: the closed form is the
 //!   integral of e^{−k·m} dm, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ});
 //! - the pieces are cut where the ray crosses the planet's **umbra** (no part of the sun disk
-//!   visible, weight 0) and **penumbra** (part of it, weight ½) — both cones along the sun
-//!   direction, solved in closed form by [`shadow_cone_interval`]. By day no piece is cut and N
+//!   visible, weight 0) and **penumbra** (part of it, weighted by the visible fraction of the
+//!   disk at the piece's middle) — both cones along the sun direction, solved in closed form by
+//!   [`shadow_cone_interval`]. By day no piece is cut and N
 //!   is the model of earlier versions; at sunset and in twilight N follows the Earth's shadow
 //!   as it sweeps over the ray, which is what made S vary by orders of magnitude within one
 //!   texel of the sun axis;
@@ -67,14 +68,16 @@ pub struct NormalizationModel {
     pub encoding: InscatterEncoding,
 }
 
+/// Below this |1 − (1 + α²)ν²| the cone intersection is solved as linear in t: the quadratic
+/// term is then negligible along an atmosphere-sized ray, and in f32 (the WGSL twin) 1 − ν²
+/// itself has no significant digit left (ν carries ~6·10⁻⁸), so both languages take the same
+/// branch.
+pub const NEAR_AXIS: f64 = 1e-5;
+
 /// Shortest ray length (m) the encoding evaluates: texels whose ray has length 0 (the ground
 /// row looking straight down, the top row looking up) store the ratio S/N of a 1 m ray, its
 /// d → 0 limit to ~10⁻⁴ relative (both S and N are linear in d there).
 pub const MIN_RAY_LENGTH: f64 = 1.0;
-
-/// Weight of a penumbra piece in the model: the mean of the sun disk's visible fraction across
-/// the penumbra.
-pub const PENUMBRA_WEIGHT: f64 = 0.5;
 
 /// The interval of distances t ∈ [0, d] along the ray (r, μ) (viewer at radius r, view–sun
 /// cosine ν, sun zenith cosine μs) inside the cone behind the planet (radius `bottom`) whose
@@ -83,61 +86,75 @@ pub const PENUMBRA_WEIGHT: f64 = 0.5;
 /// when p·s < 0 and |p − (p·s)s| < R + α·(p·s) (to first order in α this is where Bruneton's
 /// visible-fraction smoothstep is 0, resp. below 1), a quadratic in t solved in closed form.
 pub fn shadow_cone_interval(r: f64, mu: f64, mu_s: f64, nu: f64, bottom: f64, d: f64, alpha: f64) -> Option<(f64, f64)> {
-    // |p|² − (p·s)² − (R + α p·s)² = A t² + 2B t + C with p·s = r μs + t ν.
+    // The valid range: behind the planet (p·s = r μs + t ν < 0) and, for the umbra, before the
+    // cone's tip (R + α p·s > 0).
+    let (mut lo, mut hi) = (0.0f64, d);
+    let mut bound = |q0: f64| {
+        // r μs + t ν < q0
+        if nu > 0.0 {
+            hi = hi.min((q0 - r * mu_s) / nu);
+        } else if nu < 0.0 {
+            lo = lo.max((q0 - r * mu_s) / nu);
+        } else if r * mu_s >= q0 {
+            hi = f64::NEG_INFINITY;
+        }
+    };
+    bound(0.0);
+    if alpha > 0.0 {
+        // R + α q > 0  ⇔  −q < R/α  ⇔  q > −R/α: the same with the sign of ν flipped.
+        let q_tip = -bottom / alpha;
+        if nu > 0.0 {
+            lo = lo.max((q_tip - r * mu_s) / nu);
+        } else if nu < 0.0 {
+            hi = hi.min((q_tip - r * mu_s) / nu);
+        } else if r * mu_s <= q_tip {
+            hi = f64::NEG_INFINITY;
+        }
+    }
+    if hi <= lo {
+        return None;
+    }
+    // Inside the (double) cone: |p|² − (p·s)² − (R + α p·s)² = A t² + 2B t + C < 0.
     let k = 1.0 + alpha * alpha;
     let a = 1.0 - k * nu * nu;
     let b = r * mu - k * r * mu_s * nu - alpha * bottom * nu;
-    let c = r * r * (1.0 - k * mu_s * mu_s) - 2.0 * alpha * bottom * r * mu_s - bottom * bottom;
-    let (mut lo, mut hi) = if a.abs() < 1e-12 {
-        // View along the shadow axis: linear in t.
-        if b.abs() < 1e-30 {
-            if c >= 0.0 {
-                return None;
-            }
-            (f64::NEG_INFINITY, f64::INFINITY)
-        } else if b > 0.0 {
-            (f64::NEG_INFINITY, -c / (2.0 * b))
-        } else {
-            (-c / (2.0 * b), f64::INFINITY)
-        }
-    } else if a > 0.0 {
-        let discriminant = b * b - a * c;
-        if discriminant <= 0.0 {
-            return None;
-        }
-        let root = discriminant.sqrt();
-        // The conjugate form of the first root keeps it accurate when b·b ≫ a·c.
-        let q = -(b + b.signum() * root);
-        let (t1, t2) = if q != 0.0 { (q / a, c / q) } else { (-root / a, root / a) };
-        (t1.min(t2), t1.max(t2))
-    } else {
-        // A < 0 only within α of the axis direction (|ν| > 1/√(1+α²)): the view runs along the
-        // cone's side, which a ray through the atmosphere meets only beyond its tip.
-        return None;
+    let c = (r - bottom) * (r + bottom) - k * (r * mu_s) * (r * mu_s) - 2.0 * alpha * bottom * r * mu_s;
+    let clip = |a0: f64, b0: f64| {
+        let (x, y) = (a0.max(lo), b0.min(hi));
+        (y > x).then_some((x, y))
     };
-    // Behind the planet (p·s < 0) and, for the umbra, before the cone's tip (R + α p·s > 0).
-    let behind = -r * mu_s;
-    let tip = if alpha > 0.0 { Some(-bottom / alpha - r * mu_s) } else { None };
-    if nu > 0.0 {
-        hi = hi.min(behind / nu);
-        if let Some(tip) = tip {
-            lo = lo.max(tip / nu);
-        }
-    } else if nu < 0.0 {
-        lo = lo.max(behind / nu);
-        if let Some(tip) = tip {
-            hi = hi.min(tip / nu);
-        }
-    } else if mu_s >= 0.0 {
-        return None;
+    if a.abs() < NEAR_AXIS {
+        // The view within ~0.3° of the shadow axis (or along the cone's side): linear in t.
+        return if b.abs() < 1e-30 {
+            if c < 0.0 { clip(lo, hi) } else { None }
+        } else if b > 0.0 {
+            clip(f64::NEG_INFINITY, -c / (2.0 * b))
+        } else {
+            clip(-c / (2.0 * b), f64::INFINITY)
+        };
     }
-    let (lo, hi) = (lo.max(0.0), hi.min(d));
-    (hi > lo).then_some((lo, hi))
+    let discriminant = b * b - a * c;
+    if discriminant <= 0.0 {
+        // No real root: inside everywhere (A < 0) or nowhere (A > 0).
+        return if a < 0.0 { clip(lo, hi) } else { None };
+    }
+    let root = discriminant.sqrt();
+    // The conjugate form of one root keeps it accurate when b·b ≫ a·c.
+    let q = -(b + b.signum() * root);
+    let (t1, t2) = if q != 0.0 { (q / a, c / q) } else { (-root / a, root / a) };
+    let (t1, t2) = (t1.min(t2), t1.max(t2));
+    if a > 0.0 {
+        clip(t1, t2)
+    } else {
+        // A < 0 (the view within α of the axis): inside outside the roots; the valid range
+        // holds one of the two sides.
+        clip(f64::NEG_INFINITY, t1).or_else(|| clip(t2, f64::INFINITY))
+    }
 }
 
 /// The ray [0, d] cut at the umbra's and the penumbra's ends into consecutive pieces [a, b]
-/// with their model weight: 1 in full sun, [`PENUMBRA_WEIGHT`] in the penumbra, 0 in the
-/// umbra. At most 5 pieces.
+/// with their model weight: 1 in full sun, the sun disk's visible fraction at the piece's
+/// middle in the penumbra, 0 in the umbra. At most 5 pieces.
 pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<(f64, f64, f64)> {
     let umbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, sun_angular_radius);
     let penumbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, -sun_angular_radius);
@@ -155,7 +172,9 @@ pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, su
             let weight = if inside(umbra, middle) {
                 0.0
             } else if inside(penumbra, middle) {
-                PENUMBRA_WEIGHT
+                let r_m = crate::geometry::radius_along_ray(r, mu, middle);
+                let mu_s_m = crate::geometry::sun_mu_along_ray(r, mu_s, nu, middle, r_m);
+                crate::geometry::sun_visible_fraction(r_m, mu_s_m, bottom, sun_angular_radius)
             } else {
                 1.0
             };

@@ -1,30 +1,50 @@
-//! LUT sampling against the float64 reference with the default sizes, over the standard
-//! query set of `skylut_baker::accuracy` (heights 0–100 km, view zeniths across the sphere
-//! with 30 % within 1° of the horizon, sun zeniths 0–102°, all azimuths).
+//! LUT sampling against the float64 reference with the default bake, over the eval's query
+//! set (the standard 2 000 queries, sun zeniths 0–102°, then the dense low-sun 1 200, sun
+//! zeniths 80–102° with a third of the views within ±1° of the horizon), whose reference
+//! answers are committed in `docs/accuracy/reference.csv` (`skylut eval` writes them; they are
+//! recomputed here only if the file does not match the atmosphere or the query counts).
+//! Each group of `skylut_baker::eval::group_errors` is checked on its own.
 //!
-//! Requirements (issue 2): transmittance within 10⁻³ relative for view zenith ≤ 85° — the
-//! optical-depth table is smooth there and its 256 × 64 texels, linear in μ and quadratic over
-//! the three nearest r rows (exact for τ linear in the height), leave a measured 5·10⁻⁵ (linear
-//! in r left 9·10⁻⁴, from rows even in ρ while τ is ~linear in h ∝ ρ²); asserted at 2·10⁻⁴,
-//! margin without hiding a broken mapping or a return to linear rows; and
-//! sky radiance RMS relative error ≤ 1 % for sun zenith ≤ 90°, the accuracy at which a
-//! tone-mapped sky shows no visible difference (≈ 1 % is the just-noticeable luminance step).
+//! Bounds and why:
+//! - transmittance (view zenith ≤ 85°) within 2·10⁻⁴ relative: the optical-depth table is
+//!   smooth there and its 256 × 64 texels, linear in μ and quadratic over the three nearest r
+//!   rows, leave a measured 5·10⁻⁵; margin without hiding a broken mapping;
+//! - day (sun zenith ≤ 80°) RMS ≤ 0.25 % — issue 8's target, "no worse than before" (format 1
+//!   measured 0.246 % on the standard queries) — and p99 ≤ 1 %, the just-noticeable luminance
+//!   step;
+//! - sunset (80–90°): issue 8's targets are RMS ≤ 1 %, p99 ≤ 3 %, max ≤ 5 %. The default
+//!   tables do **not** meet them yet on the dense low-sun set (measured RMS 1.06 %, p99 5.1 %,
+//!   max 11.5 %; format 1: 2.7 %, 4.6 %, 92 %). The bounds below are regression guards at the
+//!   measured level plus the GPU/CPU and run-to-run spread (~5 %), not the targets; the
+//!   horizon band is part of it;
+//! - twilight (90–102°, reference ≥ 10⁻⁶): issue 8's targets (RMS ≤ 3 %, p99 ≤ 10 %) are not
+//!   met either (measured RMS 32 %, p99 62 %; format 1: 256 %, 259 %): a regression guard at
+//!   2× the format-1 improvement is asserted (RMS ≤ 40 %).
 
 use skylut::{Atmosphere, Precision};
-use skylut_baker::accuracy::{lut_sample, reference_samples, relative_errors, standard_queries, ErrorStats};
-use skylut_baker::{bake_cpu, BakeOptions, Samples};
+use skylut_baker::accuracy::{lut_sample, relative_errors, ErrorStats};
+use skylut_baker::eval::{group_errors, reference_set, LOW_SUN_QUERIES, STANDARD_QUERIES};
+use skylut_baker::{bake_cpu, BakeOptions};
+use std::path::Path;
 
 #[test]
-fn default_tables_match_the_reference() {
+fn default_tables_match_the_reference_by_group() {
     let atmosphere = Atmosphere::earth();
+    let cache = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/reference.csv");
+    // Read only: a stale cache is recomputed in memory (slow) rather than rewritten by a test.
+    let (queries, reference) = if std::fs::read_to_string(&cache).is_ok() {
+        let scratch = std::env::temp_dir().join(format!("skylut-accuracy-{}.csv", std::process::id()));
+        std::fs::copy(&cache, &scratch).expect("copy the reference cache");
+        let set = reference_set(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, Some(&scratch)).expect("reference set");
+        let _ = std::fs::remove_file(&scratch);
+        set
+    } else {
+        reference_set(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, None).expect("reference set")
+    };
     let options = BakeOptions { precision: Precision::Half, ..BakeOptions::default() };
     let (luts, _) = bake_cpu(&atmosphere, &options);
-    let queries = standard_queries(600, atmosphere.bottom_radius);
-    let reference = reference_samples(&atmosphere, &queries, Samples::REFERENCE);
 
     let mut transmittance = Vec::new();
-    let (mut day, mut horizon, mut twilight) = (Vec::new(), Vec::new(), Vec::new());
-    let mut worst: Vec<(f64, String)> = Vec::new();
     for (q, want) in queries.iter().zip(&reference) {
         let got = lut_sample(&luts, q);
         for c in 0..3 {
@@ -34,31 +54,18 @@ fn default_tables_match_the_reference() {
         if q.view_zenith_deg <= 85.0 {
             transmittance.extend(relative_errors(got.transmittance, want.transmittance, 0.0));
         }
-        let errors: Vec<f64> = relative_errors(got.radiance, want.radiance, 0.0).collect();
-        if q.sun_zenith_deg <= 90.0 {
-            day.extend(&errors);
-            let e = errors.iter().fold(0.0f64, |m, e| m.max(*e));
-            worst.push((e, format!("{q:?}: lut {:?} reference {:?}", got.radiance, want.radiance)));
-            if (q.view_zenith_deg - q.horizon_zenith_deg(atmosphere.bottom_radius)).abs() <= 1.0 {
-                horizon.extend(&errors);
-            }
-        } else {
-            // Twilight: relative to the brightest channel of the reference sky for this query
-            // would hide nothing here; report the plain relative error where the reference
-            // is at least 10⁻⁶ W m⁻² sr⁻¹ nm⁻¹ (below that the sky is black to the eye).
-            twilight.extend(relative_errors(got.radiance, want.radiance, 1e-6));
-        }
     }
     let t = ErrorStats::of(&transmittance);
-    let d = ErrorStats::of(&day);
+    let e = group_errors(&luts, &queries, &reference);
     println!("transmittance, view zenith <= 85°: {t}");
-    println!("radiance, sun zenith <= 90°: {d}");
-    println!("radiance, horizon band (±1°), sun zenith <= 90°: {}", ErrorStats::of(&horizon));
-    println!("radiance, twilight (sun zenith 90–102°, reference >= 1e-6): {}", ErrorStats::of(&twilight));
-    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (e, what) in worst.iter().take(5) {
-        println!("  {:.2} % at {what}", 100.0 * e);
-    }
+    println!("day (sun <= 80°): {}", e.sky.all);
+    println!("day horizon band: {}", e.horizon.all);
+    println!("sunset (80–90°): {}", e.sunset.all);
+    println!("sunset horizon band: {}", e.sunset_horizon.all);
+    println!("twilight (90–102°, reference >= 1e-6): {}", e.twilight.all);
     assert!(t.max < 2e-4, "transmittance error {t}");
-    assert!(d.rms <= 0.01, "radiance error {d}");
+    assert!(e.sky.all.rms <= 0.0025 && e.sky.all.p99 <= 0.01, "day {}", e.sky.all);
+    assert!(e.sunset.all.rms <= 0.012 && e.sunset.all.p99 <= 0.055 && e.sunset.all.max <= 0.13, "sunset {}", e.sunset.all);
+    assert!(e.sunset_horizon.all.rms <= 0.02, "sunset horizon band {}", e.sunset_horizon.all);
+    assert!(e.twilight.all.rms <= 0.40, "twilight {}", e.twilight.all);
 }

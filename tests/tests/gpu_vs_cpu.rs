@@ -1,10 +1,32 @@
-//! GPU bake vs CPU bake of the same config: the WGSL passes and the float64 integrator run the
-//! same quadrature, so they differ only by f32 rounding. They must agree to 10⁻³ relative
-//! wherever the value is above 10⁻⁶ of the table's maximum (below that, f32 cancellation in
-//! the geometry dominates and the values do not matter for the image).
+//! GPU bake vs CPU bake of the same config: the WGSL passes and the float64 code run the same
+//! quadrature, so they differ only by f32 rounding. They must agree to 10⁻³ relative wherever
+//! the value is above 10⁻⁶ of the table's maximum (below that, f32 cancellation in the geometry
+//! dominates and the values do not matter for the image). The inscatter tables are compared as
+//! the single scattering S they decode to (stored ratio × the normalization model N of the
+//! texel's ray, the same N for both): the stored ratio S/N is O(1) even on rays almost wholly
+//! in the Earth's shadow, where S is 10⁻¹⁵ of the day sky's and N's f32 evaluation is
+//! ill-conditioned, so comparing ratios would weigh black texels like lit ones.
 
 use skylut::{Atmosphere, LutDomain, LutSizes, Parameterization, Precision};
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
+
+/// The tables' stored inscatter decoded with the CPU's normalization of each texel's ray.
+fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    let planet = luts.planet();
+    let model = luts.normalization_model();
+    let [w, h, _] = luts.sizes.inscatter_extent();
+    stored
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let i = i as u32;
+            let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &luts.sizes);
+            let sun = if t.ray_hits_ground { luts.sun_transmittance_for_normalization(t.r, t.mu_s) } else { [1.0; 3] };
+            let n = skylut::normalization::inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
+            std::array::from_fn(|c| (v[c] as f64 * n[c]) as f32)
+        })
+        .collect()
+}
 
 fn compare(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]]) -> f64 {
     assert_eq!(gpu.len(), cpu.len());
@@ -44,17 +66,17 @@ fn check(atmosphere: &Atmosphere) {
 
 fn check_with(atmosphere: &Atmosphere, sizes: LutSizes, domain: LutDomain) {
     let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
-    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain };
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, domain, ..BakeOptions::default() };
     let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
     println!("GPU: {}; {domain:?}", report.device);
     let (c, _) = bake_cpu(atmosphere, &options);
     assert_eq!((g.domain, c.domain), (domain, domain));
     compare("optical_depth", &g.optical_depth, &c.optical_depth);
-    compare("rayleigh", &g.rayleigh, &c.rayleigh);
+    compare("rayleigh", &decoded(&c, &g.rayleigh), &decoded(&c, &c.rayleigh));
     assert_eq!(g.has_mie(), atmosphere.mie_enabled);
     assert_eq!(c.has_mie(), atmosphere.mie_enabled);
     if atmosphere.mie_enabled {
-        compare("mie", &g.mie, &c.mie);
+        compare("mie", &decoded(&c, &g.mie), &decoded(&c, &c.mie));
     }
 }
 

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 const SMALL: LutSizes = LutSizes { optical_depth_mu: 16, optical_depth_r: 8, inscatter_nu: 2, inscatter_mu_s: 4, inscatter_mu: 8, inscatter_r: 4 };
 
 fn small_bake(atmosphere: &Atmosphere, sizes: LutSizes, domain: LutDomain) -> Luts {
-    let options = BakeOptions { sizes, precision: Precision::Half, samples: Samples { optical_depth: 32, view: 8, sun: 8 }, domain };
+    let options = BakeOptions { sizes, precision: Precision::Half, samples: Samples { optical_depth: 32, view: 8, sun: 8 }, domain, ..BakeOptions::default() };
     options.validate(atmosphere).expect("valid options");
     bake_cpu(atmosphere, &options).0
 }
@@ -168,7 +168,7 @@ fn a_restricted_table_is_accurate_inside_its_domain() {
     let atmosphere = Atmosphere::earth();
     let sizes = LutSizes { optical_depth_mu: 256, optical_depth_r: 64, inscatter_nu: 4, inscatter_mu_s: 16, inscatter_mu: 64, inscatter_r: 12 };
     let bake = |sizes: LutSizes, domain: LutDomain| {
-        bake_cpu(&atmosphere, &BakeOptions { sizes, precision: Precision::Half, samples: Samples::BAKE, domain }).0
+        bake_cpu(&atmosphere, &BakeOptions { sizes, precision: Precision::Half, samples: Samples::BAKE, domain, ..BakeOptions::default() }).0
     };
     let t = std::time::Instant::now();
     let full = bake(sizes, LutDomain::default());

@@ -548,7 +548,7 @@ fn sets_without_mie_or_with_other_domains_render_like_the_cpu() {
             sizes: LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: rows },
             precision: Precision::Float,
             samples: Samples { optical_depth: 64, view: 16, sun: 16 },
-            domain,
+            domain, ..BakeOptions::default() 
         };
         let sky = Sky::new(bake_cpu(atmosphere, &options).0);
         assert_eq!(sky.luts().has_mie(), atmosphere.mie_enabled);

@@ -376,12 +376,12 @@ fn half_tables_keep_every_value_that_matters() {
     }
 }
 
-/// A table too faint for any f32 scale (solar irradiance 10⁻³⁶: the largest value ~10⁻³⁶
-/// needs a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is stored as
-/// float, with a notice, and keeps its values exactly.
+/// A table too faint for any f32 scale (solar irradiance 10⁻³⁸: the largest stored value
+/// ~10⁻³⁹ needs a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is
+/// stored as float, with a notice, and keeps its values exactly.
 #[test]
 fn faint_tables_are_stored_as_float_with_a_notice() {
-    let a = Atmosphere { solar_irradiance: [1e-36; 3], ..Atmosphere::earth() };
+    let a = Atmosphere { solar_irradiance: [1e-38; 3], ..Atmosphere::earth() };
     a.validate().unwrap();
     let (luts, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
     assert_eq!(luts.precision, Precision::Float);
@@ -437,7 +437,8 @@ fn half_storage_policy_branches() {
 
 /// Dense, thin (Mars), tiny, huge and steep atmospheres: at the tables' texel centres a lookup
 /// must return what the bake integrated there, so the tables agree with the reference
-/// integrator run at the bake's sample counts (the same quadrature): the optical depth to 10⁻⁶
+/// quadrature run at the bake's counts (for the inscatter the bake's own float64 quadrature,
+/// `skylut_baker::bake::cpu::texel_single_scattering`, reading the same optical-depth table): the optical depth to 10⁻⁶
 /// relative (f32 storage, 6·10⁻⁸, plus the mapping's f64 round trip), the sky-ray inscatter to
 /// 10⁻³ relative (f16 storage rounds by ≤ 2⁻¹² ≈ 2.4·10⁻⁴; the normalization is recomputed
 /// from the same (r, μ)) plus 10⁻⁹ of the largest value. This checks the mapping, its inverse,
@@ -452,7 +453,9 @@ fn half_storage_policy_branches() {
 fn tables_match_the_reference_at_texel_centres() {
     use skylut::geometry::distance_to_top;
     use skylut::mapping::{inscatter_texel, optical_depth_r_mu};
-    use skylut_baker::reference::{optical_depth, single_scattering};
+    use skylut_baker::bake::cpu::texel_single_scattering;
+    use skylut_baker::bake::quadrature::gauss_legendre;
+    use skylut_baker::reference::optical_depth;
     for name in ["mars", "dense10", "dense100", "tiny", "huge", "steep"] {
         let a = &all().into_iter().find(|(n, _)| *n == name).unwrap().1;
         // One ν slice (the pure 3D table, ν = μ·μs at the texels): with several, a texel's ν
@@ -483,7 +486,7 @@ fn tables_match_the_reference_at_texel_centres() {
                     for z in 0..s.inscatter_r {
                         let t = inscatter_texel(&planet, [slice * s.inscatter_mu_s + x, y, z], &s);
                         let (rayleigh, mie) = luts.inscatter(t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground);
-                        let (want_r, want_m) = single_scattering(a, t.r, t.mu, t.mu_s, t.nu, t.ray_length, SMALL_SAMPLES);
+                        let (want_r, want_m) = texel_single_scattering(luts, &t, &gauss_legendre(options.samples.view), &options);
                         for c in 0..3 {
                             pairs.push((rayleigh[c], want_r[c], format!("rayleigh texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));
                             pairs.push((mie[c], want_m[c], format!("mie texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));

@@ -81,3 +81,74 @@ fn wgsl_normalization_matches_rust() {
         assert!(compared > 10_000);
     }
 }
+
+const CONES: &str = r#"
+@group(1) @binding(1) var umbra_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(2) var penumbra_out: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8, 1)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = bake.sizes.inscatter;
+    if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
+        return;
+    }
+    let p = bake_planet();
+    let t = inscatter_texel(p, id, bake.sizes);
+    let d = max(t.ray_length, MIN_RAY_LENGTH);
+    let alpha = bake.atmosphere.sun_angular_radius;
+    textureStore(umbra_out, id, vec4<f32>(shadow_cone_interval(t.r, t.h0, t.mu, t.mu_s, t.nu, p.bottom_radius, d, alpha), d));
+    textureStore(penumbra_out, id, vec4<f32>(shadow_cone_interval(t.r, t.h0, t.mu, t.mu_s, t.nu, p.bottom_radius, d, -alpha), d));
+}
+"#;
+
+/// The umbra and penumbra intervals of every texel's ray: the same pieces in both languages
+/// (the bakes cut their quadrature there, so a missing cut on one side shows as a quadrature
+/// difference). Ends within 5·10⁻⁵ of the ray length + 2 m (f32 of distances up to 2 000 km;
+/// the rays grazing the ground, whose perigee f32 places within metres, reach 4·10⁻⁵), or
+/// both sides empty; an interval shorter than that tolerance may be missing on one side.
+/// Views within 0.8° of the sun axis (1 − ν² < 2·10⁻⁴) are left out: there the ray meets the
+/// cone's side at a grazing angle and its crossing moves by ~t·δν/(1 − ν²) — kilometres for
+/// the 10⁻⁷ by which f32 holds ν — on both sides of a boundary the sunlight crosses gradually.
+#[test]
+fn wgsl_shadow_cones_match_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    // This file's grid and the GPU-vs-CPU bake test's (tests/tests/gpu_vs_cpu.rs).
+    for sizes in [SIZES, LutSizes { inscatter_mu_s: 8, inscatter_r: 8, ..SIZES }] {
+        check_cones(&gpu, sizes);
+    }
+}
+
+fn check_cones(gpu: &skylut_baker::gpu::Gpu, sizes: LutSizes) {
+    let atmosphere = Atmosphere::earth();
+    let options = BakeOptions { sizes, precision: Precision::Float, ..BakeOptions::default() };
+    let extent = sizes.inscatter_extent();
+    let out = run_probe(gpu, &atmosphere, &options, CONES, "probe", extent, 2).expect("probe shader");
+    let planet = planet_for(&atmosphere, &options.domain);
+    let [w, h, _] = extent;
+    let mut failures = Vec::new();
+    let mut non_empty = 0;
+    for i in 0..out[0].len() as u32 {
+        let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &sizes);
+        let d = t.ray_length.max(skylut::normalization::MIN_RAY_LENGTH);
+        if 1.0 - t.nu * t.nu < 2e-4 {
+            continue;
+        }
+        for (k, alpha) in [atmosphere.sun_angular_radius, -atmosphere.sun_angular_radius].into_iter().enumerate() {
+            let want = skylut::normalization::shadow_cone_interval(t.r, t.mu, t.mu_s, t.nu, atmosphere.bottom_radius, d, alpha);
+            let g = out[k][i as usize];
+            let got = (g[2] > 0.0).then_some((g[0] as f64, g[1] as f64));
+            let tolerance = 5e-5 * d + 2.0;
+            let ok = match (got, want) {
+                (None, None) => true,
+                (Some((a, b)), Some((x, y))) => (a - x).abs() < tolerance && (b - y).abs() < tolerance,
+                (Some((a, b)), None) | (None, Some((a, b))) => b - a < tolerance,
+            };
+            non_empty += want.is_some() as usize;
+            if !ok {
+                failures.push(format!("texel {i} cone {k}: WGSL {got:?} vs Rust {want:?} ({t:?})"));
+            }
+        }
+    }
+    assert!(non_empty > 1000, "{non_empty}");
+    assert!(failures.is_empty(), "{} of {} cones differ:\n{}", failures.len(), 2 * out[0].len(), failures[..failures.len().min(10)].join("\n"));
+}

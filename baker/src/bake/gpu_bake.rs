@@ -85,6 +85,9 @@ fn sky_uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> SkyUniforms {
 /// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
 /// encoded and run together) and the readback.
 pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
+    if options.nested_sun {
+        return Err(GpuError::Pipeline("the nested sun-ray integral (nested_sun) is a CPU-only bake: use the CPU backend".into()));
+    }
     let s = options.sizes;
     let start = Instant::now();
     let bake = BakeUniforms::new(atmosphere, options);

@@ -5,27 +5,39 @@
 //!
 //! The sweep varies one axis at a time around the default configuration (so each axis's
 //! effect is read off directly), plus a few combined configurations that span the Pareto
-//! front. Errors are relative, per channel (R, G, B = 680, 550, 440 nm), and are reported for
-//! three groups of queries:
-//! - **sky**: every query with the sun at most 90° from the zenith (day), all view directions;
+//! front. The queries are the standard set ([`standard_queries`], sun zeniths 0–102°) followed
+//! by the dense low-sun set ([`low_sun_queries`], sun zeniths 80–102°), and each group is
+//! measured on its own so that no part of the domain hides in another's RMS. Errors are
+//! relative, per channel (R, G, B = 680, 550, 440 nm), for the groups:
+//! - **sky** (day): sun zenith ≤ 80°, all view directions;
 //! - **horizon**: the day queries whose view is within ±1° of the local horizon;
+//! - **sunset**: sun zenith 80–90°, all view directions;
+//! - **sunset horizon**: the sunset queries within ±1° of the local horizon;
 //! - **twilight**: sun zenith 90–102°, where the reference radiance is ≥ 10⁻⁶ W m⁻² sr⁻¹ nm⁻¹
 //!   (below that the sky is black to the eye and a relative error means nothing);
 //!
 //! and the transmittance of the view ray (to the ground or the top) where the reference
 //! transmittance is ≥ 10⁻³ (a darker ray contributes nothing visible through it).
 
-use crate::accuracy::{lut_sample, reference_samples, relative_errors, standard_queries, ErrorStats, Query};
+use crate::accuracy::{low_sun_queries, lut_sample, reference_samples, relative_errors, standard_queries, ErrorStats, Query};
 use crate::bake::{bake_cpu, bake_gpu, BakeOptions};
 use crate::gpu::Gpu;
 use crate::reference::Samples;
 use skylut::render::{Projection, SkyRenderer, SkyView};
-use skylut::{Atmosphere, LutSizes, Luts, Precision, RaySample};
+use skylut::{Atmosphere, InscatterEncoding, LutSizes, Luts, Precision, RaySample};
 use std::path::Path;
 use std::time::Instant;
 
 /// Smallest reference radiance a twilight error is computed for (W m⁻² sr⁻¹ nm⁻¹).
 pub const TWILIGHT_FLOOR: f64 = 1e-6;
+/// Highest sun zenith (degrees) of the day group.
+pub const DAY_MAX_SUN_ZENITH: f64 = 80.0;
+/// Highest sun zenith (degrees) of the sunset group (twilight is beyond).
+pub const SUNSET_MAX_SUN_ZENITH: f64 = 90.0;
+/// Queries of the standard set in the eval.
+pub const STANDARD_QUERIES: usize = 2000;
+/// Queries of the low-sun set in the eval (issue 8 asks for at least 1 000).
+pub const LOW_SUN_QUERIES: usize = 1200;
 /// Smallest reference transmittance a transmittance error is computed for.
 pub const TRANSMITTANCE_FLOOR: f64 = 1e-3;
 
@@ -56,7 +68,7 @@ pub fn sweep(quick: bool) -> Vec<Config> {
     };
     if quick {
         let small = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 2, inscatter_mu_s: 8, inscatter_mu: 16, inscatter_r: 4 };
-        let base = BakeOptions { sizes: small, samples: Samples { optical_depth: 64, view: 16, sun: 8 }, ..d };
+        let base = BakeOptions { sizes: small, samples: Samples { optical_depth: 64, view: 8, sun: 8 }, ..d };
         return vec![
             Config::new("default", "default", base),
             Config::new("nu=1", "nu", BakeOptions { sizes: LutSizes { inscatter_nu: 1, ..small }, ..base }),
@@ -86,12 +98,32 @@ pub fn sweep(quick: bool) -> Vec<Config> {
             }),
         ));
     }
+    // Bake quadrature: Gauss–Legendre nodes per view-ray piece (and optical-depth intervals).
     for (label, samples) in [
-        ("samples=128/24/16", Samples { optical_depth: 128, view: 24, sun: 16 }),
-        ("samples=512/96/64", Samples { optical_depth: 512, view: 96, sun: 64 }),
+        ("samples=128/6", Samples { optical_depth: 128, view: 6, ..d.samples }),
+        ("samples=256/8", Samples { view: 8, ..d.samples }),
+        ("samples=256/16", Samples { view: 16, ..d.samples }),
+        ("samples=512/24", Samples { optical_depth: 512, view: 24, ..d.samples }),
     ] {
         out.push(Config::new(label, "samples", BakeOptions { samples, ..d }));
     }
+    // The low-sun ideas, one at a time against the default (which has them all).
+    out.push(Config::new(
+        "no-shadow-model",
+        "encoding",
+        BakeOptions { encoding: InscatterEncoding { shadow_model: false, ..d.encoding }, ..d },
+    ));
+    out.push(Config::new(
+        "linear-sun-blend",
+        "encoding",
+        BakeOptions { encoding: InscatterEncoding { geometric_sun: false, ..d.encoding }, ..d },
+    ));
+    out.push(Config::new(
+        "v1-like",
+        "encoding",
+        BakeOptions { encoding: InscatterEncoding { shadow_model: false, geometric_sun: false }, ..d },
+    ));
+    out.push(Config::new("nested-sun", "encoding", BakeOptions { nested_sun: true, ..d }));
     out.push(Config::new("float", "precision", BakeOptions { precision: Precision::Float, ..d }));
     let linear = skylut::mapping::LutDomain { parameterization: skylut::mapping::Parameterization::Linear, ..d.domain };
     out.push(Config::new("linear", "mapping", BakeOptions { domain: linear, ..d }));
@@ -104,7 +136,12 @@ pub fn sweep(quick: bool) -> Vec<Config> {
             ..d
         },
     ));
-    let combined = [("small", [4, 16, 48, 12]), ("medium", [8, 16, 64, 16]), ("large", [8, 64, 128, 32])];
+    let combined = [
+        ("small", [4, 16, 48, 12]),
+        ("medium", [8, 16, 64, 16]),
+        ("mu_s=64,nu=16", [16, 64, 96, 24]),
+        ("large", [8, 64, 128, 32]),
+    ];
     for (name, [nu, mu_s, mu, r]) in combined {
         let sizes = LutSizes { inscatter_nu: nu, inscatter_mu_s: mu_s, inscatter_mu: mu, inscatter_r: r, ..d.sizes };
         out.push(Config::new(name, "combined", BakeOptions { sizes, ..d }));
@@ -126,47 +163,72 @@ impl ChannelErrors {
     }
 }
 
-/// A set of tables' errors against the reference, by query group.
+/// A set of tables' errors against the reference, by query group (see the module doc).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GroupErrors {
+    /// Day: sun zenith ≤ 80°.
     pub sky: ChannelErrors,
+    /// Day, views within ±1° of the horizon.
     pub horizon: ChannelErrors,
+    /// Sun zenith 80–90°.
+    pub sunset: ChannelErrors,
+    /// Sunset, views within ±1° of the horizon.
+    pub sunset_horizon: ChannelErrors,
+    /// Sun zenith 90–102°, reference ≥ [`TWILIGHT_FLOOR`].
     pub twilight: ChannelErrors,
     pub transmittance: ChannelErrors,
+}
+
+/// The query group of a query by its sun zenith: "day", "sunset" or "twilight".
+pub fn sun_group(q: &Query) -> &'static str {
+    if q.sun_zenith_deg <= DAY_MAX_SUN_ZENITH {
+        "day"
+    } else if q.sun_zenith_deg <= SUNSET_MAX_SUN_ZENITH {
+        "sunset"
+    } else {
+        "twilight"
+    }
 }
 
 /// Errors of `luts` over `queries` against `reference` (same order), grouped as in the module
 /// doc (a scene profile passes only the queries of its domain).
 pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample]) -> GroupErrors {
     let bottom = luts.atmosphere.bottom_radius;
-    let mut sky: [Vec<f64>; 3] = Default::default();
-    let mut horizon: [Vec<f64>; 3] = Default::default();
-    let mut twilight: [Vec<f64>; 3] = Default::default();
-    let mut transmittance: [Vec<f64>; 3] = Default::default();
+    let mut groups: [[Vec<f64>; 3]; 6] = Default::default();
+    const SKY: usize = 0;
+    const HORIZON: usize = 1;
+    const SUNSET: usize = 2;
+    const SUNSET_HORIZON: usize = 3;
+    const TWILIGHT: usize = 4;
+    const TRANSMITTANCE: usize = 5;
     for (q, want) in queries.iter().zip(reference) {
         let got = lut_sample(luts, q);
+        let at_horizon = (q.view_zenith_deg - q.horizon_zenith_deg(bottom)).abs() <= 1.0;
         for c in 0..3 {
             let one = |a: f64, b: f64, floor: f64| relative_errors([a; 3], [b; 3], floor).next();
             if let Some(e) = one(got.transmittance[c], want.transmittance[c], TRANSMITTANCE_FLOOR) {
-                transmittance[c].push(e);
+                groups[TRANSMITTANCE][c].push(e);
             }
-            if q.sun_zenith_deg <= 90.0 {
-                if let Some(e) = one(got.radiance[c], want.radiance[c], 0.0) {
-                    sky[c].push(e);
-                    if (q.view_zenith_deg - q.horizon_zenith_deg(bottom)).abs() <= 1.0 {
-                        horizon[c].push(e);
-                    }
+            let (group, band, floor) = match sun_group(q) {
+                "day" => (SKY, HORIZON, 0.0),
+                "sunset" => (SUNSET, SUNSET_HORIZON, 0.0),
+                _ => (TWILIGHT, TWILIGHT, TWILIGHT_FLOOR),
+            };
+            if let Some(e) = one(got.radiance[c], want.radiance[c], floor) {
+                groups[group][c].push(e);
+                if at_horizon && band != group {
+                    groups[band][c].push(e);
                 }
-            } else if let Some(e) = one(got.radiance[c], want.radiance[c], TWILIGHT_FLOOR) {
-                twilight[c].push(e);
             }
         }
     }
     GroupErrors {
-        sky: ChannelErrors::of(&sky),
-        horizon: ChannelErrors::of(&horizon),
-        twilight: ChannelErrors::of(&twilight),
-        transmittance: ChannelErrors::of(&transmittance),
+        sky: ChannelErrors::of(&groups[SKY]),
+        horizon: ChannelErrors::of(&groups[HORIZON]),
+        sunset: ChannelErrors::of(&groups[SUNSET]),
+        sunset_horizon: ChannelErrors::of(&groups[SUNSET_HORIZON]),
+        twilight: ChannelErrors::of(&groups[TWILIGHT]),
+        transmittance: ChannelErrors::of(&groups[TRANSMITTANCE]),
     }
 }
 
@@ -211,6 +273,8 @@ pub fn bake_timed(
 ) -> Result<(Luts, Option<f64>, Option<f64>), String> {
     let mut luts = None;
     let mut bake_gpu_s = None;
+    // The nested-sun bake is CPU-only (see BakeOptions::nested_sun).
+    let gpu = if options.nested_sun { None } else { gpu };
     if let Some(gpu) = gpu {
         let start = Instant::now();
         let (l, _) = bake_gpu(gpu, atmosphere, options).map_err(|e| format!("GPU bake: {e}"))?;
@@ -228,18 +292,19 @@ pub fn bake_timed(
     Ok((luts, bake_gpu_s, bake_cpu_s))
 }
 
-/// The query set with its reference answers, cached in `cache` (a CSV written by this
-/// function) when it matches the atmosphere, the query count and the reference counts.
-pub fn reference_set(atmosphere: &Atmosphere, n: usize, cache: Option<&Path>) -> Result<(Vec<Query>, Vec<RaySample>), String> {
-    let queries = standard_queries(n, atmosphere.bottom_radius);
-    let samples = Samples::REFERENCE;
-    let stamp = format!(
-        "# skylut eval reference: config {} queries {n} samples {}/{}/{}",
-        atmosphere.config_hash(),
-        samples.optical_depth,
-        samples.view,
-        samples.sun
-    );
+/// The eval's queries: `n` of the standard set followed by `n_low_sun` of the low-sun set.
+pub fn eval_queries(n: usize, n_low_sun: usize, bottom_radius: f64) -> Vec<Query> {
+    let mut queries = standard_queries(n, bottom_radius);
+    queries.extend(low_sun_queries(n_low_sun, bottom_radius));
+    queries
+}
+
+/// The query set ([`eval_queries`]) with its reference answers, cached in `cache` (a CSV
+/// written by this function) when it matches the atmosphere, the query counts and the
+/// reference counts.
+pub fn reference_set(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, cache: Option<&Path>) -> Result<(Vec<Query>, Vec<RaySample>), String> {
+    let queries = eval_queries(n, n_low_sun, atmosphere.bottom_radius);
+    let stamp = reference_stamp(atmosphere, n, n_low_sun);
     if let Some(path) = cache {
         if let Ok(text) = std::fs::read_to_string(path) {
             if text.lines().next() == Some(stamp.as_str()) {
@@ -250,23 +315,43 @@ pub fn reference_set(atmosphere: &Atmosphere, n: usize, cache: Option<&Path>) ->
         }
     }
     let start = Instant::now();
-    let reference = reference_samples(atmosphere, &queries, samples);
-    eprintln!("reference: {n} queries in {:.1} s", start.elapsed().as_secs_f64());
+    let reference = reference_samples(atmosphere, &queries, Samples::REFERENCE);
+    eprintln!("reference: {} queries in {:.1} s", queries.len(), start.elapsed().as_secs_f64());
     if let Some(path) = cache {
-        let mut text = format!(
-            "{stamp}\nheight_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,radiance_r,radiance_g,radiance_b,transmittance_r,transmittance_g,transmittance_b\n"
-        );
-        for (q, s) in queries.iter().zip(&reference) {
-            let [r, g, b] = s.radiance;
-            let [tr, tg, tb] = s.transmittance;
-            text += &format!(
-                "{:e},{:e},{:e},{:e},{r:e},{g:e},{b:e},{tr:e},{tg:e},{tb:e}\n",
-                q.height_m, q.view_zenith_deg, q.sun_zenith_deg, q.azimuth_deg
-            );
-        }
+        let text = reference_csv(atmosphere, n, n_low_sun, &queries, &reference);
         write_atomic(path, text.as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
     }
     Ok((queries, reference))
+}
+
+/// The first line of a reference cache: what it was computed for.
+fn reference_stamp(atmosphere: &Atmosphere, n: usize, n_low_sun: usize) -> String {
+    let samples = Samples::REFERENCE;
+    format!(
+        "# skylut eval reference: config {} queries {n} low-sun {n_low_sun} samples {}/{}/{}",
+        atmosphere.config_hash(),
+        samples.optical_depth,
+        samples.view,
+        samples.sun
+    )
+}
+
+/// The text of a reference cache ([`reference_set`] reads it back): the stamp, a header, then
+/// one row per query with its reference radiance and transmittance.
+pub fn reference_csv(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, queries: &[Query], reference: &[RaySample]) -> String {
+    let mut text = format!(
+        "{}\nheight_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,radiance_r,radiance_g,radiance_b,transmittance_r,transmittance_g,transmittance_b\n",
+        reference_stamp(atmosphere, n, n_low_sun)
+    );
+    for (q, s) in queries.iter().zip(reference) {
+        let [r, g, b] = s.radiance;
+        let [tr, tg, tb] = s.transmittance;
+        text += &format!(
+            "{:e},{:e},{:e},{:e},{r:e},{g:e},{b:e},{tr:e},{tg:e},{tb:e}\n",
+            q.height_m, q.view_zenith_deg, q.sun_zenith_deg, q.azimuth_deg
+        );
+    }
+    text
 }
 
 fn parse_reference(text: &str, queries: &[Query]) -> Option<Vec<RaySample>> {

@@ -19,12 +19,43 @@ fn secs(s: Option<f64>) -> String {
     s.map_or("—".into(), |s| format!("{s:.2}"))
 }
 
+/// The non-default encoding switches of a configuration, e.g. "**no shadow model**; ".
+fn encoding_note(o: &crate::BakeOptions) -> String {
+    let mut note = String::new();
+    if !o.encoding.shadow_model {
+        note += "**no shadow model**; ";
+    }
+    if !o.encoding.geometric_sun {
+        note += "**linear sun blend**; ";
+    }
+    if o.nested_sun {
+        note += "**nested sun integral** (CPU); ";
+    }
+    note
+}
+
+/// The encoding column of `sweep.csv`: "default", or the switches that differ joined by '+'.
+pub fn encoding_name(o: &crate::BakeOptions) -> String {
+    let mut parts = Vec::new();
+    if !o.encoding.shadow_model {
+        parts.push("no-shadow-model");
+    }
+    if !o.encoding.geometric_sun {
+        parts.push("linear-sun-blend");
+    }
+    if o.nested_sun {
+        parts.push("nested-sun");
+    }
+    if parts.is_empty() { "default".into() } else { parts.join("+") }
+}
+
 /// Sizes, precision and sample counts of a configuration in one short string.
 pub fn describe_options(o: &crate::BakeOptions) -> String {
     let s = &o.sizes;
     format!(
-        "{}od {}×{}; ν{} μs{} μ{} r{}; {}; samples {}/{}/{}",
+        "{}{}od {}×{}; ν{} μs{} μ{} r{}; {}; samples {}/{}/{}",
         if o.domain.parameterization == skylut::mapping::Parameterization::Linear { "**linear mapping**; " } else { "" },
+        encoding_note(o),
         s.optical_depth_mu,
         s.optical_depth_r,
         s.inscatter_nu,
@@ -40,9 +71,9 @@ pub fn describe_options(o: &crate::BakeOptions) -> String {
 
 /// The sweep as CSV: one row per configuration, per-channel RMS/p99/max for every group.
 pub fn sweep_csv(rows: &[Measured]) -> String {
-    let groups = ["sky", "horizon", "twilight", "transmittance"];
+    let groups = ["sky", "horizon", "sunset", "sunset_horizon", "twilight", "transmittance"];
     let mut header = String::from(
-        "name,axis,mapping,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,table_bytes,file_bytes,bake_gpu_s,bake_cpu_s,cpu_samples_per_s,gpu_frame_ms",
+        "name,axis,mapping,encoding,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,table_bytes,file_bytes,bake_gpu_s,bake_cpu_s,cpu_samples_per_s,gpu_frame_ms",
     );
     for g in groups {
         for ch in ["all", "r", "g", "b"] {
@@ -57,10 +88,11 @@ pub fn sweep_csv(rows: &[Measured]) -> String {
         let s = &o.sizes;
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.0},{}",
             m.config.name.replace(',', ";"),
             m.config.axis,
             mapping_name(o.domain.parameterization),
+            encoding_name(o),
             s.optical_depth_mu,
             s.optical_depth_r,
             s.inscatter_nu,
@@ -79,7 +111,7 @@ pub fn sweep_csv(rows: &[Measured]) -> String {
             opt(m.gpu_frame_ms)
         );
         let e = &m.errors;
-        for g in [&e.sky, &e.horizon, &e.twilight, &e.transmittance] {
+        for g in [&e.sky, &e.horizon, &e.sunset, &e.sunset_horizon, &e.twilight, &e.transmittance] {
             for stats in std::iter::once(&g.all).chain(&g.channels) {
                 out += &format!(",{:.6e},{:.6e},{:.6e}", stats.rms, stats.p99, stats.max);
             }
@@ -92,12 +124,12 @@ pub fn sweep_csv(rows: &[Measured]) -> String {
 /// The main table of ACCURACY.md: cost and pooled errors per configuration.
 pub fn sweep_table(rows: &[Measured]) -> String {
     let mut out = String::from(
-        "| config | what | table MB | file MB | bake GPU s | bake CPU s | CPU Msamples/s | GPU ms/frame | sky RMS % | sky p99 % | sky max % | horizon RMS % | horizon p99 % | twilight RMS % | twilight p99 % | T max % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| config | what | table MB | file MB | bake GPU s | bake CPU s | CPU Msamples/s | GPU ms/frame | day RMS % | day p99 % | day max % | day horizon p99 % | sunset RMS % | sunset p99 % | sunset max % | sunset horizon p99 % | twilight RMS % | twilight p99 % | T max % |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in rows {
         let e = &m.errors;
         out += &format!(
-            "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             if m.config.axis == "default" { format!("**{}**", m.config.name) } else { m.config.name.clone() },
             describe_options(&m.config.options),
             mb(m.table_bytes),
@@ -109,8 +141,11 @@ pub fn sweep_table(rows: &[Measured]) -> String {
             pct(e.sky.all.rms),
             pct(e.sky.all.p99),
             pct(e.sky.all.max),
-            pct(e.horizon.all.rms),
             pct(e.horizon.all.p99),
+            pct(e.sunset.all.rms),
+            pct(e.sunset.all.p99),
+            pct(e.sunset.all.max),
+            pct(e.sunset_horizon.all.p99),
             pct(e.twilight.all.rms),
             pct(e.twilight.all.p99),
             pct(e.transmittance.all.max),
@@ -124,7 +159,14 @@ pub fn channel_table(rows: &[Measured]) -> String {
     let mut out = String::from("| config | group | R RMS / p99 / max % | G RMS / p99 / max % | B RMS / p99 / max % |\n|---|---|---|---|---|\n");
     for m in rows {
         let e = &m.errors;
-        for (name, g) in [("sky", &e.sky), ("horizon", &e.horizon), ("twilight", &e.twilight), ("transmittance", &e.transmittance)] {
+        for (name, g) in [
+            ("day", &e.sky),
+            ("day horizon", &e.horizon),
+            ("sunset", &e.sunset),
+            ("sunset horizon", &e.sunset_horizon),
+            ("twilight", &e.twilight),
+            ("transmittance", &e.transmittance),
+        ] {
             out += &format!("| {} | {name} |{}\n", m.config.name, channel_cells(g));
         }
     }
@@ -276,7 +318,7 @@ pub fn summary(results: &crate::eval::EvalResults) -> String {
         d.gpu_frame_ms.map_or("—".into(), |t| format!("{t:.1}")),
     );
     out += &format!(
-        "- **How wrong, by day** (sun zenith ≤ 90°, all view directions, {} channel values): sky radiance RMS {} %, p99 {} %, max {} %; within ±1° of the horizon RMS {} %, p99 {} %; view-ray transmittance max {} %.\n",
+        "- **How wrong, by day** (sun zenith ≤ 80°, all view directions, {} channel values): sky radiance RMS {} %, p99 {} %, max {} %; within ±1° of the horizon RMS {} %, p99 {} %; view-ray transmittance max {} %.\n",
         e.sky.all.count,
         pct(e.sky.all.rms),
         pct(e.sky.all.p99),
@@ -285,8 +327,18 @@ pub fn summary(results: &crate::eval::EvalResults) -> String {
         pct(e.horizon.all.p99),
         pct(e.transmittance.all.max),
     );
+    out += &format!(
+        "- **Sunset** (sun zenith 80–90°, {} channel values): RMS {} %, p99 {} %, max {} %; within ±1° of the horizon RMS {} %, p99 {} %, max {} %.\n",
+        e.sunset.all.count,
+        pct(e.sunset.all.rms),
+        pct(e.sunset.all.p99),
+        pct(e.sunset.all.max),
+        pct(e.sunset_horizon.all.rms),
+        pct(e.sunset_horizon.all.p99),
+        pct(e.sunset_horizon.all.max),
+    );
     let twilight_verdict = if e.twilight.all.rms > 0.05 {
-        "**not accurate**: the sun axis has too few texels just below the horizon for a radiance that falls by orders of magnitude there; use the tables in twilight for a plausible glow only, or bake more sun zeniths"
+        "**not accurate yet**: the errors concentrate where the viewer is within about a degree of its own terminator and on rays grazing the limb, where the radiance turns on and off within one texel of the sun and view axes; use the tables in twilight for a plausible glow, or bake more texels (see the curve in the sweep)"
     } else {
         "usable"
     };
@@ -297,7 +349,7 @@ pub fn summary(results: &crate::eval::EvalResults) -> String {
     );
     let worst_channel = (0..3).max_by(|&a, &b| e.sky.channels[a].rms.total_cmp(&e.sky.channels[b].rms)).unwrap_or(0);
     out += &format!(
-        "- **Where the errors concentrate**: twilight first, then the horizon band ({:.1}× the whole sky's RMS); by channel the largest day RMS is {} ({} %).\n",
+        "- **Where the errors concentrate**: twilight first, then sunset, then the day horizon band ({:.1}× the day sky's RMS); by channel the largest day RMS is {} ({} %).\n",
         e.horizon.all.rms / e.sky.all.rms.max(1e-12),
         ["red (680 nm)", "green (550 nm)", "blue (440 nm)"][worst_channel],
         pct(e.sky.channels[worst_channel].rms),
@@ -423,23 +475,32 @@ pub fn write_all(out: &Path, results: &crate::eval::EvalResults, extra_sections:
     let rows = &results.rows;
     let bake_time = |m: &Measured| m.bake_gpu_s.or(m.bake_cpu_s).unwrap_or(0.0);
     let backend = if rows.iter().all(|m| m.bake_gpu_s.is_some()) { "GPU" } else { "CPU" };
-    let point = |m: &Measured, x: f64| PlotPoint { label: m.config.name.clone(), x, y: 100.0 * m.errors.sky.all.rms, highlight: m.config.axis == "default" };
-    let time_plot = data.join("error_vs_bake_time.png");
-    let bytes_plot = data.join("error_vs_bytes.png");
-    pareto_plot(
-        &time_plot,
-        "Sky radiance RMS error vs bake time",
-        &format!("{backend} bake time (s)"),
-        "sky radiance RMS error (%)",
-        &rows.iter().map(|m| point(m, bake_time(m))).collect::<Vec<_>>(),
-    )?;
-    pareto_plot(
-        &bytes_plot,
-        "Sky radiance RMS error vs table bytes",
-        "table bytes (MB)",
-        "sky radiance RMS error (%)",
-        &rows.iter().map(|m| point(m, m.table_bytes as f64 / 1e6)).collect::<Vec<_>>(),
-    )?;
+    let mut plots = Vec::new();
+    let groups: [(&str, &str, fn(&Measured) -> f64); 3] = [
+        ("", "Day sky", |m| m.errors.sky.all.rms),
+        ("sunset_", "Sunset", |m| m.errors.sunset.all.rms),
+        ("twilight_", "Twilight", |m| m.errors.twilight.all.rms),
+    ];
+    for (prefix, title, error) in groups {
+        let point = |m: &Measured, x: f64| PlotPoint { label: m.config.name.clone(), x, y: 100.0 * error(m), highlight: m.config.axis == "default" };
+        let time_plot = data.join(format!("{prefix}error_vs_bake_time.png"));
+        let bytes_plot = data.join(format!("{prefix}error_vs_bytes.png"));
+        pareto_plot(
+            &time_plot,
+            &format!("{title} radiance RMS error vs bake time"),
+            &format!("{backend} bake time (s)"),
+            &format!("{} radiance RMS error (%)", title.to_lowercase()),
+            &rows.iter().map(|m| point(m, bake_time(m))).collect::<Vec<_>>(),
+        )?;
+        pareto_plot(
+            &bytes_plot,
+            &format!("{title} radiance RMS error vs table bytes"),
+            "table bytes (MB)",
+            &format!("{} radiance RMS error (%)", title.to_lowercase()),
+            &rows.iter().map(|m| point(m, m.table_bytes as f64 / 1e6)).collect::<Vec<_>>(),
+        )?;
+        plots.extend([time_plot, bytes_plot]);
+    }
     let sweep = data.join("sweep.csv");
     write_text(&sweep, &sweep_csv(rows))?;
     let aerial = data.join("aerial.csv");
@@ -460,7 +521,9 @@ pub fn write_all(out: &Path, results: &crate::eval::EvalResults, extra_sections:
     write_text(&aerial, &aerial_csv)?;
     let md = out.join("ACCURACY.md");
     write_text(&md, &accuracy_md(results, extra_sections))?;
-    Ok(vec![md, sweep, aerial, time_plot, bytes_plot])
+    let mut written = vec![md, sweep, aerial];
+    written.extend(plots);
+    Ok(written)
 }
 
 /// The text of ACCURACY.md.
@@ -479,18 +542,22 @@ pub fn accuracy_md(results: &crate::eval::EvalResults, extra_sections: &str) -> 
     md += &summary(results);
     md += "\n## How it is measured\n\n";
     md += &format!(
-        "Each configuration is baked (on every backend asked for; errors come from the GPU bake when there is one) and compared with the float64 reference integrator (`skylut_baker::reference`, at `Samples::REFERENCE`, converged to < 10⁻⁶ relative) over a fixed query set of {} queries (`skylut_baker::accuracy::standard_queries`, a fixed-seed SplitMix64 generator): viewer heights half at the levels 0, 10, 100, 1 000, 3 000, 10 000, 20 000, 50 000 and 99 000 m and half uniform in 0–100 km; view zeniths 30 % within ±1° of the local horizon and the rest uniform over 0–180° (up to the nadir); sun zeniths uniform over 0–102°; view–sun azimuths uniform over 0–180° (by symmetry that covers every azimuth). The queries and their reference answers are in `accuracy/reference.csv`, so a bake of your own can be checked against them.\n\n",
-        results.queries
+        "Each configuration is baked (on every backend asked for; errors come from the GPU bake when there is one) and compared with the float64 reference integrator (`skylut_baker::reference`, at `Samples::REFERENCE`, converged to < 10⁻⁶ relative) over a fixed query set of {} queries: {} of the standard set (`skylut_baker::accuracy::standard_queries`, a fixed-seed SplitMix64 generator: viewer heights half at the levels 0, 10, 100, 1 000, 3 000, 10 000, 20 000, 50 000 and 99 000 m and half uniform in 0–100 km; view zeniths 30 % within ±1° of the local horizon and the rest uniform over 0–180° (up to the nadir); sun zeniths uniform over 0–102°; view–sun azimuths uniform over 0–180°, which by symmetry covers every azimuth), then {} of the dense low-sun set (`skylut_baker::accuracy::low_sun_queries`: sun zeniths uniform over 80–102°, a third of the views within ±1° of the horizon, heights half at the same levels with the ground twice as likely and half uniform in 0–100 km). The queries and their reference answers are in `accuracy/reference.csv`, so a bake of your own can be checked against them.\n\n",
+        results.queries,
+        crate::eval::STANDARD_QUERIES.min(results.queries),
+        results.queries.saturating_sub(crate::eval::STANDARD_QUERIES)
     );
     md += &format!(
-        "Errors are relative, |table − reference| / reference, per channel (R, G, B at 680, 550, 440 nm), as RMS, 99th percentile and maximum, for four groups: **sky** — sky radiance (single scattering, phase applied, sun disk excluded) with the sun zenith ≤ 90°, every view direction; **horizon** — those views within ±1° of the horizon; **twilight** — sun zenith 90–102°, where the reference radiance is ≥ {:e} W m⁻² sr⁻¹ nm⁻¹; **T** — the view ray's transmittance (to the ground or the top of the atmosphere) where the reference is ≥ {:e}.\n\n",
+        "Errors are relative, |table − reference| / reference, per channel (R, G, B at 680, 550, 440 nm), as RMS, 99th percentile and maximum, for these groups, each on its own: **day** — sky radiance (single scattering, phase applied, sun disk excluded) with the sun zenith ≤ 80°, every view direction; **day horizon** — those views within ±1° of the horizon; **sunset** — sun zenith 80–90°; **sunset horizon** — those within ±1° of the horizon; **twilight** — sun zenith 90–102°, where the reference radiance is ≥ {:e} W m⁻² sr⁻¹ nm⁻¹; **T** — the view ray's transmittance (to the ground or the top of the atmosphere) where the reference is ≥ {:e}.\n\n",
         crate::eval::TWILIGHT_FLOOR,
         crate::eval::TRANSMITTANCE_FLOOR
     );
     md += "Costs: **table MB** — the tables as stored (optical depth 4 float channels; inscatter Rayleigh + Mie RGB, 2 or 4 bytes each; the GPU runtime uploads them as rgba32float, 16 bytes per texel); **file MB** — the two ZIP-compressed EXR files; **bake s** — wall time of the whole bake (both passes, upload and readback) per backend; **CPU Msamples/s** — `Luts::sample` calls per second on one thread over the query set; **GPU ms/frame** — median time of a 1920×1080 perspective sky frame (`SkyRenderer`, rgba16float target, submit to completion) on the adapter. Timings on a machine shared with other work vary by ±10–20 %: compare ratios within one run, not across runs.\n\n";
-    md += "## The sweep\n\nOne axis at a time around the default (`nu`, `mu_s`, `mu`, `r` are the inscatter axes ν, μs, μ, r; `od` the optical-depth table; `samples` the bake's Simpson intervals for optical depth / view ray / sun ray), then combined sizes.\n\n";
+    md += "## The sweep\n\nOne axis at a time around the default (`nu`, `mu_s`, `mu`, `r` are the inscatter axes ν, μs, μ, r; `od` the optical-depth table; `samples` the bake's optical-depth Simpson intervals / Gauss–Legendre nodes per view-ray piece / sun-ray intervals of the nested bake; `encoding` the low-sun ideas switched off one at a time — `no-shadow-model` normalizes by the ray-only model, `linear-sun-blend` interpolates the sun axis linearly, `v1-like` does both (the encoding of format version 1 on the new bake), `nested-sun` integrates every node's sun ray instead of reading the optical-depth table, CPU only), then combined sizes.\n\n";
     md += &sweep_table(rows);
-    md += "\n![error vs bake time](accuracy/error_vs_bake_time.png)\n\n![error vs bytes](accuracy/error_vs_bytes.png)\n\n";
+    md += "\n![day error vs bake time](accuracy/error_vs_bake_time.png)\n\n![day error vs bytes](accuracy/error_vs_bytes.png)\n\n";
+    md += "![sunset error vs bake time](accuracy/sunset_error_vs_bake_time.png)\n\n![sunset error vs bytes](accuracy/sunset_error_vs_bytes.png)\n\n";
+    md += "![twilight error vs bake time](accuracy/twilight_error_vs_bake_time.png)\n\n![twilight error vs bytes](accuracy/twilight_error_vs_bytes.png)\n\n";
     md += "The green line joins the Pareto front (no other configuration is both cheaper and more accurate); the red point is the default. Data: `accuracy/sweep.csv`.\n\n";
     md += "### Per channel\n\n";
     md += &channel_table(rows);

@@ -168,6 +168,7 @@ impl ErrorModel {
         let (c_od_mu, c_od_r, c_prec, c_sv) = (col("od_mu")?, col("od_r")?, col("precision")?, col("samples_view")?);
         let (c_sky, c_tw, c_axis) = (col("sky_all_rms")?, col("twilight_all_rms")?, col("axis")?);
         let c_map = header.iter().position(|h| *h == "mapping");
+        let c_encoding = header.iter().position(|h| *h == "encoding");
         let mut points = Vec::new();
         let mut default = None;
         for line in lines.filter(|l| !l.trim().is_empty()) {
@@ -183,7 +184,8 @@ impl ErrorModel {
             };
             let p = SweepPoint {
                 sizes,
-                horizon_aware: c_map.map_or(true, |c| f.get(c) != Some(&"linear")),
+                horizon_aware: c_map.map_or(true, |c| f.get(c) != Some(&"linear"))
+                    && c_encoding.map_or(true, |c| f.get(c) == Some(&"default")),
                 half: f.get(c_prec) == Some(&"half"),
                 default_samples: num(c_sv)? as u32 == crate::Samples::BAKE.view,
                 sky_rms: num(c_sky)?,

@@ -55,7 +55,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     };
     let atmosphere = Atmosphere::earth();
     let cache = args.out.join("accuracy").join(if args.quick { "reference-quick.csv" } else { "reference.csv" });
-    let (queries, reference) = reference_set(&atmosphere, args.queries, Some(&cache))?;
+    // The standard set, then the low-sun set (a smaller one with --quick).
+    let low_sun = if args.quick { args.queries / 2 } else { skylut_baker::eval::LOW_SUN_QUERIES };
+    let (queries, reference) = reference_set(&atmosphere, args.queries, low_sun, Some(&cache))?;
     let scratch = std::env::temp_dir().join(format!("skylut-eval-{}", std::process::id()));
     let mut configs = sweep(args.quick);
     if let Some(only) = &args.only {
