@@ -190,7 +190,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         aerial,
     };
     for path in write_all(&args.out, &results, &extra)? {
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -13,6 +13,8 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+#[macro_use]
+mod out;
 mod eval_cmd;
 mod render_cmd;
 mod scene;
@@ -153,7 +155,7 @@ fn main() -> ExitCode {
         Command::Sun(args) => sun_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
     };
-    match result {
+    match result.and_then(|()| out::finish()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
             eprintln!("skylut: error: {message}");
@@ -251,7 +253,7 @@ fn bake(args: BakeArgs) -> Result<(), String> {
     };
     let (luts, report) = match &gpu {
         Some(gpu) => {
-            println!("adapter: {}", gpu.describe());
+            outln!("adapter: {}", gpu.describe());
             match bake_gpu(gpu, &atmosphere, &options) {
                 Ok(done) => done,
                 Err(e) if args.backend == Backend::Auto => {
@@ -263,19 +265,19 @@ fn bake(args: BakeArgs) -> Result<(), String> {
         }
         None => bake_cpu(&atmosphere, &options),
     };
-    println!("device: {}", report.device);
+    outln!("device: {}", report.device);
     for (pass, time) in &report.passes {
-        println!("pass {pass}: {:.3} s", time.as_secs_f64());
+        outln!("pass {pass}: {:.3} s", time.as_secs_f64());
     }
     for notice in &report.notices {
         eprintln!("skylut: {notice}");
     }
     skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
-    println!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
+    outln!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
     if let Some(plan) = plan {
         let path = args.out.join("plan.toml");
         skylut_baker::eval::write_atomic(&path, plan.describe().as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
         if args.verify {
             let thickness = atmosphere.top_radius - atmosphere.bottom_radius;
             let queries: Vec<_> = skylut_baker::accuracy::standard_queries(2000, atmosphere.bottom_radius)
@@ -284,13 +286,13 @@ fn bake(args: BakeArgs) -> Result<(), String> {
                 .collect();
             let reference = skylut_baker::accuracy::reference_samples(&atmosphere, &queries, Samples::REFERENCE);
             let e = skylut_baker::eval::group_errors(&luts, &queries, &reference);
-            println!("verified over {} queries in the profile's domain:", queries.len());
-            println!("  sky radiance (day): {}", e.sky.all);
-            println!("  horizon band (day): {}", e.horizon.all);
+            outln!("verified over {} queries in the profile's domain:", queries.len());
+            outln!("  sky radiance (day): {}", e.sky.all);
+            outln!("  horizon band (day): {}", e.horizon.all);
             if plan.profile.twilight {
-                println!("  twilight: {}", e.twilight.all);
+                outln!("  twilight: {}", e.twilight.all);
             }
-            println!("  transmittance: {}", e.transmittance.all);
+            outln!("  transmittance: {}", e.transmittance.all);
             if e.sky.all.rms > plan.profile.target_rms {
                 return Err(format!(
                     "profile {}: measured sky RMS {:.3} % misses the target {:.3} %",
@@ -336,7 +338,7 @@ fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<
     let model = ErrorModel::committed()?;
     let plan = plan(atmosphere, &profile, &model).map_err(|e| format!("--profile {name}: {e}"))?;
     let s = &plan.options.sizes;
-    println!(
+    outln!(
         "profile {}: inscatter ν{} μs{} μ{} r{}, heights {}, sun to {:.2}°, aerial mode {}, {:.2} MB ({:.1} % of the full default set), predicted day sky RMS {:.3} %",
         plan.profile.name,
         s.inscatter_nu,
@@ -351,7 +353,7 @@ fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<
         100.0 * plan.predicted_sky_rms
     );
     for reason in &plan.reasons {
-        println!("  {reason}");
+        outln!("  {reason}");
     }
     Ok(plan)
 }
@@ -361,17 +363,17 @@ fn info(dir: &Path) -> Result<(), String> {
     let s = luts.sizes;
     let a = &luts.atmosphere;
     let file_size = |name: &str| std::fs::metadata(dir.join(name)).map(|m| m.len()).unwrap_or(0);
-    println!("directory: {}", dir.display());
-    println!("format version: {}", skylut::format::FORMAT_VERSION);
-    println!("config hash: {}", a.config_hash());
-    println!(
+    outln!("directory: {}", dir.display());
+    outln!("format version: {}", skylut::format::FORMAT_VERSION);
+    outln!("config hash: {}", a.config_hash());
+    outln!(
         "optical_depth.exr: {} x {} (view zenith x height), float, {} bytes",
         s.optical_depth_mu,
         s.optical_depth_r,
         file_size(skylut::format::OPTICAL_DEPTH_FILE)
     );
     let [w, h, d] = s.inscatter_extent();
-    println!(
+    outln!(
         "inscatter.exr: {w} x {h} x {d} (nu {} x sun zenith {}, view zenith {}, height {}), {}, {} bytes",
         s.inscatter_nu,
         s.inscatter_mu_s,
@@ -380,17 +382,17 @@ fn info(dir: &Path) -> Result<(), String> {
         skylut::format::precision_name(luts.precision),
         file_size(skylut::format::INSCATTER_FILE)
     );
-    println!(
+    outln!(
         "inscatter domain: {} mapping, view heights 0–{} m{}",
         luts.domain.parameterization.name(),
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
-    println!(
+    outln!(
         "planet: bottom {} m, top {} m; sun zenith covered to {}°",
         a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
     );
-    println!(
+    outln!(
         "model: mie {} ({:?}, g = {}), ozone {}, sun attenuation {}",
         on_off(a.mie_enabled),
         a.mie_phase,
@@ -499,6 +501,6 @@ fn sample(args: SampleArgs) -> Result<(), String> {
             s.transmittance[2]
         ));
     }
-    print!("{out}");
+    out!("{out}");
     Ok(())
 }

@@ -234,7 +234,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let start = std::time::Instant::now();
     let mut image = render_to_image(sky.luts(), &view).map_err(|e| e.to_string())?;
-    println!(
+    outln!(
         "rendered {}x{} on the GPU in {:.3} s (LUT filtering: manual textureLoad, so FLOAT32_FILTERABLE is not needed)",
         view.width,
         view.height,
@@ -244,22 +244,22 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     if let Some(scene) = &scene {
         let start = std::time::Instant::now();
         composite_scene(&sky, &view, mode, scene, &mut image)?;
-        println!("scene with aerial perspective ({}, GPU pass) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
+        outln!("scene with aerial perspective ({}, GPU pass) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
     }
     let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
     write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;
     let exr = args.out.with_extension("exr");
     write_exr(&exr, view.width, view.height, &image, &description)?;
-    println!("wrote {} and {}", args.out.display(), exr.display());
+    outln!("wrote {} and {}", args.out.display(), exr.display());
 
     if args.reference {
         let start = std::time::Instant::now();
         let reference = reference_image(&sky, &view, scene.as_ref());
-        println!("rendered the float64 reference on the CPU in {:.1} s", start.elapsed().as_secs_f64());
+        outln!("rendered the float64 reference on the CPU in {:.1} s", start.elapsed().as_secs_f64());
         let png = sibling(&args.out, "-reference", "png");
         write_png(&png, view.width, view.height, &tone_map_srgb(&reference))?;
         write_exr(&png.with_extension("exr"), view.width, view.height, &reference, &format!("{description}; float64 reference sky"))?;
-        println!("wrote {}", png.display());
+        outln!("wrote {}", png.display());
         if args.diff {
             let lut = &image;
             let max = reference.iter().map(|p| p[0].max(p[1]).max(p[2])).fold(0.0f32, f32::max);
@@ -277,7 +277,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             sorted.sort_by(f32::total_cmp);
             let rms = (sorted.iter().map(|e| e * e).sum::<f32>() / sorted.len() as f32).sqrt();
             let p99 = sorted[((0.99 * sorted.len() as f32) as usize).min(sorted.len() - 1)];
-            println!(
+            outln!(
                 "image vs float64 reference (worst channel per pixel): RMS {:.3} %, p99 {:.3} %, max {:.3} %",
                 100.0 * rms,
                 100.0 * p99,
@@ -285,7 +285,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             );
             let png = sibling(&args.out, "-diff", "png");
             write_png(&png, view.width, view.height, &heat_map(&errors, 0.05))?;
-            println!("wrote {}", png.display());
+            outln!("wrote {}", png.display());
         }
     }
     Ok(())

@@ -65,8 +65,8 @@ pub fn run(args: SunArgs) -> Result<(), String> {
         other => other.to_string(),
     })?;
     let d = sun_direction_enu(&p);
-    println!("zenith_deg {:.5}", p.zenith_deg);
-    println!("azimuth_deg {:.5}", p.azimuth_deg);
-    println!("direction_enu {:.6} {:.6} {:.6}", d.x, d.y, d.z);
+    outln!("zenith_deg {:.5}", p.zenith_deg);
+    outln!("azimuth_deg {:.5}", p.azimuth_deg);
+    outln!("direction_enu {:.6} {:.6} {:.6}", d.x, d.y, d.z);
     Ok(())
 }
