@@ -119,8 +119,7 @@ pub fn write_table_atomic(path: &Path, image: &TableImage) -> Result<(), ExrErro
         reason,
     };
 
-    validate(image).map_err(invalid)?;
-    let bytes = encode(image).map_err(write_err)?;
+    let bytes = encode_table(path, image)?;
 
     let file_name = path
         .file_name()
@@ -160,6 +159,46 @@ pub fn write_table_atomic(path: &Path, image: &TableImage) -> Result<(), ExrErro
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+/// The bytes of the EXR file [`write_table_atomic`] would write for `image` (same checks;
+/// `path` only labels errors), for callers that place the file themselves.
+pub fn encode_table(path: &Path, image: &TableImage) -> Result<Vec<u8>, ExrError> {
+    validate(image).map_err(|reason| ExrError::Invalid { path: path.to_owned(), reason })?;
+    encode(image).map_err(|reason| ExrError::Write { path: path.to_owned(), reason })
+}
+
+/// SHA-256 (lower-case hex) of an image's pixel data as the file stores it: for each channel in
+/// name order, its name, a NUL byte, then every sample's little-endian bits in the image's
+/// precision (`f16` bits for [`Precision::Half`], rounded as [`write_table_atomic`] rounds, so
+/// an image read back from its file hashes the same as the one written; `f32` bits for
+/// [`Precision::Float`]). Width, height and attributes are not included.
+pub fn data_checksum(image: &TableImage) -> String {
+    use half::slice::HalfFloatSliceExt;
+    use sha2::{Digest, Sha256};
+    const CHUNK: usize = 4096;
+    let mut channels: Vec<&Channel> = image.channels.iter().collect();
+    channels.sort_by(|a, b| a.name.cmp(&b.name));
+    let mut hasher = Sha256::new();
+    let mut halves = vec![f16::ZERO; CHUNK];
+    let mut bytes = Vec::with_capacity(4 * CHUNK);
+    for channel in channels {
+        hasher.update(channel.name.as_bytes());
+        hasher.update([0]);
+        for chunk in channel.samples.chunks(CHUNK) {
+            bytes.clear();
+            match image.precision {
+                Precision::Float => bytes.extend(chunk.iter().flat_map(|v| v.to_bits().to_le_bytes())),
+                Precision::Half => {
+                    let halves = &mut halves[..chunk.len()];
+                    halves.convert_from_f32_slice(chunk);
+                    bytes.extend(halves.iter().flat_map(|h| h.to_bits().to_le_bytes()));
+                }
+            }
+            hasher.update(&bytes);
+        }
+    }
+    hasher.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Reads a table image written by [`write_table_atomic`] (or any single-part,

@@ -1,9 +1,11 @@
 //! The baked directory on disk: `optical_depth.exr` and `inscatter.exr`, described in
-//! `docs/FORMAT.md`. [`save_luts`] writes both atomically; [`load_luts`] validates version,
-//! kind, sizes, config hash and finiteness, and reports what is wrong as a [`LutError`].
+//! `docs/FORMAT.md`. [`save_luts`] replaces both as one set (a journal written last names the
+//! new files until they are in place); [`load_luts`] validates version, kind, sizes, config
+//! hash, the pixel data checksum, that both tables are of one set, and finiteness, and reports
+//! what is wrong as a [`LutError`].
 
 use crate::atmosphere::{Atmosphere, ConfigError};
-use crate::exr_io::{read_table, read_table_from_bytes, write_table_atomic, Channel, ExrError, Precision, TableImage};
+use crate::exr_io::{data_checksum, encode_table, read_table, read_table_from_bytes, Channel, ExrError, Precision, TableImage};
 use crate::lut::Luts;
 use crate::mapping::{LutDomain, LutSizes, Parameterization};
 use std::path::{Path, PathBuf};
@@ -21,6 +23,18 @@ pub const MAPPING: &str = "bruneton2017-distance-texel-centre";
 pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
 /// File name of the inscatter table in a baked directory.
 pub const INSCATTER_FILE: &str = "inscatter.exr";
+
+/// The journal of a save in progress: while it exists, the set in the directory is the one it
+/// names (see [`save_luts`]). Hidden, so it does not clutter listings.
+pub const PENDING_FILE: &str = ".skylut-pending";
+/// First line of a [`PENDING_FILE`].
+const PENDING_HEADER: &str = "skylut pending set 1";
+
+/// Header attribute holding [`data_checksum`] of the table's pixel data, checked on load.
+pub const DATA_CHECKSUM_ATTRIBUTE: &str = "skylut.data_sha256";
+/// Header attribute naming the bake a table belongs to (the same in both files of a set: a
+/// hash of both tables' data checksums); a loader refuses two tables of different sets.
+pub const SET_ATTRIBUTE: &str = "skylut.set";
 
 /// The `skylut.mapping` attribute of a set with inscatter domain `domain`: [`MAPPING`], then
 /// its non-default keys.
@@ -105,8 +119,10 @@ fn rgb_channels(prefix: &str, data: &[[f32; 3]]) -> Vec<Channel> {
         .collect()
 }
 
-/// Writes `luts` into `dir` (created if missing) as two EXR files, each atomically. A set
-/// without a Mie table ([`Luts::has_mie`]) is written without the `mie.*` channels.
+/// Writes `luts` into `dir` (created if missing) as two EXR files, replacing any set there as
+/// a whole ([`commit_set`]: a process killed at any moment leaves the old set or the new one).
+/// Each table's header gets its [`DATA_CHECKSUM_ATTRIBUTE`] and both the same
+/// [`SET_ATTRIBUTE`]. A set without a Mie table ([`Luts::has_mie`]) is written without the `mie.*` channels.
 pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
     luts.domain
         .validate(luts.atmosphere.bottom_radius, luts.atmosphere.top_radius)
@@ -157,9 +173,161 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
         channels,
         attributes,
     };
-    write_table_atomic(&dir.join(OPTICAL_DEPTH_FILE), &optical_depth)?;
-    write_table_atomic(&dir.join(INSCATTER_FILE), &inscatter)?;
+    let (mut optical_depth, mut inscatter) = (optical_depth, inscatter);
+    let checksums = [data_checksum(&optical_depth), data_checksum(&inscatter)];
+    let set = set_id(&checksums[0], &checksums[1]);
+    for (image, checksum) in [&mut optical_depth, &mut inscatter].into_iter().zip(checksums) {
+        image.attributes.push((DATA_CHECKSUM_ATTRIBUTE.into(), checksum));
+        image.attributes.push((SET_ATTRIBUTE.into(), set.clone()));
+    }
+    let files = [
+        (OPTICAL_DEPTH_FILE, encode_table(&dir.join(OPTICAL_DEPTH_FILE), &optical_depth)?),
+        (INSCATTER_FILE, encode_table(&dir.join(INSCATTER_FILE), &inscatter)?),
+    ];
+    commit_set(dir, &files)
+}
+
+/// The [`SET_ATTRIBUTE`] of a set whose tables have these data checksums.
+fn set_id(optical_depth: &str, inscatter: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::digest(format!("{optical_depth} {inscatter}").as_bytes());
+    digest.iter().take(16).map(|b| format!("{b:02x}")).collect()
+}
+
+fn io_error(path: &Path, e: std::io::Error) -> LutError {
+    LutError::Exr(ExrError::Write { path: path.to_path_buf(), reason: e.to_string() })
+}
+
+/// Writes `bytes` to a new file at `path` and flushes it to disk.
+fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), LutError> {
+    use std::io::Write;
+    let result = (|| {
+        let mut file = std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
+        file.write_all(bytes)?;
+        file.sync_all()
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(path);
+        io_error(path, e)
+    })
+}
+
+/// Makes the renames in `dir` durable. Best effort: not every platform opens directories.
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// Replaces the set in `dir` by `files` (name, bytes) as a whole:
+///
+/// 1. each file is written to a hidden temporary sibling and flushed;
+/// 2. the journal [`PENDING_FILE`], naming each temporary file and its final name, is written
+///    (atomically: temporary file, flush, rename) — the commit point;
+/// 3. the temporary files are renamed onto their final names, then the journal is removed.
+///
+/// A process killed before step 2 leaves the old set (and stray hidden files, removed by a
+/// later save); killed after it, a loader reads the new set through the journal
+/// ([`load_luts`]) and the next save completes the renames.
+fn commit_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), LutError> {
+    recover_pending(dir)?;
+    remove_stale_temporaries(dir);
+    static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let stamp = format!("{}-{}", std::process::id(), COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
+    let mut journal = format!("{PENDING_HEADER}\n");
+    let mut written = Vec::new();
+    for (name, bytes) in files {
+        let tmp_name = format!(".{name}.pending-{stamp}");
+        let tmp = dir.join(&tmp_name);
+        if let Err(e) = write_synced(&tmp, bytes) {
+            written.iter().for_each(|p| drop(std::fs::remove_file(p)));
+            return Err(e);
+        }
+        written.push(tmp);
+        journal += &format!("{tmp_name} {name}\n");
+    }
+    let journal_tmp = dir.join(format!("{PENDING_FILE}.tmp-{stamp}"));
+    let journal_path = dir.join(PENDING_FILE);
+    let committed = write_synced(&journal_tmp, journal.as_bytes())
+        .and_then(|()| std::fs::rename(&journal_tmp, &journal_path).map_err(|e| io_error(&journal_path, e)));
+    if let Err(e) = committed {
+        let _ = std::fs::remove_file(&journal_tmp);
+        written.iter().for_each(|p| drop(std::fs::remove_file(p)));
+        return Err(e);
+    }
+    sync_dir(dir);
+    recover_pending(dir)
+}
+
+/// Completes the renames of a journal left in `dir` (by [`commit_set`], possibly killed), then
+/// removes it. Nothing to do without a journal.
+fn recover_pending(dir: &Path) -> Result<(), LutError> {
+    let journal_path = dir.join(PENDING_FILE);
+    let Some(entries) = read_pending(dir)? else { return Ok(()) };
+    for (tmp, target) in entries {
+        if tmp.exists() {
+            std::fs::rename(&tmp, &target).map_err(|e| io_error(&target, e))?;
+        }
+    }
+    sync_dir(dir);
+    std::fs::remove_file(&journal_path).map_err(|e| io_error(&journal_path, e))?;
+    sync_dir(dir);
     Ok(())
+}
+
+/// The (temporary file, final file) pairs of the journal in `dir`, or `None` without one. A
+/// journal may only name hidden plain files of `dir` and the set's two file names.
+fn read_pending(dir: &Path) -> Result<Option<Vec<(PathBuf, PathBuf)>>, LutError> {
+    let path = dir.join(PENDING_FILE);
+    let text = match std::fs::read(&path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(LutError::Exr(ExrError::Read { path, reason: e.to_string() })),
+    };
+    let bad = |reason: String| invalid(&path, format!("{reason} (a damaged journal of an interrupted save: remove it to keep the files as they are)"));
+    let text = String::from_utf8(text).map_err(|_| bad("not UTF-8 text".into()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(PENDING_HEADER) {
+        return Err(bad(format!("first line is not {PENDING_HEADER:?}")));
+    }
+    let mut entries = Vec::new();
+    for line in lines {
+        let (tmp, target) = line.split_once(' ').ok_or_else(|| bad(format!("line {line:?} is not \"TEMPORARY FINAL\"")))?;
+        if target != OPTICAL_DEPTH_FILE && target != INSCATTER_FILE {
+            return Err(bad(format!("unknown table file {target:?}")));
+        }
+        let plain = tmp.starts_with('.') && tmp.len() > 2 && tmp.len() <= 255 && !tmp.contains(['/', '\\', '\0']) && tmp != "..";
+        if !plain {
+            return Err(bad(format!("temporary file name {tmp:?} is not a hidden file of the directory")));
+        }
+        if entries.iter().any(|(_, t): &(PathBuf, PathBuf)| t.ends_with(target)) {
+            return Err(bad(format!("{target} is named twice")));
+        }
+        entries.push((dir.join(tmp), dir.join(target)));
+    }
+    Ok(Some(entries))
+}
+
+/// Removes the hidden temporary files of saves whose process is gone (killed before their
+/// commit point). Only where that can be told (Linux's /proc); elsewhere they stay.
+fn remove_stale_temporaries(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let owner = [OPTICAL_DEPTH_FILE, INSCATTER_FILE, PENDING_FILE].iter().find_map(|f| {
+            let rest = name.strip_prefix('.')?.strip_prefix(f.trim_start_matches('.'))?;
+            let stamp = rest.strip_prefix(".pending-").or_else(|| rest.strip_prefix(".tmp-"))?;
+            stamp.split('-').next()?.parse::<u32>().ok()
+        });
+        if let Some(pid) = owner {
+            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
 }
 
 /// The name of a precision as written in headers and on the command line.
@@ -245,13 +413,51 @@ fn rgb_from(path: &Path, image: &TableImage, prefix: &str, texels: usize) -> Res
     Ok((0..texels).map(|i| [planes[0][i], planes[1][i], planes[2][i]]).collect())
 }
 
-/// Loads a baked directory, validating both tables and that they belong together.
+/// Loads a baked directory, validating both tables and that they belong together. While the
+/// journal of an interrupted save ([`PENDING_FILE`]) is there, the set is the one it names. A
+/// save running beside the load can make the two files it reads belong to different sets; that
+/// is retried, twice.
 pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
-    let od_path = dir.join(OPTICAL_DEPTH_FILE);
-    let in_path = dir.join(INSCATTER_FILE);
-    let od = read_table(&od_path)?;
-    let inscatter = read_table(&in_path)?;
-    luts_from_tables((&od_path, od), (&in_path, inscatter))
+    let mut attempt = 0;
+    loop {
+        attempt += 1;
+        let retry = attempt < 3;
+        let mut paths = [dir.join(OPTICAL_DEPTH_FILE), dir.join(INSCATTER_FILE)];
+        for (tmp, target) in read_pending(dir)?.unwrap_or_default() {
+            if let Some(p) = paths.iter_mut().find(|p| **p == target) {
+                if tmp.exists() {
+                    *p = tmp;
+                }
+            }
+        }
+        let [od_path, in_path] = paths;
+        let (od, inscatter) = match (read_table(&od_path), read_table(&in_path)) {
+            (Ok(od), Ok(inscatter)) => (od, inscatter),
+            // A temporary file renamed away by a concurrent save: look again.
+            (Err(_), _) | (_, Err(_)) if retry && [&od_path, &in_path].iter().any(|p| !p.ends_with(OPTICAL_DEPTH_FILE) && !p.ends_with(INSCATTER_FILE) && !p.exists()) => continue,
+            (Err(e), _) | (_, Err(e)) => return Err(e.into()),
+        };
+        if retry && same_set(&od, &inscatter).is_err() {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            continue;
+        }
+        // Errors name the final files, as the user knows them.
+        return luts_from_tables((&dir.join(OPTICAL_DEPTH_FILE), od), (&dir.join(INSCATTER_FILE), inscatter));
+    }
+}
+
+/// Whether two tables carry the same [`SET_ATTRIBUTE`] (or, both written before it existed,
+/// none).
+fn same_set(od: &TableImage, inscatter: &TableImage) -> Result<(), String> {
+    match (od.attribute(SET_ATTRIBUTE), inscatter.attribute(SET_ATTRIBUTE)) {
+        (Some(a), Some(b)) if a == b => Ok(()),
+        (None, None) => Ok(()),
+        (a, b) => Err(format!(
+            "the two tables come from different bakes ({SET_ATTRIBUTE} {} vs {})",
+            a.unwrap_or("absent"),
+            b.unwrap_or("absent")
+        )),
+    }
 }
 
 /// Loads tables held in memory (the two files' bytes), with the same validation as
@@ -297,7 +503,7 @@ fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&
         }
         v
     };
-    Ok(Luts {
+    let luts = Luts {
         optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
         rayleigh_column: checked_channel(&od_path, &od, "rayleigh_column", od.width * od.height)?.to_vec(),
         rayleigh: unscale(rgb_from(&in_path, &inscatter, "rayleigh", texels)?),
@@ -308,5 +514,26 @@ fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&
         atmosphere,
         sizes,
         domain,
-    })
+    };
+    // Last, so that the more specific errors above name what is wrong first.
+    same_set(&od, &inscatter).map_err(|e| invalid(&in_path, format!("{e}, not one set with {}", od_path.display())))?;
+    verified_checksum(&od_path, &od)?;
+    verified_checksum(&in_path, &inscatter)?;
+    Ok(luts)
+}
+
+/// Checks a table's pixel data against its [`DATA_CHECKSUM_ATTRIBUTE`], so corruption that
+/// still decodes (a flipped bit in a value) is caught. Tables written before the checksum
+/// existed have none and load unchecked.
+fn verified_checksum(path: &Path, image: &TableImage) -> Result<(), LutError> {
+    if let Some(expected) = image.attribute(DATA_CHECKSUM_ATTRIBUTE) {
+        let found = data_checksum(image);
+        if found != expected {
+            return Err(invalid(
+                path,
+                format!("pixel data checksum {found} does not match the header's {DATA_CHECKSUM_ATTRIBUTE} {expected}: the file is corrupt"),
+            ));
+        }
+    }
+    Ok(())
 }
