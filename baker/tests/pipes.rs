@@ -50,6 +50,14 @@ fn info_and_sun_end_quietly() {
 }
 
 #[test]
+fn verify_ends_quietly() {
+    let csv = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/accuracy/reference.csv");
+    for lines in [0, 1] {
+        closed_after(&["verify", &luts(), "--against", csv], lines);
+    }
+}
+
+#[test]
 fn sample_ends_quietly_on_a_long_output() {
     let dir = temp("sample");
     let queries = dir.join("q.csv");

@@ -8,3 +8,4 @@ pub mod image_out;
 pub mod profile;
 pub mod raymarch;
 pub mod raymarch_gpu;
+pub mod verify;

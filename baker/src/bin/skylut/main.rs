@@ -16,13 +16,18 @@ use std::process::ExitCode;
 #[macro_use]
 mod out;
 mod eval_cmd;
+mod progress;
 mod render_cmd;
 mod scene;
 mod sun_cmd;
+mod verify_cmd;
 
 #[derive(Parser)]
 #[command(name = "skylut", version, about = "Bake, inspect and sample atmospheric-scattering lookup tables")]
 struct Cli {
+    /// No progress display on stderr (it is never drawn when stderr is not a terminal).
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -49,6 +54,9 @@ enum Command {
     /// Sweep table configurations, measure cost and error against the float64 reference, and
     /// write ACCURACY.md with CSV data and plots.
     Eval(eval_cmd::EvalArgs),
+    /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
+    /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
+    Verify(verify_cmd::VerifyArgs),
     /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
     Sun(sun_cmd::SunArgs),
 }
@@ -147,7 +155,9 @@ struct SampleArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    progress::set_quiet(cli.quiet);
     let result = match cli.command {
+        Command::Verify(args) => verify_cmd::run(args),
         Command::Bake(args) => bake(args),
         Command::Info { dir } => info(&dir),
         Command::Sample(args) => sample(args),

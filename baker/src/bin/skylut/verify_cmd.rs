@@ -1,0 +1,99 @@
+//! `skylut verify`: a baked set against the float64 reference (computed now or read from a
+//! CSV of reference answers), per query group, failing when a target is missed.
+
+use skylut_baker::study::verify::{default_targets, judge, measure, parse_targets, read_reference, table, ReferenceAnswers};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct VerifyArgs {
+    /// The baked directory.
+    dir: PathBuf,
+    /// `reference`: compute the reference answers now with the float64 integrator for the set's
+    /// own atmosphere (about 0.1 s per query per core); or a CSV of reference answers (from
+    /// `--save-reference`, or `docs/accuracy/reference.csv` for the Earth preset), checked in
+    /// seconds; a set baked from another atmosphere than the CSV's fails.
+    #[arg(long, default_value = "reference")]
+    against: String,
+    /// Bounds as GROUP[.STAT]=BOUND pairs separated by commas: groups day, sunset, twilight,
+    /// transmittance; STAT rms (default), p99 or max; BOUND a fraction or a percentage.
+    /// Default: day=1%,sunset=2%,transmittance=0.25%.
+    #[arg(long)]
+    target: Option<String>,
+    /// Number of standard queries (with `--against reference`, default 400), or the first N
+    /// rows of the CSV (default all).
+    #[arg(long)]
+    queries: Option<usize>,
+    /// Also write the reference answers used to this CSV (to check later bakes in seconds).
+    #[arg(long)]
+    save_reference: Option<PathBuf>,
+}
+
+/// Standard queries computed for `--against reference` without `--queries`.
+const DEFAULT_REFERENCE_QUERIES: usize = 400;
+
+pub fn run(args: VerifyArgs) -> Result<(), String> {
+    let targets = match &args.target {
+        Some(text) => parse_targets(text).map_err(|e| format!("--target: {e}"))?,
+        None => default_targets(),
+    };
+    if args.queries == Some(0) {
+        return Err("--queries 0: need at least one query".into());
+    }
+    let luts = skylut::load_luts(&args.dir).map_err(|e| e.to_string())?;
+    let hash = luts.atmosphere.config_hash();
+    let (reference, source) = if args.against == "reference" {
+        let n = args.queries.unwrap_or(DEFAULT_REFERENCE_QUERIES);
+        let progress = crate::progress::Progress::bar(n as u64, "reference answers");
+        let start = std::time::Instant::now();
+        let reference = ReferenceAnswers::compute_with_progress(&luts.atmosphere, n, &|k| progress.inc(k as u64));
+        progress.finish();
+        (reference, format!("the float64 reference ({n} standard queries, computed in {:.1} s)", start.elapsed().as_secs_f64()))
+    } else {
+        let path = PathBuf::from(&args.against);
+        let mut reference = read_reference(&path).map_err(|e| format!("--against {e}"))?;
+        if reference.config_hash != hash {
+            return Err(format!(
+                "{} was baked from another atmosphere (config {}) than the reference answers of {} (config {})",
+                args.dir.display(),
+                &hash[..16],
+                path.display(),
+                &reference.config_hash[..16]
+            ));
+        }
+        if let Some(n) = args.queries {
+            reference = reference.truncated(n);
+        }
+        let n = reference.queries.len();
+        (reference, format!("{} ({n} queries)", path.display()))
+    };
+    if let Some(path) = &args.save_reference {
+        skylut_baker::eval::write_atomic(path, reference.to_csv().as_bytes()).map_err(|e| format!("--save-reference {}: {e}", path.display()))?;
+    }
+    let (results, inside) = measure(&luts, &reference);
+    if inside == 0 {
+        return Err(format!("none of the {} queries lies inside the set's domain", reference.queries.len()));
+    }
+    let outcomes = judge(&results, &targets);
+    outln!("{} (config {}) against {source}, {inside} inside the set's domain:", args.dir.display(), &hash[..16]);
+    out!("{}", table(&results, &outcomes));
+    if let Some(path) = &args.save_reference {
+        outln!("wrote {}", path.display());
+    }
+    let missed: Vec<String> = outcomes
+        .iter()
+        .filter(|o| !o.met)
+        .map(|o| {
+            if o.measured.is_finite() {
+                format!("{} {} {:.3} % > {:.3} %", o.target.group.name(), o.target.statistic.name(), 100.0 * o.measured, 100.0 * o.target.bound)
+            } else {
+                format!("{} {}: no query of the group to measure", o.target.group.name(), o.target.statistic.name())
+            }
+        })
+        .collect();
+    if missed.is_empty() {
+        outln!("all {} targets met", outcomes.len());
+        Ok(())
+    } else {
+        Err(format!("{} of {} targets missed: {}", missed.len(), outcomes.len(), missed.join("; ")))
+    }
+}
