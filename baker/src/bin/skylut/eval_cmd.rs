@@ -5,7 +5,8 @@ use skylut_baker::eval::{aerial_study, measure, reference_set, sweep, Backends, 
 use skylut_baker::eval_report::{profile_section, sweep_csv, write_all, ProfileRow};
 use skylut_baker::profile::{domain_reference, plan, verify, ErrorModel, Profile};
 use skylut_baker::gpu::Gpu;
-use std::path::PathBuf;
+use crate::progress::Progress;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -55,6 +56,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     };
     let atmosphere = Atmosphere::earth();
     let cache = args.out.join("accuracy").join(if args.quick { "reference-quick.csv" } else { "reference.csv" });
+    ensure_reference_cache(&atmosphere, args.queries, &cache)?;
     let (queries, reference) = reference_set(&atmosphere, args.queries, Some(&cache))?;
     let scratch = std::env::temp_dir().join(format!("skylut-eval-{}", std::process::id()));
     let mut configs = sweep(args.quick);
@@ -65,7 +67,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let mut rows = Vec::new();
     let mut failed: Vec<String> = Vec::new();
     let mut default_luts = None;
+    let progress = Progress::bar(configs.len() as u64, "configurations");
     for config in &configs {
+        progress.set_message(&format!("configuration {}", config.name));
         // A configuration that fails (an error, or a panic in the bake) is reported and skipped,
         // so one bad corner does not throw away the rest of a long sweep.
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -74,33 +78,41 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let (m, luts) = match attempt {
             Ok(Ok(done)) => done,
             Ok(Err(e)) => {
-                eprintln!("skylut: configuration {} failed: {e}", config.name);
+                progress.inc(1);
+                progress.note(&format!("skylut: configuration {} failed: {e}", config.name));
                 failed.push(format!("- `{}`: {e}\n", config.name));
                 continue;
             }
             Err(_) => {
-                eprintln!("skylut: configuration {} panicked (see above)", config.name);
+                progress.inc(1);
+                progress.note(&format!("skylut: configuration {} panicked (see above)", config.name));
                 failed.push(format!("- `{}`: the bake panicked (a bug: see the eval's stderr)\n", config.name));
                 continue;
             }
         };
-        eprintln!(
-            "{:>20}: {:.2} MB, bake gpu {:?} cpu {:?} s, sky RMS {:.3} %, twilight RMS {:.2} %",
+        progress.inc(1);
+        progress.note(&format!(
+            "{:>20}: {:.2} MB, bake {}, sky RMS {:.3} %, twilight RMS {:.2} %",
             m.config.name,
             m.table_bytes as f64 / 1e6,
-            m.bake_gpu_s.map(|s| (s * 100.0).round() / 100.0),
-            m.bake_cpu_s.map(|s| (s * 100.0).round() / 100.0),
+            bake_times(m.bake_gpu_s, m.bake_cpu_s),
             100.0 * m.errors.sky.all.rms,
             100.0 * m.errors.twilight.all.rms
-        );
+        ));
         if config.axis == "default" {
             default_luts = Some(luts);
         }
         rows.push(m);
     }
+    progress.finish();
     let _ = std::fs::remove_dir_all(&scratch);
     let default_luts = default_luts.ok_or("the sweep has no default configuration")?;
-    let aerial = if args.quick { Vec::new() } else { aerial_study(&default_luts) };
+    let aerial = if args.quick {
+        Vec::new()
+    } else {
+        let _spinner = Progress::after_a_second("aerial-perspective study");
+        aerial_study(&default_luts)
+    };
 
     // Scene profiles, planned with the model of this run's sweep.
     let model = ErrorModel::from_sweep_csv(&sweep_csv(&rows))?;
@@ -116,13 +128,16 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let orbit = Profile::builtin("orbit").map_err(|e| e.to_string())?;
         vec![ground.clone(), day(ground), flight.clone(), day(flight.clone()), no_mie(day(flight)), orbit]
     };
+    let progress = Progress::bar(profiles.len() as u64, "scene profiles");
     for profile in profiles {
+        progress.set_message(&format!("scene profile {}", profile.name));
         // A profile that cannot be planned or baked is reported, not fatal: the sweep above
         // took long to measure.
         let plan = match plan(&atmosphere, &profile, &model) {
             Ok(plan) => plan,
             Err(e) => {
-                eprintln!("skylut: profile {}: {e}", profile.name);
+                progress.inc(1);
+                progress.note(&format!("skylut: profile {}: {e}", profile.name));
                 profile_failures.push(format!("- `{}`: {e}\n", profile.name));
                 continue;
             }
@@ -131,21 +146,24 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let verified = match verify(&plan, gpu.as_ref(), backends.cpu, &q, &r) {
             Ok((_, v)) => v,
             Err(e) => {
-                eprintln!("skylut: profile {}: {e}", profile.name);
+                progress.inc(1);
+                progress.note(&format!("skylut: profile {}: {e}", profile.name));
                 profile_failures.push(format!("- `{}`: {e}\n", profile.name));
                 continue;
             }
         };
-        eprintln!(
+        progress.inc(1);
+        progress.note(&format!(
             "{:>20}: {:.3} MB, predicted {:.3} %, measured sky RMS {:.3} % over {} queries",
             plan.profile.name,
             plan.bytes as f64 / 1e6,
             100.0 * plan.predicted_sky_rms,
             100.0 * verified.errors.sky.all.rms,
             verified.queries
-        );
+        ));
         profile_rows.push(ProfileRow { plan, verified });
     }
+    progress.finish();
     let full = rows.iter().find(|m| m.config.axis == "default");
     let mut extra = String::new();
     if !failed.is_empty() {
@@ -154,6 +172,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         extra += "\n";
     }
     if !args.quick {
+        let _spinner = Progress::after_a_second("ray-marching study");
         let study = skylut_baker::raymarch::matched_error_study_with(
             &atmosphere,
             &default_luts,
@@ -193,4 +212,49 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         outln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// "gpu 0.06 s, cpu 0.01 s" for the backends that baked.
+fn bake_times(gpu: Option<f64>, cpu: Option<f64>) -> String {
+    let times: Vec<String> = [("gpu", gpu), ("cpu", cpu)]
+        .into_iter()
+        .filter_map(|(name, t)| t.map(|t| format!("{name} {t:.2} s")))
+        .collect();
+    if times.is_empty() { "not timed".into() } else { times.join(", ") }
+}
+
+/// The reference answers of the Earth preset committed with the study (2 000 standard
+/// queries), built into the binary so that a run finds them wherever `--out` points.
+const SHIPPED_REFERENCE: &str = include_str!("../../../../docs/accuracy/reference.csv");
+
+/// Makes sure `cache` holds the reference answers `reference_set` will look for (its stamp:
+/// the config hash, `n` queries, the reference sample counts): kept if it does, else the
+/// shipped answers when they are those, else computed now with a progress bar.
+fn ensure_reference_cache(atmosphere: &Atmosphere, n: usize, cache: &Path) -> Result<(), String> {
+    use skylut_baker::study::verify::ReferenceAnswers;
+    let s = skylut_baker::Samples::REFERENCE;
+    let wanted = |r: &ReferenceAnswers| {
+        r.config_hash == atmosphere.config_hash()
+            && r.samples == [s.optical_depth, s.view, s.sun]
+            && r.queries == skylut_baker::accuracy::standard_queries(n, atmosphere.bottom_radius)
+    };
+    let existing = std::fs::read_to_string(cache).ok().and_then(|t| ReferenceAnswers::from_csv(&t).ok());
+    if existing.as_ref().is_some_and(wanted) {
+        return Ok(());
+    }
+    let reference = match ReferenceAnswers::from_csv(SHIPPED_REFERENCE) {
+        Ok(shipped) if wanted(&shipped) => shipped,
+        _ => {
+            let progress = Progress::bar(n as u64, "reference answers");
+            let start = std::time::Instant::now();
+            let computed = ReferenceAnswers::compute_with_progress(atmosphere, n, &|k| progress.inc(k as u64));
+            progress.finish();
+            eprintln!("reference: {n} queries in {:.1} s", start.elapsed().as_secs_f64());
+            computed
+        }
+    };
+    if let Some(dir) = cache.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    skylut_baker::eval::write_atomic(cache, reference.to_csv().as_bytes()).map_err(|e| format!("writing {}: {e}", cache.display()))
 }

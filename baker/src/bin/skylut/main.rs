@@ -261,6 +261,7 @@ fn bake(args: BakeArgs) -> Result<(), String> {
             }
         },
     };
+    let progress = progress::Progress::after_a_second(&format!("baking on the {}", if gpu.is_some() { "GPU" } else { "CPU" }));
     let (luts, report) = match &gpu {
         Some(gpu) => {
             outln!("adapter: {}", gpu.describe());
@@ -275,6 +276,7 @@ fn bake(args: BakeArgs) -> Result<(), String> {
         }
         None => bake_cpu(&atmosphere, &options),
     };
+    progress.finish();
     outln!("device: {}", report.device);
     for (pass, time) in &report.passes {
         outln!("pass {pass}: {:.3} s", time.as_secs_f64());
@@ -282,7 +284,9 @@ fn bake(args: BakeArgs) -> Result<(), String> {
     for notice in &report.notices {
         eprintln!("skylut: {notice}");
     }
+    let progress = progress::Progress::after_a_second(&format!("writing {}", args.out.display()));
     skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
+    progress.finish();
     outln!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
     if let Some(plan) = plan {
         let path = args.out.join("plan.toml");
@@ -294,7 +298,9 @@ fn bake(args: BakeArgs) -> Result<(), String> {
                 .into_iter()
                 .filter(|q| plan.profile.covers(q, thickness))
                 .collect();
+            let spinner = progress::Progress::after_a_second(&format!("reference answers for {} queries", queries.len()));
             let reference = skylut_baker::accuracy::reference_samples(&atmosphere, &queries, Samples::REFERENCE);
+            spinner.finish();
             let e = skylut_baker::eval::group_errors(&luts, &queries, &reference);
             outln!("verified over {} queries in the profile's domain:", queries.len());
             outln!("  sky radiance (day): {}", e.sky.all);
@@ -403,9 +409,12 @@ fn info(dir: &Path) -> Result<(), String> {
         a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
     );
     outln!(
-        "model: mie {} ({:?}, g = {}), ozone {}, sun attenuation {}",
+        "model: mie {} ({}, g = {}), ozone {}, sun attenuation {}",
         on_off(a.mie_enabled),
-        a.mie_phase,
+        match a.mie_phase {
+            skylut::atmosphere::MiePhase::HenyeyGreenstein => "henyey_greenstein",
+            skylut::atmosphere::MiePhase::CornetteShanks => "cornette_shanks",
+        },
         a.mie_g,
         on_off(a.ozone_enabled),
         on_off(a.sun_attenuation)

@@ -40,14 +40,6 @@ impl Progress {
     }
 
     /// A spinner with the elapsed time, for a step whose length is not known.
-    pub fn spinner(what: &str) -> Progress {
-        let bar = ProgressBar::with_draw_target(None, target());
-        bar.set_style(ProgressStyle::with_template("{spinner} {msg} ({elapsed})").expect("valid template"));
-        bar.set_message(what.to_string());
-        bar.enable_steady_tick(Duration::from_millis(120));
-        Progress(bar)
-    }
-
     /// A spinner that stays hidden for the first second (short steps show nothing).
     pub fn after_a_second(what: &str) -> Progress {
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());

@@ -246,7 +246,10 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         composite_scene(&sky, &view, mode, scene, &mut image)?;
         outln!("scene with aerial perspective ({}, GPU pass) in {:.3} s", mode.name(), start.elapsed().as_secs_f64());
     }
-    let description = format!("skylut render: height {} m, sun {:?} (ENU), exposure {}", view.height_m, sun, view.exposure);
+    let description = format!(
+        "skylut render: height {} m, sun ({:.6}, {:.6}, {:.6}) (ENU), exposure {}",
+        view.height_m, sun.x, sun.y, sun.z, view.exposure
+    );
     write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;
     let exr = args.out.with_extension("exr");
     write_exr(&exr, view.width, view.height, &image, &description)?;
