@@ -8,4 +8,6 @@ pub mod image_out;
 pub mod profile;
 pub mod raymarch;
 pub mod raymarch_gpu;
+pub mod fuzz;
+pub mod sample_csv;
 pub mod verify;

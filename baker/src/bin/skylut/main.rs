@@ -426,66 +426,16 @@ fn on_off(b: bool) -> &'static str {
     if b { "on" } else { "off" }
 }
 
-/// One CSV query.
-struct Query {
-    height: f64,
-    view_zenith_deg: f64,
-    sun_zenith_deg: f64,
-    azimuth_deg: f64,
-    distance: Option<f64>,
-}
-
-fn parse_query(line_number: usize, line: &str) -> Result<Query, String> {
-    const NAMES: [&str; 5] = ["height_m", "view_zenith_deg", "sun_zenith_deg", "azimuth_deg", "distance_m"];
-    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-    if fields.len() != 4 && fields.len() != 5 {
-        return Err(format!("line {line_number}: expected 4 or 5 comma-separated values, found {}", fields.len()));
-    }
-    let mut values = [0.0; 5];
-    for (i, field) in fields.iter().enumerate() {
-        let v: f64 = field
-            .parse()
-            .map_err(|_| format!("line {line_number}: {} = {field:?} is not a number", NAMES[i]))?;
-        if !v.is_finite() {
-            return Err(format!("line {line_number}: {} = {field} is not finite", NAMES[i]));
-        }
-        values[i] = v;
-    }
-    for i in [1, 2] {
-        if !(0.0..=180.0).contains(&values[i]) {
-            return Err(format!("line {line_number}: {} = {} must be in [0, 180]", NAMES[i], values[i]));
-        }
-    }
-    if fields.len() == 5 && values[4] < 0.0 {
-        return Err(format!("line {line_number}: distance_m = {} must be >= 0", values[4]));
-    }
-    Ok(Query {
-        height: values[0],
-        view_zenith_deg: values[1],
-        sun_zenith_deg: values[2],
-        azimuth_deg: values[3],
-        distance: (fields.len() == 5).then_some(values[4]),
-    })
-}
-
 fn sample(args: SampleArgs) -> Result<(), String> {
     let luts = skylut::load_luts(&args.luts).map_err(|e| e.to_string())?;
     let text = std::fs::read_to_string(&args.queries).map_err(|e| format!("{}: {e}", args.queries.display()))?;
-    let mut queries = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        let is_header = i == 0 && line.starts_with(|c: char| c.is_ascii_alphabetic());
-        if line.is_empty() || line.starts_with('#') || is_header {
-            continue;
-        }
-        queries.push((line.to_string(), parse_query(i + 1, line)?));
-    }
+    let queries = skylut_baker::study::sample_csv::parse_queries(&text).map_err(|e| format!("{}: {e}", args.queries.display()))?;
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let answers: Vec<skylut::RaySample> = {
         use rayon::prelude::*;
         queries
             .par_iter()
-            .map(|(_, q)| {
+            .map(|q| {
                 let mu = q.view_zenith_deg.to_radians().cos();
                 let mu_s = q.sun_zenith_deg.to_radians().cos();
                 let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
@@ -503,7 +453,7 @@ fn sample(args: SampleArgs) -> Result<(), String> {
             .collect::<Result<_, String>>()?
     };
     let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b\n");
-    for ((_, q), s) in queries.iter().zip(&answers) {
+    for (q, s) in queries.iter().zip(&answers) {
         let distance = q.distance.map_or(String::new(), |d| d.to_string());
         out.push_str(&format!(
             "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
