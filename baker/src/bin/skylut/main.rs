@@ -21,6 +21,8 @@ mod render_cmd;
 mod scene;
 mod sun_cmd;
 mod verify_cmd;
+#[cfg(feature = "viewer")]
+mod view_cmd;
 
 #[derive(Parser)]
 #[command(name = "skylut", version, about = "Bake, inspect and sample atmospheric-scattering lookup tables")]
@@ -57,6 +59,10 @@ enum Command {
     /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
     /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
     Verify(verify_cmd::VerifyArgs),
+    /// Open a window showing the sky: drag to look, arrows/wheel move the sun, PgUp/PgDn the
+    /// height, +/- the exposure; S writes a screenshot (PNG + EXR); --config reloads on change.
+    #[cfg(feature = "viewer")]
+    View(view_cmd::ViewArgs),
     /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
     Sun(sun_cmd::SunArgs),
 }
@@ -158,6 +164,8 @@ fn main() -> ExitCode {
     progress::set_quiet(cli.quiet);
     let result = match cli.command {
         Command::Verify(args) => verify_cmd::run(args),
+        #[cfg(feature = "viewer")]
+        Command::View(args) => view_cmd::run(args),
         Command::Bake(args) => bake(args),
         Command::Info { dir } => info(&dir),
         Command::Sample(args) => sample(args),
@@ -187,9 +195,10 @@ fn parse_pairs(text: &str, what: &str, keys: &[&str]) -> Result<Vec<(String, u32
     Ok(out)
 }
 
-fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
+/// `--sizes KEY=N,…` over the default sizes, validated.
+fn parse_sizes(text: Option<&str>) -> Result<LutSizes, String> {
     let mut sizes = LutSizes::default();
-    if let Some(text) = &args.sizes {
+    if let Some(text) = text {
         for (k, v) in parse_pairs(text, "sizes", &["od_mu", "od_r", "nu", "mu_s", "mu", "r"])? {
             match k.as_str() {
                 "od_mu" => sizes.optical_depth_mu = v,
@@ -202,6 +211,11 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         }
     }
     sizes.validate()?;
+    Ok(sizes)
+}
+
+fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
+    let sizes = parse_sizes(args.sizes.as_deref())?;
     let mut samples = Samples::BAKE;
     if let Some(text) = &args.samples {
         for (k, v) in parse_pairs(text, "samples", &["optical_depth", "view", "sun"])? {
