@@ -242,7 +242,7 @@ pub fn loader_seeds() -> Vec<(Vec<u8>, Vec<u8>)> {
     let seeds = sets
         .iter()
         .map(|(atmosphere, precision, domain)| {
-            let options = BakeOptions { sizes, precision: *precision, samples, domain: *domain };
+            let options = BakeOptions { sizes, precision: *precision, samples, domain: *domain, ..BakeOptions::default() };
             let (luts, _) = bake_cpu(atmosphere, &options);
             skylut::save_luts(&dir, &luts).expect("seed set saves");
             (std::fs::read(dir.join(OPTICAL_DEPTH_FILE)).unwrap(), std::fs::read(dir.join(INSCATTER_FILE)).unwrap())
