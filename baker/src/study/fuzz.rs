@@ -439,7 +439,7 @@ fn reference_seed() -> String {
         .enumerate()
         .map(|(i, _)| RaySample { radiance: [0.01 * i as f64, 0.02, 0.03], transmittance: [0.5, 0.25, 0.125] })
         .collect();
-    let r = ReferenceAnswers { config_hash: Atmosphere::earth().config_hash(), queries, answers, samples: [4096, 1024, 512] };
+    let r = ReferenceAnswers { config_hash: Atmosphere::earth().config_hash(), queries, low_sun: 2, answers, samples: [4096, 1024, 512] };
     r.to_csv()
 }
 

@@ -6,8 +6,8 @@
 //! with the floors of [`crate::eval`] (twilight radiance ≥ [`TWILIGHT_FLOOR`], transmittance ≥
 //! [`TRANSMITTANCE_FLOOR`]).
 
-use crate::accuracy::{lut_sample, reference_samples, relative_errors, standard_queries, ErrorStats, Query};
-use crate::eval::{TRANSMITTANCE_FLOOR, TWILIGHT_FLOOR};
+use crate::accuracy::{lut_sample, reference_samples, relative_errors, ErrorStats, Query};
+use crate::eval::{eval_queries, sun_group, TRANSMITTANCE_FLOOR, TWILIGHT_FLOOR};
 use crate::reference::Samples;
 use skylut::{Atmosphere, Luts, RaySample};
 use std::path::Path;
@@ -15,9 +15,9 @@ use std::path::Path;
 /// A group of queries a verdict is given for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Group {
-    /// Sky radiance with the sun at most [`SUNSET_FROM_DEG`] from the zenith.
+    /// Sky radiance with the sun at most [`crate::eval::DAY_MAX_SUN_ZENITH`] (80°) from the zenith.
     Day,
-    /// Sky radiance with the sun between [`SUNSET_FROM_DEG`] and 90° (low sun, up to sunset).
+    /// Sky radiance with the sun between 80° and [`crate::eval::SUNSET_MAX_SUN_ZENITH`] (90°).
     Sunset,
     /// Sky radiance with the sun below the horizon (zenith > 90°), where the reference radiance
     /// is at least [`TWILIGHT_FLOOR`].
@@ -25,9 +25,6 @@ pub enum Group {
     /// Transmittance of the view ray, where the reference is at least [`TRANSMITTANCE_FLOOR`].
     Transmittance,
 }
-
-/// Sun zenith (degrees) from which a day query counts as [`Group::Sunset`].
-pub const SUNSET_FROM_DEG: f64 = 80.0;
 
 impl Group {
     pub const ALL: [Group; 4] = [Group::Day, Group::Sunset, Group::Twilight, Group::Transmittance];
@@ -50,15 +47,13 @@ impl Group {
     }
 }
 
-/// The radiance group of a query: by its sun zenith alone (every query also counts for
-/// [`Group::Transmittance`]). One function, so the groups can follow those of the eval.
+/// The radiance group of a query: by its sun zenith alone, as the eval groups them
+/// ([`crate::eval::sun_group`]); every query also counts for [`Group::Transmittance`].
 pub fn group_of(q: &Query) -> Group {
-    if q.sun_zenith_deg > 90.0 {
-        Group::Twilight
-    } else if q.sun_zenith_deg > SUNSET_FROM_DEG {
-        Group::Sunset
-    } else {
-        Group::Day
+    match sun_group(q) {
+        "day" => Group::Day,
+        "sunset" => Group::Sunset,
+        _ => Group::Twilight,
     }
 }
 
@@ -148,7 +143,9 @@ pub fn parse_targets(text: &str) -> Result<Vec<Target>, String> {
 pub struct ReferenceAnswers {
     /// Config hash of the atmosphere they were computed for.
     pub config_hash: String,
+    /// The standard queries, then (the last `low_sun` of them) the dense low-sun set.
     pub queries: Vec<Query>,
+    pub low_sun: usize,
     pub answers: Vec<RaySample>,
     /// Reference sample counts (optical depth, view, sun) they were computed with.
     pub samples: [u32; 3],
@@ -157,14 +154,20 @@ pub struct ReferenceAnswers {
 const STAMP: &str = "# skylut eval reference: config ";
 
 impl ReferenceAnswers {
-    /// The first `n` standard queries, answered now by the float64 reference for `atmosphere`.
-    pub fn compute(atmosphere: &Atmosphere, n: usize) -> ReferenceAnswers {
-        Self::compute_with_progress(atmosphere, n, &|_| {})
+    /// The eval's query sets of `n` standard and `n_low_sun` low-sun queries
+    /// ([`crate::eval::eval_queries`]), answered now by the float64 reference for `atmosphere`.
+    pub fn compute(atmosphere: &Atmosphere, n: usize, n_low_sun: usize) -> ReferenceAnswers {
+        Self::compute_with_progress(atmosphere, n, n_low_sun, &|_| {})
     }
 
     /// [`ReferenceAnswers::compute`], calling `done(k)` after each batch of `k` queries.
-    pub fn compute_with_progress(atmosphere: &Atmosphere, n: usize, done: &dyn Fn(usize)) -> ReferenceAnswers {
-        let queries = standard_queries(n, atmosphere.bottom_radius);
+    pub fn compute_with_progress(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, done: &dyn Fn(usize)) -> ReferenceAnswers {
+        Self::compute_queries(atmosphere, eval_queries(n, n_low_sun, atmosphere.bottom_radius), n_low_sun, done)
+    }
+
+    /// The reference answers to `queries` (the last `low_sun` of them from the low-sun set).
+    pub fn compute_queries(atmosphere: &Atmosphere, queries: Vec<Query>, low_sun: usize, done: &dyn Fn(usize)) -> ReferenceAnswers {
+        let n = queries.len();
         let s = Samples::REFERENCE;
         // Batches of a few queries per thread keep every core busy between reports.
         let batch = 4 * rayon::current_num_threads().max(1);
@@ -173,7 +176,7 @@ impl ReferenceAnswers {
             answers.extend(reference_samples(atmosphere, chunk, s));
             done(chunk.len());
         }
-        ReferenceAnswers { config_hash: atmosphere.config_hash(), queries, answers, samples: [s.optical_depth, s.view, s.sun] }
+        ReferenceAnswers { config_hash: atmosphere.config_hash(), queries, low_sun, answers, samples: [s.optical_depth, s.view, s.sun] }
     }
 
     /// The CSV text: the stamp line of `skylut eval`'s reference cache
@@ -181,9 +184,10 @@ impl ReferenceAnswers {
     pub fn to_csv(&self) -> String {
         let [a, b, c] = self.samples;
         let mut text = format!(
-            "{STAMP}{} queries {} samples {a}/{b}/{c}\nheight_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,radiance_r,radiance_g,radiance_b,transmittance_r,transmittance_g,transmittance_b\n",
+            "{STAMP}{} queries {} low-sun {} samples {a}/{b}/{c}\nheight_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,radiance_r,radiance_g,radiance_b,transmittance_r,transmittance_g,transmittance_b\n",
             self.config_hash,
-            self.queries.len()
+            self.queries.len() - self.low_sun,
+            self.low_sun
         );
         for (q, s) in self.queries.iter().zip(&self.answers) {
             let [r, g, b] = s.radiance;
@@ -200,18 +204,24 @@ impl ReferenceAnswers {
     pub fn from_csv(text: &str) -> Result<ReferenceAnswers, String> {
         let mut lines = text.lines().enumerate();
         let (_, stamp) = lines.next().ok_or("empty file")?;
-        let rest = stamp.strip_prefix(STAMP).ok_or_else(|| format!("line 1: expected \"{STAMP}HASH queries N samples A/B/C\""))?;
+        const FORM: &str = "HASH queries N [low-sun M] samples A/B/C";
+        let rest = stamp.strip_prefix(STAMP).ok_or_else(|| format!("line 1: expected \"{STAMP}{FORM}\""))?;
         let words: Vec<&str> = rest.split_whitespace().collect();
-        let [hash, "queries", count, "samples", samples] = words.as_slice() else {
-            return Err(format!("line 1: expected \"{STAMP}HASH queries N samples A/B/C\", found {stamp:?}"));
+        // Caches written before the low-sun set existed have no `low-sun M`.
+        let (hash, count, low_sun, samples) = match words.as_slice() {
+            [hash, "queries", count, "samples", samples] => (*hash, *count, "0", *samples),
+            [hash, "queries", count, "low-sun", low_sun, "samples", samples] => (*hash, *count, *low_sun, *samples),
+            _ => return Err(format!("line 1: expected \"{STAMP}{FORM}\", found {stamp:?}")),
         };
         if hash.len() != 64 || !hash.bytes().all(|b| b.is_ascii_hexdigit()) {
             return Err(format!("line 1: config hash {hash:?} is not 64 hex digits"));
         }
         let count: usize = count.parse().map_err(|_| format!("line 1: query count {count:?} is not a number"))?;
+        let low_sun: usize = low_sun.parse().map_err(|_| format!("line 1: low-sun query count {low_sun:?} is not a number"))?;
+        let count = count.checked_add(low_sun).ok_or_else(|| format!("line 1: query counts {count} + {low_sun} overflow"))?;
         let samples: Vec<u32> = samples.split('/').map(|s| s.parse().ok()).collect::<Option<_>>().unwrap_or_default();
         let [a, b, c] = samples[..] else {
-            return Err(format!("line 1: samples {:?} are not A/B/C", words[4]));
+            return Err(format!("line 1: samples {samples:?} are not A/B/C"));
         };
         match lines.next() {
             Some((_, h)) if h.starts_with("height_m,") => {}
@@ -259,14 +269,19 @@ impl ReferenceAnswers {
         if queries.len() != count {
             return Err(format!("line 1 announces {count} queries, the file holds {}", queries.len()));
         }
-        Ok(ReferenceAnswers { config_hash: hash.to_string(), queries, answers, samples: [a, b, c] })
+        Ok(ReferenceAnswers { config_hash: hash.to_string(), queries, low_sun, answers, samples: [a, b, c] })
     }
 
-    /// Only the first `n` queries.
-    pub fn truncated(mut self, n: usize) -> ReferenceAnswers {
-        self.queries.truncate(n);
-        self.answers.truncate(n);
-        self
+    /// Only the first `n` queries of each set (standard and low-sun).
+    pub fn truncated(self, n: usize) -> ReferenceAnswers {
+        let standard = self.queries.len() - self.low_sun;
+        let keep: Vec<usize> = (0..standard.min(n)).chain(standard..standard + self.low_sun.min(n)).collect();
+        ReferenceAnswers {
+            queries: keep.iter().map(|&i| self.queries[i]).collect(),
+            answers: keep.iter().map(|&i| self.answers[i]).collect(),
+            low_sun: self.low_sun.min(n),
+            ..self
+        }
     }
 }
 

@@ -56,8 +56,15 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     };
     let atmosphere = Atmosphere::earth();
     let cache = args.out.join("accuracy").join(if args.quick { "reference-quick.csv" } else { "reference.csv" });
-    ensure_reference_cache(&atmosphere, args.queries, &cache)?;
-    let (queries, reference) = reference_set(&atmosphere, args.queries, Some(&cache))?;
+    // The standard set, then the low-sun set (a smaller one with --quick, but the shipped one
+    // whenever the standard set is the shipped size, so a quick run finds its answers).
+    let low_sun = if args.quick && args.queries != skylut_baker::eval::STANDARD_QUERIES {
+        args.queries / 2
+    } else {
+        skylut_baker::eval::LOW_SUN_QUERIES
+    };
+    ensure_reference_cache(&atmosphere, args.queries, low_sun, &cache)?;
+    let (queries, reference) = reference_set(&atmosphere, args.queries, low_sun, Some(&cache))?;
     let scratch = std::env::temp_dir().join(format!("skylut-eval-{}", std::process::id()));
     let mut configs = sweep(args.quick);
     if let Some(only) = &args.only {
@@ -227,34 +234,35 @@ fn bake_times(gpu: Option<f64>, cpu: Option<f64>) -> String {
 /// queries), built into the binary so that a run finds them wherever `--out` points.
 const SHIPPED_REFERENCE: &str = include_str!("../../../../docs/accuracy/reference.csv");
 
-/// Makes sure `cache` holds the reference answers `reference_set` will look for (its stamp:
-/// the config hash, `n` queries, the reference sample counts): kept if it does, else the
-/// shipped answers when they are those, else computed now with a progress bar.
-fn ensure_reference_cache(atmosphere: &Atmosphere, n: usize, cache: &Path) -> Result<(), String> {
+/// Makes sure `cache` holds the reference answers `reference_set` will look for (the
+/// standard and low-sun sets of `n` and `n_low_sun` queries for `atmosphere` at the reference
+/// sample counts): kept if it does, else the shipped answers when they are those, else computed
+/// now with a progress bar.
+fn ensure_reference_cache(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, cache: &Path) -> Result<(), String> {
     use skylut_baker::study::verify::ReferenceAnswers;
     let s = skylut_baker::Samples::REFERENCE;
+    let queries = skylut_baker::eval::eval_queries(n, n_low_sun, atmosphere.bottom_radius);
     let wanted = |r: &ReferenceAnswers| {
-        r.config_hash == atmosphere.config_hash()
-            && r.samples == [s.optical_depth, s.view, s.sun]
-            && r.queries == skylut_baker::accuracy::standard_queries(n, atmosphere.bottom_radius)
+        r.config_hash == atmosphere.config_hash() && r.samples == [s.optical_depth, s.view, s.sun] && r.low_sun == n_low_sun && r.queries == queries
     };
     let existing = std::fs::read_to_string(cache).ok().and_then(|t| ReferenceAnswers::from_csv(&t).ok());
     if existing.as_ref().is_some_and(wanted) {
         return Ok(());
     }
-    let reference = match ReferenceAnswers::from_csv(SHIPPED_REFERENCE) {
-        Ok(shipped) if wanted(&shipped) => shipped,
+    let answers = match ReferenceAnswers::from_csv(SHIPPED_REFERENCE) {
+        Ok(shipped) if wanted(&shipped) => shipped.answers,
         _ => {
-            let progress = Progress::bar(n as u64, "reference answers");
+            let progress = Progress::bar(queries.len() as u64, "reference answers");
             let start = std::time::Instant::now();
-            let computed = ReferenceAnswers::compute_with_progress(atmosphere, n, &|k| progress.inc(k as u64));
+            let computed = ReferenceAnswers::compute_queries(atmosphere, queries.clone(), n_low_sun, &|k| progress.inc(k as u64));
             progress.finish();
-            eprintln!("reference: {n} queries in {:.1} s", start.elapsed().as_secs_f64());
-            computed
+            eprintln!("reference: {} queries in {:.1} s", queries.len(), start.elapsed().as_secs_f64());
+            computed.answers
         }
     };
     if let Some(dir) = cache.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    skylut_baker::eval::write_atomic(cache, reference.to_csv().as_bytes()).map_err(|e| format!("writing {}: {e}", cache.display()))
+    let text = skylut_baker::eval::reference_csv(atmosphere, n, n_low_sun, &queries, &answers);
+    skylut_baker::eval::write_atomic(cache, text.as_bytes()).map_err(|e| format!("writing {}: {e}", cache.display()))
 }

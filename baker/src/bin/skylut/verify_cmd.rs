@@ -19,8 +19,8 @@ pub struct VerifyArgs {
     /// Default: day=1%,sunset=2%,transmittance=0.25%.
     #[arg(long)]
     target: Option<String>,
-    /// Number of standard queries (with `--against reference`, default 400), or the first N
-    /// rows of the CSV (default all).
+    /// With `--against reference`: the number of standard queries (default 400), plus 60 % as
+    /// many of the dense low-sun set; with a CSV: its first N queries of each set (default all).
     #[arg(long)]
     queries: Option<usize>,
     /// Also write the reference answers used to this CSV (to check later bakes in seconds).
@@ -43,11 +43,16 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
     let hash = luts.atmosphere.config_hash();
     let (reference, source) = if args.against == "reference" {
         let n = args.queries.unwrap_or(DEFAULT_REFERENCE_QUERIES);
-        let progress = crate::progress::Progress::bar(n as u64, "reference answers");
+        // The eval's proportion of low-sun queries (1 200 to 2 000).
+        let low_sun = n * skylut_baker::eval::LOW_SUN_QUERIES / skylut_baker::eval::STANDARD_QUERIES;
+        let progress = crate::progress::Progress::bar((n + low_sun) as u64, "reference answers");
         let start = std::time::Instant::now();
-        let reference = ReferenceAnswers::compute_with_progress(&luts.atmosphere, n, &|k| progress.inc(k as u64));
+        let reference = ReferenceAnswers::compute_with_progress(&luts.atmosphere, n, low_sun, &|k| progress.inc(k as u64));
         progress.finish();
-        (reference, format!("the float64 reference ({n} standard queries, computed in {:.1} s)", start.elapsed().as_secs_f64()))
+        (
+            reference,
+            format!("the float64 reference ({n} standard + {low_sun} low-sun queries, computed in {:.1} s)", start.elapsed().as_secs_f64()),
+        )
     } else {
         let path = PathBuf::from(&args.against);
         let mut reference = read_reference(&path).map_err(|e| format!("--against {e}"))?;
