@@ -33,7 +33,7 @@
 use crate::aerial::{aerial_perspective, smallest_scale_height, vertical_column, AerialMode, AerialPerspective};
 use crate::atmosphere::{AtmosphereUniforms, DensityProfile};
 use crate::lut::Luts;
-use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_entry, texture_entry, HeadlessGpu, LutTextures, Readback, RenderError, SkyView, TEXEL_BYTES};
+use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_entry, texture_entry, GpuLuts, HeadlessGpu, LutTextures, Readback, RenderError, SkyView, TEXEL_BYTES};
 use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
@@ -143,8 +143,20 @@ impl AerialRenderer {
         mode: AerialMode,
         target_format: wgpu::TextureFormat,
     ) -> Result<AerialRenderer, RenderError> {
+        AerialRenderer::with_luts(device, &GpuLuts::new(device, queue, luts)?, luts, mode, target_format)
+    }
+
+    /// [`AerialRenderer::new`] over tables already on the GPU (shared, not copied); `luts` is
+    /// the same set on the CPU (for the aerial uniforms: scale heights, column).
+    pub fn with_luts(
+        device: &wgpu::Device,
+        gpu_luts: &GpuLuts,
+        luts: &Luts,
+        mode: AerialMode,
+        target_format: wgpu::TextureFormat,
+    ) -> Result<AerialRenderer, RenderError> {
         let (built, error) = capture_errors(device, || -> Result<_, RenderError> {
-            let tables = LutTextures::upload(device, queue, luts, "skylut aerial")?;
+            let tables = LutTextures::with_luts(device, gpu_luts, "skylut aerial");
             let aerial_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("skylut aerial uniforms"),
                 contents: bytemuck::bytes_of(&AerialUniforms::new(luts)),
@@ -177,7 +189,7 @@ impl AerialRenderer {
                 immediate_size: 0,
             });
             // The aerial mode and the shader paths the baked set supports (see crate::render).
-            let [linear, has_mie] = luts.wgsl_constants();
+            let [linear, has_mie] = gpu_luts.wgsl_constants();
             let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64), linear, has_mie];
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("skylut aerial pipeline"),

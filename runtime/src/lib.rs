@@ -17,6 +17,7 @@
 //! ```
 
 pub mod aerial;
+#[cfg(feature = "gpu")]
 pub mod aerial_gpu;
 pub mod atmosphere;
 pub mod exr_io;
@@ -25,19 +26,79 @@ pub mod geometry;
 pub mod lut;
 pub mod mapping;
 pub mod phase;
+#[cfg(feature = "sun")]
 pub mod sun;
 pub mod sky;
+#[cfg(feature = "gpu")]
 pub mod render;
+#[cfg(feature = "gpu")]
+pub mod gpu_luts;
+#[cfg(feature = "gpu")]
+pub mod sky_pass;
+pub mod frame;
+pub mod render_cpu;
+pub mod view;
 
 /// The vector types of the API.
 pub use glam;
 pub use aerial::{aerial_perspective, AerialError, AerialMode, AerialPerspective};
+#[cfg(feature = "gpu")]
 pub use aerial_gpu::AerialRenderer;
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
 pub use lut::{Luts, RaySample};
 pub use mapping::{LutDomain, LutSizes, Parameterization};
+#[cfg(feature = "sun")]
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
 pub use sky::Sky;
-pub use render::{render_cpu, render_to_image, Projection, RenderError, SkyRenderer, SkyView};
+pub use render_cpu::render_cpu;
+pub use view::{Projection, RenderError, SkyView};
+#[cfg(feature = "gpu")]
+pub use render::{render_to_image, SkyRenderer};
+#[cfg(feature = "gpu")]
+pub use gpu_luts::GpuLuts;
+#[cfg(feature = "gpu")]
+pub use sky_pass::{DepthConvention, SkyPass, SkyPassTarget};
+pub use frame::{Camera, Frame};
+/// wgpu, re-exported (feature `gpu`) so that an application names the same version.
+#[cfg(feature = "gpu")]
+pub use wgpu;
+
+#[cfg(test)]
+mod package_tests {
+    /// Every file the crate embeds (`include_str!`/`include_bytes!` in `src/`) must lie inside
+    /// the crate's folder, under a path its `Cargo.toml` `include` list ships (src, shaders,
+    /// luts), or `cargo package -p skylut` produces a crate that does not build.
+    #[test]
+    fn embedded_files_are_inside_the_crate() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).canonicalize().unwrap();
+        let mut found = 0;
+        let mut stack = vec![root.join("src")];
+        while let Some(dir) = stack.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    stack.push(path);
+                    continue;
+                }
+                let text = std::fs::read_to_string(&path).unwrap();
+                for macro_name in ["include_str!(\"", "include_bytes!(\""] {
+                    for piece in text.split(macro_name).skip(1) {
+                        let relative = &piece[..piece.find('"').unwrap()];
+                        let file = path.parent().unwrap().join(relative).canonicalize();
+                        let file = file.unwrap_or_else(|e| panic!("{}: {relative}: {e}", path.display()));
+                        let inside = file.strip_prefix(&root).unwrap_or_else(|_| {
+                            panic!("{} embeds {relative}, outside the crate folder {}", path.display(), root.display())
+                        });
+                        let top = inside.components().next().unwrap().as_os_str().to_str().unwrap();
+                        assert!(["src", "shaders", "luts"].contains(&top), "{} embeds {relative}: not in the package's include list", path.display());
+                        found += 1;
+                    }
+                }
+            }
+        }
+        // The two default tables at least (the test scans the sources, whatever the features).
+        assert!(found >= 2, "found only {found} embedded files");
+    }
+}

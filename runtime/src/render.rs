@@ -39,15 +39,18 @@
 //! unattenuated. Alpha is 1, except 0 outside the fisheye circle (whose rgb is 0).
 
 use crate::lut::Luts;
-use crate::sky::Sky;
 use crate::atmosphere::MiePhase;
-use crate::geometry::{distance_to_bottom, ray_hits_ground};
 use std::sync::{mpsc, Arc};
 use wgpu::util::DeviceExt;
+pub use crate::gpu_luts::GpuLuts;
 
 /// glam, re-exported so that users (and the tests) name the same `Quat`/`Vec3` types.
 pub use glam;
-use glam::{DVec3, Mat3, Quat, Vec3};
+use glam::Vec3;
+/// The CPU parts of a frame (camera, pixel directions, the CPU twin), re-exported here so that
+/// `skylut::render::*` names the whole sky pass.
+pub use crate::render_cpu::{limb_darkening, render_cpu, view_radiance, LIMB_DARKENING_U};
+pub use crate::view::{pixel_direction, Projection, RenderError, SkyView};
 
 /// `geometry.wgsl`, `mapping.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
 /// shader that samples the sky (bind group 0, bindings 0–3; see `runtime/shaders/sky.wgsl`).
@@ -74,108 +77,6 @@ pub const RENDER_WGSL: &str = concat!(
     include_str!("../shaders/render_sky.wgsl"),
     "\n"
 );
-
-/// Linear limb-darkening coefficient of the sun disk: I(μ)/I(1) = 1 − u(1 − μ).
-pub const LIMB_DARKENING_U: f64 = 0.6;
-
-/// What can go wrong creating a device, building the pipeline or rendering.
-#[derive(Debug, thiserror::Error)]
-pub enum RenderError {
-    #[error("no GPU adapter found (wgpu tried: {0})")]
-    NoAdapter(String),
-    #[error("cannot open GPU device on {adapter}: {reason}")]
-    Device { adapter: String, reason: String },
-    #[error("GPU shader/pipeline error: {0}")]
-    Pipeline(String),
-    #[error("GPU render error: {0}")]
-    Render(String),
-    #[error("GPU readback failed: {0}")]
-    Readback(String),
-    #[error("{what} of {size:?} texels exceeds the device's limit of {limit}")]
-    TooLarge { what: &'static str, size: [u32; 3], limit: u32 },
-    #[error("bad view: {0}")]
-    BadView(String),
-}
-
-/// How pixels map to view directions.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Projection {
-    /// Pinhole camera looking along −Z of camera space, +Y up, +X right; square pixels.
-    Perspective { vertical_fov_rad: f32 },
-    /// Equidistant fisheye of 180°, the circle inscribed in the image, centred on the camera's
-    /// −Z; with [`SkyView::look_up`] the zenith is at the image centre and north at the top.
-    /// Pixels outside the circle are (0, 0, 0, 0).
-    Fisheye,
-    /// Equirectangular: x is the azimuth 0..360° (from north, +y, towards east, +x), y the
-    /// zenith angle 0..180°, in the ENU frame rotated by the orientation (identity: level).
-    Panorama,
-}
-
-/// One frame's camera, sun and image.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SkyView {
-    pub projection: Projection,
-    /// Image size in pixels (the render target must have this size).
-    pub width: u32,
-    pub height: u32,
-    /// Viewer height above the ground (m); above the top of the atmosphere it sees it from
-    /// space.
-    pub height_m: f32,
-    /// Rotation from camera space (looking along −Z, +Y up) to east-north-up (z up).
-    pub orientation: Quat,
-    /// Direction towards the sun, ENU (need not be normalized).
-    pub sun_direction: Vec3,
-    /// Factor the radiance (W m⁻² sr⁻¹ nm⁻¹) is multiplied by.
-    pub exposure: f32,
-}
-
-impl SkyView {
-    /// The orientation of a camera looking along `forward` with `up` towards the image top
-    /// (both ENU; `up` need not be orthogonal to `forward`, only not parallel to it).
-    pub fn look_orientation(forward: Vec3, up: Vec3) -> Quat {
-        let back = -forward.normalize();
-        let right = up.cross(back).normalize();
-        let up = back.cross(right);
-        Quat::from_mat3(&Mat3::from_cols(right, up, back)).normalize()
-    }
-
-    /// Looking straight up, north at the image top (so east is on the left, as on a sky map).
-    pub fn look_up() -> Quat {
-        Self::look_orientation(Vec3::Z, Vec3::Y)
-    }
-
-    /// Looking horizontally towards the compass azimuth `azimuth_rad` (0 north, π/2 east),
-    /// tilted up by `elevation_rad`.
-    pub fn look_towards(azimuth_rad: f32, elevation_rad: f32) -> Quat {
-        let (sa, ca) = azimuth_rad.sin_cos();
-        let (se, ce) = elevation_rad.sin_cos();
-        let forward = Vec3::new(ce * sa, ce * ca, se);
-        let horizontal = Vec3::new(sa, ca, 0.0);
-        let up = Vec3::Z * ce - horizontal * se;
-        Self::look_orientation(forward, up)
-    }
-
-    /// The checks every pass makes on a view before any GPU work (also for passes of your
-    /// own that take a `SkyView`, such as the baker's ray-march baseline).
-    pub fn validate(&self) -> Result<(), RenderError> {
-        if self.width == 0 || self.height == 0 {
-            return Err(RenderError::BadView(format!("image size {}x{} has a zero side", self.width, self.height)));
-        }
-        if let Projection::Perspective { vertical_fov_rad } = self.projection {
-            if !(vertical_fov_rad > 0.0 && vertical_fov_rad < std::f32::consts::PI) {
-                return Err(RenderError::BadView(format!("vertical_fov_rad = {vertical_fov_rad}: must be in (0, π)")));
-            }
-        }
-        let finite = self.height_m.is_finite()
-            && self.exposure.is_finite()
-            && self.sun_direction.is_finite()
-            && self.orientation.is_finite();
-        if !finite {
-            return Err(RenderError::BadView("height, exposure, sun direction and orientation must be finite".into()));
-        }
-        Ok(())
-    }
-}
 
 /// Binding 0 of `runtime/shaders/sky.wgsl` (`SkyUniforms`), 112 bytes in WGSL uniform layout.
 #[repr(C)]
@@ -285,110 +186,40 @@ pub struct SkyRenderer {
 pub(crate) const TEXEL_BYTES: u32 = 16;
 
 /// Bindings 0–4 of `runtime/shaders/sky.wgsl` and `runtime/shaders/render_sky.wgsl` as [`SkyRenderer`] and
-/// [`crate::AerialRenderer`] share them: the [`SkyUniforms`] buffer (0), the tables as
-/// rgba32float textures (1: optical depth RGB + Rayleigh column, 2 and 3: Rayleigh and Mie
-/// inscatter unscaled, rgb + 0) and the per-frame `RenderView` buffer (4).
+/// [`crate::AerialRenderer`] use them: the shared tables of a [`GpuLuts`] (0–3) and the
+/// renderer's own per-frame `RenderView` buffer (4).
 pub(crate) struct LutTextures {
-    // Kept alive for the bind groups.
-    _textures: [wgpu::Texture; 3],
-    views: [wgpu::TextureView; 3],
-    sky_buffer: wgpu::Buffer,
+    luts: GpuLuts,
     view_buffer: wgpu::Buffer,
 }
 
 impl LutTextures {
-    /// Checks `luts` against the device's limits and its own sizes (errors before any GPU
-    /// work), then creates and fills the textures and buffers, labelled `"{label} optical
-    /// depth"` etc. Opens no error scope: call it inside the caller's [`capture_errors`].
-    pub(crate) fn upload(device: &wgpu::Device, queue: &wgpu::Queue, luts: &Luts, label: &str) -> Result<LutTextures, RenderError> {
-        let s = &luts.sizes;
-        let od_size = [s.optical_depth_mu, s.optical_depth_r, 1];
-        let in_size = s.inscatter_extent();
-        let limits = device.limits();
-        if od_size[0] > limits.max_texture_dimension_2d || od_size[1] > limits.max_texture_dimension_2d {
-            return Err(RenderError::TooLarge { what: "optical-depth table", size: od_size, limit: limits.max_texture_dimension_2d });
-        }
-        if in_size.iter().any(|&n| n > limits.max_texture_dimension_3d) {
-            return Err(RenderError::TooLarge { what: "inscatter table", size: in_size, limit: limits.max_texture_dimension_3d });
-        }
-        let od_texels: Vec<[f32; 4]> = luts
-            .optical_depth
-            .iter()
-            .zip(&luts.rayleigh_column)
-            .map(|(t, &c)| [t[0], t[1], t[2], c])
-            .collect();
-        let rgb0 = |v: &[[f32; 3]]| -> Vec<[f32; 4]> { v.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect() };
-        let (rayleigh, mie) = (rgb0(&luts.rayleigh), rgb0(&luts.mie));
-        let expected = (in_size[0] * in_size[1] * in_size[2]) as usize;
-        let mie_ok = mie.len() == expected || !luts.has_mie();
-        if od_texels.len() != (od_size[0] * od_size[1]) as usize || rayleigh.len() != expected || !mie_ok {
-            return Err(RenderError::Pipeline("the tables' lengths disagree with their sizes".into()));
-        }
-
-        let upload = |what: &str, size: [u32; 3], dimension: wgpu::TextureDimension, texels: &[[f32; 4]]| {
-            let extent = wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: size[2] };
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(&format!("{label} {what}")),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension,
-                format: wgpu::TextureFormat::Rgba32Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            });
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-                bytemuck::cast_slice(texels),
-                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size[0] * TEXEL_BYTES), rows_per_image: Some(size[1]) },
-                extent,
-            );
-            texture
-        };
-        let od = upload("optical depth", od_size, wgpu::TextureDimension::D2, &od_texels);
-        let ray = upload("rayleigh inscatter", in_size, wgpu::TextureDimension::D3, &rayleigh);
-        // Without a Mie table the shaders are built with SKYLUT_HAS_MIE = false and never read
-        // binding 3: a 1-texel dummy fills it.
-        let mie = if luts.has_mie() {
-            upload("mie inscatter", in_size, wgpu::TextureDimension::D3, &mie)
-        } else {
-            upload("mie inscatter (dummy, no Mie table)", [1, 1, 1], wgpu::TextureDimension::D3, &[[0.0; 4]])
-        };
-        let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
-        let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(&format!("{label} sky uniforms")),
-            contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+    /// The tables of `luts` (shared, not copied) and a new view buffer.
+    pub(crate) fn with_luts(device: &wgpu::Device, luts: &GpuLuts, label: &str) -> LutTextures {
         let view_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(&format!("{label} view uniforms")),
             size: std::mem::size_of::<RenderViewUniforms>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        Ok(LutTextures { _textures: [od, ray, mie], views, sky_buffer, view_buffer })
+        LutTextures { luts: luts.clone(), view_buffer }
+    }
+
+    /// The shared tables.
+    pub(crate) fn luts(&self) -> &GpuLuts {
+        &self.luts
     }
 
     /// The layout entries of bindings 0–4.
     pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 5] {
-        [
-            uniform_entry(0, wgpu::ShaderStages::FRAGMENT),
-            texture_entry(1, wgpu::TextureViewDimension::D2),
-            texture_entry(2, wgpu::TextureViewDimension::D3),
-            texture_entry(3, wgpu::TextureViewDimension::D3),
-            uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT),
-        ]
+        let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+        [a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)]
     }
 
     /// The bind group entries of bindings 0–4.
     pub(crate) fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 5] {
-        [
-            wgpu::BindGroupEntry { binding: 0, resource: self.sky_buffer.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&self.views[0]) },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.views[1]) },
-            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.views[2]) },
-            wgpu::BindGroupEntry { binding: 4, resource: self.view_buffer.as_entire_binding() },
-        ]
+        let [a, b, c, d] = self.luts.bind_group_entries();
+        [a, b, c, d, wgpu::BindGroupEntry { binding: 4, resource: self.view_buffer.as_entire_binding() }]
     }
 
     /// Writes `view`'s `RenderView` uniform (64 bytes) into binding 4.
@@ -445,8 +276,13 @@ impl SkyRenderer {
         luts: &Luts,
         target_format: wgpu::TextureFormat,
     ) -> Result<SkyRenderer, RenderError> {
+        SkyRenderer::with_luts(device, &GpuLuts::new(device, queue, luts)?, target_format)
+    }
+
+    /// [`SkyRenderer::new`] over tables already on the GPU (shared, not copied).
+    pub fn with_luts(device: &wgpu::Device, luts: &GpuLuts, target_format: wgpu::TextureFormat) -> Result<SkyRenderer, RenderError> {
         let (built, error) = capture_errors(device, || -> Result<_, RenderError> {
-            let tables = LutTextures::upload(device, queue, luts, "skylut")?;
+            let tables = LutTextures::with_luts(device, luts, "skylut");
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut sky bind group layout"),
                 entries: &LutTextures::layout_entries(),
@@ -514,6 +350,11 @@ impl SkyRenderer {
     /// The colour format the pipeline was built for.
     pub fn target_format(&self) -> wgpu::TextureFormat {
         self.target_format
+    }
+
+    /// The tables it samples (clone it to share them with other passes).
+    pub fn gpu_luts(&self) -> &GpuLuts {
+        self.tables.luts()
     }
 
     /// Draws `view` into `target` (a `view.width × view.height` view of a texture of
@@ -852,125 +693,3 @@ pub fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Op
     (value, validation.or(internal).or(out_of_memory))
 }
 
-// ------------------------------------------------------------------------- CPU twin
-
-/// The ENU view direction of the centre of pixel (x, y) (x right, y down from the top-left),
-/// or `None` outside the fisheye circle. The twin of `pixel_direction` in render_sky.wgsl (same
-/// f32 formulas).
-pub fn pixel_direction(view: &SkyView, x: u32, y: u32) -> Option<Vec3> {
-    let (w, h) = (view.width as f32, view.height as f32);
-    let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
-    let dir = match view.projection {
-        Projection::Perspective { vertical_fov_rad } => {
-            let t = (0.5 * vertical_fov_rad).tan();
-            let (nx, ny) = (2.0 * px / w - 1.0, 1.0 - 2.0 * py / h);
-            Vec3::new(nx * t * w / h, ny * t, -1.0)
-        }
-        Projection::Fisheye => {
-            let half = 0.5 * w.min(h);
-            let (qx, qy) = ((px - 0.5 * w) / half, (0.5 * h - py) / half);
-            let rho = (qx * qx + qy * qy).sqrt();
-            if rho > 1.0 {
-                return None;
-            }
-            let theta = rho * 0.5 * std::f32::consts::PI;
-            let s = if rho > 0.0 { theta.sin() / rho } else { 0.0 };
-            Vec3::new(qx * s, qy * s, -theta.cos())
-        }
-        Projection::Panorama => {
-            let azimuth = 2.0 * std::f32::consts::PI * px / w;
-            let zenith = std::f32::consts::PI * py / h;
-            Vec3::new(zenith.sin() * azimuth.sin(), zenith.sin() * azimuth.cos(), zenith.cos())
-        }
-    };
-    Some(rotate(view.orientation.normalize(), dir))
-}
-
-fn rotate(q: Quat, v: Vec3) -> Vec3 {
-    let u = Vec3::new(q.x, q.y, q.z);
-    let t = 2.0 * u.cross(v);
-    v + q.w * t + u.cross(t)
-}
-
-/// Limb darkening normalized to mean 1 over the disk, at `x` = angular distance from the
-/// disk centre / angular radius (0 outside): (1 − u(1 − μ)) / (1 − u/3), μ = √(1 − x²).
-pub fn limb_darkening(x: f64) -> f64 {
-    if x > 1.0 {
-        return 0.0;
-    }
-    let mu = (1.0 - x * x).max(0.0).sqrt();
-    (1.0 - LIMB_DARKENING_U * (1.0 - mu)) / (1.0 - LIMB_DARKENING_U / 3.0)
-}
-
-/// Everything seen along one view ray (W m⁻² sr⁻¹ nm⁻¹): sky, or lit ground, or black space,
-/// plus the limb-darkened sun disk when the view is within the sun's angular radius and the ray
-/// misses the ground. The CPU twin of `sky_view_radiance` in sky.wgsl.
-pub fn view_radiance(sky: &Sky, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
-    let a = sky.atmosphere();
-    let view = view.normalize_or(Vec3::Z);
-    let sun = sun.normalize_or(Vec3::Z);
-    let sample = sky.sample(height, view, sun, None);
-    let mut radiance = DVec3::from_array(sample.radiance);
-    let hits_ground = sky.view_hits_ground(height, view);
-    if hits_ground {
-        // The ground point: the (entered) ray's end. Sky::enter's geometry, in f64.
-        let (bottom, top) = (a.bottom_radius, a.top_radius);
-        let (v, s) = (view.as_dvec3().normalize(), sun.as_dvec3().normalize());
-        let nu = v.dot(s).clamp(-1.0, 1.0);
-        let mut r = bottom + (height as f64).max(0.0);
-        let (mut mu, mut mu_s) = (v.z, s.z);
-        if r > top {
-            let disc = (r * mu) * (r * mu) - (r - top) * (r + top);
-            let root = disc.max(0.0).sqrt();
-            let t = (-r * mu - root).max(0.0);
-            mu_s = ((r * mu_s + t * nu) / top).clamp(-1.0, 1.0);
-            mu = ((r * mu + t) / top).clamp(-1.0, 1.0);
-            r = top;
-        }
-        if ray_hits_ground(r, mu, bottom) {
-            let d = distance_to_bottom(r, mu, bottom);
-            let mu_s_ground = ((r * mu_s + d * nu) / bottom).clamp(-1.0, 1.0);
-            if mu_s_ground > 0.0 {
-                let tau = sky.luts().optical_depth_to_top(bottom, mu_s_ground);
-                let lit: [f64; 3] = std::array::from_fn(|c| {
-                    a.ground_albedo[c] / std::f64::consts::PI
-                        * a.solar_irradiance[c]
-                        * (-tau[c]).exp()
-                        * mu_s_ground
-                        * sample.transmittance[c]
-                });
-                radiance += DVec3::from_array(lit);
-            }
-        }
-    } else {
-        let x = small_angle(view.as_dvec3(), sun.as_dvec3()) / a.sun_angular_radius;
-        if x <= 1.0 {
-            radiance += sky.sun_radiance(height, sun).as_dvec3() * limb_darkening(x);
-        }
-    }
-    radiance.max(DVec3::ZERO).as_vec3()
-}
-
-/// Angle between two unit vectors, accurate for small angles: 2·asin(|a − b|/2).
-fn small_angle(a: DVec3, b: DVec3) -> f64 {
-    2.0 * (0.5 * (a - b).length()).clamp(0.0, 1.0).asin()
-}
-
-/// The CPU twin of [`render_to_image`]: the same pixels, through the CPU API ([`Sky`], f64
-/// inside), for comparing GPU and CPU images.
-pub fn render_cpu(sky: &Sky, view: &SkyView) -> Vec<[f32; 4]> {
-    let sun = view.sun_direction.normalize_or(Vec3::Z);
-    let mut out = Vec::with_capacity((view.width * view.height) as usize);
-    for y in 0..view.height {
-        for x in 0..view.width {
-            out.push(match pixel_direction(view, x, y) {
-                None => [0.0; 4],
-                Some(dir) => {
-                    let l = view_radiance(sky, view.height_m, dir, sun) * view.exposure;
-                    [l.x, l.y, l.z, 1.0]
-                }
-            });
-        }
-    }
-    out
-}

@@ -1,0 +1,212 @@
+//! The sky drawn inside the application's own render pass: [`SkyPass::prepare`] writes one
+//! frame's uniform block (queued, applied at the app's next submit) and [`SkyPass::record`]
+//! records one fullscreen triangle into the caller's `wgpu::RenderPass` — no clear, no encoder,
+//! no submit, no blocking. The triangle lies at the far depth of the app's depth buffer and the
+//! pipeline tests depth without writing it, so the sky appears exactly where nothing has been
+//! drawn (draw it after the opaque geometry to save the fragments, or before: the result is the
+//! same). The tables are a shared [`GpuLuts`]. The CPU twin is [`crate::frame::render_frame_cpu`].
+//!
+//! Shaders: `geometry.wgsl`, `mapping.wgsl`, `sky.wgsl`, `frame.wgsl`, `sky_pass.wgsl`
+//! ([`SKY_PASS_WGSL`]).
+
+use crate::frame::Frame;
+use crate::gpu_luts::GpuLuts;
+use crate::render::{capture_errors, uniform_entry, RenderError};
+
+/// The WGSL of the recording sky pass.
+pub const SKY_PASS_WGSL: &str = concat!(
+    include_str!("../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/sky.wgsl"),
+    "\n",
+    include_str!("../shaders/frame.wgsl"),
+    "\n",
+    include_str!("../shaders/sky_pass.wgsl"),
+    "\n"
+);
+
+/// Which depth value is "far" in the application's depth buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DepthConvention {
+    /// Far is 1 (cleared to 1, `Less` tests): the sky is drawn at 1 with `LessEqual`.
+    Standard,
+    /// Far is 0 (reversed Z, cleared to 0, `Greater` tests): the sky at 0 with `GreaterEqual`.
+    Reversed,
+}
+
+impl DepthConvention {
+    /// The far depth value.
+    pub fn far_depth(self) -> f32 {
+        match self {
+            DepthConvention::Standard => 1.0,
+            DepthConvention::Reversed => 0.0,
+        }
+    }
+
+    fn compare(self) -> wgpu::CompareFunction {
+        match self {
+            DepthConvention::Standard => wgpu::CompareFunction::LessEqual,
+            DepthConvention::Reversed => wgpu::CompareFunction::GreaterEqual,
+        }
+    }
+}
+
+/// The attachments of the render pass the sky is recorded into.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkyPassTarget {
+    /// A renderable float colour format (rgba16float, rgba32float, …) of attachment 0.
+    pub color_format: wgpu::TextureFormat,
+    /// The depth attachment's format and convention; `None` for a pass without depth (the sky
+    /// then overwrites every pixel).
+    pub depth: Option<(wgpu::TextureFormat, DepthConvention)>,
+    /// MSAA sample count of the attachments (1 without MSAA).
+    pub sample_count: u32,
+}
+
+/// Binding 4 of `sky_pass.wgsl` (`Frame` of `frame.wgsl`), 96 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    pub clip_to_enu: [[f32; 4]; 4],
+    pub sun_direction: [f32; 3],
+    pub exposure: f32,
+    pub height_m: f32,
+    pub far_depth: f32,
+    pub _pad: [f32; 2],
+}
+
+impl FrameUniforms {
+    /// The uniform block of `frame` drawn at `far_depth`.
+    pub fn new(frame: &Frame, far_depth: f32) -> FrameUniforms {
+        FrameUniforms {
+            clip_to_enu: frame.camera.clip_to_enu.to_cols_array_2d(),
+            sun_direction: frame.sun_direction.normalize_or(glam::Vec3::Z).to_array(),
+            exposure: frame.exposure,
+            height_m: frame.camera.height_m,
+            far_depth,
+            _pad: [0.0; 2],
+        }
+    }
+}
+
+/// The recording sky pass: one pipeline, one bind group (the shared tables + this pass's frame
+/// buffer). One `SkyPass` draws one frame per submit; use one per view drawn in the same submit.
+pub struct SkyPass {
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    frame_buffer: wgpu::Buffer,
+    far_depth: f32,
+}
+
+/// A fullscreen pipeline of `module` for `target`: depth test (no write) at the far plane when
+/// the target has depth. Shared by the 4D-table and sky-view modes.
+pub(crate) fn fullscreen_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    (vs, fs): (&str, &str),
+    constants: &[(&str, f64)],
+    target: &SkyPassTarget,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: target.depth.map(|(format, convention)| wgpu::DepthStencilState {
+            format,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(convention.compare()),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState { count: target.sample_count.max(1), ..Default::default() },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+            targets: &[Some(wgpu::ColorTargetState { format: target.color_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+impl SkyPass {
+    /// Builds the pipeline for `target` over the shared tables `luts`. Validation errors
+    /// (e.g. a colour format that is not renderable) are [`RenderError::Pipeline`]; this blocks
+    /// once on its error scopes, `prepare` and `record` never do.
+    pub fn new(device: &wgpu::Device, luts: &GpuLuts, target: SkyPassTarget) -> Result<SkyPass, RenderError> {
+        let (built, error) = capture_errors(device, || {
+            let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("skylut sky pass layout"),
+                entries: &[a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)],
+            });
+            let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("skylut sky pass frame"),
+                size: std::mem::size_of::<FrameUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let [a, b, c, d] = luts.bind_group_entries();
+            let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("skylut sky pass bind group"),
+                layout: &layout,
+                entries: &[a, b, c, d, wgpu::BindGroupEntry { binding: 4, resource: frame_buffer.as_entire_binding() }],
+            });
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("skylut sky_pass.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SKY_PASS_WGSL.into()),
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("skylut sky pass pipeline layout"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let constants = luts.wgsl_constants();
+            let pipeline = fullscreen_pipeline(
+                device,
+                "skylut sky pass",
+                &pipeline_layout,
+                &module,
+                ("vs_sky_pass", "fs_sky_pass"),
+                &constants,
+                &target,
+            );
+            (pipeline, bind_group, frame_buffer)
+        });
+        if let Some(e) = error {
+            return Err(RenderError::Pipeline(e.to_string()));
+        }
+        let (pipeline, bind_group, frame_buffer) = built;
+        let far_depth = target.depth.map_or(1.0, |(_, c)| c.far_depth());
+        Ok(SkyPass { pipeline, bind_group, frame_buffer, far_depth })
+    }
+
+    /// Queues `frame`'s 96-byte uniform block (applied at the next `queue.submit`, before the
+    /// command buffers it submits). A non-finite frame is [`RenderError::BadView`] and writes
+    /// nothing.
+    pub fn prepare(&self, queue: &wgpu::Queue, frame: &Frame) -> Result<(), RenderError> {
+        frame.validate()?;
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, self.far_depth)));
+        Ok(())
+    }
+
+    /// Records the sky into `pass` (whose attachments match the [`SkyPassTarget`]): sets this
+    /// pipeline and bind group 0 and draws 3 vertices over the current viewport. The caller's
+    /// later draws must set their own pipeline and bind groups.
+    pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
