@@ -1,6 +1,7 @@
 //! The sky inside an application's own render pass: a lit sphere (the sun's colour from
 //! `Sky::sun_irradiance`, ambient from the zenith sky radiance) drawn with a depth buffer, then
-//! the sky recorded into the same pass with `SkyPass::record` — behind the sphere, no clear, no
+//! the sky recorded into the same pass with `SkyPass::record` (sky-view mode: `SkyPass::update`
+//! fills the frame's sky-view table first) — behind the sphere, no clear, no
 //! submit of its own. Headless: writes `sky_in_pass.ppm` (tone-mapped) into the current folder.
 //!
 //! ```sh
@@ -10,7 +11,7 @@
 
 use skylut::glam::{Mat4, Vec3};
 use skylut::render::{HeadlessGpu, Readback};
-use skylut::{Camera, DepthConvention, Frame, GpuLuts, Sky, SkyPass, SkyPassTarget};
+use skylut::{Camera, DepthConvention, Frame, GpuLuts, Sky, SkyMode, SkyPass, SkyPassTarget};
 use wgpu::util::DeviceExt;
 
 const SPHERE_WGSL: &str = "
@@ -67,6 +68,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         device,
         &luts,
         SkyPassTarget { color_format: colour_format, depth: Some((depth_format, DepthConvention::Standard)), sample_count: 1 },
+        // The per-frame sky-view table: one compute pass, then one bilinear lookup per pixel.
+        SkyMode::SkyView { size: skylut::sky_view::SKY_VIEW_SIZE },
     )?;
 
     // The camera: 2 m above the ground, looking north, slightly down; world = ENU (z up).
@@ -154,6 +157,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // One frame: our pass, our draws, the sky recorded last, one submit.
     sky_pass.prepare(&gpu.queue, &frame)?;
     let mut encoder = device.create_command_encoder(&Default::default());
+    sky_pass.update(&mut encoder); // fills the sky-view table for this frame's sun and viewer
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("frame"),

@@ -4,6 +4,7 @@
 //! [`crate::AerialRenderer`] and the sky-view LUT pass — instead of each uploading its own copy
 //! (rgba32float, about 19 MB for the default set). Cloning a `GpuLuts` shares the textures.
 
+use crate::atmosphere::AtmosphereUniforms;
 use crate::lut::Luts;
 use crate::render::{capture_errors, RenderError, SkyUniforms, TEXEL_BYTES};
 use wgpu::util::DeviceExt;
@@ -15,6 +16,7 @@ pub struct GpuLuts {
     _textures: [wgpu::Texture; 3],
     views: [wgpu::TextureView; 3],
     sky_buffer: wgpu::Buffer,
+    atmosphere_buffer: wgpu::Buffer,
     constants: [(&'static str, f64); 2],
 }
 
@@ -66,6 +68,12 @@ impl GpuLuts {
             wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.views[1]) },
             wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.views[2]) },
         ]
+    }
+
+    /// The atmosphere's uniform block (`Atmosphere` of `atmosphere.wgsl`, from
+    /// [`AtmosphereUniforms`]) as binding `binding`: the sky-view march reads it.
+    pub fn atmosphere_entry(&self, binding: u32) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry { binding, resource: self.atmosphere_buffer.as_entire_binding() }
     }
 
     /// Checks `luts` against the device's limits and its own sizes (errors before any GPU
@@ -131,6 +139,11 @@ impl GpuLuts {
             contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        Ok(GpuLuts { _textures: [od, ray, mie], views, sky_buffer, constants: luts.wgsl_constants() })
+        let atmosphere_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{label} atmosphere uniforms")),
+            contents: bytemuck::bytes_of(&AtmosphereUniforms::new(&luts.atmosphere)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        Ok(GpuLuts { _textures: [od, ray, mie], views, sky_buffer, atmosphere_buffer, constants: luts.wgsl_constants() })
     }
 }

@@ -36,6 +36,7 @@ pub mod gpu_luts;
 #[cfg(feature = "gpu")]
 pub mod sky_pass;
 pub mod frame;
+pub mod sky_view;
 pub mod render_cpu;
 pub mod view;
 
@@ -59,7 +60,7 @@ pub use render::{render_to_image, SkyRenderer};
 #[cfg(feature = "gpu")]
 pub use gpu_luts::GpuLuts;
 #[cfg(feature = "gpu")]
-pub use sky_pass::{DepthConvention, SkyPass, SkyPassTarget};
+pub use sky_pass::{DepthConvention, SkyMode, SkyPass, SkyPassTarget};
 pub use frame::{Camera, Frame};
 /// wgpu, re-exported (feature `gpu`) so that an application names the same version.
 #[cfg(feature = "gpu")]

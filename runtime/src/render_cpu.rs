@@ -61,12 +61,20 @@ pub fn view_radiance(sky: &Sky, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
             }
         }
     } else {
-        let x = small_angle(view.as_dvec3(), sun.as_dvec3()) / a.sun_angular_radius;
-        if x <= 1.0 {
-            radiance += sky.sun_radiance(height, sun).as_dvec3() * limb_darkening(x);
-        }
+        radiance += sun_disk_radiance(sky, height, view, sun);
     }
     radiance.max(DVec3::ZERO).as_vec3()
+}
+
+/// The limb-darkened sun disk seen along `view` (unit) towards `sun` (unit) from `height`
+/// (W m⁻² sr⁻¹ nm⁻¹; 0 outside the disk). The caller checks that the ray misses the ground.
+pub fn sun_disk_radiance(sky: &Sky, height: f32, view: Vec3, sun: Vec3) -> DVec3 {
+    let x = small_angle(view.as_dvec3(), sun.as_dvec3()) / sky.atmosphere().sun_angular_radius;
+    if x <= 1.0 {
+        sky.sun_radiance(height, sun).as_dvec3() * limb_darkening(x)
+    } else {
+        DVec3::ZERO
+    }
 }
 
 /// Angle between two unit vectors, accurate for small angles: 2·asin(|a − b|/2).

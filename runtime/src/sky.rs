@@ -14,6 +14,7 @@ use crate::atmosphere::Atmosphere;
 use crate::format::{load_luts, LutError};
 use crate::geometry::{horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
 use crate::lut::{Luts, RaySample};
+use crate::sky_view::SkyViewLut;
 use glam::{DVec3, Vec3};
 use std::path::Path;
 
@@ -110,6 +111,13 @@ impl Sky {
         };
         let distance = distance.map(|d| (d as f64 - e.advanced).max(0.0));
         self.luts.sample(e.height, e.mu, e.mu_s, e.nu, distance)
+    }
+
+    /// The per-frame sky-view table ([`crate::sky_view`], Hillaire 2020) for a viewer at
+    /// `height` and the sun towards `sun`, default size: a precomputation for a fixed sun
+    /// whose [`SkyViewLut::radiance`] is one bilinear lookup per view direction.
+    pub fn for_sun(&self, height: f32, sun: Vec3) -> SkyViewLut {
+        SkyViewLut::new(self, height, sun, crate::sky_view::SKY_VIEW_SIZE)
     }
 
     /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), single scattering with the phase

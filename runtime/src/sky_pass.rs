@@ -27,6 +27,40 @@ pub const SKY_PASS_WGSL: &str = concat!(
     "\n"
 );
 
+/// The WGSL of the sky-view mode: [`SKY_PASS_WGSL`]'s parts plus `atmosphere.wgsl`,
+/// `sun_disk.wgsl`, `sky_view.wgsl` and `sky_view_pass.wgsl`.
+pub const SKY_VIEW_PASS_WGSL: &str = concat!(
+    include_str!("../shaders/geometry.wgsl"),
+    "\n",
+    include_str!("../shaders/mapping.wgsl"),
+    "\n",
+    include_str!("../shaders/atmosphere.wgsl"),
+    "\n",
+    include_str!("../shaders/sky.wgsl"),
+    "\n",
+    include_str!("../shaders/sun_disk.wgsl"),
+    "\n",
+    include_str!("../shaders/frame.wgsl"),
+    "\n",
+    include_str!("../shaders/sky_pass.wgsl"),
+    "\n",
+    include_str!("../shaders/sky_view.wgsl"),
+    "\n",
+    include_str!("../shaders/sky_view_pass.wgsl"),
+    "\n"
+);
+
+/// How the sky pass gets each pixel's radiance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SkyMode {
+    /// Per pixel from the baked 4D inscatter table (two ν slices of trilinear lookups).
+    Lut4d,
+    /// Per frame a sky-view table of `size` texels (azimuth, zenith) is filled by a compute
+    /// pass for the frame's viewer and sun ([`crate::sky_view`], Hillaire 2020); per pixel one
+    /// bilinear lookup. [`crate::sky_view::SKY_VIEW_SIZE`] is the default size.
+    SkyView { size: [u32; 2] },
+}
+
 /// Which depth value is "far" in the application's depth buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DepthConvention {
@@ -98,6 +132,16 @@ pub struct SkyPass {
     bind_group: wgpu::BindGroup,
     frame_buffer: wgpu::Buffer,
     far_depth: f32,
+    sky_view: Option<SkyViewTable>,
+}
+
+/// The sky-view mode's table and the compute pass that fills it.
+struct SkyViewTable {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    size: [u32; 2],
+    // Kept alive for the bind groups.
+    _texture: wgpu::Texture,
 }
 
 /// A fullscreen pipeline of `module` for `target`: depth test (no write) at the far plane when
@@ -141,55 +185,147 @@ pub(crate) fn fullscreen_pipeline(
 }
 
 impl SkyPass {
-    /// Builds the pipeline for `target` over the shared tables `luts`. Validation errors
-    /// (e.g. a colour format that is not renderable) are [`RenderError::Pipeline`]; this blocks
-    /// once on its error scopes, `prepare` and `record` never do.
-    pub fn new(device: &wgpu::Device, luts: &GpuLuts, target: SkyPassTarget) -> Result<SkyPass, RenderError> {
+    /// Builds the pipeline(s) for `target` over the shared tables `luts` in `mode`. Validation
+    /// errors (e.g. a colour format that is not renderable) are [`RenderError::Pipeline`], a
+    /// sky-view size of 0 or beyond the device's limit [`RenderError::BadView`]; this blocks
+    /// once on its error scopes, `prepare`, `update` and `record` never do.
+    pub fn new(device: &wgpu::Device, luts: &GpuLuts, target: SkyPassTarget, mode: SkyMode) -> Result<SkyPass, RenderError> {
+        if let SkyMode::SkyView { size } = mode {
+            let limit = device.limits().max_texture_dimension_2d;
+            if size[0] == 0 || size[1] == 0 || size[0] > limit || size[1] > limit {
+                return Err(RenderError::BadView(format!("sky-view size {size:?}: each side must be in 1..={limit}")));
+            }
+        }
         let (built, error) = capture_errors(device, || {
-            let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("skylut sky pass layout"),
-                entries: &[a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)],
-            });
             let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("skylut sky pass frame"),
                 size: std::mem::size_of::<FrameUniforms>() as u64,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let [a, b, c, d] = luts.bind_group_entries();
+            let (wgsl, fs) = match mode {
+                SkyMode::Lut4d => (SKY_PASS_WGSL, "fs_sky_pass"),
+                SkyMode::SkyView { .. } => (SKY_VIEW_PASS_WGSL, "fs_sky_view"),
+            };
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("skylut sky pass"),
+                source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+            });
+            let constants = luts.wgsl_constants();
+            let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+            let [ea, eb, ec, ed] = luts.bind_group_entries();
+            let frame_entry = wgpu::BindGroupEntry { binding: 4, resource: frame_buffer.as_entire_binding() };
+            let mut layout_entries = vec![a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)];
+            let mut entries = vec![ea, eb, ec, ed, frame_entry.clone()];
+            let mut sky_view = None;
+            let table_view;
+            if let SkyMode::SkyView { size } = mode {
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("skylut sky-view table"),
+                    size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                });
+                table_view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+                let view = &table_view;
+                let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::COMPUTE);
+                let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some("skylut sky-view fill layout"),
+                    entries: &[
+                        a,
+                        b,
+                        c,
+                        d,
+                        uniform_entry(4, wgpu::ShaderStages::COMPUTE),
+                        uniform_entry(5, wgpu::ShaderStages::COMPUTE),
+                        wgpu::BindGroupLayoutEntry {
+                            binding: 6,
+                            visibility: wgpu::ShaderStages::COMPUTE,
+                            ty: wgpu::BindingType::StorageTexture {
+                                access: wgpu::StorageTextureAccess::WriteOnly,
+                                format: wgpu::TextureFormat::Rgba32Float,
+                                view_dimension: wgpu::TextureViewDimension::D2,
+                            },
+                            count: None,
+                        },
+                    ],
+                });
+                let [ea, eb, ec, ed] = luts.bind_group_entries();
+                let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("skylut sky-view fill bind group"),
+                    layout: &compute_layout,
+                    entries: &[
+                        ea,
+                        eb,
+                        ec,
+                        ed,
+                        frame_entry.clone(),
+                        luts.atmosphere_entry(5),
+                        wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(view) },
+                    ],
+                });
+                let compute_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("skylut sky-view fill pipeline layout"),
+                    bind_group_layouts: &[Some(&compute_layout)],
+                    immediate_size: 0,
+                });
+                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("skylut sky-view fill"),
+                    layout: Some(&compute_pipeline_layout),
+                    module: &module,
+                    entry_point: Some("fill_sky_view"),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                    cache: None,
+                });
+                layout_entries.push(wgpu::BindGroupLayoutEntry {
+                    binding: 7,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                });
+                entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) });
+                sky_view = Some(SkyViewTable { pipeline, bind_group: compute_group, size, _texture: texture });
+            }
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("skylut sky pass layout"),
+                entries: &layout_entries,
+            });
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skylut sky pass bind group"),
                 layout: &layout,
-                entries: &[a, b, c, d, wgpu::BindGroupEntry { binding: 4, resource: frame_buffer.as_entire_binding() }],
-            });
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("skylut sky_pass.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(SKY_PASS_WGSL.into()),
+                entries: &entries,
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("skylut sky pass pipeline layout"),
                 bind_group_layouts: &[Some(&layout)],
                 immediate_size: 0,
             });
-            let constants = luts.wgsl_constants();
-            let pipeline = fullscreen_pipeline(
-                device,
-                "skylut sky pass",
-                &pipeline_layout,
-                &module,
-                ("vs_sky_pass", "fs_sky_pass"),
-                &constants,
-                &target,
-            );
-            (pipeline, bind_group, frame_buffer)
+            let pipeline =
+                fullscreen_pipeline(device, "skylut sky pass", &pipeline_layout, &module, ("vs_sky_pass", fs), &constants, &target);
+            (pipeline, bind_group, frame_buffer, sky_view)
         });
         if let Some(e) = error {
             return Err(RenderError::Pipeline(e.to_string()));
         }
-        let (pipeline, bind_group, frame_buffer) = built;
+        let (pipeline, bind_group, frame_buffer, sky_view) = built;
         let far_depth = target.depth.map_or(1.0, |(_, c)| c.far_depth());
-        Ok(SkyPass { pipeline, bind_group, frame_buffer, far_depth })
+        Ok(SkyPass { pipeline, bind_group, frame_buffer, far_depth, sky_view })
+    }
+
+    /// The mode it was built for.
+    pub fn mode(&self) -> SkyMode {
+        match &self.sky_view {
+            None => SkyMode::Lut4d,
+            Some(t) => SkyMode::SkyView { size: t.size },
+        }
     }
 
     /// Queues `frame`'s 96-byte uniform block (applied at the next `queue.submit`, before the
@@ -199,6 +335,18 @@ impl SkyPass {
         frame.validate()?;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&FrameUniforms::new(frame, self.far_depth)));
         Ok(())
+    }
+
+    /// Records the per-frame work that must precede the render pass into `encoder`: in
+    /// [`SkyMode::SkyView`] one compute pass filling the sky-view table for the prepared
+    /// frame's viewer and sun; nothing in [`SkyMode::Lut4d`]. Call it after
+    /// [`SkyPass::prepare`] and before beginning the render pass that [`SkyPass::record`]s.
+    pub fn update(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(table) = &self.sky_view else { return };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("skylut sky-view fill"), timestamp_writes: None });
+        pass.set_pipeline(&table.pipeline);
+        pass.set_bind_group(0, &table.bind_group, &[]);
+        pass.dispatch_workgroups(table.size[0].div_ceil(8), table.size[1].div_ceil(8), 1);
     }
 
     /// Records the sky into `pass` (whose attachments match the [`SkyPassTarget`]): sets this

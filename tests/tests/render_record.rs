@@ -9,7 +9,8 @@
 use skylut::frame::{pixel_ndc, render_frame_cpu};
 use skylut::glam::{Mat4, Vec3};
 use skylut::render::{HeadlessGpu, Readback};
-use skylut::{Camera, DepthConvention, Frame, GpuLuts, Sky, SkyPass, SkyPassTarget};
+use skylut::sky_view::{render_frame_cpu_sky_view, SKY_VIEW_SIZE};
+use skylut::{Camera, DepthConvention, Frame, GpuLuts, Sky, SkyMode, SkyPass, SkyPassTarget};
 
 const OBJECT_WGSL: &str = "
 @vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -30,11 +31,11 @@ fn sun_dir(zenith_deg: f32, azimuth_deg: f32) -> Vec3 {
 
 /// Draws the object then records the sky into one pass over a `width × height` rgba32float
 /// target and depth32float buffer cleared to the convention's far value; reads the colour back.
-fn draw(gpu: &HeadlessGpu, luts: &GpuLuts, frame: &Frame, convention: DepthConvention, (width, height): (u32, u32)) -> Vec<[f32; 4]> {
+fn draw(gpu: &HeadlessGpu, luts: &GpuLuts, frame: &Frame, convention: DepthConvention, mode: SkyMode, (width, height): (u32, u32)) -> Vec<[f32; 4]> {
     let device = &gpu.device;
     let depth_format = wgpu::TextureFormat::Depth32Float;
     let target = SkyPassTarget { color_format: wgpu::TextureFormat::Rgba32Float, depth: Some((depth_format, convention)), sample_count: 1 };
-    let sky_pass = SkyPass::new(device, luts, target).expect("sky pass");
+    let sky_pass = SkyPass::new(device, luts, target, mode).expect("sky pass");
     let texture = |format, usage| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some("test attachment"),
@@ -78,6 +79,7 @@ fn draw(gpu: &HeadlessGpu, luts: &GpuLuts, frame: &Frame, convention: DepthConve
     sky_pass.prepare(&gpu.queue, frame).expect("finite frame");
     let (colour_view, depth_view) = (colour.create_view(&Default::default()), depth.create_view(&Default::default()));
     let mut encoder = device.create_command_encoder(&Default::default());
+    sky_pass.update(&mut encoder);
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("the app's pass"),
@@ -119,14 +121,25 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
     let a = sky.atmosphere();
     let horizon_zenith = skylut::geometry::horizon_mu(a.bottom_radius + height_m as f64, a.bottom_radius).acos();
     let pixel = (vertical_fov / height as f32) as f64;
-    for convention in [DepthConvention::Standard, DepthConvention::Reversed] {
+    // The sky-view mode: GPU table (f32 march) vs the CPU twin's (f64): the same 32-step march
+    // on the same optical-depth texels, f32 accumulating ~10⁻⁵ per step, bilinear weights of
+    // the same f32 mapping; 2·10⁻³ relative + 10⁻⁵ of the max covers it with margin.
+    let cases = [
+        (DepthConvention::Standard, SkyMode::Lut4d, 1e-3),
+        (DepthConvention::Reversed, SkyMode::Lut4d, 1e-3),
+        (DepthConvention::Standard, SkyMode::SkyView { size: SKY_VIEW_SIZE }, 2e-3),
+    ];
+    for (convention, mode, relative) in cases {
         let projection = match convention {
             DepthConvention::Standard => Mat4::perspective_rh(vertical_fov, width as f32 / height as f32, 0.1, 1e5),
             DepthConvention::Reversed => Mat4::perspective_infinite_reverse_rh(vertical_fov, width as f32 / height as f32, 0.1),
         };
         let frame = Frame { camera: Camera::from_view_projection(view, projection, Mat4::IDENTITY, height_m), sun_direction: sun, exposure: 10.0 };
-        let image = draw(&gpu, &luts, &frame, convention, (width, height));
-        let cpu = render_frame_cpu(&sky, &frame, width, height);
+        let image = draw(&gpu, &luts, &frame, convention, mode, (width, height));
+        let cpu = match mode {
+            SkyMode::Lut4d => render_frame_cpu(&sky, &frame, width, height),
+            SkyMode::SkyView { size } => render_frame_cpu_sky_view(&sky, &frame, width, height, size),
+        };
         // The largest sky radiance outside the sun disk (the disk is 10⁴× brighter).
         let sun_unit = sun.as_dvec3().normalize();
         let off_sun = |x: u32, y: u32| {
@@ -165,7 +178,7 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
                 assert_eq!(image[i][3], 1.0, "{convention:?}: alpha of sky pixel ({x}, {y})");
                 for c in 0..3 {
                     let (g, e) = (image[i][c] as f64, cpu[i][c] as f64);
-                    let tolerance = 1e-3 * e.abs() + 1e-5 * sky_max;
+                    let tolerance = relative * e.abs() + 1e-5 * sky_max;
                     assert!((g - e).abs() <= tolerance, "{convention:?}: pixel ({x}, {y}) channel {c}: GPU {g:e} vs CPU {e:e}");
                     if e > 1e-4 * sky_max {
                         worst = worst.max((g - e).abs() / e);
@@ -173,7 +186,7 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
                 }
             }
         }
-        println!("{convention:?}: {object_pixels} object pixels kept, {sky_pixels} sky pixels vs CPU, worst relative {worst:.2e}");
+        println!("{convention:?} {mode:?}: {object_pixels} object pixels kept, {sky_pixels} sky pixels vs CPU, worst relative {worst:.2e}");
         assert!(object_pixels > 500 && sky_pixels > 2500, "{object_pixels} object, {sky_pixels} sky pixels");
     }
 }
@@ -184,7 +197,7 @@ fn a_frame_that_is_not_finite_is_refused() {
     let gpu = HeadlessGpu::new().expect("adapter");
     let luts = GpuLuts::new(&gpu.device, &gpu.queue, Sky::earth().luts()).expect("upload");
     let target = SkyPassTarget { color_format: wgpu::TextureFormat::Rgba16Float, depth: None, sample_count: 1 };
-    let pass = SkyPass::new(&gpu.device, &luts, target).expect("sky pass");
+    let pass = SkyPass::new(&gpu.device, &luts, target, SkyMode::Lut4d).expect("sky pass");
     // A singular projection (zero field of view) has no inverse.
     let camera = Camera::from_view_projection(Mat4::IDENTITY, Mat4::ZERO, Mat4::IDENTITY, 0.0);
     let err = pass.prepare(&gpu.queue, &Frame { camera, sun_direction: Vec3::Z, exposure: 1.0 }).unwrap_err();

@@ -1,0 +1,126 @@
+// The per-frame sky-view table (Hillaire 2020): its mapping, the march that fills a texel and
+// the bilinear lookup. Twin of runtime/src/sky_view.rs (read its module doc for the mapping
+// and the march). Needs geometry.wgsl, mapping.wgsl, atmosphere.wgsl, sky.wgsl (bindings 0–3)
+// and sun_disk.wgsl; declares binding 5, the atmosphere (skylut::atmosphere::AtmosphereUniforms).
+
+@group(0) @binding(5) var<uniform> sky_view_atmosphere: Atmosphere;
+
+const SKY_VIEW_STEPS: u32 = 32u;
+
+// (θ_h, β): zenith angle of the planet's horizon seen from radius r = bottom + h, and its
+// depression below the horizontal, cos β = √(r² − R²)/r.
+fn sky_view_horizon_angles(r: f32, h: f32, bottom: f32) -> vec2<f32> {
+    let cos_beta = sqrt(max(h, 0.0) * (2.0 * bottom + max(h, 0.0))) / r;
+    let beta = acos(clamp(cos_beta, -1.0, 1.0));
+    return vec2<f32>(SKY_PI - beta, beta);
+}
+
+// Texture coordinates of the view with zenith cosine mu and azimuth cosine cos_phi to the sun.
+fn sky_view_uv(r: f32, h: f32, bottom: f32, mu: f32, cos_phi: f32) -> vec2<f32> {
+    let angles = sky_view_horizon_angles(r, h, bottom);
+    let theta = acos(clamp(mu, -1.0, 1.0));
+    var v: f32;
+    if (theta < angles.x) {
+        v = 0.5 * (1.0 - sqrt(max(1.0 - theta / angles.x, 0.0)));
+    } else {
+        v = 0.5 * (1.0 + sqrt(clamp((theta - angles.x) / angles.y, 0.0, 1.0)));
+    }
+    let u = sqrt(0.5 * (1.0 - clamp(cos_phi, -1.0, 1.0)));
+    return vec2<f32>(u, v);
+}
+
+// The inverse of sky_view_uv: (μ, cos φ) at uv.
+fn sky_view_angles(r: f32, h: f32, bottom: f32, uv: vec2<f32>) -> vec2<f32> {
+    let angles = sky_view_horizon_angles(r, h, bottom);
+    var theta: f32;
+    if (uv.y < 0.5) {
+        let c = 1.0 - 2.0 * uv.y;
+        theta = angles.x * (1.0 - c * c);
+    } else {
+        let c = 2.0 * uv.y - 1.0;
+        theta = angles.x + angles.y * c * c;
+    }
+    return vec2<f32>(cos(theta), 1.0 - 2.0 * uv.x * uv.x);
+}
+
+// Azimuth cosine between view and sun about the vertical, 1 where either is vertical.
+fn sky_view_azimuth_cosine(view: vec3<f32>, sun: vec3<f32>) -> f32 {
+    let n = length(view.xy) * length(sun.xy);
+    if (n < 1e-12) {
+        return 1.0;
+    }
+    return clamp(dot(view.xy, sun.xy) / n, -1.0, 1.0);
+}
+
+// Sunlight transmittance to altitude h for a sun at zenith cosine mu_s, times the visible
+// fraction of the disk (the optical-depth table along the sun's ray, grazing rays clamped to
+// the horizon; the fraction alone without sun attenuation).
+fn sky_view_sun_transmittance(h: f32, mu_s: f32) -> vec3<f32> {
+    let p = sky.planet;
+    let r = p.bottom_radius + h;
+    let fraction = sun_disk_visible_fraction(r, h, mu_s, p.bottom_radius, sky.sun_angular_radius);
+    if (fraction <= 0.0) {
+        return vec3<f32>(0.0);
+    }
+    if (sky.sun_attenuation == 0u) {
+        return vec3<f32>(fraction);
+    }
+    let mu = max(mu_s, horizon_mu_at_altitude(h, p.bottom_radius));
+    return fraction * sky_transmittance_to_top(r, mu);
+}
+
+// Everything but the sun disk along one view ray (W m⁻² sr⁻¹ nm⁻¹): viewer at `height`, view
+// zenith cosine mu, sun zenith cosine mu_s, azimuth cosine cos_phi. Twin of
+// skylut::sky_view::sky_view_march.
+fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> vec3<f32> {
+    let a = sky_view_atmosphere;
+    let sin_view = sqrt(max(1.0 - mu * mu, 0.0));
+    let sin_phi = sqrt(max(1.0 - cos_phi * cos_phi, 0.0));
+    let view = vec3<f32>(sin_view * cos_phi, sin_view * sin_phi, mu);
+    let sun = vec3<f32>(sqrt(max(1.0 - mu_s * mu_s, 0.0)), 0.0, mu_s);
+    let e = sky_enter(height, view, sun);
+    if (!e.valid) {
+        return vec3<f32>(0.0);
+    }
+    let bottom = sky.planet.bottom_radius;
+    let r = bottom + e.height;
+    let hits_ground = ray_hits_ground(r, e.mu, bottom);
+    var d: f32;
+    if (hits_ground) {
+        d = distance_to_bottom(r, e.mu, bottom);
+    } else {
+        d = distance_to_top(r, e.mu, sky.planet.top_radius);
+    }
+    let phase_r = rayleigh_phase(e.nu);
+    let phase_m = sky_mie_phase(e.nu);
+    let n = f32(SKY_VIEW_STEPS);
+    var radiance = vec3<f32>(0.0);
+    var transmittance = vec3<f32>(1.0);
+    for (var i = 0u; i < SKY_VIEW_STEPS; i++) {
+        let x0 = f32(i) / n;
+        let x1 = f32(i + 1u) / n;
+        let t0 = d * x0 * x0;
+        let t1 = d * x1 * x1;
+        let t = 0.5 * (t0 + t1);
+        let dt = t1 - t0;
+        let h = max(altitude_along_ray_from(r, e.height, e.mu, t, bottom), 0.0);
+        let r_t = bottom + h;
+        let extinction = extinction_at(a, h);
+        let scattering = a.rayleigh_scattering.xyz * profile_density(a.rayleigh_density, h) * phase_r
+            + a.mie_scattering.xyz * profile_density(a.mie_density, h) * phase_m;
+        let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
+        let source = a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t) * scattering;
+        let step = exp(-extinction * dt);
+        let integral = select(vec3<f32>(dt), (1.0 - step) / max(extinction, vec3<f32>(1e-30)), extinction > vec3<f32>(0.0));
+        radiance = radiance + transmittance * source * integral;
+        transmittance = transmittance * step;
+    }
+    if (hits_ground) {
+        let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
+        if (mu_s_ground > 0.0) {
+            let sun_ground = sky_transmittance_to_top(bottom, mu_s_ground);
+            radiance = radiance + sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_ground * mu_s_ground * transmittance;
+        }
+    }
+    return radiance;
+}

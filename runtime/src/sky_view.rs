@@ -1,0 +1,262 @@
+//! The per-frame sky-view table (Hillaire 2020, "A Scalable and Production Ready Sky and
+//! Atmosphere Rendering Technique"): for one viewer height and one sun, a small
+//! latitude–longitude table of everything seen along each view direction except the sun disk
+//! (single-scattered sky radiance with the phase functions applied, plus the lit ground below
+//! the horizon), filled by marching the view rays with the optical-depth table for the sun's
+//! transmittance. A pixel then costs one bilinear lookup, and the sun angle is exact (no ν or
+//! μs interpolation as in the 4D table). [`SkyViewLut::new`] (or [`crate::Sky::for_sun`]) is
+//! the CPU twin of the compute pass of `runtime/shaders/sky_view.wgsl` (same mapping, same
+//! march, f64).
+//!
+//! **Mapping** (Hillaire's, sun-relative): u = sin(φ/2) with φ ∈ [0, π] the azimuth between the
+//! view and the sun (the sky is symmetric about the sun's vertical plane), so texels crowd
+//! around the sun; v splits at the horizon of the planet seen from the viewer (zenith angle
+//! θ_h = π − β, cos β = √(r² − R²)/r): above it v = ½(1 − √(1 − θ/θ_h)), below it
+//! v = ½(1 + √((θ − θ_h)/β)), so texels crowd towards the horizon from both sides.
+//!
+//! **March**: [`SKY_VIEW_STEPS`] segments with quadratically growing lengths from the viewer
+//! (moved to where the ray enters the atmosphere if it is above it) to the ground or the top;
+//! per segment the extinction and scattering at its midpoint, the sun's transmittance there
+//! from the optical-depth table times the visible fraction of the disk, and the analytic
+//! integral of the attenuation over the segment (Hillaire's energy-conserving step).
+
+use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray, sun_visible_fraction};
+use crate::phase::{mie_phase, rayleigh_phase};
+use crate::frame::{pixel_ndc, Frame};
+use crate::render_cpu::sun_disk_radiance;
+use crate::sky::{atmosphere_entry, Sky};
+use glam::{DVec3, Vec3};
+
+/// Default table size: 192 azimuths × 108 zenith angles (Hillaire's), 20 736 texels.
+pub const SKY_VIEW_SIZE: [u32; 2] = [192, 108];
+
+/// Segments per view ray.
+pub const SKY_VIEW_STEPS: u32 = 32;
+
+/// The azimuth cosine between `view` and `sun` about the local vertical (z), 1 where either
+/// is vertical.
+pub fn azimuth_cosine(view: DVec3, sun: DVec3) -> f64 {
+    let (v, s) = (view.truncate(), sun.truncate());
+    let n = v.length() * s.length();
+    if n < 1e-12 { 1.0 } else { (v.dot(s) / n).clamp(-1.0, 1.0) }
+}
+
+/// Zenith angle of the horizon of a planet of radius `bottom` seen from radius `r` (rad) and
+/// β, its depression below the horizontal plane: (θ_h, β).
+pub fn horizon_angles(r: f64, bottom: f64) -> (f64, f64) {
+    let r = r.max(bottom);
+    let cos_beta = ((r - bottom) * (r + bottom)).max(0.0).sqrt() / r;
+    let beta = cos_beta.clamp(-1.0, 1.0).acos();
+    (std::f64::consts::PI - beta, beta)
+}
+
+/// Texture coordinates (u, v) in [0, 1]² of the view with zenith cosine `mu` and azimuth cosine
+/// `cos_phi` to the sun, seen from radius `r`.
+pub fn sky_view_uv(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
+    let (zenith_horizon, beta) = horizon_angles(r, bottom);
+    let theta = mu.clamp(-1.0, 1.0).acos();
+    let v = if theta < zenith_horizon {
+        0.5 * (1.0 - (1.0 - theta / zenith_horizon).max(0.0).sqrt())
+    } else {
+        0.5 * (1.0 + ((theta - zenith_horizon) / beta).clamp(0.0, 1.0).sqrt())
+    };
+    let u = (0.5 * (1.0 - cos_phi.clamp(-1.0, 1.0))).sqrt();
+    [u, v]
+}
+
+/// The inverse of [`sky_view_uv`]: (μ, cos φ) at (u, v).
+pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
+    let (zenith_horizon, beta) = horizon_angles(r, bottom);
+    let [u, v] = uv;
+    let theta = if v < 0.5 {
+        let c = 1.0 - 2.0 * v;
+        zenith_horizon * (1.0 - c * c)
+    } else {
+        let c = 2.0 * v - 1.0;
+        zenith_horizon + beta * c * c
+    };
+    (theta.cos(), 1.0 - 2.0 * u * u)
+}
+
+/// Everything but the sun disk seen along one view ray (W m⁻² sr⁻¹ nm⁻¹) from `height` (m),
+/// view zenith cosine `mu`, sun zenith cosine `mu_s`, azimuth cosine `cos_phi` between them,
+/// by the march of the module doc. The CPU twin of `sky_view_march` in sky_view.wgsl.
+pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) -> [f64; 3] {
+    let a = sky.atmosphere();
+    let luts = sky.luts();
+    let sin_view = (1.0 - mu * mu).max(0.0).sqrt();
+    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+    let view = DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu);
+    let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
+    let Some(e) = atmosphere_entry(a, height, view, sun) else { return [0.0; 3] };
+    let bottom = a.bottom_radius;
+    let r = bottom + e.height;
+    let hits_ground = ray_hits_ground(r, e.mu, bottom);
+    let d = if hits_ground { distance_to_bottom(r, e.mu, bottom) } else { distance_to_top(r, e.mu, a.top_radius) };
+    let phase_r = rayleigh_phase(e.nu);
+    let phase_m = mie_phase(a.mie_phase, a.mie_g, e.nu);
+    let n = SKY_VIEW_STEPS as f64;
+    let mut radiance = [0.0f64; 3];
+    let mut transmittance = [1.0f64; 3];
+    for i in 0..SKY_VIEW_STEPS {
+        let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
+        let (t0, t1) = (d * x0 * x0, d * x1 * x1);
+        let (t, dt) = (0.5 * (t0 + t1), t1 - t0);
+        let r_t = radius_along_ray(r, e.mu, t);
+        let h = crate::geometry::altitude_along_ray(r, e.mu, t, bottom).max(0.0);
+        let extinction = a.extinction_at(h);
+        let (beta_r, beta_m) = (a.rayleigh_scattering_at(h), a.mie_scattering_at(h));
+        let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
+        let sun_t = sun_transmittance(sky, r_t.max(bottom), mu_s_t);
+        for c in 0..3 {
+            let scattering = a.solar_irradiance[c] * sun_t[c] * (beta_r[c] * phase_r + beta_m[c] * phase_m);
+            let step = (-extinction[c] * dt).exp();
+            let integral = if extinction[c] > 0.0 { (1.0 - step) / extinction[c] } else { dt };
+            radiance[c] += transmittance[c] * scattering * integral;
+            transmittance[c] *= step;
+        }
+    }
+    if hits_ground {
+        let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
+        if mu_s_ground > 0.0 {
+            let tau = luts.optical_depth_to_top(bottom, mu_s_ground);
+            for c in 0..3 {
+                radiance[c] += a.ground_albedo[c] / std::f64::consts::PI
+                    * a.solar_irradiance[c]
+                    * (-tau[c]).exp()
+                    * mu_s_ground
+                    * transmittance[c];
+            }
+        }
+    }
+    radiance
+}
+
+/// Sunlight transmittance to radius `r` for a sun at zenith cosine `mu_s` (dimensionless),
+/// times the visible fraction of the disk: the optical-depth table along the sun's ray
+/// (grazing rays clamped to the horizon), or the fraction alone when the tables do not
+/// attenuate sunlight.
+fn sun_transmittance(sky: &Sky, r: f64, mu_s: f64) -> [f64; 3] {
+    let a = sky.atmosphere();
+    let fraction = sun_visible_fraction(r, mu_s, a.bottom_radius, a.sun_angular_radius);
+    if fraction <= 0.0 {
+        return [0.0; 3];
+    }
+    if !a.sun_attenuation {
+        return [fraction; 3];
+    }
+    let mu = mu_s.max(horizon_mu(r, a.bottom_radius));
+    sky.luts().optical_depth_to_top(r, mu).map(|tau| fraction * (-tau).exp())
+}
+
+/// A sky-view table for one viewer height and one sun: [`SKY_VIEW_SIZE`] texels of radiance
+/// (f32, as the GPU's rgba32float table holds them).
+#[derive(Clone, Debug)]
+pub struct SkyViewLut {
+    size: [u32; 2],
+    height_m: f32,
+    sun: Vec3,
+    radius: f64,
+    bottom: f64,
+    texels: Vec<[f32; 3]>,
+}
+
+impl SkyViewLut {
+    /// Fills the table for a viewer at `height_m` and the sun towards `sun` (ENU, any length).
+    pub fn new(sky: &Sky, height_m: f32, sun: Vec3, size: [u32; 2]) -> SkyViewLut {
+        let a = sky.atmosphere();
+        let sun = sun.normalize_or(Vec3::Z);
+        let radius = a.bottom_radius + (height_m as f64).max(0.0);
+        let mut texels = Vec::with_capacity((size[0] * size[1]) as usize);
+        for j in 0..size[1] {
+            for i in 0..size[0] {
+                let uv = [(i as f64 + 0.5) / size[0] as f64, (j as f64 + 0.5) / size[1] as f64];
+                let (mu, cos_phi) = sky_view_angles(radius, a.bottom_radius, uv);
+                let l = sky_view_march(sky, height_m as f64, mu, sun.z as f64, cos_phi);
+                texels.push(l.map(|v| v as f32));
+            }
+        }
+        SkyViewLut { size, height_m, sun, radius, bottom: a.bottom_radius, texels }
+    }
+
+    /// Table size (azimuths, zenith angles).
+    pub fn size(&self) -> [u32; 2] {
+        self.size
+    }
+
+    /// The viewer height and sun direction (unit) it was filled for.
+    pub fn viewer(&self) -> (f32, Vec3) {
+        (self.height_m, self.sun)
+    }
+
+    /// The texels, row by row (v) of `size[0]` azimuths.
+    pub fn texels(&self) -> &[[f32; 3]] {
+        &self.texels
+    }
+
+    /// Radiance seen along `view` (ENU, any length), sun disk excluded: bilinear between the
+    /// four nearest texel centres, clamped to the edge ones (the twin of `sky_view_lookup`).
+    pub fn radiance(&self, view: Vec3) -> Vec3 {
+        let view = view.as_dvec3().normalize_or(DVec3::Z);
+        let [u, v] = sky_view_uv(self.radius, self.bottom, view.z, azimuth_cosine(view, self.sun.as_dvec3()));
+        let pair = |x: f64, n: u32| {
+            let p = (x * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+            let i0 = (p.floor() as u32).min(n - 1);
+            (i0, (i0 + 1).min(n - 1), p - i0 as f64)
+        };
+        let (i0, i1, wu) = pair(u, self.size[0]);
+        let (j0, j1, wv) = pair(v, self.size[1]);
+        let at = |i: u32, j: u32| DVec3::from_array(self.texels[(j * self.size[0] + i) as usize].map(|x| x as f64));
+        let top = at(i0, j0) * (1.0 - wu) + at(i1, j0) * wu;
+        let below = at(i0, j1) * (1.0 - wu) + at(i1, j1) * wu;
+        (top * (1.0 - wv) + below * wv).as_vec3()
+    }
+}
+
+impl SkyViewLut {
+    /// Everything seen along `view` (W m⁻² sr⁻¹ nm⁻¹): the table's radiance plus the
+    /// limb-darkened sun disk where the ray misses the ground. The CPU twin of `fs_sky_view`.
+    pub fn view_radiance(&self, sky: &Sky, view: Vec3) -> Vec3 {
+        let view = view.normalize_or(Vec3::Z);
+        let mut radiance = self.radiance(view).as_dvec3();
+        if !sky.view_hits_ground(self.height_m, view) {
+            radiance += sun_disk_radiance(sky, self.height_m, view, self.sun);
+        }
+        radiance.max(DVec3::ZERO).as_vec3()
+    }
+}
+
+/// The CPU twin of the sky pass in [`crate::SkyMode::SkyView`]: the table for `frame`'s viewer
+/// and sun (`size` texels), then the pixels of a `width × height` viewport, row by row from the
+/// top, radiance × exposure in rgb, alpha 1.
+pub fn render_frame_cpu_sky_view(sky: &Sky, frame: &Frame, width: u32, height: u32, size: [u32; 2]) -> Vec<[f32; 4]> {
+    let lut = SkyViewLut::new(sky, frame.camera.height_m, frame.sun_direction, size);
+    let mut out = Vec::with_capacity(width as usize * height as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let dir = frame.camera.direction(pixel_ndc(x, y, width, height));
+            let l = lut.view_radiance(sky, dir) * frame.exposure;
+            out.push([l.x, l.y, l.z, 1.0]);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mapping_round_trips_and_splits_at_the_horizon() {
+        let bottom = 6_360_000.0;
+        for r in [bottom, bottom + 2000.0, bottom + 100_000.0, bottom + 1e6] {
+            let (zenith_horizon, _) = horizon_angles(r, bottom);
+            for &uv in &[[0.1, 0.2], [0.9, 0.49], [0.5, 0.51], [0.0, 0.99], [0.3, 0.75]] {
+                let (mu, cos_phi) = sky_view_angles(r, bottom, uv);
+                let back = sky_view_uv(r, bottom, mu, cos_phi);
+                assert!((back[0] - uv[0]).abs() < 1e-9 && (back[1] - uv[1]).abs() < 1e-9, "r {r}: {uv:?} -> {back:?}");
+                assert_eq!(uv[1] < 0.5, mu.acos() < zenith_horizon, "r {r}: {uv:?}");
+            }
+        }
+    }
+}
