@@ -5,7 +5,13 @@
 
 @group(0) @binding(5) var<uniform> sky_view_atmosphere: Atmosphere;
 
-const SKY_VIEW_STEPS: u32 = 32u;
+const SKY_VIEW_STEPS: u32 = 64u;
+
+// A texel: phase-free Rayleigh inscatter (+ the lit ground / P_R(ν)) and Mie inscatter.
+struct SkyViewTexel {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+}
 
 // (θ_h, β): zenith angle of the planet's horizon seen from radius r = bottom + h, and its
 // depression below the horizontal, cos β = √(r² − R²)/r.
@@ -69,18 +75,20 @@ fn sky_view_sun_transmittance(h: f32, mu_s: f32) -> vec3<f32> {
     return fraction * sky_transmittance_to_top(r, mu);
 }
 
-// Everything but the sun disk along one view ray (W m⁻² sr⁻¹ nm⁻¹): viewer at `height`, view
-// zenith cosine mu, sun zenith cosine mu_s, azimuth cosine cos_phi. Twin of
-// skylut::sky_view::sky_view_march.
-fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> vec3<f32> {
+// The texel of one view ray: viewer at `height`, view zenith cosine mu, sun zenith cosine
+// mu_s, azimuth cosine cos_phi. Twin of skylut::sky_view::sky_view_march.
+fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel {
     let a = sky_view_atmosphere;
     let sin_view = sqrt(max(1.0 - mu * mu, 0.0));
     let sin_phi = sqrt(max(1.0 - cos_phi * cos_phi, 0.0));
     let view = vec3<f32>(sin_view * cos_phi, sin_view * sin_phi, mu);
     let sun = vec3<f32>(sqrt(max(1.0 - mu_s * mu_s, 0.0)), 0.0, mu_s);
     let e = sky_enter(height, view, sun);
+    var out: SkyViewTexel;
+    out.rayleigh = vec3<f32>(0.0);
+    out.mie = vec3<f32>(0.0);
     if (!e.valid) {
-        return vec3<f32>(0.0);
+        return out;
     }
     let bottom = sky.planet.bottom_radius;
     let r = bottom + e.height;
@@ -91,10 +99,7 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> vec3<f32> {
     } else {
         d = distance_to_top(r, e.mu, sky.planet.top_radius);
     }
-    let phase_r = rayleigh_phase(e.nu);
-    let phase_m = sky_mie_phase(e.nu);
     let n = f32(SKY_VIEW_STEPS);
-    var radiance = vec3<f32>(0.0);
     var transmittance = vec3<f32>(1.0);
     for (var i = 0u; i < SKY_VIEW_STEPS; i++) {
         let x0 = f32(i) / n;
@@ -106,21 +111,21 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> vec3<f32> {
         let h = max(altitude_along_ray_from(r, e.height, e.mu, t, bottom), 0.0);
         let r_t = bottom + h;
         let extinction = extinction_at(a, h);
-        let scattering = a.rayleigh_scattering.xyz * profile_density(a.rayleigh_density, h) * phase_r
-            + a.mie_scattering.xyz * profile_density(a.mie_density, h) * phase_m;
         let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
-        let source = a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t) * scattering;
         let step = exp(-extinction * dt);
         let integral = select(vec3<f32>(dt), (1.0 - step) / max(extinction, vec3<f32>(1e-30)), extinction > vec3<f32>(0.0));
-        radiance = radiance + transmittance * source * integral;
+        let weight = transmittance * a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t) * integral;
+        out.rayleigh = out.rayleigh + weight * a.rayleigh_scattering.xyz * profile_density(a.rayleigh_density, h);
+        out.mie = out.mie + weight * a.mie_scattering.xyz * profile_density(a.mie_density, h);
         transmittance = transmittance * step;
     }
     if (hits_ground) {
         let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
         if (mu_s_ground > 0.0) {
             let sun_ground = sky_transmittance_to_top(bottom, mu_s_ground);
-            radiance = radiance + sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_ground * mu_s_ground * transmittance;
+            out.rayleigh = out.rayleigh
+                + sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_ground * mu_s_ground * transmittance / rayleigh_phase(e.nu);
         }
     }
-    return radiance;
+    return out;
 }

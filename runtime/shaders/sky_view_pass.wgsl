@@ -10,32 +10,43 @@
 
 @compute @workgroup_size(8, 8, 1)
 fn fill_sky_view(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = textureDimensions(sky_view_out);
+    // The texture is 2w × h: each row w Rayleigh texels, then w Mie texels.
+    let size = vec2<u32>(textureDimensions(sky_view_out).x / 2u, textureDimensions(sky_view_out).y);
     if (id.x >= size.x || id.y >= size.y) {
         return;
     }
-    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
+    // Texel centres at uv = i/(n − 1): the zenith and the sun's azimuth lie on texels.
+    let uv = vec2<f32>(id.xy) / vec2<f32>(size - 1u);
     let p = sky.planet;
     let h = max(frame.height_m, 0.0);
     let angles = sky_view_angles(p.bottom_radius + h, h, p.bottom_radius, uv);
-    let radiance = sky_view_march(frame.height_m, angles.x, frame.sun_direction.z, angles.y);
-    textureStore(sky_view_out, id.xy, vec4<f32>(radiance, 1.0));
+    let texel = sky_view_march(frame.height_m, angles.x, frame.sun_direction.z, angles.y);
+    textureStore(sky_view_out, id.xy, vec4<f32>(texel.rayleigh, 1.0));
+    textureStore(sky_view_out, vec2<u32>(id.x + size.x, id.y), vec4<f32>(texel.mie, 1.0));
 }
 
-// Radiance along view from the table (sun disk excluded): bilinear between the four nearest
-// texel centres, clamped to the edge ones. Twin of skylut::sky_view::SkyViewLut::radiance.
+// One part (offset 0: Rayleigh, w: Mie) bilinear between the four nearest texels.
+fn sky_view_part(i0: vec2<u32>, f: vec2<f32>, offset: u32) -> vec3<f32> {
+    let a = textureLoad(sky_view_table, vec2<u32>(offset + i0.x, i0.y), 0).rgb;
+    let b = textureLoad(sky_view_table, vec2<u32>(offset + i0.x + 1u, i0.y), 0).rgb;
+    let c = textureLoad(sky_view_table, vec2<u32>(offset + i0.x, i0.y + 1u), 0).rgb;
+    let d = textureLoad(sky_view_table, vec2<u32>(offset + i0.x + 1u, i0.y + 1u), 0).rgb;
+    return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
+}
+
+// Radiance along view from the table (sun disk excluded): the phase functions of the view's
+// own ν times the phase-free parts. Twin of skylut::sky_view::SkyViewLut::radiance.
 fn sky_view_lookup(view: vec3<f32>) -> vec3<f32> {
     let p = sky.planet;
     let h = max(frame.height_m, 0.0);
-    let size = textureDimensions(sky_view_table);
-    let uv = sky_view_uv(p.bottom_radius + h, h, p.bottom_radius, view.z, sky_view_azimuth_cosine(view, frame.sun_direction));
-    let x = clamp(uv * vec2<f32>(size) - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1u));
-    let i0 = min(vec2<u32>(floor(x)), size - 1u);
-    let i1 = min(i0 + 1u, size - 1u);
+    let size = vec2<u32>(textureDimensions(sky_view_table).x / 2u, textureDimensions(sky_view_table).y);
+    let sun = frame.sun_direction;
+    let uv = sky_view_uv(p.bottom_radius + h, h, p.bottom_radius, view.z, sky_view_azimuth_cosine(view, sun));
+    let x = clamp(uv * vec2<f32>(size - 1u), vec2<f32>(0.0), vec2<f32>(size - 1u));
+    let i0 = min(vec2<u32>(floor(x)), size - 2u);
     let f = x - vec2<f32>(i0);
-    let top = mix(textureLoad(sky_view_table, vec2<u32>(i0.x, i0.y), 0).rgb, textureLoad(sky_view_table, vec2<u32>(i1.x, i0.y), 0).rgb, f.x);
-    let below = mix(textureLoad(sky_view_table, vec2<u32>(i0.x, i1.y), 0).rgb, textureLoad(sky_view_table, vec2<u32>(i1.x, i1.y), 0).rgb, f.x);
-    return mix(top, below, f.y);
+    let nu = clamp(dot(view, sun), -1.0, 1.0);
+    return sky_view_part(i0, f, 0u) * rayleigh_phase(nu) + sky_view_part(i0, f, size.x) * sky_mie_phase(nu);
 }
 
 @fragment

@@ -192,8 +192,8 @@ impl SkyPass {
     pub fn new(device: &wgpu::Device, luts: &GpuLuts, target: SkyPassTarget, mode: SkyMode) -> Result<SkyPass, RenderError> {
         if let SkyMode::SkyView { size } = mode {
             let limit = device.limits().max_texture_dimension_2d;
-            if size[0] == 0 || size[1] == 0 || size[0] > limit || size[1] > limit {
-                return Err(RenderError::BadView(format!("sky-view size {size:?}: each side must be in 1..={limit}")));
+            if size[0] < 2 || size[1] < 2 || 2 * size[0] > limit || size[1] > limit {
+                return Err(RenderError::BadView(format!("sky-view size {size:?}: each side must be in 2..={}", limit / 2)));
             }
         }
         let (built, error) = capture_errors(device, || {
@@ -222,7 +222,8 @@ impl SkyPass {
             if let SkyMode::SkyView { size } = mode {
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some("skylut sky-view table"),
-                    size: wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+                    // Each row: size[0] Rayleigh texels, then size[0] Mie texels.
+                    size: wgpu::Extent3d { width: 2 * size[0], height: size[1], depth_or_array_layers: 1 },
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,

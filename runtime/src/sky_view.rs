@@ -27,11 +27,13 @@ use crate::render_cpu::sun_disk_radiance;
 use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
-/// Default table size: 192 azimuths × 108 zenith angles (Hillaire's), 20 736 texels.
-pub const SKY_VIEW_SIZE: [u32; 2] = [192, 108];
+/// Default table size: 192 azimuths × 144 zenith angles (Hillaire's 192 × 108 with a third
+/// more rows: measured in tests/tests/sky_view.rs, 108 rows leave the 4D tables ahead by day
+/// at 5 km), 27 648 texels of two parts.
+pub const SKY_VIEW_SIZE: [u32; 2] = [192, 144];
 
 /// Segments per view ray.
-pub const SKY_VIEW_STEPS: u32 = 32;
+pub const SKY_VIEW_STEPS: u32 = 64;
 
 /// The azimuth cosine between `view` and `sun` about the local vertical (z), 1 where either
 /// is vertical.
@@ -78,25 +80,27 @@ pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
     (theta.cos(), 1.0 - 2.0 * u * u)
 }
 
-/// Everything but the sun disk seen along one view ray (W m⁻² sr⁻¹ nm⁻¹) from `height` (m),
-/// view zenith cosine `mu`, sun zenith cosine `mu_s`, azimuth cosine `cos_phi` between them,
-/// by the march of the module doc. The CPU twin of `sky_view_march` in sky_view.wgsl.
-pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) -> [f64; 3] {
+/// What a texel stores for one view ray from `height` (m), view zenith cosine `mu`, sun zenith
+/// cosine `mu_s`, azimuth cosine `cos_phi` between them, by the march of the module doc:
+/// the phase-free Rayleigh and Mie inscatter (W m⁻² nm⁻¹), the lit ground's radiance divided
+/// by the Rayleigh phase of the ray added to the Rayleigh part (so that the per-pixel
+/// `P_R(ν)·rayleigh + P_M(ν)·mie` restores it). The CPU twin of `sky_view_march` in
+/// sky_view.wgsl.
+pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) -> [[f64; 3]; 2] {
     let a = sky.atmosphere();
     let luts = sky.luts();
     let sin_view = (1.0 - mu * mu).max(0.0).sqrt();
     let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
     let view = DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu);
     let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
-    let Some(e) = atmosphere_entry(a, height, view, sun) else { return [0.0; 3] };
+    let Some(e) = atmosphere_entry(a, height, view, sun) else { return [[0.0; 3]; 2] };
     let bottom = a.bottom_radius;
     let r = bottom + e.height;
     let hits_ground = ray_hits_ground(r, e.mu, bottom);
     let d = if hits_ground { distance_to_bottom(r, e.mu, bottom) } else { distance_to_top(r, e.mu, a.top_radius) };
-    let phase_r = rayleigh_phase(e.nu);
-    let phase_m = mie_phase(a.mie_phase, a.mie_g, e.nu);
     let n = SKY_VIEW_STEPS as f64;
-    let mut radiance = [0.0f64; 3];
+    let mut rayleigh = [0.0f64; 3];
+    let mut mie = [0.0f64; 3];
     let mut transmittance = [1.0f64; 3];
     for i in 0..SKY_VIEW_STEPS {
         let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
@@ -109,10 +113,11 @@ pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) 
         let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
         let sun_t = sun_transmittance(sky, r_t.max(bottom), mu_s_t);
         for c in 0..3 {
-            let scattering = a.solar_irradiance[c] * sun_t[c] * (beta_r[c] * phase_r + beta_m[c] * phase_m);
             let step = (-extinction[c] * dt).exp();
             let integral = if extinction[c] > 0.0 { (1.0 - step) / extinction[c] } else { dt };
-            radiance[c] += transmittance[c] * scattering * integral;
+            let weight = transmittance[c] * a.solar_irradiance[c] * sun_t[c] * integral;
+            rayleigh[c] += weight * beta_r[c];
+            mie[c] += weight * beta_m[c];
             transmittance[c] *= step;
         }
     }
@@ -120,16 +125,18 @@ pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) 
         let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
         if mu_s_ground > 0.0 {
             let tau = luts.optical_depth_to_top(bottom, mu_s_ground);
+            let phase_r = rayleigh_phase(e.nu);
             for c in 0..3 {
-                radiance[c] += a.ground_albedo[c] / std::f64::consts::PI
+                rayleigh[c] += a.ground_albedo[c] / std::f64::consts::PI
                     * a.solar_irradiance[c]
                     * (-tau[c]).exp()
                     * mu_s_ground
-                    * transmittance[c];
+                    * transmittance[c]
+                    / phase_r;
             }
         }
     }
-    radiance
+    [rayleigh, mie]
 }
 
 /// Sunlight transmittance to radius `r` for a sun at zenith cosine `mu_s` (dimensionless),
@@ -149,8 +156,11 @@ fn sun_transmittance(sky: &Sky, r: f64, mu_s: f64) -> [f64; 3] {
     sky.luts().optical_depth_to_top(r, mu).map(|tau| fraction * (-tau).exp())
 }
 
-/// A sky-view table for one viewer height and one sun: [`SKY_VIEW_SIZE`] texels of radiance
-/// (f32, as the GPU's rgba32float table holds them).
+/// A sky-view table for one viewer height and one sun: `size` texels of phase-free Rayleigh
+/// (+ ground) and Mie inscatter (f32, as the GPU's rgba32float table holds them: one texture
+/// `2·size[0]` wide, each row the Rayleigh half then the Mie half). Texel (i, j) lies at
+/// uv = (i/(w − 1), j/(h − 1)), so the zenith, the sun's azimuth and its opposite fall on
+/// texel centres and the horizon (v = ½) between two rows.
 #[derive(Clone, Debug)]
 pub struct SkyViewLut {
     size: [u32; 2],
@@ -167,19 +177,22 @@ impl SkyViewLut {
         let a = sky.atmosphere();
         let sun = sun.normalize_or(Vec3::Z);
         let radius = a.bottom_radius + (height_m as f64).max(0.0);
-        let mut texels = Vec::with_capacity((size[0] * size[1]) as usize);
+        let size = [size[0].max(2), size[1].max(2)];
+        let mut texels = vec![[0.0f32; 3]; (2 * size[0] * size[1]) as usize];
         for j in 0..size[1] {
             for i in 0..size[0] {
-                let uv = [(i as f64 + 0.5) / size[0] as f64, (j as f64 + 0.5) / size[1] as f64];
+                let uv = [i as f64 / (size[0] - 1) as f64, j as f64 / (size[1] - 1) as f64];
                 let (mu, cos_phi) = sky_view_angles(radius, a.bottom_radius, uv);
-                let l = sky_view_march(sky, height_m as f64, mu, sun.z as f64, cos_phi);
-                texels.push(l.map(|v| v as f32));
+                let [rayleigh, mie] = sky_view_march(sky, height_m as f64, mu, sun.z as f64, cos_phi);
+                let row = (2 * j * size[0]) as usize;
+                texels[row + i as usize] = rayleigh.map(|v| v as f32);
+                texels[row + (size[0] + i) as usize] = mie.map(|v| v as f32);
             }
         }
         SkyViewLut { size, height_m, sun, radius, bottom: a.bottom_radius, texels }
     }
 
-    /// Table size (azimuths, zenith angles).
+    /// Table size (azimuths, zenith angles; at least 2 each).
     pub fn size(&self) -> [u32; 2] {
         self.size
     }
@@ -189,27 +202,35 @@ impl SkyViewLut {
         (self.height_m, self.sun)
     }
 
-    /// The texels, row by row (v) of `size[0]` azimuths.
+    /// The texels, row by row (v), each row `size[0]` Rayleigh then `size[0]` Mie texels.
     pub fn texels(&self) -> &[[f32; 3]] {
         &self.texels
     }
 
-    /// Radiance seen along `view` (ENU, any length), sun disk excluded: bilinear between the
-    /// four nearest texel centres, clamped to the edge ones (the twin of `sky_view_lookup`).
-    pub fn radiance(&self, view: Vec3) -> Vec3 {
+    /// Radiance seen along `view` (ENU, any length), sun disk excluded: the phase functions
+    /// of the view's own ν times the phase-free parts, each bilinear between the four nearest
+    /// texels (the twin of `sky_view_lookup`).
+    pub fn radiance(&self, sky: &Sky, view: Vec3) -> Vec3 {
+        let a = sky.atmosphere();
         let view = view.as_dvec3().normalize_or(DVec3::Z);
-        let [u, v] = sky_view_uv(self.radius, self.bottom, view.z, azimuth_cosine(view, self.sun.as_dvec3()));
+        let sun = self.sun.as_dvec3();
+        let [u, v] = sky_view_uv(self.radius, self.bottom, view.z, azimuth_cosine(view, sun));
         let pair = |x: f64, n: u32| {
-            let p = (x * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
-            let i0 = (p.floor() as u32).min(n - 1);
-            (i0, (i0 + 1).min(n - 1), p - i0 as f64)
+            let p = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
+            let i0 = (p.floor() as u32).min(n - 2);
+            (i0, i0 + 1, p - i0 as f64)
         };
-        let (i0, i1, wu) = pair(u, self.size[0]);
-        let (j0, j1, wv) = pair(v, self.size[1]);
-        let at = |i: u32, j: u32| DVec3::from_array(self.texels[(j * self.size[0] + i) as usize].map(|x| x as f64));
-        let top = at(i0, j0) * (1.0 - wu) + at(i1, j0) * wu;
-        let below = at(i0, j1) * (1.0 - wu) + at(i1, j1) * wu;
-        (top * (1.0 - wv) + below * wv).as_vec3()
+        let (w, h) = (self.size[0], self.size[1]);
+        let (i0, i1, wu) = pair(u, w);
+        let (j0, j1, wv) = pair(v, h);
+        let part = |offset: u32| {
+            let at = |i: u32, j: u32| DVec3::from_array(self.texels[(2 * j * w + offset + i) as usize].map(|x| x as f64));
+            let top = at(i0, j0) * (1.0 - wu) + at(i1, j0) * wu;
+            let below = at(i0, j1) * (1.0 - wu) + at(i1, j1) * wu;
+            top * (1.0 - wv) + below * wv
+        };
+        let nu = view.dot(sun).clamp(-1.0, 1.0);
+        (part(0) * rayleigh_phase(nu) + part(w) * mie_phase(a.mie_phase, a.mie_g, nu)).as_vec3()
     }
 }
 
@@ -218,7 +239,7 @@ impl SkyViewLut {
     /// limb-darkened sun disk where the ray misses the ground. The CPU twin of `fs_sky_view`.
     pub fn view_radiance(&self, sky: &Sky, view: Vec3) -> Vec3 {
         let view = view.normalize_or(Vec3::Z);
-        let mut radiance = self.radiance(view).as_dvec3();
+        let mut radiance = self.radiance(sky, view).as_dvec3();
         if !sky.view_hits_ground(self.height_m, view) {
             radiance += sun_disk_radiance(sky, self.height_m, view, self.sun);
         }

@@ -1,0 +1,133 @@
+//! The per-frame sky-view path (runtime/src/sky_view.rs, its CPU twin of the GPU pass) against
+//! the float64 reference and against the 4D-table path, by day, at sunset and in twilight;
+//! finite everywhere, space viewers included. (GPU vs this CPU twin: tests/tests/render_record.rs.)
+//!
+//! Metric: per view direction above the horizon (the reference has no ground term) and per
+//! channel, |L − L_ref| / L_ref where L_ref > 10⁻⁴ of the case's largest L_ref; RMS and max
+//! over a grid of view zenith × azimuth to the sun.
+
+use rayon::prelude::*;
+use skylut::glam::Vec3;
+use skylut::Sky;
+use skylut_baker::reference::{sky_sample, Samples};
+
+/// Converged well below the errors measured here (~10⁻³ and up): the reference's own error at
+/// these counts is ≲ 10⁻⁵ (tests/tests/reference.rs studies its convergence).
+const SAMPLES: Samples = Samples { optical_depth: 1024, view: 256, sun: 128 };
+
+struct Errors {
+    rms: f64,
+    max: f64,
+}
+
+fn errors(pairs: &[([f64; 3], [f64; 3])]) -> Errors {
+    let peak = pairs.iter().flat_map(|(_, r)| r.iter().copied()).fold(0.0, f64::max);
+    let (mut sum, mut n, mut max) = (0.0, 0usize, 0.0f64);
+    for (value, reference) in pairs {
+        for c in 0..3 {
+            if reference[c] > 1e-4 * peak {
+                let e = (value[c] - reference[c]).abs() / reference[c];
+                sum += e * e;
+                n += 1;
+                max = max.max(e);
+            }
+        }
+    }
+    Errors { rms: (sum / n.max(1) as f64).sqrt(), max }
+}
+
+/// (4D path, sky-view path) errors vs the reference for a viewer at `height` and the sun at
+/// `sun_zenith_deg`.
+fn case(sky: &Sky, height: f32, sun_zenith_deg: f64) -> (Errors, Errors) {
+    let a = sky.atmosphere();
+    let sz = sun_zenith_deg.to_radians();
+    let sun = Vec3::new(sz.sin() as f32, 0.0, sz.cos() as f32);
+    let lut = sky.for_sun(height, sun);
+    let horizon = skylut::geometry::horizon_mu(a.bottom_radius + height as f64, a.bottom_radius).acos();
+    let mut queries = Vec::new();
+    for i in 0..18 {
+        // Zenith angles from 0 to 1° above the horizon, denser towards it.
+        let x = i as f64 / 17.0;
+        let zenith = (horizon - 1f64.to_radians()) * (1.0 - (1.0 - x) * (1.0 - x));
+        for j in 0..13 {
+            let azimuth = std::f64::consts::PI * j as f64 / 12.0;
+            queries.push((zenith, azimuth));
+        }
+    }
+    let pairs: Vec<_> = queries
+        .par_iter()
+        .filter_map(|&(zenith, azimuth)| {
+            let view = Vec3::new((zenith.sin() * azimuth.cos()) as f32, (zenith.sin() * azimuth.sin()) as f32, zenith.cos() as f32);
+            // Off the sun disk (the reference excludes it; so do both paths' radiances).
+            if view.as_dvec3().angle_between(sun.as_dvec3()) < 3.0 * a.sun_angular_radius {
+                return None;
+            }
+            let (mu, mu_s, nu) = (view.z as f64, sun.z as f64, view.as_dvec3().dot(sun.as_dvec3()));
+            let reference = sky_sample(a, height as f64, mu, mu_s, nu, None, SAMPLES).radiance;
+            let lut4d = sky.sky_radiance(height, view, sun).as_dvec3().to_array();
+            let sky_view = lut.radiance(sky, view).as_dvec3().to_array();
+            Some(((lut4d, reference), (sky_view, reference)))
+        })
+        .collect();
+    let (a4, sv): (Vec<_>, Vec<_>) = pairs.into_iter().unzip();
+    (errors(&a4), errors(&sv))
+}
+
+#[test]
+fn sky_view_vs_reference_and_the_4d_tables() {
+    let sky = Sky::earth();
+    println!("case                      | 4D rms   4D max   | sky-view rms  max");
+    let mut results = Vec::new();
+    for (name, height, sun_zenith) in [
+        ("day, ground, sun 45°", 2.0, 45.0),
+        ("day, 5 km, sun 30°", 5000.0, 30.0),
+        ("sunset, ground, sun 88°", 2.0, 88.0),
+        ("sunset, ground, sun 90°", 2.0, 90.0),
+        ("twilight, ground, sun 94°", 2.0, 94.0),
+    ] {
+        let (lut4d, sky_view) = case(&sky, height, sun_zenith);
+        println!(
+            "{name:25} | {:.2e} {:.2e} | {:.2e} {:.2e}",
+            lut4d.rms, lut4d.max, sky_view.rms, sky_view.max
+        );
+        results.push((name, lut4d, sky_view));
+    }
+    // Measured (192 × 144 texels, 64 steps; 4D = the default Earth tables):
+    //   day, ground, sun 45°      | 4D 1.24e-3 / 7.92e-3 | sky-view 4.23e-4 / 2.34e-3
+    //   day, 5 km, sun 30°        | 4D 5.29e-4 / 4.42e-3 | sky-view 3.77e-4 / 1.11e-3
+    //   sunset, ground, sun 88°   | 4D 2.03e-2 / 1.38e-1 | sky-view 1.04e-3 / 7.12e-3
+    //   sunset, ground, sun 90°   | 4D 4.42e-2 / 4.36e-1 | sky-view 4.14e-3 / 5.26e-2
+    //   twilight, ground, sun 94° | 4D 5.13e-1 / 9.69    | sky-view 1.14e-2 / 2.15e-1
+    // The claim of the sky-view path: no worse than the 4D tables by day, better at sunset and
+    // in twilight, in RMS and max — asserted as such (a regression of either path shows).
+    for (name, lut4d, sky_view) in &results {
+        if name.starts_with("day") {
+            assert!(sky_view.rms <= lut4d.rms && sky_view.max <= lut4d.max, "{name}: sky-view worse than the 4D tables by day");
+        } else {
+            assert!(sky_view.rms < 0.5 * lut4d.rms && sky_view.max < 0.5 * lut4d.max, "{name}: sky-view not clearly better");
+        }
+    }
+    // And absolute bounds, with ~2× margin over the measured values above.
+    let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (3e-2, 0.5)];
+    for ((name, _, sky_view), (rms, max)) in results.iter().zip(bound) {
+        assert!(sky_view.rms <= rms && sky_view.max <= max, "{name}: sky-view rms {:.2e} max {:.2e}", sky_view.rms, sky_view.max);
+    }
+}
+
+#[test]
+fn sky_view_is_finite_for_every_viewer() {
+    let sky = Sky::earth();
+    for height in [0.0, 2.0, 10_000.0, 99_999.0, 100_000.0, 400_000.0, 1e7] {
+        for sun_zenith in [0.0f32, 60.0, 89.9, 90.0, 96.0, 120.0, 180.0] {
+            let s = sun_zenith.to_radians();
+            let lut = skylut::sky_view::SkyViewLut::new(&sky, height, Vec3::new(s.sin(), 0.0, s.cos()), [24, 16]);
+            for (i, t) in lut.texels().iter().enumerate() {
+                assert!(t.iter().all(|v| v.is_finite() && *v >= 0.0), "height {height}, sun {sun_zenith}°: texel {i} = {t:?}");
+            }
+            for view in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.2, 0.01)] {
+                let l = lut.view_radiance(&sky, view);
+                assert!(l.is_finite() && l.min_element() >= 0.0, "height {height}, sun {sun_zenith}°, view {view}: {l}");
+            }
+        }
+    }
+}
