@@ -110,13 +110,17 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel
         let dt = t1 - t0;
         let h = max(altitude_along_ray_from(r, e.height, e.mu, t, bottom), 0.0);
         let r_t = bottom + h;
-        let extinction = extinction_at(a, h);
+        let density_r = profile_density(a.rayleigh_density, h);
+        let density_m = profile_density(a.mie_density, h);
+        // extinction_at (atmosphere.wgsl) with the two densities computed once.
+        let extinction = a.rayleigh_scattering.xyz * density_r + a.mie_extinction.xyz * density_m
+            + a.absorption_extinction.xyz * profile_density(a.absorption_density, h);
         let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
         let step = exp(-extinction * dt);
         let integral = select(vec3<f32>(dt), (1.0 - step) / max(extinction, vec3<f32>(1e-30)), extinction > vec3<f32>(0.0));
         let weight = transmittance * a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t) * integral;
-        out.rayleigh = out.rayleigh + weight * a.rayleigh_scattering.xyz * profile_density(a.rayleigh_density, h);
-        out.mie = out.mie + weight * a.mie_scattering.xyz * profile_density(a.mie_density, h);
+        out.rayleigh = out.rayleigh + weight * a.rayleigh_scattering.xyz * density_r;
+        out.mie = out.mie + weight * a.mie_scattering.xyz * density_m;
         transmittance = transmittance * step;
     }
     if (hits_ground) {

@@ -34,9 +34,15 @@ fn sky_view_part(i0: vec2<u32>, f: vec2<f32>, offset: u32) -> vec3<f32> {
     return mix(mix(a, b, f.x), mix(c, d, f.x), f.y);
 }
 
-// Radiance along view from the table (sun disk excluded): the phase functions of the view's
-// own ν times the phase-free parts. Twin of skylut::sky_view::SkyViewLut::radiance.
-fn sky_view_lookup(view: vec3<f32>) -> vec3<f32> {
+// Radiance along view (unit) from the table (sun disk excluded): the phase functions of the
+// view's own ν times the phase-free parts; and whether the view hits the ground (below the
+// table's horizon row, θ > θ_h). Twin of skylut::sky_view::SkyViewLut::radiance.
+struct SkyViewLookup {
+    radiance: vec3<f32>,
+    hits_ground: bool,
+}
+
+fn sky_view_lookup(view: vec3<f32>) -> SkyViewLookup {
     let p = sky.planet;
     let h = max(frame.height_m, 0.0);
     let size = vec2<u32>(textureDimensions(sky_view_table).x / 2u, textureDimensions(sky_view_table).y);
@@ -46,19 +52,24 @@ fn sky_view_lookup(view: vec3<f32>) -> vec3<f32> {
     let i0 = min(vec2<u32>(floor(x)), size - 2u);
     let f = x - vec2<f32>(i0);
     let nu = clamp(dot(view, sun), -1.0, 1.0);
-    return sky_view_part(i0, f, 0u) * rayleigh_phase(nu) + sky_view_part(i0, f, size.x) * sky_mie_phase(nu);
+    var out: SkyViewLookup;
+    out.radiance = sky_view_part(i0, f, 0u) * rayleigh_phase(nu) + sky_view_part(i0, f, size.x) * sky_mie_phase(nu);
+    out.hits_ground = uv.y > 0.5;
+    return out;
 }
 
 @fragment
 fn fs_sky_view(in: SkyPassOut) -> @location(0) vec4<f32> {
     let view = frame_direction(in.ndc);
     let sun = frame.sun_direction;
-    var radiance = sky_view_lookup(view);
-    if (!sky_view_hits_ground(frame.height_m, view)) {
+    let l = sky_view_lookup(view);
+    var radiance = l.radiance;
+    // The sun disk, where the ray misses the ground: the angle only near the sun (cos α to
+    // O(α⁴) ≈ 10⁻¹⁰; sun_disk_limb_darkening is 0 past the edge anyway).
+    let alpha = sky.sun_angular_radius;
+    if (!l.hits_ground && dot(view, sun) > 1.0 - 0.5 * alpha * alpha - 1e-6) {
         let x = sky_small_angle(view, sun) / sky.sun_angular_radius;
-        if (x <= 1.0) {
-            radiance = radiance + sky_sun_radiance(frame.height_m, sun) * sun_disk_limb_darkening(x);
-        }
+        radiance = radiance + sky_sun_radiance(frame.height_m, sun) * sun_disk_limb_darkening(x);
     }
     return vec4<f32>(max(radiance, vec3<f32>(0.0)) * frame.exposure, 1.0);
 }

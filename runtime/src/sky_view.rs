@@ -240,7 +240,9 @@ impl SkyViewLut {
     pub fn view_radiance(&self, sky: &Sky, view: Vec3) -> Vec3 {
         let view = view.normalize_or(Vec3::Z);
         let mut radiance = self.radiance(sky, view).as_dvec3();
-        if !sky.view_hits_ground(self.height_m, view) {
+        // The table's own split: below its horizon row (θ > θ_h) the ray hits the ground.
+        let [_, v] = sky_view_uv(self.radius, self.bottom, view.z as f64, 1.0);
+        if v <= 0.5 {
             radiance += sun_disk_radiance(sky, self.height_m, view, self.sun);
         }
         radiance.max(DVec3::ZERO).as_vec3()
