@@ -37,42 +37,13 @@ use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_e
 use glam::{DVec3, Vec3};
 use wgpu::util::DeviceExt;
 
-/// `geometry.wgsl`, `mapping.wgsl`, `atmosphere.wgsl`, `sky.wgsl` and `aerial.wgsl` joined:
-/// the WGSL library to prepend to a shader that computes aerial perspective (group 0,
-/// bindings 0–3 and 5).
-pub const AERIAL_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/atmosphere.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n",
-    include_str!("../shaders/aerial.wgsl"),
-    "\n"
-);
+/// `aerial.wgsl` with its dependencies ([`crate::shaders::compose`]): the WGSL library to
+/// prepend to a shader that computes aerial perspective (group 0, bindings 0–3 and 5).
+pub static AERIAL_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["aerial.wgsl"]));
 
-/// [`AERIAL_WGSL`] followed by `view.wgsl` (`RenderView`, `vs_fullscreen`, `pixel_direction`),
-/// `render_sky.wgsl` (the `render_view` binding) and the pass (`aerial_pass.wgsl`).
-pub const AERIAL_PASS_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/atmosphere.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n",
-    include_str!("../shaders/aerial.wgsl"),
-    "\n",
-    include_str!("../shaders/view.wgsl"),
-    "\n",
-    include_str!("../shaders/render_sky.wgsl"),
-    "\n",
-    include_str!("../shaders/aerial_pass.wgsl"),
-    "\n"
-);
+/// The pass: `aerial_pass.wgsl` (with `view.wgsl` and `render_sky.wgsl` for the camera and the
+/// `render_view` binding) and its dependencies.
+pub static AERIAL_PASS_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["aerial_pass.wgsl"]));
 
 /// Distances at or above this (m) are sky: the colour passes through.
 pub const SKY_DISTANCE: f32 = 1e30;
@@ -181,7 +152,7 @@ impl AerialRenderer {
             });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut aerial_pass.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(AERIAL_PASS_WGSL.into()),
+                source: wgpu::ShaderSource::Wgsl(AERIAL_PASS_WGSL.as_str().into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("skylut aerial pipeline layout"),
@@ -438,4 +409,29 @@ pub fn apply_cpu(luts: &Luts, mode: AerialMode, view: &SkyView, colour: &[[f32; 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn aerial_uniforms_match_aerial_wgsl() {
+        type U = AerialUniforms;
+        let p = offset_of!(U, profiles);
+        crate::shaders::assert_layout(
+            "aerial.wgsl",
+            "AerialParams",
+            size_of::<U>(),
+            &[
+                ("atmosphere", offset_of!(U, atmosphere)),
+                ("profile_kinds", offset_of!(U, profile_kinds)),
+                ("rayleigh_profile", p),
+                ("mie_profile", p + 16),
+                ("ozone_profile", p + 32),
+                ("columns", offset_of!(U, columns)),
+            ],
+        );
+    }
 }

@@ -37,14 +37,8 @@ pub fn horizon_mu(r: f64, bottom: f64) -> f64 {
     -((r - bottom) * (r + bottom)).max(0.0).sqrt() / r
 }
 
-/// Fraction of the sun disk (angular radius `sun_angular_radius`, rad) above the horizon at
-/// radius `r` for a sun at zenith cosine `mu_s`: Bruneton's approximation, a smoothstep of μs
-/// over ±(bottom/r)·α around the horizon cosine there.
-pub fn sun_visible_fraction(r: f64, mu_s: f64, bottom: f64, sun_angular_radius: f64) -> f64 {
-    let half_width = (bottom / r).min(1.0) * sun_angular_radius;
-    let x = ((mu_s - horizon_mu(r, bottom) + half_width) / (2.0 * half_width)).clamp(0.0, 1.0);
-    x * x * (3.0 - 2.0 * x)
-}
+/// The sun disk's visible fraction lives with the disk's other formula in [`crate::sun_disk`].
+pub use crate::sun_disk::sun_visible_fraction;
 
 /// [`horizon_mu`] from the altitude `h` (m) above the ground: −√(h(2R + h))/(R + h), the form
 /// the f32 shaders use (r − R would lose half a metre there).

@@ -28,6 +28,7 @@ pub mod mapping;
 pub mod phase;
 #[cfg(feature = "sun")]
 pub mod sun;
+pub mod sun_disk;
 pub mod sky;
 #[cfg(feature = "gpu")]
 pub mod render;
@@ -35,6 +36,8 @@ pub mod render;
 pub mod gpu_luts;
 #[cfg(feature = "gpu")]
 pub mod sky_pass;
+#[cfg(feature = "gpu")]
+pub mod shaders;
 pub mod frame;
 pub mod sky_view;
 pub mod render_cpu;

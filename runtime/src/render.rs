@@ -52,31 +52,12 @@ use glam::Vec3;
 pub use crate::render_cpu::{limb_darkening, render_cpu, view_radiance, LIMB_DARKENING_U};
 pub use crate::view::{pixel_direction, Projection, RenderError, SkyView};
 
-/// `geometry.wgsl`, `mapping.wgsl` and `sky.wgsl` joined: the WGSL library to prepend to a
-/// shader that samples the sky (bind group 0, bindings 0–3; see `runtime/shaders/sky.wgsl`).
-pub const SKY_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n"
-);
+/// `sky.wgsl` with its dependencies ([`crate::shaders::compose`]): the WGSL library to prepend
+/// to a shader that samples the sky (bind group 0, bindings 0–3; see `runtime/shaders/sky.wgsl`).
+pub static SKY_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["sky.wgsl"]));
 
-/// [`SKY_WGSL`] followed by the camera (`runtime/shaders/view.wgsl`) and the render pass
-/// (`runtime/shaders/render_sky.wgsl`).
-pub const RENDER_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n",
-    include_str!("../shaders/view.wgsl"),
-    "\n",
-    include_str!("../shaders/render_sky.wgsl"),
-    "\n"
-);
+/// The sky render pass: `render_sky.wgsl` (camera of `view.wgsl`) with its dependencies.
+pub static RENDER_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["render_sky.wgsl"]));
 
 /// Binding 0 of `runtime/shaders/sky.wgsl` (`SkyUniforms`), 112 bytes in WGSL uniform layout.
 #[repr(C)]
@@ -294,7 +275,7 @@ impl SkyRenderer {
             });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut render_sky.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(RENDER_WGSL.into()),
+                source: wgpu::ShaderSource::Wgsl(RENDER_WGSL.as_str().into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("skylut sky pipeline layout"),
@@ -693,3 +674,59 @@ pub fn capture_errors<T>(device: &wgpu::Device, f: impl FnOnce() -> T) -> (T, Op
     (value, validation.or(internal).or(out_of_memory))
 }
 
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+    use crate::shaders::assert_layout;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn sky_uniforms_match_sky_wgsl() {
+        type S = SkyUniforms;
+        let pad = offset_of!(S, _pad);
+        assert_layout(
+            "sky.wgsl",
+            "SkyUniforms",
+            size_of::<S>(),
+            &[
+                ("planet", offset_of!(S, bottom_radius)),
+                ("sizes", offset_of!(S, optical_depth_sizes)),
+                ("rayleigh_scattering", offset_of!(S, rayleigh_scattering)),
+                ("reference_column", offset_of!(S, reference_column)),
+                ("solar_irradiance", offset_of!(S, solar_irradiance)),
+                ("sun_angular_radius", offset_of!(S, sun_angular_radius)),
+                ("ground_albedo", offset_of!(S, ground_albedo)),
+                ("mie_g", offset_of!(S, mie_g)),
+                ("mie_phase_model", offset_of!(S, mie_phase_model)),
+                ("sun_attenuation", offset_of!(S, sun_attenuation)),
+                ("_pad0", pad),
+                ("_pad1", pad + 4),
+            ],
+        );
+    }
+
+    #[test]
+    fn render_view_uniforms_match_view_wgsl() {
+        type V = RenderViewUniforms;
+        let pad = offset_of!(V, _pad);
+        assert_layout(
+            "render_sky.wgsl",
+            "RenderView",
+            size_of::<V>(),
+            &[
+                ("orientation", offset_of!(V, orientation)),
+                ("sun_direction", offset_of!(V, sun_direction)),
+                ("exposure", offset_of!(V, exposure)),
+                ("height_m", offset_of!(V, height_m)),
+                ("tan_half_fov", offset_of!(V, tan_half_fov)),
+                ("width", offset_of!(V, width)),
+                ("height", offset_of!(V, height)),
+                ("projection", offset_of!(V, projection)),
+                ("_pad0", pad),
+                ("_pad1", pad + 4),
+                ("_pad2", pad + 8),
+            ],
+        );
+    }
+}

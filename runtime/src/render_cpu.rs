@@ -7,18 +7,7 @@ use crate::sky::Sky;
 use crate::view::{pixel_direction, SkyView};
 use glam::{DVec3, Vec3};
 
-/// Linear limb-darkening coefficient of the sun disk: I(μ)/I(1) = 1 − u(1 − μ).
-pub const LIMB_DARKENING_U: f64 = 0.6;
-
-/// Limb darkening normalized to mean 1 over the disk, at `x` = angular distance from the
-/// disk centre / angular radius (0 outside): (1 − u(1 − μ)) / (1 − u/3), μ = √(1 − x²).
-pub fn limb_darkening(x: f64) -> f64 {
-    if x > 1.0 {
-        return 0.0;
-    }
-    let mu = (1.0 - x * x).max(0.0).sqrt();
-    (1.0 - LIMB_DARKENING_U * (1.0 - mu)) / (1.0 - LIMB_DARKENING_U / 3.0)
-}
+pub use crate::sun_disk::{limb_darkening, LIMB_DARKENING_U};
 
 /// Everything seen along one view ray (W m⁻² sr⁻¹ nm⁻¹): sky, or lit ground, or black space,
 /// plus the limb-darkened sun disk when the view is within the sun's angular radius and the ray

@@ -13,42 +13,11 @@ use crate::frame::Frame;
 use crate::gpu_luts::GpuLuts;
 use crate::render::{capture_errors, uniform_entry, RenderError};
 
-/// The WGSL of the recording sky pass.
-pub const SKY_PASS_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n",
-    include_str!("../shaders/frame.wgsl"),
-    "\n",
-    include_str!("../shaders/sky_pass.wgsl"),
-    "\n"
-);
+/// The WGSL of the recording sky pass: `sky_pass.wgsl` and its dependencies.
+pub static SKY_PASS_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["sky_pass.wgsl"]));
 
-/// The WGSL of the sky-view mode: [`SKY_PASS_WGSL`]'s parts plus `atmosphere.wgsl`,
-/// `sun_disk.wgsl`, `sky_view.wgsl` and `sky_view_pass.wgsl`.
-pub const SKY_VIEW_PASS_WGSL: &str = concat!(
-    include_str!("../shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../shaders/mapping.wgsl"),
-    "\n",
-    include_str!("../shaders/atmosphere.wgsl"),
-    "\n",
-    include_str!("../shaders/sky.wgsl"),
-    "\n",
-    include_str!("../shaders/sun_disk.wgsl"),
-    "\n",
-    include_str!("../shaders/frame.wgsl"),
-    "\n",
-    include_str!("../shaders/sky_pass.wgsl"),
-    "\n",
-    include_str!("../shaders/sky_view.wgsl"),
-    "\n",
-    include_str!("../shaders/sky_view_pass.wgsl"),
-    "\n"
-);
+/// The WGSL of the sky-view mode: `sky_view_pass.wgsl` and its dependencies.
+pub static SKY_VIEW_PASS_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["sky_view_pass.wgsl"]));
 
 /// How the sky pass gets each pixel's radiance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -204,8 +173,8 @@ impl SkyPass {
                 mapped_at_creation: false,
             });
             let (wgsl, fs) = match mode {
-                SkyMode::Lut4d => (SKY_PASS_WGSL, "fs_sky_pass"),
-                SkyMode::SkyView { .. } => (SKY_VIEW_PASS_WGSL, "fs_sky_view"),
+                SkyMode::Lut4d => (SKY_PASS_WGSL.as_str(), "fs_sky_pass"),
+                SkyMode::SkyView { .. } => (SKY_VIEW_PASS_WGSL.as_str(), "fs_sky_view"),
             };
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut sky pass"),
@@ -357,5 +326,31 @@ impl SkyPass {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn frame_uniforms_match_frame_wgsl() {
+        type F = FrameUniforms;
+        let pad = offset_of!(F, _pad);
+        crate::shaders::assert_layout(
+            "sky_pass.wgsl",
+            "Frame",
+            size_of::<F>(),
+            &[
+                ("clip_to_enu", offset_of!(F, clip_to_enu)),
+                ("sun_direction", offset_of!(F, sun_direction)),
+                ("exposure", offset_of!(F, exposure)),
+                ("height_m", offset_of!(F, height_m)),
+                ("far_depth", offset_of!(F, far_depth)),
+                ("_pad0", pad),
+                ("_pad1", pad + 4),
+            ],
+        );
     }
 }

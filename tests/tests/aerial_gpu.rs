@@ -348,6 +348,7 @@ fn sets_without_mie_or_with_the_linear_mapping_match_cpu() {
             precision: Precision::Float,
             samples: Samples { optical_depth: 64, view: 16, sun: 16 },
             domain,
+            ..BakeOptions::default()
         };
         let sky = Sky::new(bake_cpu(atmosphere, &options).0);
         let view = panorama(2000.0, 60.0);

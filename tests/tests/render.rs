@@ -549,6 +549,7 @@ fn sets_without_mie_or_with_other_domains_render_like_the_cpu() {
             precision: Precision::Float,
             samples: Samples { optical_depth: 64, view: 16, sun: 16 },
             domain,
+            ..BakeOptions::default()
         };
         let sky = Sky::new(bake_cpu(atmosphere, &options).0);
         assert_eq!(sky.luts().has_mie(), atmosphere.mie_enabled);
