@@ -160,8 +160,8 @@ impl AerialRenderer {
                 immediate_size: 0,
             });
             // The aerial mode and the shader paths the baked set supports (see crate::render).
-            let [linear, has_mie] = gpu_luts.wgsl_constants();
-            let constants = [("AERIAL_MODE", wgsl_mode(mode) as f64), linear, has_mie];
+            let mut constants = vec![("AERIAL_MODE", wgsl_mode(mode) as f64)];
+            constants.extend(gpu_luts.wgsl_constants());
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("skylut aerial pipeline"),
                 layout: Some(&pipeline_layout),

@@ -17,7 +17,7 @@ pub struct GpuLuts {
     views: [wgpu::TextureView; 3],
     sky_buffer: wgpu::Buffer,
     atmosphere_buffer: wgpu::Buffer,
-    constants: [(&'static str, f64); 2],
+    constants: [(&'static str, f64); 4],
 }
 
 impl GpuLuts {
@@ -35,7 +35,7 @@ impl GpuLuts {
 
     /// The pipeline-overridable constants of the shader paths this set supports
     /// ([`Luts::wgsl_constants`]): pass them to every pipeline that samples these tables.
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 2] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 4] {
         self.constants
     }
 

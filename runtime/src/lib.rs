@@ -25,6 +25,7 @@ pub mod format;
 pub mod geometry;
 pub mod lut;
 pub mod mapping;
+pub mod normalization;
 pub mod phase;
 #[cfg(feature = "sun")]
 pub mod sun;
@@ -53,6 +54,7 @@ pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
 pub use lut::{Luts, RaySample};
 pub use mapping::{LutDomain, LutSizes, Parameterization};
+pub use normalization::InscatterEncoding;
 #[cfg(feature = "sun")]
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
 pub use sky::Sky;

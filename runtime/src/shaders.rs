@@ -25,7 +25,8 @@ pub const MODULES: &[Module] = &[
     module!("geometry.wgsl", []),
     module!("atmosphere.wgsl", []),
     module!("mapping.wgsl", ["geometry.wgsl"]),
-    module!("sky.wgsl", ["geometry.wgsl", "mapping.wgsl"]),
+    module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl"]),
+    module!("sky.wgsl", ["geometry.wgsl", "mapping.wgsl", "normalization.wgsl"]),
     module!("sun_disk.wgsl", ["geometry.wgsl"]),
     module!("aerial.wgsl", ["atmosphere.wgsl", "sky.wgsl"]),
     module!("view.wgsl", []),
@@ -38,7 +39,7 @@ pub const MODULES: &[Module] = &[
     module!("integrate.wgsl", ["atmosphere.wgsl", "geometry.wgsl"]),
     module!("bake_common.wgsl", ["atmosphere.wgsl", "mapping.wgsl"]),
     module!("bake_optical_depth.wgsl", ["bake_common.wgsl", "integrate.wgsl"]),
-    module!("bake_inscatter.wgsl", ["bake_common.wgsl", "integrate.wgsl"]),
+    module!("bake_inscatter.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
     module!("raymarch.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "view.wgsl"]),
 ];
 

@@ -92,12 +92,12 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured (192 × 144 texels, 64 steps; 4D = the default Earth tables):
-    //   day, ground, sun 45°      | 4D 1.24e-3 / 7.92e-3 | sky-view 4.23e-4 / 2.34e-3
-    //   day, 5 km, sun 30°        | 4D 5.29e-4 / 4.42e-3 | sky-view 3.77e-4 / 1.11e-3
-    //   sunset, ground, sun 88°   | 4D 2.03e-2 / 1.38e-1 | sky-view 1.04e-3 / 7.12e-3
-    //   sunset, ground, sun 90°   | 4D 4.42e-2 / 4.36e-1 | sky-view 4.14e-3 / 5.26e-2
-    //   twilight, ground, sun 94° | 4D 5.13e-1 / 9.69    | sky-view 1.14e-2 / 2.15e-1
+    // Measured, RMS / max (192 × 144 texels, 64 steps; 4D = the default Earth tables, bake v2):
+    //   day, ground, sun 45°      | 4D 1.18e-3 / 7.94e-3 | sky-view 4.23e-4 / 2.34e-3
+    //   day, 5 km, sun 30°        | 4D 5.03e-4 / 4.19e-3 | sky-view 3.77e-4 / 1.11e-3
+    //   sunset, ground, sun 88°   | 4D 6.14e-3 / 3.64e-2 | sky-view 1.04e-3 / 7.12e-3
+    //   sunset, ground, sun 90°   | 4D 1.79e-2 / 1.57e-1 | sky-view 4.14e-3 / 5.26e-2
+    //   twilight, ground, sun 94° | 4D 3.43e-2 / 5.20e-1 | sky-view 1.14e-2 / 2.15e-1
     // The claim of the sky-view path: no worse than the 4D tables by day, better at sunset and
     // in twilight, in RMS and max — asserted as such (a regression of either path shows).
     for (name, lut4d, sky_view) in &results {
