@@ -13,6 +13,8 @@ override SKYLUT_GEOMETRIC_SUN: bool = true;
 const MIN_RAY_LENGTH: f32 = 1.0;
 // Twin of skylut::normalization::NEAR_AXIS.
 const NEAR_AXIS: f32 = 1e-5;
+// Twin of skylut::normalization::MIN_SHADOW_FRACTION.
+const MIN_SHADOW_FRACTION: f32 = 1e-6;
 const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
@@ -146,6 +148,13 @@ fn one_minus_exp_neg(x: f32) -> f32 {
     return 1.0 - exp(-x);
 }
 
+// The sun disk's visible fraction at distance t along the ray (r, μ).
+fn model_disk_fraction(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, t: f32, sun_angular_radius: f32) -> f32 {
+    let r_t = radius_along_ray(r, mu, t);
+    let h_t = max(altitude_along_ray_from(r, h0, mu, t, p.bottom_radius), 0.0);
+    return sun_disk_fraction(r_t, h_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), p.bottom_radius, sun_angular_radius);
+}
+
 // Sorts the first `count` entries of a cut list (at most 8) in place.
 fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     for (var i = 1u; i < count; i = i + 1u) {
@@ -193,6 +202,7 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         sort_cuts(&cuts, count);
     }
     var column = vec3<f32>(0.0);
+    var whole = vec3<f32>(0.0); // the model without the shadow
     var m_a = 0.0; // column from the viewer to the current cut, in units of c₀
     for (var i = 0u; i + 1u < count; i = i + 1u) {
         let a = cuts[i];
@@ -206,23 +216,23 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
             weight = 0.0;
         } else if (penumbra.z > 0.0 && middle > penumbra.x && middle < penumbra.y) {
-            // The visible fraction of the sun disk at the piece's middle.
-            let r_m = radius_along_ray(r, mu, middle);
-            let h_m = max(altitude_along_ray_from(r, h0, mu, middle, p.bottom_radius), 0.0);
-            weight = sun_disk_fraction(r_m, h_m, sun_mu_along_ray(r, mu_s, nu, middle, r_m), p.bottom_radius, sun_angular_radius);
+            // Simpson's mean of the sun disk's visible fraction over the piece.
+            weight = (model_disk_fraction(p, r, h0, mu, mu_s, nu, a, sun_angular_radius)
+                + 4.0 * model_disk_fraction(p, r, h0, mu, mu_s, nu, middle, sun_angular_radius)
+                + model_disk_fraction(p, r, h0, mu, mu_s, nu, b, sun_angular_radius)) / 6.0;
         }
-        if (weight > 0.0) {
-            for (var c = 0; c < 3; c = c + 1) {
-                let k = rayleigh_scattering[c] * c0;
-                if (k > 0.0) {
-                    column[c] = column[c] + weight * exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
-                } else {
-                    column[c] = column[c] + weight * (m_b - m_a);
-                }
+        for (var c = 0; c < 3; c = c + 1) {
+            let k = rayleigh_scattering[c] * c0;
+            var piece_column = m_b - m_a;
+            if (k > 0.0) {
+                piece_column = exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
             }
+            column[c] = column[c] + weight * piece_column;
+            whole[c] = whole[c] + piece_column;
         }
         m_a = m_b;
     }
+    column = max(column, MIN_SHADOW_FRACTION * whole);
     if (hits_ground) {
         column = column * max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
     }

@@ -14,9 +14,11 @@
 //! - k = β_R·c₀ is the vertical Rayleigh optical depth of the channel: the closed form is the
 //!   integral of e^{−k·m} dm, the shape of the seed paper's eq. 9 (S ∝ 1 − e^{−τ});
 //! - the pieces are cut where the ray crosses the planet's **umbra** (no part of the sun disk
-//!   visible, weight 0) and **penumbra** (part of it, weighted by the visible fraction of the
-//!   disk at the piece's middle) — both cones along the sun direction, solved in closed form by
-//!   [`shadow_cone_interval`]. By day no piece is cut and N
+//!   visible, weight 0) and **penumbra** (part of it, weighted by the mean visible fraction of
+//!   the disk over the piece) — both cones along the sun direction, solved in closed form by
+//!   [`shadow_cone_interval`]; N is kept at least [`MIN_SHADOW_FRACTION`] of the uncut model,
+//!   so a ray the model calls dark but that catches light at a penumbra's edge cannot store
+//!   an outlier that would take the half-float storage scale with it. By day no piece is cut and N
 //!   is the model of earlier versions; at sunset and in twilight N follows the Earth's shadow
 //!   as it sweeps over the ray, which is what made S vary by orders of magnitude within one
 //!   texel of the sun axis;
@@ -67,6 +69,12 @@ pub struct NormalizationModel {
     pub sun_angular_radius: f64,
     pub encoding: InscatterEncoding,
 }
+
+/// The shadow-aware model N is kept at least this share of the model without the shadow
+/// (the same ray wholly sunlit): the stored ratio S/N then stays below ~10⁶ of its daytime
+/// size, inside half floats' 2³⁰ with room, where an unbounded one (measured 3·10⁹ on a ground
+/// ray in the Earth's shadow at 64 sun zeniths) flushed the rest of the table to zero.
+pub const MIN_SHADOW_FRACTION: f64 = 1e-6;
 
 /// Below this |1 − (1 + α²)ν²| the cone intersection is solved as linear in t: the quadratic
 /// term is then negligible along an atmosphere-sized ray, and in f32 (the WGSL twin) 1 − ν²
@@ -154,7 +162,8 @@ pub fn shadow_cone_interval(r: f64, mu: f64, mu_s: f64, nu: f64, bottom: f64, d:
 
 /// The ray [0, d] cut at the umbra's and the penumbra's ends into consecutive pieces [a, b]
 /// with their model weight: 1 in full sun, the sun disk's visible fraction at the piece's
-/// middle in the penumbra, 0 in the umbra. At most 5 pieces.
+/// piece in the penumbra (Simpson's mean of its ends and middle), 0 in the umbra. At most 5
+/// pieces.
 pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<(f64, f64, f64)> {
     let umbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, sun_angular_radius);
     let penumbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, -sun_angular_radius);
@@ -172,9 +181,13 @@ pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, su
             let weight = if inside(umbra, middle) {
                 0.0
             } else if inside(penumbra, middle) {
-                let r_m = crate::geometry::radius_along_ray(r, mu, middle);
-                let mu_s_m = crate::geometry::sun_mu_along_ray(r, mu_s, nu, middle, r_m);
-                crate::geometry::sun_visible_fraction(r_m, mu_s_m, bottom, sun_angular_radius)
+                // Simpson's mean of the visible fraction over the piece (ends and middle): a
+                // long grazing piece can be dark in the middle and lit at one end.
+                let fraction = |t: f64| {
+                    let r_t = crate::geometry::radius_along_ray(r, mu, t);
+                    crate::geometry::sun_visible_fraction(r_t, crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, sun_angular_radius)
+                };
+                (fraction(p[0]) + 4.0 * fraction(middle) + fraction(p[1])) / 6.0
             } else {
                 1.0
             };
@@ -254,10 +267,12 @@ pub fn inscatter_normalization(
         .collect();
     std::array::from_fn(|c| {
         let k = model.rayleigh_scattering[c] * c0;
-        let column: f64 = ends
-            .iter()
-            .map(|&(m_a, m_b, w)| w * if k > 0.0 { -(-k * m_a).exp() * (-k * (m_b - m_a)).exp_m1() } else { m_b - m_a })
-            .sum();
+        let piece = |m_a: f64, m_b: f64| if k > 0.0 { -(-k * m_a).exp() * (-k * (m_b - m_a)).exp_m1() } else { m_b - m_a };
+        let (lit, whole) = ends.iter().fold((0.0, 0.0), |(lit, whole), &(m_a, m_b, w)| {
+            let p = piece(m_a, m_b);
+            (lit + w * p, whole + p)
+        });
+        let column = lit.max(MIN_SHADOW_FRACTION * whole);
         let n = if k > 0.0 { column / k } else { column };
         if ray_hits_ground { n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) } else { n }
     })
