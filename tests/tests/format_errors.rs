@@ -138,3 +138,17 @@ fn size_mismatch_is_an_error() {
     let e = error_of(&dir);
     assert!(e.contains("sizes say 8x40"), "{e}");
 }
+
+/// A set of the previous format version (1: inscatter normalized without the shadow model,
+/// no `skylut.encoding`) is refused with a message that names the version and says to
+/// re-bake, never decoded with the wrong model. (The header is the one version-1 files carry;
+/// `git show 5816ab6:luts/earth/optical_depth.exr` is a genuine one and fails the same way.)
+#[test]
+fn previous_format_version_asks_for_a_re_bake() {
+    let dir = baked("version1", &Atmosphere::earth());
+    for file in ["optical_depth.exr", "inscatter.exr"] {
+        set_attribute(&dir.join(file), "skylut.format_version", "1");
+    }
+    let e = error_of(&dir);
+    assert!(e.contains("format version \"1\"") && e.contains("re-bake"), "{e}");
+}
