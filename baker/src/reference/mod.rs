@@ -27,10 +27,10 @@ pub struct Samples {
 
 impl Samples {
     /// The bake defaults (`docs/ACCURACY.md` has the study behind them): 256 Simpson intervals
-    /// per piece of an optical-depth ray, 8 Gauss–Legendre nodes per piece of a view ray (the
+    /// per piece of an optical-depth ray, 12 Gauss–Legendre nodes per piece of a view ray (the
     /// bake's own quadrature, `skylut_baker::bake::quadrature`), and 32 Simpson intervals per
     /// sun-ray piece for the opt-in nested bake only.
-    pub const BAKE: Samples = Samples { optical_depth: 256, view: 8, sun: 32 };
+    pub const BAKE: Samples = Samples { optical_depth: 256, view: 12, sun: 32 };
     /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative, by day
     /// and in twilight (`tests/tests/reference.rs`; measured ≤ 1.2·10⁻⁷), given the reference's
     /// splits of view and sun rays at the shadow edges and at the density profiles' kinks.
