@@ -205,6 +205,24 @@ mod journal_and_checksums {
     }
 
     #[test]
+    fn concurrent_saves_into_one_directory_leave_one_complete_set() {
+        let sets: Vec<Luts> = (0..4).map(|k| bake_cpu(&Atmosphere::earth(), &small(6 + 2 * k)).0).collect();
+        let dir = super::temp("concurrent");
+        std::thread::scope(|scope| {
+            for luts in &sets {
+                let dir = &dir;
+                scope.spawn(move || {
+                    for _ in 0..5 {
+                        save_luts(dir, luts).expect("a save beside others succeeds");
+                    }
+                });
+            }
+        });
+        let loaded = load_luts(&dir).unwrap();
+        assert!(sets.contains(&loaded), "the directory holds none of the saved sets");
+    }
+
+    #[test]
     fn a_damaged_journal_is_an_error_naming_it() {
         let dir = saved("bad-journal", &bake_cpu(&Atmosphere::earth(), &small(8)).0);
         for (text, needle) in [

@@ -58,6 +58,15 @@ fn verify_ends_quietly() {
 }
 
 #[test]
+fn eval_ends_quietly() {
+    let dir = temp("eval");
+    // A small quick run (60 + 30 reference queries on the CPU, seconds) whose "wrote" lines
+    // meet a closed pipe; the report is still written.
+    closed_after(&["eval", "--quick", "--queries", "60", "--backends", "cpu", "--out", dir.to_str().unwrap()], 1);
+    assert!(dir.join("ACCURACY.md").exists());
+}
+
+#[test]
 fn sample_ends_quietly_on_a_long_output() {
     let dir = temp("sample");
     let queries = dir.join("q.csv");

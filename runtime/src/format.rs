@@ -296,13 +296,19 @@ fn commit_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), LutError> {
 fn recover_pending(dir: &Path) -> Result<(), LutError> {
     let journal_path = dir.join(PENDING_FILE);
     let Some(entries) = read_pending(dir)? else { return Ok(()) };
+    // A file or journal already gone was moved by another save completing the same journal.
+    let gone = |e: &std::io::Error| e.kind() == std::io::ErrorKind::NotFound;
     for (tmp, target) in entries {
-        if tmp.exists() {
-            std::fs::rename(&tmp, &target).map_err(|e| io_error(&target, e))?;
+        match std::fs::rename(&tmp, &target) {
+            Err(e) if !gone(&e) => return Err(io_error(&target, e)),
+            _ => {}
         }
     }
     sync_dir(dir);
-    std::fs::remove_file(&journal_path).map_err(|e| io_error(&journal_path, e))?;
+    match std::fs::remove_file(&journal_path) {
+        Err(e) if !gone(&e) => return Err(io_error(&journal_path, e)),
+        _ => {}
+    }
     sync_dir(dir);
     Ok(())
 }

@@ -238,7 +238,9 @@ pub fn loader_seeds() -> Vec<(Vec<u8>, Vec<u8>)> {
         (Atmosphere::paper(), Precision::Float, restricted),
         (no_mie, Precision::Half, LutDomain::default()),
     ];
-    let dir = std::env::temp_dir().join(format!("skylut-fuzz-seeds-{}", std::process::id()));
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("skylut-fuzz-seeds-{}-{call}", std::process::id()));
     let seeds = sets
         .iter()
         .map(|(atmosphere, precision, domain)| {
