@@ -1,5 +1,5 @@
 //! Progress is drawn on a terminal only: not when stderr is a pipe or a file, not with
-//! `--quiet`. A terminal is given by util-linux's `script`, which runs the command in a pty.
+//! `--quiet`. A terminal is given by `script` (Debian package bsdutils), which runs the command in a pty.
 
 use std::path::Path;
 use std::process::Command;
@@ -24,7 +24,7 @@ fn on_a_terminal(command: &str) -> Option<String> {
 #[test]
 fn progress_shows_on_a_terminal_only() {
     let Some(shown) = on_a_terminal(&verify_args(false)) else {
-        assert_ne!(std::env::var("CI").as_deref(), Ok("true"), "CI=true but `script` (util-linux) cannot be run");
+        assert_ne!(std::env::var("CI").as_deref(), Ok("true"), "CI=true but `script` (bsdutils) cannot be run");
         eprintln!("skipping: no `script` to give a terminal");
         return;
     };

@@ -89,6 +89,13 @@ fn old_style_headers_load_as_the_defaults() {
         image.channels.push(Channel { name: format!("mie.{c}"), samples: vec![0.0; texels] });
     }
     write_table_atomic(&path, &image).unwrap();
+    // Nor did old files carry the data checksum and set attributes (which the added channels
+    // would no longer match).
+    for file in [OPTICAL_DEPTH_FILE, INSCATTER_FILE] {
+        let mut image = read_table(&dir.join(file)).unwrap();
+        image.attributes.retain(|(k, _)| k != skylut::format::DATA_CHECKSUM_ATTRIBUTE && k != skylut::format::SET_ATTRIBUTE);
+        write_table_atomic(&dir.join(file), &image).unwrap();
+    }
     let back = load_luts(&dir).unwrap();
     assert!(!back.has_mie());
     assert_eq!(back, luts);
