@@ -49,7 +49,7 @@ fn a_two_percent_brighter_inscatter_fails() {
     skylut::save_luts(&dir, &luts).unwrap();
     let o = skylut(&["verify", dir.to_str().unwrap(), "--against", &earth_csv()]);
     let out = text(&o);
-    // 2 % on every radiance is far above the day target (1 %; the default set measures 0.22 %).
+    // 2 % on every radiance is far above the day target (1 %; the default set measures 0.24 %).
     assert_eq!(o.status.code(), Some(1), "{out}");
     assert!(out.contains("targets missed") && out.contains("day rms") && out.contains("MISSED"), "{out}");
     // Transmittance comes from the untouched optical-depth table and still passes.
