@@ -95,7 +95,7 @@ pub struct Target {
 /// The targets used without `--target`: RMS bounds two to five times what the default Earth
 /// set measures against `docs/accuracy/reference.csv` (day 0.24 %, sunset 1.0 %,
 /// transmittance 0.10 %), so the default set passes with margin while a bake whose radiance is
-/// off by 1–2 % fails. Twilight has no default bound: the default tables' twilight error (~27 %
+/// off by 1–2 % fails. Twilight has no default bound: the default tables' twilight error (~26 %
 /// RMS) is documented as inaccurate (`docs/ACCURACY.md`).
 pub fn default_targets() -> Vec<Target> {
     vec![
