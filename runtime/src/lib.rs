@@ -57,7 +57,7 @@ pub use mapping::{LutDomain, LutSizes, Parameterization};
 pub use normalization::InscatterEncoding;
 #[cfg(feature = "sun")]
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};
-pub use sky::Sky;
+pub use sky::{AerialQuery, Sky};
 pub use render_cpu::render_cpu;
 pub use view::{Projection, RenderError, SkyView};
 #[cfg(feature = "gpu")]

@@ -115,7 +115,13 @@ impl Luts {
     /// the quadratic is exact for τ quadratic in ρ (≈ linear in h). Tables with fewer than 3 rows fall back to
     /// linear. Twin of `sky_optical_depth_and_column` in runtime/shaders/sky.wgsl.
     fn optical_depth_texels(&self, r: f64, mu: f64) -> ([usize; 6], [f64; 6]) {
-        let planet = self.planet();
+        self.optical_depth_texels_with(&self.planet(), r, mu)
+    }
+
+    /// [`Luts::optical_depth_texels`] with the set's [`Luts::planet`] computed once by the
+    /// caller (the CPU hot path of `Sky` keeps it).
+    pub(crate) fn optical_depth_texels_with(&self, planet: &Planet, r: f64, mu: f64) -> ([usize; 6], [f64; 6]) {
+        let planet = *planet;
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let [u, v] = optical_depth_uv(&planet, r, mu, &self.sizes);
         let (w, h) = (self.sizes.optical_depth_mu as usize, self.sizes.optical_depth_r as usize);
@@ -139,14 +145,28 @@ impl Luts {
     /// τ(r, μ) − τ(r_d, μ_d) for rays that go up at the far end, and τ(r_d, −μ_d) − τ(r, −μ) for
     /// rays that point down (both terms then look up rays that miss the ground).
     pub fn optical_depth_segment(&self, r: f64, mu: f64, d: f64, ray_hits_ground: bool) -> [f64; 3] {
+        self.optical_depth_segment_with(&self.planet(), r, mu, d, ray_hits_ground)
+    }
+
+    /// [`Luts::optical_depth_segment`] with the set's [`Luts::planet`] computed once by the caller.
+    pub(crate) fn optical_depth_segment_with(&self, planet: &Planet, r: f64, mu: f64, d: f64, ray_hits_ground: bool) -> [f64; 3] {
         let r_d = radius_along_ray(r, mu, d);
         let mu_d = if r_d > 0.0 { ((r * mu + d) / r_d).clamp(-1.0, 1.0) } else { mu };
         let (a, b) = if ray_hits_ground {
-            (self.optical_depth_to_top(r_d, -mu_d), self.optical_depth_to_top(r, -mu))
+            (self.optical_depth_to_top_with(planet, r_d, -mu_d), self.optical_depth_to_top_with(planet, r, -mu))
         } else {
-            (self.optical_depth_to_top(r, mu), self.optical_depth_to_top(r_d, mu_d))
+            (self.optical_depth_to_top_with(planet, r, mu), self.optical_depth_to_top_with(planet, r_d, mu_d))
         };
         std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
+    }
+
+    /// [`Luts::optical_depth_to_top`] with the set's [`Luts::planet`] computed once by the caller.
+    pub(crate) fn optical_depth_to_top_with(&self, planet: &Planet, r: f64, mu: f64) -> [f64; 3] {
+        let (texels, weights) = self.optical_depth_texels_with(planet, r, mu);
+        std::array::from_fn(|c| {
+            let tau: f64 = texels.iter().zip(weights).map(|(&i, w)| w * self.optical_depth[i][c] as f64).sum();
+            tau.max(0.0)
+        })
     }
 
     /// The constants of this set's inscatter normalization ([`crate::normalization`]).

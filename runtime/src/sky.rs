@@ -10,9 +10,11 @@
 //! the atmosphere; a ray that misses the atmosphere sees no sky (radiance 0, transmittance 1).
 //! A viewer below the ground is clamped to it.
 
+use crate::aerial::{aerial_perspective, AerialError, AerialMode, AerialPerspective};
 use crate::atmosphere::Atmosphere;
 use crate::format::{load_luts, LutError};
-use crate::geometry::{horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
+use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
+use crate::mapping::Planet;
 use crate::lut::{Luts, RaySample};
 use crate::sky_view::SkyViewLut;
 use glam::{DVec3, Vec3};
@@ -22,6 +24,8 @@ use std::path::Path;
 #[derive(Clone, Debug)]
 pub struct Sky {
     luts: Luts,
+    /// `luts.planet()`, computed once (the hot paths look tables up without rebuilding it).
+    planet: Planet,
 }
 
 /// A view ray moved into the atmosphere: see [`atmosphere_entry`].
@@ -70,7 +74,8 @@ pub fn atmosphere_entry(a: &Atmosphere, height: f64, view: DVec3, sun: DVec3) ->
 impl Sky {
     /// Wraps tables already in memory.
     pub fn new(luts: Luts) -> Sky {
-        Sky { luts }
+        let planet = luts.planet();
+        Sky { luts, planet }
     }
 
     /// Loads a baked directory (see `docs/FORMAT.md`).
@@ -127,9 +132,20 @@ impl Sky {
     }
 
     /// Transmittance of the view ray to the ground or the top of the atmosphere, or over its
-    /// first `distance` metres (dimensionless).
+    /// first `distance` metres (dimensionless). Only the optical-depth table is read (two
+    /// lookups, the set's planet precomputed): the transmittance of [`Sky::sample`] without its
+    /// inscatter lookups, the same numbers.
     pub fn transmittance(&self, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
-        to_vec3(self.sample(height, view, Vec3::Z, distance).transmittance)
+        let Some(e) = self.enter(height, view, Vec3::Z) else { return Vec3::ONE };
+        let p = &self.planet;
+        // Luts::sample's ray: r clamped to the top, the length to the ground or the top.
+        let r = (p.bottom_radius + e.height.max(0.0)).min(p.top_radius);
+        let mu = e.mu.clamp(-1.0, 1.0);
+        let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
+        let full_length = if hits_ground { distance_to_bottom(r, mu, p.bottom_radius) } else { distance_to_top(r, mu, p.top_radius) };
+        let d = distance.map_or(full_length, |s| (s as f64 - e.advanced).max(0.0).clamp(0.0, full_length));
+        let tau = self.luts.optical_depth_segment_with(p, r, mu, d, hits_ground);
+        Vec3::new((-tau[0]).exp() as f32, (-tau[1]).exp() as f32, (-tau[2]).exp() as f32)
     }
 
     /// Whether the view ray hits the ground (after moving a viewer in space to the atmosphere).
@@ -161,7 +177,7 @@ impl Sky {
                 None => [1.0; 3],
                 Some(e) => {
                     let mu = e.mu.max(horizon_mu(a.bottom_radius + e.height, a.bottom_radius));
-                    self.luts.optical_depth_to_top(a.bottom_radius + e.height, mu).map(|t| (-t).exp())
+                    self.luts.optical_depth_to_top_with(&self.planet, a.bottom_radius + e.height, mu).map(|t| (-t).exp())
                 }
             }
         };
@@ -178,6 +194,67 @@ impl Sky {
     pub fn sun_radiance(&self, height: f32, sun: Vec3) -> Vec3 {
         let alpha = self.luts.atmosphere.sun_angular_radius;
         self.sun_irradiance(height, sun) / (std::f64::consts::PI * alpha * alpha) as f32
+    }
+}
+
+/// One aerial-perspective query of [`Sky::aerial_perspective`]: named fields instead of
+/// positional scalars.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AerialQuery {
+    /// Viewer height above the ground (m); above the atmosphere it is moved along the ray to
+    /// where the ray enters it, and the distance travelled there counts towards `distance`.
+    pub height: f32,
+    /// View direction, ENU (any length).
+    pub view: Vec3,
+    /// Direction towards the sun, ENU (any length).
+    pub sun: Vec3,
+    /// Distance from the viewer to the scene point along the view ray (m, ≥ 0; +∞ the whole
+    /// ray).
+    pub distance: f32,
+    /// Which approximation ([`AerialMode`]; `Lut` is the tables' own).
+    pub mode: AerialMode,
+}
+
+impl Sky {
+    /// Transmittance T and inscatter L_in of the first `query.distance` metres of the view
+    /// ray: a scene point of radiance L₀ there is seen as T·L₀ + L_in. The same rule for a
+    /// viewer above the atmosphere as every `Sky` call (moved along the ray to the atmosphere;
+    /// a ray that never enters it, or a point before it does, gets T = 1, L_in = 0). A NaN or
+    /// negative distance or a non-finite height or direction is an [`AerialError`] naming it.
+    pub fn aerial_perspective(&self, query: AerialQuery) -> Result<AerialPerspective, AerialError> {
+        let AerialQuery { height, view, sun, distance, mode } = query;
+        if distance.is_nan() || distance < 0.0 {
+            return Err(AerialError::InvalidDistance(distance as f64));
+        }
+        for (name, value) in [("height", height), ("view", view.length()), ("sun", sun.length())] {
+            if !value.is_finite() {
+                return Err(AerialError::InvalidInput { name, value: value as f64 });
+            }
+        }
+        let Some(e) = self.enter(height, view, sun) else { return Ok(AerialPerspective::NONE) };
+        let remaining = distance as f64 - e.advanced;
+        if remaining <= 0.0 {
+            return Ok(AerialPerspective::NONE);
+        }
+        aerial_perspective(&self.luts, mode, e.height, e.mu, e.mu_s, e.nu, remaining)
+    }
+
+    /// [`Sky::sky_radiance`] for many view directions from one viewer and sun: `out[i]` for
+    /// `views[i]` (the slices must have the same length, else it panics naming both lengths).
+    pub fn sky_radiance_batch(&self, height: f32, views: &[Vec3], sun: Vec3, out: &mut [Vec3]) {
+        assert_eq!(views.len(), out.len(), "sky_radiance_batch: {} views, {} outputs", views.len(), out.len());
+        for (o, &v) in out.iter_mut().zip(views) {
+            *o = self.sky_radiance(height, v, sun);
+        }
+    }
+
+    /// [`Sky::transmittance`] of the whole ray for many view directions from one viewer:
+    /// `out[i]` for `views[i]` (same lengths, else it panics naming both).
+    pub fn transmittance_batch(&self, height: f32, views: &[Vec3], out: &mut [Vec3]) {
+        assert_eq!(views.len(), out.len(), "transmittance_batch: {} views, {} outputs", views.len(), out.len());
+        for (o, &v) in out.iter_mut().zip(views) {
+            *o = self.transmittance(height, v, None);
+        }
     }
 }
 
@@ -219,6 +296,57 @@ mod tests {
         // Looking up from space: nothing.
         assert_eq!(sky.sky_radiance(1_000_000.0, Vec3::Z, sun), Vec3::ZERO);
         assert_eq!(sky.transmittance(1_000_000.0, Vec3::Z, None), Vec3::ONE);
+    }
+
+    #[test]
+    fn aerial_perspective_moves_a_space_viewer_like_every_sky_call() {
+        let sky = Sky::earth();
+        let top = (sky.atmosphere().top_radius - sky.atmosphere().bottom_radius) as f32;
+        let sun = dir(40.0, 10.0);
+        let query = |height, distance| AerialQuery { height, view: -Vec3::Z, sun, distance, mode: AerialMode::Lut };
+        // 100 km above the top looking down: the first 100 km are empty space.
+        let from_space = sky.aerial_perspective(query(top + 100_000.0, 130_000.0)).unwrap();
+        let from_top = sky.aerial_perspective(query(top, 30_000.0)).unwrap();
+        for c in 0..3 {
+            assert!((from_space.transmittance[c] - from_top.transmittance[c]).abs() < 1e-4, "{from_space:?} vs {from_top:?}");
+            assert!((from_space.inscatter[c] - from_top.inscatter[c]).abs() <= 1e-4 * from_top.inscatter[c], "{from_space:?} vs {from_top:?}");
+        }
+        assert_eq!(sky.aerial_perspective(query(top + 100_000.0, 50_000.0)).unwrap(), AerialPerspective::NONE, "point before the atmosphere");
+        let err = sky.aerial_perspective(query(0.0, -1.0)).unwrap_err();
+        assert!(matches!(err, AerialError::InvalidDistance(d) if d == -1.0), "{err:?}");
+        let err = sky.aerial_perspective(AerialQuery { view: Vec3::NAN, ..query(0.0, 1.0) }).unwrap_err();
+        assert!(matches!(err, AerialError::InvalidInput { name: "view", .. }), "{err:?}");
+    }
+
+    #[test]
+    fn transmittance_is_that_of_sample() {
+        let sky = Sky::earth();
+        let top = (sky.atmosphere().top_radius - sky.atmosphere().bottom_radius) as f32;
+        for height in [0.0, 300.0, 20_000.0, top, top + 5e5] {
+            for i in 0..40 {
+                let view = dir(i as f32 * 4.6, i as f32 * 31.0);
+                for distance in [None, Some(0.0), Some(3_000.0), Some(1e6), Some(f32::INFINITY)] {
+                    let fast = sky.transmittance(height, view, distance);
+                    let full = to_vec3(sky.sample(height, view, Vec3::Z, distance).transmittance);
+                    assert!((fast - full).abs().max_element() <= 1e-6 * full.max_element().max(1e-30), "{height} {view} {distance:?}: {fast} vs {full}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn batches_equal_the_scalar_calls() {
+        let sky = Sky::earth();
+        let sun = dir(70.0, 30.0);
+        let views: Vec<Vec3> = (0..50).map(|i| dir(i as f32 * 3.6, i as f32 * 13.0)).collect();
+        let mut radiance = vec![Vec3::ZERO; views.len()];
+        let mut transmittance = vec![Vec3::ZERO; views.len()];
+        sky.sky_radiance_batch(300.0, &views, sun, &mut radiance);
+        sky.transmittance_batch(300.0, &views, &mut transmittance);
+        for (i, &v) in views.iter().enumerate() {
+            assert_eq!(radiance[i], sky.sky_radiance(300.0, v, sun));
+            assert_eq!(transmittance[i], sky.transmittance(300.0, v, None));
+        }
     }
 
     #[test]
