@@ -20,11 +20,20 @@ pub mod aerial;
 #[cfg(feature = "gpu")]
 pub mod aerial_gpu;
 pub mod atmosphere;
+// Bake plumbing, public for skylut-baker and the workspace tests, not part of the API an
+// application uses (hidden from the docs; what applications need is re-exported below):
+// table coordinates, normalization, EXR details, the raw table lookups.
+#[doc(hidden)]
 pub mod exr_io;
+#[doc(hidden)]
 pub mod format;
+#[doc(hidden)]
 pub mod geometry;
+#[doc(hidden)]
 pub mod lut;
+#[doc(hidden)]
 pub mod mapping;
+#[doc(hidden)]
 pub mod normalization;
 pub mod phase;
 #[cfg(feature = "sun")]

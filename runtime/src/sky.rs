@@ -144,7 +144,13 @@ impl Sky {
         let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
         let full_length = if hits_ground { distance_to_bottom(r, mu, p.bottom_radius) } else { distance_to_top(r, mu, p.top_radius) };
         let d = distance.map_or(full_length, |s| (s as f64 - e.advanced).max(0.0).clamp(0.0, full_length));
-        let tau = self.luts.optical_depth_segment_with(p, r, mu, d, hits_ground);
+        // A whole ray to the top needs one lookup: τ(top, μ ≥ 0) of the far end is the table's
+        // top row, zero (a zero-length ray), so the segment difference is τ(r, μ) itself.
+        let tau = if !hits_ground && d >= full_length {
+            self.luts.optical_depth_to_top_with(p, r, mu)
+        } else {
+            self.luts.optical_depth_segment_with(p, r, mu, d, hits_ground)
+        };
         Vec3::new((-tau[0]).exp() as f32, (-tau[1]).exp() as f32, (-tau[2]).exp() as f32)
     }
 
