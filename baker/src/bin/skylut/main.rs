@@ -13,14 +13,23 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+#[macro_use]
+mod out;
 mod eval_cmd;
+mod progress;
 mod render_cmd;
 mod scene;
 mod sun_cmd;
+mod verify_cmd;
+#[cfg(feature = "viewer")]
+mod view_cmd;
 
 #[derive(Parser)]
 #[command(name = "skylut", version, about = "Bake, inspect and sample atmospheric-scattering lookup tables")]
 struct Cli {
+    /// No progress display on stderr (it is never drawn when stderr is not a terminal).
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,6 +56,13 @@ enum Command {
     /// Sweep table configurations, measure cost and error against the float64 reference, and
     /// write ACCURACY.md with CSV data and plots.
     Eval(eval_cmd::EvalArgs),
+    /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
+    /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
+    Verify(verify_cmd::VerifyArgs),
+    /// Open a window showing the sky: drag to look, arrows/wheel move the sun, PgUp/PgDn the
+    /// height, +/- the exposure; S writes a screenshot (PNG + EXR); --config reloads on change.
+    #[cfg(feature = "viewer")]
+    View(view_cmd::ViewArgs),
     /// Print the topocentric sun position (NREL SPA) for a UTC time and place: zenith, azimuth, ENU direction.
     Sun(sun_cmd::SunArgs),
 }
@@ -145,7 +161,11 @@ struct SampleArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    progress::set_quiet(cli.quiet);
     let result = match cli.command {
+        Command::Verify(args) => verify_cmd::run(args),
+        #[cfg(feature = "viewer")]
+        Command::View(args) => view_cmd::run(args),
         Command::Bake(args) => bake(args),
         Command::Info { dir } => info(&dir),
         Command::Sample(args) => sample(args),
@@ -153,7 +173,7 @@ fn main() -> ExitCode {
         Command::Sun(args) => sun_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
     };
-    match result {
+    match result.and_then(|()| out::finish()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
             eprintln!("skylut: error: {message}");
@@ -175,9 +195,10 @@ fn parse_pairs(text: &str, what: &str, keys: &[&str]) -> Result<Vec<(String, u32
     Ok(out)
 }
 
-fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
+/// `--sizes KEY=N,…` over the default sizes, validated.
+fn parse_sizes(text: Option<&str>) -> Result<LutSizes, String> {
     let mut sizes = LutSizes::default();
-    if let Some(text) = &args.sizes {
+    if let Some(text) = text {
         for (k, v) in parse_pairs(text, "sizes", &["od_mu", "od_r", "nu", "mu_s", "mu", "r"])? {
             match k.as_str() {
                 "od_mu" => sizes.optical_depth_mu = v,
@@ -190,6 +211,11 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         }
     }
     sizes.validate()?;
+    Ok(sizes)
+}
+
+fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
+    let sizes = parse_sizes(args.sizes.as_deref())?;
     let mut samples = Samples::BAKE;
     if let Some(text) = &args.samples {
         for (k, v) in parse_pairs(text, "samples", &["optical_depth", "view", "sun"])? {
@@ -249,9 +275,10 @@ fn bake(args: BakeArgs) -> Result<(), String> {
             }
         },
     };
+    let progress = progress::Progress::after_a_second(&format!("baking on the {}", if gpu.is_some() { "GPU" } else { "CPU" }));
     let (luts, report) = match &gpu {
         Some(gpu) => {
-            println!("adapter: {}", gpu.describe());
+            outln!("adapter: {}", gpu.describe());
             match bake_gpu(gpu, &atmosphere, &options) {
                 Ok(done) => done,
                 Err(e) if args.backend == Backend::Auto => {
@@ -263,34 +290,39 @@ fn bake(args: BakeArgs) -> Result<(), String> {
         }
         None => bake_cpu(&atmosphere, &options),
     };
-    println!("device: {}", report.device);
+    progress.finish();
+    outln!("device: {}", report.device);
     for (pass, time) in &report.passes {
-        println!("pass {pass}: {:.3} s", time.as_secs_f64());
+        outln!("pass {pass}: {:.3} s", time.as_secs_f64());
     }
     for notice in &report.notices {
         eprintln!("skylut: {notice}");
     }
+    let progress = progress::Progress::after_a_second(&format!("writing {}", args.out.display()));
     skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
-    println!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
+    progress.finish();
+    outln!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
     if let Some(plan) = plan {
         let path = args.out.join("plan.toml");
         skylut_baker::eval::write_atomic(&path, plan.describe().as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
         if args.verify {
             let thickness = atmosphere.top_radius - atmosphere.bottom_radius;
             let queries: Vec<_> = skylut_baker::accuracy::standard_queries(2000, atmosphere.bottom_radius)
                 .into_iter()
                 .filter(|q| plan.profile.covers(q, thickness))
                 .collect();
+            let spinner = progress::Progress::after_a_second(&format!("reference answers for {} queries", queries.len()));
             let reference = skylut_baker::accuracy::reference_samples(&atmosphere, &queries, Samples::REFERENCE);
+            spinner.finish();
             let e = skylut_baker::eval::group_errors(&luts, &queries, &reference);
-            println!("verified over {} queries in the profile's domain:", queries.len());
-            println!("  sky radiance (day): {}", e.sky.all);
-            println!("  horizon band (day): {}", e.horizon.all);
+            outln!("verified over {} queries in the profile's domain:", queries.len());
+            outln!("  sky radiance (day): {}", e.sky.all);
+            outln!("  horizon band (day): {}", e.horizon.all);
             if plan.profile.twilight {
-                println!("  twilight: {}", e.twilight.all);
+                outln!("  twilight: {}", e.twilight.all);
             }
-            println!("  transmittance: {}", e.transmittance.all);
+            outln!("  transmittance: {}", e.transmittance.all);
             if e.sky.all.rms > plan.profile.target_rms {
                 return Err(format!(
                     "profile {}: measured sky RMS {:.3} % misses the target {:.3} %",
@@ -336,7 +368,7 @@ fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<
     let model = ErrorModel::committed()?;
     let plan = plan(atmosphere, &profile, &model).map_err(|e| format!("--profile {name}: {e}"))?;
     let s = &plan.options.sizes;
-    println!(
+    outln!(
         "profile {}: inscatter ν{} μs{} μ{} r{}, heights {}, sun to {:.2}°, aerial mode {}, {:.2} MB ({:.1} % of the full default set), predicted day sky RMS {:.3} %",
         plan.profile.name,
         s.inscatter_nu,
@@ -351,7 +383,7 @@ fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<
         100.0 * plan.predicted_sky_rms
     );
     for reason in &plan.reasons {
-        println!("  {reason}");
+        outln!("  {reason}");
     }
     Ok(plan)
 }
@@ -361,17 +393,17 @@ fn info(dir: &Path) -> Result<(), String> {
     let s = luts.sizes;
     let a = &luts.atmosphere;
     let file_size = |name: &str| std::fs::metadata(dir.join(name)).map(|m| m.len()).unwrap_or(0);
-    println!("directory: {}", dir.display());
-    println!("format version: {}", skylut::format::FORMAT_VERSION);
-    println!("config hash: {}", a.config_hash());
-    println!(
+    outln!("directory: {}", dir.display());
+    outln!("format version: {}", skylut::format::FORMAT_VERSION);
+    outln!("config hash: {}", a.config_hash());
+    outln!(
         "optical_depth.exr: {} x {} (view zenith x height), float, {} bytes",
         s.optical_depth_mu,
         s.optical_depth_r,
         file_size(skylut::format::OPTICAL_DEPTH_FILE)
     );
     let [w, h, d] = s.inscatter_extent();
-    println!(
+    outln!(
         "inscatter.exr: {w} x {h} x {d} (nu {} x sun zenith {}, view zenith {}, height {}), {}, {} bytes",
         s.inscatter_nu,
         s.inscatter_mu_s,
@@ -380,20 +412,23 @@ fn info(dir: &Path) -> Result<(), String> {
         skylut::format::precision_name(luts.precision),
         file_size(skylut::format::INSCATTER_FILE)
     );
-    println!(
+    outln!(
         "inscatter domain: {} mapping, view heights 0–{} m{}",
         luts.domain.parameterization.name(),
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
-    println!(
+    outln!(
         "planet: bottom {} m, top {} m; sun zenith covered to {}°",
         a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
     );
-    println!(
-        "model: mie {} ({:?}, g = {}), ozone {}, sun attenuation {}",
+    outln!(
+        "model: mie {} ({}, g = {}), ozone {}, sun attenuation {}",
         on_off(a.mie_enabled),
-        a.mie_phase,
+        match a.mie_phase {
+            skylut::atmosphere::MiePhase::HenyeyGreenstein => "henyey_greenstein",
+            skylut::atmosphere::MiePhase::CornetteShanks => "cornette_shanks",
+        },
         a.mie_g,
         on_off(a.ozone_enabled),
         on_off(a.sun_attenuation)
@@ -405,66 +440,16 @@ fn on_off(b: bool) -> &'static str {
     if b { "on" } else { "off" }
 }
 
-/// One CSV query.
-struct Query {
-    height: f64,
-    view_zenith_deg: f64,
-    sun_zenith_deg: f64,
-    azimuth_deg: f64,
-    distance: Option<f64>,
-}
-
-fn parse_query(line_number: usize, line: &str) -> Result<Query, String> {
-    const NAMES: [&str; 5] = ["height_m", "view_zenith_deg", "sun_zenith_deg", "azimuth_deg", "distance_m"];
-    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-    if fields.len() != 4 && fields.len() != 5 {
-        return Err(format!("line {line_number}: expected 4 or 5 comma-separated values, found {}", fields.len()));
-    }
-    let mut values = [0.0; 5];
-    for (i, field) in fields.iter().enumerate() {
-        let v: f64 = field
-            .parse()
-            .map_err(|_| format!("line {line_number}: {} = {field:?} is not a number", NAMES[i]))?;
-        if !v.is_finite() {
-            return Err(format!("line {line_number}: {} = {field} is not finite", NAMES[i]));
-        }
-        values[i] = v;
-    }
-    for i in [1, 2] {
-        if !(0.0..=180.0).contains(&values[i]) {
-            return Err(format!("line {line_number}: {} = {} must be in [0, 180]", NAMES[i], values[i]));
-        }
-    }
-    if fields.len() == 5 && values[4] < 0.0 {
-        return Err(format!("line {line_number}: distance_m = {} must be >= 0", values[4]));
-    }
-    Ok(Query {
-        height: values[0],
-        view_zenith_deg: values[1],
-        sun_zenith_deg: values[2],
-        azimuth_deg: values[3],
-        distance: (fields.len() == 5).then_some(values[4]),
-    })
-}
-
 fn sample(args: SampleArgs) -> Result<(), String> {
     let luts = skylut::load_luts(&args.luts).map_err(|e| e.to_string())?;
     let text = std::fs::read_to_string(&args.queries).map_err(|e| format!("{}: {e}", args.queries.display()))?;
-    let mut queries = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        let is_header = i == 0 && line.starts_with(|c: char| c.is_ascii_alphabetic());
-        if line.is_empty() || line.starts_with('#') || is_header {
-            continue;
-        }
-        queries.push((line.to_string(), parse_query(i + 1, line)?));
-    }
+    let queries = skylut_baker::study::sample_csv::parse_queries(&text).map_err(|e| format!("{}: {e}", args.queries.display()))?;
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
     let answers: Vec<skylut::RaySample> = {
         use rayon::prelude::*;
         queries
             .par_iter()
-            .map(|(_, q)| {
+            .map(|q| {
                 let mu = q.view_zenith_deg.to_radians().cos();
                 let mu_s = q.sun_zenith_deg.to_radians().cos();
                 let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
@@ -482,7 +467,7 @@ fn sample(args: SampleArgs) -> Result<(), String> {
             .collect::<Result<_, String>>()?
     };
     let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b\n");
-    for ((_, q), s) in queries.iter().zip(&answers) {
+    for (q, s) in queries.iter().zip(&answers) {
         let distance = q.distance.map_or(String::new(), |d| d.to_string());
         out.push_str(&format!(
             "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
@@ -499,6 +484,6 @@ fn sample(args: SampleArgs) -> Result<(), String> {
             s.transmittance[2]
         ));
     }
-    print!("{out}");
+    out!("{out}");
     Ok(())
 }
