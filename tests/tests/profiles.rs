@@ -21,7 +21,9 @@ fn synthetic_sweep() -> String {
     let mut csv = String::from("name,axis,mapping,od_mu,od_r,nu,mu_s,mu,r,precision,samples_od,samples_view,samples_sun,sky_all_rms,twilight_all_rms\n");
     let row = |name: &str, axis: &str, mu_s: u32, r: u32| {
         let e = 0.003 * (32.0 / mu_s as f64) * (24.0 / r as f64).powi(2);
-        format!("{name},{axis},horizon-aware,256,64,8,{mu_s},96,{r},half,256,48,32,{e},{}\n", 10.0 * e)
+        // The model fits only rows baked at the default quadrature.
+        let view = skylut_baker::Samples::BAKE.view;
+        format!("{name},{axis},horizon-aware,256,64,8,{mu_s},96,{r},half,256,{view},32,{e},{}\n", 10.0 * e)
     };
     csv += &row("default", "default", 32, 24);
     csv += &row("mu_s=16", "mu_s", 16, 24);

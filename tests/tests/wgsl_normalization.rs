@@ -6,7 +6,8 @@
 //! f32 evaluation of the same closed form (sums of 16-node Simpson columns, a quadratic for each
 //! shadow cone) meets with margin; smaller values are rays almost wholly in the umbra, where
 //! a 1 m shift of the cone's end (an f32 ulp of r) changes the model by its own size and the
-//! stored ratio is 0 anyway.
+//! stored ratio is 0 anyway. Views within 0.8° of the sun axis are left out, as in the cone
+//! test below: the shadow's crossing is ill-conditioned there (kilometres per f32 ulp of ν).
 
 use skylut::lut::planet_for;
 use skylut::mapping::{inscatter_texel, LutSizes};
@@ -63,6 +64,10 @@ fn wgsl_normalization_matches_rust() {
         let (mut worst, mut compared) = (0.0f64, 0);
         let mut failures = Vec::new();
         for (i, (got, want)) in out[0].iter().zip(&want).enumerate() {
+            let t = inscatter_texel(&planet, [i as u32 % w, (i as u32 / w) % h, i as u32 / (w * h)], &SIZES);
+            if 1.0 - t.nu * t.nu < 2e-4 {
+                continue;
+            }
             for c in 0..3 {
                 if want[c] < 1e-6 * largest[c] {
                     continue;

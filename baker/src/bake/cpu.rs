@@ -13,10 +13,17 @@ use std::time::Instant;
 
 /// Bakes on the CPU. With `mie_enabled` off the Mie table is not kept.
 pub fn bake_cpu(atmosphere: &Atmosphere, options: &BakeOptions) -> (Luts, BakeReport) {
+    bake_cpu_reporting(atmosphere, options, &|_| {})
+}
+
+/// [`bake_cpu`], calling `on_pass` with each pass's name as it starts (for progress displays).
+pub fn bake_cpu_reporting(atmosphere: &Atmosphere, options: &BakeOptions, on_pass: &dyn Fn(&'static str)) -> (Luts, BakeReport) {
+    on_pass("optical_depth");
     let start = Instant::now();
     let (optical_depth, rayleigh_column) = optical_depth_pass(atmosphere, options);
     let optical_depth_time = start.elapsed();
 
+    on_pass("single_scattering");
     let start = Instant::now();
     let mut luts = optical_depth_luts(atmosphere, options, optical_depth, rayleigh_column);
     let (rayleigh, mie) = single_scattering_pass(&luts, options);

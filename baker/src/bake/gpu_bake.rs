@@ -85,6 +85,17 @@ fn sky_uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> SkyUniforms {
 /// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
 /// encoded and run together) and the readback.
 pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
+    bake_gpu_reporting(gpu, atmosphere, options, &|_| {})
+}
+
+/// [`bake_gpu`], calling `on_pass` with each step's name as it starts (for progress displays):
+/// the two passes run as one submission, then the readback.
+pub fn bake_gpu_reporting(
+    gpu: &Gpu,
+    atmosphere: &Atmosphere,
+    options: &BakeOptions,
+    on_pass: &dyn Fn(&'static str),
+) -> Result<(Luts, BakeReport), GpuError> {
     if options.nested_sun {
         return Err(GpuError::Pipeline("the nested sun-ray integral (nested_sun) is a CPU-only bake: use the CPU backend".into()));
     }
@@ -100,6 +111,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
     chain.texture("mie", [w, h, d])?;
     let (od_shader, ss_shader) = (optical_depth_shader(), single_scattering_shader());
     let constants = stub_constants(atmosphere, options);
+    on_pass("optical_depth + single_scattering");
     chain.run(&[
         Pass {
             label: "bake optical depth",
@@ -123,6 +135,7 @@ pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Re
     ])?;
     let passes_time = start.elapsed();
 
+    on_pass("readback");
     let start = Instant::now();
     let optical_depth = chain.read("optical_depth")?;
     let rgb = |v: Vec<[f32; 4]>| v.into_iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();

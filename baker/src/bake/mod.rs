@@ -22,8 +22,8 @@ pub mod graph;
 pub mod half;
 pub mod quadrature;
 
-pub use cpu::bake_cpu;
-pub use gpu_bake::bake_gpu;
+pub use cpu::{bake_cpu, bake_cpu_reporting};
+pub use gpu_bake::{bake_gpu, bake_gpu_reporting};
 pub use half::{half_storage, HalfStorage, HALF_BANDED_LIMIT, HALF_MAX_RELATIVE_ERROR, HALF_NEGLIGIBLE};
 
 use crate::reference::Samples;

@@ -9,7 +9,7 @@
 use clap::{Parser, Subcommand, ValueEnum};
 use skylut::{Atmosphere, LutSizes, Precision};
 use skylut_baker::gpu::Gpu;
-use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
+use skylut_baker::{BakeOptions, Samples};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -100,9 +100,23 @@ struct BakeArgs {
     /// od_mu, od_r (optical depth), nu, mu_s, mu, r (inscatter). E.g. `nu=1,mu_s=32,mu=128,r=32`.
     #[arg(long)]
     sizes: Option<String>,
-    /// Simpson intervals per ray piece as KEY=N pairs: optical_depth, view, sun.
+    /// Quadrature counts as KEY=N pairs: optical_depth (Simpson intervals per piece of an
+    /// optical-depth ray), view (Gauss–Legendre nodes per piece of a view ray, at most 32),
+    /// sun (Simpson intervals per sun-ray piece, --nested-sun only).
     #[arg(long)]
     samples: Option<String>,
+    /// Integrate every node's sun ray (the reference's nested integral, ~25× slower) instead of
+    /// reading the optical-depth table; CPU backend only, for accuracy studies.
+    #[arg(long)]
+    nested_sun: bool,
+    /// Normalize the inscatter without the Earth's shadow (the encoding of format 1), for
+    /// accuracy studies.
+    #[arg(long)]
+    no_shadow_model: bool,
+    /// Blend the two nearest sun-zenith texels linearly instead of geometrically, for accuracy
+    /// studies.
+    #[arg(long)]
+    linear_sun_blend: bool,
     /// Storage of the inscatter table.
     #[arg(long, value_enum, default_value = "half")]
     precision: PrecisionArg,
@@ -237,7 +251,11 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         parameterization: skylut::Parameterization::from_name(&args.parameterization).map_err(|e| format!("--parameterization: {e}"))?,
         max_view_height: args.max_view_height,
     };
-    Ok(BakeOptions { sizes, precision, samples, domain, ..BakeOptions::default() })
+    if args.nested_sun && args.backend != Backend::Cpu {
+        return Err("--nested-sun is a CPU-only bake: add --backend cpu".into());
+    }
+    let encoding = skylut::InscatterEncoding { shadow_model: !args.no_shadow_model, geometric_sun: !args.linear_sun_blend };
+    Ok(BakeOptions { sizes, precision, samples, domain, encoding, nested_sun: args.nested_sun })
 }
 
 fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {
@@ -275,20 +293,23 @@ fn bake(args: BakeArgs) -> Result<(), String> {
             }
         },
     };
-    let progress = progress::Progress::after_a_second(&format!("baking on the {}", if gpu.is_some() { "GPU" } else { "CPU" }));
+    let device = if gpu.is_some() { "GPU" } else { "CPU" };
+    let progress = progress::Progress::after_a_second(&format!("baking on the {device}"));
+    // The spinner names the pass that is running.
+    let on_pass = |pass: &'static str| progress.set_message(&format!("baking on the {device}: {pass}"));
     let (luts, report) = match &gpu {
         Some(gpu) => {
             outln!("adapter: {}", gpu.describe());
-            match bake_gpu(gpu, &atmosphere, &options) {
+            match skylut_baker::bake_gpu_reporting(gpu, &atmosphere, &options, &on_pass) {
                 Ok(done) => done,
                 Err(e) if args.backend == Backend::Auto => {
                     eprintln!("skylut: GPU bake failed ({e}); baking on the CPU instead");
-                    bake_cpu(&atmosphere, &options)
+                    skylut_baker::bake_cpu_reporting(&atmosphere, &options, &on_pass)
                 }
                 Err(e) => return Err(e.to_string()),
             }
         }
-        None => bake_cpu(&atmosphere, &options),
+        None => skylut_baker::bake_cpu_reporting(&atmosphere, &options, &on_pass),
     };
     progress.finish();
     outln!("device: {}", report.device);
