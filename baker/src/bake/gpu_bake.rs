@@ -102,37 +102,13 @@ pub fn bake_gpu_reporting(
     let s = options.sizes;
     let start = Instant::now();
     let bake = BakeUniforms::new(atmosphere, options);
-    let sky = sky_uniforms(atmosphere, options);
-    let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(&bake), bytemuck::bytes_of(&sky));
     let [w, h, d] = s.inscatter_extent();
     let mut chain = Chain::new(gpu);
-    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
     chain.texture("rayleigh", [w, h, d])?;
     chain.texture("mie", [w, h, d])?;
-    let (od_shader, ss_shader) = (optical_depth_shader(), single_scattering_shader());
-    let constants = stub_constants(atmosphere, options);
+    let shader = single_scattering_shader();
     on_pass("optical_depth + single_scattering");
-    chain.run(&[
-        Pass {
-            label: "bake optical depth",
-            wgsl: &od_shader,
-            entry: "bake_optical_depth",
-            constants: &[],
-            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
-            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
-        },
-        Pass {
-            label: "bake single scattering",
-            wgsl: &ss_shader,
-            entry: "bake_single_scattering",
-            constants: &constants,
-            groups: vec![
-                vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))],
-                vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("rayleigh")), (2, Binding::Write("mie"))],
-            ],
-            invocations: [w, h, d],
-        },
-    ])?;
+    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d])?;
     let passes_time = start.elapsed();
 
     on_pass("readback");
@@ -162,6 +138,50 @@ fn stub_constants(atmosphere: &Atmosphere, options: &BakeOptions) -> Vec<(&'stat
     vec![linear, shadow_model, geometric_sun]
 }
 
+/// Declares the chain's optical-depth texture and runs pass 1 into it, then `entry` of `wgsl`
+/// with pass 2's bindings: group 0 = sky.wgsl's uniforms and the optical-depth table (read),
+/// group 1 = `bake` and `outputs` (declared by the caller) at bindings 1, 2, ….
+#[allow(clippy::too_many_arguments)]
+fn run_after_optical_depth(
+    chain: &mut Chain,
+    atmosphere: &Atmosphere,
+    options: &BakeOptions,
+    bake: &BakeUniforms,
+    wgsl: &str,
+    entry: &str,
+    outputs: &[&str],
+    invocations: [u32; 3],
+) -> Result<(), GpuError> {
+    let s = options.sizes;
+    let sky = sky_uniforms(atmosphere, options);
+    let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(bake), bytemuck::bytes_of(&sky));
+    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
+    let od_shader = optical_depth_shader();
+    let constants = stub_constants(atmosphere, options);
+    let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
+    for (i, name) in outputs.iter().enumerate() {
+        group1.push((i as u32 + 1, Binding::Write(name)));
+    }
+    chain.run(&[
+        Pass {
+            label: "bake optical depth",
+            wgsl: &od_shader,
+            entry: "bake_optical_depth",
+            constants: &[],
+            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
+            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
+        },
+        Pass {
+            label: entry,
+            wgsl,
+            entry,
+            constants: &constants,
+            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))], group1],
+            invocations,
+        },
+    ])
+}
+
 /// Runs a test probe against the bake's WGSL library: the optical-depth pass, then `entry`
 /// from `probe_wgsl` (appended to pass 2's library, with its bindings: group 0 = sky.wgsl's
 /// uniforms and the optical-depth table, group 1 = `bake` and 3D storage outputs at bindings
@@ -176,40 +196,14 @@ pub fn run_probe(
     invocations: [u32; 3],
     outputs: usize,
 ) -> Result<Vec<Vec<[f32; 4]>>, GpuError> {
-    let s = options.sizes;
     let bake = BakeUniforms::new(atmosphere, options);
-    let sky = sky_uniforms(atmosphere, options);
-    let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(&bake), bytemuck::bytes_of(&sky));
     let mut chain = Chain::new(gpu);
-    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
     let names: Vec<String> = (0..outputs).map(|i| format!("out{i}")).collect();
     for name in &names {
         chain.texture(name, invocations)?;
     }
-    let od_shader = optical_depth_shader();
     let library = [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, probe_wgsl].join("\n");
-    let constants = stub_constants(atmosphere, options);
-    let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
-    for (i, name) in names.iter().enumerate() {
-        group1.push((i as u32 + 1, Binding::Write(name)));
-    }
-    chain.run(&[
-        Pass {
-            label: "bake optical depth",
-            wgsl: &od_shader,
-            entry: "bake_optical_depth",
-            constants: &[],
-            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
-            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
-        },
-        Pass {
-            label: "probe",
-            wgsl: &library,
-            entry,
-            constants: &constants,
-            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))], group1],
-            invocations,
-        },
-    ])?;
+    let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
+    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
     names.iter().map(|name| chain.read(name)).collect()
 }
