@@ -1,10 +1,10 @@
-//! (a) Bake time per pass (optical depth, inscatter), CPU backend (float64 reference
-//! integrator, rayon) and GPU backend (wgpu compute; skipped with a message without an
-//! adapter), at reduced sizes. With `SKYLUT_BENCH_FULL=1` the default sizes are also baked
-//! once per backend and each pass's time printed (a default bake takes tens of seconds on 2
-//! CPU cores, too long for criterion's 10 samples). Each pass is timed from the bake's own report
-//! (`BakeReport::passes`), so a pass's number excludes the other pass and the final packing;
-//! the GPU numbers include shader compilation and readback, as a `skylut bake` does.
+//! (a) Bake time per pass at reduced sizes, side by side in one run: the CPU backend's optical
+//! depth and single scattering through the optical-depth table, the same single scattering
+//! with the nested sun-ray integral (`BakeOptions::nested_sun`, the approach of format 1, for
+//! the ratio), and the GPU backend's chain (both passes in one submission, shader compilation
+//! included, as a `skylut bake` does; skipped with a message without an adapter). With
+//! `SKYLUT_BENCH_FULL=1` the default sizes are also baked once per backend and each pass's
+//! time printed. Each pass is timed from the bake's own report (`BakeReport::passes`).
 
 mod common;
 
@@ -46,17 +46,23 @@ fn bench_bakes(c: &mut Criterion) {
     let mut group = c.benchmark_group("bake");
     for (label, sizes) in [("small", SMALL)] {
         let options = BakeOptions { sizes, ..BakeOptions::default() };
-        for pass in ["optical_depth", "inscatter"] {
+        let nested = BakeOptions { nested_sun: true, ..options };
+        for pass in ["optical_depth", "single_scattering"] {
             group.bench_function(format!("cpu/{label}/{pass}"), |b| {
                 b.iter_custom(|iters| (0..iters).map(|_| pass_time(&bake_cpu(&atmosphere, &options).1, pass)).sum())
             });
-            if let Some(gpu) = &gpu {
-                group.bench_function(format!("gpu/{label}/{pass}"), |b| {
-                    b.iter_custom(|iters| {
-                        (0..iters).map(|_| pass_time(&bake_gpu(gpu, &atmosphere, &options).expect("GPU bake").1, pass)).sum()
-                    })
-                });
-            }
+        }
+        group.bench_function(format!("cpu/{label}/single_scattering_nested_sun"), |b| {
+            b.iter_custom(|iters| (0..iters).map(|_| pass_time(&bake_cpu(&atmosphere, &nested).1, "single_scattering")).sum())
+        });
+        if let Some(gpu) = &gpu {
+            group.bench_function(format!("gpu/{label}/optical_depth+single_scattering"), |b| {
+                b.iter_custom(|iters| {
+                    (0..iters)
+                        .map(|_| pass_time(&bake_gpu(gpu, &atmosphere, &options).expect("GPU bake").1, "optical_depth + single_scattering"))
+                        .sum()
+                })
+            });
         }
     }
     group.finish();
