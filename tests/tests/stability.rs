@@ -477,11 +477,9 @@ fn tables_match_the_reference_at_texel_centres() {
         let mut pairs = Vec::new();
         for x in [1, s.inscatter_mu_s / 2, s.inscatter_mu_s - 1] {
             for slice in 0..s.inscatter_nu {
-                // Sky rays only, away from the grazing row: a ground ray's normalization holds the
-                // sun's transmittance, which the bake takes from the reference and the lookup from
-                // the optical-depth table, interpolated between its rows (measured 0.4 % for Mars
-                // with the sun at the zenith, ~10 % near the horizon through its dust, τ ≈ 15):
-                // not the same number even at a texel centre (see the report).
+                // Sky rays only, away from the grazing row (whose f32/f64 geometry is
+                // ill-conditioned, see wgsl_mapping.rs); ground rays are covered by the GPU-vs-CPU
+                // and accuracy tests.
                 for y in [s.inscatter_mu / 2 + 2, s.inscatter_mu / 2 + 5, s.inscatter_mu - 1] {
                     for z in 0..s.inscatter_r {
                         let t = inscatter_texel(&planet, [slice * s.inscatter_mu_s + x, y, z], &s);
