@@ -211,8 +211,8 @@ fn sky_inscatter_column(ix: u32, k0: u32, k1: u32, f_nu: f32, y: TexelPair, z: T
 }
 
 // The sunlight transmittance to radius r that normalizes ground rays: twin of
-// Luts::sun_transmittance_for_normalization.
-fn sky_sun_transmittance_for_normalization(r: f32, mu_s: f32) -> vec3<f32> {
+// Luts::sun_transmittance.
+fn sky_sun_transmittance(r: f32, mu_s: f32) -> vec3<f32> {
     if (sky.sun_attenuation == 0u) {
         return vec3<f32>(1.0);
     }
@@ -248,7 +248,7 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
     var length: f32;
     var sun = vec3<f32>(1.0);
     if (hits_ground) {
-        sun = sky_sun_transmittance_for_normalization(r, mu_s);
+        sun = sky_sun_transmittance(r, mu_s);
         length = distance_to_bottom(r, mu, p.bottom_radius);
     } else {
         length = distance_to_top(r, mu, p.top_radius);

@@ -180,10 +180,11 @@ impl Luts {
         }
     }
 
-    /// The sunlight transmittance to radius r that the normalization of ground rays uses: from
-    /// the optical-depth table along μs raised to the geometric horizon at r (so it never
-    /// vanishes below it), 1 when the atmosphere does not attenuate sunlight.
-    pub fn sun_transmittance_for_normalization(&self, r: f64, mu_s: f64) -> [f64; 3] {
+    /// The sunlight transmittance to radius r for a sun at zenith cosine μs, without the sun
+    /// disk's visible fraction: from the optical-depth table along μs raised to the geometric
+    /// horizon at r (the grazing ray when the sun is below it), 1 when the atmosphere does not
+    /// attenuate sunlight. The bake's nodes and the ground-ray normalization both use it.
+    pub fn sun_transmittance(&self, r: f64, mu_s: f64) -> [f64; 3] {
         if !self.atmosphere.sun_attenuation {
             return [1.0; 3];
         }
@@ -232,7 +233,7 @@ impl Luts {
         } else {
             distance_to_top(r, mu, planet.top_radius)
         };
-        let sun = if ray_hits_ground { self.sun_transmittance_for_normalization(r, mu_s) } else { [1.0; 3] };
+        let sun = if ray_hits_ground { self.sun_transmittance(r, mu_s) } else { [1.0; 3] };
         let norm = inscatter_normalization(&self.normalization_model(), r, mu, mu_s, nu, ray_hits_ground, length, sun);
         let mie = if self.has_mie() { decode_inscatter(stored(&self.mie), norm) } else { [0.0; 3] };
         (decode_inscatter(stored(&self.rayleigh), norm), mie)

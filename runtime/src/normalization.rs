@@ -228,7 +228,7 @@ pub fn model_column(planet: &Planet, r: f64, mu: f64, t0: f64, t1: f64, scale_he
 
 /// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
 /// zenith cosine μs and view–sun cosine ν; `sun_at_viewer` is the sunlight transmittance to the
-/// viewer (used by ground rays; [`crate::Luts::sun_transmittance_for_normalization`] gives it).
+/// viewer (used by ground rays; [`crate::Luts::sun_transmittance`] gives it).
 /// Linear tables store S itself (N = 1).
 #[allow(clippy::too_many_arguments)]
 pub fn inscatter_normalization(

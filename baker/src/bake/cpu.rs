@@ -4,7 +4,7 @@ use super::quadrature::{gauss_legendre, view_ray_cuts, view_ray_nodes};
 use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
 use crate::reference;
 use rayon::prelude::*;
-use skylut::geometry::{altitude_along_ray, distance_to_top, horizon_mu, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
+use skylut::geometry::{altitude_along_ray, distance_to_top, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
 use skylut::lut::{planet_for, planet_of};
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, InscatterTexel};
 use skylut::normalization::{encode_inscatter, inscatter_normalization, MIN_RAY_LENGTH};
@@ -70,7 +70,7 @@ fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]
         .map(|i| {
             let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &options.sizes);
             let (rayleigh, mie) = texel_single_scattering(tables, &t, &rule, options);
-            let sun = if t.ray_hits_ground { tables.sun_transmittance_for_normalization(t.r, t.mu_s) } else { [1.0; 3] };
+            let sun = if t.ray_hits_ground { tables.sun_transmittance(t.r, t.mu_s) } else { [1.0; 3] };
             let norm = inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
             let store = |s: [f64; 3]| encode_inscatter(s, norm).map(|v| v as f32);
             (store(rayleigh), store(mie))
@@ -99,12 +99,10 @@ pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, rule: &[(f64, 
         if fraction <= 0.0 {
             continue;
         }
-        let sun: [f64; 3] = if !a.sun_attenuation {
-            [1.0; 3]
-        } else if options.nested_sun {
+        let sun: [f64; 3] = if options.nested_sun && a.sun_attenuation {
             reference::sun_transmittance(a, r_t, mu_s_t, options.samples.sun).map(|v| v / fraction)
         } else {
-            tables.optical_depth_to_top(r_t, mu_s_t.max(horizon_mu(r_t, bottom))).map(|tau| (-tau).exp())
+            tables.sun_transmittance(r_t, mu_s_t)
         };
         let mu_t = ((r * mu + node) / r_t).clamp(-1.0, 1.0);
         let tau_view: [f64; 3] = if t.ray_hits_ground {

@@ -75,11 +75,11 @@ pub fn single_scattering_shader() -> String {
         .join("\n")
 }
 
-/// The sky.wgsl uniforms (group 0, binding 0) that pass 2's optical-depth lookups read: only
-/// the planet and the sizes matter there (c₀ is read from the texture itself).
-fn sky_uniforms(atmosphere: &Atmosphere, options: &BakeOptions) -> SkyUniforms {
-    let stub = optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0]);
-    SkyUniforms::new(&stub)
+/// The set being baked before it has tables: what pass 2's uniforms and pipeline constants
+/// are made from (its sky.wgsl lookups read only the planet and the sizes; c₀ is read from the
+/// optical-depth texture itself).
+fn stub(atmosphere: &Atmosphere, options: &BakeOptions) -> Luts {
+    optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0])
 }
 
 /// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
@@ -131,9 +131,9 @@ pub fn bake_gpu_reporting(
     Ok(finish(luts, options, report))
 }
 
-/// The pipeline constants of pass 2: the mapping and encoding switches of the set being baked.
-fn stub_constants(atmosphere: &Atmosphere, options: &BakeOptions) -> Vec<(&'static str, f64)> {
-    let stub = optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0]);
+/// The pipeline constants of pass 2: the mapping and encoding switches of the set being baked
+/// (its Mie switch is not declared by the bake shaders).
+fn stage_constants(stub: &Luts) -> Vec<(&'static str, f64)> {
     let [linear, _, shadow_model, geometric_sun] = stub.wgsl_constants();
     vec![linear, shadow_model, geometric_sun]
 }
@@ -153,11 +153,12 @@ fn run_after_optical_depth(
     invocations: [u32; 3],
 ) -> Result<(), GpuError> {
     let s = options.sizes;
-    let sky = sky_uniforms(atmosphere, options);
+    let stub = stub(atmosphere, options);
+    let sky = SkyUniforms::new(&stub);
     let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(bake), bytemuck::bytes_of(&sky));
     chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
     let od_shader = optical_depth_shader();
-    let constants = stub_constants(atmosphere, options);
+    let constants = stage_constants(&stub);
     let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
     for (i, name) in outputs.iter().enumerate() {
         group1.push((i as u32 + 1, Binding::Write(name)));
