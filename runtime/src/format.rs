@@ -1,13 +1,15 @@
-//! The baked directory on disk: `optical_depth.exr` and `inscatter.exr`, described in
-//! `docs/FORMAT.md`. [`save_luts`] replaces both as one set (a journal written last names the
+//! The baked directory on disk: `optical_depth.exr` and `inscatter.exr`, plus `multiple.exr`
+//! and `irradiance.exr` for a set baked with multiple scattering, described in
+//! `docs/FORMAT.md`. [`save_luts`] replaces them as one set (a journal written last names the
 //! new files until they are in place); [`load_luts`] validates version, kind, sizes, config
-//! hash, the pixel data checksum, that both tables are of one set, and finiteness, and reports
+//! hash, the pixel data checksum, that all tables are of one set, and finiteness, and reports
 //! what is wrong as a [`LutError`].
 
 use crate::atmosphere::{Atmosphere, ConfigError};
 use crate::exr_io::{data_checksum, encode_table, read_table, read_table_from_bytes, Channel, ExrError, Precision, TableImage};
 use crate::lut::Luts;
 use crate::mapping::{LutDomain, LutSizes, Parameterization};
+use crate::multiple::{IrradianceSizes, MultipleMethod, MultipleScattering, MultipleSizes};
 use crate::normalization::InscatterEncoding;
 use std::path::{Path, PathBuf};
 
@@ -15,7 +17,12 @@ use std::path::{Path, PathBuf};
 /// Version 2 (skylut 0.2) stores the inscatter normalized by the shadow-aware model of
 /// [`crate::normalization`] and records its [`InscatterEncoding`] in `skylut.encoding`;
 /// version-1 files (normalized by the ray-only model) are refused with a message to re-bake.
-pub const FORMAT_VERSION: &str = "2";
+/// Version 3 (skylut 0.3) adds the optional multiple-scattering tables ([`MULTIPLE_FILE`],
+/// [`IRRADIANCE_FILE`]); its optical-depth and inscatter tables are those of version 2, so a
+/// version-2 set still loads (as a single-scattering set).
+pub const FORMAT_VERSION: &str = "3";
+/// Versions this skylut reads.
+pub const READABLE_VERSIONS: [&str; 2] = ["2", "3"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -27,6 +34,12 @@ pub const MAPPING: &str = "bruneton2017-distance-texel-centre";
 pub const OPTICAL_DEPTH_FILE: &str = "optical_depth.exr";
 /// File name of the inscatter table in a baked directory.
 pub const INSCATTER_FILE: &str = "inscatter.exr";
+/// File name of the multiple-scattering radiance table (sets with multiple scattering only).
+pub const MULTIPLE_FILE: &str = "multiple.exr";
+/// File name of the sky-irradiance table (sets with multiple scattering only).
+pub const IRRADIANCE_FILE: &str = "irradiance.exr";
+/// Every table file a set can have, in the order of [`SET_ATTRIBUTE`]'s hash.
+pub const TABLE_FILES: [&str; 4] = [OPTICAL_DEPTH_FILE, INSCATTER_FILE, MULTIPLE_FILE, IRRADIANCE_FILE];
 
 /// The journal of a save in progress: while it exists, the set in the directory is the one it
 /// names (see [`save_luts`]). Hidden, so it does not clutter listings.
@@ -205,24 +218,101 @@ pub fn save_luts(dir: &Path, luts: &Luts) -> Result<(), LutError> {
         channels,
         attributes,
     };
-    let (mut optical_depth, mut inscatter) = (optical_depth, inscatter);
-    let checksums = [data_checksum(&optical_depth), data_checksum(&inscatter)];
-    let set = set_id(&checksums[0], &checksums[1]);
-    for (image, checksum) in [&mut optical_depth, &mut inscatter].into_iter().zip(checksums) {
+    let mut images = vec![(OPTICAL_DEPTH_FILE, optical_depth), (INSCATTER_FILE, inscatter)];
+    if let Some(multiple) = &luts.multiple {
+        let (radiance, irradiance) = multiple_images(luts, multiple).map_err(|e| invalid(dir, e))?;
+        images.push((MULTIPLE_FILE, radiance));
+        images.push((IRRADIANCE_FILE, irradiance));
+    }
+    let checksums: Vec<String> = images.iter().map(|(_, image)| data_checksum(image)).collect();
+    let set = set_id(&checksums);
+    let mut files = Vec::new();
+    for ((name, mut image), checksum) in images.into_iter().zip(checksums) {
         image.attributes.push((DATA_CHECKSUM_ATTRIBUTE.into(), checksum));
         image.attributes.push((SET_ATTRIBUTE.into(), set.clone()));
+        files.push((name, Some(encode_table(&dir.join(name), &image)?)));
     }
-    let files = [
-        (OPTICAL_DEPTH_FILE, encode_table(&dir.join(OPTICAL_DEPTH_FILE), &optical_depth)?),
-        (INSCATTER_FILE, encode_table(&dir.join(INSCATTER_FILE), &inscatter)?),
-    ];
+    // A single-scattering set replacing one with multiple scattering removes its tables.
+    if luts.multiple.is_none() {
+        files.push((MULTIPLE_FILE, None));
+        files.push((IRRADIANCE_FILE, None));
+    }
     commit_set(dir, &files)
 }
 
-/// The [`SET_ATTRIBUTE`] of a set whose tables have these data checksums.
-fn set_id(optical_depth: &str, inscatter: &str) -> String {
+/// The images of the multiple-scattering radiance and sky-irradiance tables, in the inscatter
+/// table's storage precision and scale.
+fn multiple_images(luts: &Luts, multiple: &MultipleScattering) -> Result<(TableImage, TableImage), String> {
+    multiple.sizes.validate()?;
+    multiple.irradiance_sizes.validate()?;
+    let [w, h, d] = multiple.sizes.extent();
+    if multiple.radiance.len() != multiple.sizes.texel_count() || multiple.irradiance.len() != multiple.irradiance_sizes.texel_count() {
+        return Err("the multiple-scattering tables' lengths do not match their sizes".into());
+    }
+    let scaled = |data: &[[f32; 3]], prefix: &str| {
+        let mut channels = rgb_channels(prefix, data);
+        for channel in &mut channels {
+            for v in &mut channel.samples {
+                *v *= luts.storage_scale;
+            }
+        }
+        channels
+    };
+    let mut attributes = common_attributes(luts, "multiple");
+    attributes.extend(multiple_attributes(multiple));
+    attributes.push(("skylut.precision".into(), precision_name(luts.precision).into()));
+    attributes.push(("skylut.storage_scale".into(), format!("{:e}", luts.storage_scale)));
+    attributes.push(("skylut.layout".into(), format!(
+        "3D table of {w}x{h}x{d} texels packed like the inscatter table (x = {} nu slices of {} sun-zenith texels, y = view zenith, z = view height) \
+         stored as {d} slices of {w}x{h} stacked top to bottom; R,G,B = radiance of the scattering orders >= 2, phase included, W m^-2 sr^-1 nm^-1",
+        multiple.sizes.nu, multiple.sizes.mu_s
+    )));
+    let radiance = TableImage { width: w as usize, height: (h * d) as usize, precision: luts.precision, channels: scaled(&multiple.radiance, ""), attributes };
+    let s = multiple.irradiance_sizes;
+    let mut attributes = common_attributes(luts, "irradiance");
+    attributes.extend(multiple_attributes(multiple));
+    attributes.push(("skylut.precision".into(), precision_name(Precision::Float).into()));
+    attributes.push(("skylut.layout".into(), format!(
+        "x = sun zenith cosine, linear from the lowest covered to 1 ({} texels), y = height, linear from the ground to the top ({} texels); R,G,B = sky irradiance on a horizontal surface (no direct sun), W m^-2 nm^-1",
+        s.mu_s, s.r
+    )));
+    let irradiance = TableImage { width: s.mu_s as usize, height: s.r as usize, precision: Precision::Float, channels: rgb_channels("", &multiple.irradiance), attributes };
+    Ok((radiance, irradiance))
+}
+
+/// The attributes describing a set's multiple scattering (in both of its tables).
+fn multiple_attributes(multiple: &MultipleScattering) -> Vec<(String, String)> {
+    let (m, i) = (multiple.sizes, multiple.irradiance_sizes);
+    vec![
+        ("skylut.multiple_method".into(), multiple.method.name()),
+        ("skylut.multiple_sizes".into(), format!("nu={} mu_s={} mu={} r={} irradiance_mu_s={} irradiance_r={}", m.nu, m.mu_s, m.mu, m.r, i.mu_s, i.r)),
+    ]
+}
+
+/// The method and sizes of a multiple-scattering table's header.
+fn parse_multiple_attributes(path: &Path, image: &TableImage) -> Result<(MultipleMethod, MultipleSizes, IrradianceSizes), LutError> {
+    let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut multiple-scattering table: no {key} attribute")));
+    let method = MultipleMethod::from_name(attribute("skylut.multiple_method")?).map_err(|e| invalid(path, e))?;
+    let text = attribute("skylut.multiple_sizes")?;
+    let mut values = std::collections::HashMap::new();
+    for pair in text.split_whitespace() {
+        let (k, v) = pair.split_once('=').ok_or_else(|| invalid(path, format!("malformed skylut.multiple_sizes entry {pair:?}")))?;
+        let v: u32 = v.parse().map_err(|_| invalid(path, format!("malformed skylut.multiple_sizes value {pair:?}")))?;
+        values.insert(k.to_string(), v);
+    }
+    let get = |k: &str| values.get(k).copied().ok_or_else(|| invalid(path, format!("skylut.multiple_sizes lacks {k}")));
+    let sizes = MultipleSizes { nu: get("nu")?, mu_s: get("mu_s")?, mu: get("mu")?, r: get("r")? };
+    let irradiance = IrradianceSizes { mu_s: get("irradiance_mu_s")?, r: get("irradiance_r")? };
+    sizes.validate().map_err(|e| invalid(path, e))?;
+    irradiance.validate().map_err(|e| invalid(path, e))?;
+    Ok((method, sizes, irradiance))
+}
+
+/// The [`SET_ATTRIBUTE`] of a set whose tables have these data checksums (in
+/// [`TABLE_FILES`] order).
+fn set_id(checksums: &[String]) -> String {
     use sha2::{Digest, Sha256};
-    let digest = Sha256::digest(format!("{optical_depth} {inscatter}").as_bytes());
+    let digest = Sha256::digest(checksums.join(" ").as_bytes());
     digest.iter().take(16).map(|b| format!("{b:02x}")).collect()
 }
 
@@ -261,7 +351,9 @@ fn sync_dir(dir: &Path) {
 /// A process killed before step 2 leaves the old set (and stray hidden files, removed by a
 /// later save); killed after it, a loader reads the new set through the journal
 /// ([`load_luts`]) and the next save completes the renames.
-fn commit_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), LutError> {
+///
+/// A file given without bytes is removed with the renames (journal line `- NAME`).
+fn commit_set(dir: &Path, files: &[(&str, Option<Vec<u8>>)]) -> Result<(), LutError> {
     recover_pending(dir)?;
     remove_stale_temporaries(dir);
     static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -269,6 +361,12 @@ fn commit_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), LutError> {
     let mut journal = format!("{PENDING_HEADER}\n");
     let mut written = Vec::new();
     for (name, bytes) in files {
+        let Some(bytes) = bytes else {
+            if dir.join(name).exists() {
+                journal += &format!("- {name}\n");
+            }
+            continue;
+        };
         let tmp_name = format!(".{name}.pending-{stamp}");
         let tmp = dir.join(&tmp_name);
         if let Err(e) = write_synced(&tmp, bytes) {
@@ -299,7 +397,11 @@ fn recover_pending(dir: &Path) -> Result<(), LutError> {
     // A file or journal already gone was moved by another save completing the same journal.
     let gone = |e: &std::io::Error| e.kind() == std::io::ErrorKind::NotFound;
     for (tmp, target) in entries {
-        match std::fs::rename(&tmp, &target) {
+        let done = match tmp {
+            Some(tmp) => std::fs::rename(&tmp, &target),
+            None => std::fs::remove_file(&target),
+        };
+        match done {
             Err(e) if !gone(&e) => return Err(io_error(&target, e)),
             _ => {}
         }
@@ -313,9 +415,10 @@ fn recover_pending(dir: &Path) -> Result<(), LutError> {
     Ok(())
 }
 
-/// The (temporary file, final file) pairs of the journal in `dir`, or `None` without one. A
-/// journal may only name hidden plain files of `dir` and the set's two file names.
-fn read_pending(dir: &Path) -> Result<Option<Vec<(PathBuf, PathBuf)>>, LutError> {
+/// The (temporary file, final file) pairs of the journal in `dir`, or `None` without one; a
+/// final file to be removed has no temporary file. A journal may only name hidden plain files
+/// of `dir` and the set's file names ([`TABLE_FILES`]).
+fn read_pending(dir: &Path) -> Result<Option<Vec<(Option<PathBuf>, PathBuf)>>, LutError> {
     let path = dir.join(PENDING_FILE);
     let text = match std::fs::read(&path) {
         Ok(bytes) => bytes,
@@ -331,17 +434,17 @@ fn read_pending(dir: &Path) -> Result<Option<Vec<(PathBuf, PathBuf)>>, LutError>
     let mut entries = Vec::new();
     for line in lines {
         let (tmp, target) = line.split_once(' ').ok_or_else(|| bad(format!("line {line:?} is not \"TEMPORARY FINAL\"")))?;
-        if target != OPTICAL_DEPTH_FILE && target != INSCATTER_FILE {
+        if !TABLE_FILES.contains(&target) {
             return Err(bad(format!("unknown table file {target:?}")));
         }
         let plain = tmp.starts_with('.') && tmp.len() > 2 && tmp.len() <= 255 && !tmp.contains(['/', '\\', '\0']) && tmp != "..";
-        if !plain {
+        if !plain && tmp != "-" {
             return Err(bad(format!("temporary file name {tmp:?} is not a hidden file of the directory")));
         }
-        if entries.iter().any(|(_, t): &(PathBuf, PathBuf)| t.ends_with(target)) {
+        if entries.iter().any(|(_, t): &(Option<PathBuf>, PathBuf)| t.ends_with(target)) {
             return Err(bad(format!("{target} is named twice")));
         }
-        entries.push((dir.join(tmp), dir.join(target)));
+        entries.push(((tmp != "-").then(|| dir.join(tmp)), dir.join(target)));
     }
     Ok(Some(entries))
 }
@@ -355,7 +458,7 @@ fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        let owner = [OPTICAL_DEPTH_FILE, INSCATTER_FILE, PENDING_FILE].iter().find_map(|f| {
+        let owner = TABLE_FILES.iter().chain([&PENDING_FILE]).find_map(|f| {
             let rest = name.strip_prefix('.')?.strip_prefix(f.trim_start_matches('.'))?;
             let stamp = rest.strip_prefix(".pending-").or_else(|| rest.strip_prefix(".tmp-"))?;
             stamp.split('-').next()?.parse::<u32>().ok()
@@ -407,8 +510,8 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
             format!("format version \"1\" (skylut 0.1, inscatter normalized without the shadow model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
         ));
     }
-    if version != FORMAT_VERSION {
-        return Err(invalid(path, format!("format version {version:?} is not supported (this skylut reads {FORMAT_VERSION:?})")));
+    if !READABLE_VERSIONS.contains(&version) {
+        return Err(invalid(path, format!("format version {version:?} is not supported (this skylut reads {READABLE_VERSIONS:?})")));
     }
     let found_kind = attribute("skylut.kind")?;
     if found_kind != kind {
@@ -468,56 +571,111 @@ pub fn load_luts(dir: &Path) -> Result<Luts, LutError> {
     loop {
         attempt += 1;
         let retry = attempt < 3;
-        let mut paths = [dir.join(OPTICAL_DEPTH_FILE), dir.join(INSCATTER_FILE)];
+        // Each table file, or the temporary file the journal names for it (None: to be removed).
+        let mut paths: Vec<Option<PathBuf>> = TABLE_FILES.iter().map(|f| Some(dir.join(f))).collect();
         for (tmp, target) in read_pending(dir)?.unwrap_or_default() {
-            if let Some(p) = paths.iter_mut().find(|p| **p == target) {
-                if tmp.exists() {
-                    *p = tmp;
+            if let Some(i) = TABLE_FILES.iter().position(|f| target.ends_with(f)) {
+                match tmp {
+                    Some(tmp) if tmp.exists() => paths[i] = Some(tmp),
+                    Some(_) => {}
+                    None => paths[i] = None,
                 }
             }
         }
-        let [od_path, in_path] = paths;
-        let (od, inscatter) = match (read_table(&od_path), read_table(&in_path)) {
-            (Ok(od), Ok(inscatter)) => (od, inscatter),
-            // A temporary file renamed away by a concurrent save: look again.
-            (Err(_), _) | (_, Err(_)) if retry && [&od_path, &in_path].iter().any(|p| !p.ends_with(OPTICAL_DEPTH_FILE) && !p.ends_with(INSCATTER_FILE) && !p.exists()) => continue,
-            (Err(e), _) | (_, Err(e)) => return Err(e.into()),
-        };
-        if retry && same_set(&od, &inscatter).is_err() {
+        let mut images = Vec::new();
+        let mut vanished = false;
+        let mut error = None;
+        for (i, path) in paths.iter().enumerate() {
+            let optional = i >= 2;
+            let image = match path {
+                None => None,
+                Some(p) if optional && !p.exists() => None,
+                Some(p) => match read_table(p) {
+                    Ok(image) => Some(image),
+                    // A temporary file renamed away by a concurrent save: look again.
+                    Err(_) if retry && !TABLE_FILES.iter().any(|f| p.ends_with(f)) && !p.exists() => {
+                        vanished = true;
+                        None
+                    }
+                    Err(e) => {
+                        error.get_or_insert(e);
+                        None
+                    }
+                },
+            };
+            images.push(image);
+        }
+        if vanished {
+            continue;
+        }
+        if let Some(e) = error {
+            return Err(e.into());
+        }
+        if retry && same_set(&images).is_err() {
             std::thread::sleep(std::time::Duration::from_millis(20));
             continue;
         }
         // Errors name the final files, as the user knows them.
-        return luts_from_tables((&dir.join(OPTICAL_DEPTH_FILE), od), (&dir.join(INSCATTER_FILE), inscatter));
+        let named = TABLE_FILES.iter().zip(images).map(|(f, image)| (dir.join(f), image)).collect();
+        return luts_from_tables(named);
     }
 }
 
-/// Whether two tables carry the same [`SET_ATTRIBUTE`] (or, both written before it existed,
-/// none).
-fn same_set(od: &TableImage, inscatter: &TableImage) -> Result<(), String> {
-    match (od.attribute(SET_ATTRIBUTE), inscatter.attribute(SET_ATTRIBUTE)) {
-        (Some(a), Some(b)) if a == b => Ok(()),
-        (None, None) => Ok(()),
-        (a, b) => Err(format!(
-            "the two tables come from different bakes ({SET_ATTRIBUTE} {} vs {})",
-            a.unwrap_or("absent"),
-            b.unwrap_or("absent")
-        )),
+/// Whether the tables present carry the same [`SET_ATTRIBUTE`] (or, all written before it
+/// existed, none).
+fn same_set(images: &[Option<TableImage>]) -> Result<(), String> {
+    let sets: Vec<(usize, Option<&str>)> = images.iter().enumerate().filter_map(|(i, im)| im.as_ref().map(|im| (i, im.attribute(SET_ATTRIBUTE)))).collect();
+    for &(i, set) in &sets[1..] {
+        if set != sets[0].1 {
+            return Err(format!(
+                "{} and {} come from different bakes ({SET_ATTRIBUTE} {} vs {})",
+                TABLE_FILES[sets[0].0],
+                TABLE_FILES[i],
+                sets[0].1.unwrap_or("absent"),
+                set.unwrap_or("absent")
+            ));
+        }
     }
+    Ok(())
 }
 
-/// Loads tables held in memory (the two files' bytes), with the same validation as
-/// [`load_luts`]; `label` names them in errors.
+/// Loads tables held in memory (the two files' bytes of a single-scattering set), with the same
+/// validation as [`load_luts`]; `label` names them in errors.
 pub fn load_luts_from_bytes(label: &str, optical_depth: &[u8], inscatter: &[u8]) -> Result<Luts, LutError> {
-    let od_path = Path::new(label).join(OPTICAL_DEPTH_FILE);
-    let in_path = Path::new(label).join(INSCATTER_FILE);
-    let od = read_table_from_bytes(&od_path, optical_depth)?;
-    let table = read_table_from_bytes(&in_path, inscatter)?;
-    luts_from_tables((&od_path, od), (&in_path, table))
+    load_set_from_bytes(label, optical_depth, inscatter, None)
 }
 
-fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&Path, TableImage)) -> Result<Luts, LutError> {
-    let (od_path, in_path) = (od_path.to_path_buf(), in_path.to_path_buf());
+/// [`load_luts_from_bytes`] for any set: `multiple` holds the bytes of [`MULTIPLE_FILE`] and
+/// [`IRRADIANCE_FILE`] for a set with multiple scattering.
+pub fn load_set_from_bytes(label: &str, optical_depth: &[u8], inscatter: &[u8], multiple: Option<(&[u8], &[u8])>) -> Result<Luts, LutError> {
+    let path = |f: &str| Path::new(label).join(f);
+    let mut tables = vec![
+        (path(OPTICAL_DEPTH_FILE), Some(read_table_from_bytes(&path(OPTICAL_DEPTH_FILE), optical_depth)?)),
+        (path(INSCATTER_FILE), Some(read_table_from_bytes(&path(INSCATTER_FILE), inscatter)?)),
+    ];
+    match multiple {
+        Some((radiance, irradiance)) => {
+            tables.push((path(MULTIPLE_FILE), Some(read_table_from_bytes(&path(MULTIPLE_FILE), radiance)?)));
+            tables.push((path(IRRADIANCE_FILE), Some(read_table_from_bytes(&path(IRRADIANCE_FILE), irradiance)?)));
+        }
+        None => {
+            tables.push((path(MULTIPLE_FILE), None));
+            tables.push((path(IRRADIANCE_FILE), None));
+        }
+    }
+    luts_from_tables(tables)
+}
+
+/// Builds a set from its tables in [`TABLE_FILES`] order (the last two optional, together).
+fn luts_from_tables(mut tables: Vec<(PathBuf, Option<TableImage>)>) -> Result<Luts, LutError> {
+    let (irr_path, irradiance) = tables.pop().expect("four tables");
+    let (ms_path, multiple) = tables.pop().expect("four tables");
+    let (in_path, inscatter) = tables.pop().expect("four tables");
+    let (od_path, od) = tables.pop().expect("four tables");
+    let missing = |p: &Path| LutError::Invalid { path: p.to_path_buf(), reason: "missing table file".into() };
+    let od = od.ok_or_else(|| missing(&od_path))?;
+    let inscatter = inscatter.ok_or_else(|| missing(&in_path))?;
+    let set_images = [Some(od.clone()), Some(inscatter.clone()), multiple.clone(), irradiance.clone()];
     let Checked { image: od, atmosphere, sizes, domain, encoding } = checked(&od_path, od, "optical_depth")?;
     let Checked { image: inscatter, atmosphere: atmosphere_in, sizes: sizes_in, domain: domain_in, encoding: encoding_in } =
         checked(&in_path, inscatter, "inscatter")?;
@@ -564,12 +722,66 @@ fn luts_from_tables((od_path, od): (&Path, TableImage), (in_path, inscatter): (&
         sizes,
         domain,
         encoding,
+        multiple: None,
+    };
+    let mut luts = luts;
+    luts.multiple = match (multiple, irradiance) {
+        (None, None) => None,
+        (Some(_), None) => return Err(invalid(&irr_path, format!("missing: {} needs it", ms_path.display()))),
+        (None, Some(_)) => return Err(invalid(&ms_path, format!("missing: {} needs it", irr_path.display()))),
+        (Some(ms), Some(irr)) => {
+            let ms = checked_table(&ms_path, ms, "multiple", (&luts.atmosphere, &sizes, &domain, &encoding), &od_path)?;
+            let irr = checked_table(&irr_path, irr, "irradiance", (&luts.atmosphere, &sizes, &domain, &encoding), &od_path)?;
+            let (method, m_sizes, i_sizes) = parse_multiple_attributes(&ms_path, &ms)?;
+            if parse_multiple_attributes(&irr_path, &irr)? != (method, m_sizes, i_sizes) {
+                return Err(invalid(&irr_path, format!("skylut.multiple_method or skylut.multiple_sizes differ from those of {}", ms_path.display())));
+            }
+            let [w, h, d] = m_sizes.extent();
+            if (ms.width, ms.height) != (w as usize, (h * d) as usize) {
+                return Err(invalid(&ms_path, format!("image is {}x{}, sizes say {}x{}", ms.width, ms.height, w, h * d)));
+            }
+            if (irr.width, irr.height) != (i_sizes.mu_s as usize, i_sizes.r as usize) {
+                return Err(invalid(&irr_path, format!("image is {}x{}, sizes say {}x{}", irr.width, irr.height, i_sizes.mu_s, i_sizes.r)));
+            }
+            let ms_scale = ms.attribute("skylut.storage_scale").ok_or_else(|| invalid(&ms_path, "not a skylut table: no skylut.storage_scale attribute"))?;
+            let ms_scale: f32 = ms_scale.parse().map_err(|_| invalid(&ms_path, format!("skylut.storage_scale {ms_scale:?} is not a number")))?;
+            if !(ms_scale.is_finite() && ms_scale > 0.0 && ms_scale.log2().fract() == 0.0) {
+                return Err(invalid(&ms_path, format!("skylut.storage_scale {ms_scale} must be a positive power of two")));
+            }
+            let mut radiance = rgb_from(&ms_path, &ms, "", m_sizes.texel_count())?;
+            for v in radiance.iter_mut().flatten() {
+                *v /= ms_scale;
+            }
+            let irradiance = rgb_from(&irr_path, &irr, "", i_sizes.texel_count())?;
+            verified_checksum(&ms_path, &ms)?;
+            verified_checksum(&irr_path, &irr)?;
+            Some(MultipleScattering { method, sizes: m_sizes, radiance, irradiance_sizes: i_sizes, irradiance })
+        }
     };
     // Last, so that the more specific errors above name what is wrong first.
-    same_set(&od, &inscatter).map_err(|e| invalid(&in_path, format!("{e}, not one set with {}", od_path.display())))?;
+    same_set(&set_images).map_err(|e| invalid(&in_path, format!("{e}: not one set")))?;
     verified_checksum(&od_path, &od)?;
     verified_checksum(&in_path, &inscatter)?;
     Ok(luts)
+}
+
+/// Checks a multiple-scattering table's header against the set's optical-depth table (named
+/// `od_path` in errors).
+fn checked_table(
+    path: &Path,
+    image: TableImage,
+    kind: &str,
+    (atmosphere, sizes, domain, encoding): (&Atmosphere, &LutSizes, &LutDomain, &InscatterEncoding),
+    od_path: &Path,
+) -> Result<TableImage, LutError> {
+    let c = checked(path, image, kind)?;
+    if c.atmosphere.config_hash() != atmosphere.config_hash() {
+        return Err(invalid(path, format!("baked from a different atmosphere than {}", od_path.display())));
+    }
+    if c.sizes != *sizes || c.domain != *domain || c.encoding != *encoding {
+        return Err(invalid(path, format!("skylut.sizes, skylut.mapping or skylut.encoding differ from those of {}", od_path.display())));
+    }
+    Ok(c.image)
 }
 
 /// Checks a table's pixel data against its [`DATA_CHECKSUM_ATTRIBUTE`], so corruption that

@@ -35,6 +35,7 @@ pub mod lut;
 pub mod mapping;
 #[doc(hidden)]
 pub mod normalization;
+pub mod multiple;
 pub mod phase;
 #[cfg(feature = "sun")]
 pub mod sun;
@@ -63,6 +64,7 @@ pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
 pub use lut::{Luts, RaySample};
 pub use mapping::{LutDomain, LutSizes, Parameterization};
+pub use multiple::{IrradianceSizes, MultipleMethod, MultipleScattering, MultipleSizes};
 pub use normalization::InscatterEncoding;
 #[cfg(feature = "sun")]
 pub use sun::{sun_direction_enu, sun_position, Refraction, SunError, SunPosition};

@@ -16,6 +16,7 @@ use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use crate::mapping::{inscatter_uvwz, optical_depth_uv, LutDomain, LutSizes, Planet};
+use crate::multiple::MultipleScattering;
 use crate::normalization::{decode_inscatter, inscatter_normalization, sun_axis_blend, InscatterEncoding, NormalizationModel};
 use crate::phase::{mie_phase, rayleigh_phase};
 
@@ -45,13 +46,16 @@ pub struct Luts {
     /// Mie inscatter, phase-free (W m⁻² nm⁻¹); empty when the atmosphere has Mie disabled
     /// (see [`Luts::has_mie`]).
     pub mie: Vec<[f32; 3]>,
+    /// Multiple scattering (orders ≥ 2) and the sky-irradiance table, when the set was baked
+    /// with them ([`crate::multiple`]); `None` for a single-scattering set.
+    pub multiple: Option<MultipleScattering>,
 }
 
 /// Sky radiance and transmittance along one view ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RaySample {
-    /// Single-scattered radiance reaching the viewer, phase applied, sun disk excluded
-    /// (W m⁻² sr⁻¹ nm⁻¹).
+    /// Scattered radiance reaching the viewer, phase applied, sun disk excluded
+    /// (W m⁻² sr⁻¹ nm⁻¹): single scattering, plus the orders ≥ 2 when the set has them.
     pub radiance: [f64; 3],
     /// Transmittance of the ray (to the ground, the top, or the segment's end).
     pub transmittance: [f64; 3],
@@ -277,7 +281,52 @@ impl Luts {
         }
         let a = &self.atmosphere;
         let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
-        RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
+        let mut radiance: [f64; 3] = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
+        if let Some(multiple) = &self.multiple {
+            let mut m = multiple.radiance(&planet, &self.sizes, r, mu, mu_s, nu, hits_ground);
+            if d < full_length {
+                let r_p = radius_along_ray(r, mu, d);
+                let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
+                let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+                let m_p = multiple.radiance(&planet, &self.sizes, r_p, mu_p, mu_s_p, nu, hits_ground);
+                for c in 0..3 {
+                    m[c] = (m[c] - transmittance[c] * m_p[c]).max(0.0);
+                }
+            }
+            for c in 0..3 {
+                radiance[c] += m[c];
+            }
+        }
+        RaySample { radiance, transmittance }
+    }
+
+    /// Radiance of the scattering orders ≥ 2 along the whole ray (r, μ) to the ground or the
+    /// top, sun at (μs, ν) (W m⁻² sr⁻¹ nm⁻¹); zero for a set without multiple scattering.
+    pub fn multiple_radiance(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        match &self.multiple {
+            Some(m) => m.radiance(&self.planet(), &self.sizes, r, mu, mu_s, nu, ray_hits_ground),
+            None => [0.0; 3],
+        }
+    }
+
+    /// Sky irradiance on a horizontal surface at radius r (m) for a sun at zenith cosine μs
+    /// (W m⁻² nm⁻¹): the light of the whole sky, all baked orders, without the direct sun
+    /// ([`Luts::sun_irradiance`]). Zero for a set baked without multiple scattering (it has
+    /// no irradiance table).
+    pub fn sky_irradiance(&self, r: f64, mu_s: f64) -> [f64; 3] {
+        match &self.multiple {
+            Some(m) => m.sky_irradiance(&self.planet(), r, mu_s),
+            None => [0.0; 3],
+        }
+    }
+
+    /// Direct sunlight on a horizontal surface at radius r (m) for a sun at zenith cosine μs
+    /// (W m⁻² nm⁻¹): E_sun·T_sun·(visible fraction of the disk)·max(μs, 0).
+    pub fn sun_irradiance(&self, r: f64, mu_s: f64) -> [f64; 3] {
+        let a = &self.atmosphere;
+        let fraction = crate::geometry::sun_visible_fraction(r, mu_s, a.bottom_radius, a.sun_angular_radius);
+        let t = self.sun_transmittance(r, mu_s);
+        std::array::from_fn(|c| a.solar_irradiance[c] * t[c] * fraction * mu_s.max(0.0))
     }
 }
 

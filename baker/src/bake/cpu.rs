@@ -29,11 +29,13 @@ pub fn bake_cpu_reporting(atmosphere: &Atmosphere, options: &BakeOptions, on_pas
     let (rayleigh, mie) = single_scattering_pass(&luts, options);
     luts.rayleigh = rayleigh;
     luts.mie = mie;
-    let report = BakeReport {
-        device: format!("cpu ({} threads)", rayon::current_num_threads()),
-        passes: vec![("optical_depth", optical_depth_time), ("single_scattering", start.elapsed())],
-        notices: Vec::new(),
-    };
+    let mut passes = vec![("optical_depth", optical_depth_time), ("single_scattering", start.elapsed())];
+    if options.multiple.method.is_some() {
+        let start = Instant::now();
+        luts.multiple = super::multiple::bake_multiple_cpu(&luts, options, on_pass);
+        passes.push(("multiple_scattering", start.elapsed()));
+    }
+    let report = BakeReport { device: format!("cpu ({} threads)", rayon::current_num_threads()), passes, notices: Vec::new() };
     finish(luts, options, report)
 }
 

@@ -123,11 +123,16 @@ pub fn bake_gpu_reporting(
     );
     luts.rayleigh = rgb(chain.read("rayleigh")?);
     luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?) } else { Vec::new() };
-    let report = BakeReport {
-        device: gpu.describe(),
-        passes: vec![("optical_depth + single_scattering", passes_time), ("readback", start.elapsed())],
-        notices: Vec::new(),
-    };
+    let mut passes = vec![("optical_depth + single_scattering", passes_time), ("readback", start.elapsed())];
+    let mut notices = Vec::new();
+    if options.multiple.method.is_some() {
+        // The multiple-scattering passes run on the CPU until their WGSL twins land.
+        let start = Instant::now();
+        luts.multiple = super::multiple::bake_multiple_cpu(&luts, options, on_pass);
+        passes.push(("multiple_scattering (cpu)", start.elapsed()));
+        notices.push("multiple scattering was baked on the CPU (no GPU passes for it yet)".to_string());
+    }
+    let report = BakeReport { device: gpu.describe(), passes, notices };
     Ok(finish(luts, options, report))
 }
 

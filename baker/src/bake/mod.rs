@@ -20,10 +20,12 @@ pub mod gpu;
 pub mod gpu_bake;
 pub mod graph;
 pub mod half;
+pub mod multiple;
 pub mod quadrature;
 
 pub use cpu::{bake_cpu, bake_cpu_reporting};
 pub use gpu_bake::{bake_gpu, bake_gpu_reporting};
+pub use multiple::MultipleOptions;
 pub use half::{half_storage, HalfStorage, HALF_BANDED_LIMIT, HALF_MAX_RELATIVE_ERROR, HALF_NEGLIGIBLE};
 
 use crate::reference::Samples;
@@ -52,6 +54,8 @@ pub struct BakeOptions {
     /// nested integral, O(N·M) per texel) instead of reading it from the optical-depth table.
     /// CPU only; for the accuracy study (`skylut eval`'s `nested-sun` configuration).
     pub nested_sun: bool,
+    /// Multiple scattering (orders ≥ 2 and the sky irradiance): method, table sizes.
+    pub multiple: MultipleOptions,
 }
 
 impl Default for BakeOptions {
@@ -63,6 +67,7 @@ impl Default for BakeOptions {
             domain: LutDomain::default(),
             encoding: InscatterEncoding::default(),
             nested_sun: false,
+            multiple: MultipleOptions::default(),
         }
     }
 }
@@ -78,6 +83,7 @@ impl BakeOptions {
                 return Err(format!("samples {name} = {value}: must be in 1..={max}"));
             }
         }
+        self.multiple.validate()?;
         self.domain.validate(atmosphere.bottom_radius, atmosphere.top_radius)
     }
 }
@@ -107,6 +113,7 @@ fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_de
         rayleigh_column,
         rayleigh: Vec::new(),
         mie: Vec::new(),
+        multiple: None,
     }
 }
 
@@ -120,14 +127,16 @@ fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Lut
     }
     luts.precision = options.precision;
     if options.precision == Precision::Half {
-        let values: Vec<f32> = luts.rayleigh.iter().chain(&luts.mie).flatten().copied().collect();
+        let multiple: &[[f32; 3]] = luts.multiple.as_ref().map_or(&[], |m| &m.radiance);
+        let values: Vec<f32> = luts.rayleigh.iter().chain(&luts.mie).chain(multiple).flatten().copied().collect();
         let plan = half_storage(&values);
         report.notices.extend(plan.notice.clone());
         match plan.scale {
             None => luts.precision = Precision::Float,
             Some(scale) => {
                 luts.storage_scale = scale;
-                for v in luts.rayleigh.iter_mut().chain(luts.mie.iter_mut()).flatten() {
+                let multiple = luts.multiple.as_mut().map_or(&mut [][..], |m| &mut m.radiance[..]);
+                for v in luts.rayleigh.iter_mut().chain(luts.mie.iter_mut()).chain(multiple.iter_mut()).flatten() {
                     *v = f16::from_f32(*v * scale).to_f32() / scale;
                 }
             }

@@ -117,6 +117,20 @@ struct BakeArgs {
     /// studies.
     #[arg(long)]
     linear_sun_blend: bool,
+    /// Multiple scattering: `orders` (orders of scattering, Bruneton 2017; see --orders),
+    /// `lut` (Hillaire 2020's isotropic multiple-scattering LUT, cheaper) or `off` (single
+    /// scattering only, the tables of format 2).
+    #[arg(long, default_value = "orders")]
+    multiple_scattering: String,
+    /// Number of scattering orders with `--multiple-scattering orders` (2..=32; 1 is the same
+    /// as `--multiple-scattering off`).
+    #[arg(long, default_value_t = skylut_baker::bake::multiple::DEFAULT_ORDERS)]
+    orders: u32,
+    /// Multiple-scattering table sizes as KEY=N pairs: nu, mu_s, mu, r (its 4D table),
+    /// irradiance_mu_s, irradiance_r (the sky-irradiance table), directions (zenith bands of
+    /// the gathering sphere). E.g. `mu=64,r=16,directions=8`.
+    #[arg(long)]
+    multiple_sizes: Option<String>,
     /// Storage of the inscatter table.
     #[arg(long, value_enum, default_value = "half")]
     precision: PrecisionArg,
@@ -255,7 +269,38 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
         return Err("--nested-sun is a CPU-only bake: add --backend cpu".into());
     }
     let encoding = skylut::InscatterEncoding { shadow_model: !args.no_shadow_model, geometric_sun: !args.linear_sun_blend };
-    Ok(BakeOptions { sizes, precision, samples, domain, encoding, nested_sun: args.nested_sun })
+    let multiple = parse_multiple(&args.multiple_scattering, args.orders, args.multiple_sizes.as_deref())?;
+    Ok(BakeOptions { sizes, precision, samples, domain, encoding, nested_sun: args.nested_sun, multiple })
+}
+
+/// `--multiple-scattering`, `--orders` and `--multiple-sizes`, validated.
+fn parse_multiple(method: &str, orders: u32, sizes: Option<&str>) -> Result<skylut_baker::bake::MultipleOptions, String> {
+    let mut options = skylut_baker::bake::MultipleOptions::default();
+    options.method = match method {
+        "off" => None,
+        "lut" => Some(skylut::MultipleMethod::Lut),
+        "orders" => match orders {
+            1 => None,
+            2..=32 => Some(skylut::MultipleMethod::Orders(orders)),
+            _ => return Err(format!("--orders {orders}: must be in 1..=32")),
+        },
+        other => return Err(format!("--multiple-scattering {other:?}: expected orders, lut or off")),
+    };
+    if let Some(text) = sizes {
+        for (k, v) in parse_pairs(text, "multiple-sizes", &["nu", "mu_s", "mu", "r", "irradiance_mu_s", "irradiance_r", "directions"])? {
+            match k.as_str() {
+                "nu" => options.sizes.nu = v,
+                "mu_s" => options.sizes.mu_s = v,
+                "mu" => options.sizes.mu = v,
+                "r" => options.sizes.r = v,
+                "irradiance_mu_s" => options.irradiance_sizes.mu_s = v,
+                "irradiance_r" => options.irradiance_sizes.r = v,
+                _ => options.directions = v,
+            }
+        }
+    }
+    options.validate().map_err(|e| format!("--multiple-sizes: {e}"))?;
+    Ok(options)
 }
 
 fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {

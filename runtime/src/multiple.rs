@@ -1,0 +1,274 @@
+//! Multiple scattering: the sky radiance of the scattering orders ≥ 2, and the sky light on
+//! a horizontal surface (ground irradiance from the sky, all orders).
+//!
+//! A set baked with multiple scattering carries two more tables ([`MultipleScattering`]):
+//! - **multiple** (4D, RGB): the radiance scattered two or more times before reaching the
+//!   viewer along the whole ray (r, μ) to the ground or the top, for a sun at (μs, ν),
+//!   phase functions included, sun disk excluded (W m⁻² sr⁻¹ nm⁻¹). It uses the inscatter
+//!   table's parameterization ([`crate::mapping::inscatter_uvwz`]) over its own, smaller axes
+//!   ([`MultipleSizes`]): the multiply-scattered light has no sharp features (no shadow edge,
+//!   no forward peak), so plain RGB with no normalization interpolates well;
+//! - **irradiance** (2D, RGB): the sky irradiance E_sky(r, μs) on a horizontal surface at
+//!   radius r, ∫ L_sky(ω)·μ dω over the upper hemisphere, single and multiple scattering
+//!   (W m⁻² nm⁻¹; the direct sun is not in it, see [`crate::Luts::sun_irradiance`]).
+//!
+//! The baker's `bake::multiple` fills them, either by orders of scattering (Bruneton 2017 in
+//! this project's parameterization) or by Hillaire 2020's isotropic multiple-scattering LUT.
+
+use crate::mapping::{inscatter_uvwz, LutSizes, Planet};
+
+/// Axes of the multiple-scattering radiance table (the inscatter table's four axes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MultipleSizes {
+    /// Samples over the view–sun cosine ν.
+    pub nu: u32,
+    /// Samples over the sun zenith cosine μs.
+    pub mu_s: u32,
+    /// Samples over the view zenith cosine μ (even: half for ground rays, half for sky rays).
+    pub mu: u32,
+    /// Samples over the view height.
+    pub r: u32,
+}
+
+impl Default for MultipleSizes {
+    /// Chosen by measurement (`skylut eval`'s multiple-scattering rows, docs/ACCURACY.md).
+    fn default() -> Self {
+        MultipleSizes { nu: 8, mu_s: 32, mu: 64, r: 16 }
+    }
+}
+
+impl MultipleSizes {
+    /// Width, height and depth of the 3D texture that packs the 4D table: ν slices of μs side
+    /// by side along x, as in the inscatter table.
+    pub fn extent(&self) -> [u32; 3] {
+        [self.nu * self.mu_s, self.mu, self.r]
+    }
+
+    /// Number of texels.
+    pub fn texel_count(&self) -> usize {
+        let [w, h, d] = self.extent();
+        w as usize * h as usize * d as usize
+    }
+
+    /// A [`LutSizes`] whose inscatter axes are these, so that the inscatter mapping functions
+    /// ([`inscatter_uvwz`], [`crate::mapping::inscatter_texel`]) address this table.
+    pub fn as_lut_sizes(&self, base: &LutSizes) -> LutSizes {
+        LutSizes { inscatter_nu: self.nu, inscatter_mu_s: self.mu_s, inscatter_mu: self.mu, inscatter_r: self.r, ..*base }
+    }
+
+    /// Checks every axis; the error names the axis and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, value, min) in [("nu", self.nu, 2), ("mu_s", self.mu_s, 2), ("mu", self.mu, 4), ("r", self.r, 2)] {
+            if value < min || value > 1024 {
+                return Err(format!("multiple-scattering size {name} = {value}: must be in {min}..=1024"));
+            }
+        }
+        if self.mu % 2 != 0 {
+            return Err(format!("multiple-scattering size mu = {}: must be even (ground and sky halves)", self.mu));
+        }
+        Ok(())
+    }
+}
+
+/// Axes of the sky-irradiance table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IrradianceSizes {
+    /// Samples over the sun zenith cosine, linear from the lowest covered μs to 1.
+    pub mu_s: u32,
+    /// Samples over the height, linear from the ground to the top.
+    pub r: u32,
+}
+
+impl Default for IrradianceSizes {
+    /// Bruneton 2017's 64 × 16.
+    fn default() -> Self {
+        IrradianceSizes { mu_s: 64, r: 16 }
+    }
+}
+
+impl IrradianceSizes {
+    /// Number of texels.
+    pub fn texel_count(&self) -> usize {
+        self.mu_s as usize * self.r as usize
+    }
+
+    /// Checks every axis; the error names the axis and its value.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, value) in [("mu_s", self.mu_s), ("r", self.r)] {
+            if !(2..=4096).contains(&value) {
+                return Err(format!("irradiance size {name} = {value}: must be in 2..=4096"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How a set's multiple scattering was baked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MultipleMethod {
+    /// Orders of scattering 2..=N computed one after the other (N ≥ 2), each from the
+    /// previous order's radiance and ground irradiance (Bruneton 2017).
+    Orders(u32),
+    /// Hillaire 2020: every order ≥ 2 approximated as isotropic, from a small 2D LUT of the
+    /// multiply-scattered light per unit scattering coefficient, Ψ(r, μs).
+    Lut,
+}
+
+impl MultipleMethod {
+    /// The name used by the CLI and the file attribute: `orders-N` or `lut`.
+    pub fn name(&self) -> String {
+        match self {
+            MultipleMethod::Orders(n) => format!("orders-{n}"),
+            MultipleMethod::Lut => "lut".to_string(),
+        }
+    }
+
+    /// Parses [`MultipleMethod::name`]'s output; the error names the bad value.
+    pub fn from_name(name: &str) -> Result<MultipleMethod, String> {
+        if name == "lut" {
+            return Ok(MultipleMethod::Lut);
+        }
+        if let Some(n) = name.strip_prefix("orders-") {
+            if let Ok(n) = n.parse::<u32>() {
+                if (2..=32).contains(&n) {
+                    return Ok(MultipleMethod::Orders(n));
+                }
+            }
+        }
+        Err(format!("multiple-scattering method {name:?}: expected \"lut\" or \"orders-N\" with N in 2..=32"))
+    }
+}
+
+/// The multiple-scattering tables of a set (see the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MultipleScattering {
+    /// How they were baked.
+    pub method: MultipleMethod,
+    /// Axes of [`MultipleScattering::radiance`].
+    pub sizes: MultipleSizes,
+    /// Radiance of the orders ≥ 2 (W m⁻² sr⁻¹ nm⁻¹), texel (x, y, z) of the packed 3D
+    /// texture at `x + w·(y + h·z)`.
+    pub radiance: Vec<[f32; 3]>,
+    /// Axes of [`MultipleScattering::irradiance`].
+    pub irradiance_sizes: IrradianceSizes,
+    /// Sky irradiance on a horizontal surface (W m⁻² nm⁻¹), texel (μs, r) at `μs + w·r`.
+    pub irradiance: Vec<[f32; 3]>,
+}
+
+impl MultipleScattering {
+    /// Radiance of the orders ≥ 2 along the whole ray (r, μ) for a sun at (μs, ν)
+    /// (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the table, zero for a sun below `planet.mu_s_min`.
+    /// `base` gives the optical-depth sizes the mapping needs alongside (unused by it).
+    pub fn radiance(&self, planet: &Planet, base: &LutSizes, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        if mu_s < planet.mu_s_min {
+            return [0.0; 3];
+        }
+        let r = r.clamp(planet.bottom_radius, planet.top_radius);
+        let sizes = self.sizes.as_lut_sizes(base);
+        let uvwz = inscatter_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes);
+        table_4d(&self.radiance, &self.sizes, uvwz)
+    }
+
+    /// Sky irradiance on a horizontal surface at radius r for a sun at zenith cosine μs
+    /// (W m⁻² nm⁻¹): bilinear over the table; zero for a sun below `planet.mu_s_min`.
+    pub fn sky_irradiance(&self, planet: &Planet, r: f64, mu_s: f64) -> [f64; 3] {
+        if mu_s < planet.mu_s_min {
+            return [0.0; 3];
+        }
+        let [u, v] = irradiance_uv(planet, r, mu_s, &self.irradiance_sizes);
+        let s = &self.irradiance_sizes;
+        let (x0, x1, fx) = texel_pair(u, s.mu_s as usize);
+        let (y0, y1, fy) = texel_pair(v, s.r as usize);
+        let w = s.mu_s as usize;
+        let at = |x: usize, y: usize, c: usize| self.irradiance[x + w * y][c] as f64;
+        std::array::from_fn(|c| {
+            let value = lerp(lerp(at(x0, y0, c), at(x1, y0, c), fx), lerp(at(x0, y1, c), at(x1, y1, c), fx), fy);
+            value.max(0.0)
+        })
+    }
+}
+
+/// Texture coordinates (u over μs, v over r) of the irradiance table: linear in μs from
+/// `planet.mu_s_min` to 1 and in the height from the ground to the top, texel-centre remapped.
+pub fn irradiance_uv(planet: &Planet, r: f64, mu_s: f64, sizes: &IrradianceSizes) -> [f64; 2] {
+    let x_mu_s = ((mu_s - planet.mu_s_min) / (1.0 - planet.mu_s_min)).clamp(0.0, 1.0);
+    let x_r = ((r - planet.bottom_radius) / (planet.top_radius - planet.bottom_radius)).clamp(0.0, 1.0);
+    [crate::mapping::texel_centre_from_unit(x_mu_s, sizes.mu_s), crate::mapping::texel_centre_from_unit(x_r, sizes.r)]
+}
+
+/// The (r, μs) that irradiance texel (x, y) stands for; inverse of [`irradiance_uv`].
+pub fn irradiance_texel(planet: &Planet, texel: [u32; 2], sizes: &IrradianceSizes) -> (f64, f64) {
+    let x_mu_s = texel[0] as f64 / (sizes.mu_s - 1) as f64;
+    let x_r = texel[1] as f64 / (sizes.r - 1) as f64;
+    (planet.bottom_radius + x_r * (planet.top_radius - planet.bottom_radius), planet.mu_s_min + x_mu_s * (1.0 - planet.mu_s_min))
+}
+
+/// Quadrilinear lookup of a table packed like the inscatter table, at the coordinates
+/// `[u_nu, u_mu_s, u_mu, u_r]` of [`inscatter_uvwz`]; negative blends clamp to 0.
+pub fn table_4d(table: &[[f32; 3]], sizes: &MultipleSizes, [u_nu, u_mu_s, u_mu, u_r]: [f64; 4]) -> [f64; 3] {
+    let slice = sizes.mu_s as usize;
+    let (w, h) = ((sizes.nu * sizes.mu_s) as usize, sizes.mu as usize);
+    let nu_coord = u_nu * (sizes.nu as f64 - 1.0);
+    let k0 = (nu_coord.floor() as usize).min((sizes.nu as usize).saturating_sub(2));
+    let k1 = (k0 + 1).min(sizes.nu as usize - 1);
+    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
+    let (x0, x1, fx) = texel_pair(u_mu_s, slice);
+    let (y0, y1, fy) = texel_pair(u_mu, h);
+    let (z0, z1, fz) = texel_pair(u_r, sizes.r as usize);
+    std::array::from_fn(|c| {
+        let at = |k: usize, x: usize, y: usize, z: usize| table[k * slice + x + w * (y + h * z)][c] as f64;
+        let bilinear = |k: usize, x: usize| lerp(lerp(at(k, x, y0, z0), at(k, x, y1, z0), fy), lerp(at(k, x, y0, z1), at(k, x, y1, z1), fy), fz);
+        let column = |x: usize| lerp(bilinear(k0, x), bilinear(k1, x), f_nu);
+        lerp(column(x0), column(x1), fx).max(0.0)
+    })
+}
+
+/// The two texels a linear filter blends at texture coordinate `u` over `n` texels, and the
+/// weight of the second; clamped to the edge texel centres.
+fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
+    let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+    let i0 = (x.floor() as usize).min(n.saturating_sub(2));
+    let i1 = (i0 + 1).min(n - 1);
+    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
+}
+
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a + (b - a) * t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip_and_bad_ones_are_named() {
+        for m in [MultipleMethod::Lut, MultipleMethod::Orders(2), MultipleMethod::Orders(4)] {
+            assert_eq!(MultipleMethod::from_name(&m.name()).unwrap(), m);
+        }
+        for bad in ["orders-1", "orders-x", "bruneton", ""] {
+            let e = MultipleMethod::from_name(bad).unwrap_err();
+            assert!(e.contains(&format!("{bad:?}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn irradiance_texels_invert_the_mapping() {
+        let planet = crate::lut::planet_of(&crate::Atmosphere::earth());
+        let sizes = IrradianceSizes::default();
+        for (x, y) in [(0, 0), (5, 3), (63, 15)] {
+            let (r, mu_s) = irradiance_texel(&planet, [x, y], &sizes);
+            let [u, v] = irradiance_uv(&planet, r, mu_s, &sizes);
+            assert!((u * sizes.mu_s as f64 - 0.5 - x as f64).abs() < 1e-9, "{u}");
+            assert!((v * sizes.r as f64 - 0.5 - y as f64).abs() < 1e-9, "{v}");
+        }
+    }
+
+    #[test]
+    fn sizes_are_validated_by_name() {
+        assert!(MultipleSizes::default().validate().is_ok());
+        let e = MultipleSizes { mu: 7, ..MultipleSizes::default() }.validate().unwrap_err();
+        assert!(e.contains("mu = 7"), "{e}");
+        let e = IrradianceSizes { r: 1, ..IrradianceSizes::default() }.validate().unwrap_err();
+        assert!(e.contains("r = 1"), "{e}");
+    }
+}
