@@ -14,6 +14,10 @@
 // | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` |
 // | 2 | `texture_3d<f32>` | Rayleigh inscatter, phase-free, **unscaled** (W m⁻² nm⁻¹ / N): rgba32float or rgba16float, `(nu·mu_s) × mu × r` |
 // | 3 | `texture_3d<f32>` | Mie inscatter, the same layout (any 1-texel texture when `SKYLUT_HAS_MIE` is false) |
+// | 10 | `texture_3d<f32>` | multiple scattering (orders ≥ 2), radiance RGB, phase included, unscaled: `(nu·mu_s) × mu × r` of `multiple_sizes` (any 1-texel texture when `SKYLUT_HAS_MULTIPLE` is false) |
+// | 11 | `texture_2d<f32>` | sky irradiance on a horizontal surface, RGB: `mu_s × r` of `irradiance_sizes` (likewise) |
+//
+// Bindings 4–9 are left to the passes' own data (skylut's sky, aerial and sky-view passes use them).
 //
 // Visibility: whichever stages call these functions. No sampler is bound.
 //
@@ -25,6 +29,9 @@
 // table: with `SKYLUT_HAS_MIE = false` the Mie texture is never read (bind a 1-texel dummy)
 // and Mie inscatter is 0. The defaults (true, false) suit the default tables.
 override SKYLUT_HAS_MIE: bool = true;
+// `SKYLUT_HAS_MULTIPLE`: the set has multiple-scattering tables (bindings 10, 11); false: they
+// are never read and the multiple scattering is 0.
+override SKYLUT_HAS_MULTIPLE: bool = true;
 //
 // ## Filtering: always manual
 //
@@ -55,12 +62,16 @@ struct SkyUniforms {
     sun_attenuation: u32,              // 1 if the tables attenuate sunlight before scattering
     _pad0: u32,
     _pad1: u32,
+    multiple_sizes: vec4<u32>,         // the multiple-scattering table's nu, mu_s, mu, r
+    irradiance_sizes: vec4<u32>,       // the sky-irradiance table's mu_s, r
 }
 
 @group(0) @binding(0) var<uniform> sky: SkyUniforms;
 @group(0) @binding(1) var sky_optical_depth_lut: texture_2d<f32>;
 @group(0) @binding(2) var sky_rayleigh_lut: texture_3d<f32>;
 @group(0) @binding(3) var sky_mie_lut: texture_3d<f32>;
+@group(0) @binding(10) var sky_multiple_lut: texture_3d<f32>;
+@group(0) @binding(11) var sky_irradiance_lut: texture_2d<f32>;
 
 const SKY_PI: f32 = 3.14159265358979;
 
@@ -260,10 +271,84 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
     return out;
 }
 
+// Radiance of the scattering orders ≥ 2 along the whole ray (r, μ), sun at (μs, ν)
+// (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the multiple-scattering table, 0 without one or for a
+// sun below the lowest covered zenith. Twin of MultipleScattering::radiance
+// (runtime/src/multiple.rs).
+fn sky_multiple_radiance(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+    let p = sky.planet;
+    if (!SKYLUT_HAS_MULTIPLE || mu_s < p.mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let r = clamp(r_in, p.bottom_radius, p.top_radius);
+    var sizes = sky.sizes;
+    sizes.inscatter = sky.multiple_sizes;
+    let s = sky.multiple_sizes;
+    let u = inscatter_uvwz(p, r, mu, mu_s, nu, hits_ground, sizes);
+    let nu_coord = u.x * (f32(s.x) - 1.0);
+    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
+    let k1 = min(k0 + 1u, s.x - 1u);
+    var f_nu = 0.0;
+    if (k1 != k0) {
+        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
+    }
+    let x = sky_texel_pair(u.y, s.y);
+    let y = sky_texel_pair(u.z, s.z);
+    let z = sky_texel_pair(u.w, s.w);
+    var sum = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 16u; corner = corner + 1u) {
+        var k = k0;
+        var w = 1.0 - f_nu;
+        if ((corner & 1u) != 0u) { k = k1; w = f_nu; }
+        var ix = x.i0;
+        var wx = 1.0 - x.f;
+        if ((corner & 2u) != 0u) { ix = x.i1; wx = x.f; }
+        var iy = y.i0;
+        var wy = 1.0 - y.f;
+        if ((corner & 4u) != 0u) { iy = y.i1; wy = y.f; }
+        var iz = z.i0;
+        var wz = 1.0 - z.f;
+        if ((corner & 8u) != 0u) { iz = z.i1; wz = z.f; }
+        sum = sum + (w * wx * wy * wz) * textureLoad(sky_multiple_lut, vec3<u32>(k * s.y + ix, iy, iz), 0).rgb;
+    }
+    var tau: vec3<f32>;
+    if (hits_ground) {
+        tau = sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, p.bottom_radius), true);
+    } else {
+        tau = sky_optical_depth_to_top(r, mu);
+    }
+    return max(sum, vec3<f32>(0.0)) * multiple_normalization(tau);
+}
+
+// The multiple-scattering table's normalization, the whole ray's opacity 1 − e^{−τ} per
+// channel (its series below 10⁻³, where f32 would cancel). Twin of multiple_normalization in
+// runtime/src/multiple.rs.
+fn multiple_normalization(tau_in: vec3<f32>) -> vec3<f32> {
+    let tau = max(tau_in, vec3<f32>(0.0));
+    return select(1.0 - exp(-tau), tau * (1.0 - 0.5 * tau), tau < vec3<f32>(1e-3));
+}
+
+// Sky irradiance on a horizontal surface at radius r, sun at zenith cosine μs (W m⁻² nm⁻¹), no
+// direct sun; 0 without an irradiance table. Twin of MultipleScattering::sky_irradiance.
+fn sky_irradiance_at(r: f32, mu_s: f32) -> vec3<f32> {
+    let p = sky.planet;
+    if (!SKYLUT_HAS_MULTIPLE || mu_s < p.mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let n = sky.irradiance_sizes;
+    let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+    let x_r = clamp((r - p.bottom_radius) / (p.top_radius - p.bottom_radius), 0.0, 1.0);
+    let x = sky_texel_pair(texel_centre_from_unit(x_mu_s, n.x), n.x);
+    let y = sky_texel_pair(texel_centre_from_unit(x_r, n.y), n.y);
+    let a = mix(textureLoad(sky_irradiance_lut, vec2<u32>(x.i0, y.i0), 0).rgb, textureLoad(sky_irradiance_lut, vec2<u32>(x.i1, y.i0), 0).rgb, x.f);
+    let b = mix(textureLoad(sky_irradiance_lut, vec2<u32>(x.i0, y.i1), 0).rgb, textureLoad(sky_irradiance_lut, vec2<u32>(x.i1, y.i1), 0).rgb, x.f);
+    return max(mix(a, b, y.f), vec3<f32>(0.0));
+}
+
 // ---------------------------------------------------------------- ray samples
 
 struct SkySample {
-    radiance: vec3<f32>,       // single scattering, phase applied, sun disk excluded
+    radiance: vec3<f32>,       // single + multiple scattering, phase applied, sun disk excluded
     transmittance: vec3<f32>,  // of the ray (to the ground, the top, or the segment's end)
 }
 
@@ -297,6 +382,16 @@ fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -
     }
     var out: SkySample;
     out.radiance = s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
+    if (SKYLUT_HAS_MULTIPLE) {
+        var m = sky_multiple_radiance(r, mu, mu_s, nu, hits_ground);
+        if (d < full_length) {
+            let r_p = radius_along_ray(r, mu, d);
+            let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
+            let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+            m = max(m - transmittance * sky_multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground), vec3<f32>(0.0));
+        }
+        out.radiance = out.radiance + m;
+    }
     out.transmittance = transmittance;
     return out;
 }
@@ -444,9 +539,9 @@ fn sky_small_angle(a: vec3<f32>, b: vec3<f32>) -> f32 {
     return 2.0 * asin(clamp(0.5 * length(a - b), 0.0, 1.0));
 }
 
-// Radiance of the lit ground seen along a view ray that hits it: albedo/π · E_sun ·
-// T_sun(ground point) · max(μs at the ground point, 0) · T(viewer → ground point), plus the
-// ray's inscatter. `e` is the entered ray; `s` its sample.
+// Radiance of the lit ground seen along a view ray that hits it: albedo/π · (E_sun ·
+// T_sun(ground point) · max(μs at the ground point, 0) + the sky irradiance there) ·
+// T(viewer → ground point), plus the ray's inscatter. `e` is the entered ray; `s` its sample.
 fn sky_ground_radiance(e: SkyEntry, s: SkySample) -> vec3<f32> {
     let p = sky.planet;
     let r = p.bottom_radius + e.height;
@@ -457,6 +552,7 @@ fn sky_ground_radiance(e: SkyEntry, s: SkySample) -> vec3<f32> {
         let sun_t = sky_transmittance_to_top(p.bottom_radius, mu_s_ground);
         lit = sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_t * mu_s_ground;
     }
+    lit = lit + sky.ground_albedo / SKY_PI * sky_irradiance_at(p.bottom_radius, mu_s_ground);
     return lit * s.transmittance + s.radiance;
 }
 

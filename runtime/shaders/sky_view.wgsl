@@ -123,13 +123,19 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel
         out.mie = out.mie + weight * a.mie_scattering.xyz * density_m;
         transmittance = transmittance * step;
     }
+    // Light that reaches the viewer phase-included (the ground, the multiple scattering) joins
+    // the Rayleigh part divided by its phase, which the per-pixel P_R(ν)·rayleigh restores.
     if (hits_ground) {
         let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
+        var ground = sky.ground_albedo / SKY_PI * sky_irradiance_at(bottom, mu_s_ground);
         if (mu_s_ground > 0.0) {
             let sun_ground = sky_transmittance_to_top(bottom, mu_s_ground);
-            out.rayleigh = out.rayleigh
-                + sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_ground * mu_s_ground * transmittance / rayleigh_phase(e.nu);
+            ground = ground + sky.ground_albedo / SKY_PI * sky.solar_irradiance * sun_ground * mu_s_ground;
         }
+        out.rayleigh = out.rayleigh + ground * transmittance / rayleigh_phase(e.nu);
+    }
+    if (SKYLUT_HAS_MULTIPLE) {
+        out.rayleigh = out.rayleigh + sky_multiple_radiance(r, e.mu, e.mu_s, e.nu, hits_ground) / rayleigh_phase(e.nu);
     }
     return out;
 }

@@ -426,6 +426,9 @@ struct Difference {
     inscatter: [f64; 3],
     /// S(x) + T·S(p), phase applied: with `inscatter`, the conditioning of the difference.
     magnitude: [f64; 3],
+    /// M(x) − T·M(p) of the multiple-scattering table (zero without one): added after the
+    /// blend with the closed form, which has single scattering only.
+    multiple: [f64; 3],
 }
 
 impl Difference {
@@ -435,6 +438,7 @@ impl Difference {
             optical_depth: mix(a.optical_depth, b.optical_depth),
             inscatter: mix(a.inscatter, b.inscatter),
             magnitude: mix(a.magnitude, b.magnitude),
+            multiple: mix(a.multiple, b.multiple),
         }
     }
 }
@@ -448,15 +452,19 @@ fn lut_difference(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, distance: f6
     let optical_depth = luts.optical_depth_segment(r, mu, d, hits_ground);
     let (p_r, p_m) = phases(a, nu);
     let (rayleigh, mie) = luts.inscatter(r, mu, mu_s, nu, hits_ground);
+    let multiple = luts.multiple_radiance(r, mu, mu_s, nu, hits_ground);
     if d >= full {
         let l = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
-        return Difference { optical_depth, inscatter: l, magnitude: l };
+        return Difference { optical_depth, inscatter: l, magnitude: l, multiple };
     }
     let transmittance = optical_depth.map(|t| (-t).exp());
     let r_p = radius_along_ray(r, mu, d);
     let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
-    let (rayleigh_p, mie_p) = luts.inscatter(r_p, mu_p, sun_mu_along_ray(r, mu_s, nu, d, r_p), nu, hits_ground);
+    let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+    let (rayleigh_p, mie_p) = luts.inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
+    let multiple_p = luts.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground);
     Difference {
+        multiple: std::array::from_fn(|c| (multiple[c] - transmittance[c] * multiple_p[c]).max(0.0)),
         optical_depth,
         inscatter: std::array::from_fn(|c| {
             (rayleigh[c] - transmittance[c] * rayleigh_p[c]).max(0.0) * p_r + (mie[c] - transmittance[c] * mie_p[c]).max(0.0) * p_m
@@ -584,7 +592,7 @@ fn lut(luts: &Luts, s: &Segment) -> AerialPerspective {
     if pure(&w_l) && pure(&w_t) {
         return AerialPerspective {
             transmittance: difference.optical_depth.map(|t| (-t).exp()),
-            inscatter: difference.inscatter,
+            inscatter: std::array::from_fn(|c| difference.inscatter[c] + difference.multiple[c]),
         };
     }
     let (_, tau_closed, inscatter_closed) = exponential_parts(luts, s, EXPONENTIAL_PIECES);
@@ -593,7 +601,7 @@ fn lut(luts: &Luts, s: &Segment) -> AerialPerspective {
         transmittance: std::array::from_fn(|c| {
             (-(w_t[c] * difference.optical_depth[c] + (1.0 - w_t[c]) * tau_closed[c])).exp()
         }),
-        inscatter: std::array::from_fn(|c| w_l[c] * difference.inscatter[c] + (1.0 - w_l[c]) * inscatter_closed[c]),
+        inscatter: std::array::from_fn(|c| w_l[c] * difference.inscatter[c] + (1.0 - w_l[c]) * inscatter_closed[c] + difference.multiple[c]),
     }
 }
 

@@ -9,15 +9,21 @@ use crate::lut::Luts;
 use crate::render::{capture_errors, RenderError, SkyUniforms, TEXEL_BYTES};
 use wgpu::util::DeviceExt;
 
+/// Binding of the multiple-scattering radiance table in group 0 of `sky.wgsl` (after the
+/// bindings 4–9 that the sky, aerial and sky-view passes use for their own data).
+pub const MULTIPLE_BINDING: u32 = 10;
+/// Binding of the sky-irradiance table in group 0 of `sky.wgsl`.
+pub const IRRADIANCE_BINDING: u32 = 11;
+
 /// The tables as textures and their uniform block (bindings 0–3 of `sky.wgsl`).
 #[derive(Clone, Debug)]
 pub struct GpuLuts {
     // Kept alive for the bind groups.
-    _textures: [wgpu::Texture; 3],
-    views: [wgpu::TextureView; 3],
+    _textures: [wgpu::Texture; 5],
+    views: [wgpu::TextureView; 5],
     sky_buffer: wgpu::Buffer,
     atmosphere_buffer: wgpu::Buffer,
-    constants: [(&'static str, f64); 4],
+    constants: [(&'static str, f64); 5],
 }
 
 impl GpuLuts {
@@ -35,12 +41,13 @@ impl GpuLuts {
 
     /// The pipeline-overridable constants of the shader paths this set supports
     /// ([`Luts::wgsl_constants`]): pass them to every pipeline that samples these tables.
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 4] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 5] {
         self.constants
     }
 
-    /// The layout entries of bindings 0–3 of `sky.wgsl`, visible to `visibility`.
-    pub fn layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 4] {
+    /// The layout entries of the tables' bindings of `sky.wgsl` (0–3, and
+    /// [`MULTIPLE_BINDING`], [`IRRADIANCE_BINDING`]), visible to `visibility`.
+    pub fn layout_entries(visibility: wgpu::ShaderStages) -> [wgpu::BindGroupLayoutEntry; 6] {
         let texture = |binding, view_dimension| wgpu::BindGroupLayoutEntry {
             binding,
             visibility,
@@ -57,16 +64,20 @@ impl GpuLuts {
             texture(1, wgpu::TextureViewDimension::D2),
             texture(2, wgpu::TextureViewDimension::D3),
             texture(3, wgpu::TextureViewDimension::D3),
+            texture(MULTIPLE_BINDING, wgpu::TextureViewDimension::D3),
+            texture(IRRADIANCE_BINDING, wgpu::TextureViewDimension::D2),
         ]
     }
 
-    /// The bind group entries of bindings 0–3.
-    pub fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 4] {
+    /// The bind group entries of the tables' bindings (see [`GpuLuts::layout_entries`]).
+    pub fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 6] {
         [
             wgpu::BindGroupEntry { binding: 0, resource: self.sky_buffer.as_entire_binding() },
             wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&self.views[0]) },
             wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&self.views[1]) },
             wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&self.views[2]) },
+            wgpu::BindGroupEntry { binding: MULTIPLE_BINDING, resource: wgpu::BindingResource::TextureView(&self.views[3]) },
+            wgpu::BindGroupEntry { binding: IRRADIANCE_BINDING, resource: wgpu::BindingResource::TextureView(&self.views[4]) },
         ]
     }
 
@@ -133,7 +144,29 @@ impl GpuLuts {
         } else {
             upload("mie inscatter (dummy, no Mie table)", [1, 1, 1], wgpu::TextureDimension::D3, &[[0.0; 4]])
         };
-        let views = [&od, &ray, &mie].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
+        // Without multiple scattering the shaders are built with SKYLUT_HAS_MULTIPLE = false and
+        // never read the multiple-scattering bindings: 1-texel dummies fill them.
+        let (multiple, irradiance) = match &luts.multiple {
+            Some(m) => {
+                let size = m.sizes.extent();
+                if size.iter().any(|&n| n > limits.max_texture_dimension_3d) {
+                    return Err(RenderError::TooLarge { what: "multiple-scattering table", size, limit: limits.max_texture_dimension_3d });
+                }
+                if m.radiance.len() != m.sizes.texel_count() || m.irradiance.len() != m.irradiance_sizes.texel_count() {
+                    return Err(RenderError::Pipeline("the multiple-scattering tables' lengths disagree with their sizes".into()));
+                }
+                let i = m.irradiance_sizes;
+                (
+                    upload("multiple scattering", size, wgpu::TextureDimension::D3, &rgb0(&m.radiance)),
+                    upload("sky irradiance", [i.mu_s, i.r, 1], wgpu::TextureDimension::D2, &rgb0(&m.irradiance)),
+                )
+            }
+            None => (
+                upload("multiple scattering (dummy, none baked)", [1, 1, 1], wgpu::TextureDimension::D3, &[[0.0; 4]]),
+                upload("sky irradiance (dummy, none baked)", [1, 1, 1], wgpu::TextureDimension::D2, &[[0.0; 4]]),
+            ),
+        };
+        let views = [&od, &ray, &mie, &multiple, &irradiance].map(|t| t.create_view(&wgpu::TextureViewDescriptor::default()));
         let sky_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(&format!("{label} sky uniforms")),
             contents: bytemuck::bytes_of(&SkyUniforms::new(luts)),
@@ -144,6 +177,6 @@ impl GpuLuts {
             contents: bytemuck::bytes_of(&AtmosphereUniforms::new(&luts.atmosphere)),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        Ok(GpuLuts { _textures: [od, ray, mie], views, sky_buffer, atmosphere_buffer, constants: luts.wgsl_constants() })
+        Ok(GpuLuts { _textures: [od, ray, mie, multiple, irradiance], views, sky_buffer, atmosphere_buffer, constants: luts.wgsl_constants() })
     }
 }

@@ -75,12 +75,14 @@ impl Luts {
 
     /// The WGSL pipeline-overridable constants a pipeline sampling these tables through
     /// `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl` must be built with:
+    /// `SKYLUT_HAS_MULTIPLE` (a set with multiple scattering),
     /// `SKYLUT_LINEAR_MAPPING` (the parameterization), `SKYLUT_HAS_MIE`, `SKYLUT_SHADOW_MODEL` and
     /// `SKYLUT_GEOMETRIC_SUN` (the [`InscatterEncoding`] of `normalization.wgsl`), as wgpu's
     /// `PipelineCompilationOptions::constants` take them (1.0 = true).
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 4] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 5] {
         let flag = |on: bool| if on { 1.0 } else { 0.0 };
         [
+            (crate::multiple::WGSL_HAS_MULTIPLE, flag(self.multiple.is_some())),
             crate::mapping::wgsl_linear_mapping_constant(self.domain.parameterization),
             (crate::mapping::WGSL_HAS_MIE, flag(self.has_mie())),
             (crate::normalization::WGSL_SHADOW_MODEL, flag(self.encoding.shadow_model)),
@@ -282,13 +284,13 @@ impl Luts {
         let a = &self.atmosphere;
         let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
         let mut radiance: [f64; 3] = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
-        if let Some(multiple) = &self.multiple {
-            let mut m = multiple.radiance(&planet, &self.sizes, r, mu, mu_s, nu, hits_ground);
+        if self.multiple.is_some() {
+            let mut m = self.multiple_radiance(r, mu, mu_s, nu, hits_ground);
             if d < full_length {
                 let r_p = radius_along_ray(r, mu, d);
                 let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
                 let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
-                let m_p = multiple.radiance(&planet, &self.sizes, r_p, mu_p, mu_s_p, nu, hits_ground);
+                let m_p = self.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground);
                 for c in 0..3 {
                     m[c] = (m[c] - transmittance[c] * m_p[c]).max(0.0);
                 }
@@ -304,8 +306,22 @@ impl Luts {
     /// top, sun at (μs, ν) (W m⁻² sr⁻¹ nm⁻¹); zero for a set without multiple scattering.
     pub fn multiple_radiance(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
         match &self.multiple {
-            Some(m) => m.radiance(&self.planet(), &self.sizes, r, mu, mu_s, nu, ray_hits_ground),
+            Some(m) => {
+                let planet = self.planet();
+                let r = r.clamp(planet.bottom_radius, planet.top_radius);
+                m.radiance(&planet, &self.sizes, r, mu, mu_s, nu, ray_hits_ground, self.whole_ray_optical_depth(r, mu, ray_hits_ground))
+            }
             None => [0.0; 3],
+        }
+    }
+
+    /// Optical depth of the whole ray (r, μ) to the ground or the top (from the optical-depth
+    /// table): what the multiple-scattering table is normalized by.
+    pub fn whole_ray_optical_depth(&self, r: f64, mu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        if ray_hits_ground {
+            self.optical_depth_segment(r, mu, distance_to_bottom(r, mu, self.atmosphere.bottom_radius), true)
+        } else {
+            self.optical_depth_to_top(r, mu)
         }
     }
 

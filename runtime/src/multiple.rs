@@ -6,8 +6,11 @@
 //!   viewer along the whole ray (r, μ) to the ground or the top, for a sun at (μs, ν),
 //!   phase functions included, sun disk excluded (W m⁻² sr⁻¹ nm⁻¹). It uses the inscatter
 //!   table's parameterization ([`crate::mapping::inscatter_uvwz`]) over its own, smaller axes
-//!   ([`MultipleSizes`]): the multiply-scattered light has no sharp features (no shadow edge,
-//!   no forward peak), so plain RGB with no normalization interpolates well;
+//!   ([`MultipleSizes`]). The multiply-scattered light has no sharp features (no shadow edge,
+//!   no forward peak), but it grows from 0 with the ray's length, and near the ground the
+//!   table's rows are far apart in length for ground rays: the table stores it divided by the
+//!   ray's opacity 1 − T (per channel, [`multiple_normalization`]), a smooth mean source
+//!   radiance, and a lookup multiplies the blend by the query ray's own 1 − T;
 //! - **irradiance** (2D, RGB): the sky irradiance E_sky(r, μs) on a horizontal surface at
 //!   radius r, ∫ L_sky(ω)·μ dω over the upper hemisphere, single and multiple scattering
 //!   (W m⁻² nm⁻¹; the direct sun is not in it, see [`crate::Luts::sun_irradiance`]).
@@ -16,6 +19,10 @@
 //! this project's parameterization) or by Hillaire 2020's isotropic multiple-scattering LUT.
 
 use crate::mapping::{inscatter_uvwz, LutSizes, Planet};
+
+/// Name of the WGSL pipeline-overridable constant (sky.wgsl) that enables the
+/// multiple-scattering lookups; a set without them builds its pipelines with it false.
+pub const WGSL_HAS_MULTIPLE: &str = "SKYLUT_HAS_MULTIPLE";
 
 /// Axes of the multiple-scattering radiance table (the inscatter table's four axes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -157,16 +164,21 @@ pub struct MultipleScattering {
 
 impl MultipleScattering {
     /// Radiance of the orders ≥ 2 along the whole ray (r, μ) for a sun at (μs, ν)
-    /// (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the table, zero for a sun below `planet.mu_s_min`.
-    /// `base` gives the optical-depth sizes the mapping needs alongside (unused by it).
-    pub fn radiance(&self, planet: &Planet, base: &LutSizes, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+    /// (W m⁻² sr⁻¹ nm⁻¹), given the optical depth of that whole ray `optical_depth` (from the
+    /// optical-depth table): the stored ratio blended quadrilinearly, times
+    /// [`multiple_normalization`]. Zero for a sun below `planet.mu_s_min`. `base` gives the
+    /// optical-depth sizes the mapping needs alongside (unused by it).
+    #[allow(clippy::too_many_arguments)]
+    pub fn radiance(&self, planet: &Planet, base: &LutSizes, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool, optical_depth: [f64; 3]) -> [f64; 3] {
         if mu_s < planet.mu_s_min {
             return [0.0; 3];
         }
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let sizes = self.sizes.as_lut_sizes(base);
         let uvwz = inscatter_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes);
-        table_4d(&self.radiance, &self.sizes, uvwz)
+        let stored = table_4d(&self.radiance, &self.sizes, uvwz);
+        let n = multiple_normalization(optical_depth);
+        std::array::from_fn(|c| stored[c] * n[c])
     }
 
     /// Sky irradiance on a horizontal surface at radius r for a sun at zenith cosine μs
@@ -186,6 +198,21 @@ impl MultipleScattering {
             value.max(0.0)
         })
     }
+}
+
+/// The normalization of the multiple-scattering table: the opacity 1 − e^{−τ} of the whole
+/// ray, per channel, from its optical depth τ (computed without cancellation for short rays,
+/// where it is ≈ τ ∝ the length). The table stores radiance / this; twin of
+/// `multiple_normalization` in `runtime/shaders/sky.wgsl`.
+pub fn multiple_normalization(optical_depth: [f64; 3]) -> [f64; 3] {
+    optical_depth.map(|tau| -(-tau.max(0.0)).exp_m1())
+}
+
+/// Encodes a multiple-scattering radiance for the table: radiance / [`multiple_normalization`]
+/// (0 where the ray has no opacity: a vacuum holds no multiple scattering).
+pub fn encode_multiple(radiance: [f64; 3], optical_depth: [f64; 3]) -> [f64; 3] {
+    let n = multiple_normalization(optical_depth);
+    std::array::from_fn(|c| if n[c] > 0.0 { radiance[c] / n[c] } else { 0.0 })
 }
 
 /// Texture coordinates (u over μs, v over r) of the irradiance table: linear in μs from

@@ -83,6 +83,10 @@ pub struct SkyUniforms {
     /// 1 when the tables attenuate sunlight before the scattering point.
     pub sun_attenuation: u32,
     pub _pad: [u32; 2],
+    /// The multiple-scattering table's nu, mu_s, mu, r (zeros without one).
+    pub multiple_sizes: [u32; 4],
+    /// The sky-irradiance table's mu_s, r, 0, 0 (zeros without one).
+    pub irradiance_sizes: [u32; 4],
 }
 
 impl SkyUniforms {
@@ -111,6 +115,8 @@ impl SkyUniforms {
             },
             sun_attenuation: a.sun_attenuation as u32,
             _pad: [0; 2],
+            multiple_sizes: luts.multiple.as_ref().map_or([0; 4], |m| [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r]),
+            irradiance_sizes: luts.multiple.as_ref().map_or([0; 4], |m| [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 0, 0]),
         }
     }
 }
@@ -191,16 +197,16 @@ impl LutTextures {
         &self.luts
     }
 
-    /// The layout entries of bindings 0–4.
-    pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 5] {
-        let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
-        [a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)]
+    /// The layout entries of the tables' bindings and binding 4.
+    pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 7] {
+        let [a, b, c, d, m, i] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+        [a, b, c, d, m, i, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)]
     }
 
-    /// The bind group entries of bindings 0–4.
-    pub(crate) fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 5] {
-        let [a, b, c, d] = self.luts.bind_group_entries();
-        [a, b, c, d, wgpu::BindGroupEntry { binding: 4, resource: self.view_buffer.as_entire_binding() }]
+    /// The bind group entries of the tables' bindings and binding 4.
+    pub(crate) fn bind_group_entries(&self) -> [wgpu::BindGroupEntry<'_>; 7] {
+        let [a, b, c, d, m, i] = self.luts.bind_group_entries();
+        [a, b, c, d, m, i, wgpu::BindGroupEntry { binding: 4, resource: self.view_buffer.as_entire_binding() }]
     }
 
     /// Writes `view`'s `RenderView` uniform (64 bytes) into binding 4.
@@ -702,6 +708,8 @@ mod layout_tests {
                 ("sun_attenuation", offset_of!(S, sun_attenuation)),
                 ("_pad0", pad),
                 ("_pad1", pad + 4),
+                ("multiple_sizes", offset_of!(S, multiple_sizes)),
+                ("irradiance_sizes", offset_of!(S, irradiance_sizes)),
             ],
         );
     }

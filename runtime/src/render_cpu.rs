@@ -37,17 +37,14 @@ pub fn view_radiance(sky: &Sky, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
         if ray_hits_ground(r, mu, bottom) {
             let d = distance_to_bottom(r, mu, bottom);
             let mu_s_ground = ((r * mu_s + d * nu) / bottom).clamp(-1.0, 1.0);
-            if mu_s_ground > 0.0 {
-                let tau = sky.luts().optical_depth_to_top(bottom, mu_s_ground);
-                let lit: [f64; 3] = std::array::from_fn(|c| {
-                    a.ground_albedo[c] / std::f64::consts::PI
-                        * a.solar_irradiance[c]
-                        * (-tau[c]).exp()
-                        * mu_s_ground
-                        * sample.transmittance[c]
-                });
-                radiance += DVec3::from_array(lit);
-            }
+            // Lambertian ground lit by the sun and by the sky light (sky_ground_radiance's twin).
+            let sky_light = sky.luts().sky_irradiance(bottom, mu_s_ground);
+            let tau = sky.luts().optical_depth_to_top(bottom, mu_s_ground);
+            let lit: [f64; 3] = std::array::from_fn(|c| {
+                let sun = if mu_s_ground > 0.0 { a.solar_irradiance[c] * (-tau[c]).exp() * mu_s_ground } else { 0.0 };
+                a.ground_albedo[c] / std::f64::consts::PI * (sun + sky_light[c]) * sample.transmittance[c]
+            });
+            radiance += DVec3::from_array(lit);
         }
     } else {
         radiance += sun_disk_radiance(sky, height, view, sun);

@@ -125,8 +125,8 @@ impl Sky {
         SkyViewLut::new(self, height, sun, crate::sky_view::SKY_VIEW_SIZE)
     }
 
-    /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), single scattering with the phase
-    /// functions applied, sun disk excluded.
+    /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), with the phase functions applied,
+    /// sun disk excluded: single scattering, plus the orders ≥ 2 when the set has them.
     pub fn sky_radiance(&self, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
         to_vec3(self.sample(height, view, sun, None).radiance)
     }
@@ -192,6 +192,18 @@ impl Sky {
             (a.solar_irradiance[1] * transmittance[1] * fraction) as f32,
             (a.solar_irradiance[2] * transmittance[2] * fraction) as f32,
         )
+    }
+
+    /// Sky light on a horizontal surface at `height` (W m⁻² nm⁻¹): the irradiance from the
+    /// whole sky (all baked orders of scattering), without the direct sun
+    /// ([`Sky::sun_irradiance`] times the cosine adds that). The ambient light of the ground
+    /// and of scene objects. Zero for a set baked without multiple scattering (it has no
+    /// irradiance table); heights above the atmosphere read its top.
+    pub fn sky_irradiance(&self, height: f32, sun: Vec3) -> Vec3 {
+        let a = &self.luts.atmosphere;
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        let r = (a.bottom_radius + (height as f64).max(0.0)).min(a.top_radius);
+        to_vec3(self.luts.sky_irradiance(r, sun.z))
     }
 
     /// Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹): the

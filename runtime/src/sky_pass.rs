@@ -181,11 +181,11 @@ impl SkyPass {
                 source: wgpu::ShaderSource::Wgsl(wgsl.into()),
             });
             let constants = luts.wgsl_constants();
-            let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
-            let [ea, eb, ec, ed] = luts.bind_group_entries();
+            let [a, b, c, d, m, i] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+            let [ea, eb, ec, ed, em, ei] = luts.bind_group_entries();
             let frame_entry = wgpu::BindGroupEntry { binding: 4, resource: frame_buffer.as_entire_binding() };
-            let mut layout_entries = vec![a, b, c, d, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)];
-            let mut entries = vec![ea, eb, ec, ed, frame_entry.clone()];
+            let mut layout_entries = vec![a, b, c, d, m, i, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)];
+            let mut entries = vec![ea, eb, ec, ed, em, ei, frame_entry.clone()];
             let mut sky_view = None;
             let table_view;
             if let SkyMode::SkyView { size } = mode {
@@ -202,7 +202,7 @@ impl SkyPass {
                 });
                 table_view = texture.create_view(&wgpu::TextureViewDescriptor::default());
                 let view = &table_view;
-                let [a, b, c, d] = GpuLuts::layout_entries(wgpu::ShaderStages::COMPUTE);
+                let [a, b, c, d, m, i] = GpuLuts::layout_entries(wgpu::ShaderStages::COMPUTE);
                 let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("skylut sky-view fill layout"),
                     entries: &[
@@ -210,6 +210,8 @@ impl SkyPass {
                         b,
                         c,
                         d,
+                        m,
+                        i,
                         uniform_entry(4, wgpu::ShaderStages::COMPUTE),
                         uniform_entry(5, wgpu::ShaderStages::COMPUTE),
                         wgpu::BindGroupLayoutEntry {
@@ -224,7 +226,7 @@ impl SkyPass {
                         },
                     ],
                 });
-                let [ea, eb, ec, ed] = luts.bind_group_entries();
+                let [ea, eb, ec, ed, em, ei] = luts.bind_group_entries();
                 let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("skylut sky-view fill bind group"),
                     layout: &compute_layout,
@@ -233,6 +235,8 @@ impl SkyPass {
                         eb,
                         ec,
                         ed,
+                        em,
+                        ei,
                         frame_entry.clone(),
                         luts.atmosphere_entry(5),
                         wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(view) },

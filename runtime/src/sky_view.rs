@@ -121,20 +121,21 @@ pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) 
             transmittance[c] *= step;
         }
     }
+    // Light that reaches the viewer phase-included (the ground, the multiple scattering) joins
+    // the Rayleigh part divided by its phase, which the per-pixel P_R(ν)·rayleigh restores.
+    let phase_r = rayleigh_phase(e.nu);
     if hits_ground {
         let mu_s_ground = sun_mu_along_ray(r, e.mu_s, e.nu, d, bottom);
-        if mu_s_ground > 0.0 {
-            let tau = luts.optical_depth_to_top(bottom, mu_s_ground);
-            let phase_r = rayleigh_phase(e.nu);
-            for c in 0..3 {
-                rayleigh[c] += a.ground_albedo[c] / std::f64::consts::PI
-                    * a.solar_irradiance[c]
-                    * (-tau[c]).exp()
-                    * mu_s_ground
-                    * transmittance[c]
-                    / phase_r;
-            }
+        let sky_light = luts.sky_irradiance(bottom, mu_s_ground);
+        let tau = luts.optical_depth_to_top(bottom, mu_s_ground);
+        for c in 0..3 {
+            let sun = if mu_s_ground > 0.0 { a.solar_irradiance[c] * (-tau[c]).exp() * mu_s_ground } else { 0.0 };
+            rayleigh[c] += a.ground_albedo[c] / std::f64::consts::PI * (sun + sky_light[c]) * transmittance[c] / phase_r;
         }
+    }
+    let multiple = luts.multiple_radiance(r, e.mu, e.mu_s, e.nu, hits_ground);
+    for c in 0..3 {
+        rayleigh[c] += multiple[c] / phase_r;
     }
     [rayleigh, mie]
 }

@@ -31,7 +31,7 @@ use rayon::prelude::*;
 use skylut::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use skylut::lut::planet_for;
 use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, LutSizes, Planet};
-use skylut::multiple::{irradiance_texel, table_4d};
+use skylut::multiple::{encode_multiple, irradiance_texel, multiple_normalization, table_4d};
 use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::{IrradianceSizes, Luts, MultipleMethod, MultipleScattering, MultipleSizes};
 use std::f64::consts::PI;
@@ -236,7 +236,8 @@ impl Grid {
     }
 }
 
-/// A radiance field the next order gathers: the single-scattering table or an order's table.
+/// A radiance field the next order gathers: the single-scattering table or an order's table
+/// (encoded like the multiple-scattering table, [`encode_multiple`]).
 enum Source {
     Single,
     Table(Vec<[f32; 3]>),
@@ -256,7 +257,10 @@ impl Source {
                 if mu_s < grid.planet.mu_s_min {
                     return [0.0; 3];
                 }
-                table_4d(table, &grid.sizes, inscatter_uvwz(&grid.planet, r.clamp(grid.planet.bottom_radius, grid.planet.top_radius), mu, mu_s, nu, hits, &grid.lut_sizes))
+                let r = r.clamp(grid.planet.bottom_radius, grid.planet.top_radius);
+                let stored = table_4d(table, &grid.sizes, inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes));
+                let n = multiple_normalization(luts.whole_ray_optical_depth(r, mu, hits));
+                std::array::from_fn(|c| stored[c] * n[c])
             }
         }
     }
@@ -360,7 +364,8 @@ fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previo
 
 /// ∫ T(x→y)·J(y) dt along every texel's ray to the ground or the top, J given as a function of
 /// the node's (r, μ, μs, ν, ray hits ground, altitude) (step 3 of the orders; the LUT method's
-/// single pass).
+/// single pass), encoded for the table ([`encode_multiple`], with the optical depth of the
+/// same ray — at least `MIN_RAY_LENGTH` long — from the optical-depth table).
 fn integrate_along_rays<F>(luts: &Luts, grid: &Grid, rule: &[(f64, f64)], density: F) -> Vec<[f32; 3]>
 where
     F: Fn(f64, f64, f64, f64, bool, f64) -> [f64; 3] + Sync,
@@ -374,6 +379,7 @@ where
             let t_low = (-r * mu).clamp(0.0, d);
             let cuts = [0.0, t_low, d];
             let tau_viewer = luts.optical_depth_to_top(r, if t.ray_hits_ground { -mu } else { mu });
+            let whole_ray = luts.optical_depth_segment(r, mu, d, t.ray_hits_ground);
             let mut sum = [0.0f64; 3];
             for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {
                 let r_t = radius_along_ray(r, mu, node).max(bottom);
@@ -391,7 +397,7 @@ where
                     sum[c] += weight * (-tau[c]).exp() * j[c];
                 }
             }
-            sum.map(|v| v as f32)
+            encode_multiple(sum, whole_ray).map(|v| v as f32)
         })
         .collect()
 }
