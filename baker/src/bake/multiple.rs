@@ -10,8 +10,10 @@
 //!    direct sun), attenuated to r;
 //! 2. *scattering density* J_n(r, μ, μs, ν) = Σ_k [σ_R(h)·P_R(ω·ω′_k) + σ_M(h)·P_M(ω·ω′_k)]
 //!    · L_k·Δω_k, each phase's discrete weights normalized to sum to 1 so that no energy is
-//!    gained or lost to the coarse sphere (m⁻¹ · W m⁻² sr⁻¹ nm⁻¹). The incoming radiance does
-//!    not depend on the view direction ω, so it is looked up once per (r, μs), not per texel;
+//!    gained or lost to the coarse sphere (m⁻¹ · W m⁻² sr⁻¹ nm⁻¹), tabulated as its two
+//!    phase-weighted mean radiances G_R, G_M (J = σ_R·G_R + σ_M·G_M; the exact σ at each node
+//!    of step 3). The incoming radiance does not depend on the view direction ω, so it is
+//!    looked up once per (r, μs), not per texel;
 //! 3. *order-n radiance* L_n = ∫ T(x→y)·J_n(y) dt along the texel's ray (Gauss–Legendre pieces
 //!    split at the lowest point; T from the optical-depth table, J interpolated in its table);
 //! 4. *irradiance* of order n on a horizontal surface, Σ_k L_n(ω′_k)·μ′_k·Δω_k over the upper
@@ -140,10 +142,14 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
             let mut previous = Source::Single;
             for _order in 2..=n {
                 on_pass("scattering_density");
-                let density = scattering_density(luts, &grid, &directions, &previous, &bounce);
+                let (gathered_r, gathered_m) = scattering_density(luts, &grid, &directions, &previous, &bounce);
                 on_pass("multiple_scattering");
-                let order_radiance = integrate_along_rays(luts, &grid, &rule, |r, mu, mu_s, nu, hits, _h| {
-                    table_4d(&density, &grid.sizes, inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes))
+                let a = &luts.atmosphere;
+                let order_radiance = integrate_along_rays(luts, &grid, &rule, |r, mu, mu_s, nu, hits, h| {
+                    let uvwz = inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes);
+                    let (g_r, g_m) = (table_4d(&gathered_r, &grid.sizes, uvwz), table_4d(&gathered_m, &grid.sizes, uvwz));
+                    let (sr, sm) = (a.rayleigh_scattering_at(h), a.mie_scattering_at(h));
+                    std::array::from_fn(|c| sr[c] * g_r[c] + sm[c] * g_m[c])
                 });
                 for (t, v) in total.iter_mut().zip(&order_radiance) {
                     for c in 0..3 {
@@ -323,8 +329,12 @@ fn incoming(luts: &Luts, grid: &Grid, source: &Source, bounce: Option<&GroundIrr
     l
 }
 
-/// Step 2 of the orders: the scattering density J_n over the table's texels.
-fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previous: &Source, bounce: &GroundIrradiance) -> Vec<[f32; 3]> {
+/// Step 2 of the orders: the scattering density J_n = σ_R(h)·G_R + σ_M(h)·G_M over the table's
+/// texels, returned as its two phase-weighted mean incoming radiances (G_R, G_M), W m⁻² sr⁻¹
+/// nm⁻¹: smooth where J itself follows the air's density, which falls e-fold over a scale
+/// height (1.2 km for Mie) between height rows kilometres apart — the ray integral multiplies
+/// them by the exact scattering coefficients at its nodes.
+fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previous: &Source, bounce: &GroundIrradiance) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
     let a = &luts.atmosphere;
     // Step 1: the incoming radiance per (r, μs) pair and direction.
     let incoming_by_pair: Vec<Vec<[f64; 3]>> = grid
@@ -337,8 +347,6 @@ fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previo
         .enumerate()
         .map(|(i, t)| {
             let l = &incoming_by_pair[grid.pair_of(i)];
-            let h = t.r - a.bottom_radius;
-            let (sr, sm) = (a.rayleigh_scattering_at(h.max(0.0)), a.mie_scattering_at(h.max(0.0)));
             // The view direction in the sun's frame: azimuth from ν = sinθ sinθs cosφ + μ μs.
             let sin_view = (1.0 - t.mu * t.mu).max(0.0).sqrt();
             let sin_sun = (1.0 - t.mu_s * t.mu_s).max(0.0).sqrt();
@@ -357,9 +365,11 @@ fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previo
                     jm[c] += p_m * l[c];
                 }
             }
-            std::array::from_fn(|c| (sr[c] * jr[c] / sum_r + if sum_m > 0.0 { sm[c] * jm[c] / sum_m } else { 0.0 }) as f32)
+            let g_r: [f32; 3] = std::array::from_fn(|c| (jr[c] / sum_r) as f32);
+            let g_m: [f32; 3] = std::array::from_fn(|c| if sum_m > 0.0 && a.mie_enabled { (jm[c] / sum_m) as f32 } else { 0.0 });
+            (g_r, g_m)
         })
-        .collect()
+        .unzip()
 }
 
 /// ∫ T(x→y)·J(y) dt along every texel's ray to the ground or the top, J given as a function of
