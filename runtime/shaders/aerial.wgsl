@@ -256,6 +256,7 @@ struct AerialDifference {
     optical_depth: vec3<f32>,
     inscatter: vec3<f32>,
     magnitude: vec3<f32>,
+    multiple: vec3<f32>,   // M(x) − T·M(p), added after the blend (the closed form is single only)
 }
 
 // Twin of aerial.rs `lut_difference`.
@@ -273,16 +274,20 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     out.optical_depth = sky_optical_depth_segment(r, mu, d, hits_ground);
     let ph = aerial_phases(nu);
     let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
+    let m = sky_multiple_radiance(r, mu, mu_s, nu, hits_ground);
     if (d >= full) {
         let l = s.rayleigh * ph.x + s.mie * ph.y;
         out.inscatter = l;
         out.magnitude = l;
+        out.multiple = m;
         return out;
     }
     let t = exp(-out.optical_depth);
     let r_p = radius_along_ray(r, mu, d);
     let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
-    let s_p = sky_inscatter(r_p, mu_p, sun_mu_along_ray(r, mu_s, nu, d, r_p), nu, hits_ground);
+    let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+    let s_p = sky_inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
+    out.multiple = max(m - t * sky_multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground), vec3<f32>(0.0));
     out.inscatter = max(s.rayleigh - t * s_p.rayleigh, vec3<f32>(0.0)) * ph.x + max(s.mie - t * s_p.mie, vec3<f32>(0.0)) * ph.y;
     out.magnitude = (s.rayleigh + t * s_p.rayleigh) * ph.x + (s.mie + t * s_p.mie) * ph.y;
     return out;
@@ -304,6 +309,7 @@ fn aerial_lut_segment(s: AerialSegment) -> AerialDifference {
             out.optical_depth = mix(below.optical_depth, above.optical_depth, t);
             out.inscatter = mix(below.inscatter, above.inscatter, t);
             out.magnitude = mix(below.magnitude, above.magnitude, t);
+            out.multiple = mix(below.multiple, above.multiple, t);
             return out;
         }
     }
@@ -361,13 +367,13 @@ fn aerial_lut(s: AerialSegment) -> AerialResult {
     let threshold = vec3<f32>(1.0 - 1e-6);
     if (all(w0.inscatter >= threshold) && all(w0.optical_depth >= threshold)) {
         out.transmittance = exp(-difference.optical_depth);
-        out.inscatter = difference.inscatter;
+        out.inscatter = difference.inscatter + difference.multiple;
         return out;
     }
     let closed = aerial_exponential_parts(s);
     let w = aerial_blend_weights(s, difference, closed.tau);
     out.transmittance = exp(-(w.optical_depth * difference.optical_depth + (1.0 - w.optical_depth) * closed.tau));
-    out.inscatter = w.inscatter * difference.inscatter + (1.0 - w.inscatter) * closed.inscatter;
+    out.inscatter = w.inscatter * difference.inscatter + (1.0 - w.inscatter) * closed.inscatter + difference.multiple;
     return out;
 }
 

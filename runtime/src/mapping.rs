@@ -395,15 +395,21 @@ pub struct InscatterTexel {
 /// one and ν is taken as μ·μs (sun and view 90° apart in azimuth, the middle of the possible
 /// range).
 pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> InscatterTexel {
+    let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
+    let x_r = unit_from_texel_centre(u_r, sizes.inscatter_r);
+    inscatter_texel_at(planet, texel, sizes, planet.inscatter_radius_from_unit(x_r), x_r)
+}
+
+/// [`inscatter_texel`] with the texel's radius given as `r` (and its unit height coordinate
+/// `x_r`): the multiple-scattering bake evaluates the ground rays of the bottom row slightly
+/// above the ground, where the mapping's ground half is not degenerate (at r = bottom every
+/// ground ray has length 0 and points straight down).
+pub fn inscatter_texel_at(planet: &Planet, texel: [u32; 3], sizes: &LutSizes, r: f64, x_r: f64) -> InscatterTexel {
     let h = planet.horizon_length();
     let nu_index = texel[0] / sizes.inscatter_mu_s;
     let mu_s_index = texel[0] % sizes.inscatter_mu_s;
     let u_mu_s = (mu_s_index as f64 + 0.5) / sizes.inscatter_mu_s as f64;
     let u_mu = (texel[1] as f64 + 0.5) / sizes.inscatter_mu as f64;
-    let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
-
-    let x_r = unit_from_texel_centre(u_r, sizes.inscatter_r);
-    let r = planet.inscatter_radius_from_unit(x_r);
     let (mu, sin_view, ray_hits_ground, ray_length, mu_s) = if planet.parameterization == Parameterization::Linear {
         // μ = 2x − 1, so 1 − μ² = 4x(1 − x) exactly; the ray's own μ decides ground or sky.
         let x = unit_from_texel_centre(u_mu, sizes.inscatter_mu);

@@ -38,9 +38,12 @@ pub struct MultipleSizes {
 }
 
 impl Default for MultipleSizes {
-    /// Chosen by measurement (`skylut eval`'s multiple-scattering rows, docs/ACCURACY.md).
+    /// Chosen by measurement against a 12× finer table (ν 16, μs 64, μ 64, r 48) of the same
+    /// bake on the eval's 3 200 queries: 8 ν, 64 μs, 32 μ, 16 r (262 144 texels). Twilight
+    /// wants the μs texels (32 → 64: RMS 11 % → 3 %), ν below 8 doubles the twilight error,
+    /// 64 μ rows buy nothing over 32, and r 16 → 24/32 changes the day RMS by < 0.1 %.
     fn default() -> Self {
-        MultipleSizes { nu: 8, mu_s: 32, mu: 64, r: 16 }
+        MultipleSizes { nu: 8, mu_s: 64, mu: 32, r: 16 }
     }
 }
 

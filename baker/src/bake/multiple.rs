@@ -32,11 +32,14 @@ use super::BakeOptions;
 use rayon::prelude::*;
 use skylut::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use skylut::lut::planet_for;
-use skylut::mapping::{inscatter_texel, inscatter_uvwz, InscatterTexel, LutSizes, Planet};
+use skylut::mapping::{inscatter_texel, inscatter_texel_at, inscatter_uvwz, InscatterTexel, LutSizes, Planet};
 use skylut::multiple::{encode_multiple, irradiance_texel, multiple_normalization, table_4d};
 use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::{IrradianceSizes, Luts, MultipleMethod, MultipleScattering, MultipleSizes};
 use std::f64::consts::PI;
+
+/// Height (m) at which the bottom row's ground rays are baked (see `Grid::new`).
+pub const GROUND_ROW_HEIGHT: f64 = 1.0;
 
 /// The default number of orders of `skylut bake` (chosen by measurement, docs/ACCURACY.md).
 pub const DEFAULT_ORDERS: u32 = 4;
@@ -214,7 +217,19 @@ impl Grid {
         let sizes = options.multiple.sizes;
         let lut_sizes = sizes.as_lut_sizes(&luts.sizes);
         let [w, h, d] = sizes.extent();
-        let texels = (0..w * h * d).map(|i| inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &lut_sizes)).collect();
+        // The bottom row's ground rays are baked GROUND_ROW_HEIGHT above the ground: at r = bottom
+        // the mapping's ground half is degenerate (every ray of length 0, straight down), and a
+        // viewer a few metres up, whose ground rays run to the horizon kilometres away, would
+        // blend that with the next row (hundreds of metres up): up to 25 % off by day.
+        let lifted = planet.bottom_radius + GROUND_ROW_HEIGHT;
+        let lifted_x = planet.rho(lifted) / planet.inscatter_rho_max();
+        let texels = (0..w * h * d)
+            .map(|i| {
+                let texel = [i % w, (i / w) % h, i / (w * h)];
+                let t = inscatter_texel(&planet, texel, &lut_sizes);
+                if texel[2] == 0 && t.ray_hits_ground { inscatter_texel_at(&planet, texel, &lut_sizes, lifted, lifted_x) } else { t }
+            })
+            .collect();
         Grid { planet, sizes, lut_sizes, irradiance_sizes: options.multiple.irradiance_sizes, texels }
     }
 
