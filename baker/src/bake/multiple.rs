@@ -4,7 +4,7 @@
 //! **Orders** ([`MultipleMethod::Orders`], Bruneton 2017 in this project's parameterization):
 //! for n = 2..=N, over the multiple-scattering table's texels (r, μ, μs, ν),
 //! 1. *incoming radiance* of order n−1 at each (r, μs) of the table, on a sphere of
-//!    directions ω′ ([`sphere_directions`]): the previous order's radiance looked up in its
+//!    directions ω′ ([`gathering_directions`], crowded towards the horizon): the previous order's radiance looked up in its
 //!    table (order 1: the single-scattering table, phases applied), plus, where ω′ hits the
 //!    ground, the ground's Lambertian reflection of the order n−2 irradiance (order 0: the
 //!    direct sun), attenuated to r;
@@ -105,20 +105,43 @@ impl Direction {
     }
 }
 
-/// The midpoint grid of `bands` zenith bands × 2·`bands` azimuths over the sphere, each
-/// direction with the exact solid angle of its cell (so the total is 4π).
-pub fn sphere_directions(bands: u32) -> Vec<Direction> {
-    let n_phi = 2 * bands;
-    let d_theta = PI / bands as f64;
+/// The gathering sphere at radius `r` above a planet of radius `bottom`: `bands`/2 zenith bands
+/// over the sky, [0, θ_h], and as many over the ground, [θ_h, π], where θ_h is the zenith angle
+/// of the horizon at r, each half's bands crowded towards the horizon (edges at
+/// θ_h·(1 − (1 − k/n)²) and θ_h + (π − θ_h)·(k/n)²), × 2·`bands` azimuths. The horizon is where
+/// the incoming radiance is brightest (the longest rays) and where it jumps (sky above, ground
+/// below); a uniform grid in θ straddles it (measured: 8 uniform bands were 29 % low in
+/// twilight against the path tracer). Each direction sits at its cell's mean μ and carries the
+/// cell's exact solid angle (the total is 4π).
+pub fn gathering_directions(bands: u32, r: f64, bottom: f64) -> Vec<Direction> {
+    let theta_h = std::f64::consts::FRAC_PI_2 + (bottom / r.max(bottom)).min(1.0).acos();
+    let half = (bands / 2).max(1);
+    let mut edges: Vec<f64> = (0..=half).map(|k| theta_h * (1.0 - (1.0 - k as f64 / half as f64).powi(2))).collect();
+    edges.extend((1..=half).map(|k| theta_h + (PI - theta_h) * (k as f64 / half as f64).powi(2)));
+    directions_over(&edges, 2 * bands)
+}
+
+/// The upper hemisphere of a horizontal surface for its irradiance: `bands`/2 zenith bands over
+/// [0, π/2] crowded towards the horizon like [`gathering_directions`]' sky half, × 2·`bands`
+/// azimuths.
+pub fn hemisphere_directions(bands: u32) -> Vec<Direction> {
+    let half = (bands / 2).max(1);
+    let edges: Vec<f64> = (0..=half).map(|k| std::f64::consts::FRAC_PI_2 * (1.0 - (1.0 - k as f64 / half as f64).powi(2))).collect();
+    directions_over(&edges, 2 * bands)
+}
+
+/// Directions over zenith bands with the given edges (radians, increasing) × `n_phi` azimuth
+/// midpoints: each at its cell's mean μ, with the cell's exact solid angle.
+fn directions_over(edges: &[f64], n_phi: u32) -> Vec<Direction> {
     let d_phi = 2.0 * PI / n_phi as f64;
-    let mut directions = Vec::with_capacity((bands * n_phi) as usize);
-    for i in 0..bands {
-        let (theta0, theta1) = (i as f64 * d_theta, (i + 1) as f64 * d_theta);
-        let theta = 0.5 * (theta0 + theta1);
-        let cell = (theta0.cos() - theta1.cos()) * d_phi;
+    let mut directions = Vec::with_capacity((edges.len() - 1) * n_phi as usize);
+    for band in edges.windows(2) {
+        let (c0, c1) = (band[0].cos(), band[1].cos());
+        let mu = 0.5 * (c0 + c1);
+        let cell = (c0 - c1) * d_phi;
         for j in 0..n_phi {
             let phi = (j as f64 + 0.5) * d_phi;
-            directions.push(Direction { mu: theta.cos(), sin: theta.sin(), cos_phi: phi.cos(), sin_phi: phi.sin(), solid_angle: cell });
+            directions.push(Direction { mu, sin: (1.0 - mu * mu).max(0.0).sqrt(), cos_phi: phi.cos(), sin_phi: phi.sin(), solid_angle: cell });
         }
     }
     directions
@@ -131,7 +154,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
     let m = options.multiple;
     let method = m.method?;
     let grid = Grid::new(luts, options);
-    let directions = sphere_directions(m.directions);
+    let directions = hemisphere_directions(m.directions);
     let rule = gauss_legendre(options.samples.view);
     on_pass("irradiance");
     // Sky irradiance of each order; and at the ground, what the next order's bounce reflects.
@@ -145,7 +168,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
             let mut previous = Source::Single;
             for _order in 2..=n {
                 on_pass("scattering_density");
-                let (gathered_r, gathered_m) = scattering_density(luts, &grid, &directions, &previous, &bounce);
+                let (gathered_r, gathered_m) = scattering_density(luts, &grid, m.directions, &previous, &bounce);
                 on_pass("multiple_scattering");
                 let a = &luts.atmosphere;
                 let order_radiance = integrate_along_rays(luts, &grid, &rule, |r, mu, mu_s, nu, hits, h| {
@@ -175,7 +198,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
         }
         MultipleMethod::Lut => {
             on_pass("psi_ms");
-            let psi = psi_ms(luts, m.psi_size, &directions, &rule);
+            let psi = psi_ms(luts, m.psi_size, m.directions, &rule);
             on_pass("multiple_scattering");
             let a = &luts.atmosphere;
             let table = integrate_along_rays(luts, &grid, &rule, |r, _mu, mu_s, _nu, _hits, h| {
@@ -349,19 +372,22 @@ fn incoming(luts: &Luts, grid: &Grid, source: &Source, bounce: Option<&GroundIrr
 /// nm⁻¹: smooth where J itself follows the air's density, which falls e-fold over a scale
 /// height (1.2 km for Mie) between height rows kilometres apart — the ray integral multiplies
 /// them by the exact scattering coefficients at its nodes.
-fn scattering_density(luts: &Luts, grid: &Grid, directions: &[Direction], previous: &Source, bounce: &GroundIrradiance) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+fn scattering_density(luts: &Luts, grid: &Grid, bands: u32, previous: &Source, bounce: &GroundIrradiance) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
     let a = &luts.atmosphere;
-    // Step 1: the incoming radiance per (r, μs) pair and direction.
-    let incoming_by_pair: Vec<Vec<[f64; 3]>> = grid
-        .pairs()
+    // Step 1: the incoming radiance per (r, μs) pair, over the gathering sphere at its r.
+    let pairs = grid.pairs();
+    let directions_by_pair: Vec<Vec<Direction>> = pairs.iter().map(|&(r, _)| gathering_directions(bands, r, a.bottom_radius)).collect();
+    let incoming_by_pair: Vec<Vec<[f64; 3]>> = pairs
         .par_iter()
-        .map(|&(r, mu_s)| directions.iter().map(|dir| incoming(luts, grid, previous, Some(bounce), r, mu_s, dir)).collect())
+        .zip(&directions_by_pair)
+        .map(|(&(r, mu_s), directions)| directions.iter().map(|dir| incoming(luts, grid, previous, Some(bounce), r, mu_s, dir)).collect())
         .collect();
     grid.texels
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
             let l = &incoming_by_pair[grid.pair_of(i)];
+            let directions = &directions_by_pair[grid.pair_of(i)];
             // The view direction in the sun's frame: azimuth from ν = sinθ sinθs cosφ + μ μs.
             let sin_view = (1.0 - t.mu * t.mu).max(0.0).sqrt();
             let sin_sun = (1.0 - t.mu_s * t.mu_s).max(0.0).sqrt();
@@ -430,13 +456,14 @@ where
 /// Step 4: the irradiance of `source` on a horizontal surface over the irradiance table,
 /// Σ L(ω′)·μ′·Δω′ over the upper hemisphere (W m⁻² nm⁻¹).
 fn order_irradiance(luts: &Luts, grid: &Grid, directions: &[Direction], source: &Source) -> Vec<[f64; 3]> {
+    // `directions`: the upper hemisphere ([`hemisphere_directions`]).
     let s = grid.irradiance_sizes;
     (0..s.texel_count())
         .into_par_iter()
         .map(|i| {
             let (r, mu_s) = irradiance_texel(&grid.planet, [(i % s.mu_s as usize) as u32, (i / s.mu_s as usize) as u32], &s);
             let mut e = [0.0f64; 3];
-            for dir in directions.iter().filter(|d| d.mu > 0.0) {
+            for dir in directions {
                 let l = incoming(luts, grid, source, None, r, mu_s, dir);
                 for c in 0..3 {
                     e[c] += l[c] * dir.mu * dir.solid_angle;
@@ -474,7 +501,7 @@ impl PsiTable {
 /// isotropic phase gathered over the sphere (sunlit air and the sunlit ground along each
 /// direction), and the transfer f_ms = the fraction of isotropically scattered light scattered
 /// again; Ψ = L₂ / (1 − f_ms) sums the geometric series of all orders ≥ 2.
-pub fn psi_ms(luts: &Luts, size: u32, directions: &[Direction], rule: &[(f64, f64)]) -> PsiTable {
+pub fn psi_ms(luts: &Luts, size: u32, bands: u32, rule: &[(f64, f64)]) -> PsiTable {
     let a = &luts.atmosphere;
     let planet = planet_for(a, &luts.domain);
     let n = size as usize;
@@ -486,7 +513,7 @@ pub fn psi_ms(luts: &Luts, size: u32, directions: &[Direction], rule: &[(f64, f6
             let r = planet.bottom_radius + (planet.top_radius - planet.bottom_radius) * (i / n) as f64 / (n - 1) as f64;
             let r = r.clamp(planet.bottom_radius + 1.0, planet.top_radius - 1.0);
             let (mut l2, mut f_ms) = ([0.0f64; 3], [0.0f64; 3]);
-            for dir in directions {
+            for dir in &gathering_directions(bands, r, a.bottom_radius) {
                 let nu = dir.nu(mu_s);
                 let hits = ray_hits_ground(r, dir.mu, a.bottom_radius);
                 let d = if hits { distance_to_bottom(r, dir.mu, a.bottom_radius) } else { distance_to_top(r, dir.mu, a.top_radius) };
@@ -542,15 +569,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_sphere_of_directions_covers_4_pi_and_pi_over_the_upper_hemisphere() {
+    fn the_gathering_sphere_covers_4_pi_and_the_hemisphere_integrates_the_cosine() {
+        let bottom = 6_360_000.0;
         for bands in [2u32, 8, 16] {
-            let dirs = sphere_directions(bands);
-            let total: f64 = dirs.iter().map(|d| d.solid_angle).sum();
-            assert!((total - 4.0 * PI).abs() < 1e-12, "{total}");
-            // ∫ μ dω over the upper hemisphere = π; the midpoint rule in θ is second order.
-            let cosine: f64 = dirs.iter().filter(|d| d.mu > 0.0).map(|d| d.mu * d.solid_angle).sum();
-            let tolerance = 2.0 * (PI / bands as f64).powi(2);
-            assert!((cosine / PI - 1.0).abs() < tolerance, "bands {bands}: {cosine}");
+            for r in [bottom, bottom + 1000.0, bottom + 100_000.0] {
+                let dirs = gathering_directions(bands, r, bottom);
+                let total: f64 = dirs.iter().map(|d| d.solid_angle).sum();
+                assert!((total - 4.0 * PI).abs() < 1e-12, "{total}");
+                // ∫ μ dω over the sphere = 0; the cells' mean μ makes each band exact.
+                let first_moment: f64 = dirs.iter().map(|d| d.mu * d.solid_angle).sum();
+                assert!(first_moment.abs() < 1e-12, "{first_moment}");
+                // The horizon is a band edge: no cell straddles it.
+                let mu_h = -(1.0 - (bottom / r).powi(2)).max(0.0).sqrt();
+                assert!(dirs.iter().filter(|d| d.mu > mu_h).count() == dirs.len() / 2, "bands {bands} r {r}");
+            }
+            // ∫ μ dω over the upper hemisphere = π, exactly with mean-μ cells.
+            let cosine: f64 = hemisphere_directions(bands).iter().map(|d| d.mu * d.solid_angle).sum();
+            assert!((cosine / PI - 1.0).abs() < 1e-12, "bands {bands}: {cosine}");
         }
     }
 }
