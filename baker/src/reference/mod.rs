@@ -14,6 +14,7 @@
 use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use skylut::Atmosphere;
 
+pub mod path_traced_cache;
 pub mod path_tracer;
 
 /// Sample counts: Simpson intervals per ray piece (even numbers; odd ones are rounded up).

@@ -35,8 +35,9 @@
 //! - **Ground.** Lambertian: cosine-weighted new direction, throughput × albedo.
 //! - **Next-event estimation** towards the sun at every vertex: E_sun·T_sun (with the
 //!   visible fraction of the disk and the planet's shadow: [`super::sun_transmittance`] at
-//!   [`PathTracerSettings::sun_samples`] Simpson intervals, a deterministic quadrature whose
-//!   error is checked to be ≪ the noise) × the phase mix at a scattering vertex, or
+//!   [`PathTracerSettings::sun_samples`] Simpson intervals per piece, the sun ray split at the
+//!   density profiles' kinks as the reference does; a deterministic quadrature whose error,
+//!   < 10⁻⁶ relative at 64 intervals, is checked to be ≪ the noise) × the phase mix at a scattering vertex, or
 //!   albedo/π·max(μs, 0) at the ground (the direct irradiance convention of
 //!   `skylut::Luts::sun_irradiance`).
 //! - **Russian roulette** from the second vertex on: survival probability min(1, max throughput),
@@ -47,13 +48,15 @@
 //! seeded from (seed, k), and the chunks' sums are added in chunk order, so the result depends
 //! on the seed and the path count only, never on the number of threads (rayon).
 
-use super::{ray_length, ray_nodes, sun_transmittance};
+use super::{kink_altitudes, ray_length, ray_nodes, sun_transmittance, sun_transmittance_split};
 use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, ray_hits_ground};
 use skylut::glam::DVec3;
 use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::{Atmosphere, MiePhase};
 use std::f64::consts::PI;
+
+pub use super::path_traced_cache::{load_path_traced, load_path_traced_irradiance, PathTracedIrradianceRow, PathTracedRow};
 
 /// Paths per chunk: the unit of work and of seeding.
 pub const CHUNK: u64 = 1024;
@@ -75,10 +78,11 @@ pub struct PathTracerSettings {
 }
 
 impl PathTracerSettings {
-    /// All orders, `paths` paths, seed `seed`, 64 Simpson intervals per sun ray, no ground
-    /// surface radiance.
+    /// All orders, `paths` paths, seed `seed`, 32 Simpson intervals per sun-ray piece (its
+    /// error, < 4·10⁻⁶ relative where T_sun > 10⁻⁴, is ≪ the noise: `tests/tests/path_tracer.rs`),
+    /// no ground surface radiance.
     pub fn new(paths: u64, seed: u64) -> PathTracerSettings {
-        PathTracerSettings { paths, seed, sun_samples: 64, include_ground_radiance: false, max_order: u32::MAX }
+        PathTracerSettings { paths, seed, sun_samples: 32, include_ground_radiance: false, max_order: u32::MAX }
     }
 }
 
@@ -191,8 +195,15 @@ pub fn extinction_majorant(atmosphere: &Atmosphere) -> f64 {
 /// Direct sunlight on a horizontal surface at radius `r` (m), sun at zenith cosine `mu_s`
 /// (W m⁻² nm⁻¹): E_sun·T_sun·(visible fraction)·max(μs, 0).
 pub fn direct_irradiance(atmosphere: &Atmosphere, r: f64, mu_s: f64, sun_samples: u32) -> [f64; 3] {
-    let t = sun_transmittance(atmosphere, r, mu_s, sun_samples);
+    let t = sun_transmittance_split(atmosphere, r, mu_s, sun_samples, &kink_altitudes(atmosphere));
     std::array::from_fn(|c| atmosphere.solar_irradiance[c] * t[c] * mu_s.max(0.0))
+}
+
+/// The sun's transmittance (with the visible fraction and the planet's shadow) that the
+/// next-event estimates use: [`super::sun_transmittance`] with the sun ray split at the
+/// density profiles' kinks, `n` Simpson intervals per piece.
+pub fn next_event_sun_transmittance(atmosphere: &Atmosphere, r: f64, mu_s: f64, n: u32) -> [f64; 3] {
+    sun_transmittance_split(atmosphere, r, mu_s, n, &kink_altitudes(atmosphere))
 }
 
 /// The scattering phase of a vertex per channel: βᴿ pᴿ(ν) + βᴹ pᴹ(ν) (m⁻¹ sr⁻¹).
@@ -368,6 +379,8 @@ struct Tracer<'a> {
     scatters: bool,
     ground_reflects: bool,
     sun: DVec3,
+    /// The density profiles' kink altitudes, where the sun rays are split.
+    kinks: Vec<f64>,
 }
 
 /// Per-path accumulators: single-scattering and everything else.
@@ -430,7 +443,7 @@ impl<'a> Tracer<'a> {
         let mu_s = mu_s.clamp(-1.0, 1.0);
         // The sun in the x–z plane; a view direction is then placed by its azimuth from it.
         let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
-        Tracer { atmosphere, settings, majorant: extinction_majorant(a), scatters, ground_reflects, sun }
+        Tracer { atmosphere, settings, majorant: extinction_majorant(a), scatters, ground_reflects, sun, kinks: kink_altitudes(a) }
     }
 
     /// The proposal of a segment that is not the view ray's: 16 bins following σs·T.
@@ -551,7 +564,7 @@ impl<'a> Tracer<'a> {
                 // Next-event estimation towards the sun.
                 let r = position.length().max(a.bottom_radius);
                 let mu_s = (position.dot(self.sun) / position.length()).clamp(-1.0, 1.0);
-                let sun = sun_transmittance(a, r, mu_s, s.sun_samples);
+                let sun = sun_transmittance_split(a, r, mu_s, s.sun_samples, &self.kinks);
                 let phase = scattering_phase(a, &m, direction.dot(self.sun).clamp(-1.0, 1.0));
                 let target = if order == 1 { &mut result.single } else { &mut result.rest };
                 for c in 0..3 {
@@ -588,7 +601,9 @@ impl<'a> Tracer<'a> {
                 position = (position + direction * seg.length).normalize() * a.bottom_radius;
                 order += 1;
                 let normal = position / a.bottom_radius;
-                let direct = direct_irradiance(a, a.bottom_radius, normal.dot(self.sun).clamp(-1.0, 1.0), s.sun_samples);
+                let mu_s = normal.dot(self.sun).clamp(-1.0, 1.0);
+                let sun = sun_transmittance_split(a, a.bottom_radius, mu_s, s.sun_samples, &self.kinks);
+                let direct: [f64; 3] = std::array::from_fn(|c| a.solar_irradiance[c] * sun[c] * mu_s.max(0.0));
                 for c in 0..3 {
                     result.rest[c] += beta[c] * a.ground_albedo[c] / PI * direct[c];
                 }
@@ -619,10 +634,12 @@ impl<'a> Tracer<'a> {
     }
 }
 
-/// Runs `paths` paths in fixed chunks on rayon's pool and sums them in chunk order.
-fn run_chunks(settings: &PathTracerSettings, path: impl Fn(&mut SplitMix64) -> PathResult + Sync) -> Sums {
-    let chunks = settings.paths.div_ceil(CHUNK);
-    let partial: Vec<Sums> = (0..chunks)
+/// Runs chunks `first..last` of a run of `settings.paths` paths on rayon's pool and merges
+/// their sums into `total` in chunk order (so a run extended chunk by chunk is bit-identical
+/// to one run of all its paths).
+fn run_chunks(settings: &PathTracerSettings, first: u64, total: &mut Sums, path: &(impl Fn(&mut SplitMix64) -> PathResult + Sync)) {
+    let last = settings.paths.div_ceil(CHUNK);
+    let partial: Vec<Sums> = (first..last)
         .into_par_iter()
         .map(|k| {
             let mut rng = SplitMix64::for_chunk(settings.seed, k);
@@ -634,9 +651,46 @@ fn run_chunks(settings: &PathTracerSettings, path: impl Fn(&mut SplitMix64) -> P
             sums
         })
         .collect();
-    let mut total = Sums::default();
     for p in &partial {
         total.merge(p);
+    }
+}
+
+/// A run of `settings.paths` paths.
+fn run(settings: &PathTracerSettings, path: impl Fn(&mut SplitMix64) -> PathResult + Sync) -> Sums {
+    let mut total = Sums::default();
+    run_chunks(settings, 0, &mut total, &path);
+    total
+}
+
+/// How many paths an adaptive run may take: it starts with `settings.paths` (rounded up to
+/// whole chunks) and extends the run to the count that its pilot predicts brings the worst
+/// channel's relative standard error of the total to `relative_error`, within
+/// [`settings.paths`, `max_paths`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    pub relative_error: f64,
+    pub max_paths: u64,
+}
+
+/// The path count a pilot's sums predict for `target` (whole chunks, within the bounds).
+fn adaptive_paths(pilot: &Sums, pilot_paths: u64, target: Adaptive) -> u64 {
+    let e = pilot.estimate(0, 1.0);
+    let worst = (0..3).filter(|&c| e.mean[c] > 0.0).map(|c| e.relative_error(c)).fold(0.0, f64::max);
+    let wanted = (pilot_paths as f64 * (worst / target.relative_error).powi(2)).ceil();
+    let wanted = if wanted.is_finite() { wanted as u64 } else { target.max_paths };
+    wanted.div_ceil(CHUNK).saturating_mul(CHUNK).clamp(pilot_paths, target.max_paths.max(pilot_paths))
+}
+
+/// A pilot run, then its extension to the adaptive path count; returns the sums and the count.
+fn run_adaptive(settings: &PathTracerSettings, target: Adaptive, path: impl Fn(&mut SplitMix64) -> PathResult + Sync) -> Sums {
+    let pilot_paths = settings.paths.div_ceil(CHUNK) * CHUNK;
+    let pilot_settings = PathTracerSettings { paths: pilot_paths, ..*settings };
+    let mut total = Sums::default();
+    run_chunks(&pilot_settings, 0, &mut total, &path);
+    let paths = adaptive_paths(&total, pilot_paths, target);
+    if paths > pilot_paths {
+        run_chunks(&PathTracerSettings { paths, ..*settings }, pilot_paths / CHUNK, &mut total, &path);
     }
     total
 }
@@ -645,6 +699,32 @@ fn run_chunks(settings: &PathTracerSettings, path: impl Fn(&mut SplitMix64) -> P
 /// height, the whole ray): sky radiance (W m⁻² sr⁻¹ nm⁻¹) at a viewer at `height` (m) looking
 /// along view zenith cosine `mu`, sun at zenith cosine `mu_s`, view–sun cosine `nu`.
 pub fn path_traced_sample(atmosphere: &Atmosphere, height: f64, mu: f64, mu_s: f64, nu: f64, settings: PathTracerSettings) -> PathTracedRadiance {
+    sample_with(atmosphere, height, mu, mu_s, nu, settings, None)
+}
+
+/// [`path_traced_sample`] with as many paths as `target` asks for: the result equals
+/// [`path_traced_sample`] at the returned `paths` bit for bit.
+pub fn path_traced_sample_adaptive(
+    atmosphere: &Atmosphere,
+    height: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    settings: PathTracerSettings,
+    target: Adaptive,
+) -> PathTracedRadiance {
+    sample_with(atmosphere, height, mu, mu_s, nu, settings, Some(target))
+}
+
+fn sample_with(
+    atmosphere: &Atmosphere,
+    height: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    settings: PathTracerSettings,
+    target: Option<Adaptive>,
+) -> PathTracedRadiance {
     let tracer = Tracer::new(atmosphere, mu_s, settings);
     let r = (atmosphere.bottom_radius + height.max(0.0)).min(atmosphere.top_radius);
     let mu = mu.clamp(-1.0, 1.0);
@@ -652,36 +732,52 @@ pub fn path_traced_sample(atmosphere: &Atmosphere, height: f64, mu: f64, mu_s: f
     let direction = tracer.view_direction(mu, nu);
     let seg = Segment { r, mu, length: ray_length(atmosphere, r, mu), hits_ground: ray_hits_ground(r, mu, atmosphere.bottom_radius) };
     let plan = tracer.view_plan(&seg, direction.dot(tracer.sun), settings.include_ground_radiance);
-    let sums = run_chunks(&settings, |rng| tracer.trace(origin, direction, &plan, rng));
+    let path = |rng: &mut SplitMix64| tracer.trace(origin, direction, &plan, rng);
+    let sums = match target {
+        Some(t) => run_adaptive(&settings, t, path),
+        None => run(&settings, path),
+    };
     PathTracedRadiance { total: sums.estimate(0, 1.0), single: sums.estimate(1, 1.0), multiple: sums.estimate(2, 1.0), paths: sums.n }
 }
 
 /// The flux (W m⁻² nm⁻¹) through a horizontal surface at `height` (m) from the hemisphere it
 /// faces (up, or down towards the ground), sun at zenith cosine `mu_s`: π·E[L] over
 /// cosine-weighted directions, L as in [`path_traced_sample`] (with the ground's surface
-/// radiance when the settings include it), the direct sun excluded.
-pub fn hemisphere_flux(atmosphere: &Atmosphere, height: f64, facing_up: bool, mu_s: f64, settings: PathTracerSettings) -> Estimate {
+/// radiance when the settings include it), the direct sun excluded. Returns it with the
+/// number of paths traced (`settings.paths`, or more with a `target`).
+pub fn hemisphere_flux(
+    atmosphere: &Atmosphere,
+    height: f64,
+    facing_up: bool,
+    mu_s: f64,
+    settings: PathTracerSettings,
+    target: Option<Adaptive>,
+) -> (Estimate, u64) {
     let tracer = Tracer::new(atmosphere, mu_s, settings);
     let r = (atmosphere.bottom_radius + height.max(0.0)).min(atmosphere.top_radius);
     let origin = DVec3::new(0.0, 0.0, r);
     let normal = if facing_up { DVec3::Z } else { -DVec3::Z };
-    let sums = run_chunks(&settings, |rng| {
+    let path = |rng: &mut SplitMix64| {
         let direction = rotate_about(normal, rng.uniform().sqrt(), 2.0 * PI * rng.uniform());
         let seg = segment_from(atmosphere, origin, direction);
         let plan = tracer.generic_plan(&seg, settings.include_ground_radiance);
         tracer.trace(origin, direction, &plan, rng)
-    });
-    sums.estimate(0, PI)
+    };
+    let sums = match target {
+        Some(t) => run_adaptive(&settings, t, path),
+        None => run(&settings, path),
+    };
+    (sums.estimate(0, PI), sums.n)
 }
 
 /// Ground irradiance on a horizontal surface at `height` (m), sun at zenith cosine `mu_s`:
 /// the direct sun and the sky's light (all orders, path traced), W m⁻² nm⁻¹.
-pub fn path_traced_irradiance(atmosphere: &Atmosphere, height: f64, mu_s: f64, settings: PathTracerSettings) -> PathTracedIrradiance {
+pub fn path_traced_irradiance(atmosphere: &Atmosphere, height: f64, mu_s: f64, settings: PathTracerSettings, target: Option<Adaptive>) -> PathTracedIrradiance {
     let r = (atmosphere.bottom_radius + height.max(0.0)).min(atmosphere.top_radius);
     let direct = Estimate { mean: direct_irradiance(atmosphere, r, mu_s, settings.sun_samples), standard_error: [0.0; 3] };
     let sky_settings = PathTracerSettings { include_ground_radiance: false, ..settings };
-    let sky = hemisphere_flux(atmosphere, height, true, mu_s, sky_settings);
-    PathTracedIrradiance { direct, sky, paths: settings.paths }
+    let (sky, paths) = hemisphere_flux(atmosphere, height, true, mu_s, sky_settings, target);
+    PathTracedIrradiance { direct, sky, paths }
 }
 
 #[cfg(test)]
