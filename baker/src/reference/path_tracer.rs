@@ -17,11 +17,15 @@
 //! - **Free paths.** Along a segment [0, d] from a vertex (to the ground or the top) the next
 //!   vertex is drawn *inside* the segment from a known piecewise-constant density p(t) over
 //!   bins that follow the air's density (a proposal; any p > 0 where σs > 0 is unbiased), and
-//!   the transmittance T(0, t) is estimated without bias by *ratio tracking* (Cramer 1978;
-//!   Novák et al. 2014): tentative points of a Poisson process of rate σ̄ (a majorant of the
-//!   extinction: every density profile is clamped to [0, 1], so σ̄ = maxᶜ(βᴿ + βᴹₑₓₜ + βᴼ)
-//!   bounds it at every altitude, the ozone tent's 25 km peak included), each multiplying the
-//!   estimate by 1 − σₜ(x)/σ̄; E[∏(1 − σₜ/σ̄)] = exp(−∫σₜ) exactly. The throughput takes
+//!   the transmittance T(0, t) is estimated without bias by *residual ratio tracking*
+//!   (Novák, Selle & Jarosz 2014): a control extinction σ_c (the extinction at the proposal's
+//!   nodes, interpolated log-linearly) whose optical depth is known in closed form, times
+//!   ∏(1 − (σₜ − σ_c)(xᵢ)/μ) over the points of a Poisson process of rate μ; since
+//!   E[∏(1 − f(xᵢ)/μ)] = exp(−∫f) for any μ > 0, the estimate is exact in expectation, and
+//!   the control keeps it quiet. (Plain ratio tracking with the majorant
+//!   σ̄ = maxᶜ(βᴿ + βᴹₑₓₜ + βᴼ), which bounds σₜ at every altitude since every density is
+//!   clamped to [0, 1] — the ozone tent's 25 km peak included — is kept for segments without
+//!   a proposal and checked in the unit tests.) The throughput takes
 //!   T̂(0, t)/p(t), so absorption (Mie's and ozone's) is carried by weight. On a ray that
 //!   meets the ground the ground is chosen instead with a known probability 1 − Pₘ (its
 //!   throughput T̂(0, d)/(1 − Pₘ)). For the view ray, whose segment is the same for every path
@@ -309,21 +313,106 @@ fn segment_bounds(r: f64, mu: f64, d: f64, n: u32) -> Vec<f64> {
     t
 }
 
-/// Transmittance (by the trapezoid rule) and the channel-normalised "scattered light"
-/// σs·T at each node, for a proposal; returns (T at nodes, per-channel σs·T at nodes).
-fn approximate_attenuation(atmosphere: &Atmosphere, r: f64, mu: f64, bounds: &[f64]) -> (Vec<[f64; 3]>, Vec<Medium>) {
+/// The control extinction of a segment for residual ratio tracking (Novák, Selle & Jarosz
+/// 2014): the extinction at the proposal's nodes, interpolated log-linearly in t within each
+/// bin (linearly where a node's extinction is 0), whose optical depth is known in closed form.
+/// The transmittance estimate is T_c(0, t)·∏ᵢ(1 − (σₜ(xᵢ) − σ_c(xᵢ))/μ) over the points xᵢ of a
+/// Poisson process of rate μ on [0, t]: for any μ > 0, E[∏(1 − f(xᵢ)/μ)] = exp(−∫f), so it is
+/// unbiased whatever the control; the control only makes it quiet (μ is twice the largest
+/// residual seen at the bins' midpoints, so the factors stay near 1 and few points are drawn).
+#[derive(Clone, Debug)]
+struct Control {
+    r: f64,
+    mu: f64,
+    bounds: Vec<f64>,
+    sigma: Vec<[f64; 3]>,
+    /// Control optical depth from 0 to each node.
+    tau: Vec<[f64; 3]>,
+    /// Rate μ (m⁻¹) of the residual's Poisson process.
+    rate: f64,
+}
+
+/// ∫₀ˢ of the interpolant between extinctions s0 and s1 over a bin of width w.
+fn control_integral(s0: f64, s1: f64, w: f64, s: f64) -> f64 {
+    if s0 > 0.0 && s1 > 0.0 {
+        let lambda = (s1 / s0).ln() / w;
+        let x = lambda * s;
+        if x.abs() < 1e-6 { s0 * s * (1.0 + 0.5 * x + x * x / 6.0) } else { s0 * x.exp_m1() / lambda }
+    } else {
+        s0 * s + 0.5 * (s1 - s0) * s * s / w
+    }
+}
+
+/// The interpolant between s0 and s1 at s ∈ [0, w].
+fn control_sigma(s0: f64, s1: f64, w: f64, s: f64) -> f64 {
+    if s0 > 0.0 && s1 > 0.0 { s0 * ((s1 / s0).ln() * s / w).exp() } else { s0 + (s1 - s0) * s / w }
+}
+
+impl Control {
+    fn new(atmosphere: &Atmosphere, r: f64, mu: f64, bounds: Vec<f64>, media: &[Medium]) -> Control {
+        let bottom = atmosphere.bottom_radius;
+        let sigma: Vec<[f64; 3]> = media.iter().map(|m| m.extinction).collect();
+        let mut tau = Vec::with_capacity(bounds.len());
+        tau.push([0.0; 3]);
+        let mut residual: f64 = 0.0;
+        let mut largest: f64 = 0.0;
+        for k in 1..bounds.len() {
+            let w = bounds[k] - bounds[k - 1];
+            let mid = medium_at(atmosphere, altitude_along_ray(r, mu, bounds[k - 1] + 0.5 * w, bottom)).extinction;
+            let mut next = tau[k - 1];
+            for c in 0..3 {
+                next[c] += control_integral(sigma[k - 1][c], sigma[k][c], w, w);
+                residual = residual.max((mid[c] - control_sigma(sigma[k - 1][c], sigma[k][c], w, 0.5 * w)).abs());
+                largest = largest.max(sigma[k][c]).max(mid[c]);
+            }
+            tau.push(next);
+        }
+        Control { r, mu, bounds, sigma, tau, rate: (2.0 * residual).max(1e-3 * largest) }
+    }
+
+    /// The bin holding t and the control optical depth (RGB) from 0 to t.
+    fn depth(&self, t: f64) -> (usize, [f64; 3]) {
+        let k = self.bounds.partition_point(|&b| b <= t).clamp(1, self.bounds.len() - 1) - 1;
+        let w = self.bounds[k + 1] - self.bounds[k];
+        let s = (t - self.bounds[k]).clamp(0.0, w);
+        (k, std::array::from_fn(|c| self.tau[k][c] + control_integral(self.sigma[k][c], self.sigma[k + 1][c], w, s)))
+    }
+
+    /// The control transmittance at each node.
+    fn node_transmittance(&self) -> Vec<[f64; 3]> {
+        self.tau.iter().map(|t| t.map(|x| (-x).exp())).collect()
+    }
+
+    /// The unbiased estimate of the transmittance over [0, t] (RGB; a factor may be negative
+    /// where the residual exceeds the rate, which keeps it unbiased).
+    fn transmittance(&self, atmosphere: &Atmosphere, t: f64, rng: &mut SplitMix64) -> [f64; 3] {
+        let (_, depth) = self.depth(t);
+        let mut estimate = depth.map(|x| (-x).exp());
+        if self.rate <= 0.0 {
+            return estimate;
+        }
+        let mut x = 0.0;
+        loop {
+            x += -rng.open_uniform().ln() / self.rate;
+            if x >= t {
+                return estimate;
+            }
+            let k = self.bounds.partition_point(|&b| b <= x).clamp(1, self.bounds.len() - 1) - 1;
+            let w = self.bounds[k + 1] - self.bounds[k];
+            let sigma = medium_at(atmosphere, altitude_along_ray(self.r, self.mu, x, atmosphere.bottom_radius)).extinction;
+            for c in 0..3 {
+                let control = control_sigma(self.sigma[k][c], self.sigma[k + 1][c], w, x - self.bounds[k]);
+                estimate[c] *= 1.0 - (sigma[c] - control) / self.rate;
+            }
+        }
+    }
+}
+
+/// The media at the nodes of a segment and its control.
+fn segment_control(atmosphere: &Atmosphere, r: f64, mu: f64, bounds: &[f64]) -> (Control, Vec<Medium>) {
     let bottom = atmosphere.bottom_radius;
     let media: Vec<Medium> = bounds.iter().map(|&t| medium_at(atmosphere, altitude_along_ray(r, mu, t, bottom))).collect();
-    let mut tau = [0.0; 3];
-    let mut trans = Vec::with_capacity(bounds.len());
-    trans.push([1.0; 3]);
-    for k in 1..bounds.len() {
-        for c in 0..3 {
-            tau[c] += 0.5 * (media[k - 1].extinction[c] + media[k].extinction[c]) * (bounds[k] - bounds[k - 1]);
-        }
-        trans.push(tau.map(|x| (-x).exp()));
-    }
-    (trans, media)
+    (Control::new(atmosphere, r, mu, bounds.to_vec(), &media), media)
 }
 
 /// Node values that average the channels after normalising each by its integral (so each
@@ -368,6 +457,7 @@ fn segment_from(atmosphere: &Atmosphere, position: DVec3, direction: DVec3) -> S
 #[derive(Clone, Debug)]
 struct SegmentPlan {
     pdf: Option<SegmentPdf>,
+    control: Option<Control>,
     medium_probability: f64,
 }
 
@@ -446,20 +536,36 @@ impl<'a> Tracer<'a> {
         Tracer { atmosphere, settings, majorant: extinction_majorant(a), scatters, ground_reflects, sun, kinks: kink_altitudes(a) }
     }
 
-    /// The proposal of a segment that is not the view ray's: 16 bins following σs·T.
-    fn generic_plan(&self, seg: &Segment, ground_allowed: bool) -> SegmentPlan {
+    /// The proposal of a segment that is not the view ray's: 16 bins, 60 % following the
+    /// next-event integrand σs·p·T·T_sun (T_sun by a coarse 4-interval quadrature: only a
+    /// proposal), 30 % σs·T, 10 % uniform. The sunlit share matters in twilight, where most
+    /// of the air a path crosses is in the planet's shadow.
+    fn generic_plan(&self, seg: &Segment, position: DVec3, direction: DVec3, ground_allowed: bool) -> SegmentPlan {
         let ground = ground_allowed && seg.hits_ground && self.ground_reflects;
         if !self.scatters || seg.length <= 0.0 {
-            return SegmentPlan { pdf: None, medium_probability: 0.0 };
+            return SegmentPlan { pdf: None, control: None, medium_probability: 0.0 };
         }
+        let a = self.atmosphere;
         let bounds = segment_bounds(seg.r, seg.mu, seg.length, 8);
-        let (trans, media) = approximate_attenuation(self.atmosphere, seg.r, seg.mu, &bounds);
-        let values: Vec<[f64; 3]> =
-            trans.iter().zip(&media).map(|(t, m)| std::array::from_fn(|c| t[c] * (m.rayleigh[c] + m.mie[c]))).collect();
-        let f = channel_balanced(&bounds, &values);
+        let (control, media) = segment_control(a, seg.r, seg.mu, &bounds);
+        let trans = control.node_transmittance();
+        let nu = direction.dot(self.sun).clamp(-1.0, 1.0);
+        let mut lit = Vec::with_capacity(bounds.len());
+        let mut scattered = Vec::with_capacity(bounds.len());
+        for (k, &t) in bounds.iter().enumerate() {
+            let p = position + direction * t;
+            let r = p.length();
+            let sun = sun_transmittance(a, r.max(a.bottom_radius), (p.dot(self.sun) / r).clamp(-1.0, 1.0), 4);
+            let phase = scattering_phase(a, &media[k], nu);
+            lit.push(std::array::from_fn(|c| phase[c] * trans[k][c] * sun[c]));
+            scattered.push(std::array::from_fn(|c| (media[k].rayleigh[c] + media[k].mie[c]) * trans[k][c]));
+        }
+        let f_lit = channel_balanced(&bounds, &lit);
+        let f_scattered = channel_balanced(&bounds, &scattered);
+        let f: Vec<f64> = f_lit.iter().zip(&f_scattered).map(|(l, s)| (0.6 * l + 0.3 * s) / 0.9).collect();
         let end = trans[trans.len() - 1];
         let medium_probability = if ground { (1.0 - (end[0] + end[1] + end[2]) / 3.0).clamp(0.2, 0.8) } else { 1.0 };
-        SegmentPlan { pdf: Some(SegmentPdf::from_values(bounds, &f, 0.1)), medium_probability }
+        SegmentPlan { pdf: Some(SegmentPdf::from_values(bounds, &f, 0.1)), control: Some(control), medium_probability }
     }
 
     /// The view ray's proposal, built once per query: 70 % following the first-order
@@ -468,11 +574,12 @@ impl<'a> Tracer<'a> {
     fn view_plan(&self, seg: &Segment, nu: f64, ground_allowed: bool) -> SegmentPlan {
         let ground = ground_allowed && seg.hits_ground && self.ground_reflects;
         if !self.scatters || seg.length <= 0.0 {
-            return SegmentPlan { pdf: None, medium_probability: 0.0 };
+            return SegmentPlan { pdf: None, control: None, medium_probability: 0.0 };
         }
         let a = self.atmosphere;
         let bounds = segment_bounds(seg.r, seg.mu, seg.length, 96);
-        let (trans, media) = approximate_attenuation(a, seg.r, seg.mu, &bounds);
+        let (control, media) = segment_control(a, seg.r, seg.mu, &bounds);
+        let trans = control.node_transmittance();
         let origin = DVec3::new(0.0, 0.0, seg.r);
         let direction = self.view_direction(seg.mu, nu);
         let mut lit = Vec::with_capacity(bounds.len());
@@ -490,7 +597,7 @@ impl<'a> Tracer<'a> {
         let f: Vec<f64> = f_lit.iter().zip(&f_scattered).map(|(l, s)| (0.7 * l + 0.2 * s) / 0.9).collect();
         let end = trans[trans.len() - 1];
         let medium_probability = if ground { (1.0 - (end[0] + end[1] + end[2]) / 3.0).clamp(0.2, 0.8) } else { 1.0 };
-        SegmentPlan { pdf: Some(SegmentPdf::from_values(bounds, &f, 0.1)), medium_probability }
+        SegmentPlan { pdf: Some(SegmentPdf::from_values(bounds, &f, 0.1)), control: Some(control), medium_probability }
     }
 
     /// The view direction of zenith cosine μ at view–sun cosine ν (viewer on the z axis).
@@ -501,6 +608,15 @@ impl<'a> Tracer<'a> {
         let cos_phi = if sin_view * sin_sun > 1e-12 { ((nu - mu * self.sun.z) / (sin_view * sin_sun)).clamp(-1.0, 1.0) } else { 1.0 };
         let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
         DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu).normalize()
+    }
+
+    /// The unbiased transmittance estimate over [0, t] of a segment: residual ratio tracking
+    /// against the plan's control, or plain ratio tracking without one.
+    fn segment_transmittance(&self, plan: &SegmentPlan, seg: &Segment, t: f64, rng: &mut SplitMix64) -> [f64; 3] {
+        match &plan.control {
+            Some(control) => control.transmittance(self.atmosphere, t, rng),
+            None => self.ratio_tracking(seg.r, seg.mu, t, rng),
+        }
     }
 
     /// Ratio-tracking estimate of the transmittance over [0, t] of the ray (r, μ) (RGB).
@@ -539,7 +655,7 @@ impl<'a> Tracer<'a> {
             let plan = if order == 0 {
                 first_plan
             } else {
-                generic = self.generic_plan(&seg, true);
+                generic = self.generic_plan(&seg, position, direction, true);
                 &generic
             };
             let p_medium = if plan.pdf.is_some() { plan.medium_probability } else { 0.0 };
@@ -548,7 +664,7 @@ impl<'a> Tracer<'a> {
             if u < p_medium {
                 let pdf = plan.pdf.as_ref().expect("medium probability > 0 has a proposal");
                 let (t, density) = pdf.sample(rng);
-                let transmittance = self.ratio_tracking(seg.r, seg.mu, t, rng);
+                let transmittance = self.segment_transmittance(plan, &seg, t, rng);
                 for c in 0..3 {
                     beta[c] *= transmittance[c] / (p_medium * density);
                 }
@@ -594,7 +710,7 @@ impl<'a> Tracer<'a> {
                 direction = rotate_about(direction, cos, 2.0 * PI * rng.uniform());
             } else if ground_possible {
                 let p_ground = 1.0 - p_medium;
-                let transmittance = self.ratio_tracking(seg.r, seg.mu, seg.length, rng);
+                let transmittance = self.segment_transmittance(plan, &seg, seg.length, rng);
                 for c in 0..3 {
                     beta[c] *= transmittance[c] / p_ground;
                 }
@@ -621,7 +737,7 @@ impl<'a> Tracer<'a> {
             }
             // Russian roulette from the second vertex on.
             if order >= 2 {
-                let survival = beta.iter().copied().fold(0.0, f64::max).min(1.0);
+                let survival = beta.iter().map(|b| b.abs()).fold(0.0, f64::max).min(1.0);
                 if survival <= 0.0 || rng.uniform() >= survival {
                     break;
                 }
@@ -760,7 +876,7 @@ pub fn hemisphere_flux(
     let path = |rng: &mut SplitMix64| {
         let direction = rotate_about(normal, rng.uniform().sqrt(), 2.0 * PI * rng.uniform());
         let seg = segment_from(atmosphere, origin, direction);
-        let plan = tracer.generic_plan(&seg, settings.include_ground_radiance);
+        let plan = tracer.generic_plan(&seg, origin, direction, settings.include_ground_radiance);
         tracer.trace(origin, direction, &plan, rng)
     };
     let sums = match target {

@@ -16,6 +16,7 @@ use std::process::ExitCode;
 #[macro_use]
 mod out;
 mod eval_cmd;
+mod path_trace_cmd;
 mod progress;
 mod render_cmd;
 mod scene;
@@ -59,6 +60,10 @@ enum Command {
     /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
     /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
     Verify(verify_cmd::VerifyArgs),
+    /// Path-trace all orders of scattering (float64 Monte Carlo) for a stratified subset of the
+    /// eval's queries and a ground-irradiance set; cache the answers with their standard errors,
+    /// seeds and path counts as CSV.
+    PathTrace(path_trace_cmd::PathTraceArgs),
     /// Open a window showing the sky: drag to look, arrows/wheel move the sun, PgUp/PgDn the
     /// height, +/- the exposure; S writes a screenshot (PNG + EXR); --config reloads on change.
     #[cfg(feature = "viewer")]
@@ -186,6 +191,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Sun(args) => sun_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
+        Command::PathTrace(args) => path_trace_cmd::run(args),
     };
     match result.and_then(|()| out::finish()) {
         Ok(()) => ExitCode::SUCCESS,
