@@ -284,6 +284,57 @@ pub fn path_traced_config_hash(path: impl AsRef<Path>) -> Result<String, String>
         .ok_or_else(|| format!("{}: line 1 is {stamp:?}, not a `# skylut path-trace: config …` stamp", path.display()))
 }
 
+/// Per channel: RMS and max of a set of values.
+fn rms_max(values: &[f64]) -> (f64, f64) {
+    if values.is_empty() {
+        return (0.0, 0.0);
+    }
+    let rms = (values.iter().map(|v| v * v).sum::<f64>() / values.len() as f64).sqrt();
+    (rms, values.iter().copied().fold(0.0, f64::max))
+}
+
+/// A Markdown summary of a radiance cache per group (day, sunset, twilight) and channel: the
+/// path tracer's relative standard error of the total, the share of orders ≥ 2 in the total,
+/// and, with `luts`, the tables' relative error against the path-traced total (RMS and max).
+/// Rows whose total is 0 (a ground viewer looking down) are left out, and in twilight those
+/// below [`crate::study::eval::TWILIGHT_FLOOR`], as in the eval.
+pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) -> String {
+    let mut text = String::from(
+        "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max |\n|---|---|---|---|---|---|\n",
+    );
+    for group in ["day", "sunset", "twilight"] {
+        let floor = if group == "twilight" { crate::study::eval::TWILIGHT_FLOOR } else { 0.0 };
+        let in_group: Vec<&PathTracedRow> = rows.iter().filter(|r| r.group == group).collect();
+        for (c, name) in ["r", "g", "b"].iter().enumerate() {
+            let live: Vec<&&PathTracedRow> = in_group.iter().filter(|r| r.total.mean[c] > floor).collect();
+            let se: Vec<f64> = live.iter().map(|r| r.total.relative_error(c)).collect();
+            let share: Vec<f64> = live.iter().map(|r| r.multiple.mean[c] / r.total.mean[c]).collect();
+            let (se_rms, se_max) = rms_max(&se);
+            let (share_rms, share_max) = rms_max(&share);
+            let tables = match luts {
+                Some(luts) => {
+                    let errors: Vec<f64> = live
+                        .iter()
+                        .map(|r| (crate::study::accuracy::lut_sample(luts, &r.query).radiance[c] - r.total.mean[c]).abs() / r.total.mean[c])
+                        .collect();
+                    let (rms, max) = rms_max(&errors);
+                    format!("{:.1} % / {:.1} %", 100.0 * rms, 100.0 * max)
+                }
+                None => "—".into(),
+            };
+            text += &format!(
+                "| {group} | {} | {name} | {:.3} % / {:.3} % | {:.1} % / {:.1} % | {tables} |\n",
+                live.len(),
+                100.0 * se_rms,
+                100.0 * se_max,
+                100.0 * share_rms,
+                100.0 * share_max
+            );
+        }
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

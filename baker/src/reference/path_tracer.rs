@@ -44,8 +44,8 @@
 //!   < 10⁻⁶ relative at 64 intervals, is checked to be ≪ the noise) × the phase mix at a scattering vertex, or
 //!   albedo/π·max(μs, 0) at the ground (the direct irradiance convention of
 //!   `skylut::Luts::sun_irradiance`).
-//! - **Russian roulette** from the second vertex on: survival probability min(1, max throughput),
-//!   the survivors' throughput divided by it.
+//! - **Russian roulette** from the second vertex on: survival probability min(1, max throughput
+//!   / max throughput after the first vertex), the survivors' throughput divided by it.
 //!
 //! ## Determinism
 //! Paths are traced in fixed chunks of [`CHUNK`] paths; chunk k's generator (SplitMix64) is
@@ -649,6 +649,8 @@ impl<'a> Tracer<'a> {
         let mut result = PathResult::default();
         let mut beta = [1.0f64; 3];
         let mut order = 0u32;
+        // The largest throughput after the first vertex: Russian roulette compares with it.
+        let mut first_throughput = 0.0f64;
         loop {
             let seg = segment_from(a, position, direction);
             let generic;
@@ -735,9 +737,14 @@ impl<'a> Tracer<'a> {
             } else {
                 break; // escaped (or nothing to hit)
             }
-            // Russian roulette from the second vertex on.
-            if order >= 2 {
-                let survival = beta.iter().map(|b| b.abs()).fold(0.0, f64::max).min(1.0);
+            // Russian roulette from the second vertex on, against the throughput the path had
+            // after its first vertex (an absolute threshold would kill nearly every path whose
+            // first vertex lies in thin air, e.g. a viewer at 99 km, and leave a heavy tail).
+            let largest = beta.iter().map(|b| b.abs()).fold(0.0, f64::max);
+            if order == 1 {
+                first_throughput = largest;
+            } else if order >= 2 {
+                let survival = if first_throughput > 0.0 { (largest / first_throughput).min(1.0) } else { 0.0 };
                 if survival <= 0.0 || rng.uniform() >= survival {
                     break;
                 }

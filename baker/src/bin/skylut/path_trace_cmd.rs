@@ -31,9 +31,12 @@ pub struct PathTraceArgs {
     /// Paths of the pilot run of an adaptive query (rounded up to whole chunks of 1024).
     #[arg(long, default_value_t = 65_536)]
     pilot_paths: u64,
-    /// Most paths an adaptive query may take.
+    /// Most paths an adaptive query may take by day, at sunset and for the irradiance.
     #[arg(long, default_value_t = 2_000_000)]
     max_paths: u64,
+    /// Most paths an adaptive twilight query may take.
+    #[arg(long, default_value_t = 1_000_000)]
+    twilight_max_paths: u64,
     /// Relative standard error of the total sought by day, at sunset and for the irradiance
     /// (worst channel).
     #[arg(long, default_value_t = 0.0025)]
@@ -47,6 +50,14 @@ pub struct PathTraceArgs {
     /// Skip the irradiance set.
     #[arg(long)]
     no_irradiance: bool,
+    /// Trace nothing: read the cache at --out and print, per group and channel, its standard
+    /// errors, the share of orders >= 2, and the error of the tables in --luts (default: the
+    /// embedded Earth set) against the path-traced total (Markdown).
+    #[arg(long)]
+    summary: bool,
+    /// With --summary: the baked set to measure.
+    #[arg(long, requires = "summary")]
+    luts: Option<PathBuf>,
 }
 
 fn check(args: &PathTraceArgs) -> Result<(), String> {
@@ -61,8 +72,10 @@ fn check(args: &PathTraceArgs) -> Result<(), String> {
     if args.pilot_paths < 2 {
         return Err(format!("--pilot-paths {}: must be at least 2", args.pilot_paths));
     }
-    if args.max_paths < args.pilot_paths {
-        return Err(format!("--max-paths {}: must be at least --pilot-paths ({})", args.max_paths, args.pilot_paths));
+    for (name, v) in [("--max-paths", args.max_paths), ("--twilight-max-paths", args.twilight_max_paths)] {
+        if v < args.pilot_paths {
+            return Err(format!("{name} {v}: must be at least --pilot-paths ({})", args.pilot_paths));
+        }
     }
     for (name, v) in [("--target-se", args.target_se), ("--twilight-target-se", args.twilight_target_se)] {
         if !(v.is_finite() && v > 0.0) {
@@ -78,6 +91,22 @@ fn worst_relative_error(e: &skylut_baker::reference::path_tracer::Estimate) -> f
 
 pub fn run(args: PathTraceArgs) -> Result<(), String> {
     check(&args)?;
+    if args.summary {
+        let rows = skylut_baker::reference::path_tracer::load_path_traced(&args.out)?;
+        let (sky, loaded);
+        let luts: &skylut::Luts = match &args.luts {
+            Some(dir) => {
+                loaded = skylut::load_luts(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                &loaded
+            }
+            None => {
+                sky = skylut::Sky::earth();
+                sky.luts()
+            }
+        };
+        print!("{}", skylut_baker::reference::path_traced_cache::path_traced_summary(&rows, Some(luts)));
+        return Ok(());
+    }
     let atmosphere = Atmosphere::preset(&args.preset).map_err(|e| format!("--preset {}: {e}", args.preset))?;
     let base = PathTracerSettings::new(args.paths.unwrap_or(args.pilot_paths), 0);
     let stamp = path_traced_stamp(&atmosphere, base.sun_samples);
@@ -96,7 +125,7 @@ pub fn run(args: PathTraceArgs) -> Result<(), String> {
         let settings = PathTracerSettings { seed: row_seed(args.seed, set, index), ..base };
         let target = Adaptive {
             relative_error: if group == "twilight" { args.twilight_target_se } else { args.target_se },
-            max_paths: args.max_paths,
+            max_paths: if group == "twilight" { args.twilight_max_paths } else { args.max_paths },
         };
         let traced = match args.paths {
             Some(_) => path_traced_sample(&atmosphere, query.height_m, mu, mu_s, nu, settings),
