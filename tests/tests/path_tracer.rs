@@ -224,14 +224,3 @@ fn next_event_sun_quadrature_is_converged() {
     let _ = sun_transmittance; // the plain reference sun ray (no kink splits) is what the proposals use
 }
 
-#[test]
-#[ignore]
-fn scratch_query() {
-    let atmosphere = Atmosphere::earth();
-    let q = skylut_baker::accuracy::standard_queries(2000, atmosphere.bottom_radius)[467];
-    let (mu, mu_s, nu) = q.cosines();
-    for max_order in [1, 2, 3, u32::MAX] {
-        let t = path_traced_sample(&atmosphere, q.height_m, mu, mu_s, nu, PathTracerSettings { max_order, ..PathTracerSettings::new(65536, 3) });
-        println!("{q:?} order<={max_order}: total {:?} se {:?} single {:?} se {:?}", t.total.mean, t.total.standard_error, t.single.mean, t.single.standard_error);
-    }
-}

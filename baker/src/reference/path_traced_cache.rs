@@ -184,8 +184,8 @@ fn data_rows(path: &Path, header: &str) -> Result<Vec<(usize, Vec<String>)>, Str
     let mut rows = Vec::new();
     for (i, line) in lines.enumerate() {
         let number = i + 3;
-        if line.trim().is_empty() {
-            continue;
+        if line.trim().is_empty() || line.starts_with('#') {
+            continue; // a trailing `# run: …` line says how long the run took
         }
         let fields: Vec<String> = line.split(',').map(|f| f.trim().to_string()).collect();
         if fields.len() != columns {
@@ -272,6 +272,12 @@ pub fn load_path_traced_irradiance(path: impl AsRef<Path>) -> Result<Vec<PathTra
         .collect()
 }
 
+/// The `# run: …` comment a cache file ends with (how long its run took), if any.
+pub fn path_traced_run_note(path: impl AsRef<Path>) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    text.lines().skip(2).filter_map(|l| l.strip_prefix("# run: ")).last().map(str::to_string)
+}
+
 /// The config hash in a cache file's stamp (to check it matches the atmosphere in use).
 pub fn path_traced_config_hash(path: impl AsRef<Path>) -> Result<String, String> {
     let path = path.as_ref();
@@ -300,7 +306,7 @@ fn rms_max(values: &[f64]) -> (f64, f64) {
 /// below [`crate::study::eval::TWILIGHT_FLOOR`], as in the eval.
 pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) -> String {
     let mut text = String::from(
-        "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max |\n|---|---|---|---|---|---|\n",
+        "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max | tables vs the single part, RMS |\n|---|---|---|---|---|---|---|\n",
     );
     for group in ["day", "sunset", "twilight"] {
         let floor = if group == "twilight" { crate::study::eval::TWILIGHT_FLOOR } else { 0.0 };
@@ -311,19 +317,23 @@ pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) 
             let share: Vec<f64> = live.iter().map(|r| r.multiple.mean[c] / r.total.mean[c]).collect();
             let (se_rms, se_max) = rms_max(&se);
             let (share_rms, share_max) = rms_max(&share);
-            let tables = match luts {
+            let (tables, tables_single) = match luts {
                 Some(luts) => {
-                    let errors: Vec<f64> = live
+                    let lut: Vec<f64> = live.iter().map(|r| crate::study::accuracy::lut_sample(luts, &r.query).radiance[c]).collect();
+                    let errors: Vec<f64> = live.iter().zip(&lut).map(|(r, l)| (l - r.total.mean[c]).abs() / r.total.mean[c]).collect();
+                    let single: Vec<f64> = live
                         .iter()
-                        .map(|r| (crate::study::accuracy::lut_sample(luts, &r.query).radiance[c] - r.total.mean[c]).abs() / r.total.mean[c])
+                        .zip(&lut)
+                        .filter(|(r, _)| r.single.mean[c] > floor)
+                        .map(|(r, l)| (l - r.single.mean[c]).abs() / r.single.mean[c])
                         .collect();
                     let (rms, max) = rms_max(&errors);
-                    format!("{:.1} % / {:.1} %", 100.0 * rms, 100.0 * max)
+                    (format!("{:.1} % / {:.1} %", 100.0 * rms, 100.0 * max), format!("{:.2} %", 100.0 * rms_max(&single).0))
                 }
-                None => "—".into(),
+                None => ("—".into(), "—".into()),
             };
             text += &format!(
-                "| {group} | {} | {name} | {:.3} % / {:.3} % | {:.1} % / {:.1} % | {tables} |\n",
+                "| {group} | {} | {name} | {:.3} % / {:.3} % | {:.1} % / {:.1} % | {tables} | {tables_single} |\n",
                 live.len(),
                 100.0 * se_rms,
                 100.0 * se_max,
@@ -333,6 +343,60 @@ pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) 
         }
     }
     text
+}
+
+/// Min, median and max of path counts.
+fn count_range(mut counts: Vec<u64>) -> String {
+    if counts.is_empty() {
+        return "—".into();
+    }
+    counts.sort_unstable();
+    format!("{} / {} / {}", counts[0], counts[counts.len() / 2], counts[counts.len() - 1])
+}
+
+/// The "Path-traced reference for all orders" section of `docs/ACCURACY.md`, from the caches
+/// in `dir` (`path_traced.csv`, `path_traced_irradiance.csv`) and the tables `luts`; `None`
+/// when there is no radiance cache there.
+pub fn path_traced_section(dir: &Path, luts: &skylut::Luts) -> Result<Option<String>, String> {
+    let radiance_path = dir.join("path_traced.csv");
+    if !radiance_path.exists() {
+        return Ok(None);
+    }
+    let rows = load_path_traced(&radiance_path)?;
+    let irradiance_path = dir.join("path_traced_irradiance.csv");
+    let irradiance = if irradiance_path.exists() { load_path_traced_irradiance(&irradiance_path)? } else { Vec::new() };
+    let group_rows = |g: &str| rows.iter().filter(|r| r.group == g).collect::<Vec<_>>();
+    let (day, sunset, twilight) = (group_rows("day"), group_rows("sunset"), group_rows("twilight"));
+    let mut md = String::from("## Path-traced reference for all orders\n\n");
+    md += "`skylut path-trace` computes the sky radiance of all orders of scattering with a float64 Monte Carlo path tracer (`skylut_baker::reference::path_tracer`), with its single-scattering part and its orders ≥ 2 apart, each with its standard error (SE): the truth the multiple-scattering tables are measured against. Same atmosphere as the single-scattering reference (Rayleigh, Mie with its absorption, ozone as absorption, spherical planet) over a Lambertian ground of the config's albedo; the radiance is the light scattered in along the view ray (the ground's own surface radiance and the sun disk excluded, as in the tables). Each path carries the three channels: its vertices are drawn inside each segment from a known density that follows the (sunlit) air, with the transmittance to them estimated without bias by residual ratio tracking against a log-linear control; directions are sampled exactly from the Rayleigh and Cornette–Shanks phase functions (one-sample mixture by the channels' scattering), the ground reflects cosine-weighted, every vertex adds a next-event estimate towards the sun (its transmittance with the disk's visible fraction and the planet's shadow, 32 Simpson intervals per sun-ray piece split at the density kinks: ≤ 3.6·10⁻⁶ relative), and Russian roulette ends the paths. Paths run in chunks of 1 024 seeded from (seed, chunk) and summed in chunk order, so a result depends on its seed and path count only, not on the threads. `tests/tests/path_tracer.rs` proves it: the first order equals the float64 integrator within |z| < 4 on 10 queries (ground and 10 km viewers, ground-hitting views, sun at 0°, 60°, 85°, 90° and 95°), the SE falls as 1/√N and matches the scatter over seeds, a non-absorbing atmosphere over a white ground on a 1000× planet sends μs·E_sun back out of the top (within 4 SE, ~0.2 % here), a vacuum has no sky, and the results are bit-identical on 1, 2 or 3 threads.\n\n";
+    md += &format!(
+        "Queries: {} day (standard set, sun zenith ≤ 80°), {} sunset (low-sun set, 80–90°) and {} twilight (low-sun set, 90–102°), evenly spaced through each group of the eval's sets, so their heights (ground viewers included) and the share of views near the horizon are the sets' own; each row names its set and index, its seed and path count (`accuracy/path_traced.csv`). Paths per query: a pilot of 65 536, extended to the count the pilot predicts for a relative SE of the total of 0.25 % by day and at sunset and 1 % in twilight on the worst channel, within a cap (min / median / max paths: day {}, sunset {}, twilight {}).{}\n\n",
+        day.len(),
+        sunset.len(),
+        twilight.len(),
+        count_range(day.iter().map(|r| r.paths).collect()),
+        count_range(sunset.iter().map(|r| r.paths).collect()),
+        count_range(twilight.iter().map(|r| r.paths).collect()),
+        path_traced_run_note(&radiance_path).map(|n| format!(" The run: {n}.")).unwrap_or_default()
+    );
+    md += "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and today's default tables (single scattering only) against the path-traced total:\n\n";
+    md += &path_traced_summary(&rows, Some(luts));
+    if !irradiance.is_empty() {
+        md += "\nGround irradiance on a horizontal surface (`accuracy/path_traced_irradiance.csv`; W m⁻² nm⁻¹, green channel; direct = E_sun·T_sun·visible fraction·max(μs, 0), sky path traced, all orders):\n\n| height | sun zenith | paths | direct | sky | sky SE |\n|---|---|---|---|---|---|\n";
+        for r in &irradiance {
+            md += &format!(
+                "| {} m | {}° | {} | {:.4e} | {:.4e} | {:.2} % |\n",
+                r.height_m,
+                r.sun_zenith_deg,
+                r.paths,
+                r.direct[1],
+                r.sky.mean[1],
+                100.0 * r.sky.relative_error(1)
+            );
+        }
+    }
+    md += "\n";
+    Ok(Some(md))
 }
 
 #[cfg(test)]

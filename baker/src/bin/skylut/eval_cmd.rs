@@ -200,6 +200,9 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             extra += "\nNo ray march of the ladder is as accurate as the tables.\n\n";
         }
     }
+    if let Some(section) = skylut_baker::reference::path_traced_cache::path_traced_section(&args.out.join("accuracy"), &default_luts)? {
+        extra += &section;
+    }
     extra += &profile_section(&profile_rows, full);
     if !profile_failures.is_empty() {
         extra += "Profiles that could not be planned or baked:\n\n";

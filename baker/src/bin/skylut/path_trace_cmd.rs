@@ -50,9 +50,10 @@ pub struct PathTraceArgs {
     /// Skip the irradiance set.
     #[arg(long)]
     no_irradiance: bool,
-    /// Trace nothing: read the cache at --out and print, per group and channel, its standard
-    /// errors, the share of orders >= 2, and the error of the tables in --luts (default: the
-    /// embedded Earth set) against the path-traced total (Markdown).
+    /// Trace nothing: read the caches at --out and print ACCURACY.md's section on them
+    /// (Markdown): per group and channel the standard errors, the share of orders >= 2, and the
+    /// error of the tables in --luts (default: the embedded Earth set) against the path-traced
+    /// total; the ground irradiance.
     #[arg(long)]
     summary: bool,
     /// With --summary: the baked set to measure.
@@ -92,7 +93,6 @@ fn worst_relative_error(e: &skylut_baker::reference::path_tracer::Estimate) -> f
 pub fn run(args: PathTraceArgs) -> Result<(), String> {
     check(&args)?;
     if args.summary {
-        let rows = skylut_baker::reference::path_tracer::load_path_traced(&args.out)?;
         let (sky, loaded);
         let luts: &skylut::Luts = match &args.luts {
             Some(dir) => {
@@ -104,7 +104,14 @@ pub fn run(args: PathTraceArgs) -> Result<(), String> {
                 sky.luts()
             }
         };
-        print!("{}", skylut_baker::reference::path_traced_cache::path_traced_summary(&rows, Some(luts)));
+        let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        if args.out.file_name().and_then(|n| n.to_str()) != Some("path_traced.csv") {
+            return Err(format!("--summary reads DIR/path_traced.csv (and DIR/path_traced_irradiance.csv); --out {} is named otherwise", args.out.display()));
+        }
+        match skylut_baker::reference::path_traced_cache::path_traced_section(dir, luts)? {
+            Some(section) => print!("{section}"),
+            None => return Err(format!("{}: no such cache", args.out.display())),
+        }
         return Ok(());
     }
     let atmosphere = Atmosphere::preset(&args.preset).map_err(|e| format!("--preset {}: {e}", args.preset))?;
@@ -181,13 +188,17 @@ pub fn run(args: PathTraceArgs) -> Result<(), String> {
     }
     progress.finish();
     let total_paths: u64 = rows.iter().map(|r| r.paths).sum::<u64>() + irradiance.iter().map(|r| r.paths).sum::<u64>();
-    eprintln!(
-        "path-trace: {} radiance rows in {radiance_s:.0} s, {} irradiance rows in {:.0} s, {total_paths} paths, on {} threads",
+    let note = format!(
+        "{} radiance rows in {radiance_s:.0} s, {} irradiance rows in {:.0} s, {total_paths} paths, on {} threads",
         rows.len(),
         irradiance.len(),
         start.elapsed().as_secs_f64() - radiance_s,
         rayon::current_num_threads()
     );
+    eprintln!("path-trace: {note}");
+    // The run's cost closes the radiance cache as a comment (the loaders skip it).
+    let text = path_traced_csv(&stamp, &rows) + &format!("# run: {note}\n");
+    write_atomic(&args.out, text.as_bytes()).map_err(|e| format!("writing {}: {e}", args.out.display()))?;
     println!("{}", args.out.display());
     if !args.no_irradiance {
         println!("{}", irradiance_out.display());
