@@ -16,7 +16,7 @@ use skylut::Atmosphere;
 use skylut_baker::reference::path_tracer::{
     direct_irradiance, hemisphere_flux, path_traced_irradiance, path_traced_sample, PathTracerSettings,
 };
-use skylut_baker::reference::{sky_sample, sun_transmittance};
+use skylut_baker::reference::sky_sample;
 use skylut_baker::Samples;
 
 /// (height m, view zenith °, sun zenith °, azimuth °): ground and 10 km viewers, up, horizon
@@ -221,6 +221,5 @@ fn next_event_sun_quadrature_is_converged() {
     }
     println!("worst relative error of the 32-interval sun rays: {worst:.2e}");
     assert!(worst < 5e-6, "{worst}");
-    let _ = sun_transmittance; // the plain reference sun ray (no kink splits) is what the proposals use
 }
 
