@@ -28,9 +28,11 @@
 //!   a proposal and checked in the unit tests.) The throughput takes
 //!   T̂(0, t)/p(t), so absorption (Mie's and ozone's) is carried by weight. On a ray that
 //!   meets the ground the ground is chosen instead with a known probability 1 − Pₘ (its
-//!   throughput T̂(0, d)/(1 − Pₘ)). For the view ray, whose segment is the same for every path
-//!   of a query, the proposal is built once per query and includes the sun's transmittance
-//!   and the phase (so first-order vertices fall where the lit air is).
+//!   throughput T̂(0, d)/(1 − Pₘ)). The proposal mixes the next-event integrand σs·p·T·T_sun
+//!   (so vertices fall where the air is sunlit: in twilight most of it is in the planet's
+//!   shadow), σs·T and a uniform floor; for the view ray, whose segment is the same for every
+//!   path of a query, it is built once per query on ~200 bins, for the later segments on 16
+//!   (its T_sun then from a coarse 4-interval quadrature: it is only a proposal).
 //! - **Collision.** Rayleigh or Mie lobe chosen with a channel-independent probability
 //!   qᴿ = Σβᴿ/Σ(βᴿ + βᴹ); the new direction is sampled exactly from the chosen phase function
 //!   (Rayleigh by inverting its cubic CDF, Henyey–Greenstein by inversion, Cornette–Shanks by
@@ -40,8 +42,9 @@
 //! - **Next-event estimation** towards the sun at every vertex: E_sun·T_sun (with the
 //!   visible fraction of the disk and the planet's shadow: [`super::sun_transmittance`] at
 //!   [`PathTracerSettings::sun_samples`] Simpson intervals per piece, the sun ray split at the
-//!   density profiles' kinks as the reference does; a deterministic quadrature whose error,
-//!   < 10⁻⁶ relative at 64 intervals, is checked to be ≪ the noise) × the phase mix at a scattering vertex, or
+//!   density profiles' kinks as the reference does: a deterministic quadrature whose error,
+//!   ≤ 3.6·10⁻⁶ relative at the default 32 intervals, is checked to be ≪ the noise) × the
+//!   phase mix at a scattering vertex, or
 //!   albedo/π·max(μs, 0) at the ground (the direct irradiance convention of
 //!   `skylut::Luts::sun_irradiance`).
 //! - **Russian roulette** from the second vertex on: survival probability min(1, max throughput
