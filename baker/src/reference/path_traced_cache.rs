@@ -379,7 +379,10 @@ pub fn path_traced_section(dir: &Path, luts: &skylut::Luts) -> Result<Option<Str
         count_range(twilight.iter().map(|r| r.paths).collect()),
         path_traced_run_note(&radiance_path).map(|n| format!(" The run: {n}.")).unwrap_or_default()
     );
-    md += "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and today's default tables (single scattering only) against the path-traced total:\n\n";
+    md += &format!(
+        "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and the default tables ({}) against the path-traced total and its single-scattering part:\n\n",
+        if luts.multiple.is_some() { "with multiple scattering" } else { "single scattering only" }
+    );
     md += &path_traced_summary(&rows, Some(luts));
     if !irradiance.is_empty() {
         md += "\nGround irradiance on a horizontal surface (`accuracy/path_traced_irradiance.csv`; W m⁻² nm⁻¹, green channel; direct = E_sun·T_sun·visible fraction·max(μs, 0), sky path traced, all orders):\n\n| height | sun zenith | paths | direct | sky | sky SE |\n|---|---|---|---|---|---|\n";
