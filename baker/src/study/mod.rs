@@ -5,6 +5,7 @@ pub mod accuracy;
 pub mod eval;
 pub mod eval_report;
 pub mod image_out;
+pub mod multiple_study;
 pub mod profile;
 pub mod raymarch;
 pub mod raymarch_gpu;

@@ -200,8 +200,31 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             extra += "\nNo ray march of the ladder is as accurate as the tables.\n\n";
         }
     }
-    if let Some(section) = skylut_baker::reference::path_traced_cache::path_traced_section(&args.out.join("accuracy"), &default_luts)? {
+    // Against the path tracer: the default tables with the default multiple scattering (what
+    // `skylut bake` writes), then the multiple-scattering sweep on top of the same single tables.
+    let accuracy_dir = args.out.join("accuracy");
+    let shipped = {
+        let _spinner = Progress::after_a_second("default multiple scattering");
+        let options = skylut_baker::BakeOptions { multiple: skylut_baker::multiple_study::multiple_sweep(false).into_iter().find(|c| c.name == format!("orders-{}", skylut_baker::bake::multiple::DEFAULT_ORDERS)).map(|c| c.options).unwrap_or_default(), ..skylut_baker::BakeOptions::default() };
+        let mut luts = default_luts.clone();
+        luts.multiple = skylut_baker::bake::multiple::bake_multiple_cpu(&default_luts, &options, &|_| {});
+        luts
+    };
+    if let Some(section) = skylut_baker::reference::path_traced_cache::path_traced_section(&accuracy_dir, &shipped)? {
         extra += &section;
+        let rows = skylut_baker::reference::path_traced_cache::load_path_traced(accuracy_dir.join("path_traced.csv"))?;
+        let irradiance_path = accuracy_dir.join("path_traced_irradiance.csv");
+        let irradiance = if irradiance_path.exists() { skylut_baker::reference::path_traced_cache::load_path_traced_irradiance(&irradiance_path)? } else { Vec::new() };
+        let configs = skylut_baker::multiple_study::multiple_sweep(args.quick);
+        let progress = Progress::bar(configs.len() as u64, "multiple scattering");
+        let measured = skylut_baker::multiple_study::run(&default_luts, &skylut_baker::BakeOptions::default(), &configs, &rows, &irradiance, &|name| {
+            progress.set_message(name);
+            progress.inc(1);
+        });
+        progress.finish();
+        extra += &skylut_baker::multiple_study::section(&measured, rows.len());
+        skylut_baker::eval::write_atomic(&accuracy_dir.join("multiple.csv"), skylut_baker::multiple_study::csv(&measured).as_bytes())
+            .map_err(|e| format!("writing {}: {e}", accuracy_dir.join("multiple.csv").display()))?;
     }
     extra += &profile_section(&profile_rows, full);
     if !profile_failures.is_empty() {
