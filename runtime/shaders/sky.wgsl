@@ -337,7 +337,8 @@ fn sky_irradiance_at(r: f32, mu_s: f32) -> vec3<f32> {
     }
     let n = sky.irradiance_sizes;
     let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
-    let x_r = clamp((r - p.bottom_radius) / (p.top_radius - p.bottom_radius), 0.0, 1.0);
+    let rc = clamp(r, p.bottom_radius, p.top_radius);
+    let x_r = clamp(sqrt(max((rc - p.bottom_radius) * (rc + p.bottom_radius), 0.0)) / horizon_length(p), 0.0, 1.0);
     let x = sky_texel_pair(texel_centre_from_unit(x_mu_s, n.x), n.x);
     let y = sky_texel_pair(texel_centre_from_unit(x_r, n.y), n.y);
     let a = mix(textureLoad(sky_irradiance_lut, vec2<u32>(x.i0, y.i0), 0).rgb, textureLoad(sky_irradiance_lut, vec2<u32>(x.i1, y.i0), 0).rgb, x.f);

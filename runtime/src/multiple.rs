@@ -38,12 +38,14 @@ pub struct MultipleSizes {
 }
 
 impl Default for MultipleSizes {
-    /// Chosen by measurement against a 12× finer table (ν 16, μs 64, μ 64, r 48) of the same
-    /// bake on the eval's 3 200 queries: 8 ν, 64 μs, 32 μ, 16 r (262 144 texels). Twilight
-    /// wants the μs texels (32 → 64: RMS 11 % → 3 %), ν below 8 doubles the twilight error,
-    /// 64 μ rows buy nothing over 32, and r 16 → 24/32 changes the day RMS by < 0.1 %.
+    /// Chosen by measurement against the path tracer (docs/ACCURACY.md, "Multiple scattering"):
+    /// 8 ν × 32 μs × 64 μ × 16 r (262 144 texels). 64 view-zenith rows instead of 32 take the
+    /// daytime max error of the total sky radiance from 6.2 % to 2.3 % and its RMS from 1.2 % to
+    /// 0.9 %; 24 or 32 height rows change nothing there; 64 sun zeniths lower the twilight RMS
+    /// from 13.7 % to 11.0 % at twice the bytes (twilight is dominated by the single-scattering
+    /// table's own error); fewer than 8 ν slices double the twilight error.
     fn default() -> Self {
-        MultipleSizes { nu: 8, mu_s: 64, mu: 32, r: 16 }
+        MultipleSizes { nu: 8, mu_s: 32, mu: 64, r: 16 }
     }
 }
 
@@ -85,14 +87,17 @@ impl MultipleSizes {
 pub struct IrradianceSizes {
     /// Samples over the sun zenith cosine, linear from the lowest covered μs to 1.
     pub mu_s: u32,
-    /// Samples over the height, linear from the ground to the top.
+    /// Samples over the height, even in ρ = √(r² − R²) (dense near the ground, like the
+    /// optical-depth table).
     pub r: u32,
 }
 
 impl Default for IrradianceSizes {
-    /// Bruneton 2017's 64 × 16.
+    /// 128 × 32 (48 KB in float). Against the path tracer, Bruneton 2017's 64 × 16 linear in
+    /// height overestimated the sky light at 1 and 5 km by 4–8 % (rows 6.7 km apart, where the
+    /// light falls off over the air's scale heights).
     fn default() -> Self {
-        IrradianceSizes { mu_s: 64, r: 16 }
+        IrradianceSizes { mu_s: 128, r: 32 }
     }
 }
 
@@ -219,10 +224,11 @@ pub fn encode_multiple(radiance: [f64; 3], optical_depth: [f64; 3]) -> [f64; 3] 
 }
 
 /// Texture coordinates (u over μs, v over r) of the irradiance table: linear in μs from
-/// `planet.mu_s_min` to 1 and in the height from the ground to the top, texel-centre remapped.
+/// `planet.mu_s_min` to 1, and in ρ/ρ_top (ρ = √(r² − R²), ρ_top at the top of the atmosphere)
+/// over the height, texel-centre remapped.
 pub fn irradiance_uv(planet: &Planet, r: f64, mu_s: f64, sizes: &IrradianceSizes) -> [f64; 2] {
     let x_mu_s = ((mu_s - planet.mu_s_min) / (1.0 - planet.mu_s_min)).clamp(0.0, 1.0);
-    let x_r = ((r - planet.bottom_radius) / (planet.top_radius - planet.bottom_radius)).clamp(0.0, 1.0);
+    let x_r = (planet.rho(r.clamp(planet.bottom_radius, planet.top_radius)) / planet.horizon_length()).clamp(0.0, 1.0);
     [crate::mapping::texel_centre_from_unit(x_mu_s, sizes.mu_s), crate::mapping::texel_centre_from_unit(x_r, sizes.r)]
 }
 
@@ -230,7 +236,7 @@ pub fn irradiance_uv(planet: &Planet, r: f64, mu_s: f64, sizes: &IrradianceSizes
 pub fn irradiance_texel(planet: &Planet, texel: [u32; 2], sizes: &IrradianceSizes) -> (f64, f64) {
     let x_mu_s = texel[0] as f64 / (sizes.mu_s - 1) as f64;
     let x_r = texel[1] as f64 / (sizes.r - 1) as f64;
-    (planet.bottom_radius + x_r * (planet.top_radius - planet.bottom_radius), planet.mu_s_min + x_mu_s * (1.0 - planet.mu_s_min))
+    (planet.radius_from_rho(x_r * planet.horizon_length()), planet.mu_s_min + x_mu_s * (1.0 - planet.mu_s_min))
 }
 
 /// Quadrilinear lookup of a table packed like the inscatter table, at the coordinates

@@ -89,7 +89,9 @@ impl Sky {
     pub fn earth() -> Sky {
         static OPTICAL_DEPTH: &[u8] = include_bytes!("../luts/earth/optical_depth.exr");
         static INSCATTER: &[u8] = include_bytes!("../luts/earth/inscatter.exr");
-        let luts = crate::format::load_luts_from_bytes("embedded:luts/earth", OPTICAL_DEPTH, INSCATTER)
+        static MULTIPLE: &[u8] = include_bytes!("../luts/earth/multiple.exr");
+        static IRRADIANCE: &[u8] = include_bytes!("../luts/earth/irradiance.exr");
+        let luts = crate::format::load_set_from_bytes("embedded:luts/earth", OPTICAL_DEPTH, INSCATTER, Some((MULTIPLE, IRRADIANCE)))
             .expect("the embedded Earth tables are validated by the test suite");
         Sky::new(luts)
     }

@@ -6,6 +6,7 @@
 //! inscatter is stored with — anything above 10⁻⁵ is a real change to the bake.
 
 use skylut::{load_luts, Atmosphere, Sky};
+use skylut_baker::bake::MultipleOptions;
 use skylut_baker::{bake_cpu, BakeOptions};
 use std::path::Path;
 
@@ -27,14 +28,21 @@ fn close(name: &str, committed: &[[f32; 3]], baked: &[[f32; 3]]) {
 fn committed_default_tables_match_a_fresh_bake() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     let committed = load_luts(&dir).expect("runtime/luts/earth must load");
-    let (baked, _) = bake_cpu(&Atmosphere::earth(), &BakeOptions::default());
+    // What `skylut bake --preset earth --backend cpu` bakes: the default sizes with the default
+    // orders of multiple scattering.
+    let options = BakeOptions { multiple: MultipleOptions::default_orders(), ..BakeOptions::default() };
+    let (baked, _) = bake_cpu(&Atmosphere::earth(), &options);
     assert_eq!(committed.atmosphere, baked.atmosphere);
     assert_eq!(committed.sizes, baked.sizes, "runtime/luts/earth was baked with other sizes than the defaults");
     assert_eq!(committed.precision, baked.precision);
     close("optical_depth", &committed.optical_depth, &baked.optical_depth);
     close("rayleigh", &committed.rayleigh, &baked.rayleigh);
     close("mie", &committed.mie, &baked.mie);
-    let total: u64 = ["optical_depth.exr", "inscatter.exr"].iter().map(|f| std::fs::metadata(dir.join(f)).unwrap().len()).sum();
+    let (m, b) = (committed.multiple.as_ref().expect("committed set has multiple scattering"), baked.multiple.as_ref().unwrap());
+    assert_eq!((m.method, m.sizes, m.irradiance_sizes), (b.method, b.sizes, b.irradiance_sizes));
+    close("multiple", &m.radiance, &b.radiance);
+    close("irradiance", &m.irradiance, &b.irradiance);
+    let total: u64 = skylut::format::TABLE_FILES.iter().map(|f| std::fs::metadata(dir.join(f)).unwrap().len()).sum();
     assert!(total <= 4 << 20, "runtime/luts/earth is {total} bytes, over the 4 MiB budget");
     // The embedded copy is the same data.
     assert_eq!(Sky::earth().luts(), &committed);

@@ -38,11 +38,19 @@ use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::{IrradianceSizes, Luts, MultipleMethod, MultipleScattering, MultipleSizes};
 use std::f64::consts::PI;
 
+/// Default zenith bands of the gathering sphere (× 24 azimuths: 288 directions). Against the
+/// path tracer with 6 orders: 8 bands leave the day 1.4 % dark, 12 bands 1.0 %, 16 bands
+/// 0.8 % at 1.8× the gathering cost of 12; twilight RMS 13 % / 12 % / 9 %.
+pub const DEFAULT_DIRECTIONS: u32 = 12;
+
 /// Height (m) at which the bottom row's ground rays are baked (see `Grid::new`).
 pub const GROUND_ROW_HEIGHT: f64 = 1.0;
 
-/// The default number of orders of `skylut bake` (chosen by measurement, docs/ACCURACY.md).
-pub const DEFAULT_ORDERS: u32 = 4;
+/// The default number of orders of `skylut bake`, chosen against the path tracer
+/// (docs/ACCURACY.md): with the default sphere, 4 orders leave the daytime sky 1.5 % dark
+/// (RMS 1.8 %), 5 orders 1.1 %, 6 orders 0.8 % (RMS 0.9 %, issue 9's 1 % target), and each
+/// order beyond adds < 0.15 %.
+pub const DEFAULT_ORDERS: u32 = 6;
 
 /// What multiple scattering to bake.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,13 +74,20 @@ impl Default for MultipleOptions {
             method: None,
             sizes: MultipleSizes::default(),
             irradiance_sizes: IrradianceSizes::default(),
-            directions: 8,
+            directions: DEFAULT_DIRECTIONS,
             psi_size: 32,
         }
     }
 }
 
 impl MultipleOptions {
+    /// What `skylut bake` bakes by default: [`DEFAULT_ORDERS`] orders of scattering with the
+    /// default sizes and sphere (the committed `runtime/luts/earth`). [`MultipleOptions::default`]
+    /// bakes none, so that library callers opt in to the extra bake time.
+    pub fn default_orders() -> MultipleOptions {
+        MultipleOptions { method: Some(MultipleMethod::Orders(DEFAULT_ORDERS)), ..MultipleOptions::default() }
+    }
+
     /// Checks sizes and counts; the error names the bad value.
     pub fn validate(&self) -> Result<(), String> {
         self.sizes.validate()?;

@@ -281,7 +281,7 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
 
 /// `--multiple-scattering`, `--orders` and `--multiple-sizes`, validated.
 fn parse_multiple(method: &str, orders: u32, sizes: Option<&str>) -> Result<skylut_baker::bake::MultipleOptions, String> {
-    let mut options = skylut_baker::bake::MultipleOptions::default();
+    let mut options = skylut_baker::bake::MultipleOptions::default_orders();
     options.method = match method {
         "off" => None,
         "lut" => Some(skylut::MultipleMethod::Lut),
@@ -490,6 +490,28 @@ fn info(dir: &Path) -> Result<(), String> {
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
+    match &luts.multiple {
+        Some(m) => {
+            let [w, h, d] = m.sizes.extent();
+            outln!(
+                "multiple.exr: {w} x {h} x {d} (nu {} x sun zenith {}, view zenith {}, height {}), {} ({}), {} bytes",
+                m.sizes.nu,
+                m.sizes.mu_s,
+                m.sizes.mu,
+                m.sizes.r,
+                m.method.name(),
+                skylut::format::precision_name(luts.precision),
+                file_size(skylut::format::MULTIPLE_FILE)
+            );
+            outln!(
+                "irradiance.exr: {} x {} (sun zenith x height), float, {} bytes",
+                m.irradiance_sizes.mu_s,
+                m.irradiance_sizes.r,
+                file_size(skylut::format::IRRADIANCE_FILE)
+            );
+        }
+        None => outln!("multiple scattering: none (single scattering only)"),
+    }
     outln!(
         "planet: bottom {} m, top {} m; sun zenith covered to {}°",
         a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
