@@ -258,6 +258,16 @@ impl Luts {
     /// stays exact. Such lookups — including the far end p of a segment — are outside the
     /// table's accuracy; restrict a table only to scenes whose viewers stay below it.
     pub fn sample(&self, height: f64, mu: f64, mu_s: f64, nu: f64, distance: Option<f64>) -> RaySample {
+        self.sample_orders(height, mu, mu_s, nu, distance, true)
+    }
+
+    /// [`Luts::sample`] of the single scattering alone (the multiple-scattering table left out):
+    /// what the float64 single-scattering reference is compared with.
+    pub fn sample_single(&self, height: f64, mu: f64, mu_s: f64, nu: f64, distance: Option<f64>) -> RaySample {
+        self.sample_orders(height, mu, mu_s, nu, distance, false)
+    }
+
+    fn sample_orders(&self, height: f64, mu: f64, mu_s: f64, nu: f64, distance: Option<f64>, multiple: bool) -> RaySample {
         let planet = self.planet();
         let r = (planet.bottom_radius + height.max(0.0)).min(planet.top_radius);
         let mu = mu.clamp(-1.0, 1.0);
@@ -284,7 +294,7 @@ impl Luts {
         let a = &self.atmosphere;
         let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
         let mut radiance: [f64; 3] = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
-        if self.multiple.is_some() {
+        if multiple && self.multiple.is_some() {
             let mut m = self.multiple_radiance(r, mu, mu_s, nu, hits_ground);
             if d < full_length {
                 let r_p = radius_along_ray(r, mu, d);

@@ -99,10 +99,12 @@ pub fn low_sun_queries(n: usize, bottom_radius: f64) -> Vec<Query> {
         .collect()
 }
 
-/// The tables' answer to a query (no distance: the whole ray).
+/// The tables' single-scattering answer to a query (no distance: the whole ray), what the
+/// float64 single-scattering reference is compared with; a set's multiple scattering is
+/// measured against the path tracer instead (`crate::multiple_study`).
 pub fn lut_sample(luts: &Luts, q: &Query) -> RaySample {
     let (mu, mu_s, nu) = q.cosines();
-    luts.sample(q.height_m, mu, mu_s, nu, None)
+    luts.sample_single(q.height_m, mu, mu_s, nu, None)
 }
 
 /// The reference answer to each query, in parallel.

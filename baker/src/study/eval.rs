@@ -615,4 +615,7 @@ pub struct EvalResults {
     pub quick: bool,
     pub rows: Vec<Measured>,
     pub aerial: Vec<AerialRow>,
+    /// Summary lines of the multiple-scattering study (`crate::multiple_study::summary`), or
+    /// empty without a path-traced cache.
+    pub multiple_summary: String,
 }

@@ -540,6 +540,7 @@ pub fn accuracy_md(results: &crate::eval::EvalResults, extra_sections: &str) -> 
     );
     md += "## Summary\n\n";
     md += &summary(results);
+    md += &results.multiple_summary;
     md += "\n## How it is measured\n\n";
     md += &format!(
         "Each configuration is baked (on every backend asked for; errors come from the GPU bake when there is one) and compared with the float64 reference integrator (`skylut_baker::reference`, at `Samples::REFERENCE`, converged to < 10⁻⁶ relative) over a fixed query set of {} queries: {} of the standard set (`skylut_baker::accuracy::standard_queries`, a fixed-seed SplitMix64 generator: viewer heights half at the levels 0, 10, 100, 1 000, 3 000, 10 000, 20 000, 50 000 and 99 000 m and half uniform in 0–100 km; view zeniths 30 % within ±1° of the local horizon and the rest uniform over 0–180° (up to the nadir); sun zeniths uniform over 0–102°; view–sun azimuths uniform over 0–180°, which by symmetry covers every azimuth), then {} of the dense low-sun set (`skylut_baker::accuracy::low_sun_queries`: sun zeniths uniform over 80–102°, a third of the views within ±1° of the horizon, heights half at the same levels with the ground twice as likely and half uniform in 0–100 km). The queries and their reference answers are in `accuracy/reference.csv`, so a bake of your own can be checked against them.\n\n",

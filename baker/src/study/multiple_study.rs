@@ -51,8 +51,9 @@ pub fn multiple_sweep(quick: bool) -> Vec<MultipleConfig> {
             out.push(named(format!("default,directions={bands}"), MultipleOptions { directions: bands, ..d }));
         }
     }
+    out.push(named("default,mu=32".into(), MultipleOptions { sizes: MultipleSizes { mu: 32, ..d.sizes }, ..d }));
+    out.push(named("default,mu_s=64".into(), MultipleOptions { sizes: MultipleSizes { mu_s: 64, ..d.sizes }, ..d }));
     out.push(named("default,r=32".into(), MultipleOptions { sizes: MultipleSizes { r: 32, ..d.sizes }, ..d }));
-    out.push(named("default,mu=64,r=32".into(), MultipleOptions { sizes: MultipleSizes { mu: 64, r: 32, ..d.sizes }, ..d }));
     out
 }
 
@@ -252,6 +253,48 @@ pub fn csv(results: &[MultipleMeasured]) -> String {
             out += &format!(",{:.6},{:.6},{:.6},{:.6}", r.all.rms, r.all.p99, r.all.max, r.bias);
         }
         out += &format!(",{:.6},{:.6}\n", m.irradiance.rms, m.irradiance.max);
+    }
+    out
+}
+
+/// Summary lines for the top of docs/ACCURACY.md: what multiple scattering changes, what the
+/// default and the cheaper methods reach against the path tracer, and what they cost.
+pub fn summary(results: &[MultipleMeasured]) -> String {
+    let find = |name: &str| results.iter().find(|m| m.config.name == name);
+    let default_name = format!("orders-{}", crate::bake::multiple::DEFAULT_ORDERS);
+    let (Some(d), Some(off)) = (find(&default_name), find("off")) else { return String::new() };
+    let g = |m: &MultipleMeasured, name: &str| m.groups.iter().find(|(n, _)| *n == name).map(|(_, r)| *r).unwrap_or_default();
+    let share = |m: &MultipleMeasured, name: &str| m.multiple_share.iter().find(|(n, _)| *n == name).map_or(0.0, |(_, s)| *s);
+    let pct = |x: f64| format!("{:.2} %", 100.0 * x);
+    let mut out = format!(
+        "- **Multiple scattering** (the default {default_name}, against the path tracer): the orders ≥ 2 are {:.0} % of the sky radiance by day, {:.0} % at sunset and {:.0} % in twilight (green); without them the sky is {} dark by day (RMS {}), {} at sunset, {} in twilight. With them the total is off by RMS {} / p99 {} by day, {} / {} at sunset, {} / {} in twilight; ground irradiance (sun + sky) RMS {}, max {}. Cost: {:.1} s of CPU bake for the multiple-scattering passes, {} of tables.\n",
+        100.0 * share(d, "day"),
+        100.0 * share(d, "sunset"),
+        100.0 * share(d, "twilight"),
+        pct(-g(off, "day").bias),
+        pct(g(off, "day").all.rms),
+        pct(-g(off, "sunset").bias),
+        pct(-g(off, "twilight").bias),
+        pct(g(d, "day").all.rms),
+        pct(g(d, "day").all.p99),
+        pct(g(d, "sunset").all.rms),
+        pct(g(d, "sunset").all.p99),
+        pct(g(d, "twilight").all.rms),
+        pct(g(d, "twilight").all.p99),
+        pct(d.irradiance.rms),
+        pct(d.irradiance.max),
+        d.bake_cpu_s,
+        crate::eval_report::mb(d.bytes)
+    );
+    if let Some(lut) = find("lut") {
+        out += &format!(
+            "- **Hillaire 2020's multiple-scattering LUT** (`--multiple-scattering lut`, all orders ≥ 2 isotropic): RMS {} by day, {} at sunset, {} in twilight, for {:.1} s of CPU bake ({:.0}× cheaper than the default orders).\n",
+            pct(g(lut, "day").all.rms),
+            pct(g(lut, "sunset").all.rms),
+            pct(g(lut, "twilight").all.rms),
+            lut.bake_cpu_s,
+            d.bake_cpu_s / lut.bake_cpu_s.max(1e-9)
+        );
     }
     out
 }

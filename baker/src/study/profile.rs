@@ -53,6 +53,10 @@ pub struct Profile {
     /// Accuracy target: RMS relative error of the daytime sky radiance over the profile's
     /// domain (e.g. 0.01 = 1 %).
     pub target_rms: f64,
+    /// Multiple scattering: `off`, `lut` or `orders-N`; absent, [`plan`] picks the cheapest
+    /// measured configuration that meets the target against the path tracer.
+    #[serde(default)]
+    pub multiple_scattering: Option<String>,
 }
 
 /// A profile error naming the bad field and value.
@@ -81,6 +85,7 @@ impl Profile {
             ozone: true,
             aerial: Some(aerial),
             target_rms: 0.01,
+            multiple_scattering: None,
         };
         match name {
             "ground" => Ok(base("ground", 100.0, AerialUse { max_distance_m: 20_000.0, max_object_height_m: 2_000.0 })),
@@ -104,6 +109,11 @@ impl Profile {
         }
         if !(self.target_rms > 0.0 && self.target_rms.is_finite()) {
             return Err(bad("target_rms", self.target_rms, "must be a positive fraction, e.g. 0.01 for 1 %"));
+        }
+        if let Some(m) = &self.multiple_scattering {
+            if m != "off" {
+                skylut::MultipleMethod::from_name(m).map_err(|e| bad("multiple_scattering", m, &e))?;
+            }
         }
         if let Some(a) = self.aerial {
             if !(a.max_distance_m > 0.0) {
@@ -414,7 +424,9 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
         parameterization: Parameterization::HorizonAware,
         max_view_height: (covered < thickness).then_some(covered.max(1.0)),
     };
-    let options = BakeOptions { sizes, precision: Precision::Half, samples: crate::Samples::BAKE, domain, ..BakeOptions::default() };
+    let (multiple, multiple_bytes) = choose_multiple(profile, &mut reasons)?;
+    let bytes = bytes + multiple_bytes;
+    let options = BakeOptions { sizes, precision: Precision::Half, samples: crate::Samples::BAKE, domain, multiple, ..BakeOptions::default() };
     Ok(Plan {
         profile: profile.clone(),
         atmosphere: a,
@@ -426,6 +438,97 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
         full_bytes,
         reasons,
     })
+}
+
+/// The multiple-scattering study the choice of [`choose_multiple`] reads (written by
+/// `skylut eval`: error of the total sky radiance against the path tracer and CPU bake time
+/// per configuration of [`crate::multiple_study::multiple_sweep`]).
+pub const MULTIPLE_CSV: &str = include_str!("../../../docs/accuracy/multiple.csv");
+
+/// The multiple scattering of a profile: the one it names, else the cheapest configuration
+/// ([`bake_work`], not the measured CPU time, which a shared machine blurs by ±20 %) of
+/// [`MULTIPLE_CSV`] whose measured daytime RMS against the path tracer
+/// meets the target, whose sunset RMS is within twice it (issue 9's ratio of the two bounds),
+/// and — for a scene with twilight — whose twilight RMS is no worse than the default's by more
+/// than 5 %. The errors are of the default single-scattering tables plus that multiple
+/// scattering; a smaller single-scattering table adds its own error (the sizes' model).
+/// Returns the options and the measured bytes of their tables (0 when unknown or off).
+pub fn choose_multiple(profile: &Profile, reasons: &mut Vec<String>) -> Result<(crate::bake::MultipleOptions, u64), ProfileError> {
+    use crate::bake::MultipleOptions;
+    let configs = crate::multiple_study::multiple_sweep(false);
+    let options_of = |name: &str| configs.iter().find(|c| c.name == name).map(|c| c.options);
+    if let Some(name) = &profile.multiple_scattering {
+        reasons.push(format!("multiple scattering {name}, as the profile says"));
+        if name == "off" {
+            return Ok((MultipleOptions::default(), 0));
+        }
+        let method = skylut::MultipleMethod::from_name(name).map_err(|e| bad("multiple_scattering", name, &e))?;
+        let bytes = multiple_rows(MULTIPLE_CSV).ok().and_then(|rows| rows.iter().find(|r| r.name == *name).map(|r| r.bytes)).unwrap_or(0);
+        return Ok((MultipleOptions { method: Some(method), ..MultipleOptions::default_orders() }, bytes));
+    }
+    let rows = multiple_rows(MULTIPLE_CSV).map_err(|e| bad("multiple_scattering", "(auto)", &e))?;
+    let default_name = format!("orders-{}", crate::bake::multiple::DEFAULT_ORDERS);
+    let default = rows.iter().find(|r| r.name == default_name).ok_or_else(|| bad("multiple_scattering", "(auto)", "the committed study has no default row"))?;
+    let mut candidates: Vec<(&MultipleRow, f64)> = rows.iter().filter_map(|r| options_of(&r.name).map(|o| (r, bake_work(&o)))).collect();
+    candidates.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let candidates = candidates.into_iter().map(|(r, _)| r);
+    let chosen = candidates.into_iter().find(|r| {
+        r.day_rms <= profile.target_rms && r.sunset_rms <= 2.0 * profile.target_rms && (!profile.twilight || r.twilight_rms <= 1.05 * default.twilight_rms)
+    });
+    let Some(row) = chosen else {
+        return Err(bad("target_rms", profile.target_rms, "no measured multiple-scattering configuration meets it against the path tracer"));
+    };
+    reasons.push(format!(
+        "multiple scattering {}: the cheapest measured ({:.1} s of CPU bake) with day RMS {:.2} % (target {:.2} %), sunset {:.2} %{} against the path tracer",
+        row.name,
+        row.cpu_s,
+        100.0 * row.day_rms,
+        100.0 * profile.target_rms,
+        100.0 * row.sunset_rms,
+        if profile.twilight { format!(", twilight {:.1} % (default {:.1} %)", 100.0 * row.twilight_rms, 100.0 * default.twilight_rms) } else { String::new() }
+    ));
+    Ok((options_of(&row.name).expect("filtered above"), row.bytes))
+}
+
+/// A deterministic measure of a multiple-scattering bake's work, in table texels × gathering
+/// directions: per order after the first, the scattering density gathers every direction of
+/// the sphere at every texel and the ray integral reads the density at ~3 pieces × the
+/// Gauss–Legendre nodes; Hillaire's LUT does one ray integral (its Ψ table is negligible).
+fn bake_work(o: &crate::bake::MultipleOptions) -> f64 {
+    let texels = o.sizes.texel_count() as f64;
+    let directions = (2 * o.directions * o.directions) as f64;
+    let integral = 3.0 * crate::Samples::BAKE.view as f64;
+    match o.method {
+        None => 0.0,
+        Some(skylut::MultipleMethod::Lut) => texels * integral,
+        Some(skylut::MultipleMethod::Orders(n)) => (n - 1) as f64 * texels * (directions + integral),
+    }
+}
+
+/// One row of [`MULTIPLE_CSV`].
+#[derive(Clone, Debug)]
+struct MultipleRow {
+    name: String,
+    cpu_s: f64,
+    day_rms: f64,
+    sunset_rms: f64,
+    twilight_rms: f64,
+    bytes: u64,
+}
+
+fn multiple_rows(text: &str) -> Result<Vec<MultipleRow>, String> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("multiple.csv is empty")?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or(format!("multiple.csv has no column {name}"));
+    let (c_name, c_cpu, c_day, c_sunset, c_twilight, c_bytes) = (col("config")?, col("bake_cpu_s")?, col("day_rms")?, col("sunset_rms")?, col("twilight_rms")?, col("bytes")?);
+    lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |c: usize| f.get(c).and_then(|v| v.parse::<f64>().ok()).ok_or(format!("multiple.csv: bad row {l:?}"));
+            Ok(MultipleRow { name: f[c_name].to_string(), cpu_s: num(c_cpu)?, day_rms: num(c_day)?, sunset_rms: num(c_sunset)?, twilight_rms: num(c_twilight)?, bytes: num(c_bytes)? as u64 })
+        })
+        .collect()
 }
 
 /// Scale height of the Rayleigh density near the ground (m), from its profile: the height

@@ -203,6 +203,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     // Against the path tracer: the default tables with the default multiple scattering (what
     // `skylut bake` writes), then the multiple-scattering sweep on top of the same single tables.
     let accuracy_dir = args.out.join("accuracy");
+    let mut multiple_summary = String::new();
     let shipped = {
         let _spinner = Progress::after_a_second("default multiple scattering");
         let options = skylut_baker::BakeOptions { multiple: skylut_baker::multiple_study::multiple_sweep(false).into_iter().find(|c| c.name == format!("orders-{}", skylut_baker::bake::multiple::DEFAULT_ORDERS)).map(|c| c.options).unwrap_or_default(), ..skylut_baker::BakeOptions::default() };
@@ -223,6 +224,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         });
         progress.finish();
         extra += &skylut_baker::multiple_study::section(&measured, rows.len());
+        multiple_summary = skylut_baker::multiple_study::summary(&measured);
         skylut_baker::eval::write_atomic(&accuracy_dir.join("multiple.csv"), skylut_baker::multiple_study::csv(&measured).as_bytes())
             .map_err(|e| format!("writing {}: {e}", accuracy_dir.join("multiple.csv").display()))?;
     }
@@ -240,6 +242,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         quick: args.quick,
         rows,
         aerial,
+        multiple_summary,
     };
     for path in write_all(&args.out, &results, &extra)? {
         outln!("wrote {}", path.display());
