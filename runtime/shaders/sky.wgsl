@@ -514,6 +514,16 @@ fn sky_sun_irradiance(height_in: f32, sun_in: vec3<f32>) -> vec3<f32> {
     return sky.solar_irradiance * transmittance * fraction;
 }
 
+// Sky light on a horizontal surface at `height` (W m⁻² nm⁻¹): the irradiance from the whole sky,
+// all baked orders, without the direct sun; 0 for a set without multiple scattering. The
+// ambient light of the ground and of scene objects. Twin of Sky::sky_irradiance.
+fn sky_sky_irradiance(height: f32, sun_in: vec3<f32>) -> vec3<f32> {
+    let p = sky.planet;
+    let sun = sky_normalize_or_up(sun_in);
+    let r = min(p.bottom_radius + max(height, 0.0), p.top_radius);
+    return sky_irradiance_at(r, sun.z);
+}
+
 // Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹). Multiply by a
 // limb-darkening profile of mean 1 (sky_limb_darkening) to draw the disk. Twin of
 // Sky::sun_radiance.

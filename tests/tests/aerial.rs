@@ -25,11 +25,17 @@ fn small_luts(atmosphere: &Atmosphere) -> Luts {
     bake_cpu(atmosphere, &options).0
 }
 
-/// The default Earth tables: the committed `runtime/luts/earth` (the default bake), else a fresh bake.
+/// The default Earth tables' single scattering: the committed `runtime/luts/earth` (the default
+/// bake) without its multiple-scattering tables — the reference segment integral is single
+/// scattering (the multiple scattering is measured against the path tracer in
+/// `multiple_scattering.rs`) — else a fresh single-scattering bake.
 fn earth_luts() -> Luts {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     match skylut::load_luts(&dir) {
-        Ok(luts) if luts.atmosphere == Atmosphere::earth() && luts.sizes == LutSizes::default() => luts,
+        Ok(mut luts) if luts.atmosphere == Atmosphere::earth() && luts.sizes == LutSizes::default() => {
+            luts.multiple = None;
+            luts
+        }
         other => {
             println!("runtime/luts/earth unusable ({:?}); baking the default tables on the CPU", other.err());
             bake_cpu(&Atmosphere::earth(), &BakeOptions::default()).0

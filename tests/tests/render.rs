@@ -398,8 +398,9 @@ fn physics_blue_limb_from_space() {
 #[test]
 fn ground_seen_from_the_ground_is_lit_by_the_transmitted_sun() {
     // Looking straight down from 0 m the ray has zero length: the pixel is the ground alone,
-    // albedo/π · E_sun · T_sun · cos(sun zenith), with T_sun the sun's transmittance, which
-    // Sky::sun_irradiance gives independently of the renderer (its disk fraction is 1 here).
+    // albedo/π · (E_sun · T_sun · cos(sun zenith) + E_sky), with T_sun the sun's transmittance
+    // and E_sky the sky light on the ground, which Sky::sun_irradiance and Sky::sky_irradiance
+    // give independently of the renderer (the disk fraction is 1 here).
     let sky = Sky::earth();
     let Some((gpu, renderer)) = renderer(&sky) else { return };
     let a = sky.atmosphere();
@@ -417,8 +418,10 @@ fn ground_seen_from_the_ground_is_lit_by_the_transmitted_sun() {
         let image = gpu.render_to_image(&renderer, &view).expect("render");
         let centre = image[4];
         let e = sky.sun_irradiance(0.0, sun);
+        let sky_light = sky.sky_irradiance(0.0, sun);
+        assert!(sun_zenith > 90.0 || sky_light[1] > 0.01 * e[1] * sun.z, "sun {sun_zenith}°: no sky light {sky_light}");
         for c in 0..3 {
-            let expect = a.ground_albedo[c] as f32 / std::f32::consts::PI * e[c] * sun.z.max(0.0);
+            let expect = a.ground_albedo[c] as f32 / std::f32::consts::PI * (e[c] * sun.z.max(0.0) + sky_light[c]);
             assert!(
                 (centre[c] - expect).abs() <= 1e-3 * expect + 1e-9,
                 "sun {sun_zenith}°: ground {centre:?}, expected channel {c} = {expect}"

@@ -75,7 +75,11 @@ fn case(sky: &Sky, height: f32, sun_zenith_deg: f64) -> (Errors, Errors) {
 
 #[test]
 fn sky_view_vs_reference_and_the_4d_tables() {
-    let sky = Sky::earth();
+    // The reference is single scattering: compare the single-scattering tables (the multiple
+    // scattering is measured against the path tracer, tests/tests/multiple_scattering.rs).
+    let mut luts = Sky::earth().luts().clone();
+    luts.multiple = None;
+    let sky = Sky::new(luts);
     println!("case                      | 4D rms   4D max   | sky-view rms  max");
     let mut results = Vec::new();
     for (name, height, sun_zenith) in [

@@ -29,7 +29,8 @@ pub struct MultipleConfig {
 }
 
 /// The sweep: none, Hillaire's LUT, 2–6 orders at the default gathering sphere, the default
-/// with coarser and finer spheres and larger tables.
+/// with coarser and finer spheres and other table sizes (each named for what it changes from
+/// the default).
 pub fn multiple_sweep(quick: bool) -> Vec<MultipleConfig> {
     let d = MultipleOptions { method: Some(MultipleMethod::Orders(crate::bake::multiple::DEFAULT_ORDERS)), ..MultipleOptions::default() };
     let named = |name: String, options: MultipleOptions| MultipleConfig { name, options };
@@ -48,12 +49,13 @@ pub fn multiple_sweep(quick: bool) -> Vec<MultipleConfig> {
     }
     for bands in [8, 16] {
         if bands != d.directions {
-            out.push(named(format!("default,directions={bands}"), MultipleOptions { directions: bands, ..d }));
+            out.push(named(format!("directions={bands}"), MultipleOptions { directions: bands, ..d }));
         }
     }
-    out.push(named("default,mu=32".into(), MultipleOptions { sizes: MultipleSizes { mu: 32, ..d.sizes }, ..d }));
-    out.push(named("default,mu_s=64".into(), MultipleOptions { sizes: MultipleSizes { mu_s: 64, ..d.sizes }, ..d }));
-    out.push(named("default,r=32".into(), MultipleOptions { sizes: MultipleSizes { r: 32, ..d.sizes }, ..d }));
+    // Names without commas: they are the first CSV column.
+    out.push(named("mu=32".into(), MultipleOptions { sizes: MultipleSizes { mu: 32, ..d.sizes }, ..d }));
+    out.push(named("mu_s=64".into(), MultipleOptions { sizes: MultipleSizes { mu_s: 64, ..d.sizes }, ..d }));
+    out.push(named("r=32".into(), MultipleOptions { sizes: MultipleSizes { r: 32, ..d.sizes }, ..d }));
     out
 }
 
