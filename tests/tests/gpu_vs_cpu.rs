@@ -10,7 +10,8 @@
 //! grazing the ground, whose transmittance e^{−τ} (τ up to ~40 in blue) turns the optical-depth
 //! tables' f32 agreement of 10⁻⁴ into ~τ·10⁻⁴ (measured 1.07·10⁻³ at 2·10⁻⁶ of the maximum).
 
-use skylut::{Atmosphere, LutDomain, LutSizes, Parameterization, Precision};
+use skylut::{Atmosphere, IrradianceSizes, LutDomain, LutSizes, MultipleMethod, MultipleSizes, Parameterization, Precision};
+use skylut_baker::bake::MultipleOptions;
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 
 /// The tables' stored inscatter decoded with the CPU's normalization of each texel's ray.
@@ -111,4 +112,51 @@ fn gpu_matches_cpu_restricted_heights() {
 #[test]
 fn gpu_matches_cpu_without_mie() {
     check_with(&Atmosphere { mie_enabled: false, ..Atmosphere::earth() }, SIZES, LutDomain::default());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Multiple scattering: the GPU passes (runtime/shaders/bake_multiple.wgsl and one file per pass)
+// against their float64 twins (baker/src/bake/multiple.rs), on small tables.
+
+/// Small multiple-scattering tables, the default gathering sphere (8 zenith bands × 16
+/// azimuths, so the passes loop over as many directions as a default bake).
+fn multiple_options(method: MultipleMethod) -> MultipleOptions {
+    MultipleOptions {
+        method: Some(method),
+        sizes: MultipleSizes { nu: 4, mu_s: 8, mu: 16, r: 4 },
+        irradiance_sizes: IrradianceSizes { mu_s: 16, r: 4 },
+        directions: 8,
+        psi_size: 16,
+    }
+}
+
+fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let options = BakeOptions { sizes: SIZES, precision: Precision::Float, multiple: multiple_options(method), ..BakeOptions::default() };
+    let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
+    println!("GPU: {}; {:?}", report.device, report.passes);
+    let (c, _) = bake_cpu(atmosphere, &options);
+    let (g, c) = (g.multiple.expect("GPU multiple tables"), c.multiple.expect("CPU multiple tables"));
+    assert_eq!((g.method, c.method), (method, method));
+    compare_above(&format!("{} radiance", method.name()), &g.radiance, &c.radiance, MULTIPLE_FLOOR);
+    compare_above(&format!("{} irradiance", method.name()), &g.irradiance, &c.irradiance, MULTIPLE_FLOOR);
+}
+
+/// Floor (fraction of the table's maximum) above which the multiple-scattering tables are
+/// compared: see the measurement in `check_multiple`'s callers.
+const MULTIPLE_FLOOR: f64 = 1e-5;
+
+#[test]
+fn gpu_matches_cpu_two_orders() {
+    check_multiple(&Atmosphere::earth(), MultipleMethod::Orders(2));
+}
+
+#[test]
+fn gpu_matches_cpu_four_orders() {
+    check_multiple(&Atmosphere::earth(), MultipleMethod::Orders(4));
+}
+
+#[test]
+fn gpu_matches_cpu_hillaire_lut() {
+    check_multiple(&Atmosphere::earth(), MultipleMethod::Lut);
 }

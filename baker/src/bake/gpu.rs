@@ -425,6 +425,43 @@ impl Gpu {
         Ok(texels)
     }
 
+    /// Copies a storage buffer of `vec4<f32>` texels into a staging buffer, maps it and
+    /// returns the texels. Errors as [`Gpu::read_texture`]'s.
+    pub(crate) fn read_buffer(&self, buffer: &wgpu::Buffer) -> Result<Vec<[f32; 4]>, GpuError> {
+        let device = &self.device;
+        let size = buffer.size();
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("skylut buffer readback"),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let ((), errors) = capture_errors(device, || {
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut buffer readback copy") });
+            encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+            self.queue.submit([encoder.finish()]);
+        });
+        if let Some(e) = errors {
+            return Err(GpuError::Readback(e.to_string()));
+        }
+        let (sender, receiver) = mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |result| {
+            let _ = sender.send(result);
+        });
+        self.wait().map_err(|e| GpuError::Readback(e.to_string()))?;
+        match receiver.try_recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(GpuError::Readback(format!("mapping the staging buffer: {e}"))),
+            Err(_) => return Err(GpuError::Readback("staging buffer was not mapped after waiting".into())),
+        }
+        let texels = {
+            let mapped = staging.get_mapped_range(..).map_err(|e| GpuError::Readback(e.to_string()))?;
+            bytemuck::pod_collect_to_vec::<u8, [f32; 4]>(&mapped)
+        };
+        staging.unmap();
+        Ok(texels)
+    }
+
     /// Blocks until all submitted work is done and its callbacks have run.
     pub(crate) fn wait(&self) -> Result<(), wgpu::PollError> {
         self.device

@@ -1,5 +1,7 @@
-//! The GPU bake: the two passes of [`crate::bake`] as one [`Chain`] — optical depth into a 2D
-//! texture, then single scattering reading it in place — and one readback of both tables.
+//! The GPU bake: the passes of [`crate::bake`] as one [`Chain`] — optical depth into a 2D
+//! texture, then single scattering reading it in place, then (when asked for) the
+//! multiple-scattering passes of [`super::gpu_multiple`] reading both in place — and one
+//! readback of every table.
 
 use super::graph::{Binding, Chain, Pass};
 use super::quadrature::{gauss_legendre, MAX_NODES};
@@ -56,13 +58,13 @@ impl BakeUniforms {
 }
 
 /// WGSL files, in the order each pass's module concatenates them.
-const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
-const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
-const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
-const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
-const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
-const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
-const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
+pub(super) const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
+pub(super) const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
+pub(super) const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
+pub(super) const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
+pub(super) const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
+pub(super) const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
+pub(super) const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
 
 /// The WGSL module of pass 1 (`bake_optical_depth`).
 pub fn optical_depth_shader() -> String {
@@ -111,27 +113,48 @@ pub fn bake_gpu_reporting(
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d])?;
     let passes_time = start.elapsed();
 
+    // The optical-depth table first: the multiple-scattering passes decode the single
+    // scattering with sky.wgsl, whose uniforms carry its vertical Rayleigh column c₀.
     on_pass("readback");
     let start = Instant::now();
     let optical_depth = chain.read("optical_depth")?;
-    let rgb = |v: Vec<[f32; 4]>| v.into_iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
     let mut luts = optical_depth_luts(
         atmosphere,
         options,
         optical_depth.iter().map(|t| [t[0], t[1], t[2]]).collect(),
         optical_depth.iter().map(|t| t[3]).collect(),
     );
-    luts.rayleigh = rgb(chain.read("rayleigh")?);
-    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?) } else { Vec::new() };
-    let mut passes = vec![("optical_depth + single_scattering", passes_time), ("readback", start.elapsed())];
-    let mut notices = Vec::new();
-    if options.multiple.method.is_some() {
-        // The multiple-scattering passes run on the CPU until their WGSL twins land.
-        let start = Instant::now();
-        luts.multiple = super::multiple::bake_multiple_cpu(&luts, options, on_pass);
-        passes.push(("multiple_scattering (cpu)", start.elapsed()));
-        notices.push("multiple scattering was baked on the CPU (no GPU passes for it yet)".to_string());
+    let mut readback_time = start.elapsed();
+    let mut passes = vec![("optical_depth + single_scattering", passes_time)];
+    if let Some(method) = options.multiple.method {
+        on_pass("multiple_scattering");
+        let sky = SkyUniforms::new(&luts);
+        // The incoming and irradiance passes read the single-scattering tables through
+        // sky.wgsl, so its Mie switch is the atmosphere's (`luts` has no Mie table yet).
+        let mut constants = stage_constants(&luts);
+        constants.push((skylut::mapping::WGSL_HAS_MIE, if atmosphere.mie_enabled { 1.0 } else { 0.0 }));
+        passes.extend(super::gpu_multiple::run_multiple(&mut chain, options, method, &bake, bytemuck::bytes_of(&sky), &constants)?);
     }
+
+    on_pass("readback");
+    let start = Instant::now();
+    let rgb = |v: Vec<[f32; 4]>, n: usize| v.into_iter().take(n).map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
+    let n = (w * h * d) as usize;
+    luts.rayleigh = rgb(chain.read("rayleigh")?, n);
+    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?, n) } else { Vec::new() };
+    if let Some(method) = options.multiple.method {
+        let m = options.multiple;
+        luts.multiple = Some(skylut::MultipleScattering {
+            method,
+            sizes: m.sizes,
+            radiance: rgb(chain.read_buffer(super::gpu_multiple::RADIANCE)?, m.sizes.texel_count()),
+            irradiance_sizes: m.irradiance_sizes,
+            irradiance: rgb(chain.read_buffer(super::gpu_multiple::IRRADIANCE)?, m.irradiance_sizes.texel_count()),
+        });
+    }
+    readback_time += start.elapsed();
+    passes.push(("readback", readback_time));
+    let notices = Vec::new();
     let report = BakeReport { device: gpu.describe(), passes, notices };
     Ok(finish(luts, options, report))
 }

@@ -3,13 +3,18 @@
 //! submit once, then read back only the tables the bake keeps.
 //!
 //! Each pass names, per bind group, its bindings: a uniform block (bytes), a texture it reads
-//! (`texture_2d<f32>` / `texture_3d<f32>`, `textureLoad` only) or a texture it writes
-//! (`texture_storage_*<rgba32float, write>`). A texture written by one pass and read by a
-//! later one never leaves the GPU.
+//! (`texture_2d<f32>` / `texture_3d<f32>`, `textureLoad` only), a texture it writes
+//! (`texture_storage_*<rgba32float, write>`), or a storage buffer of `vec4<f32>` texels it
+//! reads (`var<storage, read>`) or reads and writes (`var<storage, read_write>`, e.g. to
+//! accumulate a sum over passes). A texture or buffer written by one pass and read by a later
+//! one never leaves the GPU.
 
 use super::gpu::{Gpu, GpuError, MAX_STAGING_BYTES};
 use skylut::render::capture_errors;
+use std::cell::RefCell;
+use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use wgpu::util::DeviceExt;
 
 /// Format of every texture of a chain.
@@ -24,6 +29,10 @@ pub enum Binding<'a> {
     Read(&'a str),
     /// A chain texture the pass writes as a storage texture.
     Write(&'a str),
+    /// A chain buffer the pass reads (`var<storage, read>`).
+    Storage(&'a str),
+    /// A chain buffer the pass reads and writes (`var<storage, read_write>`).
+    StorageWrite(&'a str),
 }
 
 /// One compute dispatch of a chain.
@@ -40,15 +49,62 @@ pub struct Pass<'a> {
     pub invocations: [u32; 3],
 }
 
-/// Textures of a chain by name.
+/// Textures and buffers of a chain by name.
 pub struct Chain<'g> {
     gpu: &'g Gpu,
     textures: HashMap<String, wgpu::Texture>,
+    buffers: HashMap<String, wgpu::Buffer>,
+    /// Pipelines built so far, by module, entry point, constants and binding kinds: a pass
+    /// repeated (every order of the multiple scattering runs the same four) is compiled once.
+    pipelines: RefCell<HashMap<String, wgpu::ComputePipeline>>,
 }
 
 impl<'g> Chain<'g> {
     pub fn new(gpu: &'g Gpu) -> Chain<'g> {
-        Chain { gpu, textures: HashMap::new() }
+        Chain { gpu, textures: HashMap::new(), buffers: HashMap::new(), pipelines: RefCell::new(HashMap::new()) }
+    }
+
+    /// Declares a storage buffer of `texels` `vec4<f32>`s, zero-filled (wgpu zero-initializes
+    /// buffers). Checked against the adapter's storage-binding limit before any GPU work.
+    pub fn buffer(&mut self, name: &str, texels: usize) -> Result<(), GpuError> {
+        let bytes = (texels.max(1) * 16) as u64;
+        self.check_buffer(name, bytes)?;
+        let buffer = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(name),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.buffers.insert(name.to_string(), buffer);
+        Ok(())
+    }
+
+    /// Declares a storage buffer holding `bytes` (padded to 16 bytes), e.g. a table computed
+    /// on the CPU that every pass reads.
+    pub fn buffer_init(&mut self, name: &str, bytes: &[u8]) -> Result<(), GpuError> {
+        let mut padded = bytes.to_vec();
+        padded.resize(bytes.len().div_ceil(16).max(1) * 16, 0);
+        self.check_buffer(name, padded.len() as u64)?;
+        let buffer = self.gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(name),
+            contents: &padded,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        self.buffers.insert(name.to_string(), buffer);
+        Ok(())
+    }
+
+    fn check_buffer(&self, name: &str, bytes: u64) -> Result<(), GpuError> {
+        let limits = self.gpu.device.limits();
+        let limit = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        if bytes > limit {
+            return Err(GpuError::Pipeline(format!("buffer {name:?} of {bytes} bytes exceeds the adapter's storage-binding limit of {limit} bytes")));
+        }
+        Ok(())
+    }
+
+    fn get_buffer(&self, name: &str) -> Result<&wgpu::Buffer, GpuError> {
+        self.buffers.get(name).ok_or_else(|| GpuError::Pipeline(format!("pass uses undeclared buffer {name:?}")))
     }
 
     /// Declares a texture: `size[2]` = 0 makes it 2D, else 3D. Checked against the adapter's
@@ -86,24 +142,24 @@ impl<'g> Chain<'g> {
     /// GPU. Validation errors (shader, layout) come back as [`GpuError::Pipeline`].
     pub fn run(&self, passes: &[Pass]) -> Result<(), GpuError> {
         let device = &self.gpu.device;
-        let mut resolved = Vec::new();
         for pass in passes {
             for group in &pass.groups {
                 for (_, binding) in group {
-                    if let Binding::Read(name) | Binding::Write(name) = binding {
-                        resolved.push(self.get(name)?);
+                    match binding {
+                        Binding::Read(name) | Binding::Write(name) => {
+                            self.get(name)?;
+                        }
+                        Binding::Storage(name) | Binding::StorageWrite(name) => {
+                            self.get_buffer(name)?;
+                        }
+                        Binding::Uniform(_) => {}
                     }
                 }
             }
         }
-        drop(resolved);
         let (result, errors) = capture_errors(device, || -> Result<(), GpuError> {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut bake chain") });
             for pass in passes {
-                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(pass.label),
-                    source: wgpu::ShaderSource::Wgsl(pass.wgsl.into()),
-                });
                 let mut layouts = Vec::new();
                 let mut groups = Vec::new();
                 for group in &pass.groups {
@@ -111,22 +167,30 @@ impl<'g> Chain<'g> {
                     layouts.push(layout);
                     groups.push(bind_group);
                 }
-                let layout_refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
-                let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some(pass.label),
-                    bind_group_layouts: &layout_refs,
-                    immediate_size: 0,
-                });
-                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(pass.label),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(pass.entry),
-                    compilation_options: wgpu::PipelineCompilationOptions { constants: pass.constants, ..Default::default() },
-                    cache: None,
+                let key = pipeline_key(pass);
+                let mut pipelines = self.pipelines.borrow_mut();
+                let pipeline = pipelines.entry(key).or_insert_with(|| {
+                    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(pass.label),
+                        source: wgpu::ShaderSource::Wgsl(pass.wgsl.into()),
+                    });
+                    let layout_refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
+                    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some(pass.label),
+                        bind_group_layouts: &layout_refs,
+                        immediate_size: 0,
+                    });
+                    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(pass.label),
+                        layout: Some(&pipeline_layout),
+                        module: &module,
+                        entry_point: Some(pass.entry),
+                        compilation_options: wgpu::PipelineCompilationOptions { constants: pass.constants, ..Default::default() },
+                        cache: None,
+                    })
                 });
                 let mut compute = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(pass.label), timestamp_writes: None });
-                compute.set_pipeline(&pipeline);
+                compute.set_pipeline(pipeline);
                 for (i, group) in groups.iter().enumerate() {
                     compute.set_bind_group(i as u32, group, &[]);
                 }
@@ -148,6 +212,7 @@ impl<'g> Chain<'g> {
         let mut layout_entries = Vec::new();
         let mut buffers = Vec::new();
         let mut views = Vec::new();
+        let mut storage = Vec::new();
         for &(binding, what) in group {
             let ty = match what {
                 Binding::Uniform(bytes) => {
@@ -159,6 +224,11 @@ impl<'g> Chain<'g> {
                         usage: wgpu::BufferUsages::UNIFORM,
                     })));
                     wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }
+                }
+                Binding::Storage(name) | Binding::StorageWrite(name) => {
+                    storage.push((binding, self.get_buffer(name)?));
+                    let read_only = matches!(what, Binding::Storage(_));
+                    wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None }
                 }
                 Binding::Read(name) | Binding::Write(name) => {
                     let texture = self.get(name)?;
@@ -184,6 +254,9 @@ impl<'g> Chain<'g> {
         for (binding, buffer) in &buffers {
             entries.push(wgpu::BindGroupEntry { binding: *binding, resource: buffer.as_entire_binding() });
         }
+        for (binding, buffer) in &storage {
+            entries.push(wgpu::BindGroupEntry { binding: *binding, resource: buffer.as_entire_binding() });
+        }
         for (binding, view) in &views {
             entries.push(wgpu::BindGroupEntry { binding: *binding, resource: wgpu::BindingResource::TextureView(view) });
         }
@@ -195,4 +268,36 @@ impl<'g> Chain<'g> {
     pub fn read(&self, name: &str) -> Result<Vec<[f32; 4]>, GpuError> {
         self.gpu.read_texture(self.get(name)?, MAX_STAGING_BYTES)
     }
+
+    /// Reads a chain buffer back as `vec4<f32>` texels.
+    pub fn read_buffer(&self, name: &str) -> Result<Vec<[f32; 4]>, GpuError> {
+        self.gpu.read_buffer(self.get_buffer(name)?)
+    }
+}
+
+/// The cache key of a pass's pipeline: its module (hashed), entry point, constants and the
+/// kind of each binding (which fixes the layout).
+fn pipeline_key(pass: &Pass) -> String {
+    let mut hasher = DefaultHasher::new();
+    pass.wgsl.hash(&mut hasher);
+    let kinds: Vec<Vec<(u32, &str)>> = pass
+        .groups
+        .iter()
+        .map(|group| {
+            group
+                .iter()
+                .map(|(binding, what)| {
+                    let kind = match what {
+                        Binding::Uniform(_) => "uniform",
+                        Binding::Read(_) => "read",
+                        Binding::Write(_) => "write",
+                        Binding::Storage(_) => "storage",
+                        Binding::StorageWrite(_) => "storage_write",
+                    };
+                    (*binding, kind)
+                })
+                .collect()
+        })
+        .collect();
+    format!("{:016x} {} {:?} {:?}", hasher.finish(), pass.entry, pass.constants, kinds)
 }

@@ -18,6 +18,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod gpu_bake;
+pub mod gpu_multiple;
 pub mod graph;
 pub mod half;
 pub mod multiple;

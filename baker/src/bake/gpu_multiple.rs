@@ -1,0 +1,240 @@
+//! The multiple-scattering passes on the GPU: the f32 twins (WGSL in `runtime/shaders/`,
+//! shared functions in `bake_multiple.wgsl`) of [`super::multiple`]'s CPU passes, chained
+//! after single scattering on the same [`Chain`] — the optical-depth and single-scattering
+//! textures and every intermediate table (storage buffers) stay on the GPU; only the total
+//! radiance and the sky irradiance are read back, with the other tables.
+//!
+//! Orders (one submission for all of them):
+//! `bake_irradiance` of single scattering (E₁), then for n = 2..=N `bake_incoming` (per
+//! (r, μs) pair and direction) → `bake_scattering_density` → `bake_multiple_order` (L_n, added
+//! to the total) → `bake_irradiance` (E_n, added to the total; kept for the bounce of order
+//! n + 2). Hillaire's LUT: `bake_psi_ms` (its own submission, so its time is reported alone),
+//! then `bake_multiple_lut` → `bake_irradiance` of single scattering and of the LUT radiance.
+
+use super::gpu_bake::{BakeUniforms, ATMOSPHERE, BAKE_COMMON, GEOMETRY, INTEGRATE, MAPPING, NORMALIZATION, SKY};
+use super::graph::{Binding, Chain, Pass};
+use super::multiple::sphere_directions;
+use super::BakeOptions;
+use crate::gpu::GpuError;
+use skylut::MultipleMethod;
+use std::time::{Duration, Instant};
+
+/// The `Multiple` uniform block of `runtime/shaders/bake_multiple.wgsl` (group 2, binding 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MultipleUniforms {
+    /// The set's optical_depth_mu, optical_depth_r, 0, 0 (the grid's `LutSizes`).
+    pub grid_optical_depth_sizes: [u32; 4],
+    /// The multiple table's nu, mu_s, mu, r (as the grid's inscatter axes).
+    pub grid_inscatter_sizes: [u32; 4],
+    /// The irradiance table's mu_s, r, 0, 0.
+    pub irradiance_sizes: [u32; 4],
+    /// Directions of the gathering sphere.
+    pub direction_count: u32,
+    /// What the incoming radiance reads: [`SOURCE_SINGLE`] or [`SOURCE_TABLE`].
+    pub source: u32,
+    /// What the ground reflects: [`BOUNCE_NONE`], [`BOUNCE_SUN`] or [`BOUNCE_TABLE`].
+    pub bounce: u32,
+    /// Axes of Hillaire's Ψ table.
+    pub psi_size: u32,
+}
+
+/// The single-scattering tables (order 1), phases applied.
+pub const SOURCE_SINGLE: u32 = 0;
+/// The 4D table bound as `table_in`.
+pub const SOURCE_TABLE: u32 = 1;
+/// No ground reflection.
+pub const BOUNCE_NONE: u32 = 0;
+/// The ground reflects the direct sun (order 0).
+pub const BOUNCE_SUN: u32 = 1;
+/// The ground reflects the irradiance table bound as `irradiance_in`.
+pub const BOUNCE_TABLE: u32 = 2;
+
+impl MultipleUniforms {
+    pub fn new(options: &BakeOptions, source: u32, bounce: u32) -> MultipleUniforms {
+        let m = options.multiple;
+        let s = options.sizes;
+        MultipleUniforms {
+            grid_optical_depth_sizes: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
+            grid_inscatter_sizes: [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r],
+            irradiance_sizes: [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 0, 0],
+            direction_count: 2 * m.directions * m.directions,
+            source,
+            bounce,
+            psi_size: m.psi_size,
+        }
+    }
+}
+
+/// One direction of the gathering sphere as `bake_multiple.wgsl`'s `Direction`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct DirectionTexel {
+    mu: f32,
+    sin: f32,
+    cos_phi: f32,
+    sin_phi: f32,
+    solid_angle: f32,
+    _pad: [f32; 3],
+}
+
+const BAKE_MULTIPLE: &str = include_str!("../../../runtime/shaders/bake_multiple.wgsl");
+
+/// The WGSL module of one multiple-scattering pass: the bake library, bake_multiple.wgsl and
+/// the pass's file.
+fn shader(pass: &str) -> String {
+    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, BAKE_MULTIPLE, pass].join("\n")
+}
+
+/// The WGSL modules of the passes, by entry point.
+pub fn shaders() -> Vec<(&'static str, String)> {
+    vec![
+        ("bake_incoming", shader(include_str!("../../../runtime/shaders/bake_incoming.wgsl"))),
+        ("bake_scattering_density", shader(include_str!("../../../runtime/shaders/bake_scattering_density.wgsl"))),
+        ("bake_multiple_order", shader(include_str!("../../../runtime/shaders/bake_multiple_order.wgsl"))),
+        ("bake_irradiance", shader(include_str!("../../../runtime/shaders/bake_irradiance.wgsl"))),
+        ("bake_psi_ms", shader(include_str!("../../../runtime/shaders/bake_psi_ms.wgsl"))),
+        ("bake_multiple_lut", shader(include_str!("../../../runtime/shaders/bake_multiple_lut.wgsl"))),
+    ]
+}
+
+/// The names of the chain buffers the passes leave the results in: the multiple radiance
+/// (orders ≥ 2) and the sky irradiance (orders ≥ 1).
+pub const RADIANCE: &str = "multiple_total";
+pub const IRRADIANCE: &str = "irradiance_total";
+
+/// Runs `method`'s passes on `chain`, which holds the textures `optical_depth`, `rayleigh` and
+/// `mie` of the same bake; `sky` is sky.wgsl's uniform block and `constants` the pipeline
+/// constants of the set. Leaves the results in the buffers [`RADIANCE`] and [`IRRADIANCE`] and
+/// returns each submission's (name, time): `multiple_scattering` (and, for the LUT,
+/// `psi_ms` before it).
+pub fn run_multiple(
+    chain: &mut Chain,
+    options: &BakeOptions,
+    method: MultipleMethod,
+    bake: &BakeUniforms,
+    sky: &[u8],
+    constants: &[(&str, f64)],
+) -> Result<Vec<(&'static str, Duration)>, GpuError> {
+    let m = options.multiple;
+    let directions: Vec<DirectionTexel> = sphere_directions(m.directions)
+        .iter()
+        .map(|d| DirectionTexel {
+            mu: d.mu as f32,
+            sin: d.sin as f32,
+            cos_phi: d.cos_phi as f32,
+            sin_phi: d.sin_phi as f32,
+            solid_angle: d.solid_angle as f32,
+            _pad: [0.0; 3],
+        })
+        .collect();
+    let texels = m.sizes.texel_count();
+    let irradiance_texels = m.irradiance_sizes.texel_count();
+    let pairs = (m.sizes.mu_s * m.sizes.r) as usize;
+    chain.buffer_init("directions", bytemuck::cast_slice(&directions))?;
+    chain.buffer(RADIANCE, texels)?;
+    chain.buffer(IRRADIANCE, irradiance_texels)?;
+    chain.buffer("irradiance0", irradiance_texels)?;
+    chain.buffer("irradiance1", irradiance_texels)?;
+    let table_invocations = m.sizes.extent();
+    let irradiance_invocations = [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 1];
+    let shaders = shaders();
+    let single = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_SINGLE, BOUNCE_NONE)).to_vec();
+    let table = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_TABLE, BOUNCE_NONE)).to_vec();
+    let first = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_SINGLE, BOUNCE_SUN)).to_vec();
+    let later = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_TABLE, BOUNCE_TABLE)).to_vec();
+    let p = PassMaker { shaders: &shaders, sky, bake: bytemuck::bytes_of(bake), constants };
+    let irradiance_pass = |uniforms, table_in, n: u32| {
+        p.pass(
+            "bake_irradiance",
+            uniforms,
+            vec![
+                (1, Binding::Storage(table_in)),
+                (2, Binding::Storage(IRRADIANCE_PING_PONG[((n + 1) % 2) as usize])),
+                (3, Binding::Storage("directions")),
+                (4, Binding::StorageWrite(IRRADIANCE_PING_PONG[(n % 2) as usize])),
+                (5, Binding::StorageWrite(IRRADIANCE)),
+            ],
+            irradiance_invocations,
+        )
+    };
+    let mut times = Vec::new();
+    match method {
+        MultipleMethod::Orders(orders) => {
+            chain.buffer("order", texels)?;
+            chain.buffer("density", texels)?;
+            chain.buffer("incoming", pairs * directions.len())?;
+            let start = Instant::now();
+            // Order n's incoming radiance: order 1 from the single-scattering tables over the
+            // sunlit ground; later orders from "order" over the ground lit by E_{n−2}.
+            let mut passes = vec![irradiance_pass(&single, "order", 1)];
+            for n in 2..=orders {
+                let uniforms: &[u8] = if n == 2 { &first } else { &later };
+                let incoming = vec![
+                    (1, Binding::Storage("order")),
+                    (2, Binding::Storage(IRRADIANCE_PING_PONG[(n % 2) as usize])),
+                    (3, Binding::Storage("directions")),
+                    (4, Binding::StorageWrite("incoming")),
+                ];
+                passes.push(p.pass("bake_incoming", uniforms, incoming, [directions.len() as u32, m.sizes.mu_s, m.sizes.r]));
+                let density = vec![(3, Binding::Storage("directions")), (4, Binding::StorageWrite("density")), (5, Binding::Storage("incoming"))];
+                passes.push(p.pass("bake_scattering_density", uniforms, density, table_invocations));
+                let order = vec![(1, Binding::Storage("density")), (4, Binding::StorageWrite("order")), (5, Binding::StorageWrite(RADIANCE))];
+                passes.push(p.pass("bake_multiple_order", uniforms, order, table_invocations));
+                passes.push(irradiance_pass(&table, "order", n));
+            }
+            chain.run(&passes)?;
+            times.push(("multiple_scattering", start.elapsed()));
+        }
+        MultipleMethod::Lut => {
+            chain.buffer("psi", (m.psi_size * m.psi_size) as usize)?;
+            let start = Instant::now();
+            let psi = vec![(3, Binding::Storage("directions")), (4, Binding::StorageWrite("psi"))];
+            chain.run(&[p.pass("bake_psi_ms", &single, psi, [m.psi_size, m.psi_size, 1])])?;
+            times.push(("psi_ms", start.elapsed()));
+            let start = Instant::now();
+            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi"))];
+            chain.run(&[
+                p.pass("bake_multiple_lut", &single, lut, table_invocations),
+                irradiance_pass(&single, "irradiance0", 1),
+                irradiance_pass(&table, RADIANCE, 2),
+            ])?;
+            times.push(("multiple_scattering", start.elapsed()));
+        }
+    }
+    Ok(times)
+}
+
+/// The two buffers order n's irradiance alternates between (E_n in `[n % 2]`), so that the
+/// bounce of order n + 2 still finds E_n after E_{n+1} is written.
+const IRRADIANCE_PING_PONG: [&str; 2] = ["irradiance0", "irradiance1"];
+
+/// What every pass of [`run_multiple`] shares: the modules, group 0 (sky.wgsl) and group 1
+/// (`bake`), the pipeline constants.
+struct PassMaker<'a> {
+    shaders: &'a [(&'static str, String)],
+    sky: &'a [u8],
+    bake: &'a [u8],
+    constants: &'a [(&'a str, f64)],
+}
+
+impl<'a> PassMaker<'a> {
+    /// The pass of `entry`, with `uniforms` at group 2 binding 0 and `group2` after it.
+    fn pass(&self, entry: &'static str, uniforms: &'a [u8], group2: Vec<(u32, Binding<'a>)>, invocations: [u32; 3]) -> Pass<'a> {
+        let wgsl = self.shaders.iter().find(|(e, _)| *e == entry).map(|(_, s)| s.as_str()).expect("every entry point has a shader");
+        let mut multiple = vec![(0, Binding::Uniform(uniforms))];
+        multiple.extend(group2);
+        Pass {
+            label: entry,
+            wgsl,
+            entry,
+            constants: self.constants,
+            groups: vec![
+                vec![(0, Binding::Uniform(self.sky)), (1, Binding::Read("optical_depth")), (2, Binding::Read("rayleigh")), (3, Binding::Read("mie"))],
+                vec![(0, Binding::Uniform(self.bake))],
+                multiple,
+            ],
+            invocations,
+        }
+    }
+}

@@ -1,0 +1,22 @@
+// Multiple-scattering bake, step 1 of an order: the incoming radiance of the previous order at
+// each (r, μs) pair of the multiple table (its height rows and sun-zenith columns) from each
+// direction of the gathering sphere — the source (single scattering or `table_in`) plus the
+// ground's reflection of the bounce's irradiance. It does not depend on the view, so it is
+// computed once per pair, not per texel. One invocation per (direction, μs, r); twin of the
+// `incoming_by_pair` step of scattering_density in baker/src/bake/multiple.rs. Needs
+// bake_multiple.wgsl.
+
+@group(2) @binding(4) var<storage, read_write> incoming_out: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn bake_incoming(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = multiple.grid.inscatter;
+    if (id.x >= multiple.direction_count || id.y >= s.y || id.z >= s.w) {
+        return;
+    }
+    // The pair's (r, μs) are those of texel (μs column id.y of ν slice 0, any μ row, r row id.z).
+    let texel = inscatter_texel(bake_planet(), vec3<u32>(id.y, 0u, id.z), multiple.grid);
+    let pair = id.z * s.y + id.y;
+    let l = incoming_radiance(texel.r, texel.mu_s, directions[id.x]);
+    incoming_out[pair * multiple.direction_count + id.x] = vec4<f32>(l, 0.0);
+}

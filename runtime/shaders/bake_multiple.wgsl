@@ -1,0 +1,272 @@
+// Multiple scattering, shared by its bake passes (bake_incoming.wgsl,
+// bake_scattering_density.wgsl, bake_multiple_order.wgsl, bake_irradiance.wgsl,
+// bake_psi_ms.wgsl, bake_multiple_lut.wgsl): the f32 twin of baker/src/bake/multiple.rs (read
+// its module doc). Needs atmosphere, geometry, mapping, integrate, normalization, sky (group 0:
+// its uniforms, the optical-depth table and the single-scattering tables) and bake_common
+// (group 1: `bake`).
+//
+// Group 2, bindings 0–3 (each pass adds its own from 4 on):
+// | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
+// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance, or the scattering density |
+// | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
+// | 3 | `var<storage, read> directions` | the gathering sphere, `sphere_directions(bands)` computed on the CPU |
+
+struct Multiple {
+    grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)
+    irradiance_sizes: vec4<u32>, // x: mu_s, y: r
+    direction_count: u32,        // directions of the gathering sphere
+    source: u32,                 // what the incoming radiance reads: 0 single scattering (order 1), 1 `table_in`
+    bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
+    psi_size: u32,               // axes of Hillaire's Ψ table
+}
+
+// One direction of the gathering sphere (twin of `Direction`): zenith cosine and sine,
+// azimuth cosine and sine in the frame with the sun in the x–z plane, solid angle (sr).
+struct Direction {
+    mu: f32,
+    sin: f32,
+    cos_phi: f32,
+    sin_phi: f32,
+    solid_angle: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+@group(2) @binding(0) var<uniform> multiple: Multiple;
+@group(2) @binding(1) var<storage, read> table_in: array<vec4<f32>>;
+@group(2) @binding(2) var<storage, read> irradiance_in: array<vec4<f32>>;
+@group(2) @binding(3) var<storage, read> directions: array<Direction>;
+
+const MULTIPLE_PI: f32 = 3.14159265358979;
+
+// Cosine between a direction and the sun at zenith cosine mu_s (azimuth 0): Direction::nu.
+fn direction_nu(dir: Direction, mu_s: f32) -> f32 {
+    return clamp(dir.sin * dir.cos_phi * sqrt(max(1.0 - mu_s * mu_s, 0.0)) + dir.mu * mu_s, -1.0, 1.0);
+}
+
+// Scattering coefficients (m⁻¹) at altitude h: Rayleigh, Mie (zero without Mie: the uniforms
+// zero its coefficients). Twins of Atmosphere::rayleigh_scattering_at / mie_scattering_at.
+fn rayleigh_scattering_at(h: f32) -> vec3<f32> {
+    return bake.atmosphere.rayleigh_scattering.xyz * profile_density(bake.atmosphere.rayleigh_density, h);
+}
+
+fn mie_scattering_at(h: f32) -> vec3<f32> {
+    return bake.atmosphere.mie_scattering.xyz * profile_density(bake.atmosphere.mie_density, h);
+}
+
+// Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
+// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. Twin of
+// skylut::multiple::table_4d.
+fn table_4d(u: vec4<f32>) -> vec3<f32> {
+    let s = multiple.grid.inscatter;
+    let slice = s.y;
+    let w = s.x * s.y;
+    let h = s.z;
+    let nu_coord = u.x * (f32(s.x) - 1.0);
+    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
+    let k1 = min(k0 + 1u, s.x - 1u);
+    var f_nu = 0.0;
+    if (k1 != k0) {
+        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
+    }
+    let x = sky_texel_pair(u.y, slice);
+    let y = sky_texel_pair(u.z, h);
+    let z = sky_texel_pair(u.w, s.w);
+    var sum = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 16u; corner = corner + 1u) {
+        var k = k0;
+        var wk = 1.0 - f_nu;
+        if ((corner & 1u) != 0u) {
+            k = k1;
+            wk = f_nu;
+        }
+        var ix = x.i0;
+        var wx = 1.0 - x.f;
+        if ((corner & 2u) != 0u) {
+            ix = x.i1;
+            wx = x.f;
+        }
+        var iy = y.i0;
+        var wy = 1.0 - y.f;
+        if ((corner & 4u) != 0u) {
+            iy = y.i1;
+            wy = y.f;
+        }
+        var iz = z.i0;
+        var wz = 1.0 - z.f;
+        if ((corner & 8u) != 0u) {
+            iz = z.i1;
+            wz = z.f;
+        }
+        sum = sum + wk * wx * wy * wz * table_in[k * slice + ix + w * (iy + h * iz)].rgb;
+    }
+    return max(sum, vec3<f32>(0.0));
+}
+
+// Texture coordinates (u over μs, v over r) of the irradiance table at altitude h: twin of
+// skylut::multiple::irradiance_uv.
+fn irradiance_uv(h: f32, mu_s: f32) -> vec2<f32> {
+    let p = bake_planet();
+    let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+    let x_r = clamp(h / (p.top_radius - p.bottom_radius), 0.0, 1.0);
+    return vec2<f32>(texel_centre_from_unit(x_mu_s, multiple.irradiance_sizes.x), texel_centre_from_unit(x_r, multiple.irradiance_sizes.y));
+}
+
+// Bilinear lookup of `irradiance_in` (W m⁻² nm⁻¹), 0 for a sun below μs_min: twin of
+// bilinear_irradiance.
+fn irradiance_lookup(h: f32, mu_s: f32) -> vec3<f32> {
+    if (mu_s < bake_planet().mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let uv = irradiance_uv(h, mu_s);
+    let n = multiple.irradiance_sizes;
+    let x = sky_texel_pair(uv.x, n.x);
+    let y = sky_texel_pair(uv.y, n.y);
+    let at = vec4<u32>(x.i0 + n.x * y.i0, x.i1 + n.x * y.i0, x.i0 + n.x * y.i1, x.i1 + n.x * y.i1);
+    let a = mix(irradiance_in[at.x].rgb, irradiance_in[at.y].rgb, x.f);
+    let b = mix(irradiance_in[at.z].rgb, irradiance_in[at.w].rgb, x.f);
+    return max(mix(a, b, y.f), vec3<f32>(0.0));
+}
+
+// The (r, altitude, μs) that irradiance texel (x, y) stands for: twin of
+// skylut::multiple::irradiance_texel.
+fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
+    let p = bake_planet();
+    let n = multiple.irradiance_sizes;
+    let x_mu_s = f32(texel.x) / f32(n.x - 1u);
+    let x_r = f32(texel.y) / f32(n.y - 1u);
+    let h = x_r * (p.top_radius - p.bottom_radius);
+    return vec3<f32>(p.bottom_radius + h, h, p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
+}
+
+// Radiance (phases applied) of the whole ray (r, μ) for a sun at (μs, ν) of the field the
+// next order gathers: the single-scattering tables (order 1) or `table_in`. Twin of
+// Source::radiance.
+fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+    let p = bake_planet();
+    if (multiple.source == 0u) {
+        let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
+        return s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
+    }
+    if (mu_s < p.mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    return table_4d(inscatter_uvwz(p, clamp(r, p.bottom_radius, p.top_radius), mu, mu_s, nu, hits_ground, multiple.grid));
+}
+
+// The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun
+// (Luts::sun_irradiance at the ground) or `irradiance_in`. Twin of GroundIrradiance::at_ground.
+fn ground_irradiance(mu_s: f32) -> vec3<f32> {
+    if (multiple.bounce == 1u) {
+        return direct_ground_irradiance(mu_s);
+    }
+    return irradiance_lookup(0.0, mu_s);
+}
+
+// The direct sun's irradiance on the ground at sun zenith cosine mu_s (W m⁻² nm⁻¹): twin of
+// Luts::sun_irradiance at the bottom radius.
+fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
+    let a = bake.atmosphere;
+    let fraction = sun_disk_fraction(a.bottom_radius, 0.0, mu_s, a.bottom_radius, a.sun_angular_radius);
+    return a.solar_irradiance.xyz * sky_sun_transmittance(a.bottom_radius, mu_s) * fraction * max(mu_s, 0.0);
+}
+
+// Radiance arriving at radius r from direction `dir` (sun at μs): the source plus, where the
+// direction hits the ground and `multiple.bounce` ≠ 0, the ground's Lambertian reflection of
+// the bounce's irradiance attenuated to r. Twin of incoming.
+fn incoming_radiance(r: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
+    let bottom = bake.atmosphere.bottom_radius;
+    let nu = direction_nu(dir, mu_s);
+    let hits = ray_hits_ground(r, dir.mu, bottom);
+    var l = source_radiance(r, dir.mu, mu_s, nu, hits);
+    if (hits && multiple.bounce != 0u) {
+        let d = distance_to_bottom(r, dir.mu, bottom);
+        let t = exp(-sky_optical_depth_segment(r, dir.mu, d, true));
+        let mu_s_ground = sun_mu_along_ray(r, mu_s, nu, d, bottom);
+        l = l + t * sky.ground_albedo / MULTIPLE_PI * ground_irradiance(mu_s_ground);
+    }
+    return l;
+}
+
+// A node of a view ray's Gauss–Legendre rule (the pieces of view_ray_nodes over the cuts 0,
+// t*, d): its distance and weight. `index` runs over 2·bake.view_nodes nodes; empty pieces
+// give weight 0.
+struct RayNode {
+    t: f32,
+    weight: f32,
+}
+
+fn view_ray_node(t_low: f32, d: f32, index: u32) -> RayNode {
+    let piece = index / bake.view_nodes;
+    let rule = bake.gauss_legendre[index % bake.view_nodes];
+    var a = 0.0;
+    var b = t_low;
+    if (piece == 1u) {
+        a = t_low;
+        b = d;
+    }
+    let length = b - a;
+    var node: RayNode;
+    node.t = a + length * rule.x * rule.x;
+    if (b <= t_low) {
+        node.t = b - length * rule.x * rule.x;
+    }
+    node.weight = 0.0;
+    if (length > 0.0) {
+        node.weight = rule.y * 2.0 * length * rule.x;
+    }
+    return node;
+}
+
+// Where a node of the texel's ray is: radius, altitude, view and sun zenith cosines there,
+// and the transmittance from the texel's viewer to it (from the optical-depth table, as the
+// single-scattering pass reads it). Twin of the body of integrate_along_rays.
+struct RayPoint {
+    r: f32,
+    h: f32,
+    mu: f32,
+    mu_s: f32,
+    transmittance: vec3<f32>,
+}
+
+fn ray_point(texel: InscatterTexel, tau_viewer: vec3<f32>, t: f32) -> RayPoint {
+    let bottom = bake.atmosphere.bottom_radius;
+    var out: RayPoint;
+    out.r = max(radius_along_ray(texel.r, texel.mu, t), bottom);
+    out.h = max(altitude_along_ray_from(texel.r, texel.h0, texel.mu, t, bottom), 0.0);
+    out.mu = clamp((texel.r * texel.mu + t) / out.r, -1.0, 1.0);
+    out.mu_s = sun_mu_along_ray(texel.r, texel.mu_s, texel.nu, t, out.r);
+    var tau: vec3<f32>;
+    if (texel.hits_ground) {
+        tau = max(sky_optical_depth_to_top(out.r, -out.mu) - tau_viewer, vec3<f32>(0.0));
+    } else {
+        tau = max(tau_viewer - sky_optical_depth_to_top(out.r, out.mu), vec3<f32>(0.0));
+    }
+    out.transmittance = exp(-tau);
+    return out;
+}
+
+// Optical depth from the texel's viewer to the top along its ray (ground rays: reversed).
+fn viewer_optical_depth(texel: InscatterTexel) -> vec3<f32> {
+    var mu = texel.mu;
+    if (texel.hits_ground) {
+        mu = -mu;
+    }
+    return sky_optical_depth_to_top(texel.r, mu);
+}
+
+// The texel of the multiple table at invocation id, and its index in the packed table.
+fn multiple_texel(id: vec3<u32>) -> InscatterTexel {
+    return inscatter_texel(bake_planet(), id, multiple.grid);
+}
+
+fn multiple_index(id: vec3<u32>) -> u32 {
+    let s = multiple.grid.inscatter;
+    return id.x + s.x * s.y * (id.y + s.z * id.z);
+}
+
+fn outside_multiple_table(id: vec3<u32>) -> bool {
+    let s = multiple.grid.inscatter;
+    return id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w;
+}
