@@ -20,7 +20,7 @@ use skylut::geometry::{
 use skylut::glam::Vec3;
 use skylut::mapping::{inscatter_uvwz, optical_depth_uv};
 use skylut::phase::{cornette_shanks_phase, henyey_greenstein_phase, mie_phase, rayleigh_phase};
-use skylut::{aerial_perspective, AerialMode, Atmosphere, Luts, Precision, Sky};
+use skylut::{aerial_perspective, AerialMode, Atmosphere, Luts, MultipleMethod, Precision, Sky};
 use skylut_baker::reference::sky_sample;
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -256,7 +256,11 @@ proptest! {
 }
 
 /// Per atmosphere: it validates, its small CPU bake and GPU bake have finite non-negative
-/// tables, and a grid of lookups through every API is finite and non-negative.
+/// tables, and a grid of lookups through every API is finite and non-negative. Then the same
+/// with multiple scattering (3 orders and Hillaire's LUT, CPU and GPU): the
+/// multiple radiance and sky-irradiance tables finite and ≥ 0, and the lookups (which add
+/// them) too — in 100× Earth's air the transfer f_ms of the LUT is close to 1 and the orders
+/// carry light through optical depths beyond 10³.
 #[test]
 fn every_atmosphere_validates_and_bakes_finite_tables() {
     let gpu = skylut_baker::gpu::gpu_for_tests();
@@ -274,6 +278,46 @@ fn every_atmosphere_validates_and_bakes_finite_tables() {
             lookup_grid(&format!("{name} gpu"), &luts);
         }
         lookup_grid(&format!("{name} cpu"), &cpu);
+        for method in MULTIPLE_METHODS {
+            let options = small_multiple_options(Precision::Half, method);
+            let what = format!("{name} {}", method.name());
+            let (cpu, _) = skylut_baker::bake_cpu(&a, &options);
+            assert!(cpu.multiple.is_some(), "{what}: no multiple tables");
+            check_tables(&format!("{what} cpu"), &cpu).unwrap();
+            lookup_grid(&format!("{what} cpu"), &cpu);
+            if let Some(gpu) = &gpu {
+                let (luts, _) = skylut_baker::bake_gpu(gpu, &a, &options).unwrap_or_else(|e| panic!("{what}: gpu bake: {e}"));
+                assert!(luts.multiple.is_some(), "{what}: no multiple tables on the GPU");
+                check_tables(&format!("{what} gpu"), &luts).unwrap();
+                lookup_grid(&format!("{what} gpu"), &luts);
+            }
+        }
+    }
+}
+
+/// The multiple-scattering methods the stability checks bake: 3 orders run every path of the
+/// orders (order 2 gathers single scattering over the sunlit ground, order 3 the previous
+/// order over the ground lit by the sky), the LUT its own.
+const MULTIPLE_METHODS: [MultipleMethod; 2] = [MultipleMethod::Orders(3), MultipleMethod::Lut];
+
+/// Vacuum scatters nothing at any order: every multiple-scattering table, CPU and GPU, by
+/// orders and by the LUT, is exactly zero (σ_s = 0 zeroes the density, the Ψ source and the
+/// single scattering the sky irradiance gathers; the direct sun lights the ground, but with
+/// no air nothing brings its reflection back into a table).
+#[test]
+fn vacuum_has_no_multiple_scattering() {
+    let gpu = skylut_baker::gpu::gpu_for_tests();
+    for method in MULTIPLE_METHODS {
+        let options = small_multiple_options(Precision::Half, method);
+        let mut bakes = vec![("cpu", skylut_baker::bake_cpu(&vacuum(), &options).0)];
+        if let Some(gpu) = &gpu {
+            bakes.push(("gpu", skylut_baker::bake_gpu(gpu, &vacuum(), &options).unwrap().0));
+        }
+        for (backend, luts) in bakes {
+            let m = luts.multiple.as_ref().unwrap_or_else(|| panic!("{backend} {}: no multiple tables", method.name()));
+            assert!(m.radiance.iter().all(|t| *t == [0.0; 3]), "{backend} {}: vacuum multiple radiance not all zero", method.name());
+            assert!(m.irradiance.iter().all(|t| *t == [0.0; 3]), "{backend} {}: vacuum sky irradiance not all zero", method.name());
+        }
     }
 }
 

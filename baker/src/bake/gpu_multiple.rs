@@ -183,7 +183,15 @@ pub fn run_multiple(
                 passes.push(p.pass("bake_multiple_order", uniforms, order, table_invocations));
                 passes.push(irradiance_pass(&table, "order", n));
             }
-            chain.run(&passes)?;
+            if std::env::var("SKYLUT_DEBUG_PASSES").is_ok() {
+                for pass in &passes {
+                    let t = Instant::now();
+                    chain.run(std::slice::from_ref(pass))?;
+                    eprintln!("{}: {:?}", pass.label, t.elapsed());
+                }
+            } else {
+                chain.run(&passes)?;
+            }
             times.push(("multiple_scattering", start.elapsed()));
         }
         MultipleMethod::Lut => {

@@ -3,7 +3,8 @@
 
 #![allow(dead_code)]
 
-use skylut::{Atmosphere, DensityProfile, Luts, LutSizes, Precision, RaySample};
+use skylut::{Atmosphere, DensityProfile, IrradianceSizes, Luts, LutSizes, MultipleMethod, MultipleSizes, Precision, RaySample};
+use skylut_baker::bake::MultipleOptions;
 use skylut_baker::{bake_cpu, BakeOptions, Samples};
 
 /// Tables small enough to bake on two cores in well under a second per atmosphere.
@@ -16,6 +17,19 @@ pub const SMALL_SAMPLES: Samples = Samples { optical_depth: 64, view: 16, sun: 1
 
 pub fn small_options(precision: Precision) -> BakeOptions {
     BakeOptions { sizes: SMALL_SIZES, precision, samples: SMALL_SAMPLES, ..BakeOptions::default() }
+}
+
+/// [`small_options`] with multiple scattering by `method` on small tables (a coarse 4-band
+/// gathering sphere: 32 directions).
+pub fn small_multiple_options(precision: Precision, method: MultipleMethod) -> BakeOptions {
+    let multiple = MultipleOptions {
+        method: Some(method),
+        sizes: MultipleSizes { nu: 2, mu_s: 8, mu: 16, r: 4 },
+        irradiance_sizes: IrradianceSizes { mu_s: 8, r: 4 },
+        directions: 4,
+        psi_size: 8,
+    };
+    BakeOptions { multiple, ..small_options(precision) }
 }
 
 pub fn small_luts(atmosphere: &Atmosphere) -> Luts {
@@ -145,7 +159,8 @@ pub fn check_non_negative(what: &str, values: &[f64]) -> Result<(), String> {
     }
 }
 
-/// Every texel of both tables finite and ≥ 0.
+/// Every texel of every table (the multiple-scattering ones too, when the set has them)
+/// finite and ≥ 0.
 pub fn check_tables(what: &str, luts: &Luts) -> Result<(), String> {
     let bad = |v: &f32| !(v.is_finite() && *v >= 0.0);
     if let Some(i) = luts.optical_depth.iter().position(|t| t.iter().any(bad)) {
@@ -157,6 +172,13 @@ pub fn check_tables(what: &str, luts: &Luts) -> Result<(), String> {
     for (name, table) in [("rayleigh", &luts.rayleigh), ("mie", &luts.mie)] {
         if let Some(i) = table.iter().position(|t| t.iter().any(bad)) {
             return Err(format!("{what}: {name} inscatter texel {i} = {:?}", table[i]));
+        }
+    }
+    if let Some(m) = &luts.multiple {
+        for (name, table) in [("multiple radiance", &m.radiance), ("sky irradiance", &m.irradiance)] {
+            if let Some(i) = table.iter().position(|t| t.iter().any(bad)) {
+                return Err(format!("{what}: {name} texel {i} = {:?}", table[i]));
+            }
         }
     }
     Ok(())
