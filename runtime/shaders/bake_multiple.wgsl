@@ -7,7 +7,7 @@
 //
 // Group 2, bindings 0–3 (each pass adds its own from 4 on):
 // | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
-// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance, or the scattering density |
+// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance (stored like the multiple table, divided by the ray's opacity), or the scattering density's two gathered radiances (two texels each) |
 // | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
 // | 3 | `var<storage, read> directions` | the gathering sphere, `sphere_directions(bands)` computed on the CPU |
 
@@ -56,9 +56,10 @@ fn mie_scattering_at(h: f32) -> vec3<f32> {
 }
 
 // Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
-// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. Twin of
+// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. `table_in` holds `stride`
+// tables interleaved per texel, this reads the one at `offset`. Twin of
 // skylut::multiple::table_4d.
-fn table_4d(u: vec4<f32>) -> vec3<f32> {
+fn table_4d(u: vec4<f32>, stride: u32, offset: u32) -> vec3<f32> {
     let s = multiple.grid.inscatter;
     let slice = s.y;
     let w = s.x * s.y;
@@ -99,7 +100,7 @@ fn table_4d(u: vec4<f32>) -> vec3<f32> {
             iz = z.i1;
             wz = z.f;
         }
-        sum = sum + wk * wx * wy * wz * table_in[k * slice + ix + w * (iy + h * iz)].rgb;
+        sum = sum + wk * wx * wy * wz * table_in[(k * slice + ix + w * (iy + h * iz)) * stride + offset].rgb;
     }
     return max(sum, vec3<f32>(0.0));
 }
@@ -140,9 +141,27 @@ fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
     return vec3<f32>(p.bottom_radius + h, h, p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
 }
 
+// Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth
+// table: what the multiple-scattering table is normalized by. Twin of
+// Luts::whole_ray_optical_depth.
+fn whole_ray_optical_depth(r: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
+    if (hits_ground) {
+        return sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, bake.atmosphere.bottom_radius), true);
+    }
+    return sky_optical_depth_to_top(r, mu);
+}
+
+// A multiple-scattering radiance encoded for the table: radiance / multiple_normalization of
+// the ray's optical depth, 0 where the ray has no opacity. Twin of
+// skylut::multiple::encode_multiple.
+fn encode_multiple(radiance: vec3<f32>, optical_depth: vec3<f32>) -> vec3<f32> {
+    let n = multiple_normalization(optical_depth);
+    return select(vec3<f32>(0.0), radiance / n, n > vec3<f32>(0.0));
+}
+
 // Radiance (phases applied) of the whole ray (r, μ) for a sun at (μs, ν) of the field the
-// next order gathers: the single-scattering tables (order 1) or `table_in`. Twin of
-// Source::radiance.
+// next order gathers: the single-scattering tables (order 1) or `table_in` (decoded with the
+// ray's opacity). Twin of Source::radiance.
 fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = bake_planet();
     if (multiple.source == 0u) {
@@ -152,7 +171,9 @@ fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> ve
     if (mu_s < p.mu_s_min) {
         return vec3<f32>(0.0);
     }
-    return table_4d(inscatter_uvwz(p, clamp(r, p.bottom_radius, p.top_radius), mu, mu_s, nu, hits_ground, multiple.grid));
+    let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
+    let stored = table_4d(inscatter_uvwz(p, r_clamped, mu, mu_s, nu, hits_ground, multiple.grid), 1u, 0u);
+    return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 
 // The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun

@@ -1,6 +1,6 @@
 // Hillaire's method, the multiple table: ∫ T(x→y)·σ_s(y)·Ψ(r_y, μs_y) dt along each texel's
 // ray, σ_s = σ_R + σ_M, Ψ from bake_psi_ms.wgsl bilinear — the ray integral of
-// bake_multiple_order.wgsl with another source. One invocation per texel; twin of the
+// bake_multiple_order.wgsl with another source, encoded the same way. One invocation per texel; twin of the
 // MultipleMethod::Lut branch of bake_multiple_cpu (integrate_along_rays, PsiTable::lookup) in
 // baker/src/bake/multiple.rs. Needs bake_multiple.wgsl.
 
@@ -41,5 +41,5 @@ fn bake_multiple_lut(@builtin(global_invocation_id) id: vec3<u32>) {
         let source = (rayleigh_scattering_at(y.h) + mie_scattering_at(y.h)) * psi_lookup(y.h, y.mu_s);
         sum = sum + node.weight * y.transmittance * source;
     }
-    radiance_out[multiple_index(id)] = vec4<f32>(sum, 0.0);
+    radiance_out[multiple_index(id)] = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
 }

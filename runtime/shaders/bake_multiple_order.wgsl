@@ -1,7 +1,8 @@
 // Multiple-scattering bake, step 3 of an order: the order-n radiance L_n = ∫ T(x→y)·J_n(y) dt
 // along each texel's ray (Gauss–Legendre pieces split at the lowest point; T from the
-// optical-depth table; J_n interpolated in its table, bound as `table_in`), written to
-// `order_out` and added to `total`. One invocation per texel; twin of integrate_along_rays
+// optical-depth table; J_n = σ_R(h)·G_R + σ_M(h)·G_M with the gathered radiances interpolated
+// in their table, bound as `table_in`, and the exact σ at the node), encoded for the table
+// (divided by the ray's opacity) and written to `order_out` and added to `total`. One invocation per texel; twin of integrate_along_rays
 // with the density lookup in baker/src/bake/multiple.rs. Needs bake_multiple.wgsl.
 
 @group(2) @binding(4) var<storage, read_write> order_out: array<vec4<f32>>;
@@ -24,10 +25,12 @@ fn bake_multiple_order(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let y = ray_point(texel, tau_viewer, node.t);
-        let j = table_4d(inscatter_uvwz(p, y.r, y.mu, y.mu_s, texel.nu, texel.hits_ground, multiple.grid));
+        let u = inscatter_uvwz(p, y.r, y.mu, y.mu_s, texel.nu, texel.hits_ground, multiple.grid);
+        let j = rayleigh_scattering_at(y.h) * table_4d(u, 2u, 0u) + mie_scattering_at(y.h) * table_4d(u, 2u, 1u);
         sum = sum + node.weight * y.transmittance * j;
     }
+    let stored = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
     let index = multiple_index(id);
-    order_out[index] = vec4<f32>(sum, 0.0);
-    total[index] = total[index] + vec4<f32>(sum, 0.0);
+    order_out[index] = stored;
+    total[index] = total[index] + stored;
 }

@@ -1,8 +1,10 @@
-// Multiple-scattering bake, step 2 of an order: the scattering density J_n over the multiple
-// table's texels, J = σ_R(h)·Σ P_R(ω·ω′)L(ω′)Δω′ / Σ P_R Δω′ + σ_M(h)·(the same with P_M),
-// each phase's discrete weights normalized to sum to 1 (m⁻¹ · W m⁻² sr⁻¹ nm⁻¹), from the
-// incoming radiance of bake_incoming.wgsl. One invocation per texel; twin of
-// scattering_density in baker/src/bake/multiple.rs. Needs bake_multiple.wgsl.
+// Multiple-scattering bake, step 2 of an order: the scattering density J_n = σ_R(h)·G_R +
+// σ_M(h)·G_M over the multiple table's texels, stored as its two phase-weighted mean incoming
+// radiances G_R = Σ P_R(ω·ω′)L(ω′)Δω′ / Σ P_R Δω′ and G_M (the same with P_M; W m⁻² sr⁻¹ nm⁻¹),
+// interleaved per texel (G_R at 2i, G_M at 2i + 1), from the incoming radiance of
+// bake_incoming.wgsl; the order pass multiplies them by the exact σ at its nodes. One
+// invocation per texel; twin of scattering_density in baker/src/bake/multiple.rs. Needs
+// bake_multiple.wgsl.
 
 @group(2) @binding(4) var<storage, read_write> density_out: array<vec4<f32>>;
 @group(2) @binding(5) var<storage, read> incoming_in: array<vec4<f32>>;
@@ -15,8 +17,6 @@ fn bake_scattering_density(@builtin(global_invocation_id) id: vec3<u32>) {
     let s = multiple.grid.inscatter;
     let t = multiple_texel(id);
     let pair = id.z * s.y + id.x % s.y;
-    let sr = rayleigh_scattering_at(t.h0);
-    let sm = mie_scattering_at(t.h0);
     // The view direction in the sun's frame: azimuth from ν = sinθ sinθs cosφ + μ μs.
     let sin_view = sqrt(max(1.0 - t.mu * t.mu, 0.0));
     let sin_sun = sqrt(max(1.0 - t.mu_s * t.mu_s, 0.0));
@@ -41,9 +41,11 @@ fn bake_scattering_density(@builtin(global_invocation_id) id: vec3<u32>) {
         jr = jr + p_r * l;
         jm = jm + p_m * l;
     }
-    var j = sr * jr / sum_r;
-    if (sum_m > 0.0) {
-        j = j + sm * jm / sum_m;
+    var g_m = vec3<f32>(0.0);
+    if (sum_m > 0.0 && SKYLUT_HAS_MIE) {
+        g_m = jm / sum_m;
     }
-    density_out[multiple_index(id)] = vec4<f32>(j, 0.0);
+    let index = multiple_index(id);
+    density_out[2u * index] = vec4<f32>(jr / sum_r, 0.0);
+    density_out[2u * index + 1u] = vec4<f32>(g_m, 0.0);
 }

@@ -143,14 +143,16 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
 }
 
 /// Floor (fraction of the table's maximum) above which the multiple-scattering tables are
-/// compared to 10⁻³. Measured on these sizes (worst relative difference per decade below the
-/// maximum): the radiance of 2 and 4 orders and of the LUT within 5.6·10⁻⁴ down to 10⁻⁸ of
-/// the maximum, the irradiance within 4.5·10⁻⁵ everywhere. Below 10⁻⁵ lie texels lit only
-/// by a sun below the horizon through grazing paths, where the optical depths (τ up to ~40 in
-/// blue) turn the f32 geometry's and the optical-depth tables' 10⁻⁴ into ~τ·10⁻⁴ (1.2·10⁻³ at
-/// 10⁻⁸ of the maximum, 4 orders), and the sun-zenith column at exactly the lowest covered μs,
-/// where f32 and f64 disagree on whether the sun is inside the covered range (0.8 relative at
-/// 10⁻¹⁴ of the maximum): values that do not matter for an image.
+/// compared to 10⁻³ (the radiance as stored, divided by the ray's opacity 1 − T: the same
+/// factor in both bakes' texel, so the same relative difference as the radiance's). Measured
+/// on these sizes (worst relative difference per decade below the maximum): the radiance of
+/// 2 and 4 orders and of the LUT within 6.3·10⁻⁴ down to 10⁻⁷ of the maximum, the irradiance
+/// within 1.2·10⁻⁴ everywhere. Below 10⁻⁵ lie texels lit only by a sun below the horizon
+/// through grazing paths, where the optical depths (τ up to ~40 in blue) turn the f32
+/// geometry's and the optical-depth tables' 10⁻⁴ into ~τ·10⁻⁴ (1.3·10⁻³ at 10⁻⁸ of the
+/// maximum, 4 orders), and the sun-zenith column at exactly the lowest covered μs, where f32
+/// and f64 can disagree on whether the sun is inside the covered range: values that do not
+/// matter for an image.
 const MULTIPLE_FLOOR: f64 = 1e-5;
 
 #[test]

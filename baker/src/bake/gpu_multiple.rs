@@ -162,7 +162,7 @@ pub fn run_multiple(
     match method {
         MultipleMethod::Orders(orders) => {
             chain.buffer("order", texels)?;
-            chain.buffer("density", texels)?;
+            chain.buffer("density", 2 * texels)?; // G_R and G_M interleaved
             chain.buffer("incoming", pairs * directions.len())?;
             let start = Instant::now();
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
@@ -183,15 +183,7 @@ pub fn run_multiple(
                 passes.push(p.pass("bake_multiple_order", uniforms, order, table_invocations));
                 passes.push(irradiance_pass(&table, "order", n));
             }
-            if std::env::var("SKYLUT_DEBUG_PASSES").is_ok() {
-                for pass in &passes {
-                    let t = Instant::now();
-                    chain.run(std::slice::from_ref(pass))?;
-                    eprintln!("{}: {:?}", pass.label, t.elapsed());
-                }
-            } else {
-                chain.run(&passes)?;
-            }
+            chain.run(&passes)?;
             times.push(("multiple_scattering", start.elapsed()));
         }
         MultipleMethod::Lut => {
