@@ -5,13 +5,24 @@
 //! included, as a `skylut bake` does; skipped with a message without an adapter). With
 //! `SKYLUT_BENCH_FULL=1` the default sizes are also baked once per backend and each pass's
 //! time printed. Each pass is timed from the bake's own report (`BakeReport::passes`).
+//!
+//! (b) Multiple scattering at the default sizes (one bake per configuration and backend, each
+//! takes seconds; skipped by `-- --test`): the GPU chain's `multiple_scattering` submission
+//! (every pass of 4 orders, pipeline creation included) against the CPU backend's
+//! `bake_multiple_cpu` on the same single-scattering tables, and Hillaire's Ψ table alone
+//! (`psi_ms`: the GPU pass against `multiple::psi_ms`), printed with their ratios. With
+//! `SKYLUT_BENCH_FULL=1` also the knobs that trade the passes' cost for accuracy: coarser
+//! gathering spheres (6 and 4 zenith bands: 72 and 32 directions instead of 128) and a
+//! multiple table of half the default axes (4 × 16 × 32 × 8, 1/16 of the texels).
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use skylut::{Atmosphere, LutSizes};
+use skylut::{Atmosphere, LutSizes, MultipleMethod, MultipleSizes, Precision};
+use skylut_baker::bake::multiple::{bake_multiple_cpu, psi_ms, sphere_directions, MultipleOptions};
+use skylut_baker::bake::quadrature::gauss_legendre;
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// 64×16 optical depth, 4×8×32×8 inscatter: 1/72 of the default inscatter texels.
 const SMALL: LutSizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, inscatter_nu: 4, inscatter_mu_s: 8, inscatter_mu: 32, inscatter_r: 8 };
@@ -43,6 +54,11 @@ fn bench_bakes(c: &mut Criterion) {
     } else {
         println!("bake: default sizes skipped (set SKYLUT_BENCH_FULL=1)");
     }
+    if std::env::args().any(|a| a == "--test") {
+        println!("multiple: default sizes skipped in --test mode");
+    } else {
+        multiple_at_default_sizes(&atmosphere, gpu.as_ref());
+    }
     let mut group = c.benchmark_group("bake");
     for (label, sizes) in [("small", SMALL)] {
         let options = BakeOptions { sizes, ..BakeOptions::default() };
@@ -66,6 +82,59 @@ fn bench_bakes(c: &mut Criterion) {
         }
     }
     group.finish();
+}
+
+/// Part (b) of the module doc: one bake per backend and configuration, printed.
+fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker::gpu::Gpu>) {
+    // The single-scattering tables the CPU passes read, baked once (float, as in a bake).
+    let base = BakeOptions { precision: Precision::Float, ..BakeOptions::default() };
+    let (luts, _) = bake_cpu(atmosphere, &base);
+    let seconds = |d: Duration| d.as_secs_f64();
+    let default_sizes = MultipleSizes::default();
+    let half_axes = MultipleSizes { nu: 4, mu_s: 16, mu: 32, r: 8 };
+    let configurations: &[(u32, MultipleSizes)] =
+        if common::full() { &[(8, default_sizes), (6, default_sizes), (4, default_sizes), (8, half_axes)] } else { &[(8, default_sizes)] };
+    for &(directions, sizes) in configurations {
+        for method in [MultipleMethod::Orders(4), MultipleMethod::Lut] {
+            let multiple = MultipleOptions { method: Some(method), directions, sizes, ..MultipleOptions::default() };
+            let options = BakeOptions { multiple, ..base };
+            let start = Instant::now();
+            let cpu = bake_multiple_cpu(&luts, &options, &|_| {});
+            let cpu_time = start.elapsed();
+            assert!(cpu.is_some());
+            let what = format!("{}, table {}×{}×{}×{}, {} directions", method.name(), sizes.nu, sizes.mu_s, sizes.mu, sizes.r, 2 * directions * directions);
+            let Some(gpu) = gpu else {
+                println!("multiple: {what}: cpu {:.3} s (GPU skipped)", seconds(cpu_time));
+                continue;
+            };
+            let (_, report) = bake_gpu(gpu, atmosphere, &options).expect("GPU bake");
+            let gpu_time = pass_time(&report, "multiple_scattering")
+                + if method == MultipleMethod::Lut { pass_time(&report, "psi_ms") } else { Duration::ZERO };
+            println!(
+                "multiple: {what}: gpu {:.3} s, cpu {:.3} s, gpu/cpu {:.2} (gpu passes {:?})",
+                seconds(gpu_time),
+                seconds(cpu_time),
+                seconds(gpu_time) / seconds(cpu_time),
+                report.passes
+            );
+            if method == MultipleMethod::Lut {
+                let m = options.multiple;
+                let start = Instant::now();
+                let psi = psi_ms(&luts, m.psi_size, &sphere_directions(m.directions), &gauss_legendre(options.samples.view));
+                let cpu_psi = start.elapsed();
+                assert_eq!(psi.values.len(), (m.psi_size * m.psi_size) as usize);
+                let gpu_psi = pass_time(&report, "psi_ms");
+                println!(
+                    "multiple: psi_ms {0}×{0}, {1} directions: gpu {2:.1} ms (pipeline creation included), cpu {3:.1} ms, gpu/cpu {4:.2}",
+                    m.psi_size,
+                    2 * directions * directions,
+                    1e3 * seconds(gpu_psi),
+                    1e3 * seconds(cpu_psi),
+                    seconds(gpu_psi) / seconds(cpu_psi)
+                );
+            }
+        }
+    }
 }
 
 criterion_group! { name = benches; config = common::quick(); targets = bench_bakes }

@@ -18,5 +18,7 @@ fn bake_incoming(@builtin(global_invocation_id) id: vec3<u32>) {
     let texel = inscatter_texel(bake_planet(), vec3<u32>(id.y, 0u, id.z), multiple.grid);
     let pair = id.z * s.y + id.y;
     let l = incoming_radiance(texel.r, texel.mu_s, directions[id.x]);
-    incoming_out[pair * multiple.direction_count + id.x] = vec4<f32>(l, 0.0);
+    // Direction-major, so that the density pass's neighbouring invocations (neighbouring μs)
+    // read neighbouring texels.
+    incoming_out[id.x * s.y * s.w + pair] = vec4<f32>(l, 0.0);
 }

@@ -57,9 +57,14 @@ fn mie_scattering_at(h: f32) -> vec3<f32> {
 
 // Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
 // inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. `table_in` holds `stride`
-// tables interleaved per texel, this reads the one at `offset`. Twin of
-// skylut::multiple::table_4d.
-fn table_4d(u: vec4<f32>, stride: u32, offset: u32) -> vec3<f32> {
+// (1 or 2) tables interleaved per texel: this blends the first into `first` and, with stride
+// 2, the second into `second` with the same weights. Twin of skylut::multiple::table_4d.
+struct TablePair {
+    first: vec3<f32>,
+    second: vec3<f32>,
+}
+
+fn table_4d_pair(u: vec4<f32>, stride: u32) -> TablePair {
     let s = multiple.grid.inscatter;
     let slice = s.y;
     let w = s.x * s.y;
@@ -74,7 +79,9 @@ fn table_4d(u: vec4<f32>, stride: u32, offset: u32) -> vec3<f32> {
     let x = sky_texel_pair(u.y, slice);
     let y = sky_texel_pair(u.z, h);
     let z = sky_texel_pair(u.w, s.w);
-    var sum = vec3<f32>(0.0);
+    var out: TablePair;
+    out.first = vec3<f32>(0.0);
+    out.second = vec3<f32>(0.0);
     for (var corner = 0u; corner < 16u; corner = corner + 1u) {
         var k = k0;
         var wk = 1.0 - f_nu;
@@ -100,9 +107,16 @@ fn table_4d(u: vec4<f32>, stride: u32, offset: u32) -> vec3<f32> {
             iz = z.i1;
             wz = z.f;
         }
-        sum = sum + wk * wx * wy * wz * table_in[(k * slice + ix + w * (iy + h * iz)) * stride + offset].rgb;
+        let weight = wk * wx * wy * wz;
+        let index = (k * slice + ix + w * (iy + h * iz)) * stride;
+        out.first = out.first + weight * table_in[index].rgb;
+        if (stride == 2u) {
+            out.second = out.second + weight * table_in[index + 1u].rgb;
+        }
     }
-    return max(sum, vec3<f32>(0.0));
+    out.first = max(out.first, vec3<f32>(0.0));
+    out.second = max(out.second, vec3<f32>(0.0));
+    return out;
 }
 
 // Texture coordinates (u over μs, v over r) of the irradiance table at altitude h: twin of
@@ -172,7 +186,7 @@ fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> ve
         return vec3<f32>(0.0);
     }
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
-    let stored = table_4d(inscatter_uvwz(p, r_clamped, mu, mu_s, nu, hits_ground, multiple.grid), 1u, 0u);
+    let stored = table_4d_pair(inscatter_uvwz(p, r_clamped, mu, mu_s, nu, hits_ground, multiple.grid), 1u).first;
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 

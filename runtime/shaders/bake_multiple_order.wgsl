@@ -26,7 +26,8 @@ fn bake_multiple_order(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let y = ray_point(texel, tau_viewer, node.t);
         let u = inscatter_uvwz(p, y.r, y.mu, y.mu_s, texel.nu, texel.hits_ground, multiple.grid);
-        let j = rayleigh_scattering_at(y.h) * table_4d(u, 2u, 0u) + mie_scattering_at(y.h) * table_4d(u, 2u, 1u);
+        let g = table_4d_pair(u, 2u);
+        let j = rayleigh_scattering_at(y.h) * g.first + mie_scattering_at(y.h) * g.second;
         sum = sum + node.weight * y.transmittance * j;
     }
     let stored = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
