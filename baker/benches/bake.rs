@@ -1,14 +1,16 @@
 //! (a) Bake time per pass at reduced sizes, side by side in one run: the CPU backend's optical
 //! depth and single scattering through the optical-depth table, the same single scattering
 //! with the nested sun-ray integral (`BakeOptions::nested_sun`, the approach of format 1, for
-//! the ratio), and the GPU backend's chain (both passes in one submission, shader compilation
-//! included, as a `skylut bake` does; skipped with a message without an adapter). With
+//! the ratio), and the GPU backend's chain (both passes in one submission; its pipelines are
+//! compiled once per device, by the first iteration, as a `skylut bake` compiles them once;
+//! skipped with a message without an adapter). With
 //! `SKYLUT_BENCH_FULL=1` the default sizes are also baked once per backend and each pass's
 //! time printed. Each pass is timed from the bake's own report (`BakeReport::passes`).
 //!
-//! (b) Multiple scattering at the default sizes (one bake per configuration and backend, each
-//! takes seconds; skipped by `-- --test`): the GPU chain's `multiple_scattering` submission
-//! (every pass of 4 orders, pipeline creation included) against the CPU backend's
+//! (b) Multiple scattering at the default sizes (a few bakes per configuration and backend,
+//! each takes seconds; skipped by `-- --test`): the GPU chain's `multiple_scattering`
+//! submission (every pass of 4 orders; pipelines compiled by an earlier bake on the device,
+//! the first bake's time with their creation printed apart) against the CPU backend's
 //! `bake_multiple_cpu` on the same single-scattering tables, and Hillaire's Ψ table alone
 //! (`psi_ms`: the GPU pass against `multiple::psi_ms`), printed with their ratios. With
 //! `SKYLUT_BENCH_FULL=1` also the knobs that trade the passes' cost for accuracy: coarser
@@ -84,12 +86,16 @@ fn bench_bakes(c: &mut Criterion) {
     group.finish();
 }
 
-/// Part (b) of the module doc: one bake per backend and configuration, printed.
+/// Part (b) of the module doc: a few bakes per backend and configuration, the fastest of each
+/// printed (the machine is shared: the minimum is the least disturbed run). The GPU's first
+/// multiple-scattering bake also compiles its pipelines (once per device): printed apart as
+/// "first".
 fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker::gpu::Gpu>) {
+    const RUNS: usize = 3;
     // The single-scattering tables the CPU passes read, baked once (float, as in a bake).
     let base = BakeOptions { precision: Precision::Float, ..BakeOptions::default() };
     let (luts, _) = bake_cpu(atmosphere, &base);
-    let seconds = |d: Duration| d.as_secs_f64();
+    let ms = |d: Duration| 1e3 * d.as_secs_f64();
     let default_sizes = MultipleSizes::default();
     let half_axes = MultipleSizes { nu: 4, mu_s: 16, mu: 32, r: 8 };
     let configurations: &[(u32, MultipleSizes)] =
@@ -98,39 +104,51 @@ fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker:
         for method in [MultipleMethod::Orders(4), MultipleMethod::Lut] {
             let multiple = MultipleOptions { method: Some(method), directions, sizes, ..MultipleOptions::default() };
             let options = BakeOptions { multiple, ..base };
-            let start = Instant::now();
-            let cpu = bake_multiple_cpu(&luts, &options, &|_| {});
-            let cpu_time = start.elapsed();
-            assert!(cpu.is_some());
+            let m = options.multiple;
             let what = format!("{}, table {}×{}×{}×{}, {} directions", method.name(), sizes.nu, sizes.mu_s, sizes.mu, sizes.r, 2 * directions * directions);
+            let rule = gauss_legendre(options.samples.view);
+            let (mut cpu_all, mut cpu_psi) = (Duration::MAX, Duration::MAX);
+            for _ in 0..RUNS {
+                let start = Instant::now();
+                assert!(bake_multiple_cpu(&luts, &options, &|_| {}).is_some());
+                cpu_all = cpu_all.min(start.elapsed());
+                if method == MultipleMethod::Lut {
+                    let start = Instant::now();
+                    let psi = psi_ms(&luts, m.psi_size, &sphere_directions(m.directions), &rule);
+                    cpu_psi = cpu_psi.min(start.elapsed());
+                    assert_eq!(psi.values.len(), (m.psi_size * m.psi_size) as usize);
+                }
+            }
             let Some(gpu) = gpu else {
-                println!("multiple: {what}: cpu {:.3} s (GPU skipped)", seconds(cpu_time));
+                println!("multiple: {what}: cpu {:.0} ms (GPU skipped)", ms(cpu_all));
                 continue;
             };
-            let (_, report) = bake_gpu(gpu, atmosphere, &options).expect("GPU bake");
-            let gpu_time = pass_time(&report, "multiple_scattering")
-                + if method == MultipleMethod::Lut { pass_time(&report, "psi_ms") } else { Duration::ZERO };
+            // The GPU's multiple-scattering time of one bake: every submission after single
+            // scattering (psi_ms too for the LUT).
+            let gpu_times = |report: &BakeReport| {
+                let psi = if method == MultipleMethod::Lut { pass_time(report, "psi_ms") } else { Duration::ZERO };
+                (pass_time(report, "multiple_scattering") + psi, psi)
+            };
+            let mut runs: Vec<(Duration, Duration)> =
+                (0..RUNS).map(|_| gpu_times(&bake_gpu(gpu, atmosphere, &options).expect("GPU bake").1)).collect();
+            let first = runs.remove(0);
+            let (gpu_all, gpu_psi) = runs.iter().fold((Duration::MAX, Duration::MAX), |(a, p), (x, y)| (a.min(*x), p.min(*y)));
             println!(
-                "multiple: {what}: gpu {:.3} s, cpu {:.3} s, gpu/cpu {:.2} (gpu passes {:?})",
-                seconds(gpu_time),
-                seconds(cpu_time),
-                seconds(gpu_time) / seconds(cpu_time),
-                report.passes
+                "multiple: {what}: gpu {:.0} ms (first bake {:.0} ms), cpu {:.0} ms, gpu/cpu {:.2}",
+                ms(gpu_all),
+                ms(first.0),
+                ms(cpu_all),
+                gpu_all.as_secs_f64() / cpu_all.as_secs_f64()
             );
             if method == MultipleMethod::Lut {
-                let m = options.multiple;
-                let start = Instant::now();
-                let psi = psi_ms(&luts, m.psi_size, &sphere_directions(m.directions), &gauss_legendre(options.samples.view));
-                let cpu_psi = start.elapsed();
-                assert_eq!(psi.values.len(), (m.psi_size * m.psi_size) as usize);
-                let gpu_psi = pass_time(&report, "psi_ms");
                 println!(
-                    "multiple: psi_ms {0}×{0}, {1} directions: gpu {2:.1} ms (pipeline creation included), cpu {3:.1} ms, gpu/cpu {4:.2}",
+                    "multiple: psi_ms {0}×{0}, {1} directions: gpu {2:.1} ms (first bake {3:.1} ms), cpu {4:.1} ms, gpu/cpu {5:.2}",
                     m.psi_size,
                     2 * directions * directions,
-                    1e3 * seconds(gpu_psi),
-                    1e3 * seconds(cpu_psi),
-                    seconds(gpu_psi) / seconds(cpu_psi)
+                    ms(gpu_psi),
+                    ms(first.1),
+                    ms(cpu_psi),
+                    gpu_psi.as_secs_f64() / cpu_psi.as_secs_f64()
                 );
             }
         }

@@ -23,6 +23,11 @@ pub struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub adapter_info: wgpu::AdapterInfo,
+    /// The bake chains' compute pipelines built on this device so far, by module, entry
+    /// point, constants and binding kinds ([`super::graph::Chain::run`]): a pass repeated in
+    /// one bake (every order of the multiple scattering runs the same four) or in a later bake
+    /// on the same device is compiled once.
+    pub(crate) pipelines: std::sync::Mutex<std::collections::HashMap<String, wgpu::ComputePipeline>>,
 }
 
 /// Everything that can go wrong between asking for an adapter and holding the
@@ -84,6 +89,7 @@ impl Gpu {
             device,
             queue,
             adapter_info,
+            pipelines: Default::default(),
         })
     }
 

@@ -84,14 +84,15 @@ fn stub(atmosphere: &Atmosphere, options: &BakeOptions) -> Luts {
     optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0])
 }
 
-/// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
-/// encoded and run together) and the readback.
+/// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain's submissions
+/// (optical depth + single scattering; with multiple scattering `multiple_scattering`, after
+/// `psi_ms` for Hillaire's LUT), pipeline creation included, and the readback.
 pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
     bake_gpu_reporting(gpu, atmosphere, options, &|_| {})
 }
 
 /// [`bake_gpu`], calling `on_pass` with each step's name as it starts (for progress displays):
-/// the two passes run as one submission, then the readback.
+/// each submission, then the readbacks.
 pub fn bake_gpu_reporting(
     gpu: &Gpu,
     atmosphere: &Atmosphere,

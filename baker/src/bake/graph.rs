@@ -11,7 +11,6 @@
 
 use super::gpu::{Gpu, GpuError, MAX_STAGING_BYTES};
 use skylut::render::capture_errors;
-use std::cell::RefCell;
 use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -54,14 +53,11 @@ pub struct Chain<'g> {
     gpu: &'g Gpu,
     textures: HashMap<String, wgpu::Texture>,
     buffers: HashMap<String, wgpu::Buffer>,
-    /// Pipelines built so far, by module, entry point, constants and binding kinds: a pass
-    /// repeated (every order of the multiple scattering runs the same four) is compiled once.
-    pipelines: RefCell<HashMap<String, wgpu::ComputePipeline>>,
 }
 
 impl<'g> Chain<'g> {
     pub fn new(gpu: &'g Gpu) -> Chain<'g> {
-        Chain { gpu, textures: HashMap::new(), buffers: HashMap::new(), pipelines: RefCell::new(HashMap::new()) }
+        Chain { gpu, textures: HashMap::new(), buffers: HashMap::new() }
     }
 
     /// Declares a storage buffer of `texels` `vec4<f32>`s, zero-filled (wgpu zero-initializes
@@ -168,7 +164,9 @@ impl<'g> Chain<'g> {
                     groups.push(bind_group);
                 }
                 let key = pipeline_key(pass);
-                let mut pipelines = self.pipelines.borrow_mut();
+                // The device's cache (`Gpu::pipelines`): bind group layouts with equal entries
+                // are compatible, so a pipeline built for an earlier pass serves this one.
+                let mut pipelines = self.gpu.pipelines.lock().unwrap_or_else(|e| e.into_inner());
                 let pipeline = pipelines.entry(key).or_insert_with(|| {
                     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                         label: Some(pass.label),

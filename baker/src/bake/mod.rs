@@ -3,7 +3,7 @@
 //! `runtime/shaders/`) or on the CPU ([`cpu`], the same quadrature in float64, parallel with
 //! rayon).
 //!
-//! Both bake the same two passes:
+//! Both bake the same passes:
 //! 1. **optical depth** τ(r, μ) to the top (and the Rayleigh column) over the optical-depth
 //!    table, by the reference quadrature at `samples.optical_depth` intervals per piece;
 //! 2. **single scattering** over the inscatter table: per texel, the view ray is cut at its
@@ -13,7 +13,23 @@
 //!    runtime's own interpolation (not integrated again per node), then encoded with
 //!    `skylut::normalization::encode_inscatter`.
 //!
-//! The multiple-scattering passes (density → order n → irradiance) are to chain after these.
+//! 3. **multiple scattering** (when [`BakeOptions::multiple`] asks for it; [`multiple`] on the
+//!    CPU, [`gpu_multiple`] on the GPU, twins): the sky irradiance of single scattering E₁,
+//!    then for each order n = 2..=N the incoming radiance per (r, μs) pair and direction →
+//!    the scattering density → the order-n radiance along each texel's ray (added to the
+//!    multiple table) → its irradiance E_n (added to the irradiance table, kept for the
+//!    ground bounce of order n + 2); or Hillaire's Ψ table → the ray integral of σ_s·Ψ → its
+//!    irradiance.
+//!
+//! On the GPU the passes form one chain ([`graph::Chain`]): optical depth → single scattering
+//! in one submission, then the optical-depth table is read back (the multiple passes decode
+//! the single scattering with sky.wgsl, whose uniforms carry its Rayleigh column c₀), then
+//! every multiple-scattering pass in one submission (Hillaire's Ψ pass in its own, to time
+//! it alone): `bake_irradiance` (E₁), then per order `bake_incoming` → `bake_scattering_density`
+//! → `bake_multiple_order` → `bake_irradiance`; or `bake_psi_ms`, then `bake_multiple_lut` →
+//! `bake_irradiance` ×2. Each pipeline compiles once per device ([`gpu::Gpu`]). Their textures and
+//! storage buffers stay on the GPU; the inscatter, multiple and irradiance tables are read
+//! back at the end.
 
 pub mod cpu;
 pub mod gpu;
