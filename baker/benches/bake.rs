@@ -107,7 +107,15 @@ fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker:
             let m = options.multiple;
             let what = format!("{}, table {}×{}×{}×{}, {} directions", method.name(), sizes.nu, sizes.mu_s, sizes.mu, sizes.r, 2 * directions * directions);
             let rule = gauss_legendre(options.samples.view);
+            // The GPU's multiple-scattering time of one bake: every submission after single
+            // scattering (psi_ms too for the LUT).
+            let gpu_times = |report: &BakeReport| {
+                let psi = if method == MultipleMethod::Lut { pass_time(report, "psi_ms") } else { Duration::ZERO };
+                (pass_time(report, "multiple_scattering") + psi, psi)
+            };
+            // CPU and GPU runs alternate, so that the load of the shared machine falls on both.
             let (mut cpu_all, mut cpu_psi) = (Duration::MAX, Duration::MAX);
+            let mut runs: Vec<(Duration, Duration)> = Vec::new();
             for _ in 0..RUNS {
                 let start = Instant::now();
                 assert!(bake_multiple_cpu(&luts, &options, &|_| {}).is_some());
@@ -118,19 +126,14 @@ fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker:
                     cpu_psi = cpu_psi.min(start.elapsed());
                     assert_eq!(psi.values.len(), (m.psi_size * m.psi_size) as usize);
                 }
+                if let Some(gpu) = gpu {
+                    runs.push(gpu_times(&bake_gpu(gpu, atmosphere, &options).expect("GPU bake").1));
+                }
             }
-            let Some(gpu) = gpu else {
+            if gpu.is_none() {
                 println!("multiple: {what}: cpu {:.0} ms (GPU skipped)", ms(cpu_all));
                 continue;
-            };
-            // The GPU's multiple-scattering time of one bake: every submission after single
-            // scattering (psi_ms too for the LUT).
-            let gpu_times = |report: &BakeReport| {
-                let psi = if method == MultipleMethod::Lut { pass_time(report, "psi_ms") } else { Duration::ZERO };
-                (pass_time(report, "multiple_scattering") + psi, psi)
-            };
-            let mut runs: Vec<(Duration, Duration)> =
-                (0..RUNS).map(|_| gpu_times(&bake_gpu(gpu, atmosphere, &options).expect("GPU bake").1)).collect();
+            }
             let first = runs.remove(0);
             let (gpu_all, gpu_psi) = runs.iter().fold((Duration::MAX, Duration::MAX), |(a, p), (x, y)| (a.min(*x), p.min(*y)));
             println!(
