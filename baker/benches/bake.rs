@@ -21,7 +21,7 @@ mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use skylut::{Atmosphere, LutSizes, MultipleMethod, MultipleSizes, Precision};
-use skylut_baker::bake::multiple::{bake_multiple_cpu, psi_ms, sphere_directions, MultipleOptions};
+use skylut_baker::bake::multiple::{bake_multiple_cpu, psi_ms, MultipleOptions};
 use skylut_baker::bake::quadrature::gauss_legendre;
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
 use std::time::{Duration, Instant};
@@ -122,7 +122,7 @@ fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker:
                 cpu_all = cpu_all.min(start.elapsed());
                 if method == MultipleMethod::Lut {
                     let start = Instant::now();
-                    let psi = psi_ms(&luts, m.psi_size, &sphere_directions(m.directions), &rule);
+                    let psi = psi_ms(&luts, m.psi_size, m.directions, &rule);
                     cpu_psi = cpu_psi.min(start.elapsed());
                     assert_eq!(psi.values.len(), (m.psi_size * m.psi_size) as usize);
                 }

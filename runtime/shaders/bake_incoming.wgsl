@@ -14,10 +14,10 @@ fn bake_incoming(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= multiple.direction_count || id.y >= s.y || id.z >= s.w) {
         return;
     }
-    // The pair's (r, μs) are those of texel (μs column id.y of ν slice 0, any μ row, r row id.z).
-    let texel = inscatter_texel(bake_planet(), vec3<u32>(id.y, 0u, id.z), multiple.grid);
+    // The pair's (r, μs) are those of texel (μs column id.y of ν slice 0, μ row 0, r row id.z).
+    let texel = multiple_texel(vec3<u32>(id.y, 0u, id.z));
     let pair = id.z * s.y + id.y;
-    let l = incoming_radiance(texel.r, texel.mu_s, directions[id.x]);
+    let l = incoming_radiance(texel.r, texel.h0, texel.mu_s, direction(id.z, id.x));
     // Direction-major, so that the density pass's neighbouring invocations (neighbouring μs)
     // read neighbouring texels.
     incoming_out[id.x * s.y * s.w + pair] = vec4<f32>(l, 0.0);

@@ -9,15 +9,19 @@
 // | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
 // | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance (stored like the multiple table, divided by the ray's opacity), or the scattering density's two gathered radiances (two texels each) |
 // | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
-// | 3 | `var<storage, read> directions` | the gathering sphere, `sphere_directions(bands)` computed on the CPU |
+// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance, density) or of the Ψ table, or the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
 
 struct Multiple {
     grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)
     irradiance_sizes: vec4<u32>, // x: mu_s, y: r
-    direction_count: u32,        // directions of the gathering sphere
+    direction_count: u32,        // directions per row of `directions`
     source: u32,                 // what the incoming radiance reads: 0 single scattering (order 1), 1 `table_in`
     bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
     psi_size: u32,               // axes of Hillaire's Ψ table
+    ground_row_height: f32,      // m: the bottom row's ground rays are baked this high (GROUND_ROW_HEIGHT)
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 
 // One direction of the gathering sphere (twin of `Direction`): zenith cosine and sine,
@@ -155,6 +159,57 @@ fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
     return vec3<f32>(p.bottom_radius + h, h, p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
 }
 
+// inscatter_uvwz over `multiple.grid` with the altitude h = r − bottom given exactly: the
+// bottom row's ground rays start 1 m up, where f32 cannot hold h inside r (its ulp there is
+// 0.5 m) and the ground half of the mapping (d_min = h, the discriminant (rμ)² − h(2R + h))
+// would be off by half its range. Twin of skylut::mapping::inscatter_uvwz (whose f64 needs no
+// altitude).
+fn multiple_uvwz(r: f32, h_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    let p = bake_planet();
+    let sizes = multiple.grid;
+    let h = max(h_in, 0.0);
+    let rho = sqrt(h * (2.0 * p.bottom_radius + h));
+    var x_r: f32;
+    if (SKYLUT_LINEAR_MAPPING) {
+        x_r = clamp(h / p.max_view_height, 0.0, 1.0);
+    } else {
+        x_r = clamp(rho / inscatter_rho_max(p), 0.0, 1.0);
+    }
+    let u_r = texel_centre_from_unit(x_r, sizes.inscatter.w);
+    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
+    if (SKYLUT_LINEAR_MAPPING) {
+        let u_mu_lin = texel_centre_from_unit(clamp((mu + 1.0) / 2.0, 0.0, 1.0), sizes.inscatter.z);
+        let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+        return vec4<f32>(u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter.y), u_mu_lin, u_r);
+    }
+    let horizon = horizon_length(p);
+    let r_mu = r * mu;
+    let discriminant = r_mu * r_mu - h * (2.0 * p.bottom_radius + h);
+    let half_rows = sizes.inscatter.z / 2u;
+    var u_mu: f32;
+    if (hits_ground) {
+        let d = -r_mu - sqrt(max(discriminant, 0.0));
+        let d_min = h;
+        let d_max = rho;
+        var x = 0.0;
+        if (d_max != d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 - 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    } else {
+        let d = -r_mu + sqrt(max(discriminant + horizon * horizon, 0.0));
+        let d_min = p.top_radius - r;
+        let d_max = rho + horizon;
+        var x = 0.0;
+        if (d_max > d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 + 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    }
+    let u_mu_s = texel_centre_from_unit(unit_from_mu_s(p, mu_s), sizes.inscatter.y);
+    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
+}
+
 // Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth
 // table: what the multiple-scattering table is normalized by. Twin of
 // Luts::whole_ray_optical_depth.
@@ -176,7 +231,7 @@ fn encode_multiple(radiance: vec3<f32>, optical_depth: vec3<f32>) -> vec3<f32> {
 // Radiance (phases applied) of the whole ray (r, μ) for a sun at (μs, ν) of the field the
 // next order gathers: the single-scattering tables (order 1) or `table_in` (decoded with the
 // ray's opacity). Twin of Source::radiance.
-fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = bake_planet();
     if (multiple.source == 0u) {
         let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
@@ -186,7 +241,8 @@ fn source_radiance(r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> ve
         return vec3<f32>(0.0);
     }
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
-    let stored = table_4d_pair(inscatter_uvwz(p, r_clamped, mu, mu_s, nu, hits_ground, multiple.grid), 1u).first;
+    let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
+    let stored = table_4d_pair(multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground), 1u).first;
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 
@@ -207,14 +263,14 @@ fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
     return a.solar_irradiance.xyz * sky_sun_transmittance(a.bottom_radius, mu_s) * fraction * max(mu_s, 0.0);
 }
 
-// Radiance arriving at radius r from direction `dir` (sun at μs): the source plus, where the
+// Radiance arriving at radius r (altitude h) from direction `dir` (sun at μs): the source plus, where the
 // direction hits the ground and `multiple.bounce` ≠ 0, the ground's Lambertian reflection of
 // the bounce's irradiance attenuated to r. Twin of incoming.
-fn incoming_radiance(r: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
+fn incoming_radiance(r: f32, h: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
     let bottom = bake.atmosphere.bottom_radius;
     let nu = direction_nu(dir, mu_s);
     let hits = ray_hits_ground(r, dir.mu, bottom);
-    var l = source_radiance(r, dir.mu, mu_s, nu, hits);
+    var l = source_radiance(r, h, dir.mu, mu_s, nu, hits);
     if (hits && multiple.bounce != 0u) {
         let d = distance_to_bottom(r, dir.mu, bottom);
         let t = exp(-sky_optical_depth_segment(r, dir.mu, d, true));
@@ -291,9 +347,23 @@ fn viewer_optical_depth(texel: InscatterTexel) -> vec3<f32> {
     return sky_optical_depth_to_top(texel.r, mu);
 }
 
-// The texel of the multiple table at invocation id, and its index in the packed table.
+// The texel of the multiple table at invocation id (the bottom row's ground rays lifted to
+// `multiple.ground_row_height`, where the mapping's ground half is not degenerate: Grid::new),
+// and its index in the packed table.
 fn multiple_texel(id: vec3<u32>) -> InscatterTexel {
-    return inscatter_texel(bake_planet(), id, multiple.grid);
+    let p = bake_planet();
+    let t = inscatter_texel(p, id, multiple.grid);
+    if (id.z == 0u && t.hits_ground) {
+        let h = multiple.ground_row_height;
+        let rho = sqrt(h * (2.0 * p.bottom_radius + h));
+        return inscatter_texel_at(p, id, multiple.grid, p.bottom_radius + h, h, rho / inscatter_rho_max(p));
+    }
+    return t;
+}
+
+// Direction k of row `row` of `directions`.
+fn direction(row: u32, k: u32) -> Direction {
+    return directions[row * multiple.direction_count + k];
 }
 
 fn multiple_index(id: vec3<u32>) -> u32 {

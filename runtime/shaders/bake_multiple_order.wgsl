@@ -25,7 +25,7 @@ fn bake_multiple_order(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let y = ray_point(texel, tau_viewer, node.t);
-        let u = inscatter_uvwz(p, y.r, y.mu, y.mu_s, texel.nu, texel.hits_ground, multiple.grid);
+        let u = multiple_uvwz(y.r, y.h, y.mu, y.mu_s, texel.nu, texel.hits_ground);
         let g = table_4d_pair(u, 2u);
         let j = rayleigh_scattering_at(y.h) * g.first + mie_scattering_at(y.h) * g.second;
         sum = sum + node.weight * y.transmittance * j;

@@ -32,7 +32,7 @@ fn bake_psi_ms(@builtin(global_invocation_id) id: vec3<u32>) {
     var l2 = vec3<f32>(0.0);
     var f_ms = vec3<f32>(0.0);
     for (var k = 0u; k < multiple.direction_count; k = k + 1u) {
-        let dir = directions[k];
+        let dir = direction(id.y, k);
         var ray: InscatterTexel;
         ray.r = r;
         ray.h0 = h0;

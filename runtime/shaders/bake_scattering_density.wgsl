@@ -31,7 +31,7 @@ fn bake_scattering_density(@builtin(global_invocation_id) id: vec3<u32>) {
     var jm = vec3<f32>(0.0);
     let n = multiple.direction_count;
     for (var k = 0u; k < n; k = k + 1u) {
-        let dir = directions[k];
+        let dir = direction(id.z, k);
         let l = incoming_in[k * s.y * s.w + pair].rgb;
         let cos = clamp(sin_view * dir.sin * (cos_phi * dir.cos_phi + sin_phi * dir.sin_phi) + t.mu * dir.mu, -1.0, 1.0);
         let p_r = rayleigh_phase(cos) * dir.solid_angle;

@@ -174,20 +174,37 @@ struct InscatterTexel {
 
 // What texel (x, y, z) of the inscatter table stands for; ν = μ·μs when there is one ν slice.
 fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTexel {
+    let u_r = (f32(texel.z) + 0.5) / f32(sizes.inscatter.w);
+    let x_r = unit_from_texel_centre(u_r, sizes.inscatter.w);
+    var r: f32;
+    var h0: f32;
+    if (SKYLUT_LINEAR_MAPPING) {
+        h0 = p.max_view_height * x_r;
+        r = min(p.bottom_radius + h0, p.top_radius);
+    } else {
+        let rho = inscatter_rho_max(p) * x_r;
+        r = radius_from_rho(p, rho);
+        h0 = height_from_rho(p, rho);
+    }
+    return inscatter_texel_at(p, texel, sizes, r, h0, x_r);
+}
+
+// inscatter_texel with the texel's radius given as r, its altitude h0 (exact) and its unit
+// height coordinate x_r: the multiple-scattering bake evaluates the ground rays of the bottom
+// row slightly above the ground. Twin of skylut::mapping::inscatter_texel_at.
+fn inscatter_texel_at(p: Planet, texel: vec3<u32>, sizes: LutSizes, r_in: f32, h0_in: f32, x_r: f32) -> InscatterTexel {
     let h = horizon_length(p);
     let nu_index = texel.x / sizes.inscatter.y;
     let mu_s_index = texel.x % sizes.inscatter.y;
     let u_mu_s = (f32(mu_s_index) + 0.5) / f32(sizes.inscatter.y);
     let u_mu = (f32(texel.y) + 0.5) / f32(sizes.inscatter.z);
-    let u_r = (f32(texel.z) + 0.5) / f32(sizes.inscatter.w);
-    let x_r = unit_from_texel_centre(u_r, sizes.inscatter.w);
     var out: InscatterTexel;
     var sin_view: f32;
+    out.r = r_in;
+    out.h0 = h0_in;
     if (SKYLUT_LINEAR_MAPPING) {
         // Height linear over [0, max_view_height]; μ = 2x − 1 (1 − μ² = 4x(1 − x)); the ray's
         // own μ decides ground or sky; μs linear over [μs_min, 1].
-        out.h0 = p.max_view_height * x_r;
-        out.r = min(p.bottom_radius + out.h0, p.top_radius);
         let x = unit_from_texel_centre(u_mu, sizes.inscatter.z);
         out.mu = 2.0 * x - 1.0;
         sin_view = 2.0 * sqrt(max(x * (1.0 - x), 0.0));
@@ -200,10 +217,8 @@ fn inscatter_texel(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTex
         out.mu_s = p.mu_s_min + unit_from_texel_centre(u_mu_s, sizes.inscatter.y) * (1.0 - p.mu_s_min);
     } else {
         let rho = inscatter_rho_max(p) * x_r;
-        let r = radius_from_rho(p, rho);
+        let r = out.r;
         let half_rows = sizes.inscatter.z / 2u;
-        out.r = r;
-        out.h0 = height_from_rho(p, rho);
         // μ through 1 ± μ, exact near straight down/up (see mapping.rs).
         let h0 = out.h0;
         if (u_mu < 0.5) {

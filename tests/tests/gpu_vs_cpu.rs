@@ -37,6 +37,11 @@ fn compare(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]]) -> f64 {
 }
 
 fn compare_above(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]], floor: f64) -> f64 {
+    compare_where(name, gpu, cpu, floor, |_| true)
+}
+
+/// [`compare_above`] over the texels `keep` accepts (all are checked finite and ≥ 0).
+fn compare_where(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]], floor: f64, keep: impl Fn(usize) -> bool) -> f64 {
     assert_eq!(gpu.len(), cpu.len());
     let max = cpu.iter().flatten().fold(0.0f32, |m, v| m.max(*v)) as f64;
     let mut worst = 0.0f64;
@@ -45,7 +50,7 @@ fn compare_above(name: &str, gpu: &[[f32; 3]], cpu: &[[f32; 3]], floor: f64) -> 
         for k in 0..3 {
             let (g, c) = (g[k] as f64, c[k] as f64);
             assert!(g.is_finite() && g >= 0.0, "{name}[{i}] = {g} on the GPU");
-            if c > floor * max {
+            if c > floor * max && keep(i) {
                 let rel = (g - c).abs() / c;
                 if rel > worst {
                     worst = rel;
@@ -138,7 +143,28 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
     let (c, _) = bake_cpu(atmosphere, &options);
     let (g, c) = (g.multiple.expect("GPU multiple tables"), c.multiple.expect("CPU multiple tables"));
     assert_eq!((g.method, c.method), (method, method));
-    compare_above(&format!("{} radiance", method.name()), &g.radiance, &c.radiance, MULTIPLE_FLOOR);
+    // Rays shorter than SHORT_RAY: the bottom row's near-vertical ground rays, 1 m up. The table
+    // stores L / (1 − T) and 1 − T ≈ τ ≈ 10⁻⁵ there is the difference of two optical depths of
+    // ~0.3 from the optical-depth table: f32 keeps ~2 of its digits (measured 1.3·10⁻³ relative
+    // on a 1.5 m ray, the same in the LUT method, whose sources need no other table), f64 all.
+    // The lookups decode with the same f32 difference, so what is seen is the ray's L, not this.
+    let planet = skylut::lut::planet_for(atmosphere, &options.domain);
+    let sizes = options.multiple.sizes;
+    let lut_sizes = sizes.as_lut_sizes(&options.sizes);
+    let [w, h, _] = sizes.extent();
+    let lifted = planet.bottom_radius + skylut_baker::bake::multiple::GROUND_ROW_HEIGHT;
+    let long_ray = |i: usize| {
+        let i = i as u32;
+        let texel = [i % w, (i / w) % h, i / (w * h)];
+        let t = skylut::mapping::inscatter_texel(&planet, texel, &lut_sizes);
+        let t = if texel[2] == 0 && t.ray_hits_ground {
+            skylut::mapping::inscatter_texel_at(&planet, texel, &lut_sizes, lifted, planet.rho(lifted) / planet.inscatter_rho_max())
+        } else {
+            t
+        };
+        t.ray_length >= SHORT_RAY
+    };
+    compare_where(&format!("{} radiance", method.name()), &g.radiance, &c.radiance, MULTIPLE_FLOOR, long_ray);
     compare_above(&format!("{} irradiance", method.name()), &g.irradiance, &c.irradiance, MULTIPLE_FLOOR);
 }
 
@@ -146,14 +172,19 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
 /// compared to 10⁻³ (the radiance as stored, divided by the ray's opacity 1 − T: the same
 /// factor in both bakes' texel, so the same relative difference as the radiance's). Measured
 /// on these sizes (worst relative difference per decade below the maximum): the radiance of
-/// 2 and 4 orders and of the LUT within 6.3·10⁻⁴ down to 10⁻⁷ of the maximum, the irradiance
-/// within 1.2·10⁻⁴ everywhere. Below 10⁻⁵ lie texels lit only by a sun below the horizon
+/// 2 and 4 orders and of the LUT within 6.3·10⁻⁴ down to 10⁻⁷ of the maximum (8.6·10⁻⁴ on
+/// the bottom row's ground rays of 100 m and more, baked 1 m up, where f32 geometry is
+/// coarsest), the irradiance within 1.2·10⁻⁴ everywhere. Below 10⁻⁵ lie texels lit only by a sun below the horizon
 /// through grazing paths, where the optical depths (τ up to ~40 in blue) turn the f32
 /// geometry's and the optical-depth tables' 10⁻⁴ into ~τ·10⁻⁴ (1.3·10⁻³ at 10⁻⁸ of the
 /// maximum, 4 orders), and the sun-zenith column at exactly the lowest covered μs, where f32
 /// and f64 can disagree on whether the sun is inside the covered range: values that do not
 /// matter for an image.
 const MULTIPLE_FLOOR: f64 = 1e-5;
+
+/// Length (m) under which a multiple-scattering texel's ray is left out of the comparison (see
+/// `check_multiple`).
+const SHORT_RAY: f64 = 100.0;
 
 #[test]
 fn gpu_matches_cpu_two_orders() {

@@ -134,7 +134,7 @@ pub fn bake_gpu_reporting(
         // sky.wgsl, so its Mie switch is the atmosphere's (`luts` has no Mie table yet).
         let mut constants = stage_constants(&luts);
         constants.push((skylut::mapping::WGSL_HAS_MIE, if atmosphere.mie_enabled { 1.0 } else { 0.0 }));
-        passes.extend(super::gpu_multiple::run_multiple(&mut chain, options, method, &bake, bytemuck::bytes_of(&sky), &constants)?);
+        passes.extend(super::gpu_multiple::run_multiple(&mut chain, atmosphere, options, method, &bake, bytemuck::bytes_of(&sky), &constants)?);
     }
 
     on_pass("readback");

@@ -13,10 +13,12 @@
 
 use super::gpu_bake::{BakeUniforms, ATMOSPHERE, BAKE_COMMON, GEOMETRY, INTEGRATE, MAPPING, NORMALIZATION, SKY};
 use super::graph::{Binding, Chain, Pass};
-use super::multiple::sphere_directions;
+use super::multiple::{gathering_directions, hemisphere_directions, Direction, GROUND_ROW_HEIGHT};
 use super::BakeOptions;
 use crate::gpu::GpuError;
-use skylut::MultipleMethod;
+use skylut::lut::planet_for;
+use skylut::mapping::inscatter_texel;
+use skylut::{Atmosphere, MultipleMethod};
 use std::time::{Duration, Instant};
 
 /// The `Multiple` uniform block of `runtime/shaders/bake_multiple.wgsl` (group 2, binding 0).
@@ -29,7 +31,7 @@ pub struct MultipleUniforms {
     pub grid_inscatter_sizes: [u32; 4],
     /// The irradiance table's mu_s, r, 0, 0.
     pub irradiance_sizes: [u32; 4],
-    /// Directions of the gathering sphere.
+    /// Directions per row of the bound `directions` buffer.
     pub direction_count: u32,
     /// What the incoming radiance reads: [`SOURCE_SINGLE`] or [`SOURCE_TABLE`].
     pub source: u32,
@@ -37,6 +39,9 @@ pub struct MultipleUniforms {
     pub bounce: u32,
     /// Axes of Hillaire's Ψ table.
     pub psi_size: u32,
+    /// Height (m) of the bottom row's ground rays ([`GROUND_ROW_HEIGHT`]).
+    pub ground_row_height: f32,
+    pub _pad: [f32; 3],
 }
 
 /// The single-scattering tables (order 1), phases applied.
@@ -51,17 +56,20 @@ pub const BOUNCE_SUN: u32 = 1;
 pub const BOUNCE_TABLE: u32 = 2;
 
 impl MultipleUniforms {
-    pub fn new(options: &BakeOptions, source: u32, bounce: u32) -> MultipleUniforms {
+    /// The uniforms of a pass reading `directions` rows of `direction_count` each.
+    pub fn new(options: &BakeOptions, source: u32, bounce: u32, direction_count: u32) -> MultipleUniforms {
         let m = options.multiple;
         let s = options.sizes;
         MultipleUniforms {
             grid_optical_depth_sizes: [s.optical_depth_mu, s.optical_depth_r, 0, 0],
             grid_inscatter_sizes: [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r],
             irradiance_sizes: [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 0, 0],
-            direction_count: 2 * m.directions * m.directions,
+            direction_count,
             source,
             bounce,
             psi_size: m.psi_size,
+            ground_row_height: GROUND_ROW_HEIGHT as f32,
+            _pad: [0.0; 3],
         }
     }
 }
@@ -76,6 +84,21 @@ struct DirectionTexel {
     sin_phi: f32,
     solid_angle: f32,
     _pad: [f32; 3],
+}
+
+/// The GPU layout of a list of directions.
+fn texels_of(directions: &[Direction]) -> Vec<DirectionTexel> {
+    directions
+        .iter()
+        .map(|d| DirectionTexel {
+            mu: d.mu as f32,
+            sin: d.sin as f32,
+            cos_phi: d.cos_phi as f32,
+            sin_phi: d.sin_phi as f32,
+            solid_angle: d.solid_angle as f32,
+            _pad: [0.0; 3],
+        })
+        .collect()
 }
 
 const BAKE_MULTIPLE: &str = include_str!("../../../runtime/shaders/bake_multiple.wgsl");
@@ -110,6 +133,7 @@ pub const IRRADIANCE: &str = "irradiance_total";
 /// `psi_ms` before it).
 pub fn run_multiple(
     chain: &mut Chain,
+    atmosphere: &Atmosphere,
     options: &BakeOptions,
     method: MultipleMethod,
     bake: &BakeUniforms,
@@ -117,21 +141,31 @@ pub fn run_multiple(
     constants: &[(&str, f64)],
 ) -> Result<Vec<(&'static str, Duration)>, GpuError> {
     let m = options.multiple;
-    let directions: Vec<DirectionTexel> = sphere_directions(m.directions)
-        .iter()
-        .map(|d| DirectionTexel {
-            mu: d.mu as f32,
-            sin: d.sin as f32,
-            cos_phi: d.cos_phi as f32,
-            sin_phi: d.sin_phi as f32,
-            solid_angle: d.solid_angle as f32,
-            _pad: [0.0; 3],
-        })
-        .collect();
+    let a = atmosphere;
+    // The gathering sphere at the radius of each height row of the multiple table (that of its
+    // (r, μs) pairs: texel (μs, μ row 0, r), the bottom row lifted as the bake lifts its ground
+    // rays), of each row of the Ψ table, and the hemisphere of the irradiance.
+    let planet = planet_for(a, &options.domain);
+    let lut_sizes = m.sizes.as_lut_sizes(&options.sizes);
+    let row_radius = |z: u32| {
+        let t = inscatter_texel(&planet, [0, 0, z], &lut_sizes);
+        if z == 0 && t.ray_hits_ground { planet.bottom_radius + GROUND_ROW_HEIGHT } else { t.r }
+    };
+    let gathering: Vec<DirectionTexel> = (0..m.sizes.r).flat_map(|z| texels_of(&gathering_directions(m.directions, row_radius(z), a.bottom_radius))).collect();
+    let psi_radius = |j: u32| {
+        let r = planet.bottom_radius + (planet.top_radius - planet.bottom_radius) * j as f64 / (m.psi_size - 1) as f64;
+        r.clamp(planet.bottom_radius + 1.0, planet.top_radius - 1.0)
+    };
+    let psi_gathering: Vec<DirectionTexel> = (0..m.psi_size).flat_map(|j| texels_of(&gathering_directions(m.directions, psi_radius(j), a.bottom_radius))).collect();
+    let hemisphere = texels_of(&hemisphere_directions(m.directions));
+    let sphere_count = (gathering.len() / m.sizes.r as usize) as u32;
+    let hemisphere_count = hemisphere.len() as u32;
+    chain.buffer_init("gathering", bytemuck::cast_slice(&gathering))?;
+    chain.buffer_init("psi_gathering", bytemuck::cast_slice(&psi_gathering))?;
+    chain.buffer_init("hemisphere", bytemuck::cast_slice(&hemisphere))?;
     let texels = m.sizes.texel_count();
     let irradiance_texels = m.irradiance_sizes.texel_count();
     let pairs = (m.sizes.mu_s * m.sizes.r) as usize;
-    chain.buffer_init("directions", bytemuck::cast_slice(&directions))?;
     chain.buffer(RADIANCE, texels)?;
     chain.buffer(IRRADIANCE, irradiance_texels)?;
     chain.buffer("irradiance0", irradiance_texels)?;
@@ -139,10 +173,12 @@ pub fn run_multiple(
     let table_invocations = m.sizes.extent();
     let irradiance_invocations = [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 1];
     let shaders = shaders();
-    let single = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_SINGLE, BOUNCE_NONE)).to_vec();
-    let table = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_TABLE, BOUNCE_NONE)).to_vec();
-    let first = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_SINGLE, BOUNCE_SUN)).to_vec();
-    let later = bytemuck::bytes_of(&MultipleUniforms::new(options, SOURCE_TABLE, BOUNCE_TABLE)).to_vec();
+    let uniforms = |source, bounce, count| bytemuck::bytes_of(&MultipleUniforms::new(options, source, bounce, count)).to_vec();
+    let single = uniforms(SOURCE_SINGLE, BOUNCE_NONE, hemisphere_count);
+    let table = uniforms(SOURCE_TABLE, BOUNCE_NONE, hemisphere_count);
+    let first = uniforms(SOURCE_SINGLE, BOUNCE_SUN, sphere_count);
+    let later = uniforms(SOURCE_TABLE, BOUNCE_TABLE, sphere_count);
+    let psi_uniforms = uniforms(SOURCE_SINGLE, BOUNCE_NONE, sphere_count);
     let p = PassMaker { shaders: &shaders, sky, bake: bytemuck::bytes_of(bake), constants };
     let irradiance_pass = |uniforms, table_in, n: u32| {
         p.pass(
@@ -151,7 +187,7 @@ pub fn run_multiple(
             vec![
                 (1, Binding::Storage(table_in)),
                 (2, Binding::Storage(IRRADIANCE_PING_PONG[((n + 1) % 2) as usize])),
-                (3, Binding::Storage("directions")),
+                (3, Binding::Storage("hemisphere")),
                 (4, Binding::StorageWrite(IRRADIANCE_PING_PONG[(n % 2) as usize])),
                 (5, Binding::StorageWrite(IRRADIANCE)),
             ],
@@ -163,7 +199,7 @@ pub fn run_multiple(
         MultipleMethod::Orders(orders) => {
             chain.buffer("order", texels)?;
             chain.buffer("density", 2 * texels)?; // G_R and G_M interleaved
-            chain.buffer("incoming", pairs * directions.len())?;
+            chain.buffer("incoming", pairs * sphere_count as usize)?;
             let start = Instant::now();
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
             // sunlit ground; later orders from "order" over the ground lit by E_{n−2}.
@@ -173,11 +209,11 @@ pub fn run_multiple(
                 let incoming = vec![
                     (1, Binding::Storage("order")),
                     (2, Binding::Storage(IRRADIANCE_PING_PONG[(n % 2) as usize])),
-                    (3, Binding::Storage("directions")),
+                    (3, Binding::Storage("gathering")),
                     (4, Binding::StorageWrite("incoming")),
                 ];
-                passes.push(p.pass("bake_incoming", uniforms, incoming, [directions.len() as u32, m.sizes.mu_s, m.sizes.r]));
-                let density = vec![(3, Binding::Storage("directions")), (4, Binding::StorageWrite("density")), (5, Binding::Storage("incoming"))];
+                passes.push(p.pass("bake_incoming", uniforms, incoming, [sphere_count, m.sizes.mu_s, m.sizes.r]));
+                let density = vec![(3, Binding::Storage("gathering")), (4, Binding::StorageWrite("density")), (5, Binding::Storage("incoming"))];
                 passes.push(p.pass("bake_scattering_density", uniforms, density, table_invocations));
                 let order = vec![(1, Binding::Storage("density")), (4, Binding::StorageWrite("order")), (5, Binding::StorageWrite(RADIANCE))];
                 passes.push(p.pass("bake_multiple_order", uniforms, order, table_invocations));
@@ -189,8 +225,8 @@ pub fn run_multiple(
         MultipleMethod::Lut => {
             chain.buffer("psi", (m.psi_size * m.psi_size) as usize)?;
             let start = Instant::now();
-            let psi = vec![(3, Binding::Storage("directions")), (4, Binding::StorageWrite("psi"))];
-            chain.run(&[p.pass("bake_psi_ms", &single, psi, [m.psi_size, m.psi_size, 1])])?;
+            let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi"))];
+            chain.run(&[p.pass("bake_psi_ms", &psi_uniforms, psi, [m.psi_size, m.psi_size, 1])])?;
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
             let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi"))];
