@@ -123,12 +123,14 @@ fn table_4d_pair(u: vec4<f32>, stride: u32) -> TablePair {
     return out;
 }
 
-// Texture coordinates (u over μs, v over r) of the irradiance table at altitude h: twin of
+// Texture coordinates (u over μs, v over r) of the irradiance table at altitude h: linear in μs
+// from μs_min to 1 and in ρ/ρ_top over the height, texel-centre remapped. Twin of
 // skylut::multiple::irradiance_uv.
-fn irradiance_uv(h: f32, mu_s: f32) -> vec2<f32> {
+fn irradiance_uv(h_in: f32, mu_s: f32) -> vec2<f32> {
     let p = bake_planet();
+    let h = clamp(h_in, 0.0, p.top_radius - p.bottom_radius);
     let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
-    let x_r = clamp(h / (p.top_radius - p.bottom_radius), 0.0, 1.0);
+    let x_r = clamp(sqrt(h * (2.0 * p.bottom_radius + h)) / horizon_length(p), 0.0, 1.0);
     return vec2<f32>(texel_centre_from_unit(x_mu_s, multiple.irradiance_sizes.x), texel_centre_from_unit(x_r, multiple.irradiance_sizes.y));
 }
 
@@ -148,15 +150,14 @@ fn irradiance_lookup(h: f32, mu_s: f32) -> vec3<f32> {
     return max(mix(a, b, y.f), vec3<f32>(0.0));
 }
 
-// The (r, altitude, μs) that irradiance texel (x, y) stands for: twin of
+// The (r, altitude, μs) that irradiance texel (x, y) stands for (rows even in ρ): twin of
 // skylut::multiple::irradiance_texel.
 fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
     let p = bake_planet();
     let n = multiple.irradiance_sizes;
     let x_mu_s = f32(texel.x) / f32(n.x - 1u);
-    let x_r = f32(texel.y) / f32(n.y - 1u);
-    let h = x_r * (p.top_radius - p.bottom_radius);
-    return vec3<f32>(p.bottom_radius + h, h, p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
+    let rho = f32(texel.y) / f32(n.y - 1u) * horizon_length(p);
+    return vec3<f32>(radius_from_rho(p, rho), height_from_rho(p, rho), p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
 }
 
 // inscatter_uvwz over `multiple.grid` with the altitude h = r − bottom given exactly: the
