@@ -14,14 +14,15 @@
 //! `bake_multiple_cpu` on the same single-scattering tables, and Hillaire's Ψ table alone
 //! (`psi_ms`: the GPU pass against `multiple::psi_ms`), printed with their ratios. With
 //! `SKYLUT_BENCH_FULL=1` also the knobs that trade the passes' cost for accuracy: coarser
-//! gathering spheres (6 and 4 zenith bands: 72 and 32 directions instead of 128) and a
-//! multiple table of half the default axes (4 × 16 × 32 × 8, 1/16 of the texels).
+//! gathering spheres (8 and 4 zenith bands: 128 and 32 directions instead of the default 12
+//! bands' 288) and a multiple table of half the default axes (4 × 16 × 32 × 8, 1/16 of the
+//! texels).
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use skylut::{Atmosphere, LutSizes, MultipleMethod, MultipleSizes, Precision};
-use skylut_baker::bake::multiple::{bake_multiple_cpu, psi_ms, MultipleOptions};
+use skylut_baker::bake::multiple::{bake_multiple_cpu, psi_ms, MultipleOptions, DEFAULT_DIRECTIONS};
 use skylut_baker::bake::quadrature::gauss_legendre;
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, BakeReport};
 use std::time::{Duration, Instant};
@@ -99,7 +100,7 @@ fn multiple_at_default_sizes(atmosphere: &Atmosphere, gpu: Option<&skylut_baker:
     let default_sizes = MultipleSizes::default();
     let half_axes = MultipleSizes { nu: 4, mu_s: 16, mu: 32, r: 8 };
     let configurations: &[(u32, MultipleSizes)] =
-        if common::full() { &[(8, default_sizes), (6, default_sizes), (4, default_sizes), (8, half_axes)] } else { &[(8, default_sizes)] };
+        if common::full() { &[(DEFAULT_DIRECTIONS, default_sizes), (8, default_sizes), (4, default_sizes), (DEFAULT_DIRECTIONS, half_axes)] } else { &[(DEFAULT_DIRECTIONS, default_sizes)] };
     for &(directions, sizes) in configurations {
         for method in [MultipleMethod::Orders(4), MultipleMethod::Lut] {
             let multiple = MultipleOptions { method: Some(method), directions, sizes, ..MultipleOptions::default() };

@@ -123,8 +123,8 @@ fn gpu_matches_cpu_without_mie() {
 // Multiple scattering: the GPU passes (runtime/shaders/bake_multiple.wgsl and one file per pass)
 // against their float64 twins (baker/src/bake/multiple.rs), on small tables.
 
-/// Small multiple-scattering tables, the default gathering sphere (8 zenith bands × 16
-/// azimuths, so the passes loop over as many directions as a default bake).
+/// Small multiple-scattering tables and an 8-band gathering sphere (× 16 azimuths; the
+/// default has 12 bands).
 fn multiple_options(method: MultipleMethod) -> MultipleOptions {
     MultipleOptions {
         method: Some(method),
