@@ -1,7 +1,9 @@
 //! The CPU API `Sky` on one thread: `sky_radiance`, `transmittance` (whole ray),
 //! `sun_irradiance`, their batch forms, and the per-sun precomputation `Sky::for_sun`
-//! (`SkyViewLut::radiance`, one bilinear lookup pair per view). 1000 view directions over the
-//! sphere from 300 m, sun 60° from the zenith; criterion reports elements/s.
+//! (`SkyViewLut::radiance`, one bilinear lookup pair per view), beside the f64 path they
+//! replace (`Sky::sample`, `f64_*`). 1000 view directions over the sphere from 300 m, sun 60°
+//! from the zenith (day) and 93° (twilight: rays the Earth's shadow cuts take the f64
+//! normalization); criterion reports elements/s.
 
 mod common;
 
@@ -30,6 +32,12 @@ fn bench_cpu_api(c: &mut Criterion) {
     let height = 300.0;
     let mut group = c.benchmark_group("cpu_api");
     group.throughput(Throughput::Elements(views.len() as u64));
+    group.bench_function("f64_sky_radiance", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, sun, None).radiance[1] as f32).sum::<f32>())
+    });
+    group.bench_function("f64_transmittance", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, sun, None).transmittance[1] as f32).sum::<f32>())
+    });
     group.bench_function("sky_radiance", |b| {
         b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, sun).y).sum::<f32>())
     });
@@ -42,6 +50,14 @@ fn bench_cpu_api(c: &mut Criterion) {
     let mut out = vec![Vec3::ZERO; views.len()];
     group.bench_function("sky_radiance_batch", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, sun, &mut out)));
     group.bench_function("transmittance_batch", |b| b.iter(|| sky.transmittance_batch(black_box(height), &views, &mut out)));
+    let twilight = Vec3::new(0.0, 93f32.to_radians().sin(), 93f32.to_radians().cos());
+    group.bench_function("f64_sky_radiance_twilight", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, twilight, None).radiance[1] as f32).sum::<f32>())
+    });
+    group.bench_function("sky_radiance_twilight", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, twilight).y).sum::<f32>())
+    });
+    group.bench_function("sky_radiance_batch_twilight", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, twilight, &mut out)));
     let lut = sky.for_sun(height, sun);
     group.bench_function("for_sun_radiance", |b| b.iter(|| views.iter().map(|&v| lut.radiance(&sky, black_box(v)).y).sum::<f32>()));
     group.finish();

@@ -40,6 +40,7 @@ pub mod phase;
 pub mod sun;
 pub mod sun_disk;
 pub mod sky;
+mod sky_f32;
 #[cfg(feature = "gpu")]
 pub mod render;
 #[cfg(feature = "gpu")]

@@ -13,9 +13,10 @@
 use crate::aerial::{aerial_perspective, AerialError, AerialMode, AerialPerspective};
 use crate::atmosphere::Atmosphere;
 use crate::format::{load_luts, LutError};
-use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
+use crate::geometry::{horizon_mu, ray_hits_ground, sun_visible_fraction, view_sun_cosine};
 use crate::mapping::Planet;
 use crate::lut::{Luts, RaySample};
+use crate::sky_f32::HotPath;
 use crate::sky_view::SkyViewLut;
 use glam::{DVec3, Vec3};
 use std::path::Path;
@@ -26,6 +27,8 @@ pub struct Sky {
     luts: Luts,
     /// `luts.planet()`, computed once (the hot paths look tables up without rebuilding it).
     planet: Planet,
+    /// The per-set constants of the f32 hot path (`sky_radiance`, `transmittance`).
+    hot: HotPath,
 }
 
 /// A view ray moved into the atmosphere: see [`atmosphere_entry`].
@@ -75,7 +78,8 @@ impl Sky {
     /// Wraps tables already in memory.
     pub fn new(luts: Luts) -> Sky {
         let planet = luts.planet();
-        Sky { luts, planet }
+        let hot = HotPath::new(&luts);
+        Sky { luts, planet, hot }
     }
 
     /// Loads a baked directory (see `docs/FORMAT.md`).
@@ -126,32 +130,18 @@ impl Sky {
     }
 
     /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), single scattering with the phase
-    /// functions applied, sun disk excluded.
+    /// functions applied, sun disk excluded. The f32 hot path (`sky_f32.rs`): the radiance of
+    /// [`Sky::sample`] (the f64 path) to ≤ 10⁻⁵ relative, several times faster.
     pub fn sky_radiance(&self, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
-        to_vec3(self.sample(height, view, sun, None).radiance)
+        self.hot.sky_radiance(&self.luts, height, view, sun)
     }
 
     /// Transmittance of the view ray to the ground or the top of the atmosphere, or over its
-    /// first `distance` metres (dimensionless). Only the optical-depth table is read (two
-    /// lookups, the set's planet precomputed): the transmittance of [`Sky::sample`] without its
-    /// inscatter lookups, the same numbers.
+    /// first `distance` metres (dimensionless). Only the optical-depth table is read (one
+    /// lookup for a whole ray to the top, two otherwise), in the f32 hot path: the
+    /// transmittance of [`Sky::sample`] to ≤ 10⁻⁵ relative.
     pub fn transmittance(&self, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
-        let Some(e) = self.enter(height, view, Vec3::Z) else { return Vec3::ONE };
-        let p = &self.planet;
-        // Luts::sample's ray: r clamped to the top, the length to the ground or the top.
-        let r = (p.bottom_radius + e.height.max(0.0)).min(p.top_radius);
-        let mu = e.mu.clamp(-1.0, 1.0);
-        let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
-        let full_length = if hits_ground { distance_to_bottom(r, mu, p.bottom_radius) } else { distance_to_top(r, mu, p.top_radius) };
-        let d = distance.map_or(full_length, |s| (s as f64 - e.advanced).max(0.0).clamp(0.0, full_length));
-        // A whole ray to the top needs one lookup: τ(top, μ ≥ 0) of the far end is the table's
-        // top row, zero (a zero-length ray), so the segment difference is τ(r, μ) itself.
-        let tau = if !hits_ground && d >= full_length {
-            self.luts.optical_depth_to_top_with(p, r, mu)
-        } else {
-            self.luts.optical_depth_segment_with(p, r, mu, d, hits_ground)
-        };
-        Vec3::new((-tau[0]).exp() as f32, (-tau[1]).exp() as f32, (-tau[2]).exp() as f32)
+        self.hot.transmittance(&self.luts, height, view, distance)
     }
 
     /// Whether the view ray hits the ground (after moving a viewer in space to the atmosphere).
@@ -247,20 +237,18 @@ impl Sky {
 
     /// [`Sky::sky_radiance`] for many view directions from one viewer and sun: `out[i]` for
     /// `views[i]` (the slices must have the same length, else it panics naming both lengths).
+    /// Equal to the scalar calls; what depends only on the viewer and the sun is computed once.
     pub fn sky_radiance_batch(&self, height: f32, views: &[Vec3], sun: Vec3, out: &mut [Vec3]) {
         assert_eq!(views.len(), out.len(), "sky_radiance_batch: {} views, {} outputs", views.len(), out.len());
-        for (o, &v) in out.iter_mut().zip(views) {
-            *o = self.sky_radiance(height, v, sun);
-        }
+        self.hot.sky_radiance_batch(&self.luts, height, views, sun, out);
     }
 
     /// [`Sky::transmittance`] of the whole ray for many view directions from one viewer:
-    /// `out[i]` for `views[i]` (same lengths, else it panics naming both).
+    /// `out[i]` for `views[i]` (same lengths, else it panics naming both). Equal to the scalar
+    /// calls.
     pub fn transmittance_batch(&self, height: f32, views: &[Vec3], out: &mut [Vec3]) {
         assert_eq!(views.len(), out.len(), "transmittance_batch: {} views, {} outputs", views.len(), out.len());
-        for (o, &v) in out.iter_mut().zip(views) {
-            *o = self.transmittance(height, v, None);
-        }
+        self.hot.transmittance_batch(&self.luts, height, views, out);
     }
 }
 
@@ -269,6 +257,7 @@ pub fn nu_from_angles(view_zenith: f64, sun_zenith: f64, azimuth: f64) -> f64 {
     view_sun_cosine(view_zenith.cos(), sun_zenith.cos(), azimuth)
 }
 
+#[cfg(test)]
 fn to_vec3(v: [f64; 3]) -> Vec3 {
     Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
 }

@@ -242,6 +242,58 @@ proptest! {
     }
 }
 
+/// The hot path's bound against the f64 path, per channel: 10⁻⁵ relative, the target
+/// (what its f32 arithmetic keeps: the ray geometry and texel choice are the f64 path's own
+/// operations, the table sums, model column and exponentials f32 to a few ulp), plus 10⁻³⁰
+/// absolute (W m⁻² sr⁻¹ nm⁻¹ or dimensionless): values near f32's smallest normal (1.2·10⁻³⁸),
+/// such as e^{−τ} through 100× dense air, where the f32 exponential flushes to 0 below e^{−87}.
+fn hot_path_close(what: &str, fast: Vec3, full: [f64; 3]) -> Result<(), TestCaseError> {
+    for c in 0..3 {
+        let (a, b) = (fast[c] as f64, full[c] as f32 as f64);
+        prop_assert!((a - b).abs() <= 1e-5 * b.abs() + 1e-30, "{}: channel {}: hot path {} vs f64 path {} ({:e} relative)", what, c, a, b, (a - b).abs() / b.abs());
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4096, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// The f32 hot path (`Sky::sky_radiance`, `Sky::transmittance`, their batches) equals the
+    /// f64 path (`Sky::sample`) over the whole domain, every atmosphere, viewers in space
+    /// included; on the small bakes and, for the default Earth tables, the committed set.
+    #[test]
+    fn hot_path_matches_the_f64_path(q in any_query(), view_az in 0.0..(2.0 * PI), committed in proptest::bool::ANY) {
+        static EARTH: OnceLock<Sky> = OnceLock::new();
+        let small;
+        let sky = if committed && q.atmosphere == 0 {
+            EARTH.get_or_init(Sky::earth)
+        } else {
+            small = Sky::new(baked()[q.atmosphere].1.clone());
+            &small
+        };
+        let view = direction(q.mu, view_az);
+        let sun = direction(q.mu_s, view_az + q.azimuth);
+        let h = q.height as f32;
+        let what = format!("{q:?} committed {committed}");
+        let full = sky.sample(h, view, sun, None);
+        hot_path_close(&format!("{what} radiance"), sky.sky_radiance(h, view, sun), full.radiance)?;
+        hot_path_close(&format!("{what} transmittance"), sky.transmittance(h, view, None), full.transmittance)?;
+        let d = q.distance.map(|d| d as f32);
+        hot_path_close(&format!("{what} transmittance over {d:?}"), sky.transmittance(h, view, d), sky.sample(h, view, sun, d).transmittance)?;
+        // Batches of views around this one: each equals its scalar call exactly.
+        let views: Vec<Vec3> = (0..5).map(|i| direction((q.mu - 0.3 * i as f64).clamp(-1.0, 1.0), view_az + i as f64)).collect();
+        let mut out = vec![Vec3::ZERO; views.len()];
+        sky.sky_radiance_batch(h, &views, sun, &mut out);
+        for (v, o) in views.iter().zip(&out) {
+            prop_assert_eq!(*o, sky.sky_radiance(h, *v, sun), "{} radiance batch", what);
+        }
+        sky.transmittance_batch(h, &views, &mut out);
+        for (v, o) in views.iter().zip(&out) {
+            prop_assert_eq!(*o, sky.transmittance(h, *v, None), "{} transmittance batch", what);
+        }
+    }
+}
+
 proptest! {
     // The reference integrates every query from scratch: few cases, small sample counts.
     #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
