@@ -361,8 +361,9 @@ impl HotPath {
     }
 
     /// The per-viewer part of a radiance lookup, for a viewer at `height` (m, in the
-    /// atmosphere) and a sun at zenith cosine `mu_s`.
-    pub(crate) fn viewer(&self, luts: &Luts, height: f64, mu_s: f64) -> Viewer {
+    /// atmosphere) and a sun at zenith cosine `mu_s`; the sunlight at the viewer only
+    /// `with_sunlight` (else 1: only rays that hit the ground use it).
+    pub(crate) fn viewer(&self, luts: &Luts, height: f64, mu_s: f64, with_sunlight: bool) -> Viewer {
         let p = &self.planet;
         let s = &luts.sizes;
         let r = (p.bottom_radius + height.max(0.0)).min(p.top_radius);
@@ -377,7 +378,7 @@ impl HotPath {
         let (z0, z1, fz) = texel_pair(u_r, s.inscatter_r as usize);
         let (x0, x1, fx) = texel_pair(u_mu_s, s.inscatter_mu_s as usize);
         // Luts::sun_transmittance, in f32.
-        let sun_at_viewer = if self.sun_attenuation {
+        let sun_at_viewer = if self.sun_attenuation && with_sunlight {
             let tau = self.optical_depth_to_top(luts, r, mu_s.max(horizon_mu(r, p.bottom_radius)));
             let t = exp4([-tau[0] as f32, -tau[1] as f32, -tau[2] as f32, 0.0]);
             [t[0], t[1], t[2]]
@@ -407,7 +408,10 @@ impl HotPath {
         if e.mu_s < self.planet.mu_s_min {
             return Vec3::ZERO;
         }
-        let viewer = self.viewer(luts, e.height, e.mu_s);
+        // The sunlight at the viewer only matters to ground rays (one more table lookup).
+        let r = (self.planet.bottom_radius + e.height.max(0.0)).min(self.planet.top_radius);
+        let ground = ray_hits_ground(r, e.mu.clamp(-1.0, 1.0), self.planet.bottom_radius);
+        let viewer = self.viewer(luts, e.height, e.mu_s, ground);
         self.radiance_from(luts, &viewer, e.mu, e.nu)
     }
 
@@ -427,7 +431,7 @@ impl HotPath {
             out.fill(Vec3::ZERO);
             return;
         }
-        let viewer = self.viewer(luts, h, sun.z);
+        let viewer = self.viewer(luts, h, sun.z, true);
         for (o, &v) in out.iter_mut().zip(views) {
             let v = v.as_dvec3().normalize_or(DVec3::Z);
             *o = self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
