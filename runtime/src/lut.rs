@@ -16,6 +16,7 @@ use crate::atmosphere::Atmosphere;
 use crate::exr_io::Precision;
 use crate::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use crate::mapping::{inscatter_uvwz, optical_depth_uv, LutDomain, LutSizes, Planet};
+use crate::multiple::MultipleScattering;
 use crate::normalization::{decode_inscatter, inscatter_normalization, sun_axis_blend, InscatterEncoding, NormalizationModel};
 use crate::phase::{mie_phase, rayleigh_phase};
 
@@ -45,13 +46,16 @@ pub struct Luts {
     /// Mie inscatter, phase-free (W m⁻² nm⁻¹); empty when the atmosphere has Mie disabled
     /// (see [`Luts::has_mie`]).
     pub mie: Vec<[f32; 3]>,
+    /// Multiple scattering (orders ≥ 2) and the sky-irradiance table, when the set was baked
+    /// with them ([`crate::multiple`]); `None` for a single-scattering set.
+    pub multiple: Option<MultipleScattering>,
 }
 
 /// Sky radiance and transmittance along one view ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RaySample {
-    /// Single-scattered radiance reaching the viewer, phase applied, sun disk excluded
-    /// (W m⁻² sr⁻¹ nm⁻¹).
+    /// Scattered radiance reaching the viewer, phase applied, sun disk excluded
+    /// (W m⁻² sr⁻¹ nm⁻¹): single scattering, plus the orders ≥ 2 when the set has them.
     pub radiance: [f64; 3],
     /// Transmittance of the ray (to the ground, the top, or the segment's end).
     pub transmittance: [f64; 3],
@@ -71,12 +75,14 @@ impl Luts {
 
     /// The WGSL pipeline-overridable constants a pipeline sampling these tables through
     /// `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl` must be built with:
+    /// `SKYLUT_HAS_MULTIPLE` (a set with multiple scattering),
     /// `SKYLUT_LINEAR_MAPPING` (the parameterization), `SKYLUT_HAS_MIE`, `SKYLUT_SHADOW_MODEL` and
     /// `SKYLUT_GEOMETRIC_SUN` (the [`InscatterEncoding`] of `normalization.wgsl`), as wgpu's
     /// `PipelineCompilationOptions::constants` take them (1.0 = true).
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 4] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 5] {
         let flag = |on: bool| if on { 1.0 } else { 0.0 };
         [
+            (crate::multiple::WGSL_HAS_MULTIPLE, flag(self.multiple.is_some())),
             crate::mapping::wgsl_linear_mapping_constant(self.domain.parameterization),
             (crate::mapping::WGSL_HAS_MIE, flag(self.has_mie())),
             (crate::normalization::WGSL_SHADOW_MODEL, flag(self.encoding.shadow_model)),
@@ -277,7 +283,66 @@ impl Luts {
         }
         let a = &self.atmosphere;
         let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
-        RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
+        let mut radiance: [f64; 3] = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
+        if self.multiple.is_some() {
+            let mut m = self.multiple_radiance(r, mu, mu_s, nu, hits_ground);
+            if d < full_length {
+                let r_p = radius_along_ray(r, mu, d);
+                let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
+                let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
+                let m_p = self.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground);
+                for c in 0..3 {
+                    m[c] = (m[c] - transmittance[c] * m_p[c]).max(0.0);
+                }
+            }
+            for c in 0..3 {
+                radiance[c] += m[c];
+            }
+        }
+        RaySample { radiance, transmittance }
+    }
+
+    /// Radiance of the scattering orders ≥ 2 along the whole ray (r, μ) to the ground or the
+    /// top, sun at (μs, ν) (W m⁻² sr⁻¹ nm⁻¹); zero for a set without multiple scattering.
+    pub fn multiple_radiance(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        match &self.multiple {
+            Some(m) => {
+                let planet = self.planet();
+                let r = r.clamp(planet.bottom_radius, planet.top_radius);
+                m.radiance(&planet, &self.sizes, r, mu, mu_s, nu, ray_hits_ground, self.whole_ray_optical_depth(r, mu, ray_hits_ground))
+            }
+            None => [0.0; 3],
+        }
+    }
+
+    /// Optical depth of the whole ray (r, μ) to the ground or the top (from the optical-depth
+    /// table): what the multiple-scattering table is normalized by.
+    pub fn whole_ray_optical_depth(&self, r: f64, mu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        if ray_hits_ground {
+            self.optical_depth_segment(r, mu, distance_to_bottom(r, mu, self.atmosphere.bottom_radius), true)
+        } else {
+            self.optical_depth_to_top(r, mu)
+        }
+    }
+
+    /// Sky irradiance on a horizontal surface at radius r (m) for a sun at zenith cosine μs
+    /// (W m⁻² nm⁻¹): the light of the whole sky, all baked orders, without the direct sun
+    /// ([`Luts::sun_irradiance`]). Zero for a set baked without multiple scattering (it has
+    /// no irradiance table).
+    pub fn sky_irradiance(&self, r: f64, mu_s: f64) -> [f64; 3] {
+        match &self.multiple {
+            Some(m) => m.sky_irradiance(&self.planet(), r, mu_s),
+            None => [0.0; 3],
+        }
+    }
+
+    /// Direct sunlight on a horizontal surface at radius r (m) for a sun at zenith cosine μs
+    /// (W m⁻² nm⁻¹): E_sun·T_sun·(visible fraction of the disk)·max(μs, 0).
+    pub fn sun_irradiance(&self, r: f64, mu_s: f64) -> [f64; 3] {
+        let a = &self.atmosphere;
+        let fraction = crate::geometry::sun_visible_fraction(r, mu_s, a.bottom_radius, a.sun_angular_radius);
+        let t = self.sun_transmittance(r, mu_s);
+        std::array::from_fn(|c| a.solar_irradiance[c] * t[c] * fraction * mu_s.max(0.0))
     }
 }
 
@@ -301,7 +366,7 @@ pub fn planet_for(atmosphere: &Atmosphere, domain: &LutDomain) -> Planet {
 
 /// The two texels a linear filter blends at texture coordinate `u` over `n` texels, and the
 /// weight of the second; clamped to the edge texel centres.
-pub(crate) fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
+fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
     let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
     let i0 = (x.floor() as usize).min(n.saturating_sub(2));
     let i1 = (i0 + 1).min(n - 1);

@@ -129,9 +129,10 @@ impl Sky {
         SkyViewLut::new(self, height, sun, crate::sky_view::SKY_VIEW_SIZE)
     }
 
-    /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), single scattering with the phase
-    /// functions applied, sun disk excluded. The f32 hot path (`sky_f32.rs`): the radiance of
-    /// [`Sky::sample`] (the f64 path) to ≤ 10⁻⁵ relative, several times faster.
+    /// Sky radiance seen along `view` (W m⁻² sr⁻¹ nm⁻¹), with the phase functions applied,
+    /// sun disk excluded: single scattering, plus the orders ≥ 2 when the set has them. The
+    /// f32 hot path (`sky_f32.rs`): the radiance of [`Sky::sample`] (the f64 path) to
+    /// ≤ 10⁻⁵ relative, several times faster.
     pub fn sky_radiance(&self, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
         self.hot.sky_radiance(&self.luts, height, view, sun)
     }
@@ -182,6 +183,18 @@ impl Sky {
             (a.solar_irradiance[1] * transmittance[1] * fraction) as f32,
             (a.solar_irradiance[2] * transmittance[2] * fraction) as f32,
         )
+    }
+
+    /// Sky light on a horizontal surface at `height` (W m⁻² nm⁻¹): the irradiance from the
+    /// whole sky (all baked orders of scattering), without the direct sun
+    /// ([`Sky::sun_irradiance`] times the cosine adds that). The ambient light of the ground
+    /// and of scene objects. Zero for a set baked without multiple scattering (it has no
+    /// irradiance table); heights above the atmosphere read its top.
+    pub fn sky_irradiance(&self, height: f32, sun: Vec3) -> Vec3 {
+        let a = &self.luts.atmosphere;
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        let r = (a.bottom_radius + (height as f64).max(0.0)).min(a.top_radius);
+        to_vec3(self.luts.sky_irradiance(r, sun.z))
     }
 
     /// Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹): the
@@ -257,7 +270,6 @@ pub fn nu_from_angles(view_zenith: f64, sun_zenith: f64, azimuth: f64) -> f64 {
     view_sun_cosine(view_zenith.cos(), sun_zenith.cos(), azimuth)
 }
 
-#[cfg(test)]
 fn to_vec3(v: [f64; 3]) -> Vec3 {
     Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
 }

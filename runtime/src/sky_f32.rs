@@ -54,6 +54,8 @@ pub(crate) struct HotPath {
     shadow_model: bool,
     geometric_sun: bool,
     has_mie: bool,
+    /// The set has multiple scattering (orders ≥ 2), added to the single scattering.
+    has_multiple: bool,
     sun_attenuation: bool,
     /// The vertical Rayleigh column c₀ (m).
     reference_column: f64,
@@ -162,6 +164,7 @@ impl HotPath {
             shadow_model: luts.encoding.shadow_model,
             geometric_sun: luts.encoding.geometric_sun,
             has_mie: luts.has_mie(),
+            has_multiple: luts.multiple.is_some(),
             sun_attenuation: a.sun_attenuation,
             reference_column: c0,
             inv_scale_height: (1.0 / model_scale_height(&planet, c0)) as f32,
@@ -473,7 +476,14 @@ impl HotPath {
         let p_r = rayleigh_phase(nu) as f32;
         let p_m = mie_phase(self.mie_phase, self.mie_g, nu) as f32;
         let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m);
-        Vec3::from_array(rgb)
+        let mut radiance = Vec3::from_array(rgb);
+        if self.has_multiple {
+            // The orders ≥ 2 (a set baked with them): the f64 lookup for now, its own table
+            // sizes; `InscatterTexels::linear` is the f32 form once they share the sizes.
+            let m = luts.multiple_radiance(r, mu, viewer.mu_s, nu, hits_ground);
+            radiance += Vec3::new(m[0] as f32, m[1] as f32, m[2] as f32);
+        }
+        radiance
     }
 
     /// The texels of `Luts::inscatter` at (ν, μs of `viewer`, u_μ, r of `viewer`).
