@@ -140,7 +140,7 @@ impl InscatterTexels {
         let table = self.checked(table);
         let a = self.column(table, self.columns[0]);
         let b = self.column(table, self.columns[1]);
-        a + (b - a) * self.sun_weight
+        a * self.sun_weight_complement + b * self.sun_weight
     }
 }
 
@@ -662,7 +662,7 @@ fn sunlit_model_column(planet: &Planet, r: f64, mu: f64, d: f64, inv_scale_heigh
 }
 
 /// `normalization::sun_axis_blend` over eight lanes: a^{1−f}·b^f where `geometric` and both
-/// are positive normal floats, else a + (b − a)·f (subnormal values, < 1.2·10⁻³⁸, blend
+/// are positive normal floats, else a·(1 − f) + b·f (subnormal values, < 1.2·10⁻³⁸, blend
 /// linearly: a difference far below any radiance that matters). The geometric blend is
 /// written hi·e^{−w·ln(hi/lo)} (hi, lo the larger and smaller value, w the weight of lo): the
 /// logarithm of a ratio near 1 keeps its relative precision where ln a and ln b of values far
@@ -678,7 +678,8 @@ fn sun_axis_blend8(a: [f32; 8], b: [f32; 8], f: f32, one_minus_f: f32, geometric
         let (hi, lo, w_lo) = if a_larger { (a[i], b[i], f) } else { (b[i], a[i], one_minus_f) };
         let ratio = if use_geometric { hi / lo } else { 1.0 };
         let g = hi * exp_f32(-w_lo * ln_f32(ratio));
-        let l = a[i] + (b[i] - a[i]) * f;
+        // a·(1 − f) + b·f with 1 − f from f64: a + (b − a)·f would cancel for f → 1.
+        let l = a[i] * one_minus_f + b[i] * f;
         out[i] = if use_geometric { g } else { l };
     }
     out

@@ -294,6 +294,39 @@ proptest! {
     }
 }
 
+/// The hot path on a set with multiple scattering (orders ≥ 2 added to the single
+/// scattering): equal to the f64 path within [`hot_path_close`]'s bound over a grid of
+/// heights (ground to space), views and suns (day, sunset, twilight, below the covered range).
+#[test]
+fn hot_path_carries_multiple_scattering() {
+    use skylut::{IrradianceSizes, MultipleMethod, MultipleSizes};
+    let mut options = small_options(Precision::Float);
+    options.multiple = skylut_baker::bake::MultipleOptions {
+        method: Some(MultipleMethod::Lut),
+        sizes: MultipleSizes { nu: 2, mu_s: 8, mu: 16, r: 4 },
+        irradiance_sizes: IrradianceSizes { mu_s: 8, r: 4 },
+        directions: 4,
+        psi_size: 8,
+    };
+    let luts = skylut_baker::bake_cpu(&Atmosphere::earth(), &options).0;
+    assert!(luts.multiple.is_some());
+    let sky = Sky::new(luts);
+    let mut checked = 0;
+    for height in [0.0f32, 1000.0, 60_000.0, 1e6] {
+        for sun_zenith in [30.0f64, 89.0, 92.0, 120.0] {
+            let sun = direction(sun_zenith.to_radians().cos(), 0.0);
+            for i in 0..40 {
+                let view = direction((PI * i as f64 / 39.0).cos(), 0.3 * i as f64);
+                let full = sky.sample(height, view, sun, None);
+                let what = format!("h {height} sun {sun_zenith} view {view}");
+                hot_path_close(&what, sky.sky_radiance(height, view, sun), full.radiance).unwrap();
+                checked += (full.radiance[1] > 0.0) as usize;
+            }
+        }
+    }
+    assert!(checked > 200, "{checked} lit rays");
+}
+
 proptest! {
     // The reference integrates every query from scratch: few cases, small sample counts.
     #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
