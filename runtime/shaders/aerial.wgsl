@@ -18,7 +18,7 @@
 
 struct AerialParams {
     atmosphere: Atmosphere,          // atmosphere.wgsl; Mie/ozone off fold to zero coefficients
-    profile_kinds: vec4<u32>,        // rayleigh, mie, ozone: 0 exponential, 1 tent, 2 layers, 3 off
+    profile_kinds: vec4<u32>,        // rayleigh, mie, ozone: DENSITY_* of enums.wgsl
     rayleigh_profile: vec4<f32>,     // exponential: (H, 0, 0, 0); tent: (bottom, peak, top, 0)
     mie_profile: vec4<f32>,
     ozone_profile: vec4<f32>,
@@ -27,9 +27,7 @@ struct AerialParams {
 
 @group(0) @binding(5) var<uniform> aerial: AerialParams;
 
-const AERIAL_PAPER: u32 = 0u;
-const AERIAL_EXPONENTIAL: u32 = 1u;
-const AERIAL_LUT: u32 = 2u;
+// AERIAL_PAPER, AERIAL_EXPONENTIAL, AERIAL_LUT and the DENSITY_* kinds: enums.wgsl.
 
 // Twins of the constants of runtime/src/aerial.rs (checked by tests/tests/aerial_gpu.rs).
 const AERIAL_EXPONENTIAL_PIECES: u32 = 4u;
@@ -142,7 +140,7 @@ fn aerial_tent_mean(q: vec4<f32>, profile: DensityProfile, h0: f32, dh: f32) -> 
 
 // ∫₀^length ρ(h₀ + y·μ) dy (m) along the flat-Earth line. Twin of aerial.rs `flat_column`.
 fn aerial_flat_column(kind: u32, q: vec4<f32>, profile: DensityProfile, h0: f32, mu: f32, length: f32) -> f32 {
-    if (kind == 0u) {
+    if (kind == DENSITY_EXPONENTIAL) {
         // From the line's lower end, exponent capped: see aerial.rs `flat_column`. The cap is 40
         // here (e⁴⁰ ≈ 2·10¹⁷): times a length (≤ 10⁸ m), a coefficient (≤ 10 m⁻¹) and the blend's
         // relative error factor it stays inside f32, whose infinities WGSL does not promise.
@@ -154,10 +152,10 @@ fn aerial_flat_column(kind: u32, q: vec4<f32>, profile: DensityProfile, h0: f32,
         }
         return length * exp(min(-h_low / q.x, 40.0)) * aerial_one_minus_exp_over(x);
     }
-    if (kind == 1u) {
+    if (kind == DENSITY_TENT) {
         return length * aerial_tent_mean(q, profile, h0, length * mu);
     }
-    if (kind == 2u) {
+    if (kind == DENSITY_LAYERS) {
         let dh = length * mu;
         let f0 = profile_density(profile, h0);
         let f1 = profile_density(profile, h0 + 0.25 * dh);

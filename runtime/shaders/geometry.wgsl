@@ -57,12 +57,3 @@ fn sun_mu_along_ray(r: f32, mu_s: f32, nu: f32, t: f32, r_t: f32) -> f32 {
     }
     return clamp((r * mu_s + t * nu) / r_t, -1.0, 1.0);
 }
-
-// Fraction of the sun disk (angular radius alpha) above the horizon at radius r for a sun at
-// zenith cosine mu_s: Bruneton's smoothstep of μs over ±(bottom/r)·α around the horizon cosine
-// there; the altitude h = r − bottom is passed exactly (f32 cannot hold it inside r). Twin of
-// skylut::geometry::sun_visible_fraction.
-fn sun_disk_fraction(r: f32, h: f32, mu_s: f32, bottom: f32, alpha: f32) -> f32 {
-    let half_width = min(bottom / r, 1.0) * alpha;
-    return smoothstep(-half_width, half_width, mu_s - horizon_mu_at_altitude(h, bottom));
-}

@@ -93,8 +93,8 @@ fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3
     return optical_depth(atmosphere, r, mu, distance_to_top(r, mu, atmosphere.top_radius), n);
 }
 
-// Fraction of the sun disk above the horizon at radius r (Bruneton's smoothstep).
+// Fraction of the sun disk above the horizon at radius r (sun_disk.wgsl).
 // The altitude h = r − bottom is passed separately because f32 cannot hold it inside r.
 fn sun_visible_fraction(atmosphere: Atmosphere, r: f32, h: f32, mu_s: f32) -> f32 {
-    return sun_disk_fraction(r, h, mu_s, atmosphere.bottom_radius, atmosphere.sun_angular_radius);
+    return sun_disk_visible_fraction(r, h, mu_s, atmosphere.bottom_radius, atmosphere.sun_angular_radius);
 }

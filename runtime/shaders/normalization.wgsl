@@ -152,7 +152,7 @@ fn one_minus_exp_neg(x: f32) -> f32 {
 fn model_disk_fraction(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, t: f32, sun_angular_radius: f32) -> f32 {
     let r_t = radius_along_ray(r, mu, t);
     let h_t = max(altitude_along_ray_from(r, h0, mu, t, p.bottom_radius), 0.0);
-    return sun_disk_fraction(r_t, h_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), p.bottom_radius, sun_angular_radius);
+    return sun_disk_visible_fraction(r_t, h_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), p.bottom_radius, sun_angular_radius);
 }
 
 // Sorts the first `count` entries of a cut list (at most 8) in place.

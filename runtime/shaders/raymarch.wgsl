@@ -27,7 +27,6 @@ struct Raymarch {
 @group(0) @binding(1) var<uniform> render_view: RenderView;
 
 const RM_PI: f32 = 3.14159265358979;
-const RM_LIMB_U: f32 = 0.6;
 
 fn rm_rayleigh_phase(nu: f32) -> f32 {
     return 3.0 / (16.0 * RM_PI) * (1.0 + nu * nu);
@@ -36,19 +35,11 @@ fn rm_rayleigh_phase(nu: f32) -> f32 {
 fn rm_mie_phase(nu: f32) -> f32 {
     let g = rm.mie_g;
     let denominator = max(1.0 + g * g - 2.0 * g * nu, 1e-12);
-    if (rm.mie_phase_model == 1u) {
+    if (rm.mie_phase_model == MIE_PHASE_CORNETTE_SHANKS) {
         let k = 3.0 / (8.0 * RM_PI) * (1.0 - g * g) / (2.0 + g * g);
         return k * (1.0 + nu * nu) / (denominator * sqrt(denominator));
     }
     return (1.0 - g * g) / (4.0 * RM_PI * denominator * sqrt(denominator));
-}
-
-// Fraction of the sun disk above the horizon at altitude h (radius r).
-fn rm_sun_visible_fraction(r: f32, h: f32, mu_s: f32) -> f32 {
-    let a = rm.atmosphere;
-    let half_width = min(a.bottom_radius / r, 1.0) * a.sun_angular_radius;
-    let x = clamp((mu_s - horizon_mu_at_altitude(h, a.bottom_radius) + half_width) / (2.0 * half_width), 0.0, 1.0);
-    return x * x * (3.0 - 2.0 * x);
 }
 
 // Transmittance of the ray from altitude h (radius r) along μ (below the horizon: grazing) to
@@ -66,7 +57,7 @@ fn rm_transmittance_to_top(r: f32, h: f32, mu_in: f32, steps: u32) -> vec3<f32> 
 }
 
 fn rm_sun_transmittance(r: f32, h: f32, mu_s: f32, steps: u32) -> vec3<f32> {
-    let fraction = rm_sun_visible_fraction(r, h, mu_s);
+    let fraction = sun_disk_visible_fraction(r, h, mu_s, rm.atmosphere.bottom_radius, rm.atmosphere.sun_angular_radius);
     if (fraction <= 0.0) {
         return vec3<f32>(0.0);
     }
@@ -164,7 +155,7 @@ fn rm_sun_irradiance(height_in: f32, sun: vec3<f32>) -> vec3<f32> {
     let a = rm.atmosphere;
     let height = max(height_in, 0.0);
     let r = a.bottom_radius + height;
-    let fraction = rm_sun_visible_fraction(r, height, sun.z);
+    let fraction = sun_disk_visible_fraction(r, height, sun.z, rm.atmosphere.bottom_radius, rm.atmosphere.sun_angular_radius);
     if (fraction <= 0.0) {
         return vec3<f32>(0.0);
     }
@@ -214,9 +205,7 @@ fn rm_view_radiance(height: f32, view_in: vec3<f32>, sun_in: vec3<f32>) -> vec3<
         let alpha = a.sun_angular_radius;
         let x = 2.0 * asin(clamp(0.5 * length(view - sun), 0.0, 1.0)) / alpha;
         if (x <= 1.0) {
-            let mu = sqrt(max(1.0 - x * x, 0.0));
-            let limb = (1.0 - RM_LIMB_U * (1.0 - mu)) / (1.0 - RM_LIMB_U / 3.0);
-            radiance = radiance + rm_sun_irradiance(height, sun) / (RM_PI * alpha * alpha) * limb;
+            radiance = radiance + rm_sun_irradiance(height, sun) / (RM_PI * alpha * alpha) * sun_disk_limb_darkening(x);
         }
     }
     return max(radiance, vec3<f32>(0.0));

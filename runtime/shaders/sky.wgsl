@@ -93,7 +93,7 @@ fn cornette_shanks_phase(g: f32, nu: f32) -> f32 {
 }
 
 fn sky_mie_phase(nu: f32) -> f32 {
-    if (sky.mie_phase_model == 1u) {
+    if (sky.mie_phase_model == MIE_PHASE_CORNETTE_SHANKS) {
         return cornette_shanks_phase(sky.mie_g, nu);
     }
     return henyey_greenstein_phase(sky.mie_g, nu);
@@ -494,10 +494,7 @@ fn sky_sun_irradiance(height_in: f32, sun_in: vec3<f32>) -> vec3<f32> {
     let height = max(height_in, 0.0);
     let r = p.bottom_radius + height;
     let mu_s = sun.z;
-    let sin_h = min(p.bottom_radius / r, 1.0);
-    let half_width = sin_h * sky.sun_angular_radius;
-    let x = clamp((mu_s - horizon_mu_at_altitude(height, p.bottom_radius) + half_width) / (2.0 * half_width), 0.0, 1.0);
-    let fraction = x * x * (3.0 - 2.0 * x);
+    let fraction = sun_disk_visible_fraction(r, height, mu_s, p.bottom_radius, sky.sun_angular_radius);
     if (fraction <= 0.0) {
         return vec3<f32>(0.0);
     }
@@ -514,24 +511,11 @@ fn sky_sun_irradiance(height_in: f32, sun_in: vec3<f32>) -> vec3<f32> {
 }
 
 // Mean radiance of the sun disk seen through the atmosphere (W m⁻² sr⁻¹ nm⁻¹). Multiply by a
-// limb-darkening profile of mean 1 (sky_limb_darkening) to draw the disk. Twin of
+// limb-darkening profile of mean 1 (sun_disk_limb_darkening) to draw the disk. Twin of
 // Sky::sun_radiance.
 fn sky_sun_radiance(height: f32, sun: vec3<f32>) -> vec3<f32> {
     let alpha = sky.sun_angular_radius;
     return sky_sun_irradiance(height, sun) / (SKY_PI * alpha * alpha);
-}
-
-// Limb darkening of the sun disk, normalized to mean 1 over the disk: the linear law
-// I(μ)/I(1) = 1 − u(1 − μ) with u = 0.6, divided by its disk mean 1 − u/3. `x` is the angular
-// distance from the disk centre over the angular radius (0 centre, 1 edge); 0 outside.
-const SKY_LIMB_U: f32 = 0.6;
-
-fn sky_limb_darkening(x: f32) -> f32 {
-    if (x > 1.0) {
-        return 0.0;
-    }
-    let mu = sqrt(max(1.0 - x * x, 0.0));
-    return (1.0 - SKY_LIMB_U * (1.0 - mu)) / (1.0 - SKY_LIMB_U / 3.0);
 }
 
 // Angle (rad) between two unit vectors, accurate for small angles: 2·asin(|a − b|/2).
@@ -579,7 +563,7 @@ fn sky_view_radiance(height: f32, view_in: vec3<f32>, sun_in: vec3<f32>) -> vec3
     if (!hits_ground) {
         let x = sky_small_angle(view, sun) / sky.sun_angular_radius;
         if (x <= 1.0) {
-            radiance = radiance + sky_sun_radiance(height, sun) * sky_limb_darkening(x);
+            radiance = radiance + sky_sun_radiance(height, sun) * sun_disk_limb_darkening(x);
         }
     }
     return max(radiance, vec3<f32>(0.0));

@@ -13,7 +13,7 @@ struct RenderView {
     tan_half_fov: f32,         // perspective: tan(vertical fov / 2)
     width: f32,                // image size (pixels)
     height: f32,
-    projection: u32,           // 0 perspective, 1 fisheye (equidistant 180°), 2 panorama
+    projection: u32,           // PROJECTION_* of enums.wgsl (perspective, fisheye 180°, panorama)
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
@@ -44,11 +44,11 @@ fn pixel_direction(pixel: vec2<f32>) -> vec4<f32> {
     let w = render_view.width;
     let h = render_view.height;
     var dir: vec3<f32>;
-    if (render_view.projection == 0u) {
+    if (render_view.projection == PROJECTION_PERSPECTIVE) {
         let ndc = vec2<f32>(2.0 * pixel.x / w - 1.0, 1.0 - 2.0 * pixel.y / h);
         let t = render_view.tan_half_fov;
         dir = vec3<f32>(ndc.x * t * w / h, ndc.y * t, -1.0);
-    } else if (render_view.projection == 1u) {
+    } else if (render_view.projection == PROJECTION_FISHEYE) {
         let half_size = 0.5 * min(w, h);
         let q = vec2<f32>((pixel.x - 0.5 * w) / half_size, (0.5 * h - pixel.y) / half_size);
         let rho = length(q);

@@ -48,13 +48,10 @@ pub static AERIAL_PASS_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::
 /// Distances at or above this (m) are sky: the colour passes through.
 pub const SKY_DISTANCE: f32 = 1e30;
 
-/// The index of a mode in `aerial.wgsl` (`AERIAL_PAPER` 0, `AERIAL_EXPONENTIAL` 1, `AERIAL_LUT` 2).
+/// The code of a mode in `aerial.wgsl` (`AERIAL_PAPER`, `AERIAL_EXPONENTIAL`, `AERIAL_LUT` of
+/// the generated `enums.wgsl`).
 pub fn wgsl_mode(mode: AerialMode) -> u32 {
-    match mode {
-        AerialMode::Paper => 0,
-        AerialMode::Exponential => 1,
-        AerialMode::Lut => 2,
-    }
+    crate::enums::aerial_mode_code(mode)
 }
 
 /// Binding 5 of `runtime/shaders/aerial.wgsl` (`AerialParams`), 320 bytes in WGSL uniform layout.
@@ -75,11 +72,13 @@ pub struct AerialUniforms {
 impl AerialUniforms {
     pub fn new(luts: &Luts) -> AerialUniforms {
         let a = &luts.atmosphere;
-        let kind = |p: &DensityProfile, on: bool| match (on, p) {
-            (false, _) => (3, [0.0; 4]),
-            (true, DensityProfile::Exponential { scale_height }) => (0, [*scale_height as f32, 0.0, 0.0, 0.0]),
-            (true, DensityProfile::Tent { bottom, peak, top }) => (1, [*bottom as f32, *peak as f32, *top as f32, 0.0]),
-            (true, DensityProfile::Layers { .. }) => (2, [0.0; 4]),
+        let kind = |p: &DensityProfile, on: bool| {
+            let parameters = match (on, p) {
+                (true, DensityProfile::Exponential { scale_height }) => [*scale_height as f32, 0.0, 0.0, 0.0],
+                (true, DensityProfile::Tent { bottom, peak, top }) => [*bottom as f32, *peak as f32, *top as f32, 0.0],
+                _ => [0.0; 4],
+            };
+            (crate::enums::density_code(on.then_some(p)), parameters)
         };
         let kinds = [kind(&a.rayleigh_density, true), kind(&a.mie_density, a.mie_enabled), kind(&a.absorption_density, a.ozone_enabled)];
         AerialUniforms {

@@ -37,6 +37,8 @@ pub mod mapping;
 pub mod normalization;
 pub mod multiple;
 pub mod phase;
+#[doc(hidden)]
+pub mod enums;
 #[cfg(feature = "sun")]
 pub mod sun;
 pub mod sun_disk;

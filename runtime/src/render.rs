@@ -39,7 +39,6 @@
 //! unattenuated. Alpha is 1, except 0 outside the fisheye circle (whose rgb is 0).
 
 use crate::lut::Luts;
-use crate::atmosphere::MiePhase;
 use std::sync::{mpsc, Arc};
 use wgpu::util::DeviceExt;
 pub use crate::gpu_luts::GpuLuts;
@@ -109,10 +108,7 @@ impl SkyUniforms {
             sun_angular_radius: a.sun_angular_radius as f32,
             ground_albedo: f3(a.ground_albedo),
             mie_g: a.mie_g as f32,
-            mie_phase_model: match a.mie_phase {
-                MiePhase::HenyeyGreenstein => 0,
-                MiePhase::CornetteShanks => 1,
-            },
+            mie_phase_model: crate::enums::mie_phase_code(a.mie_phase),
             sun_attenuation: a.sun_attenuation as u32,
             _pad: [0; 2],
             multiple_sizes: luts.multiple.as_ref().map_or([0; 4], |m| [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r]),
@@ -141,10 +137,10 @@ pub struct RenderViewUniforms {
 impl RenderViewUniforms {
     /// The uniform block of `view`.
     pub fn new(view: &SkyView) -> RenderViewUniforms {
-        let (projection, tan_half_fov) = match view.projection {
-            Projection::Perspective { vertical_fov_rad } => (0, (0.5 * vertical_fov_rad).tan()),
-            Projection::Fisheye => (1, 0.0),
-            Projection::Panorama => (2, 0.0),
+        let projection = crate::enums::projection_code(&view.projection);
+        let tan_half_fov = match view.projection {
+            Projection::Perspective { vertical_fov_rad } => (0.5 * vertical_fov_rad).tan(),
+            Projection::Fisheye | Projection::Panorama => 0.0,
         };
         RenderViewUniforms {
             orientation: view.orientation.normalize().to_array(),

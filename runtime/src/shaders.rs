@@ -22,25 +22,26 @@ macro_rules! module {
 
 /// Every module, with its dependencies.
 pub const MODULES: &[Module] = &[
+    module!("enums.wgsl", []),
     module!("geometry.wgsl", []),
     module!("atmosphere.wgsl", []),
     module!("mapping.wgsl", ["geometry.wgsl"]),
-    module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl"]),
-    module!("sky.wgsl", ["geometry.wgsl", "mapping.wgsl", "normalization.wgsl"]),
+    module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl", "sun_disk.wgsl"]),
+    module!("sky.wgsl", ["enums.wgsl", "geometry.wgsl", "mapping.wgsl", "normalization.wgsl", "sun_disk.wgsl"]),
     module!("sun_disk.wgsl", ["geometry.wgsl"]),
-    module!("aerial.wgsl", ["atmosphere.wgsl", "sky.wgsl"]),
-    module!("view.wgsl", []),
+    module!("aerial.wgsl", ["enums.wgsl", "atmosphere.wgsl", "sky.wgsl"]),
+    module!("view.wgsl", ["enums.wgsl"]),
     module!("render_sky.wgsl", ["sky.wgsl", "view.wgsl"]),
     module!("aerial_pass.wgsl", ["aerial.wgsl", "render_sky.wgsl"]),
     module!("frame.wgsl", []),
     module!("sky_pass.wgsl", ["sky.wgsl", "frame.wgsl"]),
     module!("sky_view.wgsl", ["atmosphere.wgsl", "sky.wgsl", "sun_disk.wgsl"]),
     module!("sky_view_pass.wgsl", ["sky_pass.wgsl", "sky_view.wgsl"]),
-    module!("integrate.wgsl", ["atmosphere.wgsl", "geometry.wgsl"]),
+    module!("integrate.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "sun_disk.wgsl"]),
     module!("bake_common.wgsl", ["atmosphere.wgsl", "mapping.wgsl"]),
     module!("bake_optical_depth.wgsl", ["bake_common.wgsl", "integrate.wgsl"]),
     module!("bake_inscatter.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
-    module!("raymarch.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "view.wgsl"]),
+    module!("raymarch.wgsl", ["enums.wgsl", "atmosphere.wgsl", "geometry.wgsl", "view.wgsl", "sun_disk.wgsl"]),
 ];
 
 /// Modules whose functions read a binding that each pass using them declares itself (at its
@@ -110,6 +111,17 @@ mod tests {
             let source = compose(&[m.name]);
             if let Err(e) = naga::front::wgsl::parse_str(&source) {
                 panic!("{} composed from its declared dependencies does not parse:\n{}", m.name, e.emit_to_string(&source));
+            }
+        }
+    }
+
+    #[test]
+    fn the_sun_disk_formulas_live_only_in_sun_disk_wgsl() {
+        // One WGSL home (sun_disk.wgsl, twin of sun_disk.rs) for the disk's visible-fraction
+        // smoothstep and its limb darkening: no other module may write them again.
+        for m in MODULES.iter().filter(|m| m.name != "sun_disk.wgsl") {
+            for copy in ["(3.0 - 2.0 * x)", "smoothstep(", "LIMB_U"] {
+                assert!(!m.source.contains(copy), "{} repeats the sun disk's formula ({copy}): use sun_disk.wgsl", m.name);
             }
         }
     }

@@ -55,24 +55,16 @@ impl BakeUniforms {
     }
 }
 
-/// WGSL files, in the order each pass's module concatenates them.
-const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
-const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
-const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
-const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
-const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
-const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
-const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
-
-/// The WGSL module of pass 1 (`bake_optical_depth`).
+/// The WGSL module of pass 1 (`bake_optical_depth`), composed from its declared
+/// dependencies (`skylut::shaders`).
 pub fn optical_depth_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_optical_depth.wgsl")].join("\n")
+    skylut::shaders::compose(&["bake_optical_depth.wgsl"])
 }
 
-/// The WGSL module of pass 2 (`bake_single_scattering`).
+/// The WGSL module of pass 2 (`bake_single_scattering`), composed from its declared
+/// dependencies.
 pub fn single_scattering_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_inscatter.wgsl")]
-        .join("\n")
+    skylut::shaders::compose(&["bake_inscatter.wgsl"])
 }
 
 /// The set being baked before it has tables: what pass 2's uniforms and pipeline constants

@@ -9,20 +9,12 @@
 use crate::raymarch::{RaymarchAtmosphere, RaymarchSteps};
 use skylut::atmosphere::AtmosphereUniforms;
 use skylut::render::{capture_errors, HeadlessGpu, Readback, RenderViewUniforms};
-use skylut::{Atmosphere, MiePhase, RenderError, SkyView};
+use skylut::{Atmosphere, RenderError, SkyView};
 use wgpu::util::DeviceExt;
 
-/// `runtime/shaders/atmosphere.wgsl`, `geometry.wgsl`, `view.wgsl` and `raymarch.wgsl` joined.
-pub const RAYMARCH_WGSL: &str = concat!(
-    include_str!("../../../runtime/shaders/atmosphere.wgsl"),
-    "\n",
-    include_str!("../../../runtime/shaders/geometry.wgsl"),
-    "\n",
-    include_str!("../../../runtime/shaders/view.wgsl"),
-    "\n",
-    include_str!("../../../runtime/shaders/raymarch.wgsl"),
-    "\n"
-);
+/// `runtime/shaders/raymarch.wgsl` composed from its declared dependencies
+/// (`skylut::shaders`: atmosphere, geometry, view, sun disk).
+pub static RAYMARCH_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| skylut::shaders::compose(&["raymarch.wgsl"]));
 
 /// Binding 0 of `runtime/shaders/raymarch.wgsl` (`Raymarch`), 272 bytes.
 #[repr(C)]
@@ -45,10 +37,7 @@ impl RaymarchUniforms {
             mie_g: a.mie_g,
             view_steps: steps.view,
             sun_steps: steps.sun,
-            mie_phase_model: match a.mie_phase {
-                MiePhase::HenyeyGreenstein => 0,
-                MiePhase::CornetteShanks => 1,
-            },
+            mie_phase_model: skylut::enums::mie_phase_code(a.mie_phase),
             sun_attenuation: a.sun_attenuation as u32,
         }
     }
@@ -100,7 +89,7 @@ impl RaymarchRenderer {
             });
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut raymarch.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(RAYMARCH_WGSL.into()),
+                source: wgpu::ShaderSource::Wgsl(RAYMARCH_WGSL.as_str().into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("skylut raymarch pipeline layout"),
