@@ -200,7 +200,7 @@ pub fn run_probe(
     for name in &names {
         chain.texture(name, invocations)?;
     }
-    let library = [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, probe_wgsl].join("\n");
+    let library = skylut::shaders::compose(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
     let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
     names.iter().map(|name| chain.read(name)).collect()
