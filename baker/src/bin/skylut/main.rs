@@ -16,6 +16,7 @@ use std::process::ExitCode;
 #[macro_use]
 mod out;
 mod eval_cmd;
+mod path_trace_cmd;
 mod progress;
 mod render_cmd;
 mod scene;
@@ -59,6 +60,10 @@ enum Command {
     /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
     /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
     Verify(verify_cmd::VerifyArgs),
+    /// Path-trace all orders of scattering (float64 Monte Carlo) for a stratified subset of the
+    /// eval's queries and a ground-irradiance set; cache the answers with their standard errors,
+    /// seeds and path counts as CSV.
+    PathTrace(path_trace_cmd::PathTraceArgs),
     /// Open a window showing the sky: drag to look, arrows/wheel move the sun, PgUp/PgDn the
     /// height, +/- the exposure; S writes a screenshot (PNG + EXR); --config reloads on change.
     #[cfg(feature = "viewer")]
@@ -200,6 +205,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::run(args),
         Command::Sun(args) => sun_cmd::run(args),
         Command::Eval(args) => eval_cmd::run(args),
+        Command::PathTrace(args) => path_trace_cmd::run(args),
     };
     match result.and_then(|()| out::finish()) {
         Ok(()) => ExitCode::SUCCESS,
@@ -275,7 +281,7 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
 
 /// `--multiple-scattering`, `--orders` and `--multiple-sizes`, validated.
 fn parse_multiple(method: &str, orders: u32, sizes: Option<&str>) -> Result<skylut_baker::bake::MultipleOptions, String> {
-    let mut options = skylut_baker::bake::MultipleOptions::default();
+    let mut options = skylut_baker::bake::MultipleOptions::default_orders();
     options.method = match method {
         "off" => None,
         "lut" => Some(skylut::MultipleMethod::Lut),
@@ -484,6 +490,28 @@ fn info(dir: &Path) -> Result<(), String> {
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
+    match &luts.multiple {
+        Some(m) => {
+            let [w, h, d] = m.sizes.extent();
+            outln!(
+                "multiple.exr: {w} x {h} x {d} (nu {} x sun zenith {}, view zenith {}, height {}), {} ({}), {} bytes",
+                m.sizes.nu,
+                m.sizes.mu_s,
+                m.sizes.mu,
+                m.sizes.r,
+                m.method.name(),
+                skylut::format::precision_name(luts.precision),
+                file_size(skylut::format::MULTIPLE_FILE)
+            );
+            outln!(
+                "irradiance.exr: {} x {} (sun zenith x height), float, {} bytes",
+                m.irradiance_sizes.mu_s,
+                m.irradiance_sizes.r,
+                file_size(skylut::format::IRRADIANCE_FILE)
+            );
+        }
+        None => outln!("multiple scattering: none (single scattering only)"),
+    }
     outln!(
         "planet: bottom {} m, top {} m; sun zenith covered to {}°",
         a.bottom_radius, a.top_radius, a.max_sun_zenith_deg
