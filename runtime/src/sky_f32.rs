@@ -23,9 +23,9 @@
 //! (`tests/tests/sky_f32.rs` states the bound and its floor); `baker/benches/cpu_api.rs`
 //! measures both side by side.
 //!
-//! Adding a table with the inscatter table's mapping (e.g. multiply-scattered radiance, plain
-//! RGB): [`InscatterTexels::linear`] blends it with the texels and weights already chosen for
-//! the single-scattering tables.
+//! A set with multiple scattering adds its orders ≥ 2 from their own table over the same
+//! mapping (its own sizes: [`texels_4d`] picks the texels, [`InscatterTexels::linear`] blends
+//! them in f32), times the whole ray's opacity from the optical-depth table.
 
 use crate::atmosphere::MiePhase;
 use crate::geometry::{distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground};
@@ -54,8 +54,6 @@ pub(crate) struct HotPath {
     shadow_model: bool,
     geometric_sun: bool,
     has_mie: bool,
-    /// The set has multiple scattering (orders ≥ 2), added to the single scattering.
-    has_multiple: bool,
     sun_attenuation: bool,
     /// The vertical Rayleigh column c₀ (m).
     reference_column: f64,
@@ -83,10 +81,16 @@ pub(crate) struct Viewer {
     /// Height texels and weight of the second.
     z: (usize, usize, f64),
     /// Sun-zenith texels (within a ν slice), the weight f of the second and 1 − f (each from
-    /// f64: see [`HotPath::inscatter_texels`]).
+    /// f64: see [`texels_4d`]).
     x: (usize, usize, f32, f32),
     /// Sunlight transmittance at the viewer (ground rays' normalization), floored.
     sun_at_viewer: [f32; 3],
+    /// The same height and sun-zenith texels over the multiple-scattering table's own sizes
+    /// (unused without one).
+    multiple_z: (usize, usize, f64),
+    multiple_x: (usize, usize, f32, f32),
+    /// The optical-depth rows at r (the whole ray's τ normalizes the multiple scattering).
+    rows: ([usize; 3], [f64; 3], f64),
 }
 
 /// The texels and weights of one inscatter lookup: 8 (ν, μ, r) texels per sun-zenith column,
@@ -114,13 +118,19 @@ impl InscatterTexels {
     /// texels (checked once per table by [`InscatterTexels::checked`]).
     #[inline(always)]
     fn column(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
+        self.column_unclamped(table, x).max(Vec3A::ZERO)
+    }
+
+    /// [`InscatterTexels::column`] without the clamp.
+    #[inline(always)]
+    fn column_unclamped(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
         let mut sum = Vec3A::ZERO;
         for i in 0..8 {
             // SAFETY: `checked` asserted base[i] + x ≤ max_index() < table.len().
             let t = unsafe { *table.get_unchecked(self.base[i] + x) };
             sum += self.weight[i] * Vec3A::from_array(t);
         }
-        sum.max(Vec3A::ZERO)
+        sum
     }
 
     /// `table` after checking that it holds every texel this lookup reads (the one bounds
@@ -132,14 +142,14 @@ impl InscatterTexels {
         table
     }
 
-    /// A table without normalization (plain RGB over the inscatter mapping): linear along the
-    /// sun axis too.
-    #[allow(dead_code)] // the hook for further tables over the same mapping (module doc)
+    /// A table without normalization (plain RGB over the inscatter mapping, e.g. the
+    /// multiple scattering): linear along the sun axis too, not clamped (`multiple::table_4d`
+    /// clamps after the sun blend).
     #[inline(always)]
     pub(crate) fn linear(&self, table: &[[f32; 3]]) -> Vec3A {
         let table = self.checked(table);
-        let a = self.column(table, self.columns[0]);
-        let b = self.column(table, self.columns[1]);
+        let a = self.column_unclamped(table, self.columns[0]);
+        let b = self.column_unclamped(table, self.columns[1]);
         a * self.sun_weight_complement + b * self.sun_weight
     }
 }
@@ -164,7 +174,6 @@ impl HotPath {
             shadow_model: luts.encoding.shadow_model,
             geometric_sun: luts.encoding.geometric_sun,
             has_mie: luts.has_mie(),
-            has_multiple: luts.multiple.is_some(),
             sun_attenuation: a.sun_attenuation,
             reference_column: c0,
             inv_scale_height: (1.0 / model_scale_height(&planet, c0)) as f32,
@@ -380,6 +389,15 @@ impl HotPath {
         let u_mu_s = texel_centre_from_unit(x_mu_s, s.inscatter_mu_s);
         let (z0, z1, fz) = texel_pair(u_r, s.inscatter_r as usize);
         let (x0, x1, fx) = texel_pair(u_mu_s, s.inscatter_mu_s as usize);
+        let (multiple_z, multiple_x) = match &luts.multiple {
+            Some(m) => {
+                let unit_r = (rho / self.rho_max).clamp(0.0, 1.0);
+                let z = texel_pair(texel_centre_from_unit(unit_r, m.sizes.r), m.sizes.r as usize);
+                let (x0, x1, f) = texel_pair(texel_centre_from_unit(x_mu_s, m.sizes.mu_s), m.sizes.mu_s as usize);
+                (z, (x0, x1, f as f32, (1.0 - f) as f32))
+            }
+            None => ((0, 0, 0.0), (0, 0, 0.0, 1.0)),
+        };
         // Luts::sun_transmittance, in f32.
         let sun_at_viewer = if self.sun_attenuation && with_sunlight {
             let tau = self.optical_depth_to_top(luts, r, mu_s.max(horizon_mu(r, p.bottom_radius)));
@@ -395,6 +413,9 @@ impl HotPath {
             z: (z0, z1, fz),
             x: (x0, x1, fx as f32, (1.0 - fx) as f32),
             sun_at_viewer: sun_at_viewer.map(|t| t.max(MIN_SUN_TRANSMITTANCE as f32)),
+            multiple_z,
+            multiple_x,
+            rows: self.optical_depth_rows(luts, r),
         }
     }
 
@@ -454,65 +475,59 @@ impl HotPath {
         let r_mu = r * mu;
         let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
         let half = s.inscatter_mu / 2;
-        let (u_mu, length) = if hits_ground {
+        // The unit coordinate of the ray's μ within its half (ground or sky) of the μ axis.
+        let (x_mu, length) = if hits_ground {
             let root = discriminant.max(0.0).sqrt();
             let d = -r_mu - root;
             let d_min = r - p.bottom_radius;
             let d_max = viewer.rho;
             let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
             let length = if mu >= 0.0 { 0.0 } else { ((r - p.bottom_radius) * (r + p.bottom_radius) / (-r_mu + root)).max(0.0) };
-            (0.5 - 0.5 * texel_centre_from_unit(x.clamp(0.0, 1.0), half), length)
+            (x.clamp(0.0, 1.0), length)
         } else {
             let h = self.horizon_length;
             let d = -r_mu + (discriminant + h * h).max(0.0).sqrt();
             let d_min = p.top_radius - r;
             let d_max = viewer.rho + h;
             let x = if d_max > d_min { (d - d_min) / (d_max - d_min) } else { 0.0 };
-            (0.5 + 0.5 * texel_centre_from_unit(x.clamp(0.0, 1.0), half), distance_to_top(r, mu, p.top_radius))
+            (x.clamp(0.0, 1.0), distance_to_top(r, mu, p.top_radius))
         };
-        let texels = self.inscatter_texels(luts, viewer, u_mu, nu);
+        let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
+        let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
+        let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
         let (rayleigh, mie) = self.stored(luts, &texels);
         let norm = self.normalization(viewer, mu, nu, hits_ground, length);
         let p_r = rayleigh_phase(nu) as f32;
         let p_m = mie_phase(self.mie_phase, self.mie_g, nu) as f32;
         let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m);
         let mut radiance = Vec3::from_array(rgb);
-        if self.has_multiple {
-            // The orders ≥ 2 (a set baked with them): the f64 lookup for now, its own table
-            // sizes; `InscatterTexels::linear` is the f32 form once they share the sizes.
-            let m = luts.multiple_radiance(r, mu, viewer.mu_s, nu, hits_ground);
-            radiance += Vec3::new(m[0] as f32, m[1] as f32, m[2] as f32);
+        if let Some(m) = &luts.multiple {
+            // The orders ≥ 2 (`MultipleScattering::radiance`): the table over the same mapping
+            // at its own sizes, linear along the sun axis, clamped after it, times the whole
+            // ray's opacity 1 − e^{−τ}.
+            let z = &m.sizes;
+            let (w, h) = ((z.nu * z.mu_s) as usize, z.mu as usize);
+            let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_of(z.mu / 2), viewer.multiple_z, viewer.multiple_x);
+            let stored = texels.linear(&m.radiance).max(Vec3A::ZERO);
+            let tau = self.whole_ray_optical_depth(luts, r, mu, hits_ground, length, &viewer.rows);
+            let opacity = exp_m1_4([-tau[0] as f32, -tau[1] as f32, -tau[2] as f32, 0.0]);
+            radiance += Vec3::new(-opacity[0] * stored.x, -opacity[1] * stored.y, -opacity[2] * stored.z);
         }
         radiance
     }
 
-    /// The texels of `Luts::inscatter` at (ν, μs of `viewer`, u_μ, r of `viewer`).
+    /// `Luts::whole_ray_optical_depth`: τ of the whole ray (r, μ) of length `length` (to the
+    /// ground or the top); `rows` at r.
     #[inline(always)]
-    fn inscatter_texels(&self, luts: &Luts, viewer: &Viewer, u_mu: f64, nu: f64) -> InscatterTexels {
-        let s = &luts.sizes;
-        let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
-        let slice = s.inscatter_mu_s as usize;
-        let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
-        let nu_coord = u_nu * (s.inscatter_nu as f64 - 1.0);
-        let k0 = (nu_coord as usize).min((s.inscatter_nu as usize).saturating_sub(2));
-        let k1 = (k0 + 1).min(s.inscatter_nu as usize - 1);
-        let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
-        let (y0, y1, fy) = texel_pair(u_mu, h);
-        let (z0, z1, fz) = viewer.z;
-        // The weights in f64, cast once: 1 − f in f32 would keep only the digits of f above
-        // 2⁻²⁴, and a texel of weight 1 − f ≈ 10⁻⁶ can hold a value 10⁶ times its neighbour's
-        // (twilight).
-        let mut base = [0usize; 8];
-        let mut weight = [0.0f32; 8];
-        for (i, (k, wk)) in [(k0, 1.0 - f_nu), (k1, f_nu)].into_iter().enumerate() {
-            for (j, (y, wy)) in [(y0, 1.0 - fy), (y1, fy)].into_iter().enumerate() {
-                for (l, (z, wz)) in [(z0, 1.0 - fz), (z1, fz)].into_iter().enumerate() {
-                    base[4 * i + 2 * l + j] = k * slice + w * (y + h * z);
-                    weight[4 * i + 2 * l + j] = (wk * wy * wz) as f32;
-                }
-            }
+    fn whole_ray_optical_depth(&self, luts: &Luts, r: f64, mu: f64, hits_ground: bool, length: f64, rows: &([usize; 3], [f64; 3], f64)) -> [f64; 3] {
+        if !hits_ground {
+            return self.optical_depth_with_rows(luts, r, mu, rows);
         }
-        InscatterTexels { base, weight, columns: [viewer.x.0, viewer.x.1], sun_weight: viewer.x.2, sun_weight_complement: viewer.x.3 }
+        let r_d = radius_along_ray(r, mu, length);
+        let mu_d = if r_d > 0.0 { ((r * mu + length) / r_d).clamp(-1.0, 1.0) } else { mu };
+        let a = self.optical_depth_to_top(luts, r_d, -mu_d);
+        let b = self.optical_depth_with_rows(luts, r, -mu, rows);
+        std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
     }
 
     /// The stored (normalized) Rayleigh and Mie values at `texels`, blended along the sun axis
@@ -559,6 +574,35 @@ impl HotPath {
             if hits_ground { n * viewer.sun_at_viewer[c] } else { n }
         })
     }
+}
+
+/// The texels and weights of a lookup in a table packed like the inscatter table (`n_nu` ν
+/// slices of `slice` sun zeniths side by side in x, `w` = n_nu·slice wide, `h` μ rows) at ν,
+/// the μ coordinate `u_mu`, and the viewer's height texels `z` and sun-zenith texels `x`
+/// (the layout of `Luts::inscatter` and `multiple::table_4d`).
+#[inline(always)]
+fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, z: (usize, usize, f64), x: (usize, usize, f32, f32)) -> InscatterTexels {
+    let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
+    let nu_coord = u_nu * (n_nu as f64 - 1.0);
+    let k0 = (nu_coord as usize).min(n_nu.saturating_sub(2));
+    let k1 = (k0 + 1).min(n_nu - 1);
+    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
+    let (y0, y1, fy) = texel_pair(u_mu, h);
+    let (z0, z1, fz) = z;
+    // The weights in f64, cast once: 1 − f in f32 would keep only the digits of f above
+    // 2⁻²⁴, and a texel of weight 1 − f ≈ 10⁻⁶ can hold a value 10⁶ times its neighbour's
+    // (twilight).
+    let mut base = [0usize; 8];
+    let mut weight = [0.0f32; 8];
+    for (i, (k, wk)) in [(k0, 1.0 - f_nu), (k1, f_nu)].into_iter().enumerate() {
+        for (j, (y, wy)) in [(y0, 1.0 - fy), (y1, fy)].into_iter().enumerate() {
+            for (l, (z, wz)) in [(z0, 1.0 - fz), (z1, fz)].into_iter().enumerate() {
+                base[4 * i + 2 * l + j] = k * slice + w * (y + h * z);
+                weight[4 * i + 2 * l + j] = (wk * wy * wz) as f32;
+            }
+        }
+    }
+    InscatterTexels { base, weight, columns: [x.0, x.1], sun_weight: x.2, sun_weight_complement: x.3 }
 }
 
 /// `lut::texel_pair` without a libm `floor` call (x ≥ 0 after the clamp, so truncation is
