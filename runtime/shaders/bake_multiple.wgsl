@@ -260,7 +260,7 @@ fn ground_irradiance(mu_s: f32) -> vec3<f32> {
 // Luts::sun_irradiance at the bottom radius.
 fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
     let a = bake.atmosphere;
-    let fraction = sun_disk_fraction(a.bottom_radius, 0.0, mu_s, a.bottom_radius, a.sun_angular_radius);
+    let fraction = sun_disk_visible_fraction(a.bottom_radius, 0.0, mu_s, a.bottom_radius, a.sun_angular_radius);
     return a.solar_irradiance.xyz * sky_sun_transmittance(a.bottom_radius, mu_s) * fraction * max(mu_s, 0.0);
 }
 

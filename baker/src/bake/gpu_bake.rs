@@ -57,24 +57,16 @@ impl BakeUniforms {
     }
 }
 
-/// WGSL files, in the order each pass's module concatenates them.
-pub(super) const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
-pub(super) const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
-pub(super) const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
-pub(super) const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
-pub(super) const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
-pub(super) const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
-pub(super) const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
-
-/// The WGSL module of pass 1 (`bake_optical_depth`).
+/// The WGSL module of pass 1 (`bake_optical_depth`), composed from its declared
+/// dependencies (`skylut::shaders`).
 pub fn optical_depth_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_optical_depth.wgsl")].join("\n")
+    skylut::shaders::compose(&["bake_optical_depth.wgsl"])
 }
 
-/// The WGSL module of pass 2 (`bake_single_scattering`).
+/// The WGSL module of pass 2 (`bake_single_scattering`), composed from its declared
+/// dependencies.
 pub fn single_scattering_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_inscatter.wgsl")]
-        .join("\n")
+    skylut::shaders::compose(&["bake_inscatter.wgsl"])
 }
 
 /// The set being baked before it has tables: what pass 2's uniforms and pipeline constants
@@ -232,7 +224,7 @@ pub fn run_probe(
     for name in &names {
         chain.texture(name, invocations)?;
     }
-    let library = [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, probe_wgsl].join("\n");
+    let library = skylut::shaders::compose(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
     let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
     names.iter().map(|name| chain.read(name)).collect()
