@@ -272,12 +272,11 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     out.optical_depth = sky_optical_depth_segment(r, mu, d, hits_ground);
     let ph = aerial_phases(nu);
     let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
-    let m = sky_multiple_radiance(r, mu, mu_s, nu, hits_ground);
     if (d >= full) {
         let l = s.rayleigh * ph.x + s.mie * ph.y;
         out.inscatter = l;
         out.magnitude = l;
-        out.multiple = m;
+        out.multiple = sky_multiple_radiance(r, height, mu, mu_s, nu, hits_ground);
         return out;
     }
     let t = exp(-out.optical_depth);
@@ -285,7 +284,13 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
     let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
     let s_p = sky_inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
-    out.multiple = max(m - t * sky_multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground), vec3<f32>(0.0));
+    let h_p = altitude_along_ray_from(r, height, mu, d, p.bottom_radius);
+    if (SKYLUT_HAS_MULTIPLE) {
+        out.multiple = multiple_segment(sky_multiple_ratio(r, height, mu, mu_s, nu, hits_ground), sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground),
+                                        t, sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground));
+    } else {
+        out.multiple = vec3<f32>(0.0);
+    }
     out.inscatter = max(s.rayleigh - t * s_p.rayleigh, vec3<f32>(0.0)) * ph.x + max(s.mie - t * s_p.mie, vec3<f32>(0.0)) * ph.y;
     out.magnitude = (s.rayleigh + t * s_p.rayleigh) * ph.x + (s.mie + t * s_p.mie) * ph.y;
     return out;

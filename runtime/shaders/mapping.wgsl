@@ -126,7 +126,19 @@ fn mu_s_from_unit(p: Planet, x: f32) -> f32 {
 // Inscatter coordinates (u_nu, u_mu_s, u_mu, u_r) of (r, μ, μs, ν); ground rays in u_mu < 0.5.
 // Linear parameterization: u_mu = (μ + 1)/2 over the whole axis, μs linear over [μs_min, 1].
 fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, sizes: LutSizes) -> vec4<f32> {
-    let u_r = texel_centre_from_unit(inscatter_unit_r(p, r), sizes.inscatter.w);
+    return inscatter_uvwz_at(p, r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, sizes);
+}
+
+// inscatter_uvwz with the altitude h = r − bottom given exactly (f32 cannot hold it inside r:
+// its spacing there is 0.5 m, a few per cent of ρ for a viewer a few metres up).
+fn inscatter_uvwz_at(p: Planet, r: f32, h_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, sizes: LutSizes) -> vec4<f32> {
+    let h0 = max(h_in, 0.0);
+    let rho = sqrt(h0 * (2.0 * p.bottom_radius + h0));
+    var x_r = clamp(rho / inscatter_rho_max(p), 0.0, 1.0);
+    if (SKYLUT_LINEAR_MAPPING) {
+        x_r = clamp(h0 / p.max_view_height, 0.0, 1.0);
+    }
+    let u_r = texel_centre_from_unit(x_r, sizes.inscatter.w);
     let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
     if (SKYLUT_LINEAR_MAPPING) {
         let u_mu_lin = texel_centre_from_unit(clamp((mu + 1.0) / 2.0, 0.0, 1.0), sizes.inscatter.z);
@@ -134,14 +146,13 @@ fn inscatter_uvwz(p: Planet, r: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: b
         return vec4<f32>(u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter.y), u_mu_lin, u_r);
     }
     let h = horizon_length(p);
-    let rho = rho_of(p, r);
     let r_mu = r * mu;
-    let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
+    let discriminant = r_mu * r_mu - rho * rho;
     let half_rows = sizes.inscatter.z / 2u;
     var u_mu: f32;
     if (hits_ground) {
         let d = -r_mu - sqrt(max(discriminant, 0.0));
-        let d_min = r - p.bottom_radius;
+        let d_min = h0;
         let d_max = rho;
         var x = 0.0;
         if (d_max != d_min) {

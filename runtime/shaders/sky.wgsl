@@ -275,7 +275,19 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
 // (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the multiple-scattering table, 0 without one or for a
 // sun below the lowest covered zenith. Twin of MultipleScattering::radiance
 // (runtime/src/multiple.rs).
-fn sky_multiple_radiance(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+// `h` is r's altitude, given exactly (f32 cannot hold it inside r).
+fn sky_multiple_radiance(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+    let p = sky.planet;
+    if (!SKYLUT_HAS_MULTIPLE || mu_s < p.mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let r = clamp(r_in, p.bottom_radius, p.top_radius);
+    return sky_multiple_ratio(r, h, mu, mu_s, nu, hits_ground) * multiple_normalization(sky_whole_ray_optical_depth(r, mu, hits_ground));
+}
+
+// The stored ratio S = M / (1 − T) of the multiple-scattering table at the ray (r, μ) of
+// altitude h: twin of MultipleScattering::ratio.
+fn sky_multiple_ratio(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = sky.planet;
     if (!SKYLUT_HAS_MULTIPLE || mu_s < p.mu_s_min) {
         return vec3<f32>(0.0);
@@ -284,7 +296,7 @@ fn sky_multiple_radiance(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bo
     var sizes = sky.sizes;
     sizes.inscatter = sky.multiple_sizes;
     let s = sky.multiple_sizes;
-    let u = inscatter_uvwz(p, r, mu, mu_s, nu, hits_ground, sizes);
+    let u = inscatter_uvwz_at(p, r, clamp(h, 0.0, p.top_radius - p.bottom_radius), mu, mu_s, nu, hits_ground, sizes);
     let nu_coord = u.x * (f32(s.x) - 1.0);
     let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
     let k1 = min(k0 + 1u, s.x - 1u);
@@ -311,13 +323,24 @@ fn sky_multiple_radiance(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bo
         if ((corner & 8u) != 0u) { iz = z.i1; wz = z.f; }
         sum = sum + (w * wx * wy * wz) * textureLoad(sky_multiple_lut, vec3<u32>(k * s.y + ix, iy, iz), 0).rgb;
     }
-    var tau: vec3<f32>;
+    return max(sum, vec3<f32>(0.0));
+}
+
+// Optical depth of the whole ray (r, μ) to the ground or the top: twin of
+// Luts::whole_ray_optical_depth.
+fn sky_whole_ray_optical_depth(r: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
     if (hits_ground) {
-        tau = sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, p.bottom_radius), true);
-    } else {
-        tau = sky_optical_depth_to_top(r, mu);
+        return sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, sky.planet.bottom_radius), true);
     }
-    return max(sum, vec3<f32>(0.0)) * multiple_normalization(tau);
+    return sky_optical_depth_to_top(r, mu);
+}
+
+// Multiple scattering of the segment x→p, M(x) − T·M(p), from the two rays' stored ratios, the
+// segment's transmittance and the optical depth of the whole ray from p, without differencing
+// either whole ray's opacity: twin of multiple::multiple_segment.
+fn multiple_segment(ratio_x: vec3<f32>, ratio_p: vec3<f32>, transmittance: vec3<f32>, tau_p: vec3<f32>) -> vec3<f32> {
+    let n_p = multiple_normalization(tau_p);
+    return max(ratio_x * (1.0 - transmittance) + transmittance * n_p * (ratio_x - ratio_p), vec3<f32>(0.0));
 }
 
 // The multiple-scattering table's normalization, the whole ray's opacity 1 − e^{−τ} per
@@ -384,12 +407,17 @@ fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -
     var out: SkySample;
     out.radiance = s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
     if (SKYLUT_HAS_MULTIPLE) {
-        var m = sky_multiple_radiance(r, mu, mu_s, nu, hits_ground);
+        let h = min(max(height, 0.0), p.top_radius - p.bottom_radius);
+        var m: vec3<f32>;
         if (d < full_length) {
             let r_p = radius_along_ray(r, mu, d);
+            let h_p = altitude_along_ray_from(r, h, mu, d, p.bottom_radius);
             let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
             let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
-            m = max(m - transmittance * sky_multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground), vec3<f32>(0.0));
+            m = multiple_segment(sky_multiple_ratio(r, h, mu, mu_s, nu, hits_ground), sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground),
+                                 transmittance, sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground));
+        } else {
+            m = sky_multiple_radiance(r, h, mu, mu_s, nu, hits_ground);
         }
         out.radiance = out.radiance + m;
     }

@@ -135,7 +135,7 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel
         out.rayleigh = out.rayleigh + ground * transmittance / rayleigh_phase(e.nu);
     }
     if (SKYLUT_HAS_MULTIPLE) {
-        out.rayleigh = out.rayleigh + sky_multiple_radiance(r, e.mu, e.mu_s, e.nu, hits_ground) / rayleigh_phase(e.nu);
+        out.rayleigh = out.rayleigh + sky_multiple_radiance(r, e.height, e.mu, e.mu_s, e.nu, hits_ground) / rayleigh_phase(e.nu);
     }
     return out;
 }

@@ -462,9 +462,8 @@ fn lut_difference(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, distance: f6
     let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
     let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
     let (rayleigh_p, mie_p) = luts.inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
-    let multiple_p = luts.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground);
     Difference {
-        multiple: std::array::from_fn(|c| (multiple[c] - transmittance[c] * multiple_p[c]).max(0.0)),
+        multiple: luts.multiple_segment(r, mu, mu_s, nu, hits_ground, (r_p, mu_p, mu_s_p), transmittance),
         optical_depth,
         inscatter: std::array::from_fn(|c| {
             (rayleigh[c] - transmittance[c] * rayleigh_p[c]).max(0.0) * p_r + (mie[c] - transmittance[c] * mie_p[c]).max(0.0) * p_m

@@ -295,16 +295,14 @@ impl Luts {
         let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
         let mut radiance: [f64; 3] = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
         if multiple && self.multiple.is_some() {
-            let mut m = self.multiple_radiance(r, mu, mu_s, nu, hits_ground);
-            if d < full_length {
+            let m = if d < full_length {
                 let r_p = radius_along_ray(r, mu, d);
                 let mu_p = ((r * mu + d) / r_p).clamp(-1.0, 1.0);
                 let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
-                let m_p = self.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits_ground);
-                for c in 0..3 {
-                    m[c] = (m[c] - transmittance[c] * m_p[c]).max(0.0);
-                }
-            }
+                self.multiple_segment(r, mu, mu_s, nu, hits_ground, (r_p, mu_p, mu_s_p), transmittance)
+            } else {
+                self.multiple_radiance(r, mu, mu_s, nu, hits_ground)
+            };
             for c in 0..3 {
                 radiance[c] += m[c];
             }
@@ -323,6 +321,18 @@ impl Luts {
             }
             None => [0.0; 3],
         }
+    }
+
+    /// Multiple scattering of the segment from (r, μ) to the point p = (r_p, μ_p, μs_p) on the
+    /// same ray, whose transmittance is `transmittance` ([`crate::multiple::multiple_segment`]);
+    /// zero for a set without multiple scattering.
+    pub fn multiple_segment(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool, (r_p, mu_p, mu_s_p): (f64, f64, f64), transmittance: [f64; 3]) -> [f64; 3] {
+        let Some(m) = &self.multiple else { return [0.0; 3] };
+        let planet = self.planet();
+        let ratio_x = m.ratio(&planet, &self.sizes, r, mu, mu_s, nu, ray_hits_ground);
+        let ratio_p = m.ratio(&planet, &self.sizes, r_p, mu_p, mu_s_p, nu, ray_hits_ground);
+        let r_p = r_p.clamp(planet.bottom_radius, planet.top_radius);
+        crate::multiple::multiple_segment(ratio_x, ratio_p, transmittance, self.whole_ray_optical_depth(r_p, mu_p, ray_hits_ground))
     }
 
     /// Optical depth of the whole ray (r, μ) to the ground or the top (from the optical-depth

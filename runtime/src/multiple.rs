@@ -183,10 +183,22 @@ impl MultipleScattering {
         }
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let sizes = self.sizes.as_lut_sizes(base);
-        let uvwz = inscatter_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes);
-        let stored = table_4d(&self.radiance, &self.sizes, uvwz);
+        let stored = self.ratio(planet, base, r, mu, mu_s, nu, ray_hits_ground);
         let n = multiple_normalization(optical_depth);
         std::array::from_fn(|c| stored[c] * n[c])
+    }
+
+    /// The stored ratio S = M / (1 − T) blended at the ray (r, μ), sun at (μs, ν): the mean
+    /// source radiance of the orders ≥ 2 along the ray (W m⁻² sr⁻¹ nm⁻¹); 0 for a sun below
+    /// `planet.mu_s_min`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ratio(&self, planet: &Planet, base: &LutSizes, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        if mu_s < planet.mu_s_min {
+            return [0.0; 3];
+        }
+        let r = r.clamp(planet.bottom_radius, planet.top_radius);
+        let sizes = self.sizes.as_lut_sizes(base);
+        table_4d(&self.radiance, &self.sizes, inscatter_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes))
     }
 
     /// Sky irradiance on a horizontal surface at radius r for a sun at zenith cosine μs
@@ -214,6 +226,21 @@ impl MultipleScattering {
 /// `multiple_normalization` in `runtime/shaders/sky.wgsl`.
 pub fn multiple_normalization(optical_depth: [f64; 3]) -> [f64; 3] {
     optical_depth.map(|tau| -(-tau.max(0.0)).exp_m1())
+}
+
+/// The multiple scattering of the segment x→p of a ray, M(x) − T·M(p), from the stored ratios
+/// S(x), S(p) of the two whole rays, the segment's transmittance T and the optical depth τ_p of
+/// the whole ray from p: S(x)·(1 − T) + T·(1 − e^{−τ_p})·(S(x) − S(p)) — the same quantity
+/// (M = S·(1 − e^{−τ}) and the ray from x is the segment then the ray from p), written so that
+/// neither whole ray's opacity is differenced: for a short segment near the ground those are
+/// differences of two large optical depths, off by per cents in f32, and M(x) − T·M(p) is a
+/// 1/500 difference of two lookups. Clamped at 0. Twin of `multiple_segment` in sky.wgsl.
+pub fn multiple_segment(ratio_x: [f64; 3], ratio_p: [f64; 3], transmittance: [f64; 3], optical_depth_p: [f64; 3]) -> [f64; 3] {
+    let n_p = multiple_normalization(optical_depth_p);
+    std::array::from_fn(|c| {
+        let t = transmittance[c];
+        (ratio_x[c] * (1.0 - t) + t * n_p[c] * (ratio_x[c] - ratio_p[c])).max(0.0)
+    })
 }
 
 /// Encodes a multiple-scattering radiance for the table: radiance / [`multiple_normalization`]

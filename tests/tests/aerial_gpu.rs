@@ -73,6 +73,35 @@ fn distances(view: &SkyView, min: f32, max: f32) -> Vec<f32> {
     out
 }
 
+/// How closely an f32 GPU lookup of the multiple-scattering table agrees with the f64 CPU one,
+/// relative to the value (measured ~10⁻⁴: coordinates rounded to f32, weights in f32). The
+/// lut mode adds a segment's multiple scattering as M(x) − T·M(p), a difference of two
+/// whole-ray lookups not blended with any closed form, so for a short segment near the
+/// ground (25 m: the difference is 1/500 of each lookup) the GPU and CPU may differ by this
+/// fraction of M(x) + T·M(p).
+const MULTIPLE_LOOKUP_AGREEMENT: f64 = 2e-4;
+
+/// M(x) + M(p) of the pixel's segment of `distance` m (W m⁻² sr⁻¹ nm⁻¹; 0 for a viewer above
+/// the atmosphere, whose segments start far away), per channel.
+fn multiple_magnitude(sky: &Sky, view: &SkyView, x: u32, y: u32, distance: f64) -> [f64; 3] {
+    use skylut::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
+    let (luts, a) = (sky.luts(), sky.atmosphere());
+    let Some(dir) = pixel_direction(view, x, y) else { return [0.0; 3] };
+    let r = a.bottom_radius + view.height_m as f64;
+    if r >= a.top_radius {
+        return [0.0; 3];
+    }
+    let (v, s) = (dir.as_dvec3().normalize(), view.sun_direction.as_dvec3().normalize());
+    let (mu, mu_s, nu) = (v.z, s.z, v.dot(s).clamp(-1.0, 1.0));
+    let hits = ray_hits_ground(r, mu, a.bottom_radius);
+    let full = if hits { distance_to_bottom(r, mu, a.bottom_radius) } else { distance_to_top(r, mu, a.top_radius) };
+    let d = distance.min(full);
+    let r_p = radius_along_ray(r, mu, d);
+    let (mu_p, mu_s_p) = (((r * mu + d) / r_p).clamp(-1.0, 1.0), sun_mu_along_ray(r, mu_s, nu, d, r_p));
+    let (m_x, m_p) = (luts.multiple_radiance(r, mu, mu_s, nu, hits), luts.multiple_radiance(r_p, mu_p, mu_s_p, nu, hits));
+    std::array::from_fn(|c| m_x[c] + m_p[c])
+}
+
 /// Rays within HORIZON_EXCLUSION (rad) of the horizon: the excluded pixels.
 fn near_horizon(sky: &Sky, view: &SkyView, x: u32, y: u32) -> bool {
     let a = sky.atmosphere();
@@ -93,7 +122,9 @@ struct Stats {
 }
 
 /// Compares one GPU image with its CPU twin; returns the stats and panics past the tolerance.
-fn compare(sky: &Sky, view: &SkyView, what: &str, gpu: &[[f32; 4]], cpu: &[[f32; 4]], colour: &[[f32; 4]], distance: &[f32]) -> Stats {
+#[allow(clippy::too_many_arguments)]
+fn compare(sky: &Sky, view: &SkyView, what: &str, gpu: &[[f32; 4]], cpu: &[[f32; 4]], colour: &[[f32; 4]], distance: &[f32], mode: AerialMode) -> Stats {
+    let lut_mode = mode == AerialMode::Lut;
     let max = cpu.iter().flat_map(|p| p[..3].iter()).fold(0f32, |m, &v| m.max(v)) as f64;
     let mut stats = Stats::default();
     for y in 0..view.height {
@@ -111,10 +142,11 @@ fn compare(sky: &Sky, view: &SkyView, what: &str, gpu: &[[f32; 4]], cpu: &[[f32;
                 continue;
             }
             stats.compared += 1;
+            let multiple = if lut_mode { multiple_magnitude(sky, view, x, y, d as f64) } else { [0.0; 3] };
             for k in 0..4 {
                 let (g, c) = (g[k] as f64, c[k] as f64);
                 let err = (g - c).abs();
-                let allowed = 1e-3 * c.abs() + 1e-5 * max;
+                let allowed = 1e-3 * c.abs() + 1e-5 * max + if k < 3 { MULTIPLE_LOOKUP_AGREEMENT * multiple[k] } else { 0.0 };
                 if c.abs() > 1e-3 * max {
                     stats.worst_relative = stats.worst_relative.max(err / c.abs());
                 }
@@ -178,7 +210,7 @@ fn gpu_matches_cpu_for_every_mode() {
                 let g = renderer.apply_to_image(&gpu, view, &colour, distance).expect("apply");
                 let c = apply_cpu(luts, mode, view, &colour, distance);
                 let what = format!("{mode} h {} m sun {:?} {label}", view.height_m, view.sun_direction);
-                let s = compare(&sky, view, &what, &g, &c, &colour, distance);
+                let s = compare(&sky, view, &what, &g, &c, &colour, distance, mode);
                 println!(
                     "  {what}: {} compared, {} excluded (horizon), worst relative {:.2e}, worst err/allowed {:.3} at {}",
                     s.compared, s.excluded, s.worst_relative, s.worst_scaled, s.worst_pixel
@@ -359,7 +391,7 @@ fn sets_without_mie_or_with_the_linear_mapping_match_cpu() {
                 .expect("build the aerial renderer");
             let g = renderer.apply_to_image(&gpu, &view, &colour, &distance).expect("apply");
             let c = apply_cpu(sky.luts(), mode, &view, &colour, &distance);
-            let s = compare(&sky, &view, &format!("{label} {mode}"), &g, &c, &colour, &distance);
+            let s = compare(&sky, &view, &format!("{label} {mode}"), &g, &c, &colour, &distance, mode);
             println!("{label} {mode}: {} compared, worst relative {:.2e}, worst err/allowed {:.3} at {}", s.compared, s.worst_relative, s.worst_scaled, s.worst_pixel);
             assert!(s.compared > 0);
         }
