@@ -223,3 +223,31 @@ fn next_event_sun_quadrature_is_converged() {
     assert!(worst < 5e-6, "{worst}");
 }
 
+
+/// The committed cache (`docs/accuracy/path_traced.csv`, written by `skylut path-trace`) is
+/// the current code's answer: it is for the Earth preset, its rows are the eval's queries, and
+/// a row recomputed from its seed and path count is bit-identical (a change to the tracer or
+/// the atmosphere that would make the cache stale fails here).
+#[test]
+fn committed_cache_is_reproducible() {
+    use skylut_baker::reference::path_traced_cache::{path_traced_config_hash, path_traced_queries};
+    use skylut_baker::reference::path_tracer::{load_path_traced, load_path_traced_irradiance};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy");
+    let atmosphere = Atmosphere::earth();
+    assert_eq!(path_traced_config_hash(dir.join("path_traced.csv")).unwrap(), atmosphere.config_hash());
+    let rows = load_path_traced(dir.join("path_traced.csv")).unwrap();
+    let queries = path_traced_queries(60, atmosphere.bottom_radius);
+    assert_eq!(rows.len(), queries.len());
+    for (row, (set, index, group, query)) in rows.iter().zip(&queries) {
+        assert_eq!((row.set.as_str(), row.index, row.group.as_str(), row.query), (*set, *index, *group, *query));
+    }
+    // The cheapest lit rows of the day and twilight groups, recomputed.
+    for group in ["day", "twilight"] {
+        let row = rows.iter().filter(|r| r.group == group && r.total.mean[1] > 0.0).min_by_key(|r| r.paths).unwrap();
+        let (mu, mu_s, nu) = row.query.cosines();
+        let again = path_traced_sample(&atmosphere, row.query.height_m, mu, mu_s, nu, PathTracerSettings::new(row.paths, row.seed));
+        assert_eq!((again.total, again.single, again.multiple), (row.total, row.single, row.multiple), "{group} {}[{}]", row.set, row.index);
+    }
+    let irradiance = load_path_traced_irradiance(dir.join("path_traced_irradiance.csv")).unwrap();
+    assert_eq!(irradiance.len(), 21);
+}
