@@ -305,9 +305,13 @@ fn rms_max(values: &[f64]) -> (f64, f64) {
 /// Rows whose total is 0 (a ground viewer looking down) are left out, and in twilight those
 /// below [`crate::study::eval::TWILIGHT_FLOOR`], as in the eval.
 pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) -> String {
+    // Tables of single scattering only are also compared with the single part (their own
+    // error plus the path tracer's noise); with multiple scattering that comparison is moot.
+    let single_only = luts.is_some_and(|l| l.multiple.is_none());
     let mut text = String::from(
-        "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max | tables vs the single part, RMS |\n|---|---|---|---|---|---|---|\n",
+        "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max |",
     );
+    text += if single_only { " tables vs the single part, RMS |\n|---|---|---|---|---|---|---|\n" } else { "\n|---|---|---|---|---|---|\n" };
     for group in ["day", "sunset", "twilight"] {
         let floor = if group == "twilight" { crate::study::eval::TWILIGHT_FLOOR } else { 0.0 };
         let in_group: Vec<&PathTracedRow> = rows.iter().filter(|r| r.group == group).collect();
@@ -333,12 +337,13 @@ pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) 
                 None => ("—".into(), "—".into()),
             };
             text += &format!(
-                "| {group} | {} | {name} | {:.3} % / {:.3} % | {:.1} % / {:.1} % | {tables} | {tables_single} |\n",
+                "| {group} | {} | {name} | {:.3} % / {:.3} % | {:.1} % / {:.1} % | {tables} |{}\n",
                 live.len(),
                 100.0 * se_rms,
                 100.0 * se_max,
                 100.0 * share_rms,
-                100.0 * share_max
+                100.0 * share_max,
+                if single_only { format!(" {tables_single} |") } else { String::new() }
             );
         }
     }
@@ -380,8 +385,9 @@ pub fn path_traced_section(dir: &Path, luts: &skylut::Luts) -> Result<Option<Str
         path_traced_run_note(&radiance_path).map(|n| format!(" The run: {n}.")).unwrap_or_default()
     );
     md += &format!(
-        "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and the default tables ({}) against the path-traced total and its single-scattering part:\n\n",
-        if luts.multiple.is_some() { "with multiple scattering" } else { "single scattering only" }
+        "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and the default tables ({}) against the path-traced total{}:\n\n",
+        if luts.multiple.is_some() { "with multiple scattering" } else { "single scattering only" },
+        if luts.multiple.is_some() { "" } else { " and its single-scattering part" }
     );
     md += &path_traced_summary(&rows, Some(luts));
     if !irradiance.is_empty() {
