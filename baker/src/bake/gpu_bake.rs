@@ -1,5 +1,7 @@
-//! The GPU bake: the two passes of [`crate::bake`] as one [`Chain`] — optical depth into a 2D
-//! texture, then single scattering reading it in place — and one readback of both tables.
+//! The GPU bake: the passes of [`crate::bake`] as one [`Chain`] — optical depth into a 2D
+//! texture, then single scattering reading it in place, then (when asked for) the
+//! multiple-scattering passes of [`super::gpu_multiple`] reading both in place — and one
+//! readback of every table.
 
 use super::graph::{Binding, Chain, Pass};
 use super::quadrature::{gauss_legendre, MAX_NODES};
@@ -55,24 +57,16 @@ impl BakeUniforms {
     }
 }
 
-/// WGSL files, in the order each pass's module concatenates them.
-const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
-const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
-const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
-const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
-const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
-const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
-const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
-
-/// The WGSL module of pass 1 (`bake_optical_depth`).
+/// The WGSL module of pass 1 (`bake_optical_depth`), composed from its declared
+/// dependencies (`skylut::shaders`).
 pub fn optical_depth_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_optical_depth.wgsl")].join("\n")
+    skylut::shaders::compose(&["bake_optical_depth.wgsl"])
 }
 
-/// The WGSL module of pass 2 (`bake_single_scattering`).
+/// The WGSL module of pass 2 (`bake_single_scattering`), composed from its declared
+/// dependencies.
 pub fn single_scattering_shader() -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, include_str!("../../../runtime/shaders/bake_inscatter.wgsl")]
-        .join("\n")
+    skylut::shaders::compose(&["bake_inscatter.wgsl"])
 }
 
 /// The set being baked before it has tables: what pass 2's uniforms and pipeline constants
@@ -82,14 +76,15 @@ fn stub(atmosphere: &Atmosphere, options: &BakeOptions) -> Luts {
     optical_depth_luts(atmosphere, options, Vec::new(), vec![0.0])
 }
 
-/// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain (both passes,
-/// encoded and run together) and the readback.
+/// Bakes with wgpu compute passes on `gpu`. The report's passes are the chain's submissions
+/// (optical depth + single scattering; with multiple scattering `multiple_scattering`, after
+/// `psi_ms` for Hillaire's LUT), pipeline creation included, and the readback.
 pub fn bake_gpu(gpu: &Gpu, atmosphere: &Atmosphere, options: &BakeOptions) -> Result<(Luts, BakeReport), GpuError> {
     bake_gpu_reporting(gpu, atmosphere, options, &|_| {})
 }
 
 /// [`bake_gpu`], calling `on_pass` with each step's name as it starts (for progress displays):
-/// the two passes run as one submission, then the readback.
+/// each submission, then the readbacks.
 pub fn bake_gpu_reporting(
     gpu: &Gpu,
     atmosphere: &Atmosphere,
@@ -111,27 +106,48 @@ pub fn bake_gpu_reporting(
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d])?;
     let passes_time = start.elapsed();
 
+    // The optical-depth table first: the multiple-scattering passes decode the single
+    // scattering with sky.wgsl, whose uniforms carry its vertical Rayleigh column c₀.
     on_pass("readback");
     let start = Instant::now();
     let optical_depth = chain.read("optical_depth")?;
-    let rgb = |v: Vec<[f32; 4]>| v.into_iter().map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
     let mut luts = optical_depth_luts(
         atmosphere,
         options,
         optical_depth.iter().map(|t| [t[0], t[1], t[2]]).collect(),
         optical_depth.iter().map(|t| t[3]).collect(),
     );
-    luts.rayleigh = rgb(chain.read("rayleigh")?);
-    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?) } else { Vec::new() };
-    let mut passes = vec![("optical_depth + single_scattering", passes_time), ("readback", start.elapsed())];
-    let mut notices = Vec::new();
-    if options.multiple.method.is_some() {
-        // The multiple-scattering passes run on the CPU until their WGSL twins land.
-        let start = Instant::now();
-        luts.multiple = super::multiple::bake_multiple_cpu(&luts, options, on_pass);
-        passes.push(("multiple_scattering (cpu)", start.elapsed()));
-        notices.push("multiple scattering was baked on the CPU (no GPU passes for it yet)".to_string());
+    let mut readback_time = start.elapsed();
+    let mut passes = vec![("optical_depth + single_scattering", passes_time)];
+    if let Some(method) = options.multiple.method {
+        on_pass("multiple_scattering");
+        let sky = SkyUniforms::new(&luts);
+        // The incoming and irradiance passes read the single-scattering tables through
+        // sky.wgsl, so its Mie switch is the atmosphere's (`luts` has no Mie table yet).
+        let mut constants = stage_constants(&luts);
+        constants.push((skylut::mapping::WGSL_HAS_MIE, if atmosphere.mie_enabled { 1.0 } else { 0.0 }));
+        passes.extend(super::gpu_multiple::run_multiple(&mut chain, atmosphere, options, method, &bake, bytemuck::bytes_of(&sky), &constants)?);
     }
+
+    on_pass("readback");
+    let start = Instant::now();
+    let rgb = |v: Vec<[f32; 4]>, n: usize| v.into_iter().take(n).map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
+    let n = (w * h * d) as usize;
+    luts.rayleigh = rgb(chain.read("rayleigh")?, n);
+    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?, n) } else { Vec::new() };
+    if let Some(method) = options.multiple.method {
+        let m = options.multiple;
+        luts.multiple = Some(skylut::MultipleScattering {
+            method,
+            sizes: m.sizes,
+            radiance: rgb(chain.read_buffer(super::gpu_multiple::RADIANCE)?, m.sizes.texel_count()),
+            irradiance_sizes: m.irradiance_sizes,
+            irradiance: rgb(chain.read_buffer(super::gpu_multiple::IRRADIANCE)?, m.irradiance_sizes.texel_count()),
+        });
+    }
+    readback_time += start.elapsed();
+    passes.push(("readback", readback_time));
+    let notices = Vec::new();
     let report = BakeReport { device: gpu.describe(), passes, notices };
     Ok(finish(luts, options, report))
 }
@@ -208,7 +224,7 @@ pub fn run_probe(
     for name in &names {
         chain.texture(name, invocations)?;
     }
-    let library = [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, probe_wgsl].join("\n");
+    let library = skylut::shaders::compose(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
     let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
     names.iter().map(|name| chain.read(name)).collect()

@@ -1,0 +1,378 @@
+// Multiple scattering, shared by its bake passes (bake_incoming.wgsl,
+// bake_scattering_density.wgsl, bake_multiple_order.wgsl, bake_irradiance.wgsl,
+// bake_psi_ms.wgsl, bake_multiple_lut.wgsl): the f32 twin of baker/src/bake/multiple.rs (read
+// its module doc). Needs atmosphere, geometry, mapping, integrate, normalization, sky (group 0:
+// its uniforms, the optical-depth table and the single-scattering tables) and bake_common
+// (group 1: `bake`).
+//
+// Group 2, bindings 0–3 (each pass adds its own from 4 on):
+// | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
+// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance (stored like the multiple table, divided by the ray's opacity), or the scattering density's two gathered radiances (two texels each) |
+// | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
+// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance, density) or of the Ψ table, or the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
+
+struct Multiple {
+    grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)
+    irradiance_sizes: vec4<u32>, // x: mu_s, y: r
+    direction_count: u32,        // directions per row of `directions`
+    source: u32,                 // what the incoming radiance reads: 0 single scattering (order 1), 1 `table_in`
+    bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
+    psi_size: u32,               // axes of Hillaire's Ψ table
+    ground_row_height: f32,      // m: the bottom row's ground rays are baked this high (GROUND_ROW_HEIGHT)
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+// One direction of the gathering sphere (twin of `Direction`): zenith cosine and sine,
+// azimuth cosine and sine in the frame with the sun in the x–z plane, solid angle (sr).
+struct Direction {
+    mu: f32,
+    sin: f32,
+    cos_phi: f32,
+    sin_phi: f32,
+    solid_angle: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+@group(2) @binding(0) var<uniform> multiple: Multiple;
+@group(2) @binding(1) var<storage, read> table_in: array<vec4<f32>>;
+@group(2) @binding(2) var<storage, read> irradiance_in: array<vec4<f32>>;
+@group(2) @binding(3) var<storage, read> directions: array<Direction>;
+
+const MULTIPLE_PI: f32 = 3.14159265358979;
+
+// Cosine between a direction and the sun at zenith cosine mu_s (azimuth 0): Direction::nu.
+fn direction_nu(dir: Direction, mu_s: f32) -> f32 {
+    return clamp(dir.sin * dir.cos_phi * sqrt(max(1.0 - mu_s * mu_s, 0.0)) + dir.mu * mu_s, -1.0, 1.0);
+}
+
+// Scattering coefficients (m⁻¹) at altitude h: Rayleigh, Mie (zero without Mie: the uniforms
+// zero its coefficients). Twins of Atmosphere::rayleigh_scattering_at / mie_scattering_at.
+fn rayleigh_scattering_at(h: f32) -> vec3<f32> {
+    return bake.atmosphere.rayleigh_scattering.xyz * profile_density(bake.atmosphere.rayleigh_density, h);
+}
+
+fn mie_scattering_at(h: f32) -> vec3<f32> {
+    return bake.atmosphere.mie_scattering.xyz * profile_density(bake.atmosphere.mie_density, h);
+}
+
+// Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
+// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. `table_in` holds `stride`
+// (1 or 2) tables interleaved per texel: this blends the first into `first` and, with stride
+// 2, the second into `second` with the same weights. Twin of skylut::multiple::table_4d.
+struct TablePair {
+    first: vec3<f32>,
+    second: vec3<f32>,
+}
+
+fn table_4d_pair(u: vec4<f32>, stride: u32) -> TablePair {
+    let s = multiple.grid.inscatter;
+    let slice = s.y;
+    let w = s.x * s.y;
+    let h = s.z;
+    let nu_coord = u.x * (f32(s.x) - 1.0);
+    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
+    let k1 = min(k0 + 1u, s.x - 1u);
+    var f_nu = 0.0;
+    if (k1 != k0) {
+        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
+    }
+    let x = sky_texel_pair(u.y, slice);
+    let y = sky_texel_pair(u.z, h);
+    let z = sky_texel_pair(u.w, s.w);
+    var out: TablePair;
+    out.first = vec3<f32>(0.0);
+    out.second = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 16u; corner = corner + 1u) {
+        var k = k0;
+        var wk = 1.0 - f_nu;
+        if ((corner & 1u) != 0u) {
+            k = k1;
+            wk = f_nu;
+        }
+        var ix = x.i0;
+        var wx = 1.0 - x.f;
+        if ((corner & 2u) != 0u) {
+            ix = x.i1;
+            wx = x.f;
+        }
+        var iy = y.i0;
+        var wy = 1.0 - y.f;
+        if ((corner & 4u) != 0u) {
+            iy = y.i1;
+            wy = y.f;
+        }
+        var iz = z.i0;
+        var wz = 1.0 - z.f;
+        if ((corner & 8u) != 0u) {
+            iz = z.i1;
+            wz = z.f;
+        }
+        let weight = wk * wx * wy * wz;
+        let index = (k * slice + ix + w * (iy + h * iz)) * stride;
+        out.first = out.first + weight * table_in[index].rgb;
+        if (stride == 2u) {
+            out.second = out.second + weight * table_in[index + 1u].rgb;
+        }
+    }
+    out.first = max(out.first, vec3<f32>(0.0));
+    out.second = max(out.second, vec3<f32>(0.0));
+    return out;
+}
+
+// Texture coordinates (u over μs, v over r) of the irradiance table at altitude h: linear in μs
+// from μs_min to 1 and in ρ/ρ_top over the height, texel-centre remapped. Twin of
+// skylut::multiple::irradiance_uv.
+fn irradiance_uv(h_in: f32, mu_s: f32) -> vec2<f32> {
+    let p = bake_planet();
+    let h = clamp(h_in, 0.0, p.top_radius - p.bottom_radius);
+    let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+    let x_r = clamp(sqrt(h * (2.0 * p.bottom_radius + h)) / horizon_length(p), 0.0, 1.0);
+    return vec2<f32>(texel_centre_from_unit(x_mu_s, multiple.irradiance_sizes.x), texel_centre_from_unit(x_r, multiple.irradiance_sizes.y));
+}
+
+// Bilinear lookup of `irradiance_in` (W m⁻² nm⁻¹), 0 for a sun below μs_min: twin of
+// bilinear_irradiance.
+fn irradiance_lookup(h: f32, mu_s: f32) -> vec3<f32> {
+    if (mu_s < bake_planet().mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let uv = irradiance_uv(h, mu_s);
+    let n = multiple.irradiance_sizes;
+    let x = sky_texel_pair(uv.x, n.x);
+    let y = sky_texel_pair(uv.y, n.y);
+    let at = vec4<u32>(x.i0 + n.x * y.i0, x.i1 + n.x * y.i0, x.i0 + n.x * y.i1, x.i1 + n.x * y.i1);
+    let a = mix(irradiance_in[at.x].rgb, irradiance_in[at.y].rgb, x.f);
+    let b = mix(irradiance_in[at.z].rgb, irradiance_in[at.w].rgb, x.f);
+    return max(mix(a, b, y.f), vec3<f32>(0.0));
+}
+
+// The (r, altitude, μs) that irradiance texel (x, y) stands for (rows even in ρ): twin of
+// skylut::multiple::irradiance_texel.
+fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
+    let p = bake_planet();
+    let n = multiple.irradiance_sizes;
+    let x_mu_s = f32(texel.x) / f32(n.x - 1u);
+    let rho = f32(texel.y) / f32(n.y - 1u) * horizon_length(p);
+    return vec3<f32>(radius_from_rho(p, rho), height_from_rho(p, rho), p.mu_s_min + x_mu_s * (1.0 - p.mu_s_min));
+}
+
+// inscatter_uvwz over `multiple.grid` with the altitude h = r − bottom given exactly: the
+// bottom row's ground rays start 1 m up, where f32 cannot hold h inside r (its ulp there is
+// 0.5 m) and the ground half of the mapping (d_min = h, the discriminant (rμ)² − h(2R + h))
+// would be off by half its range. Twin of skylut::mapping::inscatter_uvwz (whose f64 needs no
+// altitude).
+fn multiple_uvwz(r: f32, h_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    let p = bake_planet();
+    let sizes = multiple.grid;
+    let h = max(h_in, 0.0);
+    let rho = sqrt(h * (2.0 * p.bottom_radius + h));
+    var x_r: f32;
+    if (SKYLUT_LINEAR_MAPPING) {
+        x_r = clamp(h / p.max_view_height, 0.0, 1.0);
+    } else {
+        x_r = clamp(rho / inscatter_rho_max(p), 0.0, 1.0);
+    }
+    let u_r = texel_centre_from_unit(x_r, sizes.inscatter.w);
+    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
+    if (SKYLUT_LINEAR_MAPPING) {
+        let u_mu_lin = texel_centre_from_unit(clamp((mu + 1.0) / 2.0, 0.0, 1.0), sizes.inscatter.z);
+        let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
+        return vec4<f32>(u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter.y), u_mu_lin, u_r);
+    }
+    let horizon = horizon_length(p);
+    let r_mu = r * mu;
+    let discriminant = r_mu * r_mu - h * (2.0 * p.bottom_radius + h);
+    let half_rows = sizes.inscatter.z / 2u;
+    var u_mu: f32;
+    if (hits_ground) {
+        let d = -r_mu - sqrt(max(discriminant, 0.0));
+        let d_min = h;
+        let d_max = rho;
+        var x = 0.0;
+        if (d_max != d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 - 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    } else {
+        let d = -r_mu + sqrt(max(discriminant + horizon * horizon, 0.0));
+        let d_min = p.top_radius - r;
+        let d_max = rho + horizon;
+        var x = 0.0;
+        if (d_max > d_min) {
+            x = (d - d_min) / (d_max - d_min);
+        }
+        u_mu = 0.5 + 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
+    }
+    let u_mu_s = texel_centre_from_unit(unit_from_mu_s(p, mu_s), sizes.inscatter.y);
+    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
+}
+
+// Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth
+// table: what the multiple-scattering table is normalized by. Twin of
+// Luts::whole_ray_optical_depth.
+fn whole_ray_optical_depth(r: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
+    if (hits_ground) {
+        return sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, bake.atmosphere.bottom_radius), true);
+    }
+    return sky_optical_depth_to_top(r, mu);
+}
+
+// A multiple-scattering radiance encoded for the table: radiance / multiple_normalization of
+// the ray's optical depth, 0 where the ray has no opacity. Twin of
+// skylut::multiple::encode_multiple.
+fn encode_multiple(radiance: vec3<f32>, optical_depth: vec3<f32>) -> vec3<f32> {
+    let n = multiple_normalization(optical_depth);
+    return select(vec3<f32>(0.0), radiance / n, n > vec3<f32>(0.0));
+}
+
+// Radiance (phases applied) of the whole ray (r, μ) for a sun at (μs, ν) of the field the
+// next order gathers: the single-scattering tables (order 1) or `table_in` (decoded with the
+// ray's opacity). Twin of Source::radiance.
+fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
+    let p = bake_planet();
+    if (multiple.source == 0u) {
+        let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
+        return s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
+    }
+    if (mu_s < p.mu_s_min) {
+        return vec3<f32>(0.0);
+    }
+    let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
+    let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
+    let stored = table_4d_pair(multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground), 1u).first;
+    return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
+}
+
+// The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun
+// (Luts::sun_irradiance at the ground) or `irradiance_in`. Twin of GroundIrradiance::at_ground.
+fn ground_irradiance(mu_s: f32) -> vec3<f32> {
+    if (multiple.bounce == 1u) {
+        return direct_ground_irradiance(mu_s);
+    }
+    return irradiance_lookup(0.0, mu_s);
+}
+
+// The direct sun's irradiance on the ground at sun zenith cosine mu_s (W m⁻² nm⁻¹): twin of
+// Luts::sun_irradiance at the bottom radius.
+fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
+    let a = bake.atmosphere;
+    let fraction = sun_disk_visible_fraction(a.bottom_radius, 0.0, mu_s, a.bottom_radius, a.sun_angular_radius);
+    return a.solar_irradiance.xyz * sky_sun_transmittance(a.bottom_radius, mu_s) * fraction * max(mu_s, 0.0);
+}
+
+// Radiance arriving at radius r (altitude h) from direction `dir` (sun at μs): the source plus, where the
+// direction hits the ground and `multiple.bounce` ≠ 0, the ground's Lambertian reflection of
+// the bounce's irradiance attenuated to r. Twin of incoming.
+fn incoming_radiance(r: f32, h: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
+    let bottom = bake.atmosphere.bottom_radius;
+    let nu = direction_nu(dir, mu_s);
+    let hits = ray_hits_ground(r, dir.mu, bottom);
+    var l = source_radiance(r, h, dir.mu, mu_s, nu, hits);
+    if (hits && multiple.bounce != 0u) {
+        let d = distance_to_bottom(r, dir.mu, bottom);
+        let t = exp(-sky_optical_depth_segment(r, dir.mu, d, true));
+        let mu_s_ground = sun_mu_along_ray(r, mu_s, nu, d, bottom);
+        l = l + t * sky.ground_albedo / MULTIPLE_PI * ground_irradiance(mu_s_ground);
+    }
+    return l;
+}
+
+// A node of a view ray's Gauss–Legendre rule (the pieces of view_ray_nodes over the cuts 0,
+// t*, d): its distance and weight. `index` runs over 2·bake.view_nodes nodes; empty pieces
+// give weight 0.
+struct RayNode {
+    t: f32,
+    weight: f32,
+}
+
+fn view_ray_node(t_low: f32, d: f32, index: u32) -> RayNode {
+    let piece = index / bake.view_nodes;
+    let rule = bake.gauss_legendre[index % bake.view_nodes];
+    var a = 0.0;
+    var b = t_low;
+    if (piece == 1u) {
+        a = t_low;
+        b = d;
+    }
+    let length = b - a;
+    var node: RayNode;
+    node.t = a + length * rule.x * rule.x;
+    if (b <= t_low) {
+        node.t = b - length * rule.x * rule.x;
+    }
+    node.weight = 0.0;
+    if (length > 0.0) {
+        node.weight = rule.y * 2.0 * length * rule.x;
+    }
+    return node;
+}
+
+// Where a node of the texel's ray is: radius, altitude, view and sun zenith cosines there,
+// and the transmittance from the texel's viewer to it (from the optical-depth table, as the
+// single-scattering pass reads it). Twin of the body of integrate_along_rays.
+struct RayPoint {
+    r: f32,
+    h: f32,
+    mu: f32,
+    mu_s: f32,
+    transmittance: vec3<f32>,
+}
+
+fn ray_point(texel: InscatterTexel, tau_viewer: vec3<f32>, t: f32) -> RayPoint {
+    let bottom = bake.atmosphere.bottom_radius;
+    var out: RayPoint;
+    out.r = max(radius_along_ray(texel.r, texel.mu, t), bottom);
+    out.h = max(altitude_along_ray_from(texel.r, texel.h0, texel.mu, t, bottom), 0.0);
+    out.mu = clamp((texel.r * texel.mu + t) / out.r, -1.0, 1.0);
+    out.mu_s = sun_mu_along_ray(texel.r, texel.mu_s, texel.nu, t, out.r);
+    var tau: vec3<f32>;
+    if (texel.hits_ground) {
+        tau = max(sky_optical_depth_to_top(out.r, -out.mu) - tau_viewer, vec3<f32>(0.0));
+    } else {
+        tau = max(tau_viewer - sky_optical_depth_to_top(out.r, out.mu), vec3<f32>(0.0));
+    }
+    out.transmittance = exp(-tau);
+    return out;
+}
+
+// Optical depth from the texel's viewer to the top along its ray (ground rays: reversed).
+fn viewer_optical_depth(texel: InscatterTexel) -> vec3<f32> {
+    var mu = texel.mu;
+    if (texel.hits_ground) {
+        mu = -mu;
+    }
+    return sky_optical_depth_to_top(texel.r, mu);
+}
+
+// The texel of the multiple table at invocation id (the bottom row's ground rays lifted to
+// `multiple.ground_row_height`, where the mapping's ground half is not degenerate: Grid::new),
+// and its index in the packed table.
+fn multiple_texel(id: vec3<u32>) -> InscatterTexel {
+    let p = bake_planet();
+    let t = inscatter_texel(p, id, multiple.grid);
+    if (id.z == 0u && t.hits_ground) {
+        let h = multiple.ground_row_height;
+        let rho = sqrt(h * (2.0 * p.bottom_radius + h));
+        return inscatter_texel_at(p, id, multiple.grid, p.bottom_radius + h, h, rho / inscatter_rho_max(p));
+    }
+    return t;
+}
+
+// Direction k of row `row` of `directions`.
+fn direction(row: u32, k: u32) -> Direction {
+    return directions[row * multiple.direction_count + k];
+}
+
+fn multiple_index(id: vec3<u32>) -> u32 {
+    let s = multiple.grid.inscatter;
+    return id.x + s.x * s.y * (id.y + s.z * id.z);
+}
+
+fn outside_multiple_table(id: vec3<u32>) -> bool {
+    let s = multiple.grid.inscatter;
+    return id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w;
+}
