@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const SMALL: &str = "od_mu=16,od_r=8,nu=2,mu_s=4,mu=8,r=4";
+/// Small multiple-scattering tables too (the default ones dominate a small bake).
+const SMALL_MULTIPLE: &str = "nu=2,mu_s=4,mu=8,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4";
 const FEW_SAMPLES: &str = "optical_depth=32,view=8,sun=8";
 
 fn skylut(args: &[&str]) -> Output {
@@ -22,7 +24,7 @@ fn stderr(o: &Output) -> String {
 
 fn bake(dir: &Path, backend: &str) -> Output {
     let out = skylut(&[
-        "bake", "--preset", "earth", "--out", dir.to_str().unwrap(), "--backend", backend, "--sizes", SMALL, "--samples", FEW_SAMPLES,
+        "bake", "--preset", "earth", "--out", dir.to_str().unwrap(), "--backend", backend, "--sizes", SMALL, "--multiple-sizes", SMALL_MULTIPLE, "--samples", FEW_SAMPLES,
     ]);
     assert!(out.status.success(), "bake failed: {}", stderr(&out));
     out
@@ -128,7 +130,7 @@ fn config_file_bake_matches_preset_bake() {
     std::fs::write(&config, skylut::Atmosphere::earth().to_toml_string()).unwrap();
     let a = dir.join("a");
     let out = skylut(&[
-        "bake", "--config", config.to_str().unwrap(), "--out", a.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--samples", FEW_SAMPLES,
+        "bake", "--config", config.to_str().unwrap(), "--out", a.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--multiple-sizes", SMALL_MULTIPLE, "--samples", FEW_SAMPLES,
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let b = dir.join("b");

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 const SMALL: &str = "od_mu=16,od_r=8,nu=2,mu_s=4,mu=8,r=4";
+/// Small multiple-scattering tables too (the default ones dominate a small bake).
+const SMALL_MULTIPLE: &str = "nu=2,mu_s=4,mu=8,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4";
 const FEW_SAMPLES: &str = "optical_depth=32,view=8,sun=8";
 
 fn temp(name: &str) -> PathBuf {
@@ -84,7 +86,7 @@ fn bake_finishes_its_tables_after_the_pipe_closes() {
     let dir = temp("bake");
     let out = dir.join("set");
     closed_after(
-        &["bake", "--preset", "earth", "--backend", "cpu", "--sizes", SMALL, "--samples", FEW_SAMPLES, "--out", out.to_str().unwrap()],
+        &["bake", "--preset", "earth", "--backend", "cpu", "--sizes", SMALL, "--multiple-sizes", SMALL_MULTIPLE, "--samples", FEW_SAMPLES, "--out", out.to_str().unwrap()],
         0,
     );
     skylut::load_luts(&out).expect("the bake wrote a complete set");

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const SMALL: &str = "od_mu=16,od_r=8,nu=2,mu_s=4,mu=8,r=4";
+/// Small multiple-scattering tables too (the default ones dominate a small bake).
+const SMALL_MULTIPLE: &str = "nu=2,mu_s=4,mu=8,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4";
 const FEW_SAMPLES: &str = "optical_depth=32,view=8,sun=8";
 
 fn skylut(args: &[&str]) -> Output {
@@ -26,7 +28,7 @@ fn stderr(o: &Output) -> String {
 }
 
 fn bake_earth(dir: &Path) {
-    let out = skylut(&["bake", "--preset", "earth", "--out", dir.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--samples", FEW_SAMPLES]);
+    let out = skylut(&["bake", "--preset", "earth", "--out", dir.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--multiple-sizes", SMALL_MULTIPLE, "--samples", FEW_SAMPLES]);
     assert!(out.status.success(), "bake failed: {}", stderr(&out));
 }
 
@@ -132,7 +134,7 @@ fn bake_prints_the_half_float_notice() {
     std::fs::write(&config, atmosphere.to_toml_string()).unwrap();
     let luts = dir.join("luts");
     let out = skylut(&[
-        "bake", "--config", config.to_str().unwrap(), "--out", luts.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--samples", FEW_SAMPLES,
+        "bake", "--config", config.to_str().unwrap(), "--out", luts.to_str().unwrap(), "--backend", "cpu", "--sizes", SMALL, "--multiple-sizes", SMALL_MULTIPLE, "--samples", FEW_SAMPLES,
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stderr(&out).contains("stored as float instead"), "{}", stderr(&out));

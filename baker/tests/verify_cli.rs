@@ -61,7 +61,7 @@ fn a_two_percent_brighter_inscatter_fails() {
 fn a_set_of_another_atmosphere_than_the_csv_fails() {
     let dir = temp("paper");
     let bake = skylut(&[
-        "bake", "--preset", "paper", "--backend", "cpu", "--sizes", "od_mu=16,od_r=8,nu=2,mu_s=8,mu=16,r=4",
+        "bake", "--preset", "paper", "--backend", "cpu", "--sizes", "od_mu=16,od_r=8,nu=2,mu_s=8,mu=16,r=4", "--multiple-sizes", "nu=2,mu_s=4,mu=8,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4",
         "--samples", "optical_depth=32,view=8,sun=8", "--out", dir.to_str().unwrap(),
     ]);
     assert!(bake.status.success(), "{}", text(&bake));
@@ -76,7 +76,7 @@ fn reference_answers_computed_now_are_saved_and_read_back() {
     let dir = temp("own");
     let set = dir.join("set");
     let bake = skylut(&[
-        "bake", "--preset", "earth", "--backend", "cpu", "--sizes", "od_mu=64,od_r=16,nu=4,mu_s=16,mu=32,r=8",
+        "bake", "--preset", "earth", "--backend", "cpu", "--sizes", "od_mu=64,od_r=16,nu=4,mu_s=16,mu=32,r=8", "--multiple-sizes", "nu=2,mu_s=4,mu=8,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4",
         "--out", set.to_str().unwrap(),
     ]);
     assert!(bake.status.success(), "{}", text(&bake));

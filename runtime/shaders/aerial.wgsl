@@ -254,7 +254,12 @@ struct AerialDifference {
     optical_depth: vec3<f32>,
     inscatter: vec3<f32>,
     magnitude: vec3<f32>,
-    multiple: vec3<f32>,   // M(x) − T·M(p), added after the blend (the closed form is single only)
+    // The multiple-scattering ratios at x and p and the optical depth of the whole ray from p
+    // (ratio_p, tau_p zero for a whole ray): multiple_segment of them with the final blended
+    // transmittance is added after the blend (the closed form is single only).
+    ratio_x: vec3<f32>,
+    ratio_p: vec3<f32>,
+    tau_p: vec3<f32>,
 }
 
 // Twin of aerial.rs `lut_difference`.
@@ -276,7 +281,9 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
         let l = s.rayleigh * ph.x + s.mie * ph.y;
         out.inscatter = l;
         out.magnitude = l;
-        out.multiple = sky_multiple_radiance(r, height, mu, mu_s, nu, hits_ground);
+        out.ratio_x = sky_multiple_ratio(r, height, mu, mu_s, nu, hits_ground);
+        out.ratio_p = vec3<f32>(0.0);
+        out.tau_p = vec3<f32>(0.0);
         return out;
     }
     let t = exp(-out.optical_depth);
@@ -285,11 +292,11 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
     let s_p = sky_inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
     let h_p = altitude_along_ray_from(r, height, mu, d, p.bottom_radius);
+    out.ratio_x = sky_multiple_ratio(r, height, mu, mu_s, nu, hits_ground);
+    out.ratio_p = sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground);
+    out.tau_p = vec3<f32>(0.0);
     if (SKYLUT_HAS_MULTIPLE) {
-        out.multiple = multiple_segment(sky_multiple_ratio(r, height, mu, mu_s, nu, hits_ground), sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground),
-                                        t, sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground));
-    } else {
-        out.multiple = vec3<f32>(0.0);
+        out.tau_p = sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground);
     }
     out.inscatter = max(s.rayleigh - t * s_p.rayleigh, vec3<f32>(0.0)) * ph.x + max(s.mie - t * s_p.mie, vec3<f32>(0.0)) * ph.y;
     out.magnitude = (s.rayleigh + t * s_p.rayleigh) * ph.x + (s.mie + t * s_p.mie) * ph.y;
@@ -312,7 +319,11 @@ fn aerial_lut_segment(s: AerialSegment) -> AerialDifference {
             out.optical_depth = mix(below.optical_depth, above.optical_depth, t);
             out.inscatter = mix(below.inscatter, above.inscatter, t);
             out.magnitude = mix(below.magnitude, above.magnitude, t);
-            out.multiple = mix(below.multiple, above.multiple, t);
+            // The multiple scattering: the query ray's own parts (twin of aerial.rs lut_segment).
+            let own = aerial_lut_difference(s.r, s.height, s.mu, s.mu_s, s.nu, s.length, s.hits_ground);
+            out.ratio_x = own.ratio_x;
+            out.ratio_p = own.ratio_p;
+            out.tau_p = own.tau_p;
             return out;
         }
     }
@@ -370,13 +381,14 @@ fn aerial_lut(s: AerialSegment) -> AerialResult {
     let threshold = vec3<f32>(1.0 - 1e-6);
     if (all(w0.inscatter >= threshold) && all(w0.optical_depth >= threshold)) {
         out.transmittance = exp(-difference.optical_depth);
-        out.inscatter = difference.inscatter + difference.multiple;
+        out.inscatter = difference.inscatter + multiple_segment(difference.ratio_x, difference.ratio_p, out.transmittance, difference.tau_p);
         return out;
     }
     let closed = aerial_exponential_parts(s);
     let w = aerial_blend_weights(s, difference, closed.tau);
     out.transmittance = exp(-(w.optical_depth * difference.optical_depth + (1.0 - w.optical_depth) * closed.tau));
-    out.inscatter = w.inscatter * difference.inscatter + (1.0 - w.inscatter) * closed.inscatter + difference.multiple;
+    out.inscatter = w.inscatter * difference.inscatter + (1.0 - w.inscatter) * closed.inscatter
+        + multiple_segment(difference.ratio_x, difference.ratio_p, out.transmittance, difference.tau_p);
     return out;
 }
 

@@ -426,9 +426,12 @@ struct Difference {
     inscatter: [f64; 3],
     /// S(x) + T·S(p), phase applied: with `inscatter`, the conditioning of the difference.
     magnitude: [f64; 3],
-    /// M(x) − T·M(p) of the multiple-scattering table (zero without one): added after the
-    /// blend with the closed form, which has single scattering only.
-    multiple: [f64; 3],
+    /// The multiple-scattering table's ratios at x and p and the optical depth of the whole ray
+    /// from p (zeros without a table; ratio_p and τ_p zero for a segment that is the whole
+    /// ray): the segment's multiple scattering is `multiple::multiple_segment` of them with
+    /// the segment's final (blended) transmittance, added after the blend with the closed
+    /// form, which has single scattering only.
+    multiple: [[f64; 3]; 3],
 }
 
 impl Difference {
@@ -438,7 +441,7 @@ impl Difference {
             optical_depth: mix(a.optical_depth, b.optical_depth),
             inscatter: mix(a.inscatter, b.inscatter),
             magnitude: mix(a.magnitude, b.magnitude),
-            multiple: mix(a.multiple, b.multiple),
+            multiple: [mix(a.multiple[0], b.multiple[0]), mix(a.multiple[1], b.multiple[1]), mix(a.multiple[2], b.multiple[2])],
         }
     }
 }
@@ -452,10 +455,10 @@ fn lut_difference(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, distance: f6
     let optical_depth = luts.optical_depth_segment(r, mu, d, hits_ground);
     let (p_r, p_m) = phases(a, nu);
     let (rayleigh, mie) = luts.inscatter(r, mu, mu_s, nu, hits_ground);
-    let multiple = luts.multiple_radiance(r, mu, mu_s, nu, hits_ground);
+    let ratio_x = luts.multiple_ratio(r, mu, mu_s, nu, hits_ground);
     if d >= full {
         let l = std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m);
-        return Difference { optical_depth, inscatter: l, magnitude: l, multiple };
+        return Difference { optical_depth, inscatter: l, magnitude: l, multiple: [ratio_x, [0.0; 3], [0.0; 3]] };
     }
     let transmittance = optical_depth.map(|t| (-t).exp());
     let r_p = radius_along_ray(r, mu, d);
@@ -463,7 +466,11 @@ fn lut_difference(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, distance: f6
     let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
     let (rayleigh_p, mie_p) = luts.inscatter(r_p, mu_p, mu_s_p, nu, hits_ground);
     Difference {
-        multiple: luts.multiple_segment(r, mu, mu_s, nu, hits_ground, (r_p, mu_p, mu_s_p), transmittance),
+        multiple: [
+            ratio_x,
+            luts.multiple_ratio(r_p, mu_p, mu_s_p, nu, hits_ground),
+            luts.whole_ray_optical_depth(r_p.clamp(a.bottom_radius, a.top_radius), mu_p, hits_ground),
+        ],
         optical_depth,
         inscatter: std::array::from_fn(|c| {
             (rayleigh[c] - transmittance[c] * rayleigh_p[c]).max(0.0) * p_r + (mie[c] - transmittance[c] * mie_p[c]).max(0.0) * p_m
@@ -498,7 +505,13 @@ fn lut_segment(luts: &Luts, s: &Segment) -> Difference {
         if epsilon > 0.0 && (s.mu - mu_h).abs() < epsilon {
             let below = lut_difference(luts, s.r, mu_h - epsilon, s.mu_s, s.nu, d, true);
             let above = lut_difference(luts, s.r, mu_h + epsilon, s.mu_s, s.nu, d, false);
-            return Difference::lerp(&below, &above, (s.mu - (mu_h - epsilon)) / (2.0 * epsilon));
+            let mut blended = Difference::lerp(&below, &above, (s.mu - (mu_h - epsilon)) / (2.0 * epsilon));
+            // The multiple scattering has no step at the horizon to hide, and its segment form is
+            // not linear in the ground ray's and the sky ray's parts: the query ray's own.
+            if luts.multiple.is_some() {
+                blended.multiple = lut_difference(luts, s.r, s.mu, s.mu_s, s.nu, s.length, s.hits_ground).multiple;
+            }
+            return blended;
         }
     }
     lut_difference(luts, s.r, s.mu, s.mu_s, s.nu, s.length, s.hits_ground)
@@ -589,18 +602,19 @@ fn lut(luts: &Luts, s: &Segment) -> AerialPerspective {
     let (w_l, w_t) = blend_weights(luts, s, &difference, None);
     let pure = |w: &[f64; 3]| w.iter().all(|&w| w >= 1.0 - 1e-6);
     if pure(&w_l) && pure(&w_t) {
-        return AerialPerspective {
-            transmittance: difference.optical_depth.map(|t| (-t).exp()),
-            inscatter: std::array::from_fn(|c| difference.inscatter[c] + difference.multiple[c]),
-        };
+        let transmittance = difference.optical_depth.map(|t| (-t).exp());
+        let [ratio_x, ratio_p, tau_p] = difference.multiple;
+        let multiple = crate::multiple::multiple_segment(ratio_x, ratio_p, transmittance, tau_p);
+        return AerialPerspective { transmittance, inscatter: std::array::from_fn(|c| difference.inscatter[c] + multiple[c]) };
     }
     let (_, tau_closed, inscatter_closed) = exponential_parts(luts, s, EXPONENTIAL_PIECES);
     let (w_l, w_t) = blend_weights(luts, s, &difference, Some(tau_closed));
+    let transmittance = std::array::from_fn(|c| (-(w_t[c] * difference.optical_depth[c] + (1.0 - w_t[c]) * tau_closed[c])).exp());
+    let [ratio_x, ratio_p, tau_p] = difference.multiple;
+    let multiple = crate::multiple::multiple_segment(ratio_x, ratio_p, transmittance, tau_p);
     AerialPerspective {
-        transmittance: std::array::from_fn(|c| {
-            (-(w_t[c] * difference.optical_depth[c] + (1.0 - w_t[c]) * tau_closed[c])).exp()
-        }),
-        inscatter: std::array::from_fn(|c| w_l[c] * difference.inscatter[c] + (1.0 - w_l[c]) * inscatter_closed[c] + difference.multiple[c]),
+        transmittance,
+        inscatter: std::array::from_fn(|c| w_l[c] * difference.inscatter[c] + (1.0 - w_l[c]) * inscatter_closed[c] + multiple[c]),
     }
 }
 

@@ -335,6 +335,15 @@ impl Luts {
         crate::multiple::multiple_segment(ratio_x, ratio_p, transmittance, self.whole_ray_optical_depth(r_p, mu_p, ray_hits_ground))
     }
 
+    /// The multiple-scattering table's stored ratio S = M / (1 − T) at the ray (r, μ), sun at
+    /// (μs, ν) ([`crate::multiple::MultipleScattering::ratio`]); zero without the table.
+    pub fn multiple_ratio(&self, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool) -> [f64; 3] {
+        match &self.multiple {
+            Some(m) => m.ratio(&self.planet(), &self.sizes, r, mu, mu_s, nu, ray_hits_ground),
+            None => [0.0; 3],
+        }
+    }
+
     /// Optical depth of the whole ray (r, μ) to the ground or the top (from the optical-depth
     /// table): what the multiple-scattering table is normalized by.
     pub fn whole_ray_optical_depth(&self, r: f64, mu: f64, ray_hits_ground: bool) -> [f64; 3] {
