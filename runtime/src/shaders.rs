@@ -40,6 +40,13 @@ pub const MODULES: &[Module] = &[
     module!("bake_common.wgsl", ["atmosphere.wgsl", "mapping.wgsl"]),
     module!("bake_optical_depth.wgsl", ["bake_common.wgsl", "integrate.wgsl"]),
     module!("bake_inscatter.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
+    module!("bake_multiple.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
+    module!("bake_incoming.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_scattering_density.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_multiple_order.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_irradiance.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_psi_ms.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_multiple_lut.wgsl", ["bake_multiple.wgsl"]),
     module!("raymarch.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "view.wgsl"]),
 ];
 

@@ -58,13 +58,13 @@ impl BakeUniforms {
 }
 
 /// WGSL files, in the order each pass's module concatenates them.
-pub(super) const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
-pub(super) const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
-pub(super) const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
-pub(super) const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
-pub(super) const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
-pub(super) const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
-pub(super) const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
+const ATMOSPHERE: &str = include_str!("../../../runtime/shaders/atmosphere.wgsl");
+const GEOMETRY: &str = include_str!("../../../runtime/shaders/geometry.wgsl");
+const MAPPING: &str = include_str!("../../../runtime/shaders/mapping.wgsl");
+const INTEGRATE: &str = include_str!("../../../runtime/shaders/integrate.wgsl");
+const NORMALIZATION: &str = include_str!("../../../runtime/shaders/normalization.wgsl");
+const SKY: &str = include_str!("../../../runtime/shaders/sky.wgsl");
+const BAKE_COMMON: &str = include_str!("../../../runtime/shaders/bake_common.wgsl");
 
 /// The WGSL module of pass 1 (`bake_optical_depth`).
 pub fn optical_depth_shader() -> String {

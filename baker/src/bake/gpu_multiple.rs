@@ -11,7 +11,7 @@
 //! n + 2). Hillaire's LUT: `bake_psi_ms` (its own submission, so its time is reported alone),
 //! then `bake_multiple_lut` → `bake_irradiance` of single scattering and of the LUT radiance.
 
-use super::gpu_bake::{BakeUniforms, ATMOSPHERE, BAKE_COMMON, GEOMETRY, INTEGRATE, MAPPING, NORMALIZATION, SKY};
+use super::gpu_bake::BakeUniforms;
 use super::graph::{Binding, Chain, Pass};
 use super::multiple::{gathering_directions, hemisphere_directions, Direction, GROUND_ROW_HEIGHT};
 use super::BakeOptions;
@@ -101,24 +101,13 @@ fn texels_of(directions: &[Direction]) -> Vec<DirectionTexel> {
         .collect()
 }
 
-const BAKE_MULTIPLE: &str = include_str!("../../../runtime/shaders/bake_multiple.wgsl");
-
-/// The WGSL module of one multiple-scattering pass: the bake library, bake_multiple.wgsl and
-/// the pass's file.
-fn shader(pass: &str) -> String {
-    [ATMOSPHERE, GEOMETRY, MAPPING, INTEGRATE, NORMALIZATION, SKY, BAKE_COMMON, BAKE_MULTIPLE, pass].join("\n")
-}
-
-/// The WGSL modules of the passes, by entry point.
+/// The WGSL modules of the passes, by entry point: each pass's file composed after what it
+/// needs (`skylut::shaders::compose`: the bake library, sky.wgsl, bake_multiple.wgsl).
 pub fn shaders() -> Vec<(&'static str, String)> {
-    vec![
-        ("bake_incoming", shader(include_str!("../../../runtime/shaders/bake_incoming.wgsl"))),
-        ("bake_scattering_density", shader(include_str!("../../../runtime/shaders/bake_scattering_density.wgsl"))),
-        ("bake_multiple_order", shader(include_str!("../../../runtime/shaders/bake_multiple_order.wgsl"))),
-        ("bake_irradiance", shader(include_str!("../../../runtime/shaders/bake_irradiance.wgsl"))),
-        ("bake_psi_ms", shader(include_str!("../../../runtime/shaders/bake_psi_ms.wgsl"))),
-        ("bake_multiple_lut", shader(include_str!("../../../runtime/shaders/bake_multiple_lut.wgsl"))),
-    ]
+    ["bake_incoming", "bake_scattering_density", "bake_multiple_order", "bake_irradiance", "bake_psi_ms", "bake_multiple_lut"]
+        .into_iter()
+        .map(|entry| (entry, skylut::shaders::compose(&[&format!("{entry}.wgsl")])))
+        .collect()
 }
 
 /// The names of the chain buffers the passes leave the results in: the multiple radiance
