@@ -56,7 +56,7 @@ fn bake_psi_ms(@builtin(global_invocation_id) id: vec3<u32>) {
                 continue;
             }
             let y = ray_point(ray, tau_viewer, node.t);
-            let fraction = sun_disk_fraction(y.r, y.h, y.mu_s, bottom, a.sun_angular_radius);
+            let fraction = sun_disk_visible_fraction(y.r, y.h, y.mu_s, bottom, a.sun_angular_radius);
             let sun = sun_transmittance_at(y.r, y.h, y.mu_s);
             let carried = node.weight * y.transmittance * (rayleigh_scattering_at(y.h) + mie_scattering_at(y.h));
             l = l + carried * a.solar_irradiance.xyz * sun * fraction * isotropic;

@@ -37,10 +37,13 @@ pub mod mapping;
 pub mod normalization;
 pub mod multiple;
 pub mod phase;
+#[doc(hidden)]
+pub mod enums;
 #[cfg(feature = "sun")]
 pub mod sun;
 pub mod sun_disk;
 pub mod sky;
+mod sky_f32;
 #[cfg(feature = "gpu")]
 pub mod render;
 #[cfg(feature = "gpu")]

@@ -101,13 +101,22 @@ fn texels_of(directions: &[Direction]) -> Vec<DirectionTexel> {
         .collect()
 }
 
-/// The WGSL modules of the passes, by entry point: each pass's file composed after what it
-/// needs (`skylut::shaders::compose`: the bake library, sky.wgsl, bake_multiple.wgsl).
+/// The WGSL module of one multiple-scattering pass, composed from its declared dependencies
+/// (`skylut::shaders`: the bake library and bake_multiple.wgsl).
+fn shader(pass: &str) -> String {
+    skylut::shaders::compose(&[pass])
+}
+
+/// The WGSL modules of the passes, by entry point.
 pub fn shaders() -> Vec<(&'static str, String)> {
-    ["bake_incoming", "bake_scattering_density", "bake_multiple_order", "bake_irradiance", "bake_psi_ms", "bake_multiple_lut"]
-        .into_iter()
-        .map(|entry| (entry, skylut::shaders::compose(&[&format!("{entry}.wgsl")])))
-        .collect()
+    vec![
+        ("bake_incoming", shader("bake_incoming.wgsl")),
+        ("bake_scattering_density", shader("bake_scattering_density.wgsl")),
+        ("bake_multiple_order", shader("bake_multiple_order.wgsl")),
+        ("bake_irradiance", shader("bake_irradiance.wgsl")),
+        ("bake_psi_ms", shader("bake_psi_ms.wgsl")),
+        ("bake_multiple_lut", shader("bake_multiple_lut.wgsl")),
+    ]
 }
 
 /// The names of the chain buffers the passes leave the results in: the multiple radiance
