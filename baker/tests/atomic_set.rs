@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 const OLD: (&str, &str) = ("paper", "od_mu=16,od_r=8,nu=2,mu_s=8,mu=16,r=4");
 const NEW: (&str, &str) = ("earth", "od_mu=32,od_r=16,nu=4,mu_s=16,mu=32,r=8");
 const SAMPLES: &str = "optical_depth=32,view=8,sun=8";
+const MULTIPLE_SIZES: &str = "nu=2,mu_s=4,mu=8,r=2,irradiance_mu_s=4,irradiance_r=2,directions=2";
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("skylut-atomic-{name}-{}", std::process::id()));
@@ -20,7 +21,10 @@ fn temp(name: &str) -> PathBuf {
 
 fn bake_command(set: (&str, &str), dir: &Path) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_skylut"));
-    c.args(["bake", "--preset", set.0, "--backend", "cpu", "--sizes", set.1, "--samples", SAMPLES, "--out"])
+    c.args(["bake", "--preset", set.0, "--backend", "cpu", "--sizes", set.1, "--samples", SAMPLES])
+        // Small multiple-scattering tables: the set keeps its multiple.exr and irradiance.exr
+        // (saved atomically with the rest) while each of the ~90 bakes stays short.
+        .args(["--orders", "2", "--multiple-sizes", MULTIPLE_SIZES, "--out"])
         .arg(dir)
         .stdout(Stdio::null())
         .stderr(Stdio::null());
