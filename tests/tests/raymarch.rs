@@ -195,7 +195,11 @@ fn matched_error_study_is_deterministic_and_consistent() {
 fn ray_marched_frame_matches_the_lut_frame() {
     let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
     let gpu = HeadlessGpu { device: gpu.device, queue: gpu.queue, adapter_info: gpu.adapter_info };
-    let sky = skylut::Sky::earth();
+    // The ray march is single scattering: compare it with the tables' single scattering (the
+    // default set's multiple-scattering tables left out).
+    let mut luts = skylut::Sky::earth().luts().clone();
+    luts.multiple = None;
+    let sky = skylut::Sky::new(luts);
     let atmosphere = sky.atmosphere();
     let lut = skylut::SkyRenderer::new(&gpu.device, &gpu.queue, sky.luts(), wgpu::TextureFormat::Rgba32Float).unwrap();
     let march = RaymarchRenderer::new(&gpu.device, atmosphere, wgpu::TextureFormat::Rgba32Float).unwrap();

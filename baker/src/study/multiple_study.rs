@@ -200,7 +200,7 @@ pub fn section(results: &[MultipleMeasured], rows: usize) -> String {
     md += &format!(
         "Each configuration bakes its multiple scattering (`skylut bake --multiple-scattering … --orders N --multiple-sizes …`) on top of the same default single-scattering tables and is measured against the {rows} path-traced queries above: the total sky radiance, relative error per channel pooled (a query's channel counts where the path tracer's relative SE is ≤ ¼ of the group's bound: 1 % day, 2 % sunset, 5 % twilight; the SE column is the RMS of those SEs), the ground irradiance (sun + sky on a horizontal surface, sun ≤ 90°), the CPU time of the multiple-scattering passes on this machine (2 shared cores) and the bytes of `multiple.exr` + `irradiance.exr`. `share` is the mean share of the orders ≥ 2 in the path-traced total (green) as the tables give it.\n\n"
     );
-    md += "| config | day RMS / p99 / max (bias) | sunset RMS / p99 / max (bias) | twilight RMS / p99 / max (bias) | ref. SE d/s/t | irradiance RMS / max | share d/s/t | CPU s | bytes |\n|---|---|---|---|---|---|---|---|---|\n";
+    md += "| config | day RMS / p99 / max (bias) | sunset RMS / p99 / max (bias) | twilight RMS / p99 / max (bias) | ref. SE d/s/t | irradiance RMS / max | share d/s/t | CPU s | MB |\n|---|---|---|---|---|---|---|---|---|\n";
     for m in results {
         let g = |name: &str| m.groups.iter().find(|(n, _)| *n == name).map(|(_, r)| *r).unwrap_or_default();
         let cell = |r: GroupResult| format!("{} / {} / {} ({:+.2} %)", pct(r.all.rms), pct(r.all.p99), pct(r.all.max), 100.0 * r.bias);
@@ -269,7 +269,7 @@ pub fn summary(results: &[MultipleMeasured]) -> String {
     let share = |m: &MultipleMeasured, name: &str| m.multiple_share.iter().find(|(n, _)| *n == name).map_or(0.0, |(_, s)| *s);
     let pct = |x: f64| format!("{:.2} %", 100.0 * x);
     let mut out = format!(
-        "- **Multiple scattering** (the default {default_name}, against the path tracer): the orders ≥ 2 are {:.0} % of the sky radiance by day, {:.0} % at sunset and {:.0} % in twilight (green); without them the sky is {} dark by day (RMS {}), {} at sunset, {} in twilight. With them the total is off by RMS {} / p99 {} by day, {} / {} at sunset, {} / {} in twilight; ground irradiance (sun + sky) RMS {}, max {}. Cost: {:.1} s of CPU bake for the multiple-scattering passes, {} of tables.\n",
+        "- **Multiple scattering** (the default {default_name}, against the path tracer): the orders ≥ 2 are {:.0} % of the sky radiance by day, {:.0} % at sunset and {:.0} % in twilight (green); without them the sky is {} dark by day (RMS {}), {} at sunset, {} in twilight. With them the total is off by RMS {} / p99 {} by day, {} / {} at sunset, {} / {} in twilight; ground irradiance (sun + sky) RMS {}, max {}. Cost: {:.1} s of CPU bake for the multiple-scattering passes, {} MB of tables.\n",
         100.0 * share(d, "day"),
         100.0 * share(d, "sunset"),
         100.0 * share(d, "twilight"),
