@@ -182,7 +182,6 @@ impl MultipleScattering {
             return [0.0; 3];
         }
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
-        let sizes = self.sizes.as_lut_sizes(base);
         let stored = self.ratio(planet, base, r, mu, mu_s, nu, ray_hits_ground);
         let n = multiple_normalization(optical_depth);
         std::array::from_fn(|c| stored[c] * n[c])

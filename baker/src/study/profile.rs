@@ -424,8 +424,18 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
         parameterization: Parameterization::HorizonAware,
         max_view_height: (covered < thickness).then_some(covered.max(1.0)),
     };
-    let (multiple, multiple_bytes) = choose_multiple(profile, &mut reasons)?;
-    let bytes = bytes + multiple_bytes;
+    let (mut multiple, _) = choose_multiple(profile, &mut reasons)?;
+    // A table over fewer heights: the multiple-scattering table covers the same heights as the
+    // inscatter table (its mapping's domain), with no more height rows than it (at least 2).
+    // First order, like the sizes: the errors of `choose_multiple` are of the full table.
+    if multiple.method.is_some() && sizes.inscatter_r < multiple.sizes.r {
+        multiple.sizes.r = sizes.inscatter_r.max(2);
+        reasons.push(format!("multiple-scattering table: {} height rows over the same heights as the inscatter table", multiple.sizes.r));
+    }
+    // Tables as held in memory (half radiance, float irradiance), like the single-scattering
+    // bytes above; the full default set has the default multiple scattering.
+    let bytes = bytes + multiple_table_bytes(&multiple);
+    let full_bytes = full_bytes + multiple_table_bytes(&crate::bake::MultipleOptions::default_orders());
     let options = BakeOptions { sizes, precision: Precision::Half, samples: crate::Samples::BAKE, domain, multiple, ..BakeOptions::default() };
     Ok(Plan {
         profile: profile.clone(),
@@ -488,6 +498,15 @@ pub fn choose_multiple(profile: &Profile, reasons: &mut Vec<String>) -> Result<(
         if profile.twilight { format!(", twilight {:.1} % (default {:.1} %)", 100.0 * row.twilight_rms, 100.0 * default.twilight_rms) } else { String::new() }
     ));
     Ok((options_of(&row.name).expect("filtered above"), row.bytes))
+}
+
+/// Bytes of a set's multiple-scattering tables as held in memory: the radiance table in half
+/// (RGB), the sky irradiance in float (RGB); 0 without multiple scattering.
+pub fn multiple_table_bytes(o: &crate::bake::MultipleOptions) -> u64 {
+    if o.method.is_none() {
+        return 0;
+    }
+    (o.sizes.texel_count() * 3 * 2 + o.irradiance_sizes.texel_count() * 3 * 4) as u64
 }
 
 /// A deterministic measure of a multiple-scattering bake's work, in table texels × gathering
