@@ -162,53 +162,10 @@ fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
 
 // inscatter_uvwz over `multiple.grid` with the altitude h = r − bottom given exactly: the
 // bottom row's ground rays start 1 m up, where f32 cannot hold h inside r (its ulp there is
-// 0.5 m) and the ground half of the mapping (d_min = h, the discriminant (rμ)² − h(2R + h))
-// would be off by half its range. Twin of skylut::mapping::inscatter_uvwz (whose f64 needs no
-// altitude).
-fn multiple_uvwz(r: f32, h_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
-    let p = bake_planet();
-    let sizes = multiple.grid;
-    let h = max(h_in, 0.0);
-    let rho = sqrt(h * (2.0 * p.bottom_radius + h));
-    var x_r: f32;
-    if (SKYLUT_LINEAR_MAPPING) {
-        x_r = clamp(h / p.max_view_height, 0.0, 1.0);
-    } else {
-        x_r = clamp(rho / inscatter_rho_max(p), 0.0, 1.0);
-    }
-    let u_r = texel_centre_from_unit(x_r, sizes.inscatter.w);
-    let u_nu = clamp((nu + 1.0) / 2.0, 0.0, 1.0);
-    if (SKYLUT_LINEAR_MAPPING) {
-        let u_mu_lin = texel_centre_from_unit(clamp((mu + 1.0) / 2.0, 0.0, 1.0), sizes.inscatter.z);
-        let x_mu_s = clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0);
-        return vec4<f32>(u_nu, texel_centre_from_unit(x_mu_s, sizes.inscatter.y), u_mu_lin, u_r);
-    }
-    let horizon = horizon_length(p);
-    let r_mu = r * mu;
-    let discriminant = r_mu * r_mu - h * (2.0 * p.bottom_radius + h);
-    let half_rows = sizes.inscatter.z / 2u;
-    var u_mu: f32;
-    if (hits_ground) {
-        let d = -r_mu - sqrt(max(discriminant, 0.0));
-        let d_min = h;
-        let d_max = rho;
-        var x = 0.0;
-        if (d_max != d_min) {
-            x = (d - d_min) / (d_max - d_min);
-        }
-        u_mu = 0.5 - 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
-    } else {
-        let d = -r_mu + sqrt(max(discriminant + horizon * horizon, 0.0));
-        let d_min = p.top_radius - r;
-        let d_max = rho + horizon;
-        var x = 0.0;
-        if (d_max > d_min) {
-            x = (d - d_min) / (d_max - d_min);
-        }
-        u_mu = 0.5 + 0.5 * texel_centre_from_unit(clamp(x, 0.0, 1.0), half_rows);
-    }
-    let u_mu_s = texel_centre_from_unit(unit_from_mu_s(p, mu_s), sizes.inscatter.y);
-    return vec4<f32>(u_nu, u_mu_s, u_mu, u_r);
+// 0.5 m) and the ground half of the mapping would be off by half its range
+// (mapping.wgsl's inscatter_uvwz_at).
+fn multiple_uvwz(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
+    return inscatter_uvwz_at(bake_planet(), r, h, mu, mu_s, nu, hits_ground, multiple.grid);
 }
 
 // Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth

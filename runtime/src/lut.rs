@@ -395,13 +395,13 @@ pub fn planet_for(atmosphere: &Atmosphere, domain: &LutDomain) -> Planet {
 
 /// The two texels a linear filter blends at texture coordinate `u` over `n` texels, and the
 /// weight of the second; clamped to the edge texel centres.
-fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
+pub(crate) fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
     let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
     let i0 = (x.floor() as usize).min(n.saturating_sub(2));
     let i1 = (i0 + 1).min(n - 1);
     (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
 }
 
-fn lerp(a: f64, b: f64, t: f64) -> f64 {
+pub(crate) fn lerp(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }

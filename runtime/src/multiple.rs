@@ -18,6 +18,7 @@
 //! The baker's `bake::multiple` fills them, either by orders of scattering (Bruneton 2017 in
 //! this project's parameterization) or by Hillaire 2020's isotropic multiple-scattering LUT.
 
+use crate::lut::{lerp, texel_pair};
 use crate::mapping::{inscatter_uvwz, LutSizes, Planet};
 
 /// Name of the WGSL pipeline-overridable constant (sky.wgsl) that enables the
@@ -283,19 +284,6 @@ pub fn table_4d(table: &[[f32; 3]], sizes: &MultipleSizes, [u_nu, u_mu_s, u_mu, 
         let column = |x: usize| lerp(bilinear(k0, x), bilinear(k1, x), f_nu);
         lerp(column(x0), column(x1), fx).max(0.0)
     })
-}
-
-/// The two texels a linear filter blends at texture coordinate `u` over `n` texels, and the
-/// weight of the second; clamped to the edge texel centres.
-fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
-    let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
-    let i0 = (x.floor() as usize).min(n.saturating_sub(2));
-    let i1 = (i0 + 1).min(n - 1);
-    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
-}
-
-fn lerp(a: f64, b: f64, t: f64) -> f64 {
-    a + (b - a) * t
 }
 
 #[cfg(test)]
