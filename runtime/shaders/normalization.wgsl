@@ -9,6 +9,8 @@
 // (InscatterEncoding::geometric_sun, used by sky.wgsl).
 override SKYLUT_SHADOW_MODEL: bool = true;
 override SKYLUT_GEOMETRIC_SUN: bool = true;
+// SKYLUT_SUN_MODEL attenuates the model's sunlight along the ray (InscatterEncoding::sun_model).
+override SKYLUT_SUN_MODEL: bool = true;
 
 const MIN_RAY_LENGTH: f32 = 1.0;
 // Twin of skylut::normalization::NEAR_AXIS.
@@ -16,6 +18,10 @@ const NEAR_AXIS: f32 = 1e-5;
 // Twin of skylut::normalization::MIN_SHADOW_FRACTION.
 const MIN_SHADOW_FRACTION: f32 = 1e-6;
 const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
+// Twin of skylut::normalization::MODEL_SUN_INTERVALS.
+const MODEL_SUN_INTERVALS: u32 = 8u;
+// Twin of skylut::normalization::MODEL_MAX_EXPONENT.
+const MODEL_MAX_EXPONENT: f32 = 60.0;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
 // radius shrinks by alpha per metre (alpha > 0: umbra; < 0: penumbra's outer edge), clipped to
@@ -168,6 +174,82 @@ fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     }
 }
 
+// Chapman function for μ ≥ 0 (x = r/H): twin of skylut::normalization::model_chapman.
+fn model_chapman(x: f32, mu: f32) -> f32 {
+    let y = sqrt(0.5 * x) * mu;
+    return sqrt(2.0 * x) / (y + sqrt(y * y + 1.2732395));
+}
+
+// Column (m) of the model atmosphere from radius r (altitude h, exact) towards a sun at zenith
+// cosine mu_s: twin of skylut::normalization::model_sun_column.
+fn model_sun_column(r: f32, h: f32, mu_s: f32, bottom: f32, scale_height: f32) -> f32 {
+    let x = r / scale_height;
+    let density = exp(-h / scale_height);
+    if (mu_s >= 0.0) {
+        return scale_height * density * model_chapman(x, mu_s);
+    }
+    let r_tangent = r * sqrt(max(1.0 - mu_s * mu_s, 0.0));
+    let tangent_chapman = sqrt(1.5707963 * r_tangent / scale_height);
+    let below = ((r * mu_s) * (r * mu_s) - h * (2.0 * bottom + h)) / (bottom + r_tangent);
+    let exponent = min(below / scale_height, MODEL_MAX_EXPONENT);
+    return scale_height * (2.0 * tangent_chapman * exp(exponent) - density * model_chapman(x, -mu_s));
+}
+
+// One piece [a, b] of the sun-attenuated model: xyz = per channel ∫ e^{−β(c₀·m + C)} dm, w = m
+// at b (m starts at m_a). Twin of skylut::normalization::model_sunlit_piece.
+fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a: f32, b: f32, m_a: f32,
+                      c0: f32, beta: vec3<f32>) -> vec4<f32> {
+    let bottom = p.bottom_radius;
+    let scale_height = model_scale_height(p, c0);
+    let t_low = clamp(-r * mu, a, b);
+    let n = MODEL_SUN_INTERVALS;
+    let dx = 1.0 / f32(n);
+    var integral = vec3<f32>(0.0);
+    var m = m_a;
+    for (var side = 0u; side < 2u; side = side + 1u) {
+        var length = b - t_low;
+        if (side == 0u) {
+            length = t_low - a;
+        }
+        if (length <= 0.0) {
+            continue;
+        }
+        // dm/dx and the sun column at the nodes, then m by Simpson's rule over node pairs.
+        var dm_dx: array<f32, 9>;
+        var sun_column: array<f32, 9>;
+        for (var i = 0u; i <= n; i = i + 1u) {
+            let x = f32(i) * dx;
+            var t = t_low + length * x * x;
+            var dt_dx = 2.0 * length * x;
+            if (side == 0u) {
+                t = t_low - length * (1.0 - x) * (1.0 - x);
+                dt_dx = 2.0 * length * (1.0 - x);
+            }
+            let h = altitude_along_ray_from(r, h0, mu, t, bottom);
+            dm_dx[i] = exp(-h / scale_height) * dt_dx / c0;
+            let r_t = max(radius_along_ray(r, mu, t), bottom);
+            sun_column[i] = model_sun_column(r_t, max(h, 0.0), sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, scale_height);
+        }
+        var m_even = m;
+        for (var i = 0u; i <= n; i = i + 1u) {
+            if (i % 2u == 1u) {
+                m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1u] + 8.0 * dm_dx[i] - dm_dx[i + 1u]);
+            } else if (i > 0u) {
+                m = m_even + dx / 3.0 * (dm_dx[i - 2u] + 4.0 * dm_dx[i - 1u] + dm_dx[i]);
+                m_even = m;
+            }
+            var simpson = 2.0;
+            if (i == 0u || i == n) {
+                simpson = 1.0;
+            } else if (i % 2u == 1u) {
+                simpson = 4.0;
+            }
+            integral = integral + simpson * dx / 3.0 * dm_dx[i] * exp(-beta * (c0 * m + sun_column[i]));
+        }
+    }
+    return vec4<f32>(integral, m);
+}
+
 // The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν); sun_at_viewer is
 // the sunlight transmittance to the viewer (ground rays). Twin of
 // skylut::normalization::inscatter_normalization.
@@ -210,7 +292,14 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         if (b <= a) {
             continue;
         }
-        let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
+        var sunlit = vec4<f32>(0.0);
+        var m_b = 0.0;
+        if (SKYLUT_SUN_MODEL) {
+            sunlit = model_sunlit_piece(p, r, h0, mu, mu_s, nu, a, b, m_a, c0, rayleigh_scattering);
+            m_b = sunlit.w;
+        } else {
+            m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
+        }
         let middle = 0.5 * (a + b);
         var weight = 1.0;
         if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
@@ -224,7 +313,9 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         for (var c = 0; c < 3; c = c + 1) {
             let k = rayleigh_scattering[c] * c0;
             var piece_column = m_b - m_a;
-            if (k > 0.0) {
+            if (SKYLUT_SUN_MODEL) {
+                piece_column = sunlit[c];
+            } else if (k > 0.0) {
                 piece_column = exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
             }
             column[c] = column[c] + weight * piece_column;
@@ -235,6 +326,11 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
     column = max(column, MIN_SHADOW_FRACTION * whole);
     if (hits_ground) {
         column = column * max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+        if (SKYLUT_SUN_MODEL) {
+            // The table's sunlight at the viewer in place of the model's there.
+            let viewer_column = model_sun_column(max(r, p.bottom_radius), max(h0, 0.0), mu_s, p.bottom_radius, scale_height);
+            column = column / max(exp(-rayleigh_scattering * viewer_column), vec3<f32>(MIN_SUN_TRANSMITTANCE));
+        }
     }
     return column;
 }

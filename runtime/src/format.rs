@@ -20,9 +20,12 @@ use std::path::{Path, PathBuf};
 /// Version 3 (skylut 0.3) adds the optional multiple-scattering tables ([`MULTIPLE_FILE`],
 /// [`IRRADIANCE_FILE`]); its optical-depth and inscatter tables are those of version 2, so a
 /// version-2 set still loads (as a single-scattering set).
-pub const FORMAT_VERSION: &str = "3";
+/// Version 4 (skylut 0.4) bakes the inscatter with the sun-attenuated model
+/// ([`InscatterEncoding::sun_model`], `sun_model=on` in `skylut.encoding`); version-2 and -3
+/// sets name no `sun_model` and load with it off, decoded as they were baked.
+pub const FORMAT_VERSION: &str = "4";
 /// Versions this skylut reads.
-pub const READABLE_VERSIONS: [&str; 2] = ["2", "3"];
+pub const READABLE_VERSIONS: [&str; 3] = ["2", "3", "4"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -90,19 +93,22 @@ pub fn parse_mapping_attribute(text: &str) -> Result<LutDomain, String> {
     Ok(domain)
 }
 
-/// The `skylut.encoding` attribute: `shadow_model=on|off sun_interpolation=geometric|linear`.
+/// The `skylut.encoding` attribute:
+/// `shadow_model=on|off sun_interpolation=geometric|linear sun_model=on|off`.
 pub fn encoding_attribute(encoding: &InscatterEncoding) -> String {
     format!(
-        "shadow_model={} sun_interpolation={}",
+        "shadow_model={} sun_interpolation={} sun_model={}",
         if encoding.shadow_model { "on" } else { "off" },
-        if encoding.geometric_sun { "geometric" } else { "linear" }
+        if encoding.geometric_sun { "geometric" } else { "linear" },
+        if encoding.sun_model { "on" } else { "off" }
     )
 }
 
 /// Inverse of [`encoding_attribute`]; an unknown key or value is an error naming it, a missing
-/// key takes its default.
+/// key takes its default — except `sun_model`, which sets of format versions 2 and 3 do not
+/// name and were baked without: missing, it is off.
 pub fn parse_encoding_attribute(text: &str) -> Result<InscatterEncoding, String> {
-    let mut encoding = InscatterEncoding::default();
+    let mut encoding = InscatterEncoding { sun_model: false, ..InscatterEncoding::default() };
     for pair in text.split_whitespace() {
         let (k, v) = pair.split_once('=').ok_or_else(|| format!("malformed skylut.encoding entry {pair:?}"))?;
         match (k, v) {
@@ -110,8 +116,10 @@ pub fn parse_encoding_attribute(text: &str) -> Result<InscatterEncoding, String>
             ("shadow_model", "off") => encoding.shadow_model = false,
             ("sun_interpolation", "geometric") => encoding.geometric_sun = true,
             ("sun_interpolation", "linear") => encoding.geometric_sun = false,
-            ("shadow_model" | "sun_interpolation", _) => return Err(format!("skylut.encoding {k} = {v:?} is not known")),
-            _ => return Err(format!("unknown skylut.encoding key {k:?} (known: shadow_model, sun_interpolation)")),
+            ("sun_model", "on") => encoding.sun_model = true,
+            ("sun_model", "off") => encoding.sun_model = false,
+            ("shadow_model" | "sun_interpolation" | "sun_model", _) => return Err(format!("skylut.encoding {k} = {v:?} is not known")),
+            _ => return Err(format!("unknown skylut.encoding key {k:?} (known: shadow_model, sun_interpolation, sun_model)")),
         }
     }
     Ok(encoding)

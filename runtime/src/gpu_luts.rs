@@ -23,7 +23,7 @@ pub struct GpuLuts {
     views: [wgpu::TextureView; 5],
     sky_buffer: wgpu::Buffer,
     atmosphere_buffer: wgpu::Buffer,
-    constants: [(&'static str, f64); 5],
+    constants: [(&'static str, f64); 6],
 }
 
 impl GpuLuts {
@@ -41,7 +41,7 @@ impl GpuLuts {
 
     /// The pipeline-overridable constants of the shader paths this set supports
     /// ([`Luts::wgsl_constants`]): pass them to every pipeline that samples these tables.
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 5] {
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 6] {
         self.constants
     }
 

@@ -77,9 +77,10 @@ impl Luts {
     /// `runtime/shaders/mapping.wgsl` and `runtime/shaders/sky.wgsl` must be built with:
     /// `SKYLUT_HAS_MULTIPLE` (a set with multiple scattering),
     /// `SKYLUT_LINEAR_MAPPING` (the parameterization), `SKYLUT_HAS_MIE`, `SKYLUT_SHADOW_MODEL` and
-    /// `SKYLUT_GEOMETRIC_SUN` (the [`InscatterEncoding`] of `normalization.wgsl`), as wgpu's
-    /// `PipelineCompilationOptions::constants` take them (1.0 = true).
-    pub fn wgsl_constants(&self) -> [(&'static str, f64); 5] {
+    /// `SKYLUT_GEOMETRIC_SUN`, `SKYLUT_SUN_MODEL` (the [`InscatterEncoding`] of
+    /// `normalization.wgsl`), as wgpu's `PipelineCompilationOptions::constants` take them
+    /// (1.0 = true).
+    pub fn wgsl_constants(&self) -> [(&'static str, f64); 6] {
         let flag = |on: bool| if on { 1.0 } else { 0.0 };
         [
             (crate::multiple::WGSL_HAS_MULTIPLE, flag(self.multiple.is_some())),
@@ -87,6 +88,7 @@ impl Luts {
             (crate::mapping::WGSL_HAS_MIE, flag(self.has_mie())),
             (crate::normalization::WGSL_SHADOW_MODEL, flag(self.encoding.shadow_model)),
             (crate::normalization::WGSL_GEOMETRIC_SUN, flag(self.encoding.geometric_sun)),
+            (crate::normalization::WGSL_SUN_MODEL, flag(self.encoding.sun_model)),
         ]
     }
 

@@ -23,12 +23,22 @@
 //!   as it sweeps over the ray, which is what made S vary by orders of magnitude within one
 //!   texel of the sun axis;
 //! - ground rays also carry the sunlight transmittance to the viewer `sun_at_viewer` (from the
-//!   optical-depth table), which varies exponentially with the sun zenith near sunset.
+//!   optical-depth table), which varies exponentially with the sun zenith near sunset;
+//! - with [`InscatterEncoding::sun_model`] (the default since format version 4) the sunlight
+//!   along the ray is attenuated too: each lit piece integrates e^{−β(c₀·m(t) + C(t))} dm over
+//!   17 nodes ([`model_sunlit_piece`]), where C(t) is the model atmosphere's sun column from the
+//!   point at t ([`model_sun_column`], a Chapman-function approximation), so N follows the
+//!   grazing sunlight that makes S vary by orders of magnitude within one sun-zenith texel at
+//!   sunset and in twilight; ground rays then carry the table's sunlight at the viewer divided
+//!   by the model's there. Measured on the eval's dense low-sun queries (default sizes):
+//!   sunset p99 5.1 % → 2.0 %, its horizon band's p99 9.1 % → 3.1 %, twilight RMS 30 % → 22 %
+//!   (`docs/ACCURACY.md` has the current numbers). It costs the runtime about 4× the
+//!   normalization's work per lookup.
 //!
 //! Sets baked without the shadow model ([`InscatterEncoding::shadow_model`] = false) treat the
 //! whole ray as sunlit (the model of format version 1, for the accuracy study).
 
-use crate::geometry::altitude_along_ray;
+use crate::geometry::{altitude_along_ray, radius_along_ray, sun_mu_along_ray};
 use crate::mapping::{model_scale_height, Parameterization, Planet};
 use serde::{Deserialize, Serialize};
 
@@ -42,11 +52,17 @@ pub struct InscatterEncoding {
     /// instead of linearly (default true): the stored ratio still varies close to
     /// exponentially with the sun zenith in twilight (sunlight grazing the ground).
     pub geometric_sun: bool,
+    /// Attenuate the model's sunlight along the ray by the model atmosphere's sun optical depth
+    /// at each of its nodes ([`model_sun_column`]; default true since format version 4): at
+    /// sunset and in twilight the light a ray scatters comes through long grazing sun paths
+    /// whose transmittance varies by orders of magnitude within one sun-zenith texel.
+    /// Sets of format versions 2 and 3 were baked without it.
+    pub sun_model: bool,
 }
 
 impl Default for InscatterEncoding {
     fn default() -> Self {
-        InscatterEncoding { shadow_model: true, geometric_sun: true }
+        InscatterEncoding { shadow_model: true, geometric_sun: true, sun_model: true }
     }
 }
 
@@ -55,6 +71,8 @@ impl Default for InscatterEncoding {
 pub const WGSL_SHADOW_MODEL: &str = "SKYLUT_SHADOW_MODEL";
 /// Name of the WGSL constant for [`InscatterEncoding::geometric_sun`].
 pub const WGSL_GEOMETRIC_SUN: &str = "SKYLUT_GEOMETRIC_SUN";
+/// Name of the WGSL constant for [`InscatterEncoding::sun_model`].
+pub const WGSL_SUN_MODEL: &str = "SKYLUT_SUN_MODEL";
 
 /// What [`inscatter_normalization`] needs besides the ray: the set's constants.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -226,6 +244,112 @@ pub fn model_column(planet: &Planet, r: f64, mu: f64, t0: f64, t1: f64, scale_he
     column
 }
 
+/// Intervals per side of the ray's lowest point of [`model_sunlit_piece`] (Simpson; even).
+pub const MODEL_SUN_INTERVALS: u32 = 8;
+
+/// Largest exponent the model's Chapman term is allowed (e⁶⁰ ≈ 10²⁶: H·e⁶⁰ stays inside f32): points
+/// whose sun ray passes deep below the ground are in the umbra, where the model's value is
+/// irrelevant; capping keeps the f32 twin finite.
+pub const MODEL_MAX_EXPONENT: f64 = 60.0;
+
+/// Chapman function Ch(x, μ) for μ ≥ 0 (x = r/H): √(πx/2)·erfcx(y), y = μ√(x/2), the
+/// large-x form, with erfcx(y) ≈ 2/(√π(y + √(y² + 4/π))) (the upper bound of Abramowitz &
+/// Stegun 7.1.13: exact at the horizon and at the zenith, at most 5.3 % high in between).
+fn model_chapman(x: f64, mu: f64) -> f64 {
+    let y = (0.5 * x).sqrt() * mu;
+    (2.0 * x).sqrt() / (y + (y * y + 4.0 / std::f64::consts::PI).sqrt())
+}
+
+/// Column (m) of the model atmosphere (density e^{−h/H}, scale height `scale_height` = H, m)
+/// from radius `r` (m) towards a sun at zenith cosine `mu_s`, through the whole atmosphere
+/// around the planet of radius `bottom` (m): H·e^{−h/H}·Ch(r/H, μs) for μs ≥ 0, and for μs < 0
+/// the sun ray's whole path through its tangent point at radius r√(1 − μs²) (Ch = √(πx/2)
+/// there) minus the part behind the point. Only a model, within 5.3 % of the exact column of
+/// the exponential atmosphere (tested), smooth in (r, μs) and cheap; below the geometric
+/// horizon it keeps growing as if the planet were transparent, the sun ray's tangent point
+/// sinking below the ground.
+pub fn model_sun_column(r: f64, mu_s: f64, bottom: f64, scale_height: f64) -> f64 {
+    let h = r - bottom;
+    let x = r / scale_height;
+    let density = (-h / scale_height).exp();
+    if mu_s >= 0.0 {
+        return scale_height * density * model_chapman(x, mu_s);
+    }
+    let r_tangent = r * (1.0 - mu_s * mu_s).max(0.0).sqrt();
+    let tangent_chapman = (std::f64::consts::FRAC_PI_2 * r_tangent / scale_height).sqrt();
+    // R − r_tangent = ((rμs)² − h(2R + h))/(R + r_tangent), without cancellation (the f32 twin
+    // would lose ~0.5 m, i.e. ~10⁻³ of a grazing sun's optical depth, in the difference).
+    let below = ((r * mu_s) * (r * mu_s) - h * (2.0 * bottom + h)) / (bottom + r_tangent);
+    let exponent = (below / scale_height).min(MODEL_MAX_EXPONENT);
+    scale_height * (2.0 * tangent_chapman * exponent.exp() - density * model_chapman(x, -mu_s))
+}
+
+/// One lit piece [a, b] of the ray (r, μ) in the sun-attenuated model
+/// ([`InscatterEncoding::sun_model`]): per channel ∫ e^{−β(c₀·m(t) + C(t))} dm(t), where m is
+/// the view ray's model column from the viewer (units of c₀, starting at `m_a`), C the model
+/// sun column at t ([`model_sun_column`]) and β the channel's Rayleigh scattering (m⁻¹).
+/// Split at the ray's lowest point, each side by Simpson with [`MODEL_SUN_INTERVALS`] in x with
+/// t = t* − L·(1 − x)² before it and t* + L·x² after it (nodes crowd where the air is densest;
+/// they run in increasing t, and m accumulates by Simpson's rule over node pairs). Returns the
+/// per-channel integrals and m at b.
+#[allow(clippy::too_many_arguments)]
+pub fn model_sunlit_piece(
+    planet: &Planet,
+    r: f64,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+    (a, b): (f64, f64),
+    m_a: f64,
+    reference_column: f64,
+    rayleigh_scattering: [f64; 3],
+) -> ([f64; 3], f64) {
+    let bottom = planet.bottom_radius;
+    let scale_height = model_scale_height(planet, reference_column);
+    let c0 = reference_column;
+    let t_low = (-r * mu).clamp(a, b);
+    let n = MODEL_SUN_INTERVALS;
+    let dx = 1.0 / n as f64;
+    let mut integral = [0.0; 3];
+    let mut m = m_a;
+    for (before, length) in [(true, t_low - a), (false, b - t_low)] {
+        if length <= 0.0 {
+            continue;
+        }
+        // dm/dx and the sun column at the nodes, then m at each node by Simpson's rule over
+        // node pairs (its one-interval form, Δx/12·(5f₀ + 8f₁ − f₂), at the odd nodes).
+        let mut dm_dx = [0.0; MODEL_SUN_INTERVALS as usize + 1];
+        let mut sun_column = [0.0; MODEL_SUN_INTERVALS as usize + 1];
+        for i in 0..=n as usize {
+            let x = i as f64 * dx;
+            let (t, dt_dx) = if before {
+                (t_low - length * (1.0 - x) * (1.0 - x), 2.0 * length * (1.0 - x))
+            } else {
+                (t_low + length * x * x, 2.0 * length * x)
+            };
+            let h = altitude_along_ray(r, mu, t, bottom);
+            dm_dx[i] = (-h / scale_height).exp() * dt_dx / c0;
+            let r_t = radius_along_ray(r, mu, t).max(bottom);
+            sun_column[i] = model_sun_column(r_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, scale_height);
+        }
+        let mut m_even = m; // m at the last even node
+        for i in 0..=n as usize {
+            if i % 2 == 1 {
+                m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1] + 8.0 * dm_dx[i] - dm_dx[i + 1]);
+            } else if i > 0 {
+                m = m_even + dx / 3.0 * (dm_dx[i - 2] + 4.0 * dm_dx[i - 1] + dm_dx[i]);
+                m_even = m;
+            }
+            let simpson = if i == 0 || i == n as usize { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            for c in 0..3 {
+                let beta = rayleigh_scattering[c];
+                integral[c] += simpson * dx / 3.0 * dm_dx[i] * (-beta * (c0 * m + sun_column[i])).exp();
+            }
+        }
+    }
+    (integral, m)
+}
+
 /// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
 /// zenith cosine μs and view–sun cosine ν; `sun_at_viewer` is the sunlight transmittance to the
 /// viewer (used by ground rays; [`crate::Luts::sun_transmittance`] gives it).
@@ -253,6 +377,30 @@ pub fn inscatter_normalization(
     } else {
         vec![(0.0, d, 1.0)]
     };
+    if model.encoding.sun_model {
+        let beta = model.rayleigh_scattering;
+        let (mut m, mut lit, mut whole) = (0.0, [0.0; 3], [0.0; 3]);
+        for &(a, b, w) in &pieces {
+            let (piece, m_b) = model_sunlit_piece(planet, r, mu, mu_s, nu, (a, b), m, c0, beta);
+            m = m_b;
+            for c in 0..3 {
+                lit[c] += w * piece[c];
+                whole[c] += piece[c];
+            }
+        }
+        // Ground rays: the table's sunlight at the viewer (Mie and ozone included) in place of
+        // the model's there.
+        let viewer_column = model_sun_column(r.max(planet.bottom_radius), mu_s, planet.bottom_radius, scale_height);
+        return std::array::from_fn(|c| {
+            let n = lit[c].max(MIN_SHADOW_FRACTION * whole[c]);
+            if ray_hits_ground {
+                let model_at_viewer = (-beta[c] * viewer_column).exp().max(MIN_SUN_TRANSMITTANCE);
+                n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) / model_at_viewer
+            } else {
+                n
+            }
+        });
+    }
     // Columns (in units of c₀) from the viewer to each piece's ends, accumulated piece by
     // piece (umbra pieces included: the view ray is attenuated there too).
     let mut m_a = 0.0;
@@ -375,7 +523,7 @@ mod tests {
             reference_column: 8000.0,
             rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
             sun_angular_radius: ALPHA,
-            encoding: InscatterEncoding { shadow_model: false, geometric_sun: false },
+            encoding: InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false },
         };
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
         let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]);
@@ -392,6 +540,83 @@ mod tests {
             }
             // Simpson-8 on each side of the perigee: ~1e-3 relative for this 900 km ray.
             assert!((n[c] / sum - 1.0).abs() < 5e-3, "channel {c}: {} vs {sum}", n[c]);
+        }
+    }
+
+    /// The exact column of the exponential atmosphere along the sun ray, by quadrature (to 5 000
+    /// km: e^{−h/H} is 0 in f64 long before).
+    fn exact_sun_column(r: f64, mu_s: f64, scale_height: f64) -> f64 {
+        let (steps, length) = (400_000, 5_000_000.0);
+        let dt = length / steps as f64;
+        (0..steps)
+            .map(|i| {
+                let t = (i as f64 + 0.5) * dt;
+                let h = (r * r + t * (t + 2.0 * r * mu_s)).sqrt() - R;
+                (-h / scale_height).exp() * dt
+            })
+            .sum()
+    }
+
+    #[test]
+    fn model_sun_column_follows_the_chapman_function() {
+        // The erfcx bound behind `model_chapman` is at most 5.3 % high (at y = μ√(x/2) ≈ 1), and
+        // the large-x Chapman form adds O(1/x) ≈ 0.1 % for R/H = 795: 6 %. That is what the
+        // model needs: its exponent within 6 % of the model atmosphere's sun optical depth, the
+        // stored ratio keeps at most e^{±0.06 τ} of the sunlight's variation instead of e^{±τ}.
+        let scale_height = 8000.0;
+        let mut checked = 0;
+        for h in [0.0, 2000.0, 10_000.0, 40_000.0, 100_000.0] {
+            let r = R + h;
+            let horizon = -(1.0 - (R / r) * (R / r)).sqrt();
+            for mu_s in [1.0, 0.5, 0.2, 0.05, 0.0, -0.02, -0.05, -0.1, -0.15] {
+                // Below the geometric horizon the exact ray hits the ground (no column to compare).
+                if mu_s < horizon + 0.002 {
+                    continue;
+                }
+                let exact = exact_sun_column(r, mu_s, scale_height);
+                let model = model_sun_column(r, mu_s, R, scale_height);
+                assert!((model / exact - 1.0).abs() < 0.06, "h {h} mu_s {mu_s}: model {model} exact {exact}");
+                checked += 1;
+            }
+        }
+        assert!(checked >= 30);
+    }
+
+    #[test]
+    fn sunlit_piece_is_the_integral_of_its_integrand() {
+        // ∫ e^{−β(c₀ m(t) + C(t))} dm(t) over a 900 km ray grazing 500 m up, by a fine Riemann sum
+        // of the same integrand against the model's 9 nodes per side (Simpson): ~1 % here on
+        // this strongly peaked integrand (the model needs only to be smooth, not converged), so
+        // 3 %; an integral that ignored the sunlight's attenuation would be off by
+        // 1 − e^{−βC} ≈ 20–100 % for the low suns checked.
+        let planet = Planet {
+            bottom_radius: R,
+            top_radius: R + 100_000.0,
+            mu_s_min: -0.2,
+            max_view_height: 100_000.0,
+            parameterization: Parameterization::HorizonAware,
+        };
+        let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
+        let c0 = 8000.0;
+        let beta = [5.8e-6, 13.558e-6, 33.1e-6];
+        for (mu_s, nu) in [(1.0, mu), (0.1, 0.8), (0.02, -0.5)] {
+            let (piece, _) = model_sunlit_piece(&planet, r, mu, mu_s, nu, (0.0, d), 0.0, c0, beta);
+            let steps = 200_000;
+            let dt = d / steps as f64;
+            let (mut m, mut sum) = (0.0, [0.0; 3]);
+            for i in 0..steps {
+                let t = (i as f64 + 0.5) * dt;
+                let dm = (-altitude_along_ray(r, mu, t, R) / c0).exp() * dt / c0;
+                let r_t = radius_along_ray(r, mu, t);
+                let sun_column = model_sun_column(r_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), R, c0);
+                for c in 0..3 {
+                    sum[c] += (-beta[c] * (c0 * (m + 0.5 * dm) + sun_column)).exp() * dm;
+                }
+                m += dm;
+            }
+            for c in 0..3 {
+                assert!((piece[c] / sum[c] - 1.0).abs() < 0.03, "mu_s {mu_s} channel {c}: {} vs {}", piece[c], sum[c]);
+            }
         }
     }
 

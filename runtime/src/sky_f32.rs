@@ -53,6 +53,8 @@ pub(crate) struct HotPath {
     normalized: bool,
     shadow_model: bool,
     geometric_sun: bool,
+    /// The sun-attenuated model (`InscatterEncoding::sun_model`): evaluated by the f64 model.
+    sun_model: bool,
     has_mie: bool,
     sun_attenuation: bool,
     /// The vertical Rayleigh column c₀ (m).
@@ -173,6 +175,7 @@ impl HotPath {
             normalized: !linear && c0 > 0.0,
             shadow_model: luts.encoding.shadow_model,
             geometric_sun: luts.encoding.geometric_sun,
+            sun_model: luts.encoding.sun_model,
             has_mie: luts.has_mie(),
             sun_attenuation: a.sun_attenuation,
             reference_column: c0,
@@ -550,7 +553,8 @@ impl HotPath {
     }
 
     /// The normalization model N of the ray (`normalization::inscatter_normalization`): in f32
-    /// for a wholly sunlit ray (one piece), else by the f64 model.
+    /// for a wholly sunlit ray (one piece) of a set without the sun-attenuated model, else by
+    /// the f64 model.
     #[inline(always)]
     fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> [f32; 3] {
         if !self.normalized {
@@ -558,7 +562,7 @@ impl HotPath {
         }
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
-        if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
+        if self.sun_model || (self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d)) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
             let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
             return n.map(|x| x as f32);

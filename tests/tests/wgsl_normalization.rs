@@ -11,7 +11,8 @@
 
 use skylut::lut::planet_for;
 use skylut::mapping::{inscatter_texel, LutSizes};
-use skylut::normalization::{inscatter_normalization, InscatterEncoding};
+use skylut::mapping::model_scale_height;
+use skylut::normalization::{inscatter_normalization, model_sun_column, InscatterEncoding};
 use skylut::{Atmosphere, Precision};
 use skylut_baker::bake::gpu_bake::run_probe;
 use skylut_baker::BakeOptions;
@@ -27,8 +28,12 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let p = bake_planet();
     let t = inscatter_texel(p, id, bake.sizes);
-    // A stand-in sunlight transmittance so the ground-ray factor is exercised.
-    let sun = vec3<f32>(0.5, 0.25, 0.125);
+    // A stand-in sunlight transmittance so the ground-ray factor is exercised: a fixed share of
+    // the model's own sunlight at the viewer, as the table's would be (a constant stand-in would
+    // be divided by the model's e^{-40} in twilight and dwarf every other value).
+    let c0 = 8000.0;
+    let column = model_sun_column(max(t.r, p.bottom_radius), max(t.h0, 0.0), t.mu_s, p.bottom_radius, model_scale_height(p, c0));
+    let sun = vec3<f32>(0.5, 0.25, 0.125) * exp(-bake.atmosphere.rayleigh_scattering.xyz * column);
     let n = inscatter_normalization(p, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length, sun,
                                     8000.0, bake.atmosphere.rayleigh_scattering.xyz, bake.atmosphere.sun_angular_radius);
     textureStore(norm_out, id, vec4<f32>(n, 0.0));
@@ -41,7 +46,12 @@ const SIZES: LutSizes = LutSizes { optical_depth_mu: 64, optical_depth_r: 16, in
 fn wgsl_normalization_matches_rust() {
     let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
     let atmosphere = Atmosphere::earth();
-    for encoding in [InscatterEncoding::default(), InscatterEncoding { shadow_model: false, geometric_sun: true }] {
+    let encodings = [
+        InscatterEncoding::default(),
+        InscatterEncoding { sun_model: false, ..InscatterEncoding::default() },
+        InscatterEncoding { shadow_model: false, geometric_sun: true, sun_model: false },
+    ];
+    for encoding in encodings {
         let options = BakeOptions { sizes: SIZES, precision: Precision::Float, encoding, ..BakeOptions::default() };
         let extent = SIZES.inscatter_extent();
         let out = run_probe(&gpu, &atmosphere, &options, ENTRY, "probe", extent, 1).expect("probe shader");
@@ -57,7 +67,9 @@ fn wgsl_normalization_matches_rust() {
         let want: Vec<[f64; 3]> = (0..out[0].len() as u32)
             .map(|i| {
                 let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &SIZES);
-                inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, [0.5, 0.25, 0.125])
+                let column = model_sun_column(t.r.max(planet.bottom_radius), t.mu_s, planet.bottom_radius, model_scale_height(&planet, 8000.0));
+                let sun: [f64; 3] = std::array::from_fn(|c| [0.5, 0.25, 0.125][c] * (-atmosphere.rayleigh_scattering[c] * column).exp());
+                inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun)
             })
             .collect();
         let largest: [f64; 3] = std::array::from_fn(|c| want.iter().map(|v| v[c]).fold(0.0, f64::max));

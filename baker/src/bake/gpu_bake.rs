@@ -155,8 +155,8 @@ pub fn bake_gpu_reporting(
 /// The pipeline constants of pass 2: the mapping and encoding switches of the set being baked
 /// (its Mie switch is not declared by the bake shaders).
 fn stage_constants(stub: &Luts) -> Vec<(&'static str, f64)> {
-    let [_, linear, _, shadow_model, geometric_sun] = stub.wgsl_constants();
-    vec![linear, shadow_model, geometric_sun]
+    let [_, linear, _, shadow_model, geometric_sun, sun_model] = stub.wgsl_constants();
+    vec![linear, shadow_model, geometric_sun, sun_model]
 }
 
 /// Declares the chain's optical-depth texture and runs pass 1 into it, then `entry` of `wgsl`

@@ -79,7 +79,7 @@ pub fn sweep(quick: bool) -> Vec<Config> {
     for nu in [1, 4, 16] {
         out.push(Config::new(format!("nu={nu}"), "nu", with_sizes(&|s| s.inscatter_nu = nu)));
     }
-    for mu_s in [16, 64] {
+    for mu_s in [16, 48, 64] {
         out.push(Config::new(format!("mu_s={mu_s}"), "mu_s", with_sizes(&|s| s.inscatter_mu_s = mu_s)));
     }
     for mu in [48, 192] {
@@ -119,9 +119,14 @@ pub fn sweep(quick: bool) -> Vec<Config> {
         BakeOptions { encoding: InscatterEncoding { geometric_sun: false, ..d.encoding }, ..d },
     ));
     out.push(Config::new(
+        "no-sun-model",
+        "encoding",
+        BakeOptions { encoding: InscatterEncoding { sun_model: false, ..d.encoding }, ..d },
+    ));
+    out.push(Config::new(
         "v1-like",
         "encoding",
-        BakeOptions { encoding: InscatterEncoding { shadow_model: false, geometric_sun: false }, ..d },
+        BakeOptions { encoding: InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false }, ..d },
     ));
     out.push(Config::new("nested-sun", "encoding", BakeOptions { nested_sun: true, ..d }));
     out.push(Config::new("float", "precision", BakeOptions { precision: Precision::Float, ..d }));

@@ -28,6 +28,9 @@ fn encoding_note(o: &crate::BakeOptions) -> String {
     if !o.encoding.geometric_sun {
         note += "**linear sun blend**; ";
     }
+    if !o.encoding.sun_model {
+        note += "**no sun model**; ";
+    }
     if o.nested_sun {
         note += "**nested sun integral** (CPU); ";
     }
@@ -42,6 +45,9 @@ pub fn encoding_name(o: &crate::BakeOptions) -> String {
     }
     if !o.encoding.geometric_sun {
         parts.push("linear-sun-blend");
+    }
+    if !o.encoding.sun_model {
+        parts.push("no-sun-model");
     }
     if o.nested_sun {
         parts.push("nested-sun");
@@ -554,7 +560,7 @@ pub fn accuracy_md(results: &crate::eval::EvalResults, extra_sections: &str) -> 
         crate::eval::TRANSMITTANCE_FLOOR
     );
     md += "Costs: **table MB** — the tables as stored (optical depth 4 float channels; inscatter Rayleigh + Mie RGB, 2 or 4 bytes each; the GPU runtime uploads them as rgba32float, 16 bytes per texel); **file MB** — the two ZIP-compressed EXR files; **bake s** — wall time of the whole bake (both passes, upload and readback) per backend; **CPU Msamples/s** — `Luts::sample` calls per second on one thread over the query set; **GPU ms/frame** — median time of a 1920×1080 perspective sky frame (`SkyRenderer`, rgba16float target, submit to completion) on the adapter. Timings on a machine shared with other work vary by ±10–20 %: compare ratios within one run, not across runs.\n\n";
-    md += "## The sweep\n\nOne axis at a time around the default (`nu`, `mu_s`, `mu`, `r` are the inscatter axes ν, μs, μ, r; `od` the optical-depth table; `samples` the bake's optical-depth Simpson intervals / Gauss–Legendre nodes per view-ray piece / sun-ray intervals of the nested bake; `encoding` the low-sun ideas switched off one at a time — `no-shadow-model` normalizes by the ray-only model, `linear-sun-blend` interpolates the sun axis linearly, `v1-like` does both (the encoding of format version 1 on the new bake), `nested-sun` integrates every node's sun ray instead of reading the optical-depth table, CPU only), then combined sizes.\n\n";
+    md += "## The sweep\n\nOne axis at a time around the default (`nu`, `mu_s`, `mu`, `r` are the inscatter axes ν, μs, μ, r; `od` the optical-depth table; `samples` the bake's optical-depth Simpson intervals / Gauss–Legendre nodes per view-ray piece / sun-ray intervals of the nested bake; `encoding` the low-sun ideas switched off one at a time — `no-shadow-model` normalizes by the ray-only model, `linear-sun-blend` interpolates the sun axis linearly, `no-sun-model` leaves the model's sunlight unattenuated along the ray (the encoding of format versions 2 and 3), `v1-like` does all three (the encoding of format version 1 on the new bake), `nested-sun` integrates every node's sun ray instead of reading the optical-depth table, CPU only), then combined sizes.\n\n";
     md += &sweep_table(rows);
     md += "\n![day error vs bake time](accuracy/error_vs_bake_time.png)\n\n![day error vs bytes](accuracy/error_vs_bytes.png)\n\n";
     md += "![sunset error vs bake time](accuracy/sunset_error_vs_bake_time.png)\n\n![sunset error vs bytes](accuracy/sunset_error_vs_bytes.png)\n\n";

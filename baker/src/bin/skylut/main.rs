@@ -122,6 +122,10 @@ struct BakeArgs {
     /// studies.
     #[arg(long)]
     linear_sun_blend: bool,
+    /// Normalize the inscatter without the sun-attenuated model (the encoding of format 3):
+    /// a cheaper lookup on the CPU, less accurate at sunset and in twilight.
+    #[arg(long)]
+    no_sun_model: bool,
     /// Multiple scattering: `orders` (orders of scattering, Bruneton 2017; see --orders),
     /// `lut` (Hillaire 2020's isotropic multiple-scattering LUT, cheaper) or `off` (single
     /// scattering only, the tables of format 2).
@@ -274,7 +278,11 @@ fn bake_options(args: &BakeArgs) -> Result<BakeOptions, String> {
     if args.nested_sun && args.backend != Backend::Cpu {
         return Err("--nested-sun is a CPU-only bake: add --backend cpu".into());
     }
-    let encoding = skylut::InscatterEncoding { shadow_model: !args.no_shadow_model, geometric_sun: !args.linear_sun_blend };
+    let encoding = skylut::InscatterEncoding {
+        shadow_model: !args.no_shadow_model,
+        geometric_sun: !args.linear_sun_blend,
+        sun_model: !args.no_sun_model,
+    };
     let multiple = parse_multiple(&args.multiple_scattering, args.orders, args.multiple_sizes.as_deref())?;
     Ok(BakeOptions { sizes, precision, samples, domain, encoding, nested_sun: args.nested_sun, multiple })
 }
