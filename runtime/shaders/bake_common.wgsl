@@ -1,6 +1,6 @@
 // Uniforms shared by the bake passes (bake_optical_depth.wgsl, bake_inscatter.wgsl), bind
 // group 1 binding 0; the Rust twin is `BakeUniforms` in baker/src/bake/gpu_bake.rs.
-// Needs atmosphere.wgsl and mapping.wgsl.
+// Needs atmosphere.wgsl, mapping.wgsl and normalization.wgsl.
 
 struct Bake {
     atmosphere: Atmosphere,
@@ -20,4 +20,12 @@ struct Bake {
 
 fn bake_planet() -> Planet {
     return Planet(bake.atmosphere.bottom_radius, bake.atmosphere.top_radius, bake.atmosphere.mu_s_min, bake.max_view_height);
+}
+
+// The normalization model of the set being baked (normalization.wgsl), given the vertical
+// Rayleigh column c₀ (pass 1's column channel).
+fn bake_normalization_model(reference_column: f32) -> NormalizationModel {
+    let a = bake.atmosphere;
+    return NormalizationModel(reference_column, a.mie_extinction.w, a.sun_angular_radius, f32(bake.sun_attenuation),
+                              a.rayleigh_scattering.xyz, a.mie_extinction.xyz);
 }

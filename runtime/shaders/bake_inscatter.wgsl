@@ -101,8 +101,8 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     // The vertical Rayleigh column c₀ is texel 0 of pass 1's column channel, as on load.
     let reference_column = textureLoad(sky_optical_depth_lut, vec2<u32>(0u, 0u), 0).a;
-    let norm = inscatter_normalization(p, r, h0, mu, mu_s, nu, texel.hits_ground, texel.ray_length, sun_viewer,
-                                       reference_column, a.rayleigh_scattering.xyz, a.sun_angular_radius);
-    textureStore(rayleigh_out, id, vec4<f32>(encode_inscatter(rayleigh, norm), 0.0));
-    textureStore(mie_out, id, vec4<f32>(encode_inscatter(mie, norm), 0.0));
+    let norm = inscatter_normalization(p, bake_normalization_model(reference_column), r, h0, mu, mu_s, nu,
+                                       texel.hits_ground, texel.ray_length, sun_viewer);
+    textureStore(rayleigh_out, id, vec4<f32>(encode_inscatter(rayleigh, norm.rayleigh), 0.0));
+    textureStore(mie_out, id, vec4<f32>(encode_inscatter(mie, norm.mie), 0.0));
 }

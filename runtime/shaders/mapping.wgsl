@@ -98,6 +98,19 @@ fn optical_depth_r_mu(p: Planet, uv: vec2<f32>, sizes: LutSizes) -> vec2<f32> {
     return vec2<f32>(r, mu);
 }
 
+// Twin of skylut::mapping::MU_S_WARP.
+const MU_S_WARP: f32 = 0.6;
+
+// Twin of skylut::mapping::warp_mu_s_unit.
+fn warp_mu_s_unit(x: f32) -> f32 {
+    return x + MU_S_WARP * x * (1.0 - x);
+}
+
+fn unwarp_mu_s_unit(w: f32) -> f32 {
+    let k = MU_S_WARP;
+    return 2.0 * w / ((1.0 + k) + sqrt(max((1.0 + k) * (1.0 + k) - 4.0 * k * w, 0.0)));
+}
+
 fn unit_from_mu_s(p: Planet, mu_s: f32) -> f32 {
     let h = horizon_length(p);
     let d_min = p.top_radius - p.bottom_radius;
@@ -106,10 +119,11 @@ fn unit_from_mu_s(p: Planet, mu_s: f32) -> f32 {
     let a = (d - d_min) / (d_max - d_min);
     let big_d = distance_to_top(p.bottom_radius, p.mu_s_min, p.top_radius);
     let big_a = (big_d - d_min) / (d_max - d_min);
-    return clamp(max(1.0 - a / big_a, 0.0) / (1.0 + a), 0.0, 1.0);
+    return warp_mu_s_unit(clamp(max(1.0 - a / big_a, 0.0) / (1.0 + a), 0.0, 1.0));
 }
 
-fn mu_s_from_unit(p: Planet, x: f32) -> f32 {
+fn mu_s_from_unit(p: Planet, unit: f32) -> f32 {
+    let x = unwarp_mu_s_unit(unit);
     let h = horizon_length(p);
     let d_min = p.top_radius - p.bottom_radius;
     let d_max = h;

@@ -21,7 +21,7 @@ const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
 // Twin of skylut::normalization::MODEL_SUN_INTERVALS.
 const MODEL_SUN_INTERVALS: u32 = 8u;
 // Twin of skylut::normalization::MODEL_MAX_EXPONENT.
-const MODEL_MAX_EXPONENT: f32 = 60.0;
+const MODEL_MAX_EXPONENT: f32 = 0.0;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
 // radius shrinks by alpha per metre (alpha > 0: umbra; < 0: penumbra's outer edge), clipped to
@@ -195,16 +195,53 @@ fn model_sun_column(r: f32, h: f32, mu_s: f32, bottom: f32, scale_height: f32) -
     return scale_height * (2.0 * tangent_chapman * exp(exponent) - density * model_chapman(x, -mu_s));
 }
 
-// One piece [a, b] of the sun-attenuated model: xyz = per channel ∫ e^{−β(c₀·m + C)} dm, w = m
-// at b (m starts at m_a). Twin of skylut::normalization::model_sunlit_piece.
-fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a: f32, b: f32, m_a: f32,
-                      c0: f32, beta: vec3<f32>) -> vec4<f32> {
+// What the model needs besides the ray: twin of skylut::normalization::NormalizationModel
+// (sky.wgsl's sky_normalization_model and bake_common.wgsl's bake_normalization_model build it).
+struct NormalizationModel {
+    reference_column: f32,         // vertical Rayleigh column c₀ (m); 0: N = 1
+    mie_column: f32,               // vertical Mie column c_M (m); 0: no Mie
+    sun_angular_radius: f32,       // rad
+    sun_attenuation: f32,          // 1: the model's sunlight is attenuated, 0: not
+    rayleigh_scattering: vec3<f32>, // β_R (m⁻¹)
+    mie_extinction: vec3<f32>,     // β_M extinction (m⁻¹)
+}
+
+// The model's value for one ray, per table: twin of skylut::normalization::InscatterNorm.
+struct InscatterNorm {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+}
+
+// Twin of skylut::normalization::model_mie_scale_height.
+const MODEL_MAX_MIE_SCALE_HEIGHTS: f32 = 85.0;
+fn model_mie_scale_height(p: Planet, mie_column: f32) -> f32 {
+    return max(mie_column, (p.top_radius - p.bottom_radius) / MODEL_MAX_MIE_SCALE_HEIGHTS);
+}
+
+struct SunlitPiece {
+    norm: InscatterNorm,
+    m: vec2<f32>, // the view ray's Rayleigh (units of c₀) and Mie (units of c_M) columns at b
+}
+
+// One piece [a, b] of the sun-attenuated model, the view ray's columns m_a at a: twin of
+// skylut::normalization::model_sunlit_piece.
+fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
+                      a: f32, b: f32, m_a: vec2<f32>) -> SunlitPiece {
     let bottom = p.bottom_radius;
-    let scale_height = model_scale_height(p, c0);
+    let has_mie = model.mie_column > 0.0;
+    let heights = vec2<f32>(model_scale_height(p, model.reference_column), model_mie_scale_height(p, max(model.mie_column, 0.0)));
+    var columns = vec2<f32>(model.reference_column, 1.0);
+    var beta_mie = vec3<f32>(0.0);
+    if (has_mie) {
+        columns.y = model.mie_column;
+        beta_mie = model.mie_extinction;
+    }
     let t_low = clamp(-r * mu, a, b);
     let n = MODEL_SUN_INTERVALS;
     let dx = 1.0 / f32(n);
-    var integral = vec3<f32>(0.0);
+    var out: SunlitPiece;
+    out.norm.rayleigh = vec3<f32>(0.0);
+    out.norm.mie = vec3<f32>(0.0);
     var m = m_a;
     for (var side = 0u; side < 2u; side = side + 1u) {
         var length = b - t_low;
@@ -214,9 +251,10 @@ fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a
         if (length <= 0.0) {
             continue;
         }
-        // dm/dx and the sun column at the nodes, then m by Simpson's rule over node pairs.
-        var dm_dx: array<f32, 9>;
-        var sun_column: array<f32, 9>;
+        // Per node: dm/dx of both constituents and the sunlight's optical depth; then the
+        // columns by Simpson's rule over node pairs.
+        var dm_dx: array<vec2<f32>, 9>;
+        var sun_tau: array<vec3<f32>, 9>;
         for (var i = 0u; i <= n; i = i + 1u) {
             let x = f32(i) * dx;
             var t = t_low + length * x * x;
@@ -226,9 +264,17 @@ fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a
                 dt_dx = 2.0 * length * (1.0 - x);
             }
             let h = altitude_along_ray_from(r, h0, mu, t, bottom);
-            dm_dx[i] = exp(-h / scale_height) * dt_dx / c0;
             let r_t = max(radius_along_ray(r, mu, t), bottom);
-            sun_column[i] = model_sun_column(r_t, max(h, 0.0), sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, scale_height);
+            let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            dm_dx[i] = exp(-h / heights) * dt_dx / columns;
+            var tau = vec3<f32>(0.0);
+            if (model.sun_attenuation > 0.0) {
+                tau = model.rayleigh_scattering * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.x);
+                if (has_mie) {
+                    tau = tau + beta_mie * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.y);
+                }
+            }
+            sun_tau[i] = tau;
         }
         var m_even = m;
         for (var i = 0u; i <= n; i = i + 1u) {
@@ -236,6 +282,8 @@ fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a
                 m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1u] + 8.0 * dm_dx[i] - dm_dx[i + 1u]);
             } else if (i > 0u) {
                 m = m_even + dx / 3.0 * (dm_dx[i - 2u] + 4.0 * dm_dx[i - 1u] + dm_dx[i]);
+            }
+            if (i % 2u == 0u) {
                 m_even = m;
             }
             var simpson = 2.0;
@@ -244,23 +292,49 @@ fn model_sunlit_piece(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, a
             } else if (i % 2u == 1u) {
                 simpson = 4.0;
             }
-            integral = integral + simpson * dx / 3.0 * dm_dx[i] * exp(-beta * (c0 * m + sun_column[i]));
+            let tau = model.rayleigh_scattering * model.reference_column * m.x + beta_mie * columns.y * m.y + sun_tau[i];
+            let attenuation = simpson * dx / 3.0 * exp(-tau);
+            out.norm.rayleigh = out.norm.rayleigh + attenuation * dm_dx[i].x;
+            out.norm.mie = out.norm.mie + attenuation * dm_dx[i].y;
         }
     }
-    return vec4<f32>(integral, m);
+    if (!has_mie) {
+        out.norm.mie = out.norm.rayleigh;
+    }
+    out.m = m;
+    return out;
 }
 
-// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν); sun_at_viewer is
-// the sunlight transmittance to the viewer (ground rays). Twin of
-// skylut::normalization::inscatter_normalization.
-fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool,
-                           ray_length: f32, sun_at_viewer: vec3<f32>, reference_column: f32,
-                           rayleigh_scattering: vec3<f32>, sun_angular_radius: f32) -> vec3<f32> {
-    if (SKYLUT_LINEAR_MAPPING || reference_column <= 0.0) {
+// The model's sunlight transmittance at radius r (altitude h) for a sun at μs: twin of
+// skylut::normalization::model_sun_transmittance.
+fn model_sun_transmittance(p: Planet, model: NormalizationModel, r: f32, h: f32, mu_s: f32) -> vec3<f32> {
+    if (model.sun_attenuation <= 0.0) {
         return vec3<f32>(1.0);
     }
+    let rr = max(r, p.bottom_radius);
+    let hh = max(h, 0.0);
+    var tau = model.rayleigh_scattering * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_scale_height(p, model.reference_column));
+    if (model.mie_column > 0.0) {
+        tau = tau + model.mie_extinction * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_mie_scale_height(p, model.mie_column));
+    }
+    return exp(-tau);
+}
+
+// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν), per table;
+// sun_at_viewer is the sunlight transmittance to the viewer (ground rays). Twin of
+// skylut::normalization::inscatter_normalization.
+fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
+                           hits_ground: bool, ray_length: f32, sun_at_viewer: vec3<f32>) -> InscatterNorm {
+    var out: InscatterNorm;
+    if (SKYLUT_LINEAR_MAPPING || model.reference_column <= 0.0) {
+        out.rayleigh = vec3<f32>(1.0);
+        out.mie = vec3<f32>(1.0);
+        return out;
+    }
     let d = max(ray_length, MIN_RAY_LENGTH);
-    let c0 = reference_column;
+    let c0 = model.reference_column;
+    let sun_angular_radius = model.sun_angular_radius;
+    let rayleigh_scattering = model.rayleigh_scattering;
     let scale_height = model_scale_height(p, c0);
     var cuts: array<f32, 8>;
     cuts[0] = 0.0;
@@ -283,22 +357,15 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         }
         sort_cuts(&cuts, count);
     }
-    var column = vec3<f32>(0.0);
-    var whole = vec3<f32>(0.0); // the model without the shadow
+    var lit = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0));
+    var whole = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0)); // the model without the shadow
     var m_a = 0.0; // column from the viewer to the current cut, in units of c₀
+    var m_sun = vec2<f32>(0.0); // both columns, for the sun-attenuated model
     for (var i = 0u; i + 1u < count; i = i + 1u) {
         let a = cuts[i];
         let b = cuts[i + 1u];
         if (b <= a) {
             continue;
-        }
-        var sunlit = vec4<f32>(0.0);
-        var m_b = 0.0;
-        if (SKYLUT_SUN_MODEL) {
-            sunlit = model_sunlit_piece(p, r, h0, mu, mu_s, nu, a, b, m_a, c0, rayleigh_scattering);
-            m_b = sunlit.w;
-        } else {
-            m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
         }
         let middle = 0.5 * (a + b);
         var weight = 1.0;
@@ -310,29 +377,43 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
                 + 4.0 * model_disk_fraction(p, r, h0, mu, mu_s, nu, middle, sun_angular_radius)
                 + model_disk_fraction(p, r, h0, mu, mu_s, nu, b, sun_angular_radius)) / 6.0;
         }
+        if (SKYLUT_SUN_MODEL) {
+            let piece = model_sunlit_piece(p, model, r, h0, mu, mu_s, nu, a, b, m_sun);
+            m_sun = piece.m;
+            lit.rayleigh = lit.rayleigh + weight * piece.norm.rayleigh;
+            lit.mie = lit.mie + weight * piece.norm.mie;
+            whole.rayleigh = whole.rayleigh + piece.norm.rayleigh;
+            whole.mie = whole.mie + piece.norm.mie;
+            continue;
+        }
+        let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
         for (var c = 0; c < 3; c = c + 1) {
             let k = rayleigh_scattering[c] * c0;
             var piece_column = m_b - m_a;
-            if (SKYLUT_SUN_MODEL) {
-                piece_column = sunlit[c];
-            } else if (k > 0.0) {
+            if (k > 0.0) {
                 piece_column = exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
             }
-            column[c] = column[c] + weight * piece_column;
-            whole[c] = whole[c] + piece_column;
+            lit.rayleigh[c] = lit.rayleigh[c] + weight * piece_column;
+            whole.rayleigh[c] = whole.rayleigh[c] + piece_column;
         }
         m_a = m_b;
     }
-    column = max(column, MIN_SHADOW_FRACTION * whole);
+    if (!SKYLUT_SUN_MODEL) {
+        lit.mie = lit.rayleigh;
+        whole.mie = whole.rayleigh;
+    }
+    out.rayleigh = max(lit.rayleigh, MIN_SHADOW_FRACTION * whole.rayleigh);
+    out.mie = max(lit.mie, MIN_SHADOW_FRACTION * whole.mie);
     if (hits_ground) {
-        column = column * max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+        var sun = max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
         if (SKYLUT_SUN_MODEL) {
             // The table's sunlight at the viewer in place of the model's there.
-            let viewer_column = model_sun_column(max(r, p.bottom_radius), max(h0, 0.0), mu_s, p.bottom_radius, scale_height);
-            column = column / max(exp(-rayleigh_scattering * viewer_column), vec3<f32>(MIN_SUN_TRANSMITTANCE));
+            sun = sun / max(model_sun_transmittance(p, model, r, h0, mu_s), vec3<f32>(MIN_SUN_TRANSMITTANCE));
         }
+        out.rayleigh = out.rayleigh * sun;
+        out.mie = out.mie * sun;
     }
-    return column;
+    return out;
 }
 
 // S/N (0 where N is 0): twin of skylut::normalization::encode_inscatter.

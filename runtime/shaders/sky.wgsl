@@ -64,6 +64,7 @@ struct SkyUniforms {
     _pad1: u32,
     multiple_sizes: vec4<u32>,         // the multiple-scattering table's nu, mu_s, mu, r
     irradiance_sizes: vec4<u32>,       // the sky-irradiance table's mu_s, r
+    mie_extinction: vec4<f32>,         // β_M extinction (m⁻¹; 0 without Mie), w: vertical Mie column c_M (m)
 }
 
 @group(0) @binding(0) var<uniform> sky: SkyUniforms;
@@ -74,6 +75,12 @@ struct SkyUniforms {
 @group(0) @binding(11) var sky_irradiance_lut: texture_2d<f32>;
 
 const SKY_PI: f32 = 3.14159265358979;
+
+// The normalization model of these tables (normalization.wgsl).
+fn sky_normalization_model() -> NormalizationModel {
+    return NormalizationModel(sky.reference_column, sky.mie_extinction.w, sky.sun_angular_radius, f32(sky.sun_attenuation),
+                              sky.rayleigh_scattering, sky.mie_extinction.xyz);
+}
 
 // ---------------------------------------------------------------- phase functions (sr⁻¹)
 
@@ -264,10 +271,9 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
     } else {
         length = distance_to_top(r, mu, p.top_radius);
     }
-    let norm = inscatter_normalization(p, r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, length, sun,
-                                       sky.reference_column, sky.rayleigh_scattering, sky.sun_angular_radius);
-    out.rayleigh = decode_inscatter(sun_axis_blend(a.rayleigh, b.rayleigh, x.f), norm);
-    out.mie = decode_inscatter(sun_axis_blend(a.mie, b.mie, x.f), norm);
+    let norm = inscatter_normalization(p, sky_normalization_model(), r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, length, sun);
+    out.rayleigh = decode_inscatter(sun_axis_blend(a.rayleigh, b.rayleigh, x.f), norm.rayleigh);
+    out.mie = decode_inscatter(sun_axis_blend(a.mie, b.mie, x.f), norm.mie);
     return out;
 }
 

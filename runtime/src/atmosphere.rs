@@ -420,7 +420,12 @@ impl AtmosphereUniforms {
             sun_angular_radius: a.sun_angular_radius as f32,
             rayleigh_scattering: rgb4(a.rayleigh_scattering, true),
             mie_scattering: rgb4(a.mie_scattering, a.mie_enabled),
-            mie_extinction: rgb4(a.mie_extinction, a.mie_enabled),
+            // .w: the vertical Mie column c_M (m), the normalization model's Mie scale height.
+            mie_extinction: {
+                let mut v = rgb4(a.mie_extinction, a.mie_enabled);
+                v[3] = crate::normalization::mie_vertical_column(a) as f32;
+                v
+            },
             absorption_extinction: rgb4(a.absorption_extinction, a.ozone_enabled),
             solar_irradiance: rgb4(a.solar_irradiance, true),
             densities: [layers(&a.rayleigh_density), layers(&a.mie_density), layers(&a.absorption_density)],

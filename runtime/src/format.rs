@@ -20,12 +20,14 @@ use std::path::{Path, PathBuf};
 /// Version 3 (skylut 0.3) adds the optional multiple-scattering tables ([`MULTIPLE_FILE`],
 /// [`IRRADIANCE_FILE`]); its optical-depth and inscatter tables are those of version 2, so a
 /// version-2 set still loads (as a single-scattering set).
-/// Version 4 (skylut 0.4) bakes the inscatter with the sun-attenuated model
-/// ([`InscatterEncoding::sun_model`], `sun_model=on` in `skylut.encoding`); version-2 and -3
-/// sets name no `sun_model` and load with it off, decoded as they were baked.
+/// Version 4 (skylut 0.4) stretches the sun-zenith axis towards twilight
+/// ([`crate::mapping::MU_S_WARP`]) and bakes the inscatter with the sun-attenuated model
+/// ([`InscatterEncoding::sun_model`], `sun_model=on` in `skylut.encoding`) and a Mie table of
+/// its own normalization: version-2 and -3 sets would be looked up at the wrong sun zeniths,
+/// so they are refused with a message to re-bake.
 pub const FORMAT_VERSION: &str = "4";
 /// Versions this skylut reads.
-pub const READABLE_VERSIONS: [&str; 3] = ["2", "3", "4"];
+pub const READABLE_VERSIONS: [&str; 1] = ["4"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -516,6 +518,12 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         return Err(invalid(
             path,
             format!("format version \"1\" (skylut 0.1, inscatter normalized without the shadow model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
+        ));
+    }
+    if version == "2" || version == "3" {
+        return Err(invalid(
+            path,
+            format!("format version {version:?} (skylut 0.2–0.3: sun-zenith axis without the twilight stretch, inscatter normalized without the sun-attenuated model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
         ));
     }
     if !READABLE_VERSIONS.contains(&version) {

@@ -184,6 +184,9 @@ impl Luts {
             reference_column: self.reference_column(),
             rayleigh_scattering: self.atmosphere.rayleigh_scattering,
             sun_angular_radius: self.atmosphere.sun_angular_radius,
+            mie_column: crate::normalization::mie_vertical_column(&self.atmosphere),
+            mie_extinction: if self.atmosphere.mie_enabled { self.atmosphere.mie_extinction } else { [0.0; 3] },
+            sun_attenuation: self.atmosphere.sun_attenuation,
             encoding: self.encoding,
         }
     }
@@ -243,8 +246,8 @@ impl Luts {
         };
         let sun = if ray_hits_ground { self.sun_transmittance(r, mu_s) } else { [1.0; 3] };
         let norm = inscatter_normalization(&self.normalization_model(), r, mu, mu_s, nu, ray_hits_ground, length, sun);
-        let mie = if self.has_mie() { decode_inscatter(stored(&self.mie), norm) } else { [0.0; 3] };
-        (decode_inscatter(stored(&self.rayleigh), norm), mie)
+        let mie = if self.has_mie() { decode_inscatter(stored(&self.mie), norm.mie) } else { [0.0; 3] };
+        (decode_inscatter(stored(&self.rayleigh), norm.rayleigh), mie)
     }
 
     /// Sky radiance and transmittance for a viewer at height `height` (m, clamped to

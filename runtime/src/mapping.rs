@@ -331,9 +331,28 @@ pub fn inscatter_uvwz(
     [u_nu, u_mu_s, u_mu, u_r]
 }
 
-/// The sun-zenith axis: x = max(1 − a/A, 0) / (1 + a) with a, A the distances to the top from
-/// the ground towards μs and towards μs_min, normalised (Bruneton 2017). It gives more
-/// texels near the horizon and reaches 0 at μs_min.
+/// How much the sun-zenith axis is stretched towards its low end (format version 4):
+/// x ↦ x + k·x(1 − x) with k = 0.6 moves texels from the day (sun zenith < 80°, smooth: 11 of
+/// the default 32 texels before, 7.5 now) to twilight (90–102°: 10 before, 14 now), where the
+/// stored ratio still varies within a texel; sunset keeps its 9.5. Measured on the eval's
+/// dense low-sun queries with the sun-attenuated model: twilight p99 28 % → 16 %, sunset max
+/// 6.7 % → 4.2 %, the day unchanged.
+pub const MU_S_WARP: f64 = 0.6;
+
+/// [`MU_S_WARP`]'s stretch of the unit sun-zenith coordinate, and its inverse.
+pub fn warp_mu_s_unit(x: f64) -> f64 {
+    x + MU_S_WARP * x * (1.0 - x)
+}
+
+fn unwarp_mu_s_unit(w: f64) -> f64 {
+    let k = MU_S_WARP;
+    // k x² − (1 + k) x + w = 0, the root in [0, 1] in its conjugate (cancellation-free) form.
+    2.0 * w / ((1.0 + k) + ((1.0 + k) * (1.0 + k) - 4.0 * k * w).max(0.0).sqrt())
+}
+
+/// The sun-zenith axis: Bruneton 2017's x = max(1 − a/A, 0) / (1 + a), with a, A the
+/// distances to the top from the ground towards μs and towards μs_min, normalised — more
+/// texels near the horizon, 0 at μs_min — stretched by [`warp_mu_s_unit`].
 pub fn unit_from_mu_s(planet: &Planet, mu_s: f64) -> f64 {
     let h = planet.horizon_length();
     let d_min = planet.top_radius - planet.bottom_radius;
@@ -342,10 +361,11 @@ pub fn unit_from_mu_s(planet: &Planet, mu_s: f64) -> f64 {
     let a = (d - d_min) / (d_max - d_min);
     let big_d = distance_to_top(planet.bottom_radius, planet.mu_s_min, planet.top_radius);
     let big_a = (big_d - d_min) / (d_max - d_min);
-    ((1.0 - a / big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0)
+    warp_mu_s_unit(((1.0 - a / big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0))
 }
 
 fn mu_s_from_unit(planet: &Planet, x: f64) -> f64 {
+    let x = unwarp_mu_s_unit(x);
     let h = planet.horizon_length();
     let d_min = planet.top_radius - planet.bottom_radius;
     let d_max = h;

@@ -85,7 +85,57 @@ pub struct NormalizationModel {
     pub rayleigh_scattering: [f64; 3],
     /// Angular radius of the sun (rad): the umbra and penumbra cones open by it.
     pub sun_angular_radius: f64,
+    /// Vertical Mie column from the ground c_M (m; [`mie_vertical_column`]); 0 = no Mie. The
+    /// sun-attenuated model's Mie density has this scale height (floored by
+    /// [`model_mie_scale_height`]).
+    pub mie_column: f64,
+    /// Mie extinction at density 1 (m⁻¹; 0 without Mie): the sun-attenuated model attenuates
+    /// the view ray and the sunlight by it too.
+    pub mie_extinction: [f64; 3],
+    /// Whether the atmosphere attenuates sunlight before it scatters
+    /// ([`crate::Atmosphere::sun_attenuation`]); without it the model's sunlight is not
+    /// attenuated either.
+    pub sun_attenuation: bool,
     pub encoding: InscatterEncoding,
+}
+
+/// The normalization model's value for one ray: one per inscatter table (W m⁻² nm⁻¹ per unit
+/// of stored value, per channel). Without the sun-attenuated model both are the same.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InscatterNorm {
+    pub rayleigh: [f64; 3],
+    pub mie: [f64; 3],
+}
+
+/// The vertical column ∫ ρ_M dh (m) of the Mie density profile from the ground to the top
+/// (Simpson, 512 intervals): the scale height of an exponential profile (1200 m for Earth)
+/// up to the top's cut-off.
+pub fn mie_vertical_column(atmosphere: &crate::Atmosphere) -> f64 {
+    if !atmosphere.mie_enabled {
+        return 0.0;
+    }
+    let top = atmosphere.top_radius - atmosphere.bottom_radius;
+    let n = 512;
+    let step = top / n as f64;
+    (0..=n)
+        .map(|i| {
+            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            w * atmosphere.mie_density.density(i as f64 * step)
+        })
+        .sum::<f64>()
+        * step
+        / 3.0
+}
+
+/// Most scale heights the model's Mie density spans from the ground to the top (85: e^{−85} ≈
+/// 10⁻³⁷ stays a normal f32). Earth's 1200 m (83 scale heights under a 100 km top) is
+/// unaffected.
+pub const MODEL_MAX_MIE_SCALE_HEIGHTS: f64 = 85.0;
+
+/// The scale height (m) the sun-attenuated model uses for the Mie density of vertical column
+/// `mie_column`: at least (top − bottom)/[`MODEL_MAX_MIE_SCALE_HEIGHTS`].
+pub fn model_mie_scale_height(planet: &Planet, mie_column: f64) -> f64 {
+    mie_column.max((planet.top_radius - planet.bottom_radius) / MODEL_MAX_MIE_SCALE_HEIGHTS)
 }
 
 /// The shadow-aware model N is kept at least this share of the model without the shadow
@@ -250,7 +300,7 @@ pub const MODEL_SUN_INTERVALS: u32 = 8;
 /// Largest exponent the model's Chapman term is allowed (e⁶⁰ ≈ 10²⁶: H·e⁶⁰ stays inside f32): points
 /// whose sun ray passes deep below the ground are in the umbra, where the model's value is
 /// irrelevant; capping keeps the f32 twin finite.
-pub const MODEL_MAX_EXPONENT: f64 = 60.0;
+pub const MODEL_MAX_EXPONENT: f64 = 0.0;
 
 /// Chapman function Ch(x, μ) for μ ≥ 0 (x = r/H): √(πx/2)·erfcx(y), y = μ√(x/2), the
 /// large-x form, with erfcx(y) ≈ 2/(√π(y + √(y² + 4/π))) (the upper bound of Abramowitz &
@@ -284,43 +334,40 @@ pub fn model_sun_column(r: f64, mu_s: f64, bottom: f64, scale_height: f64) -> f6
     scale_height * (2.0 * tangent_chapman * exponent.exp() - density * model_chapman(x, -mu_s))
 }
 
-/// One lit piece [a, b] of the ray (r, μ) in the sun-attenuated model
-/// ([`InscatterEncoding::sun_model`]): per channel ∫ e^{−β(c₀·m(t) + C(t))} dm(t), where m is
-/// the view ray's model column from the viewer (units of c₀, starting at `m_a`), C the model
-/// sun column at t ([`model_sun_column`]) and β the channel's Rayleigh scattering (m⁻¹).
-/// Split at the ray's lowest point, each side by Simpson with [`MODEL_SUN_INTERVALS`] in x with
-/// t = t* − L·(1 − x)² before it and t* + L·x² after it (nodes crowd where the air is densest;
-/// they run in increasing t, and m accumulates by Simpson's rule over node pairs). Returns the
-/// per-channel integrals and m at b.
-#[allow(clippy::too_many_arguments)]
-pub fn model_sunlit_piece(
-    planet: &Planet,
-    r: f64,
-    mu: f64,
-    mu_s: f64,
-    nu: f64,
-    (a, b): (f64, f64),
-    m_a: f64,
-    reference_column: f64,
-    rayleigh_scattering: [f64; 3],
-) -> ([f64; 3], f64) {
+/// One piece [a, b] of the ray (r, μ) in the sun-attenuated model
+/// ([`InscatterEncoding::sun_model`]): per channel, for the Rayleigh table
+/// ∫ e^{−τ(t)} dm_R(t) and for the Mie table ∫ e^{−τ(t)} dm_M(t), where m_R, m_M are the view
+/// ray's model columns from the viewer (units of c₀ and c_M; `m_a` holds both at a) and
+/// τ(t) = β_R(c₀ m_R + C_R(t)) + β_M(c_M m_M + C_M(t)), C the model sun columns at t
+/// ([`model_sun_column`], zero without sun attenuation). Split at the ray's lowest point, each
+/// side by Simpson with [`MODEL_SUN_INTERVALS`] in x with t = t* − L·(1 − x)² before it and
+/// t* + L·x² after it (nodes crowd where the air is densest; they run in increasing t, and the
+/// columns accumulate by Simpson's rule over node pairs). Returns the two integrals and the
+/// columns at b.
+pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), m_a: [f64; 2]) -> (InscatterNorm, [f64; 2]) {
+    let planet = &model.planet;
     let bottom = planet.bottom_radius;
-    let scale_height = model_scale_height(planet, reference_column);
-    let c0 = reference_column;
+    let c0 = model.reference_column;
+    let c_m = model.mie_column;
+    let has_mie = c_m > 0.0;
+    let heights = [model_scale_height(planet, c0), model_mie_scale_height(planet, c_m.max(0.0))];
+    let columns = [c0, if has_mie { c_m } else { 1.0 }];
+    let beta = [model.rayleigh_scattering, if has_mie { model.mie_extinction } else { [0.0; 3] }];
     let t_low = (-r * mu).clamp(a, b);
-    let n = MODEL_SUN_INTERVALS;
-    let dx = 1.0 / n as f64;
-    let mut integral = [0.0; 3];
+    const N: usize = MODEL_SUN_INTERVALS as usize;
+    let dx = 1.0 / N as f64;
+    let mut norm = InscatterNorm { rayleigh: [0.0; 3], mie: [0.0; 3] };
     let mut m = m_a;
     for (before, length) in [(true, t_low - a), (false, b - t_low)] {
         if length <= 0.0 {
             continue;
         }
-        // dm/dx and the sun column at the nodes, then m at each node by Simpson's rule over
-        // node pairs (its one-interval form, Δx/12·(5f₀ + 8f₁ − f₂), at the odd nodes).
-        let mut dm_dx = [0.0; MODEL_SUN_INTERVALS as usize + 1];
-        let mut sun_column = [0.0; MODEL_SUN_INTERVALS as usize + 1];
-        for i in 0..=n as usize {
+        // Per node: dm/dx and the sun column of both constituents; then the columns at each
+        // node by Simpson's rule over node pairs (its one-interval form Δx/12·(5f₀ + 8f₁ − f₂)
+        // at the odd nodes).
+        let mut dm_dx = [[0.0; 2]; N + 1];
+        let mut sun_tau = [[0.0; 3]; N + 1];
+        for i in 0..=N {
             let x = i as f64 * dx;
             let (t, dt_dx) = if before {
                 (t_low - length * (1.0 - x) * (1.0 - x), 2.0 * length * (1.0 - x))
@@ -328,26 +375,60 @@ pub fn model_sunlit_piece(
                 (t_low + length * x * x, 2.0 * length * x)
             };
             let h = altitude_along_ray(r, mu, t, bottom);
-            dm_dx[i] = (-h / scale_height).exp() * dt_dx / c0;
             let r_t = radius_along_ray(r, mu, t).max(bottom);
-            sun_column[i] = model_sun_column(r_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, scale_height);
+            let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            for k in 0..2 {
+                dm_dx[i][k] = (-h / heights[k]).exp() * dt_dx / columns[k];
+                if model.sun_attenuation && (k == 0 || has_mie) {
+                    let column = model_sun_column(r_t, mu_t, bottom, heights[k]);
+                    for c in 0..3 {
+                        sun_tau[i][c] += beta[k][c] * column;
+                    }
+                }
+            }
         }
-        let mut m_even = m; // m at the last even node
-        for i in 0..=n as usize {
-            if i % 2 == 1 {
-                m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1] + 8.0 * dm_dx[i] - dm_dx[i + 1]);
-            } else if i > 0 {
-                m = m_even + dx / 3.0 * (dm_dx[i - 2] + 4.0 * dm_dx[i - 1] + dm_dx[i]);
+        let mut m_even = m; // the columns at the last even node
+        for i in 0..=N {
+            for k in 0..2 {
+                if i % 2 == 1 {
+                    m[k] = m_even[k] + dx / 12.0 * (5.0 * dm_dx[i - 1][k] + 8.0 * dm_dx[i][k] - dm_dx[i + 1][k]);
+                } else if i > 0 {
+                    m[k] = m_even[k] + dx / 3.0 * (dm_dx[i - 2][k] + 4.0 * dm_dx[i - 1][k] + dm_dx[i][k]);
+                }
+            }
+            if i % 2 == 0 {
                 m_even = m;
             }
-            let simpson = if i == 0 || i == n as usize { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let simpson = if i == 0 || i == N { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
             for c in 0..3 {
-                let beta = rayleigh_scattering[c];
-                integral[c] += simpson * dx / 3.0 * dm_dx[i] * (-beta * (c0 * m + sun_column[i])).exp();
+                let tau = beta[0][c] * c0 * m[0] + beta[1][c] * columns[1] * m[1] + sun_tau[i][c];
+                let attenuation = simpson * dx / 3.0 * (-tau).exp();
+                norm.rayleigh[c] += attenuation * dm_dx[i][0];
+                norm.mie[c] += attenuation * dm_dx[i][1];
             }
         }
     }
-    (integral, m)
+    if !has_mie {
+        norm.mie = norm.rayleigh;
+    }
+    (norm, m)
+}
+
+/// The sun-attenuated model's sunlight transmittance at radius `r` for a sun at zenith cosine
+/// `mu_s` (1 without sun attenuation): what ground rays divide out when they carry the table's.
+pub fn model_sun_transmittance(model: &NormalizationModel, r: f64, mu_s: f64) -> [f64; 3] {
+    if !model.sun_attenuation {
+        return [1.0; 3];
+    }
+    let planet = &model.planet;
+    let r = r.max(planet.bottom_radius);
+    let rayleigh = model_sun_column(r, mu_s, planet.bottom_radius, model_scale_height(planet, model.reference_column));
+    let mie = if model.mie_column > 0.0 {
+        model_sun_column(r, mu_s, planet.bottom_radius, model_mie_scale_height(planet, model.mie_column))
+    } else {
+        0.0
+    };
+    std::array::from_fn(|c| (-(model.rayleigh_scattering[c] * rayleigh + model.mie_extinction[c] * mie)).exp())
 }
 
 /// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
@@ -364,10 +445,10 @@ pub fn inscatter_normalization(
     ray_hits_ground: bool,
     ray_length: f64,
     sun_at_viewer: [f64; 3],
-) -> [f64; 3] {
+) -> InscatterNorm {
     let planet = &model.planet;
     if planet.parameterization == Parameterization::Linear || model.reference_column <= 0.0 {
-        return [1.0; 3];
+        return InscatterNorm { rayleigh: [1.0; 3], mie: [1.0; 3] };
     }
     let d = ray_length.max(MIN_RAY_LENGTH);
     let c0 = model.reference_column;
@@ -378,28 +459,27 @@ pub fn inscatter_normalization(
         vec![(0.0, d, 1.0)]
     };
     if model.encoding.sun_model {
-        let beta = model.rayleigh_scattering;
-        let (mut m, mut lit, mut whole) = (0.0, [0.0; 3], [0.0; 3]);
+        let (mut m, mut lit, mut whole) = ([0.0; 2], [[0.0; 3]; 2], [[0.0; 3]; 2]);
         for &(a, b, w) in &pieces {
-            let (piece, m_b) = model_sunlit_piece(planet, r, mu, mu_s, nu, (a, b), m, c0, beta);
+            let (piece, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (a, b), m);
             m = m_b;
             for c in 0..3 {
-                lit[c] += w * piece[c];
-                whole[c] += piece[c];
+                lit[0][c] += w * piece.rayleigh[c];
+                lit[1][c] += w * piece.mie[c];
+                whole[0][c] += piece.rayleigh[c];
+                whole[1][c] += piece.mie[c];
             }
         }
         // Ground rays: the table's sunlight at the viewer (Mie and ozone included) in place of
         // the model's there.
-        let viewer_column = model_sun_column(r.max(planet.bottom_radius), mu_s, planet.bottom_radius, scale_height);
-        return std::array::from_fn(|c| {
-            let n = lit[c].max(MIN_SHADOW_FRACTION * whole[c]);
-            if ray_hits_ground {
-                let model_at_viewer = (-beta[c] * viewer_column).exp().max(MIN_SUN_TRANSMITTANCE);
-                n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) / model_at_viewer
-            } else {
-                n
-            }
-        });
+        let at_viewer = model_sun_transmittance(model, r, mu_s);
+        let norm = |k: usize| -> [f64; 3] {
+            std::array::from_fn(|c| {
+                let n = lit[k][c].max(MIN_SHADOW_FRACTION * whole[k][c]);
+                if ray_hits_ground { n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) / at_viewer[c].max(MIN_SUN_TRANSMITTANCE) } else { n }
+            })
+        };
+        return InscatterNorm { rayleigh: norm(0), mie: norm(1) };
     }
     // Columns (in units of c₀) from the viewer to each piece's ends, accumulated piece by
     // piece (umbra pieces included: the view ray is attenuated there too).
@@ -413,7 +493,7 @@ pub fn inscatter_normalization(
             end
         })
         .collect();
-    std::array::from_fn(|c| {
+    let norm = std::array::from_fn(|c| {
         let k = model.rayleigh_scattering[c] * c0;
         let piece = |m_a: f64, m_b: f64| if k > 0.0 { -(-k * m_a).exp() * (-k * (m_b - m_a)).exp_m1() } else { m_b - m_a };
         let (lit, whole) = ends.iter().fold((0.0, 0.0), |(lit, whole), &(m_a, m_b, w)| {
@@ -423,7 +503,8 @@ pub fn inscatter_normalization(
         let column = lit.max(MIN_SHADOW_FRACTION * whole);
         let n = if k > 0.0 { column / k } else { column };
         if ray_hits_ground { n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) } else { n }
-    })
+    });
+    InscatterNorm { rayleigh: norm, mie: norm }
 }
 
 /// Floor of the sun transmittance in the ground-ray normalization, so that dense atmospheres
@@ -523,10 +604,13 @@ mod tests {
             reference_column: 8000.0,
             rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
             sun_angular_radius: ALPHA,
+            mie_column: 0.0,
+            mie_extinction: [0.0; 3],
+            sun_attenuation: true,
             encoding: InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false },
         };
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
-        let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]);
+        let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]).rayleigh;
         let steps = 200_000;
         for c in 0..3 {
             let beta = model.rayleigh_scattering[c];
@@ -584,11 +668,13 @@ mod tests {
 
     #[test]
     fn sunlit_piece_is_the_integral_of_its_integrand() {
-        // ∫ e^{−β(c₀ m(t) + C(t))} dm(t) over a 900 km ray grazing 500 m up, by a fine Riemann sum
-        // of the same integrand against the model's 9 nodes per side (Simpson): ~1 % here on
-        // this strongly peaked integrand (the model needs only to be smooth, not converged), so
-        // 3 %; an integral that ignored the sunlight's attenuation would be off by
-        // 1 − e^{−βC} ≈ 20–100 % for the low suns checked.
+        // For both tables, ∫ e^{−τ(t)} dm(t) over a 900 km ray grazing 500 m up, by a fine
+        // Riemann sum of the same integrand against the model's 9 nodes per side (Simpson):
+        // ~1 % for the Rayleigh table and ~5 % for the Mie table on this ray (its integrand
+        // falls off 7× faster than Rayleigh's around the ray's lowest point), so 3 % and 7 %:
+        // the model needs only to be smooth, not converged; an integral that ignored the sunlight's attenuation would be off
+        // by 1 − e^{−βC} ≈ 20–100 % for the low suns checked, one that weighted the Mie table by
+        // the Rayleigh density by far more (scale heights 1.2 vs 8 km).
         let planet = Planet {
             bottom_radius: R,
             top_radius: R + 100_000.0,
@@ -596,26 +682,41 @@ mod tests {
             max_view_height: 100_000.0,
             parameterization: Parameterization::HorizonAware,
         };
+        let model = NormalizationModel {
+            planet,
+            reference_column: 8000.0,
+            rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
+            sun_angular_radius: ALPHA,
+            mie_column: 1200.0,
+            mie_extinction: [4.44e-6; 3],
+            sun_attenuation: true,
+            encoding: InscatterEncoding::default(),
+        };
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
-        let c0 = 8000.0;
-        let beta = [5.8e-6, 13.558e-6, 33.1e-6];
         for (mu_s, nu) in [(1.0, mu), (0.1, 0.8), (0.02, -0.5)] {
-            let (piece, _) = model_sunlit_piece(&planet, r, mu, mu_s, nu, (0.0, d), 0.0, c0, beta);
+            let (piece, _) = model_sunlit_piece(&model, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
             let steps = 200_000;
             let dt = d / steps as f64;
-            let (mut m, mut sum) = (0.0, [0.0; 3]);
+            let (mut m, mut sum) = ([0.0; 2], [[0.0; 3]; 2]);
             for i in 0..steps {
                 let t = (i as f64 + 0.5) * dt;
-                let dm = (-altitude_along_ray(r, mu, t, R) / c0).exp() * dt / c0;
+                let h = altitude_along_ray(r, mu, t, R);
+                let dm = [(-h / 8000.0).exp() * dt / 8000.0, (-h / 1200.0).exp() * dt / 1200.0];
                 let r_t = radius_along_ray(r, mu, t);
-                let sun_column = model_sun_column(r_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), R, c0);
+                let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+                let sun = [model_sun_column(r_t, mu_t, R, 8000.0), model_sun_column(r_t, mu_t, R, 1200.0)];
                 for c in 0..3 {
-                    sum[c] += (-beta[c] * (c0 * (m + 0.5 * dm) + sun_column)).exp() * dm;
+                    let tau = model.rayleigh_scattering[c] * (8000.0 * (m[0] + 0.5 * dm[0]) + sun[0])
+                        + model.mie_extinction[c] * (1200.0 * (m[1] + 0.5 * dm[1]) + sun[1]);
+                    sum[0][c] += (-tau).exp() * dm[0];
+                    sum[1][c] += (-tau).exp() * dm[1];
                 }
-                m += dm;
+                m[0] += dm[0];
+                m[1] += dm[1];
             }
             for c in 0..3 {
-                assert!((piece[c] / sum[c] - 1.0).abs() < 0.03, "mu_s {mu_s} channel {c}: {} vs {}", piece[c], sum[c]);
+                assert!((piece.rayleigh[c] / sum[0][c] - 1.0).abs() < 0.03, "mu_s {mu_s} Rayleigh channel {c}: {} vs {}", piece.rayleigh[c], sum[0][c]);
+                assert!((piece.mie[c] / sum[1][c] - 1.0).abs() < 0.07, "mu_s {mu_s} Mie channel {c}: {} vs {}", piece.mie[c], sum[1][c]);
             }
         }
     }

@@ -86,6 +86,9 @@ pub struct SkyUniforms {
     pub multiple_sizes: [u32; 4],
     /// The sky-irradiance table's mu_s, r, 0, 0 (zeros without one).
     pub irradiance_sizes: [u32; 4],
+    /// Mie extinction (m⁻¹; zeros without Mie) and, in w, the vertical Mie column c_M (m):
+    /// the normalization model's Mie terms (`NormalizationModel::mie_extinction`, `mie_column`).
+    pub mie_extinction: [f32; 4],
 }
 
 impl SkyUniforms {
@@ -113,6 +116,11 @@ impl SkyUniforms {
             _pad: [0; 2],
             multiple_sizes: luts.multiple.as_ref().map_or([0; 4], |m| [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r]),
             irradiance_sizes: luts.multiple.as_ref().map_or([0; 4], |m| [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 0, 0]),
+            mie_extinction: {
+                let model = luts.normalization_model();
+                let e = model.mie_extinction.map(|x| x as f32);
+                [e[0], e[1], e[2], model.mie_column as f32]
+            },
         }
     }
 }

@@ -38,7 +38,7 @@ pub const MODULES: &[Module] = &[
     module!("sky_view.wgsl", ["atmosphere.wgsl", "sky.wgsl", "sun_disk.wgsl"]),
     module!("sky_view_pass.wgsl", ["sky_pass.wgsl", "sky_view.wgsl"]),
     module!("integrate.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "sun_disk.wgsl"]),
-    module!("bake_common.wgsl", ["atmosphere.wgsl", "mapping.wgsl"]),
+    module!("bake_common.wgsl", ["atmosphere.wgsl", "mapping.wgsl", "normalization.wgsl"]),
     module!("bake_optical_depth.wgsl", ["bake_common.wgsl", "integrate.wgsl"]),
     module!("bake_inscatter.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
     module!("bake_multiple.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),

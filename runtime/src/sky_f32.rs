@@ -388,7 +388,7 @@ impl HotPath {
         let d_min = p.top_radius - p.bottom_radius;
         let d = distance_to_top(p.bottom_radius, mu_s, p.top_radius);
         let a = (d - d_min) / (self.horizon_length - d_min);
-        let x_mu_s = ((1.0 - a / self.big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0);
+        let x_mu_s = crate::mapping::warp_mu_s_unit(((1.0 - a / self.big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0));
         let u_mu_s = texel_centre_from_unit(x_mu_s, s.inscatter_mu_s);
         let (z0, z1, fz) = texel_pair(u_r, s.inscatter_r as usize);
         let (x0, x1, fx) = texel_pair(u_mu_s, s.inscatter_mu_s as usize);
@@ -499,10 +499,10 @@ impl HotPath {
         let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
         let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
         let (rayleigh, mie) = self.stored(luts, &texels);
-        let norm = self.normalization(viewer, mu, nu, hits_ground, length);
+        let (norm, norm_mie) = self.normalization(viewer, mu, nu, hits_ground, length);
         let p_r = rayleigh_phase(nu) as f32;
         let p_m = mie_phase(self.mie_phase, self.mie_g, nu) as f32;
-        let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m);
+        let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m);
         let mut radiance = Vec3::from_array(rgb);
         if let Some(m) = &luts.multiple {
             // The orders ≥ 2 (`MultipleScattering::radiance`): the table over the same mapping
@@ -556,27 +556,29 @@ impl HotPath {
     /// for a wholly sunlit ray (one piece) of a set without the sun-attenuated model, else by
     /// the f64 model.
     #[inline(always)]
-    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> [f32; 3] {
+    /// Returns the Rayleigh and the Mie table's N.
+    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> ([f32; 3], [f32; 3]) {
         if !self.normalized {
-            return [1.0; 3];
+            return ([1.0; 3], [1.0; 3]);
         }
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
         if self.sun_model || (self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d)) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
             let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
-            return n.map(|x| x as f32);
+            return (n.rayleigh.map(|x| x as f32), n.mie.map(|x| x as f32));
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;
         let n = exp_m1_4(self.k.map(|k| -k * m));
-        std::array::from_fn(|c| {
+        let norm = std::array::from_fn(|c| {
             let k = self.k[c];
             // One sunlit piece: lit = whole, and the shadow floor max(lit, 1e-6·whole) is lit.
             let column = if k > 0.0 { -n[c] } else { m };
             let column = column.max(MIN_SHADOW_FRACTION as f32 * column);
             let n = if k > 0.0 { column / k } else { column };
             if hits_ground { n * viewer.sun_at_viewer[c] } else { n }
-        })
+        });
+        (norm, norm)
     }
 }
 

@@ -152,3 +152,18 @@ fn previous_format_version_asks_for_a_re_bake() {
     let e = error_of(&dir);
     assert!(e.contains("format version \"1\"") && e.contains("re-bake"), "{e}");
 }
+
+/// Sets of versions 2 and 3 (sun-zenith axis without version 4's twilight stretch, inscatter
+/// normalized without the sun-attenuated model) are refused too, naming the version and asking
+/// for a re-bake, never looked up at the wrong sun zeniths.
+#[test]
+fn versions_2_and_3_ask_for_a_re_bake() {
+    for version in ["2", "3"] {
+        let dir = baked(&format!("version{version}"), &Atmosphere::earth());
+        for file in ["optical_depth.exr", "inscatter.exr"] {
+            set_attribute(&dir.join(file), "skylut.format_version", version);
+        }
+        let e = error_of(&dir);
+        assert!(e.contains(&format!("format version \"{version}\"")) && e.contains("re-bake"), "{e}");
+    }
+}

@@ -14,8 +14,9 @@ use skylut::{Atmosphere, IrradianceSizes, LutDomain, LutSizes, MultipleMethod, M
 use skylut_baker::bake::MultipleOptions;
 use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 
-/// The tables' stored inscatter decoded with the CPU's normalization of each texel's ray.
-fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]]) -> Vec<[f32; 3]> {
+/// The tables' stored inscatter decoded with the CPU's normalization of each texel's ray (the
+/// Rayleigh or the Mie table's).
+fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]], mie: bool) -> Vec<[f32; 3]> {
     let planet = luts.planet();
     let model = luts.normalization_model();
     let [w, h, _] = luts.sizes.inscatter_extent();
@@ -27,6 +28,7 @@ fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]]) -> Vec<[f32; 3]> {
             let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &luts.sizes);
             let sun = if t.ray_hits_ground { luts.sun_transmittance(t.r, t.mu_s) } else { [1.0; 3] };
             let n = skylut::normalization::inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
+            let n = if mie { n.mie } else { n.rayleigh };
             std::array::from_fn(|c| (v[c] as f64 * n[c]) as f32)
         })
         .collect()
@@ -85,11 +87,22 @@ fn check_with(atmosphere: &Atmosphere, sizes: LutSizes, domain: LutDomain) {
     let (c, _) = bake_cpu(atmosphere, &options);
     assert_eq!((g.domain, c.domain), (domain, domain));
     compare("optical_depth", &g.optical_depth, &c.optical_depth);
-    compare_above("rayleigh", &decoded(&c, &g.rayleigh), &decoded(&c, &c.rayleigh), 1e-5);
+    // Views within 0.8° of the sun axis with the sun below the horizon are left out, as in
+    // wgsl_normalization.rs: there the shadow's crossing of the ray moves by kilometres per f32
+    // ulp of ν, and f32 vs f64 decide differently how much of the ray is lit (measured up to
+    // 2.5·10⁻³ on such texels, 4·10⁻⁴ of it in the normalization alone).
+    let planet = c.planet();
+    let [w, h, _] = c.sizes.inscatter_extent();
+    let off_axis = |i: usize| {
+        let i = i as u32;
+        let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &c.sizes);
+        t.mu_s >= 0.0 || 1.0 - t.nu * t.nu >= 2e-4
+    };
+    compare_where("rayleigh", &decoded(&c, &g.rayleigh, false), &decoded(&c, &c.rayleigh, false), 1e-5, off_axis);
     assert_eq!(g.has_mie(), atmosphere.mie_enabled);
     assert_eq!(c.has_mie(), atmosphere.mie_enabled);
     if atmosphere.mie_enabled {
-        compare_above("mie", &decoded(&c, &g.mie), &decoded(&c, &c.mie), 1e-5);
+        compare_where("mie", &decoded(&c, &g.mie, true), &decoded(&c, &c.mie, true), 1e-5, off_axis);
     }
 }
 

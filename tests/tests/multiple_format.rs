@@ -80,24 +80,3 @@ fn multiple_tables_of_another_bake_are_refused() {
     assert!(e.contains("different bakes"), "{e}");
 }
 
-/// A version-2 set (no multiple-scattering tables; its two tables are those of version 3) still
-/// loads, as a set without multiple scattering.
-#[test]
-fn a_version_2_set_still_loads_without_multiple_scattering() {
-    let d = dir("v2");
-    let (luts, _) = bake_cpu(&Atmosphere::earth(), &options(None));
-    save_luts(&d, &luts).unwrap();
-    for f in ["optical_depth.exr", "inscatter.exr"] {
-        let path = d.join(f);
-        let mut image = read_table(&path).unwrap();
-        for (k, v) in image.attributes.iter_mut() {
-            if k == "skylut.format_version" {
-                *v = "2".into();
-            }
-        }
-        write_table_atomic(&path, &image).unwrap();
-    }
-    let loaded = load_luts(&d).unwrap();
-    assert!(loaded.multiple.is_none());
-    assert_eq!(loaded.sky_irradiance(6_360_000.0, 0.5), [0.0; 3]);
-}

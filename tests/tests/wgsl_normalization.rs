@@ -11,14 +11,14 @@
 
 use skylut::lut::planet_for;
 use skylut::mapping::{inscatter_texel, LutSizes};
-use skylut::mapping::model_scale_height;
-use skylut::normalization::{inscatter_normalization, model_sun_column, InscatterEncoding};
+use skylut::normalization::{inscatter_normalization, mie_vertical_column, model_sun_transmittance, InscatterEncoding, InscatterNorm};
 use skylut::{Atmosphere, Precision};
 use skylut_baker::bake::gpu_bake::run_probe;
 use skylut_baker::BakeOptions;
 
 const ENTRY: &str = r#"
 @group(1) @binding(1) var norm_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(2) var mie_out: texture_storage_3d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -32,11 +32,11 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     // the model's own sunlight at the viewer, as the table's would be (a constant stand-in would
     // be divided by the model's e^{-40} in twilight and dwarf every other value).
     let c0 = 8000.0;
-    let column = model_sun_column(max(t.r, p.bottom_radius), max(t.h0, 0.0), t.mu_s, p.bottom_radius, model_scale_height(p, c0));
-    let sun = vec3<f32>(0.5, 0.25, 0.125) * exp(-bake.atmosphere.rayleigh_scattering.xyz * column);
-    let n = inscatter_normalization(p, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length, sun,
-                                    8000.0, bake.atmosphere.rayleigh_scattering.xyz, bake.atmosphere.sun_angular_radius);
-    textureStore(norm_out, id, vec4<f32>(n, 0.0));
+    let sun = vec3<f32>(0.5, 0.25, 0.125);
+    let model = bake_normalization_model(c0);
+    let n = inscatter_normalization(p, model, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length, sun * model_sun_transmittance(p, model, t.r, t.h0, t.mu_s));
+    textureStore(norm_out, id, vec4<f32>(n.rayleigh, 0.0));
+    textureStore(mie_out, id, vec4<f32>(n.mie, 0.0));
 }
 "#;
 
@@ -54,48 +54,54 @@ fn wgsl_normalization_matches_rust() {
     for encoding in encodings {
         let options = BakeOptions { sizes: SIZES, precision: Precision::Float, encoding, ..BakeOptions::default() };
         let extent = SIZES.inscatter_extent();
-        let out = run_probe(&gpu, &atmosphere, &options, ENTRY, "probe", extent, 1).expect("probe shader");
+        let out = run_probe(&gpu, &atmosphere, &options, ENTRY, "probe", extent, 2).expect("probe shader");
         let planet = planet_for(&atmosphere, &options.domain);
         let model = skylut::normalization::NormalizationModel {
             planet,
             reference_column: 8000.0,
             rayleigh_scattering: atmosphere.rayleigh_scattering,
             sun_angular_radius: atmosphere.sun_angular_radius,
+            mie_column: mie_vertical_column(&atmosphere),
+            mie_extinction: atmosphere.mie_extinction,
+            sun_attenuation: atmosphere.sun_attenuation,
             encoding,
         };
         let [w, h, _] = extent;
-        let want: Vec<[f64; 3]> = (0..out[0].len() as u32)
+        let want: Vec<InscatterNorm> = (0..out[0].len() as u32)
             .map(|i| {
                 let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &SIZES);
-                let column = model_sun_column(t.r.max(planet.bottom_radius), t.mu_s, planet.bottom_radius, model_scale_height(&planet, 8000.0));
-                let sun: [f64; 3] = std::array::from_fn(|c| [0.5, 0.25, 0.125][c] * (-atmosphere.rayleigh_scattering[c] * column).exp());
+                let model_sun = model_sun_transmittance(&model, t.r, t.mu_s);
+                let sun: [f64; 3] = std::array::from_fn(|c| [0.5, 0.25, 0.125][c] * model_sun[c]);
                 inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun)
             })
             .collect();
-        let largest: [f64; 3] = std::array::from_fn(|c| want.iter().map(|v| v[c]).fold(0.0, f64::max));
         let (mut worst, mut compared) = (0.0f64, 0);
         let mut failures = Vec::new();
-        for (i, (got, want)) in out[0].iter().zip(&want).enumerate() {
-            let t = inscatter_texel(&planet, [i as u32 % w, (i as u32 / w) % h, i as u32 / (w * h)], &SIZES);
-            if 1.0 - t.nu * t.nu < 2e-4 {
-                continue;
-            }
-            for c in 0..3 {
-                if want[c] < 1e-6 * largest[c] {
+        for (table, got_table) in out.iter().enumerate() {
+            let value = |n: &InscatterNorm| if table == 0 { n.rayleigh } else { n.mie };
+            let largest: [f64; 3] = std::array::from_fn(|c| want.iter().map(|v| value(v)[c]).fold(0.0, f64::max));
+            for (i, (got, want)) in got_table.iter().zip(&want).enumerate() {
+                let want = value(want);
+                let t = inscatter_texel(&planet, [i as u32 % w, (i as u32 / w) % h, i as u32 / (w * h)], &SIZES);
+                if 1.0 - t.nu * t.nu < 2e-4 {
                     continue;
                 }
-                let e = (got[c] as f64 - want[c]).abs() / want[c];
-                worst = worst.max(e);
-                compared += 1;
-                if e >= 1e-3 {
-                    let t = inscatter_texel(&planet, [i as u32 % w, (i as u32 / w) % h, i as u32 / (w * h)], &SIZES);
-                    failures.push(format!("texel {i} channel {c}: WGSL {} vs Rust {} ({t:?})", got[c], want[c]));
+                for c in 0..3 {
+                    if want[c] < 1e-6 * largest[c] {
+                        continue;
+                    }
+                    let e = (got[c] as f64 - want[c]).abs() / want[c];
+                    worst = worst.max(e);
+                    compared += 1;
+                    if e >= 1e-3 {
+                        failures.push(format!("table {table} texel {i} channel {c}: WGSL {} vs Rust {} ({t:?})", got[c], want[c]));
+                    }
                 }
             }
         }
         println!("{encoding:?}: {compared} values, worst relative difference {worst:.2e}");
         assert!(failures.is_empty(), "{encoding:?}: {} of {compared} values differ by ≥ 1e-3:\n{}", failures.len(), failures[..failures.len().min(12)].join("\n"));
-        assert!(compared > 10_000);
+        assert!(compared > 20_000);
     }
 }
 
