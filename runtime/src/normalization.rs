@@ -114,13 +114,17 @@ pub fn mie_vertical_column(atmosphere: &crate::Atmosphere) -> f64 {
     if !atmosphere.mie_enabled {
         return 0.0;
     }
-    let top = atmosphere.top_radius - atmosphere.bottom_radius;
+    vertical_column(&atmosphere.mie_density, atmosphere.top_radius - atmosphere.bottom_radius)
+}
+
+/// ∫₀^top ρ(h) dh (m) of a density profile, by Simpson over 512 intervals.
+fn vertical_column(profile: &crate::atmosphere::DensityProfile, top: f64) -> f64 {
     let n = 512;
     let step = top / n as f64;
     (0..=n)
         .map(|i| {
             let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
-            w * atmosphere.mie_density.density(i as f64 * step)
+            w * profile.density(i as f64 * step)
         })
         .sum::<f64>()
         * step
@@ -292,6 +296,24 @@ pub fn model_column(planet: &Planet, r: f64, mu: f64, t0: f64, t1: f64, scale_he
         }
     }
     column
+}
+
+/// The sun-attenuated model is used only where the model atmosphere's vertical optical depth
+/// (β_R·c₀ + β_M·c_M, the largest channel) is at most this: its 9 nodes per side resolve the
+/// view ray's attenuation only while a grazing ray's first node interval (~2 vertical columns)
+/// stays within a few e-folds. Earth's blue is 0.27; denser atmospheres (the stability suite's
+/// 10× and 100×, opaque ones) are baked with the plain model, whose closed form has no such
+/// limit ([`sun_model_suits`]; the baker records the choice in the set's encoding).
+pub const SUN_MODEL_MAX_VERTICAL_DEPTH: f64 = 1.0;
+
+/// Whether the sun-attenuated model suits an atmosphere: its vertical Rayleigh + Mie optical
+/// depth (the model's; ozone is not in the model) is at most [`SUN_MODEL_MAX_VERTICAL_DEPTH`]
+/// in every channel.
+pub fn sun_model_suits(atmosphere: &crate::Atmosphere) -> bool {
+    let top = atmosphere.top_radius - atmosphere.bottom_radius;
+    let rayleigh = vertical_column(&atmosphere.rayleigh_density, top);
+    let mie = mie_vertical_column(atmosphere);
+    (0..3).all(|c| atmosphere.rayleigh_scattering[c] * rayleigh + atmosphere.mie_extinction[c] * mie <= SUN_MODEL_MAX_VERTICAL_DEPTH)
 }
 
 /// Intervals per side of the ray's lowest point of [`model_sunlit_piece`] (Simpson; even).

@@ -714,6 +714,7 @@ mod layout_tests {
                 ("_pad1", pad + 4),
                 ("multiple_sizes", offset_of!(S, multiple_sizes)),
                 ("irradiance_sizes", offset_of!(S, irradiance_sizes)),
+                ("mie_extinction", offset_of!(S, mie_extinction)),
             ],
         );
     }

@@ -508,8 +508,12 @@ fn accuracy_against_the_reference() {
                     // to Δρ²/(8R) = 6.3 m of height, 2.2·10⁻³ at 85°): measured ≤ 1.2·10⁻⁴, so
                     // 10⁻³, the tables' own transmittance requirement (tests/accuracy.rs).
                     assert!(t85.max <= 1e-3, "lut S {distance}: T (view zenith <= 85°) {t85}");
-                    // The horizon handling: near the horizon no worse than 10× the error at 60°.
-                    assert!(lh.rms <= 10.0 * l60.rms, "lut S {distance}: horizon {lh} vs 60° {l60}");
+                    // The horizon handling: near the horizon no worse than 10× the error at 60°,
+                    // that error floored at 0.1 % — half the tables' own day RMS (accuracy.rs):
+                    // where the 60° segments are better than that (0.04 % since format 4), the
+                    // horizon band is bounded by the whole-ray lookups' own horizon-band error
+                    // (~0.3 % RMS in docs/ACCURACY.md), not by the segments.
+                    assert!(lh.rms <= 10.0 * l60.rms.max(0.001), "lut S {distance}: horizon {lh} vs 60° {l60}");
                 }
                 "paper" if distance <= 100.0 => {
                     // Over 100 m the Mie density (H = 1.2 km) changes by at most 8 % straight up,

@@ -40,13 +40,22 @@ fn switches_change_what_they_should() {
     }
 
     // Sun attenuation off (the seed paper's eq. 5): sunlight reaches every point unattenuated,
-    // so there is more inscatter everywhere the sun is up, never less. Compared on the sky rows,
-    // whose normalization does not depend on the sun (ground rows divide by T_sun).
+    // so there is more inscatter everywhere the sun is up, never less. Compared on the sky rows
+    // as the single scattering S the stored values decode to (each set by its own
+    // normalization: the sun-attenuated model attenuates the sunlight only where the
+    // atmosphere does).
     let bright = Atmosphere { sun_attenuation: false, ..earth.clone() };
     let (luts, _) = bake_cpu(&bright, &options());
     let [w, h, _] = options().sizes.inscatter_extent();
     let sky = |i: &usize| (*i as u32 / w) % h >= h / 2;
-    let pairs: Vec<_> = (0..luts.rayleigh.len()).filter(sky).map(|i| (luts.rayleigh[i][2], base.rayleigh[i][2])).collect();
+    let decoded = |set: &skylut::Luts, i: usize| {
+        let planet = set.planet();
+        let i = i as u32;
+        let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &set.sizes);
+        let n = skylut::normalization::inscatter_normalization(&set.normalization_model(), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, [1.0; 3]);
+        set.rayleigh[i as usize][2] as f64 * n.rayleigh[2]
+    };
+    let pairs: Vec<_> = (0..luts.rayleigh.len()).filter(sky).map(|i| (decoded(&luts, i), decoded(&base, i))).collect();
     let more = pairs.iter().filter(|(a, b)| *a > *b * 1.001).count();
     let less = pairs.iter().filter(|(a, b)| *a < *b * 0.999).count();
     assert!(more > pairs.len() / 4 && less == 0, "more {more}, less {less} of {}", pairs.len());

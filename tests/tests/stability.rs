@@ -491,7 +491,10 @@ fn half_tables_keep_every_value_that_matters() {
         let (half, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
         let (float, _) = skylut_baker::bake_cpu(&a, &small_options(Precision::Float));
         assert_eq!(half.precision, Precision::Half, "{name}");
-        assert!(report.notices.is_empty(), "{name}: {:?}", report.notices);
+        // (100× Earth is baked with the plain normalization model, which the bake says: not a
+        // storage notice.)
+        let storage: Vec<_> = report.notices.iter().filter(|n| !n.contains("normalization model")).collect();
+        assert!(storage.is_empty(), "{name}: {storage:?}");
         let pairs = || half.rayleigh.iter().chain(&half.mie).flatten().zip(float.rayleigh.iter().chain(&float.mie).flatten());
         let max = float.rayleigh.iter().chain(&float.mie).flatten().fold(0.0f32, |m, v| m.max(*v));
         let mut subnormal = 0;
@@ -505,12 +508,13 @@ fn half_tables_keep_every_value_that_matters() {
     }
 }
 
-/// A table too faint for any f32 scale (solar irradiance 10⁻³⁸: the largest stored value
-/// ~10⁻³⁹ needs a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is
+/// A table too faint for any f32 scale (solar irradiance 10⁻⁴¹: the largest stored value is
+/// 1.04·10⁻⁴¹, the default model's ratios peaking at ~1 per unit of solar irradiance, and
+/// would need a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is
 /// stored as float, with a notice, and keeps its values exactly.
 #[test]
 fn faint_tables_are_stored_as_float_with_a_notice() {
-    let a = Atmosphere { solar_irradiance: [1e-38; 3], ..Atmosphere::earth() };
+    let a = Atmosphere { solar_irradiance: [1e-41; 3], ..Atmosphere::earth() };
     a.validate().unwrap();
     let (luts, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
     assert_eq!(luts.precision, Precision::Float);

@@ -118,8 +118,10 @@ pub struct BakeReport {
 
 /// The baked optical-depth table as a [`Luts`] without inscatter, so that the inscatter pass
 /// reads it through the runtime's own lookups (`Luts::optical_depth_to_top`).
+/// Its encoding is the options' with the sun-attenuated model switched off where it does not
+/// suit the atmosphere ([`skylut::normalization::sun_model_suits`]; [`finish`] says so).
 fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_depth: Vec<[f32; 3]>, rayleigh_column: Vec<f32>) -> Luts {
-    Luts {
+    let mut luts = Luts {
         atmosphere: atmosphere.clone(),
         sizes: options.sizes,
         domain: options.domain,
@@ -131,7 +133,11 @@ fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_de
         rayleigh: Vec::new(),
         mie: Vec::new(),
         multiple: None,
+    };
+    if luts.encoding.sun_model && !skylut::normalization::sun_model_suits(atmosphere) {
+        luts.encoding.sun_model = false;
     }
+    luts
 }
 
 /// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
@@ -139,6 +145,12 @@ fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_de
 /// or falls back to float, and every fallback or imprecise value is reported in
 /// `report.notices` (the CLI prints them) — never a silent Inf or banding.
 fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Luts, BakeReport) {
+    if options.encoding.sun_model && !luts.encoding.sun_model {
+        report.notices.push(format!(
+            "sun-attenuated normalization model off: the atmosphere's vertical optical depth exceeds {} (the plain model is used)",
+            skylut::normalization::SUN_MODEL_MAX_VERTICAL_DEPTH
+        ));
+    }
     if !luts.atmosphere.mie_enabled {
         luts.mie = Vec::new();
     }
