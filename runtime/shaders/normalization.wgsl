@@ -219,8 +219,9 @@ fn model_mie_scale_height(p: Planet, mie_column: f32) -> f32 {
 }
 
 struct SunlitPiece {
-    norm: InscatterNorm,
-    m: vec2<f32>, // the view ray's Rayleigh (units of c₀) and Mie (units of c_M) columns at b
+    norm: InscatterNorm,  // with the sun disk's visible fraction at each node
+    whole: InscatterNorm, // without it (the shadow floor's reference)
+    m: vec2<f32>,         // the view ray's Rayleigh (units of c₀) and Mie (units of c_M) columns at b
 }
 
 // One piece [a, b] of the sun-attenuated model, the view ray's columns m_a at a: twin of
@@ -242,6 +243,7 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
     var out: SunlitPiece;
     out.norm.rayleigh = vec3<f32>(0.0);
     out.norm.mie = vec3<f32>(0.0);
+    out.whole = out.norm;
     var m = m_a;
     for (var side = 0u; side < 2u; side = side + 1u) {
         var length = b - t_low;
@@ -255,6 +257,7 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
         // columns by Simpson's rule over node pairs.
         var dm_dx: array<vec2<f32>, 9>;
         var sun_tau: array<vec3<f32>, 9>;
+        var visible: array<f32, 9>;
         for (var i = 0u; i <= n; i = i + 1u) {
             let x = f32(i) * dx;
             var t = t_low + length * x * x;
@@ -266,6 +269,10 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
             let h = altitude_along_ray_from(r, h0, mu, t, bottom);
             let r_t = max(radius_along_ray(r, mu, t), bottom);
             let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            visible[i] = 1.0;
+            if (SKYLUT_SHADOW_MODEL) {
+                visible[i] = sun_disk_visible_fraction(r_t, max(h, 0.0), mu_t, bottom, model.sun_angular_radius);
+            }
             dm_dx[i] = exp(-h / heights) * dt_dx / columns;
             var tau = vec3<f32>(0.0);
             if (model.sun_attenuation > 0.0) {
@@ -294,12 +301,15 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
             }
             let tau = model.rayleigh_scattering * model.reference_column * m.x + beta_mie * columns.y * m.y + sun_tau[i];
             let attenuation = simpson * dx / 3.0 * exp(-tau);
-            out.norm.rayleigh = out.norm.rayleigh + attenuation * dm_dx[i].x;
-            out.norm.mie = out.norm.mie + attenuation * dm_dx[i].y;
+            out.whole.rayleigh = out.whole.rayleigh + attenuation * dm_dx[i].x;
+            out.whole.mie = out.whole.mie + attenuation * dm_dx[i].y;
+            out.norm.rayleigh = out.norm.rayleigh + visible[i] * attenuation * dm_dx[i].x;
+            out.norm.mie = out.norm.mie + visible[i] * attenuation * dm_dx[i].y;
         }
     }
     if (!has_mie) {
         out.norm.mie = out.norm.rayleigh;
+        out.whole.mie = out.whole.rayleigh;
     }
     out.m = m;
     return out;
@@ -367,6 +377,16 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
         if (b <= a) {
             continue;
         }
+        if (SKYLUT_SUN_MODEL) {
+            // The visible fraction is taken at each node: no piece weight.
+            let piece = model_sunlit_piece(p, model, r, h0, mu, mu_s, nu, a, b, m_sun);
+            m_sun = piece.m;
+            lit.rayleigh = lit.rayleigh + piece.norm.rayleigh;
+            lit.mie = lit.mie + piece.norm.mie;
+            whole.rayleigh = whole.rayleigh + piece.whole.rayleigh;
+            whole.mie = whole.mie + piece.whole.mie;
+            continue;
+        }
         let middle = 0.5 * (a + b);
         var weight = 1.0;
         if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
@@ -376,15 +396,6 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
             weight = (model_disk_fraction(p, r, h0, mu, mu_s, nu, a, sun_angular_radius)
                 + 4.0 * model_disk_fraction(p, r, h0, mu, mu_s, nu, middle, sun_angular_radius)
                 + model_disk_fraction(p, r, h0, mu, mu_s, nu, b, sun_angular_radius)) / 6.0;
-        }
-        if (SKYLUT_SUN_MODEL) {
-            let piece = model_sunlit_piece(p, model, r, h0, mu, mu_s, nu, a, b, m_sun);
-            m_sun = piece.m;
-            lit.rayleigh = lit.rayleigh + weight * piece.norm.rayleigh;
-            lit.mie = lit.mie + weight * piece.norm.mie;
-            whole.rayleigh = whole.rayleigh + piece.norm.rayleigh;
-            whole.mie = whole.mie + piece.norm.mie;
-            continue;
         }
         let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
         for (var c = 0; c < 3; c = c + 1) {

@@ -25,15 +25,20 @@
 //! - ground rays also carry the sunlight transmittance to the viewer `sun_at_viewer` (from the
 //!   optical-depth table), which varies exponentially with the sun zenith near sunset;
 //! - with [`InscatterEncoding::sun_model`] (the default since format version 4) the sunlight
-//!   along the ray is attenuated too: each lit piece integrates e^{−β(c₀·m(t) + C(t))} dm over
-//!   17 nodes ([`model_sunlit_piece`]), where C(t) is the model atmosphere's sun column from the
-//!   point at t ([`model_sun_column`], a Chapman-function approximation), so N follows the
-//!   grazing sunlight that makes S vary by orders of magnitude within one sun-zenith texel at
-//!   sunset and in twilight; ground rays then carry the table's sunlight at the viewer divided
-//!   by the model's there. Measured on the eval's dense low-sun queries (default sizes):
-//!   sunset p99 5.1 % → 2.0 %, its horizon band's p99 9.1 % → 3.1 %, twilight RMS 30 % → 22 %
-//!   (`docs/ACCURACY.md` has the current numbers). It costs the runtime about 4× the
-//!   normalization's work per lookup.
+//!   along the ray is attenuated too and the Mie table gets a model of its own: each piece
+//!   integrates f(t)·e^{−τ(t)} dm over 9 nodes on each side of its lowest point
+//!   ([`model_sunlit_piece`]), with m the view ray's Rayleigh column (the Mie table: its Mie
+//!   column, scale height c_M), τ the model's Rayleigh + Mie extinction along the view ray and
+//!   along the sunlight to each node ([`model_sun_column`], a Chapman-function approximation)
+//!   and f the sun disk's visible fraction at the node; so N follows the grazing sunlight that
+//!   makes S vary by orders of magnitude within one sun-zenith texel at sunset and in
+//!   twilight, and the Mie table's 1.2 km scale height near the limb. Ground rays carry the
+//!   table's sunlight at the viewer divided by the model's there. Used where the atmosphere's
+//!   vertical optical depth is ≤ 1 ([`sun_model_suits`]). Measured on the eval's query sets at
+//!   default sizes against format 3's model: day max 3.2 % → 1.3 %, sunset p99 4.6 % → 1.0 %
+//!   and max 11 % → 4.2 %, twilight RMS 26 % → 3.1 % (with the sun axis of
+//!   [`crate::mapping::MU_S_WARP`]; `docs/ACCURACY.md` has the current numbers). It costs the
+//!   lookup several times the plain model's work.
 //!
 //! Sets baked without the shadow model ([`InscatterEncoding::shadow_model`] = false) treat the
 //! whole ray as sunlit (the model of format version 1, for the accuracy study).
@@ -358,15 +363,16 @@ pub fn model_sun_column(r: f64, mu_s: f64, bottom: f64, scale_height: f64) -> f6
 
 /// One piece [a, b] of the ray (r, μ) in the sun-attenuated model
 /// ([`InscatterEncoding::sun_model`]): per channel, for the Rayleigh table
-/// ∫ e^{−τ(t)} dm_R(t) and for the Mie table ∫ e^{−τ(t)} dm_M(t), where m_R, m_M are the view
+/// ∫ f(t)·e^{−τ(t)} dm_R(t) and for the Mie table ∫ f(t)·e^{−τ(t)} dm_M(t) (f the sun disk's
+/// visible fraction at t with the shadow model, else 1), where m_R, m_M are the view
 /// ray's model columns from the viewer (units of c₀ and c_M; `m_a` holds both at a) and
 /// τ(t) = β_R(c₀ m_R + C_R(t)) + β_M(c_M m_M + C_M(t)), C the model sun columns at t
 /// ([`model_sun_column`], zero without sun attenuation). Split at the ray's lowest point, each
 /// side by Simpson with [`MODEL_SUN_INTERVALS`] in x with t = t* − L·(1 − x)² before it and
 /// t* + L·x² after it (nodes crowd where the air is densest; they run in increasing t, and the
-/// columns accumulate by Simpson's rule over node pairs). Returns the two integrals and the
-/// columns at b.
-pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), m_a: [f64; 2]) -> (InscatterNorm, [f64; 2]) {
+/// columns accumulate by Simpson's rule over node pairs). Returns the two integrals, the same
+/// without f (the shadow floor's reference) and the columns at b.
+pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), m_a: [f64; 2]) -> (InscatterNorm, InscatterNorm, [f64; 2]) {
     let planet = &model.planet;
     let bottom = planet.bottom_radius;
     let c0 = model.reference_column;
@@ -379,6 +385,7 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
     const N: usize = MODEL_SUN_INTERVALS as usize;
     let dx = 1.0 / N as f64;
     let mut norm = InscatterNorm { rayleigh: [0.0; 3], mie: [0.0; 3] };
+    let mut whole = norm;
     let mut m = m_a;
     for (before, length) in [(true, t_low - a), (false, b - t_low)] {
         if length <= 0.0 {
@@ -389,6 +396,7 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
         // at the odd nodes).
         let mut dm_dx = [[0.0; 2]; N + 1];
         let mut sun_tau = [[0.0; 3]; N + 1];
+        let mut visible = [1.0; N + 1];
         for i in 0..=N {
             let x = i as f64 * dx;
             let (t, dt_dx) = if before {
@@ -399,6 +407,9 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
             let h = altitude_along_ray(r, mu, t, bottom);
             let r_t = radius_along_ray(r, mu, t).max(bottom);
             let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            if model.encoding.shadow_model {
+                visible[i] = crate::geometry::sun_visible_fraction(r_t, mu_t, bottom, model.sun_angular_radius);
+            }
             for k in 0..2 {
                 dm_dx[i][k] = (-h / heights[k]).exp() * dt_dx / columns[k];
                 if model.sun_attenuation && (k == 0 || has_mie) {
@@ -425,15 +436,18 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
             for c in 0..3 {
                 let tau = beta[0][c] * c0 * m[0] + beta[1][c] * columns[1] * m[1] + sun_tau[i][c];
                 let attenuation = simpson * dx / 3.0 * (-tau).exp();
-                norm.rayleigh[c] += attenuation * dm_dx[i][0];
-                norm.mie[c] += attenuation * dm_dx[i][1];
+                whole.rayleigh[c] += attenuation * dm_dx[i][0];
+                whole.mie[c] += attenuation * dm_dx[i][1];
+                norm.rayleigh[c] += visible[i] * attenuation * dm_dx[i][0];
+                norm.mie[c] += visible[i] * attenuation * dm_dx[i][1];
             }
         }
     }
     if !has_mie {
         norm.mie = norm.rayleigh;
+        whole.mie = whole.rayleigh;
     }
-    (norm, m)
+    (norm, whole, m)
 }
 
 /// The sun-attenuated model's sunlight transmittance at radius `r` for a sun at zenith cosine
@@ -482,14 +496,14 @@ pub fn inscatter_normalization(
     };
     if model.encoding.sun_model {
         let (mut m, mut lit, mut whole) = ([0.0; 2], [[0.0; 3]; 2], [[0.0; 3]; 2]);
-        for &(a, b, w) in &pieces {
-            let (piece, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (a, b), m);
+        for &(a, b, _) in &pieces {
+            let (piece, unshadowed, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (a, b), m);
             m = m_b;
             for c in 0..3 {
-                lit[0][c] += w * piece.rayleigh[c];
-                lit[1][c] += w * piece.mie[c];
-                whole[0][c] += piece.rayleigh[c];
-                whole[1][c] += piece.mie[c];
+                lit[0][c] += piece.rayleigh[c];
+                lit[1][c] += piece.mie[c];
+                whole[0][c] += unshadowed.rayleigh[c];
+                whole[1][c] += unshadowed.mie[c];
             }
         }
         // Ground rays: the table's sunlight at the viewer (Mie and ozone included) in place of
@@ -716,7 +730,7 @@ mod tests {
         };
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
         for (mu_s, nu) in [(1.0, mu), (0.1, 0.8), (0.02, -0.5)] {
-            let (piece, _) = model_sunlit_piece(&model, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
+            let (_, piece, _) = model_sunlit_piece(&model, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
             let steps = 200_000;
             let dt = d / steps as f64;
             let (mut m, mut sum) = ([0.0; 2], [[0.0; 3]; 2]);

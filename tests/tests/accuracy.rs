@@ -12,14 +12,13 @@
 //! - day (sun zenith ≤ 80°) RMS ≤ 0.25 % — issue 8's target, "no worse than before" (format 1
 //!   measured 0.246 % on the standard queries) — and p99 ≤ 1 %, the just-noticeable luminance
 //!   step;
-//! - sunset (80–90°): issue 8's targets are RMS ≤ 1 %, p99 ≤ 3 %, max ≤ 5 %. The default
-//!   tables do **not** meet them yet on the dense low-sun set (measured RMS 1.06 %, p99 5.1 %,
-//!   max 11.5 %; format 1: 2.7 %, 4.6 %, 92 %). The bounds below are regression guards at the
-//!   measured level plus the GPU/CPU and run-to-run spread (~5 %), not the targets; the
-//!   horizon band is part of it;
-//! - twilight (90–102°, reference ≥ 10⁻⁶): issue 8's targets (RMS ≤ 3 %, p99 ≤ 10 %) are not
-//!   met either (measured RMS 32 %, p99 62 %; format 1: 256 %, 259 %): a regression guard at
-//!   2× the format-1 improvement is asserted (RMS ≤ 40 %).
+//! - day max ≤ 2 %: issue 8's target (format 4 measures 1.29 %, at the limb seen from high up);
+//! - sunset (80–90°), horizon band included: issue 8's targets, RMS ≤ 1 %, p99 ≤ 3 %,
+//!   max ≤ 5 % (format 4 measures 0.25 %, 0.97 %, 4.2 %; format 3: 1.06 %, 5.1 %, 11.5 %);
+//! - twilight (90–102°, reference ≥ 10⁻⁶): issue 8's targets are RMS ≤ 3 %, p99 ≤ 10 %; the
+//!   default tables come close but do **not** meet them (measured RMS 3.1 %, p99 11.8 %;
+//!   format 3: 32 %, 62 %): the bounds below are regression guards at 1.3× the measured level
+//!   (the GPU/CPU and run-to-run spread of a group dominated by a few texel-phase outliers).
 
 use skylut::{Atmosphere, Precision};
 use skylut_baker::accuracy::{lut_sample, relative_errors, ErrorStats};
@@ -64,8 +63,8 @@ fn default_tables_match_the_reference_by_group() {
     println!("sunset horizon band: {}", e.sunset_horizon.all);
     println!("twilight (90–102°, reference >= 1e-6): {}", e.twilight.all);
     assert!(t.max < 2e-4, "transmittance error {t}");
-    assert!(e.sky.all.rms <= 0.0025 && e.sky.all.p99 <= 0.01, "day {}", e.sky.all);
-    assert!(e.sunset.all.rms <= 0.012 && e.sunset.all.p99 <= 0.055 && e.sunset.all.max <= 0.13, "sunset {}", e.sunset.all);
-    assert!(e.sunset_horizon.all.rms <= 0.02, "sunset horizon band {}", e.sunset_horizon.all);
-    assert!(e.twilight.all.rms <= 0.40, "twilight {}", e.twilight.all);
+    assert!(e.sky.all.rms <= 0.0025 && e.sky.all.p99 <= 0.01 && e.sky.all.max <= 0.02, "day {}", e.sky.all);
+    assert!(e.sunset.all.rms <= 0.01 && e.sunset.all.p99 <= 0.03 && e.sunset.all.max <= 0.05, "sunset {}", e.sunset.all);
+    assert!(e.sunset_horizon.all.rms <= 0.01 && e.sunset_horizon.all.max <= 0.05, "sunset horizon band {}", e.sunset_horizon.all);
+    assert!(e.twilight.all.rms <= 0.04 && e.twilight.all.p99 <= 0.155, "twilight {}", e.twilight.all);
 }
