@@ -27,10 +27,13 @@ fn group(results: &[(&'static str, GroupResult)], name: &str) -> GroupResult {
 /// closing note and docs/ACCURACY.md give the curve) are asserted as regression guards a
 /// little above what it measures, so a change that makes them worse fails:
 /// - day: RMS ≤ 1 %, p99 ≤ 3 % (targets);
-/// - sunset: RMS ≤ 2 % (target), p99 ≤ 9 % (guard; target 5 %: the single-scattering table's
-///   own sunset p99 is 4.6 %, and the multiple table's 32 view-zenith rows add the rest);
-/// - twilight: RMS ≤ 10 % (guard, measured 8.3 %; target 5 %: the single-scattering table alone
-///   is 26 % off the float64 integrator in twilight).
+/// - sunset: RMS ≤ 2 % (target), p99 ≤ 7.5 % (guard, measured 6.3 %; target 5 %: the
+///   single-scattering table is now within 1 % there, and the worst samples are downward rays
+///   near the ground whose orders ≥ 2, most of their radiance, the multiple table puts
+///   8–18 % low);
+/// - twilight: RMS ≤ 6.5 % (guard, measured 5.2 %; target 5 %: the single-scattering table is
+///   within 3 % of the float64 integrator, the orders ≥ 2 — 54 % of the twilight sky — are
+///   15–45 % off on the worst samples).
 #[test]
 fn committed_tables_match_the_path_tracer() {
     let sky = Sky::earth();
@@ -49,8 +52,8 @@ fn committed_tables_match_the_path_tracer() {
     }
     assert!(day.all.rms <= 0.01 && day.all.p99 <= 0.03, "day {:?}", day.all);
     assert!(sunset.all.rms <= 0.02, "sunset {:?}", sunset.all);
-    assert!(sunset.all.p99 <= 0.09, "sunset p99 regressed: {:?}", sunset.all);
-    assert!(twilight.all.rms <= 0.10, "twilight RMS regressed: {:?}", twilight.all);
+    assert!(sunset.all.p99 <= 0.075, "sunset p99 regressed: {:?}", sunset.all);
+    assert!(twilight.all.rms <= 0.065, "twilight RMS regressed: {:?}", twilight.all);
 }
 
 /// Without multiple scattering the same tables miss a quarter of the daylight (issue 9
@@ -78,11 +81,11 @@ fn ground_irradiance_matches_the_path_tracer() {
     let (max, horizon_max) = (max_of(errors), max_of(irradiance_errors(&luts, &at_horizon)));
     println!("ground irradiance: max {:.3} % (sun < 90°), {:.3} % (sun at the horizon)", 100.0 * max, 100.0 * horizon_max);
     // Issue 9's target: ≤ 1 % for every sun ≤ 90° (the sky part's SE is ≤ 0.3 % of the total).
-    // Met below the horizon sun; with the sun's centre on the horizon the blue sky light at
-    // 1 km is 1.35 % off (1.19 % with 4× the sun-zenith texels: not the table's resolution) —
-    // asserted as a regression guard there.
+    // Met below the horizon sun (0.40 % since format 4); with the sun's centre on the horizon
+    // the sky light is 1.07 % off (1.35 % with format 3's single-scattering tables, whose
+    // sunset errors fed the orders) — asserted as a regression guard there.
     assert!(max <= 0.01, "ground irradiance off by {:.2} %", 100.0 * max);
-    assert!(horizon_max <= 0.016, "ground irradiance at a horizon sun regressed: {:.2} %", 100.0 * horizon_max);
+    assert!(horizon_max <= 0.013, "ground irradiance at a horizon sun regressed: {:.2} %", 100.0 * horizon_max);
 }
 
 fn small_multiple(atmosphere: &Atmosphere, method: MultipleMethod) -> Luts {
