@@ -14,6 +14,11 @@ struct SkyPassOut {
 
 @vertex
 fn vs_sky_pass(@builtin(vertex_index) index: u32) -> SkyPassOut {
+    return sky_pass_triangle(index);
+}
+
+// Vertex `index` of the fullscreen triangle at the far depth (shared with vs_sky_view).
+fn sky_pass_triangle(index: u32) -> SkyPassOut {
     // One triangle covering the viewport: (−1, −1), (3, −1), (−1, 3).
     let x = f32((index << 1u) & 2u) * 2.0 - 1.0;
     let y = f32(index & 2u) * 2.0 - 1.0;

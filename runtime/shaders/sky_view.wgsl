@@ -13,40 +13,54 @@ struct SkyViewTexel {
     mie: vec3<f32>,
 }
 
-// (θ_h, β): zenith angle of the planet's horizon seen from radius r = bottom + h, and its
-// depression below the horizontal, cos β = √(r² − R²)/r.
-fn sky_view_horizon_angles(r: f32, h: f32, bottom: f32) -> vec2<f32> {
-    let cos_beta = sqrt(max(h, 0.0) * (2.0 * bottom + max(h, 0.0))) / r;
-    let beta = acos(clamp(cos_beta, -1.0, 1.0));
-    return vec2<f32>(SKY_PI - beta, beta);
+// Texture coordinates of the view with zenith cosine mu and azimuth cosine cos_phi to the sun,
+// for a viewer whose horizon has zenith cosine mu_h (horizon_mu_at_altitude): square roots
+// only (runtime/src/sky_view.rs' module doc has the mapping).
+fn sky_view_uv(mu_h: f32, mu_in: f32, cos_phi: f32) -> vec2<f32> {
+    let mu = clamp(mu_in, -1.0, 1.0);
+    var v: f32;
+    if (mu > mu_h) {
+        let x = 1.0 - sqrt(min((1.0 - mu) / (1.0 - mu_h), 1.0));
+        v = 0.5 * (1.0 - sqrt(max(sky_view_horizon_stretch(x), 0.0)));
+    } else {
+        let x = 1.0 - sqrt(min((1.0 + mu) / max(1.0 + mu_h, 1e-12), 1.0));
+        v = 0.5 * (1.0 + sqrt(max(sky_view_horizon_stretch(x), 0.0)));
+    }
+    return vec2<f32>(sky_view_azimuth_u(cos_phi), v);
 }
 
-// Texture coordinates of the view with zenith cosine mu and azimuth cosine cos_phi to the sun.
-fn sky_view_uv(r: f32, h: f32, bottom: f32, mu: f32, cos_phi: f32) -> vec2<f32> {
-    let angles = sky_view_horizon_angles(r, h, bottom);
-    let theta = acos(clamp(mu, -1.0, 1.0));
-    var v: f32;
-    if (theta < angles.x) {
-        v = 0.5 * (1.0 - sqrt(max(1.0 - theta / angles.x, 0.0)));
-    } else {
-        v = 0.5 * (1.0 + sqrt(clamp((theta - angles.x) / angles.y, 0.0, 1.0)));
-    }
-    let u = sqrt(0.5 * (1.0 - clamp(cos_phi, -1.0, 1.0)));
-    return vec2<f32>(u, v);
+// k of the horizon stretch s(x) = kx/(1 + (k − 1)x): 4/π (skylut::sky_view::HORIZON_STRETCH).
+const SKY_VIEW_HORIZON_STRETCH: f32 = 1.2732395447351628;
+
+fn sky_view_horizon_stretch(x: f32) -> f32 {
+    return SKY_VIEW_HORIZON_STRETCH * x / (1.0 + (SKY_VIEW_HORIZON_STRETCH - 1.0) * x);
+}
+
+fn sky_view_horizon_unstretch(y: f32) -> f32 {
+    return y / (SKY_VIEW_HORIZON_STRETCH - (SKY_VIEW_HORIZON_STRETCH - 1.0) * y);
+}
+
+// u of the azimuth cosine: ½√(1 − cos φ) up to φ = π/2, 1 − ½√(1 + cos φ) beyond.
+fn sky_view_azimuth_u(cos_phi: f32) -> f32 {
+    let c = clamp(cos_phi, -1.0, 1.0);
+    return select(1.0 - 0.5 * sqrt(1.0 + c), 0.5 * sqrt(1.0 - c), c >= 0.0);
 }
 
 // The inverse of sky_view_uv: (μ, cos φ) at uv.
-fn sky_view_angles(r: f32, h: f32, bottom: f32, uv: vec2<f32>) -> vec2<f32> {
-    let angles = sky_view_horizon_angles(r, h, bottom);
-    var theta: f32;
+fn sky_view_angles(mu_h: f32, uv: vec2<f32>) -> vec2<f32> {
+    var mu: f32;
     if (uv.y < 0.5) {
         let c = 1.0 - 2.0 * uv.y;
-        theta = angles.x * (1.0 - c * c);
+        let t = 1.0 - sky_view_horizon_unstretch(c * c);
+        mu = 1.0 - t * t * (1.0 - mu_h);
     } else {
         let c = 2.0 * uv.y - 1.0;
-        theta = angles.x + angles.y * c * c;
+        let t = 1.0 - sky_view_horizon_unstretch(c * c);
+        mu = t * t * (1.0 + mu_h) - 1.0;
     }
-    return vec2<f32>(cos(theta), 1.0 - 2.0 * uv.x * uv.x);
+    let u = uv.x;
+    let cos_phi = select(4.0 * (1.0 - u) * (1.0 - u) - 1.0, 1.0 - 4.0 * u * u, u <= 0.5);
+    return clamp(vec2<f32>(mu, cos_phi), vec2<f32>(-1.0), vec2<f32>(1.0));
 }
 
 // Azimuth cosine between view and sun about the vertical, 1 where either is vertical.

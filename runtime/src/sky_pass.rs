@@ -26,7 +26,8 @@ pub enum SkyMode {
     Lut4d,
     /// Per frame a sky-view table of `size` texels (azimuth, zenith) is filled by a compute
     /// pass for the frame's viewer and sun ([`crate::sky_view`], Hillaire 2020); per pixel one
-    /// bilinear lookup. [`crate::sky_view::SKY_VIEW_SIZE`] is the default size.
+    /// hardware bilinear fetch per part (rgba16float). [`crate::sky_view::SKY_VIEW_SIZE`] is the
+    /// default size.
     SkyView { size: [u32; 2] },
 }
 
@@ -104,6 +105,10 @@ pub struct SkyPass {
     sky_view: Option<SkyViewTable>,
 }
 
+/// The sky-view table's format: filterable (one hardware bilinear fetch per part and pixel) and
+/// writable from a compute pass; the CPU twin rounds its texels the same way.
+const SKY_VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// The sky-view mode's table and the compute pass that fills it.
 struct SkyViewTable {
     pipeline: wgpu::ComputePipeline,
@@ -172,22 +177,25 @@ impl SkyPass {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let (wgsl, fs) = match mode {
-                SkyMode::Lut4d => (SKY_PASS_WGSL.as_str(), "fs_sky_pass"),
-                SkyMode::SkyView { .. } => (SKY_VIEW_PASS_WGSL.as_str(), "fs_sky_view"),
+            // The sky-view vertex shader computes the per-frame values its fragments share
+            // (the sun's radiance through the tables), so it sees the tables too.
+            let (wgsl, vs, fs, table_stages) = match mode {
+                SkyMode::Lut4d => (SKY_PASS_WGSL.as_str(), "vs_sky_pass", "fs_sky_pass", wgpu::ShaderStages::FRAGMENT),
+                SkyMode::SkyView { .. } => (SKY_VIEW_PASS_WGSL.as_str(), "vs_sky_view", "fs_sky_view", wgpu::ShaderStages::VERTEX_FRAGMENT),
             };
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("skylut sky pass"),
                 source: wgpu::ShaderSource::Wgsl(wgsl.into()),
             });
             let constants = luts.wgsl_constants();
-            let [a, b, c, d, m, i] = GpuLuts::layout_entries(wgpu::ShaderStages::FRAGMENT);
+            let [a, b, c, d, m, i] = GpuLuts::layout_entries(table_stages);
             let [ea, eb, ec, ed, em, ei] = luts.bind_group_entries();
             let frame_entry = wgpu::BindGroupEntry { binding: 4, resource: frame_buffer.as_entire_binding() };
             let mut layout_entries = vec![a, b, c, d, m, i, uniform_entry(4, wgpu::ShaderStages::VERTEX_FRAGMENT)];
             let mut entries = vec![ea, eb, ec, ed, em, ei, frame_entry.clone()];
             let mut sky_view = None;
             let table_view;
+            let sampler;
             if let SkyMode::SkyView { size } = mode {
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some("skylut sky-view table"),
@@ -196,7 +204,7 @@ impl SkyPass {
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba32Float,
+                    format: SKY_VIEW_FORMAT,
                     usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
                     view_formats: &[],
                 });
@@ -219,7 +227,7 @@ impl SkyPass {
                             visibility: wgpu::ShaderStages::COMPUTE,
                             ty: wgpu::BindingType::StorageTexture {
                                 access: wgpu::StorageTextureAccess::WriteOnly,
-                                format: wgpu::TextureFormat::Rgba32Float,
+                                format: SKY_VIEW_FORMAT,
                                 view_dimension: wgpu::TextureViewDimension::D2,
                             },
                             count: None,
@@ -259,13 +267,26 @@ impl SkyPass {
                     binding: 7,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
                     count: None,
                 });
+                layout_entries.push(wgpu::BindGroupLayoutEntry {
+                    binding: 8,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                });
+                sampler = Some(device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("skylut sky-view sampler"),
+                    mag_filter: wgpu::FilterMode::Linear,
+                    min_filter: wgpu::FilterMode::Linear,
+                    ..Default::default()
+                }));
                 entries.push(wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(view) });
+                entries.push(wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::Sampler(sampler.as_ref().unwrap()) });
                 sky_view = Some(SkyViewTable { pipeline, bind_group: compute_group, size, _texture: texture });
             }
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -283,7 +304,7 @@ impl SkyPass {
                 immediate_size: 0,
             });
             let pipeline =
-                fullscreen_pipeline(device, "skylut sky pass", &pipeline_layout, &module, ("vs_sky_pass", fs), &constants, &target);
+                fullscreen_pipeline(device, "skylut sky pass", &pipeline_layout, &module, (vs, fs), &constants, &target);
             (pipeline, bind_group, frame_buffer, sky_view)
         });
         if let Some(e) = error {

@@ -8,11 +8,24 @@
 //! the CPU twin of the compute pass of `runtime/shaders/sky_view.wgsl` (same mapping, same
 //! march, f64).
 //!
-//! **Mapping** (Hillaire's, sun-relative): u = sin(φ/2) with φ ∈ [0, π] the azimuth between the
-//! view and the sun (the sky is symmetric about the sun's vertical plane), so texels crowd
-//! around the sun; v splits at the horizon of the planet seen from the viewer (zenith angle
-//! θ_h = π − β, cos β = √(r² − R²)/r): above it v = ½(1 − √(1 − θ/θ_h)), below it
-//! v = ½(1 + √((θ − θ_h)/β)), so texels crowd towards the horizon from both sides.
+//! **Mapping** (sun-relative, square roots only: no inverse trigonometry per pixel). The
+//! azimuth φ ∈ [0, π] between the view and the sun (the sky is symmetric about the sun's
+//! vertical plane) maps to u = ½√(1 − cos φ) = sin(φ/2)/√2 for cos φ ≥ 0 and
+//! u = 1 − ½√(1 + cos φ) beyond: nearly uniform in φ (du/dφ between 1/4 and 1/(2√2), C¹ at
+//! φ = π/2), not Hillaire's u = sin(φ/2) that crowds texels around the sun: the table holds the
+//! phase-free parts, which have no forward peak (the phases are applied per pixel), and what
+//! needs azimuths is the twilight sky away from the sun — measured in tests/tests/sky_view.rs,
+//! 64 near-uniform azimuths match 192 of sin(φ/2) at a 94° sun, while 64 of sin(φ/2) lose to
+//! the 4D tables there. The view zenith cosine μ maps, about the cosine μ_h of the planet's
+//! horizon seen from the viewer (μ_h = −√(r² − R²)/r), to v = ½(1 − √s(x)) above it with
+//! x = 1 − √((1 − μ)/(1 − μ_h)) = 1 − sin(θ/2)/sin(θ_h/2), and to v = ½(1 + √s(x′)) below it
+//! with x′ = 1 − √((1 + μ)/(1 + μ_h)) = 1 − cos(θ/2)/cos(θ_h/2): x and x′ are nearly linear in
+//! the angle from the horizon, so the square root crowds texels towards it from both sides as
+//! Hillaire's v = ½(1 ∓ √(angle from the horizon / its range)) does, without the acos (which
+//! costs as much as the rest of the pixel on lavapipe, measured). s(x) = kx/(1 + (k − 1)x)
+//! with k = 4/π stretches x near the horizon to Hillaire's angle fraction for a horizon at
+//! 90° (x ≈ angle/2 there, Hillaire's angle/(π/2)): without it the rows near the horizon
+//! are 11 % sparser and the sunset error grows by half (measured).
 //!
 //! **March**: [`SKY_VIEW_STEPS`] segments with quadratically growing lengths from the viewer
 //! (moved to where the ray enters the atmosphere if it is above it) to the ground or the top;
@@ -27,12 +40,18 @@ use crate::render_cpu::sun_disk_radiance;
 use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
-/// Default table size: 192 azimuths × 144 zenith angles (Hillaire's 192 × 108 with a third
-/// more rows: measured in tests/tests/sky_view.rs, 108 rows leave the 4D tables ahead by day
-/// at 5 km), 27 648 texels of two parts.
-pub const SKY_VIEW_SIZE: [u32; 2] = [192, 144];
+/// Default table size: 64 azimuths × 144 zenith angles, 9216 texels of two parts, chosen by
+/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference; BENCHMARKS.md):
+/// 96 rows instead of 144 leave the 4D tables ahead by day at 5 km (RMS 1.1·10⁻³ vs 5.0·10⁻⁴)
+/// and 2× worse in twilight; 32 or 48 azimuths are as good by day and at sunset but not in
+/// twilight (94°: RMS 3.3·10⁻² and 1.7·10⁻² vs 1.2·10⁻² at 64, no better than the 4D tables'
+/// 2.9·10⁻²), and more than 64 gain nothing measurable.
+pub const SKY_VIEW_SIZE: [u32; 2] = [64, 144];
 
-/// Segments per view ray.
+/// Segments per view ray, by measurement (the march error falls ~4× per doubling): 48 leave the
+/// sky-view RMS by day at 5 km (5.3·10⁻⁴) above the 4D tables' (5.0·10⁻⁴), 64 give 3.8·10⁻⁴,
+/// 128 no better there (the optical-depth table's own error) and 1.9·10⁻⁴ instead of 4.2·10⁻⁴
+/// on the ground, at twice the fill.
 pub const SKY_VIEW_STEPS: u32 = 64;
 
 /// The azimuth cosine between `view` and `sun` about the local vertical (z), 1 where either
@@ -43,41 +62,55 @@ pub fn azimuth_cosine(view: DVec3, sun: DVec3) -> f64 {
     if n < 1e-12 { 1.0 } else { (v.dot(s) / n).clamp(-1.0, 1.0) }
 }
 
-/// Zenith angle of the horizon of a planet of radius `bottom` seen from radius `r` (rad) and
-/// β, its depression below the horizontal plane: (θ_h, β).
-pub fn horizon_angles(r: f64, bottom: f64) -> (f64, f64) {
-    let r = r.max(bottom);
-    let cos_beta = ((r - bottom) * (r + bottom)).max(0.0).sqrt() / r;
-    let beta = cos_beta.clamp(-1.0, 1.0).acos();
-    (std::f64::consts::PI - beta, beta)
+/// Texture coordinates (u, v) in [0, 1]² of the view with zenith cosine `mu` and azimuth cosine
+/// `cos_phi` to the sun, seen from radius `r` (the module doc's mapping).
+pub fn sky_view_uv(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
+    let mu_h = horizon_mu(r.max(bottom), bottom);
+    let mu = mu.clamp(-1.0, 1.0);
+    let v = if mu > mu_h {
+        let x = 1.0 - ((1.0 - mu) / (1.0 - mu_h)).min(1.0).sqrt();
+        0.5 * (1.0 - horizon_stretch(x).max(0.0).sqrt())
+    } else {
+        let x = 1.0 - ((1.0 + mu) / (1.0 + mu_h).max(1e-12)).min(1.0).sqrt();
+        0.5 * (1.0 + horizon_stretch(x).max(0.0).sqrt())
+    };
+    [azimuth_u(cos_phi), v]
 }
 
-/// Texture coordinates (u, v) in [0, 1]² of the view with zenith cosine `mu` and azimuth cosine
-/// `cos_phi` to the sun, seen from radius `r`.
-pub fn sky_view_uv(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
-    let (zenith_horizon, beta) = horizon_angles(r, bottom);
-    let theta = mu.clamp(-1.0, 1.0).acos();
-    let v = if theta < zenith_horizon {
-        0.5 * (1.0 - (1.0 - theta / zenith_horizon).max(0.0).sqrt())
-    } else {
-        0.5 * (1.0 + ((theta - zenith_horizon) / beta).clamp(0.0, 1.0).sqrt())
-    };
-    let u = (0.5 * (1.0 - cos_phi.clamp(-1.0, 1.0))).sqrt();
-    [u, v]
+/// The mapping's k of s(x) = kx/(1 + (k − 1)x) (module doc).
+pub const HORIZON_STRETCH: f64 = 4.0 / std::f64::consts::PI;
+
+/// s(x) = kx/(1 + (k − 1)x): [0, 1] onto itself, slope k at the horizon (x = 0).
+fn horizon_stretch(x: f64) -> f64 {
+    HORIZON_STRETCH * x / (1.0 + (HORIZON_STRETCH - 1.0) * x)
+}
+
+/// The inverse of [`horizon_stretch`].
+fn horizon_unstretch(y: f64) -> f64 {
+    y / (HORIZON_STRETCH - (HORIZON_STRETCH - 1.0) * y)
+}
+
+/// u of the azimuth cosine `cos_phi` (the module doc's mapping).
+pub fn azimuth_u(cos_phi: f64) -> f64 {
+    let c = cos_phi.clamp(-1.0, 1.0);
+    if c >= 0.0 { 0.5 * (1.0 - c).sqrt() } else { 1.0 - 0.5 * (1.0 + c).sqrt() }
 }
 
 /// The inverse of [`sky_view_uv`]: (μ, cos φ) at (u, v).
 pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
-    let (zenith_horizon, beta) = horizon_angles(r, bottom);
+    let mu_h = horizon_mu(r.max(bottom), bottom);
     let [u, v] = uv;
-    let theta = if v < 0.5 {
+    let mu = if v < 0.5 {
         let c = 1.0 - 2.0 * v;
-        zenith_horizon * (1.0 - c * c)
+        let t = 1.0 - horizon_unstretch(c * c);
+        1.0 - t * t * (1.0 - mu_h)
     } else {
         let c = 2.0 * v - 1.0;
-        zenith_horizon + beta * c * c
+        let t = 1.0 - horizon_unstretch(c * c);
+        t * t * (1.0 + mu_h) - 1.0
     };
-    (theta.cos(), 1.0 - 2.0 * u * u)
+    let cos_phi = if u <= 0.5 { 1.0 - 4.0 * u * u } else { 4.0 * (1.0 - u) * (1.0 - u) - 1.0 };
+    (mu.clamp(-1.0, 1.0), cos_phi.clamp(-1.0, 1.0))
 }
 
 /// What a texel stores for one view ray from `height` (m), view zenith cosine `mu`, sun zenith
@@ -158,8 +191,10 @@ fn sun_transmittance(sky: &Sky, r: f64, mu_s: f64) -> [f64; 3] {
 }
 
 /// A sky-view table for one viewer height and one sun: `size` texels of phase-free Rayleigh
-/// (+ ground) and Mie inscatter (f32, as the GPU's rgba32float table holds them: one texture
-/// `2·size[0]` wide, each row the Rayleigh half then the Mie half). Texel (i, j) lies at
+/// (+ ground) and Mie inscatter, rounded to f16 as the GPU's rgba16float table holds them (a
+/// filterable format: one hardware bilinear fetch per part and pixel; the rounding, ≤ 2⁻¹¹
+/// relative, adds ~3·10⁻⁵ to the RMS error by day, measured): one texture `2·size[0]` wide,
+/// each row the Rayleigh half then the Mie half. Texel (i, j) lies at
 /// uv = (i/(w − 1), j/(h − 1)), so the zenith, the sun's azimuth and its opposite fall on
 /// texel centres and the horizon (v = ½) between two rows.
 #[derive(Clone, Debug)]
@@ -170,6 +205,12 @@ pub struct SkyViewLut {
     radius: f64,
     bottom: f64,
     texels: Vec<[f32; 3]>,
+}
+
+/// `v` rounded to the nearest f16, as an rgba16float texel stores it (f16's largest value is
+/// 65 504; radiances here stay below ~10²).
+fn half_texel(v: f64) -> f32 {
+    half::f16::from_f64(v).to_f32()
 }
 
 impl SkyViewLut {
@@ -186,8 +227,8 @@ impl SkyViewLut {
                 let (mu, cos_phi) = sky_view_angles(radius, a.bottom_radius, uv);
                 let [rayleigh, mie] = sky_view_march(sky, height_m as f64, mu, sun.z as f64, cos_phi);
                 let row = (2 * j * size[0]) as usize;
-                texels[row + i as usize] = rayleigh.map(|v| v as f32);
-                texels[row + (size[0] + i) as usize] = mie.map(|v| v as f32);
+                texels[row + i as usize] = rayleigh.map(half_texel);
+                texels[row + (size[0] + i) as usize] = mie.map(half_texel);
             }
         }
         SkyViewLut { size, height_m, sun, radius, bottom: a.bottom_radius, texels }
@@ -274,7 +315,7 @@ mod tests {
     fn mapping_round_trips_and_splits_at_the_horizon() {
         let bottom = 6_360_000.0;
         for r in [bottom, bottom + 2000.0, bottom + 100_000.0, bottom + 1e6] {
-            let (zenith_horizon, _) = horizon_angles(r, bottom);
+            let zenith_horizon = horizon_mu(r, bottom).acos();
             for &uv in &[[0.1, 0.2], [0.9, 0.49], [0.5, 0.51], [0.0, 0.99], [0.3, 0.75]] {
                 let (mu, cos_phi) = sky_view_angles(r, bottom, uv);
                 let back = sky_view_uv(r, bottom, mu, cos_phi);

@@ -119,9 +119,12 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
     let sun = sun_dir(85.0, 40.0);
     let a = sky.atmosphere();
     let pixel = (vertical_fov / height as f32) as f64;
-    // The sky-view mode: GPU table (f32 march) vs the CPU twin's (f64): the same 32-step march
-    // on the same optical-depth texels, f32 accumulating ~10⁻⁵ per step, bilinear weights of
-    // the same f32 mapping; 2·10⁻³ relative + 10⁻⁵ of the max covers it with margin.
+    // The sky-view mode: GPU table (f32 march) vs the CPU twin's (f64): the same 64-step march
+    // on the same optical-depth texels, f32 accumulating ~10⁻⁵ per step; both round the texels
+    // to f16 (rgba16float), where a texel near a rounding midpoint can land one f16 ulp
+    // (≤ 2⁻¹⁰ ≈ 9.8·10⁻⁴ relative) apart — measured worst 9.5·10⁻⁴; the hardware bilinear
+    // weights (8-bit fractions on many GPUs) add ≤ 2⁻⁹ of a neighbour difference. 2·10⁻³
+    // relative + 10⁻⁵ of the max covers it.
     let cases = [
         (DepthConvention::Standard, SkyMode::Lut4d, 1e-3, 2000.0),
         (DepthConvention::Reversed, SkyMode::Lut4d, 1e-3, 2000.0),

@@ -96,16 +96,16 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured, RMS / max (192 × 144 texels, 64 steps; 4D = the default Earth tables, bake v2
-    // with the final normalization):
-    //   day, ground, sun 45°      | 4D 5.85e-4 / 2.34e-3 | sky-view 4.23e-4 / 2.34e-3
-    //   day, 5 km, sun 30°        | 4D 5.63e-4 / 5.01e-3 | sky-view 3.77e-4 / 1.11e-3
-    //   sunset, ground, sun 88°   | 4D 6.64e-3 / 3.71e-2 | sky-view 1.04e-3 / 7.12e-3
-    //   sunset, ground, sun 90°   | 4D 1.78e-2 / 1.31e-1 | sky-view 4.14e-3 / 5.26e-2
-    //   twilight, ground, sun 94° | 4D 3.18e-2 / 4.58e-1 | sky-view 1.14e-2 / 2.15e-1
-    // The claim of the sky-view path: no worse than the 4D tables by day (RMS; the day maxima
-    // are equal to 3 digits on the ground, so the max may exceed the 4D one by 5 %), better at
-    // sunset and in twilight by at least 2× in RMS and max.
+    // Measured, RMS / max (64 × 144 texels, f16, 64 steps; 4D = the default Earth tables as of
+    // main b442d43):
+    //   day, ground, sun 45°      | 4D 1.18e-3 / 7.94e-3 | sky-view 4.27e-4 / 2.37e-3
+    //   day, 5 km, sun 30°        | 4D 5.03e-4 / 4.19e-3 | sky-view 4.05e-4 / 1.45e-3
+    //   sunset, ground, sun 88°   | 4D 6.14e-3 / 3.64e-2 | sky-view 1.06e-3 / 6.53e-3
+    //   sunset, ground, sun 90°   | 4D 1.57e-2 / 1.37e-1 | sky-view 4.06e-3 / 4.83e-2
+    //   twilight, ground, sun 94° | 4D 2.85e-2 / 4.60e-1 | sky-view 9.93e-3 / 1.18e-1
+    // (The size and the steps were chosen on these cases: see SKY_VIEW_SIZE, SKY_VIEW_STEPS.)
+    // The claim of the sky-view path: no worse than the 4D tables by day (RMS, and the max
+    // within 5 %), better at sunset and in twilight by at least 2× in RMS and max.
     for (name, lut4d, sky_view) in &results {
         if name.starts_with("day") {
             assert!(sky_view.rms <= lut4d.rms && sky_view.max <= 1.05 * lut4d.max, "{name}: sky-view worse than the 4D tables by day");
@@ -114,7 +114,7 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         }
     }
     // And absolute bounds, with ~2× margin over the measured values above.
-    let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (3e-2, 0.5)];
+    let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (2e-2, 0.25)];
     for ((name, _, sky_view), (rms, max)) in results.iter().zip(bound) {
         assert!(sky_view.rms <= rms && sky_view.max <= max, "{name}: sky-view rms {:.2e} max {:.2e}", sky_view.rms, sky_view.max);
     }
