@@ -184,6 +184,9 @@ pub fn aerial_perspective(
     })
 }
 
+/// Scene distances at or above this (m) are sky: the aerial-perspective passes keep their colour.
+pub const SKY_DISTANCE: f32 = 1e30;
+
 /// Pieces of the segment in [`AerialMode::Exponential`]: each has its own sunlight (see
 /// `docs/AERIAL.md` for the study behind 4).
 pub const EXPONENTIAL_PIECES: usize = 4;

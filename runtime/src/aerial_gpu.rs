@@ -31,6 +31,7 @@
 //! [`aerial_perspective`]: crate::aerial::aerial_perspective
 
 use crate::aerial::{aerial_perspective, smallest_scale_height, vertical_column, AerialMode, AerialPerspective};
+use crate::aerial_froxel::{FroxelConfig, FROXEL_STEPS_PER_SLICE};
 use crate::atmosphere::{AtmosphereUniforms, DensityProfile};
 use crate::lut::Luts;
 use crate::render::{begin_clear_pass, capture_errors, pixel_direction, uniform_entry, texture_entry, GpuLuts, HeadlessGpu, LutTextures, Readback, RenderError, SkyView, TEXEL_BYTES};
@@ -45,8 +46,11 @@ pub static AERIAL_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|
 /// `render_view` binding) and its dependencies.
 pub static AERIAL_PASS_WGSL: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| crate::shaders::compose(&["aerial_pass.wgsl"]));
 
-/// Distances at or above this (m) are sky: the colour passes through.
-pub const SKY_DISTANCE: f32 = 1e30;
+/// The froxel method's pass: `aerial_froxel_pass.wgsl` and its dependencies.
+pub static AERIAL_FROXEL_PASS_WGSL: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| crate::shaders::compose(&["aerial_froxel_pass.wgsl"]));
+
+pub use crate::aerial::SKY_DISTANCE;
 
 /// The code of a mode in `aerial.wgsl` (`AERIAL_PAPER`, `AERIAL_EXPONENTIAL`, `AERIAL_LUT` of
 /// the generated `enums.wgsl`).
@@ -90,13 +94,71 @@ impl AerialUniforms {
     }
 }
 
+/// Binding 6 of `runtime/shaders/aerial_froxel.wgsl` (`FroxelParams`), 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FroxelUniforms {
+    /// Columns x, y, slices z, march segments per slice interval.
+    pub size: [u32; 4],
+    /// The last slice's distance (m).
+    pub max_distance: f32,
+    pub _pad: [f32; 3],
+}
+
+impl FroxelUniforms {
+    pub fn new(config: &FroxelConfig) -> FroxelUniforms {
+        let [x, y, z] = config.size;
+        FroxelUniforms { size: [x, y, z, FROXEL_STEPS_PER_SLICE], max_distance: config.max_distance_m, _pad: [0.0; 3] }
+    }
+}
+
+/// How an [`AerialRenderer`] gets each pixel's segment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AerialMethod {
+    /// Per pixel, one of the [`AerialMode`]s (what [`crate::aerial::aerial_perspective`] computes).
+    PerPixel(AerialMode),
+    /// Per apply, a froxel volume ([`crate::aerial_froxel`]) filled by a compute pass for the
+    /// view; per pixel three trilinear fetches.
+    Froxels(FroxelConfig),
+}
+
+impl From<AerialMode> for AerialMethod {
+    fn from(mode: AerialMode) -> AerialMethod {
+        AerialMethod::PerPixel(mode)
+    }
+}
+
+impl std::fmt::Display for AerialMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AerialMethod::PerPixel(mode) => write!(f, "{mode}"),
+            AerialMethod::Froxels(c) => write!(f, "froxels {}x{}x{} to {} m", c.size[0], c.size[1], c.size[2], c.max_distance_m),
+        }
+    }
+}
+
+/// The froxel method's volume and the compute pass that fills it.
+struct FroxelPass {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    config: FroxelConfig,
+    // Kept alive for the bind groups.
+    _texture: wgpu::Texture,
+    _buffer: wgpu::Buffer,
+}
+
+/// The volume's format: filterable (hardware trilinear) and writable from a compute pass; the
+/// CPU twin rounds its texels the same way.
+const FROXEL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// The aerial-perspective pipeline and the tables as textures.
 pub struct AerialRenderer {
     pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     inputs_layout: wgpu::BindGroupLayout,
     tables: LutTextures,
-    mode: AerialMode,
+    method: AerialMethod,
+    froxels: Option<FroxelPass>,
     target_format: wgpu::TextureFormat,
     // Kept alive for the bind group.
     _aerial_buffer: wgpu::Buffer,
@@ -110,21 +172,27 @@ impl AerialRenderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         luts: &Luts,
-        mode: AerialMode,
+        method: impl Into<AerialMethod>,
         target_format: wgpu::TextureFormat,
     ) -> Result<AerialRenderer, RenderError> {
-        AerialRenderer::with_luts(device, &GpuLuts::new(device, queue, luts)?, luts, mode, target_format)
+        AerialRenderer::with_luts(device, &GpuLuts::new(device, queue, luts)?, luts, method, target_format)
     }
 
     /// [`AerialRenderer::new`] over tables already on the GPU (shared, not copied); `luts` is
-    /// the same set on the CPU (for the aerial uniforms: scale heights, column).
+    /// the same set on the CPU (for the aerial uniforms: scale heights, column). `method` is an
+    /// [`AerialMode`] (per pixel) or [`AerialMethod::Froxels`]; a froxel config that fails
+    /// [`FroxelConfig::validate`] at the device's 3D limit is [`RenderError::BadView`].
     pub fn with_luts(
         device: &wgpu::Device,
         gpu_luts: &GpuLuts,
         luts: &Luts,
-        mode: AerialMode,
+        method: impl Into<AerialMethod>,
         target_format: wgpu::TextureFormat,
     ) -> Result<AerialRenderer, RenderError> {
+        let method = method.into();
+        if let AerialMethod::Froxels(config) = method {
+            config.validate(device.limits().max_texture_dimension_3d).map_err(RenderError::BadView)?;
+        }
         let (built, error) = capture_errors(device, || -> Result<_, RenderError> {
             let tables = LutTextures::with_luts(device, gpu_luts, "skylut aerial");
             let aerial_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -132,26 +200,46 @@ impl AerialRenderer {
                 contents: bytemuck::bytes_of(&AerialUniforms::new(luts)),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
+            let froxel_parts = match method {
+                AerialMethod::Froxels(config) => Some(froxel_parts(device, &tables, &aerial_buffer, gpu_luts, &config)),
+                AerialMethod::PerPixel(_) => None,
+            };
+            let mut layout_entries = [LutTextures::layout_entries().as_slice(), &[uniform_entry(5, wgpu::ShaderStages::FRAGMENT)]].concat();
+            if froxel_parts.is_some() {
+                layout_entries.extend(froxel_fragment_layout());
+            }
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut aerial bind group layout"),
-                entries: &[LutTextures::layout_entries().as_slice(), &[uniform_entry(5, wgpu::ShaderStages::FRAGMENT)]].concat(),
+                entries: &layout_entries,
             });
             let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("skylut aerial inputs layout"),
                 entries: &[texture_entry(0, wgpu::TextureViewDimension::D2), texture_entry(1, wgpu::TextureViewDimension::D2)],
             });
+            let mut entries = [
+                tables.bind_group_entries().as_slice(),
+                &[wgpu::BindGroupEntry { binding: 5, resource: aerial_buffer.as_entire_binding() }],
+            ]
+            .concat();
+            if let Some(parts) = &froxel_parts {
+                entries.extend([
+                    wgpu::BindGroupEntry { binding: 6, resource: parts.buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 7, resource: wgpu::BindingResource::TextureView(&parts.view) },
+                    wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::Sampler(&parts.sampler) },
+                ]);
+            }
             let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("skylut aerial bind group"),
                 layout: &layout,
-                entries: &[
-                    tables.bind_group_entries().as_slice(),
-                    &[wgpu::BindGroupEntry { binding: 5, resource: aerial_buffer.as_entire_binding() }],
-                ]
-                .concat(),
+                entries: &entries,
             });
+            let (wgsl, fs) = match method {
+                AerialMethod::PerPixel(_) => (AERIAL_PASS_WGSL.as_str(), "fs_aerial"),
+                AerialMethod::Froxels(_) => (AERIAL_FROXEL_PASS_WGSL.as_str(), "fs_aerial_froxel"),
+            };
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("skylut aerial_pass.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(AERIAL_PASS_WGSL.as_str().into()),
+                label: Some("skylut aerial pass"),
+                source: wgpu::ShaderSource::Wgsl(wgsl.into()),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some("skylut aerial pipeline layout"),
@@ -159,6 +247,10 @@ impl AerialRenderer {
                 immediate_size: 0,
             });
             // The aerial mode and the shader paths the baked set supports (see crate::render).
+            let mode = match method {
+                AerialMethod::PerPixel(mode) => mode,
+                AerialMethod::Froxels(_) => AerialMode::Lut, // unused by fs_aerial_froxel
+            };
             let mut constants = vec![("AERIAL_MODE", wgsl_mode(mode) as f64)];
             constants.extend(gpu_luts.wgsl_constants());
             let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -175,25 +267,37 @@ impl AerialRenderer {
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
-                    entry_point: Some("fs_aerial"),
+                    entry_point: Some(fs),
                     compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                     targets: &[Some(wgpu::ColorTargetState { format: target_format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
                 }),
                 multiview_mask: None,
                 cache: None,
             });
-            Ok((pipeline, bind_group, inputs_layout, tables, aerial_buffer))
+            let froxels = froxel_parts.map(|parts| {
+                let compute_constants = gpu_luts.wgsl_constants();
+                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("skylut aerial froxel fill"),
+                    layout: Some(&parts.pipeline_layout),
+                    module: &module,
+                    entry_point: Some("fill_froxels"),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &compute_constants, ..Default::default() },
+                    cache: None,
+                });
+                FroxelPass { pipeline, bind_group: parts.compute_group, config: parts.config, _texture: parts.texture, _buffer: parts.buffer }
+            });
+            Ok((pipeline, bind_group, inputs_layout, tables, aerial_buffer, froxels))
         });
         if let Some(e) = error {
             return Err(RenderError::Pipeline(e.to_string()));
         }
-        let (pipeline, bind_group, inputs_layout, tables, aerial_buffer) = built?;
-        Ok(AerialRenderer { pipeline, bind_group, inputs_layout, tables, mode, target_format, _aerial_buffer: aerial_buffer })
+        let (pipeline, bind_group, inputs_layout, tables, aerial_buffer, froxels) = built?;
+        Ok(AerialRenderer { pipeline, bind_group, inputs_layout, tables, method, froxels, target_format, _aerial_buffer: aerial_buffer })
     }
 
-    /// The mode the pipeline was built for.
-    pub fn mode(&self) -> AerialMode {
-        self.mode
+    /// The method the pipeline was built for.
+    pub fn mode(&self) -> AerialMethod {
+        self.method
     }
 
     /// The colour format the pipeline was built for.
@@ -245,6 +349,12 @@ impl AerialRenderer {
                 ],
             });
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("skylut aerial") });
+            if let Some(f) = &self.froxels {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("skylut aerial froxel fill"), timestamp_writes: None });
+                pass.set_pipeline(&f.pipeline);
+                pass.set_bind_group(0, &f.bind_group, &[]);
+                pass.dispatch_workgroups(f.config.size[0].div_ceil(8), f.config.size[1].div_ceil(8), 1);
+            }
             {
                 let mut pass = begin_clear_pass(&mut encoder, "skylut aerial pass", target);
                 pass.set_pipeline(&self.pipeline);
@@ -336,6 +446,102 @@ impl AerialRenderer {
     }
 }
 
+/// The froxel method's resources built before the pipelines.
+struct FroxelParts {
+    config: FroxelConfig,
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    sampler: wgpu::Sampler,
+    buffer: wgpu::Buffer,
+    compute_group: wgpu::BindGroup,
+    pipeline_layout: wgpu::PipelineLayout,
+}
+
+/// Bindings 6 (params), 7 (volume), 8 (sampler) of the froxel fragment shader.
+fn froxel_fragment_layout() -> [wgpu::BindGroupLayoutEntry; 3] {
+    [
+        uniform_entry(6, wgpu::ShaderStages::FRAGMENT),
+        wgpu::BindGroupLayoutEntry {
+            binding: 7,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D3,
+                multisampled: false,
+            },
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 8,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+    ]
+}
+
+/// The volume, its sampler and parameters, and the fill pass's bind group and layout (the
+/// tables, the view at binding 4, the aerial uniforms at 5, the params at 6, the volume
+/// written at 9; all compute-visible).
+fn froxel_parts(device: &wgpu::Device, tables: &LutTextures, aerial_buffer: &wgpu::Buffer, gpu_luts: &GpuLuts, config: &FroxelConfig) -> FroxelParts {
+    let [w, h, d] = config.size;
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("skylut aerial froxel volume"),
+        // Each row: w Rayleigh froxels, w Mie froxels, w transmittances.
+        size: wgpu::Extent3d { width: 3 * w, height: h, depth_or_array_layers: d },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: FROXEL_FORMAT,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("skylut aerial froxel sampler"),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("skylut aerial froxel params"),
+        contents: bytemuck::bytes_of(&FroxelUniforms::new(config)),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let compute = wgpu::ShaderStages::COMPUTE;
+    let mut layout_entries = GpuLuts::layout_entries(compute).to_vec();
+    layout_entries.extend([
+        uniform_entry(4, compute),
+        uniform_entry(5, compute),
+        uniform_entry(6, compute),
+        wgpu::BindGroupLayoutEntry {
+            binding: 9,
+            visibility: compute,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format: FROXEL_FORMAT,
+                view_dimension: wgpu::TextureViewDimension::D3,
+            },
+            count: None,
+        },
+    ]);
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("skylut aerial froxel fill layout"), entries: &layout_entries });
+    let mut entries = tables.bind_group_entries().to_vec();
+    entries.extend([
+        wgpu::BindGroupEntry { binding: 5, resource: aerial_buffer.as_entire_binding() },
+        wgpu::BindGroupEntry { binding: 6, resource: buffer.as_entire_binding() },
+        wgpu::BindGroupEntry { binding: 9, resource: wgpu::BindingResource::TextureView(&view) },
+    ]);
+    let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("skylut aerial froxel fill bind group"), layout: &layout, entries: &entries });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("skylut aerial froxel fill pipeline layout"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let _ = gpu_luts;
+    FroxelParts { config: *config, texture, view, sampler, buffer, compute_group, pipeline_layout }
+}
+
 /// Applies aerial perspective headless (creating a device, uploading `luts`, `colour` and
 /// `distance`, reading the result back): `view.width × view.height` pixels, row by row from
 /// the top; `distance` in metres along each pixel's view ray (≥ 10³⁰ or +∞: sky). For more
@@ -343,7 +549,7 @@ impl AerialRenderer {
 /// [`AerialRenderer::apply_to_image`].
 pub fn apply_to_image(
     luts: &Luts,
-    mode: AerialMode,
+    mode: impl Into<AerialMethod>,
     view: &SkyView,
     colour: &[[f32; 4]],
     distance: &[f32],
@@ -430,6 +636,24 @@ mod layout_tests {
                 ("mie_profile", p + 16),
                 ("ozone_profile", p + 32),
                 ("columns", offset_of!(U, columns)),
+            ],
+        );
+    }
+
+    #[test]
+    fn froxel_uniforms_match_aerial_froxel_wgsl() {
+        type U = FroxelUniforms;
+        let pad = offset_of!(U, _pad);
+        crate::shaders::assert_layout(
+            "aerial_froxel.wgsl",
+            "FroxelParams",
+            size_of::<U>(),
+            &[
+                ("size", offset_of!(U, size)),
+                ("max_distance", offset_of!(U, max_distance)),
+                ("_pad0", pad),
+                ("_pad1", pad + 4),
+                ("_pad2", pad + 8),
             ],
         );
     }

@@ -17,6 +17,7 @@
 //! ```
 
 pub mod aerial;
+pub mod aerial_froxel;
 #[cfg(feature = "gpu")]
 pub mod aerial_gpu;
 pub mod atmosphere;

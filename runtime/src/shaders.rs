@@ -33,6 +33,8 @@ pub const MODULES: &[Module] = &[
     module!("view.wgsl", ["enums.wgsl"]),
     module!("render_sky.wgsl", ["sky.wgsl", "view.wgsl"]),
     module!("aerial_pass.wgsl", ["aerial.wgsl", "render_sky.wgsl"]),
+    module!("aerial_froxel.wgsl", ["atmosphere.wgsl", "geometry.wgsl", "sky.wgsl", "aerial.wgsl"]),
+    module!("aerial_froxel_pass.wgsl", ["aerial_pass.wgsl", "aerial_froxel.wgsl"]),
     module!("frame.wgsl", []),
     module!("sky_pass.wgsl", ["sky.wgsl", "frame.wgsl"]),
     module!("sky_view.wgsl", ["atmosphere.wgsl", "sky.wgsl", "sun_disk.wgsl"]),

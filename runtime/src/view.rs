@@ -107,8 +107,15 @@ impl SkyView {
 /// or `None` outside the fisheye circle. The twin of `pixel_direction` in render_sky.wgsl (same
 /// f32 formulas).
 pub fn pixel_direction(view: &SkyView, x: u32, y: u32) -> Option<Vec3> {
+    image_direction(view, x as f32 + 0.5, y as f32 + 0.5)
+}
+
+/// The ENU view direction through the image point (px, py) (pixels, x right, y down from the
+/// top-left corner; pixel centres at half-integers), or `None` outside the fisheye circle: the
+/// same f32 formulas as [`pixel_direction`] and render_sky.wgsl's `pixel_direction`, which
+/// takes the point likewise.
+pub fn image_direction(view: &SkyView, px: f32, py: f32) -> Option<Vec3> {
     let (w, h) = (view.width as f32, view.height as f32);
-    let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
     let dir = match view.projection {
         Projection::Perspective { vertical_fov_rad } => {
             let t = (0.5 * vertical_fov_rad).tan();
