@@ -3,7 +3,10 @@
 //! filling 64×144 texels, then two hardware bilinear fetches per pixel) — at 1920×1080 and 3840×2160,
 //! plus the sky-view fill alone. Timed per frame: uniform write, the fill (sky-view), one render
 //! pass into an rgba16float target with a depth buffer (cleared, nothing else drawn), submit
-//! and wait for the device (no readback). Skipped with a message without an adapter.
+//! and wait for the device (no readback). Then aerial perspective over a 1080p colour +
+//! distance image (`AerialRenderer::apply` + wait) per pixel in `lut` mode vs from the froxel
+//! volume (32³ to 32 km: its compute fill, then three trilinear fetches per pixel).
+//! Skipped with a message without an adapter.
 
 mod common;
 
@@ -160,7 +163,72 @@ fn bench_sky_frame(c: &mut Criterion) {
     let (colour, depth) = (attachment(&gpu, COLOUR, (8, 8)), attachment(&gpu, DEPTH, (8, 8)));
     let f = frame(1920, 1080);
     group.bench_function("sky_view_fill_only", |b| b.iter(|| draw(&gpu, &passes[1].1, &f, &colour, &depth, false)));
+    bench_aerial(&mut group, &gpu, &sky);
     group.finish();
+}
+
+/// Aerial perspective at 1920×1080: a scene 300 m up looking slightly down, distances 10 m to
+/// 30 km over the lower three quarters (the top quarter sky).
+fn bench_aerial(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, gpu: &HeadlessGpu, sky: &Sky) {
+    use skylut::aerial_froxel::FroxelConfig;
+    use skylut::aerial_gpu::{AerialMethod, AerialRenderer};
+    use skylut::render::{Projection, SkyView};
+    let (w, h) = (1920u32, 1080u32);
+    let view = SkyView {
+        projection: Projection::Perspective { vertical_fov_rad: 60f32.to_radians() },
+        width: w,
+        height: h,
+        height_m: 300.0,
+        orientation: SkyView::look_towards(0.3, -0.05),
+        sun_direction: Vec3::new(0.4f32.sin() * 0.94, 0.4f32.cos() * 0.94, 0.342),
+        exposure: 1.0,
+    };
+    let distance: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            if y < h as f32 / 4.0 { f32::INFINITY } else { 10.0 * 3e3f32.powf(((x + y) / (w + h) as f32).fract()) }
+        })
+        .collect();
+    let make = |format, usage| {
+        gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("bench aerial input"),
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let input = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+    let colour = make(wgpu::TextureFormat::Rgba16Float, input);
+    let depth = make(wgpu::TextureFormat::R32Float, input);
+    let target = make(COLOUR, wgpu::TextureUsages::RENDER_ATTACHMENT);
+    let texel = |t: &wgpu::Texture, bytes: &[u8], size: u32| {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture: t, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            bytes,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(w * size), rows_per_image: Some(h) },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+    };
+    let colour_bits: Vec<u8> =
+        (0..w * h * 4).flat_map(|i| half::f16::from_f32(if i % 4 == 3 { 1.0 } else { 0.05 }).to_bits().to_le_bytes()).collect();
+    texel(&colour, &colour_bits, 8);
+    let distance_bits: Vec<u8> = distance.iter().flat_map(|d| d.to_le_bytes()).collect();
+    texel(&depth, &distance_bits, 4);
+    let v = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+    let (cv, dv, tv) = (v(&colour), v(&depth), v(&target));
+    for (name, method) in [("lut", AerialMethod::PerPixel(skylut::AerialMode::Lut)), ("froxels_32", AerialMethod::Froxels(FroxelConfig::default()))] {
+        let renderer = AerialRenderer::new(&gpu.device, &gpu.queue, sky.luts(), method, COLOUR).expect("aerial renderer");
+        group.bench_function(BenchmarkId::new("aerial", format!("{name}/1920x1080")), |b| {
+            b.iter(|| {
+                renderer.apply(&gpu.device, &gpu.queue, &cv, &dv, &tv, &view).expect("apply");
+                gpu.device.poll(wgpu::PollType::wait_indefinitely()).expect("device poll");
+            })
+        });
+    }
 }
 
 criterion_group! { name = benches; config = common::quick(); targets = bench_sky_frame }

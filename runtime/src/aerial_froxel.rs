@@ -91,10 +91,10 @@ impl FroxelConfig {
     }
 }
 
-/// Equal march segments per slice interval. Measured against the float64 reference in
-/// `tests/tests/aerial_froxel.rs`: 2 and 4 differ by < 10⁻⁴ relative at the default reach
-/// (the last interval, 2 km, in 1 km segments; the sky-view march is accurate to ~4·10⁻⁴ with
-/// 64 segments over hundreds of km).
+/// Equal march segments per slice interval (the default volume's last interval, 2 km, in 1 km
+/// segments). Measured against the float64 reference (`tests/tests/aerial_froxel.rs`, ground
+/// viewer by day): L_in RMS 9.61·10⁻⁴ with 1 segment, 9.41·10⁻⁴ with 2, 9.38·10⁻⁴ with 4, the
+/// maxima and T unchanged — the interpolation between slices and columns dominates.
 pub const FROXEL_STEPS_PER_SLICE: u32 = 2;
 
 /// One froxel's parts: phase-free Rayleigh (+ multiple / P_R) and Mie inscatter

@@ -201,7 +201,7 @@ impl AerialRenderer {
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             let froxel_parts = match method {
-                AerialMethod::Froxels(config) => Some(froxel_parts(device, &tables, &aerial_buffer, gpu_luts, &config)),
+                AerialMethod::Froxels(config) => Some(froxel_parts(device, &tables, &aerial_buffer, &config)),
                 AerialMethod::PerPixel(_) => None,
             };
             let mut layout_entries = [LutTextures::layout_entries().as_slice(), &[uniform_entry(5, wgpu::ShaderStages::FRAGMENT)]].concat();
@@ -483,7 +483,7 @@ fn froxel_fragment_layout() -> [wgpu::BindGroupLayoutEntry; 3] {
 /// The volume, its sampler and parameters, and the fill pass's bind group and layout (the
 /// tables, the view at binding 4, the aerial uniforms at 5, the params at 6, the volume
 /// written at 9; all compute-visible).
-fn froxel_parts(device: &wgpu::Device, tables: &LutTextures, aerial_buffer: &wgpu::Buffer, gpu_luts: &GpuLuts, config: &FroxelConfig) -> FroxelParts {
+fn froxel_parts(device: &wgpu::Device, tables: &LutTextures, aerial_buffer: &wgpu::Buffer, config: &FroxelConfig) -> FroxelParts {
     let [w, h, d] = config.size;
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("skylut aerial froxel volume"),
@@ -538,7 +538,6 @@ fn froxel_parts(device: &wgpu::Device, tables: &LutTextures, aerial_buffer: &wgp
         bind_group_layouts: &[Some(&layout)],
         immediate_size: 0,
     });
-    let _ = gpu_luts;
     FroxelParts { config: *config, texture, view, sampler, buffer, compute_group, pipeline_layout }
 }
 
