@@ -62,7 +62,7 @@ fn bench_cpu_api(c: &mut Criterion) {
     group.bench_function("for_sun_radiance", |b| b.iter(|| views.iter().map(|&v| lut.radiance(&sky, black_box(v)).y).sum::<f32>()));
     group.finish();
     let mut once = c.benchmark_group("cpu_api_once");
-    once.bench_function("for_sun_table_192x144", |b| b.iter(|| sky.for_sun(black_box(height), sun)));
+    once.bench_function("for_sun_table_64x144", |b| b.iter(|| sky.for_sun(black_box(height), sun)));
     once.finish();
 }
 
