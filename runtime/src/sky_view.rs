@@ -41,7 +41,9 @@ use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
 /// Default table size: 64 azimuths × 144 zenith angles, 9216 texels of two parts, chosen by
-/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference; BENCHMARKS.md):
+/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference, against the 4D tables
+/// of main b442d43; the later tables are 3× better by day, where this table's floor is its
+/// zenith rows: 288 rows with 2–3× the fill give 2.1·10⁻⁴ at 5 km, still above them):
 /// 96 rows instead of 144 leave the 4D tables ahead by day at 5 km (RMS 1.1·10⁻³ vs 5.0·10⁻⁴)
 /// and 2× worse in twilight; 32 or 48 azimuths are as good by day and at sunset but not in
 /// twilight (94°: RMS 3.3·10⁻² and 1.7·10⁻² vs 1.2·10⁻² at 64, no better than the 4D tables'

@@ -96,23 +96,25 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured, RMS / max (64 × 144 texels, f16, 64 steps; 4D = the default Earth tables as of
-    // main b442d43):
-    //   day, ground, sun 45°      | 4D 1.18e-3 / 7.94e-3 | sky-view 4.27e-4 / 2.37e-3
-    //   day, 5 km, sun 30°        | 4D 5.03e-4 / 4.19e-3 | sky-view 4.05e-4 / 1.45e-3
-    //   sunset, ground, sun 88°   | 4D 6.14e-3 / 3.64e-2 | sky-view 1.06e-3 / 6.53e-3
-    //   sunset, ground, sun 90°   | 4D 1.57e-2 / 1.37e-1 | sky-view 4.06e-3 / 4.83e-2
-    //   twilight, ground, sun 94° | 4D 2.85e-2 / 4.60e-1 | sky-view 9.93e-3 / 1.18e-1
-    // (The size and the steps were chosen on these cases: see SKY_VIEW_SIZE, SKY_VIEW_STEPS.)
-    // The claim of the sky-view path: no worse than the 4D tables by day (RMS, and the max
-    // within 5 %), better at sunset and in twilight by at least 2× in RMS and max.
-    for (name, lut4d, sky_view) in &results {
-        if name.starts_with("day") {
-            assert!(sky_view.rms <= lut4d.rms && sky_view.max <= 1.05 * lut4d.max, "{name}: sky-view worse than the 4D tables by day");
-        } else {
-            assert!(sky_view.rms < 0.5 * lut4d.rms && sky_view.max < 0.5 * lut4d.max, "{name}: sky-view not clearly better");
-        }
-    }
+    // Measured, RMS / max (64 × 144 texels, f16, 64 steps), against two generations of the
+    // default 4D tables:
+    //                             | 4D, main b442d43      | 4D, main after its merge | sky-view
+    //   day, ground, sun 45°      | 1.18e-3 / 7.94e-3     | 1.49e-4 / 3.71e-4        | 4.27e-4 / 2.37e-3
+    //   day, 5 km, sun 30°        | 5.03e-4 / 4.19e-3     | 1.72e-4 / 4.15e-4        | 4.05e-4 / 1.45e-3
+    //   sunset, ground, sun 88°   | 6.14e-3 / 3.64e-2     | 1.65e-3 / 8.26e-3        | 1.06e-3 / 6.53e-3
+    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1     | 4.26e-3 / 3.12e-2        | 4.06e-3 / 4.83e-2
+    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1     | 2.35e-2 / 3.16e-1        | 9.93e-3 / 1.18e-1
+    // (The size and the steps were chosen against the first generation: see SKY_VIEW_SIZE,
+    // SKY_VIEW_STEPS.) Against the current tables the sky-view path is behind by day (2.5–3×
+    // in RMS): its floor there is the bilinear interpolation over its 144 zenith rows (288 rows
+    // and a Richardson-extrapolated march bring the 5 km RMS to 2.1·10⁻⁴, still above the
+    // tables, at 2–3× the fill), so only these claims hold and are asserted: better in twilight
+    // by at least 2× in RMS and max, better at a 88° sunset in RMS and max.
+    let by_name = |n: &str| results.iter().find(|r| r.0.starts_with(n)).unwrap();
+    let (_, lut4d, sky_view) = by_name("twilight");
+    assert!(sky_view.rms < 0.5 * lut4d.rms && sky_view.max < 0.5 * lut4d.max, "twilight: sky-view not clearly better");
+    let (_, lut4d, sky_view) = by_name("sunset, ground, sun 88°");
+    assert!(sky_view.rms < lut4d.rms && sky_view.max < lut4d.max, "sunset 88°: sky-view not better");
     // And absolute bounds, with ~2× margin over the measured values above.
     let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (2e-2, 0.25)];
     for ((name, _, sky_view), (rms, max)) in results.iter().zip(bound) {
