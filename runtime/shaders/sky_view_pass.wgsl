@@ -1,7 +1,7 @@
 // The sky-view mode of skylut::SkyPass: `fill_sky_view` (compute, once per frame) fills the
-// table for the frame's viewer and sun; `fs_sky_view` (with vs_sky_pass of sky_pass.wgsl)
-// draws each pixel from one bilinear fetch per part plus the sun disk (`vs_sky_view`: the per-frame
-// values the fragments share, computed per vertex). Appended after geometry.wgsl,
+// table for the frame's viewer and sun; `fs_sky_view` (with `vs_sky_view`, which
+// computes per vertex the per-frame values the fragments share) draws each pixel from one
+// bilinear fetch per part plus the sun disk. Appended after geometry.wgsl,
 // mapping.wgsl, atmosphere.wgsl, sky.wgsl, sun_disk.wgsl, frame.wgsl, sky_pass.wgsl and
 // sky_view.wgsl. Group 0: 0–3 the tables, 4 the Frame, 5 the atmosphere, 6 the table being
 // written (compute), 7 the table read (fragment; rgba16float), 8 its sampler (linear, clamped).

@@ -3,8 +3,8 @@
 //! latitude–longitude table of everything seen along each view direction except the sun disk
 //! (single-scattered sky radiance with the phase functions applied, plus the lit ground below
 //! the horizon), filled by marching the view rays with the optical-depth table for the sun's
-//! transmittance. A pixel then costs one bilinear lookup, and the sun angle is exact (no ν or
-//! μs interpolation as in the 4D table). [`SkyViewLut::new`] (or [`crate::Sky::for_sun`]) is
+//! transmittance. A pixel then costs two bilinear fetches (one per part, hardware-filtered on
+//! the GPU), and the sun angle is exact (no ν or μs interpolation as in the 4D table). [`SkyViewLut::new`] (or [`crate::Sky::for_sun`]) is
 //! the CPU twin of the compute pass of `runtime/shaders/sky_view.wgsl` (same mapping, same
 //! march, f64).
 //!
@@ -41,19 +41,19 @@ use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
 /// Default table size: 64 azimuths × 144 zenith angles, 9216 texels of two parts, chosen by
-/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference, against the 4D tables
-/// of main b442d43; the later tables are 3× better by day, where this table's floor is its
-/// zenith rows: 288 rows with 2–3× the fill give 2.1·10⁻⁴ at 5 km, still above them):
-/// 96 rows instead of 144 leave the 4D tables ahead by day at 5 km (RMS 1.1·10⁻³ vs 5.0·10⁻⁴)
-/// and 2× worse in twilight; 32 or 48 azimuths are as good by day and at sunset but not in
-/// twilight (94°: RMS 3.3·10⁻² and 1.7·10⁻² vs 1.2·10⁻² at 64, no better than the 4D tables'
-/// 2.9·10⁻²), and more than 64 gain nothing measurable.
+/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference) against the 4D tables
+/// of main b442d43 (RMS by day at 5 km 5.0·10⁻⁴, twilight 2.9·10⁻²): 128 rows instead of 144
+/// leave those ahead by day at 5 km (5.4·10⁻⁴) and give 1.7·10⁻² in twilight; 48 azimuths are
+/// as good by day and at sunset but 1.6·10⁻² in twilight (9.9·10⁻³ at 64), short of 2× better
+/// than those tables; 80 or 96 azimuths gain ~25 % in twilight only. The 4D tables merged later
+/// are 3× better by day, where this table's floor is its zenith rows (128 × 288 texels and a
+/// better march give 2.1·10⁻⁴ at 5 km, still above their 1.7·10⁻⁴, at 2–3× the fill).
 pub const SKY_VIEW_SIZE: [u32; 2] = [64, 144];
 
-/// Segments per view ray, by measurement (the march error falls ~4× per doubling): 48 leave the
-/// sky-view RMS by day at 5 km (5.3·10⁻⁴) above the 4D tables' (5.0·10⁻⁴), 64 give 3.8·10⁻⁴,
-/// 128 no better there (the optical-depth table's own error) and 1.9·10⁻⁴ instead of 4.2·10⁻⁴
-/// on the ground, at twice the fill.
+/// Segments per view ray, by measurement (same cases): RMS by day at 5 km 5.6·10⁻⁴ with 48,
+/// 4.05·10⁻⁴ with 64, 3.75·10⁻⁴ with 128 (on the ground 4.3·10⁻⁴ → 2.5·10⁻⁴ from 64 to 128, at
+/// twice the fill). A Richardson extrapolation of a 48- and a 24-segment march gives 2.5·10⁻⁴ /
+/// 6.4·10⁻⁴ on the ground for 72 segments' cost (not adopted: at 5 km the rows dominate).
 pub const SKY_VIEW_STEPS: u32 = 64;
 
 /// The azimuth cosine between `view` and `sun` about the local vertical (z), 1 where either
