@@ -98,12 +98,12 @@ fn sky_view_vs_reference_and_the_4d_tables() {
     }
     // Measured, RMS / max (64 × 144 texels, f16, 64 steps), against two generations of the
     // default 4D tables:
-    //                             | 4D, main b442d43      | 4D, main after its merge | sky-view
+    //                             | 4D, main b442d43      | 4D, main 8956429         | sky-view
     //   day, ground, sun 45°      | 1.18e-3 / 7.94e-3     | 1.49e-4 / 3.71e-4        | 4.27e-4 / 2.37e-3
     //   day, 5 km, sun 30°        | 5.03e-4 / 4.19e-3     | 1.72e-4 / 4.15e-4        | 4.05e-4 / 1.45e-3
     //   sunset, ground, sun 88°   | 6.14e-3 / 3.64e-2     | 1.65e-3 / 8.26e-3        | 1.06e-3 / 6.53e-3
-    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1     | 4.26e-3 / 3.12e-2        | 4.06e-3 / 4.83e-2
-    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1     | 2.35e-2 / 3.16e-1        | 9.93e-3 / 1.18e-1
+    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1     | 4.23e-3 / 3.11e-2        | 4.06e-3 / 4.83e-2
+    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1     | 2.36e-2 / 3.93e-1        | 9.93e-3 / 1.18e-1
     // (The size and the steps were chosen against the first generation: see SKY_VIEW_SIZE,
     // SKY_VIEW_STEPS.) Against the current tables the sky-view path is behind by day (2.5–3×
     // in RMS): its floor there is the bilinear interpolation over its 144 zenith rows (288 rows
