@@ -160,10 +160,11 @@ fn froxels_vs_the_lut_mode_and_the_reference() {
         let (f_rms, f_max, f_t) = stats(&|r| r.0);
         let (l_rms, l_max, l_t) = stats(&|r| r.1);
         println!("{name:26}| {f_rms:.2e} / {f_max:.2e}  {f_t:.1e} | {l_rms:.2e} / {l_max:.2e}  {l_t:.1e}");
-        // Measured (rms / max of L_in, max |ΔT|; 32³ to 32 km, 2 segments per slice):
-        //   day, 2 m, looking down 3°   | froxel 9.4e-4 / 3.9e-3  5.6e-4 | lut 6.7e-4 / 4.0e-3  1.8e-4
-        //   day, 1 km, looking down 10° | froxel 4.2e-4 / 1.7e-3  8.1e-4 | lut 4.5e-4 / 4.3e-3  4.4e-4
-        //   sunset, 2 m, at the horizon | froxel 9.7e-4 / 8.8e-3  1.4e-3 | lut 4.0e-3 / 1.9e-2  2.2e-4
+        // Measured (rms / max of L_in, max |ΔT|; 32³ to 32 km, 2 segments per slice; tables of
+        // main 8956429):
+        //   day, 2 m, looking down 3°   | froxel 9.4e-4 / 3.9e-3  5.6e-4 | lut 6.7e-4 / 3.7e-3  1.8e-4
+        //   day, 1 km, looking down 10° | froxel 4.2e-4 / 1.7e-3  8.1e-4 | lut 4.2e-4 / 3.9e-3  4.4e-4
+        //   sunset, 2 m, at the horizon | froxel 9.7e-4 / 8.8e-3  1.4e-3 | lut 4.4e-3 / 2.2e-2  2.2e-4
         // The volume's own error, reasoned: linear interpolation in S between slices k and k+1
         // (ΔS = (2k + 1)·S_max/(n − 1)²) of L(S) ≈ L∞(1 − e^{−S/ℓ}) is off by ≲ ΔS²/(8ℓS) ≈
         // S_max/(2(n − 1)²ℓ) ≈ 8·10⁻⁴ relative for the extinction length ℓ ≈ 20 km near the
@@ -207,7 +208,7 @@ fn froxels_carry_the_multiple_scattering_like_the_lut_mode() {
         }
         let rms = (sum / n as f64).sqrt();
         println!("with multiple scattering, {height_m} m, sun {sun_zenith}°: froxel vs lut L_in rms {rms:.2e} max {worst:.2e}");
-        // Measured: ground 2 m, sun 45°: rms 3.2e-3, max 2.3e-2; 1 km, sun 85°: 1.8e-3, 1.1e-2.
+        // Measured: ground 2 m, sun 45°: rms 3.2e-3, max 2.3e-2; 1 km, sun 85°: 1.7e-3, 9.5e-3.
         // Single scattering alone, both are within ~10⁻³ of the reference (above). The rest is
         // the multiple-scattering table read at the columns' rays instead of the pixel's: its
         // ratio varies fast with the view zenith next to the horizon (ground rays), and the
