@@ -65,9 +65,41 @@ pub(crate) struct HotPath {
     model: NormalizationModel,
     mie_phase: MiePhase,
     mie_g: f64,
+    /// The optical-depth table with a zero fourth lane per texel (one 16-byte read each;
+    /// 16 bytes × 256 × 64 = 256 KiB for the default set).
+    optical_depth: Box<[[f32; 4]]>,
+    /// Its width (μ texels).
+    optical_depth_width: usize,
+    /// The optical-depth rows at the ground (the far end of every ground ray).
+    ground_rows: Rows,
+    /// The ground end's μ-axis map: top − bottom (m, the shortest distance to the top) and
+    /// 1/(H − (top − bottom)) (m⁻¹).
+    ground_d_min: f64,
+    ground_inv_range: f64,
+    /// H² = top² − bottom² (m²).
+    horizon_squared: f64,
     /// The CPU has AVX2 (the entry points then run their AVX2-compiled copies).
     #[cfg(target_arch = "x86_64")]
     avx2: bool,
+}
+
+/// Three optical-depth rows (offsets into the table), their weights, and ρ at their radius.
+type Rows = ([usize; 3], [f64; 3], f64);
+
+/// What a whole-ray optical-depth lookup from one viewer radius shares between its rays (see
+/// [`HotPath::whole_ray_tau`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayOrigin {
+    /// Viewer radius (m), in [bottom, top].
+    r: f64,
+    /// (r − bottom)(r + bottom) (m²).
+    r2_minus_bottom2: f64,
+    /// The optical-depth rows at r.
+    rows: Rows,
+    /// The μ-axis map at r: top − r (m) and 1/(ρ + H − (top − r)) (m⁻¹; 0 where that range is
+    /// empty, as `mapping::optical_depth_uv`'s 0).
+    d_min: f64,
+    inv_range: f64,
 }
 
 /// What the hot path precomputes for one viewer height and sun: see [`HotPath::viewer`].
@@ -181,6 +213,12 @@ impl HotPath {
             model,
             mie_phase: a.mie_phase,
             mie_g: a.mie_g,
+            optical_depth: luts.optical_depth.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect(),
+            optical_depth_width: luts.sizes.optical_depth_mu as usize,
+            ground_rows: optical_depth_rows_at(&planet, h, luts, planet.bottom_radius),
+            ground_d_min: d_min,
+            ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
+            horizon_squared: (planet.top_radius - planet.bottom_radius) * (planet.top_radius + planet.bottom_radius),
             #[cfg(target_arch = "x86_64")]
             avx2: std::arch::is_x86_feature_detected!("avx2"),
         }
@@ -252,22 +290,72 @@ impl HotPath {
     /// The three optical-depth rows and weights at radius r (quadratic in the row coordinate,
     /// as `Luts::optical_depth_texels`), as offsets into the table, and ρ(r).
     #[inline(always)]
-    fn optical_depth_rows(&self, luts: &Luts, r: f64) -> ([usize; 3], [f64; 3], f64) {
+    fn optical_depth_rows(&self, luts: &Luts, r: f64) -> Rows {
+        optical_depth_rows_at(&self.planet, self.horizon_length, luts, r)
+    }
+
+    /// The optical-depth rows and μ-axis map of a viewer at radius r (in [bottom, top]).
+    #[inline(always)]
+    pub(crate) fn ray_origin(&self, luts: &Luts, r: f64) -> RayOrigin {
         let p = &self.planet;
-        let rho = p.rho(r);
-        let v = texel_centre_from_unit((rho / self.horizon_length).clamp(0.0, 1.0), luts.sizes.optical_depth_r);
-        let (w, h) = (luts.sizes.optical_depth_mu as usize, luts.sizes.optical_depth_r as usize);
-        let y = (v * h as f64 - 0.5).clamp(0.0, (h - 1) as f64);
-        let (rows, wy) = if h >= 3 {
-            // y ≥ 0: y + 0.5 truncated is y rounded (half away from zero, as `round`).
-            let j = ((y + 0.5) as usize).clamp(1, h - 2);
-            let t = y - j as f64;
-            ([j - 1, j, j + 1], [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
-        } else {
-            let (y0, y1, fy) = texel_pair(v, h);
-            ([y0, y1, y1], [1.0 - fy, fy, 0.0])
-        };
-        (rows.map(|j| j * w), wy, rho)
+        let rows = self.optical_depth_rows(luts, r);
+        let d_min = p.top_radius - r;
+        let d_max = rows.2 + self.horizon_length;
+        RayOrigin {
+            r,
+            r2_minus_bottom2: (r - p.bottom_radius) * (r + p.bottom_radius),
+            rows,
+            d_min,
+            inv_range: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 },
+        }
+    }
+
+    /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): linear over
+    /// the two nearest μ columns, the rows' weights over r, summed in f64 (see
+    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0.
+    #[inline(always)]
+    fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
+        let n = self.optical_depth_width;
+        // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1).
+        let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
+        let i0 = (coordinate as usize).min(n.saturating_sub(2));
+        let i1 = (i0 + 1).min(n - 1);
+        let f = if i1 == i0 { 0.0 } else { coordinate - i0 as f64 };
+        let (offsets, wy, _) = rows;
+        let table = &self.optical_depth;
+        let mut tau = [0.0f64; 4];
+        for k in 0..3 {
+            let (a, b) = (table[offsets[k] + i0], table[offsets[k] + i1]);
+            let (wa, wb) = ((1.0 - f) * wy[k], f * wy[k]);
+            for c in 0..4 {
+                tau[c] += wa * a[c] as f64 + wb * b[c] as f64;
+            }
+        }
+        tau.map(|t| t.max(0.0))
+    }
+
+    /// τ of the whole ray of zenith cosine `mu` (in [−1, 1]) from `origin`, to the ground or
+    /// the top, and whether it hits the ground (`geometry::ray_hits_ground`, the same
+    /// expression). One square root for a ray to the top, two for a ground ray, shared by its
+    /// two lookups: with D = (rμ)² − (r² − bottom²) and S = √(D + H²), the distance to the
+    /// top is −rμ + S along the ray and rμ + S backwards; a ground ray meets the ground at
+    /// zenith cosine −√D/bottom, from where the top is S − √D away.
+    #[inline(always)]
+    fn whole_ray_tau(&self, origin: &RayOrigin, mu: f64) -> ([f64; 4], bool, f64) {
+        let r_mu = origin.r * mu;
+        let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
+        let hits_ground = mu < 0.0 && discriminant >= 0.0;
+        let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
+        if !hits_ground {
+            let x = ((-r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
+            return (self.optical_depth_at(&origin.rows, x), false, discriminant);
+        }
+        let root = discriminant.max(0.0).sqrt();
+        let x_viewer = ((r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
+        let x_ground = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
+        let far = self.optical_depth_at(&self.ground_rows, x_ground);
+        let near = self.optical_depth_at(&origin.rows, x_viewer);
+        (std::array::from_fn(|c| (far[c] - near[c]).max(0.0)), true, discriminant)
     }
 
     /// Optical depth τ(r, μ) to the top (a ray that misses the ground), ≥ 0; `rows` from
@@ -320,8 +408,20 @@ impl HotPath {
             };
             ((p.bottom_radius + e.height).min(p.top_radius), e.mu, e.advanced)
         };
+        let Some(distance) = distance else {
+            return self.whole_ray_transmittance(&self.ray_origin(luts, r), mu.clamp(-1.0, 1.0));
+        };
         let rows = self.optical_depth_rows(luts, r);
-        self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), distance.map(|s| s as f64 - advanced), &rows)
+        self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
+    }
+
+    /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin`.
+    #[inline(always)]
+    fn whole_ray_transmittance(&self, origin: &RayOrigin, mu: f64) -> Vec3 {
+        let (tau, _, _) = self.whole_ray_tau(origin, mu);
+        // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
+        let t = exp4(tau.map(|t| -t as f32));
+        Vec3::new(t[0], t[1], t[2])
     }
 
     /// The transmittance of the ray (r, μ) over its first `distance` metres (None: whole);
@@ -364,11 +464,10 @@ impl HotPath {
             }
             return;
         }
-        let r = p.bottom_radius + h;
-        let rows = self.optical_depth_rows(luts, r);
+        let origin = self.ray_origin(luts, p.bottom_radius + h);
         for (o, &v) in out.iter_mut().zip(views) {
             let mu = v.as_dvec3().normalize_or(DVec3::Z).z;
-            *o = self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), None, &rows);
+            *o = self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
         }
     }
 
@@ -576,6 +675,27 @@ impl HotPath {
     }
 }
 
+/// The three optical-depth rows and weights at radius r (quadratic in the row coordinate,
+/// as `Luts::optical_depth_texels`), as offsets into the table, and ρ(r); `horizon_length`
+/// is the planet's H.
+#[inline(always)]
+fn optical_depth_rows_at(p: &Planet, horizon_length: f64, luts: &Luts, r: f64) -> Rows {
+    let rho = p.rho(r);
+    let v = texel_centre_from_unit((rho / horizon_length).clamp(0.0, 1.0), luts.sizes.optical_depth_r);
+    let (w, h) = (luts.sizes.optical_depth_mu as usize, luts.sizes.optical_depth_r as usize);
+    let y = (v * h as f64 - 0.5).clamp(0.0, (h - 1) as f64);
+    let (rows, wy) = if h >= 3 {
+        // y ≥ 0: y + 0.5 truncated is y rounded (half away from zero, as `round`).
+        let j = ((y + 0.5) as usize).clamp(1, h - 2);
+        let t = y - j as f64;
+        ([j - 1, j, j + 1], [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
+    } else {
+        let (y0, y1, fy) = texel_pair(v, h);
+        ([y0, y1, y1], [1.0 - fy, fy, 0.0])
+    };
+    (rows.map(|j| j * w), wy, rho)
+}
+
 /// The texels and weights of a lookup in a table packed like the inscatter table (`n_nu` ν
 /// slices of `slice` sun zeniths side by side in x, `w` = n_nu·slice wide, `h` μ rows) at ν,
 /// the μ coordinate `u_mu`, and the viewer's height texels `z` and sun-zenith texels `x`
@@ -731,20 +851,12 @@ fn sun_axis_blend8(a: [f32; 8], b: [f32; 8], f: f32, one_minus_f: f32, geometric
 
 #[inline(always)]
 fn exp4(x: [f32; 4]) -> [f32; 4] {
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = exp_f32(x[i]);
-    }
-    out
+    exp_lanes(x)
 }
 
 #[inline(always)]
 fn exp_m1_4(x: [f32; 4]) -> [f32; 4] {
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = exp_m1_f32(x[i]);
-    }
-    out
+    exp_m1_lanes(x)
 }
 
 /// 1.5·2²³: adding and subtracting it rounds an f32 of magnitude < 2²² to an integer (round
@@ -758,27 +870,43 @@ const ROUNDING: f32 = 12_582_912.0;
 /// ≤ 0 and of blends of logarithms of f32 values).
 #[inline(always)]
 pub(crate) fn exp_f32(x: f32) -> f32 {
-    let xc = x.clamp(-87.3, 88.0);
-    let shifted = xc * std::f32::consts::LOG2_E + ROUNDING;
-    let n = shifted - ROUNDING;
-    let n_int = (shifted.to_bits() as i32).wrapping_sub(ROUNDING.to_bits() as i32);
-    let g = xc - n * 0.693_359_4 - n * -2.121_944_4e-4;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * g + 1.398_199_9e-3;
-    p = p * g + 8.333_452e-3;
-    p = p * g + 4.166_579_6e-2;
-    p = p * g + 1.666_666_5e-1;
-    p = p * g + 5.000_000_1e-1;
-    let y = p * g * g + g + 1.0;
-    let scale = f32::from_bits(((n_int + 127) as u32) << 23);
-    let y = y * scale;
-    if x < -87.3 {
-        0.0
-    } else if x > 88.0 {
-        f32::INFINITY
-    } else {
-        y
+    exp_lanes([x])[0]
+}
+
+/// [`exp_f32`] of every lane, each step a loop over the lanes (so that it vectorizes: the
+/// same operations per lane, the same results as one lane at a time).
+#[inline(always)]
+fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let mut xc = [0.0f32; N];
+    let mut g = [0.0f32; N];
+    let mut scale = [0.0f32; N];
+    for i in 0..N {
+        xc[i] = x[i].clamp(-87.3, 88.0);
+        let shifted = xc[i] * std::f32::consts::LOG2_E + ROUNDING;
+        let n = shifted - ROUNDING;
+        let n_int = (shifted.to_bits() as i32).wrapping_sub(ROUNDING.to_bits() as i32);
+        g[i] = xc[i] - n * 0.693_359_4 - n * -2.121_944_4e-4;
+        scale[i] = f32::from_bits(((n_int + 127) as u32) << 23);
     }
+    let mut out = [0.0f32; N];
+    for i in 0..N {
+        let g = g[i];
+        let mut p = 1.987_569_1e-4f32;
+        p = p * g + 1.398_199_9e-3;
+        p = p * g + 8.333_452e-3;
+        p = p * g + 4.166_579_6e-2;
+        p = p * g + 1.666_666_5e-1;
+        p = p * g + 5.000_000_1e-1;
+        let y = (p * g * g + g + 1.0) * scale[i];
+        out[i] = if x[i] < -87.3 {
+            0.0
+        } else if x[i] > 88.0 {
+            f32::INFINITY
+        } else {
+            y
+        };
+    }
+    out
 }
 
 /// ln x in f32 for positive normal x, branch-free (Cephes `logf`: x = 2^e·m with m ∈
@@ -813,20 +941,27 @@ pub(crate) fn ln_f32(x: f32) -> f32 {
 /// 10⁻⁸ relative), [`exp_f32`] − 1 beyond (no cancellation there).
 #[inline(always)]
 pub(crate) fn exp_m1_f32(x: f32) -> f32 {
-    let mut p = 1.0f32 + x / 8.0;
-    p = 1.0 + x / 7.0 * p;
-    p = 1.0 + x / 6.0 * p;
-    p = 1.0 + x / 5.0 * p;
-    p = 1.0 + x / 4.0 * p;
-    p = 1.0 + x / 3.0 * p;
-    p = 1.0 + x / 2.0 * p;
-    let small = x * p;
-    let large = exp_f32(x) - 1.0;
-    if x.abs() < 0.5 {
-        small
-    } else {
-        large
+    exp_m1_lanes([x])[0]
+}
+
+/// [`exp_m1_f32`] of every lane (see [`exp_lanes`]).
+#[inline(always)]
+fn exp_m1_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let large = exp_lanes(x);
+    let mut out = [0.0f32; N];
+    for i in 0..N {
+        let x = x[i];
+        let mut p = 1.0f32 + x / 8.0;
+        p = 1.0 + x / 7.0 * p;
+        p = 1.0 + x / 6.0 * p;
+        p = 1.0 + x / 5.0 * p;
+        p = 1.0 + x / 4.0 * p;
+        p = 1.0 + x / 3.0 * p;
+        p = 1.0 + x / 2.0 * p;
+        let small = x * p;
+        out[i] = if x.abs() < 0.5 { small } else { large[i] - 1.0 };
     }
+    out
 }
 
 #[cfg(test)]
