@@ -35,7 +35,9 @@ use crate::normalization::{
     inscatter_normalization, NormalizationModel, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MIN_SUN_TRANSMITTANCE, MODEL_COLUMN_INTERVALS,
 };
 use crate::phase::{mie_phase, rayleigh_phase};
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec3};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The per-set constants of the hot path (see the module doc).
 #[derive(Clone, Debug)]
@@ -78,9 +80,26 @@ pub(crate) struct HotPath {
     ground_inv_range: f64,
     /// H² = top² − bottom² (m²).
     horizon_squared: f64,
+    /// This set's key in the per-thread caches of the scalar calls: unique per
+    /// [`HotPath::new`] (a clone, of the same tables, shares it).
+    id: u64,
     /// The CPU has AVX2 (the entry points then run their AVX2-compiled copies).
     #[cfg(target_arch = "x86_64")]
     avx2: bool,
+}
+
+/// Distinguishes the hot paths of different sets in the per-thread caches ([`HotPath::id`]).
+static NEXT_ID: AtomicU64 = AtomicU64::new(0);
+
+/// A scalar call's per-viewer key: the set, the height's and the sun's bits.
+type ViewerKey = (u64, u32, [u32; 3]);
+
+thread_local! {
+    /// The last viewer a scalar `sky_radiance` built on this thread (see
+    /// [`HotPath::viewer_for`]).
+    static LAST_VIEWER: Cell<Option<(ViewerKey, DVec3, Viewer)>> = const { Cell::new(None) };
+    /// The last ray origin a scalar whole-ray `transmittance` built on this thread.
+    static LAST_ORIGIN: Cell<Option<((u64, u32), RayOrigin)>> = const { Cell::new(None) };
 }
 
 /// Three optical-depth rows (offsets into the table), their weights, and ρ at their radius.
@@ -121,8 +140,9 @@ pub(crate) struct Viewer {
     /// (unused without one).
     multiple_z: (usize, usize, f64),
     multiple_x: (usize, usize, f32, f32),
-    /// The optical-depth rows at r (the whole ray's τ normalizes the multiple scattering).
-    rows: ([usize; 3], [f64; 3], f64),
+    /// The optical-depth rows and μ map at r (the whole ray's τ weights the multiple
+    /// scattering).
+    origin: RayOrigin,
 }
 
 /// The texels and weights of one inscatter lookup: 8 (ν, μ, r) texels per sun-zenith column,
@@ -138,51 +158,49 @@ pub(crate) struct InscatterTexels {
 }
 
 impl InscatterTexels {
-    /// The largest index the lookup reads in a table (the (ν, μ, r) texel with the larger of
-    /// each pair is the last base, the larger sun column the last column).
+    /// Both sun-zenith columns of `table`, each the trilinear sum over (ν, μ, r): (first,
+    /// second), not clamped. A (ν, μ, r) texel's two columns are adjacent (x1 = x0 + 1, as
+    /// `texel_pair` picks them in a table ≥ 2 wide), so each of the 8 texels is one run of 8
+    /// floats (the two RGB triples and 2 floats past them, unused), summed lane by lane: the
+    /// same operations, in the same order, as one texel at a time. A lookup whose last run
+    /// would end past the table (its last texel), or a 1-wide sun axis, reads texel by texel.
     #[inline(always)]
-    fn max_index(&self) -> usize {
-        self.base[7] + self.columns[0].max(self.columns[1])
-    }
-
-    /// One sun-zenith column of `table`: the trilinear sum over (ν, μ, r), clamped at ≥ 0
-    /// (the f64 path's `max(0)` after the ν blend). `table` must hold `max_index() + 1`
-    /// texels (checked once per table by [`InscatterTexels::checked`]).
-    #[inline(always)]
-    fn column(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
-        self.column_unclamped(table, x).max(Vec3A::ZERO)
-    }
-
-    /// [`InscatterTexels::column`] without the clamp.
-    #[inline(always)]
-    fn column_unclamped(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
-        let mut sum = Vec3A::ZERO;
-        for i in 0..8 {
-            // SAFETY: `checked` asserted base[i] + x ≤ max_index() < table.len().
-            let t = unsafe { *table.get_unchecked(self.base[i] + x) };
-            sum += self.weight[i] * Vec3A::from_array(t);
+    fn columns(&self, table: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+        let flat: &[f32] = bytemuck::cast_slice(table);
+        let [x0, x1] = self.columns;
+        // base[7] is the largest base (the larger texel of each pair: see `texels_4d`).
+        if x1 == x0 + 1 && 3 * (self.base[7] + x0) + 8 <= flat.len() {
+            let mut sum = [0.0f32; 8];
+            for i in 0..8 {
+                let start = 3 * (self.base[i] + x0);
+                // SAFETY: start + 8 ≤ 3·(base[7] + x0) + 8 ≤ flat.len() (checked above), and
+                // [f32; 8] has f32's alignment.
+                let run: &[f32; 8] = unsafe { &*(flat.as_ptr().add(start) as *const [f32; 8]) };
+                for l in 0..8 {
+                    sum[l] += self.weight[i] * run[l];
+                }
+            }
+            return ([sum[0], sum[1], sum[2]], [sum[3], sum[4], sum[5]]);
         }
-        sum
-    }
-
-    /// `table` after checking that it holds every texel this lookup reads (the one bounds
-    /// check of the lookup; the indices are built below the table's extent, so it only fails
-    /// on a table of the wrong length).
-    #[inline(always)]
-    fn checked<'a>(&self, table: &'a [[f32; 3]]) -> &'a [[f32; 3]] {
-        assert!(self.max_index() < table.len(), "inscatter table of {} texels read at {}", table.len(), self.max_index());
-        table
+        let mut a = [0.0f32; 3];
+        let mut b = [0.0f32; 3];
+        for i in 0..8 {
+            let (ta, tb) = (table[self.base[i] + x0], table[self.base[i] + x1]);
+            for c in 0..3 {
+                a[c] += self.weight[i] * ta[c];
+                b[c] += self.weight[i] * tb[c];
+            }
+        }
+        (a, b)
     }
 
     /// A table without normalization (plain RGB over the inscatter mapping, e.g. the
-    /// multiple scattering): linear along the sun axis too, not clamped (`multiple::table_4d`
-    /// clamps after the sun blend).
+    /// multiple scattering): linear along the sun axis too, clamped at ≥ 0 after it (as
+    /// `multiple::table_4d`).
     #[inline(always)]
-    pub(crate) fn linear(&self, table: &[[f32; 3]]) -> Vec3A {
-        let table = self.checked(table);
-        let a = self.column_unclamped(table, self.columns[0]);
-        let b = self.column_unclamped(table, self.columns[1]);
-        a * self.sun_weight_complement + b * self.sun_weight
+    pub(crate) fn linear(&self, table: &[[f32; 3]]) -> [f32; 3] {
+        let (a, b) = self.columns(table);
+        std::array::from_fn(|c| (a[c] * self.sun_weight_complement + b[c] * self.sun_weight).max(0.0))
     }
 }
 
@@ -218,6 +236,7 @@ impl HotPath {
             ground_rows: optical_depth_rows_at(&planet, h, luts, planet.bottom_radius),
             ground_d_min: d_min,
             ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             horizon_squared: (planet.top_radius - planet.bottom_radius) * (planet.top_radius + planet.bottom_radius),
             #[cfg(target_arch = "x86_64")]
             avx2: std::arch::is_x86_feature_detected!("avx2"),
@@ -335,27 +354,32 @@ impl HotPath {
     }
 
     /// τ of the whole ray of zenith cosine `mu` (in [−1, 1]) from `origin`, to the ground or
-    /// the top, and whether it hits the ground (`geometry::ray_hits_ground`, the same
-    /// expression). One square root for a ray to the top, two for a ground ray, shared by its
+    /// the top (the ground decision is `geometry::ray_hits_ground`'s expression). One square root for a ray to the top, two for a ground ray, shared by its
     /// two lookups: with D = (rμ)² − (r² − bottom²) and S = √(D + H²), the distance to the
     /// top is −rμ + S along the ray and rμ + S backwards; a ground ray meets the ground at
     /// zenith cosine −√D/bottom, from where the top is S − √D away.
     #[inline(always)]
-    fn whole_ray_tau(&self, origin: &RayOrigin, mu: f64) -> ([f64; 4], bool, f64) {
+    fn whole_ray_tau(&self, origin: &RayOrigin, mu: f64) -> [f64; 4] {
         let r_mu = origin.r * mu;
         let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
         let hits_ground = mu < 0.0 && discriminant >= 0.0;
         let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
+        let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
+        self.whole_ray_tau_from(origin, r_mu, hits_ground, s, root)
+    }
+
+    /// [`HotPath::whole_ray_tau`] given rμ, the ground decision, S and (ground rays) √D.
+    #[inline(always)]
+    fn whole_ray_tau_from(&self, origin: &RayOrigin, r_mu: f64, hits_ground: bool, s: f64, root: f64) -> [f64; 4] {
         if !hits_ground {
             let x = ((-r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
-            return (self.optical_depth_at(&origin.rows, x), false, discriminant);
+            return self.optical_depth_at(&origin.rows, x);
         }
-        let root = discriminant.max(0.0).sqrt();
         let x_viewer = ((r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
         let x_ground = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
         let far = self.optical_depth_at(&self.ground_rows, x_ground);
         let near = self.optical_depth_at(&origin.rows, x_viewer);
-        (std::array::from_fn(|c| (far[c] - near[c]).max(0.0)), true, discriminant)
+        std::array::from_fn(|c| (far[c] - near[c]).max(0.0))
     }
 
     /// Optical depth τ(r, μ) to the top (a ray that misses the ground), ≥ 0; `rows` from
@@ -396,9 +420,9 @@ impl HotPath {
     /// Transmittance of the view ray from a viewer at `height` (m) along `view` (ENU, any
     /// length): the whole ray, or its first `distance` metres. `Sky::transmittance`.
     #[inline(always)]
-    fn transmittance_portable(&self, luts: &Luts, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
+    fn transmittance_portable(&self, luts: &Luts, height_f32: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
         let p = &self.planet;
-        let height = (height as f64).max(0.0);
+        let height = (height_f32 as f64).max(0.0);
         let (r, mu, advanced) = if p.bottom_radius + height <= p.top_radius {
             let v = view.as_dvec3().normalize_or(DVec3::Z);
             (p.bottom_radius + height, v.z, 0.0)
@@ -409,7 +433,8 @@ impl HotPath {
             ((p.bottom_radius + e.height).min(p.top_radius), e.mu, e.advanced)
         };
         let Some(distance) = distance else {
-            return self.whole_ray_transmittance(&self.ray_origin(luts, r), mu.clamp(-1.0, 1.0));
+            let origin = if advanced == 0.0 { self.origin_for(luts, height_f32, r) } else { self.ray_origin(luts, r) };
+            return self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
         };
         let rows = self.optical_depth_rows(luts, r);
         self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
@@ -418,7 +443,7 @@ impl HotPath {
     /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin`.
     #[inline(always)]
     fn whole_ray_transmittance(&self, origin: &RayOrigin, mu: f64) -> Vec3 {
-        let (tau, _, _) = self.whole_ray_tau(origin, mu);
+        let tau = self.whole_ray_tau(origin, mu);
         // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
         let t = exp4(tau.map(|t| -t as f32));
         Vec3::new(t[0], t[1], t[2])
@@ -471,6 +496,43 @@ impl HotPath {
         }
     }
 
+    /// The normalized sun direction and the [`Viewer`] of a viewer at `height` (m, in the
+    /// atmosphere) with the sun towards `sun` (None: the sun is below the table's μs_min),
+    /// from this thread's one-entry cache when the last call asked for the same set, height
+    /// and sun (the per-viewer work is then skipped: a scalar call in a loop over views costs
+    /// what a batch element costs).
+    #[inline(always)]
+    fn viewer_for(&self, luts: &Luts, height: f32, sun: Vec3) -> Option<(DVec3, Viewer)> {
+        let key = (self.id, height.to_bits(), sun.to_array().map(f32::to_bits));
+        if let Some((k, sun, viewer)) = LAST_VIEWER.with(Cell::get) {
+            if k == key {
+                return Some((sun, viewer));
+            }
+        }
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        if sun.z < self.planet.mu_s_min {
+            return None;
+        }
+        let viewer = self.viewer(luts, (height as f64).max(0.0), sun.z, true);
+        LAST_VIEWER.with(|c| c.set(Some((key, sun, viewer))));
+        Some((sun, viewer))
+    }
+
+    /// [`HotPath::ray_origin`] at r = bottom + `height` (m), from this thread's one-entry
+    /// cache as [`HotPath::viewer_for`].
+    #[inline(always)]
+    fn origin_for(&self, luts: &Luts, height: f32, r: f64) -> RayOrigin {
+        let key = (self.id, height.to_bits());
+        if let Some((k, origin)) = LAST_ORIGIN.with(Cell::get) {
+            if k == key {
+                return origin;
+            }
+        }
+        let origin = self.ray_origin(luts, r);
+        LAST_ORIGIN.with(|c| c.set(Some((key, origin))));
+        origin
+    }
+
     /// The per-viewer part of a radiance lookup, for a viewer at `height` (m, in the
     /// atmosphere) and a sun at zenith cosine `mu_s`; the sunlight at the viewer only
     /// `with_sunlight` (else 1: only rays that hit the ground use it).
@@ -514,7 +576,7 @@ impl HotPath {
             sun_at_viewer: sun_at_viewer.map(|t| t.max(MIN_SUN_TRANSMITTANCE as f32)),
             multiple_z,
             multiple_x,
-            rows: self.optical_depth_rows(luts, r),
+            origin: self.ray_origin(luts, r),
         }
     }
 
@@ -524,6 +586,15 @@ impl HotPath {
     fn sky_radiance_portable(&self, luts: &Luts, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
         if self.linear {
             return f64_sky_radiance(luts, height, view, sun);
+        }
+        let h = (height as f64).max(0.0);
+        if self.planet.bottom_radius + h <= self.planet.top_radius {
+            // In the atmosphere: the batch's steps for one view, the viewer from the cache.
+            let Some((sun, viewer)) = self.viewer_for(luts, height, sun) else {
+                return Vec3::ZERO;
+            };
+            let v = view.as_dvec3().normalize_or(DVec3::Z);
+            return self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
         }
         let Some(e) = crate::sky::atmosphere_entry(&luts.atmosphere, height as f64, view.as_dvec3(), sun.as_dvec3()) else {
             return Vec3::ZERO;
@@ -569,27 +640,27 @@ impl HotPath {
         let s = &luts.sizes;
         let r = viewer.r;
         let mu = mu.clamp(-1.0, 1.0);
-        let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
-        // mapping::inscatter_uvwz's u_μ, and the ray's length (lut.rs).
+        // mapping::inscatter_uvwz's u_μ, and the ray's length (lut.rs). D = (rμ)² − (r² −
+        // bottom²) decides the ground (`ray_hits_ground`'s expression); S = √(D + H²) is the
+        // sky half's distance term and, with √D, the whole ray's optical-depth lookups'.
         let r_mu = r * mu;
-        let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
+        let discriminant = r_mu * r_mu - viewer.origin.r2_minus_bottom2;
+        let hits_ground = mu < 0.0 && discriminant >= 0.0;
+        let s_top = (discriminant + self.horizon_squared).max(0.0).sqrt();
+        let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
         let half = s.inscatter_mu / 2;
         // The unit coordinate of the ray's μ within its half (ground or sky) of the μ axis.
         let (x_mu, length) = if hits_ground {
-            let root = discriminant.max(0.0).sqrt();
             let d = -r_mu - root;
             let d_min = r - p.bottom_radius;
             let d_max = viewer.rho;
             let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
-            let length = if mu >= 0.0 { 0.0 } else { ((r - p.bottom_radius) * (r + p.bottom_radius) / (-r_mu + root)).max(0.0) };
+            let length = if mu >= 0.0 { 0.0 } else { (viewer.origin.r2_minus_bottom2 / (-r_mu + root)).max(0.0) };
             (x.clamp(0.0, 1.0), length)
         } else {
-            let h = self.horizon_length;
-            let d = -r_mu + (discriminant + h * h).max(0.0).sqrt();
-            let d_min = p.top_radius - r;
-            let d_max = viewer.rho + h;
-            let x = if d_max > d_min { (d - d_min) / (d_max - d_min) } else { 0.0 };
-            (x.clamp(0.0, 1.0), distance_to_top(r, mu, p.top_radius))
+            let d = (-r_mu + s_top).max(0.0);
+            let x = (d - viewer.origin.d_min) * viewer.origin.inv_range;
+            (x.clamp(0.0, 1.0), d)
         };
         let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
         let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
@@ -607,42 +678,32 @@ impl HotPath {
             let z = &m.sizes;
             let (w, h) = ((z.nu * z.mu_s) as usize, z.mu as usize);
             let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_of(z.mu / 2), viewer.multiple_z, viewer.multiple_x);
-            let stored = texels.linear(&m.radiance).max(Vec3A::ZERO);
-            let tau = self.whole_ray_optical_depth(luts, r, mu, hits_ground, length, &viewer.rows);
-            let opacity = exp_m1_4([-tau[0] as f32, -tau[1] as f32, -tau[2] as f32, 0.0]);
-            radiance += Vec3::new(-opacity[0] * stored.x, -opacity[1] * stored.y, -opacity[2] * stored.z);
+            let stored = texels.linear(&m.radiance);
+            let tau = self.whole_ray_tau_from(&viewer.origin, r_mu, hits_ground, s_top, root);
+            let opacity = exp_m1_4(tau.map(|t| -t as f32));
+            radiance += Vec3::new(-opacity[0] * stored[0], -opacity[1] * stored[1], -opacity[2] * stored[2]);
         }
         radiance
-    }
-
-    /// `Luts::whole_ray_optical_depth`: τ of the whole ray (r, μ) of length `length` (to the
-    /// ground or the top); `rows` at r.
-    #[inline(always)]
-    fn whole_ray_optical_depth(&self, luts: &Luts, r: f64, mu: f64, hits_ground: bool, length: f64, rows: &([usize; 3], [f64; 3], f64)) -> [f64; 3] {
-        if !hits_ground {
-            return self.optical_depth_with_rows(luts, r, mu, rows);
-        }
-        let r_d = radius_along_ray(r, mu, length);
-        let mu_d = if r_d > 0.0 { ((r * mu + length) / r_d).clamp(-1.0, 1.0) } else { mu };
-        let a = self.optical_depth_to_top(luts, r_d, -mu_d);
-        let b = self.optical_depth_with_rows(luts, r, -mu, rows);
-        std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
     }
 
     /// The stored (normalized) Rayleigh and Mie values at `texels`, blended along the sun axis
     /// (geometrically with `geometric_sun`, as `normalization::sun_axis_blend`).
     #[inline(always)]
     fn stored(&self, luts: &Luts, texels: &InscatterTexels) -> ([f32; 3], [f32; 3]) {
+        // Each column clamped at ≥ 0 (the f64 path's `max(0)` after the ν blend).
         let mut a = [0.0f32; 8];
         let mut b = [0.0f32; 8];
-        let [x0, x1] = texels.columns;
-        let rayleigh = texels.checked(&luts.rayleigh);
-        a[..3].copy_from_slice(&texels.column(rayleigh, x0).to_array());
-        b[..3].copy_from_slice(&texels.column(rayleigh, x1).to_array());
+        let (ra, rb) = texels.columns(&luts.rayleigh);
+        for c in 0..3 {
+            a[c] = ra[c].max(0.0);
+            b[c] = rb[c].max(0.0);
+        }
         if self.has_mie {
-            let mie = texels.checked(&luts.mie);
-            a[4..7].copy_from_slice(&texels.column(mie, x0).to_array());
-            b[4..7].copy_from_slice(&texels.column(mie, x1).to_array());
+            let (ma, mb) = texels.columns(&luts.mie);
+            for c in 0..3 {
+                a[4 + c] = ma[c].max(0.0);
+                b[4 + c] = mb[c].max(0.0);
+            }
         }
         let blended = sun_axis_blend8(a, b, texels.sun_weight, texels.sun_weight_complement, self.geometric_sun);
         ([blended[0], blended[1], blended[2]], [blended[4], blended[5], blended[6]])
@@ -940,6 +1001,7 @@ pub(crate) fn ln_f32(x: f32) -> f32 {
 /// e^x − 1 in f32, branch-free: a degree-8 Taylor polynomial for |x| < 0.5 (truncation below
 /// 10⁻⁸ relative), [`exp_f32`] − 1 beyond (no cancellation there).
 #[inline(always)]
+#[cfg(test)]
 pub(crate) fn exp_m1_f32(x: f32) -> f32 {
     exp_m1_lanes([x])[0]
 }
@@ -951,13 +1013,15 @@ fn exp_m1_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
     let mut out = [0.0f32; N];
     for i in 0..N {
         let x = x[i];
-        let mut p = 1.0f32 + x / 8.0;
-        p = 1.0 + x / 7.0 * p;
-        p = 1.0 + x / 6.0 * p;
-        p = 1.0 + x / 5.0 * p;
-        p = 1.0 + x / 4.0 * p;
-        p = 1.0 + x / 3.0 * p;
-        p = 1.0 + x / 2.0 * p;
+        // Σ_{k=1..8} x^k/k! by Horner's rule over the coefficients 1/k! (in f32).
+        let mut p = 1.0f32 / 40_320.0;
+        p = p * x + 1.0 / 5_040.0;
+        p = p * x + 1.0 / 720.0;
+        p = p * x + 1.0 / 120.0;
+        p = p * x + 1.0 / 24.0;
+        p = p * x + 1.0 / 6.0;
+        p = p * x + 0.5;
+        p = p * x + 1.0;
         let small = x * p;
         out[i] = if x.abs() < 0.5 { small } else { large[i] - 1.0 };
     }
