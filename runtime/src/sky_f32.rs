@@ -35,7 +35,7 @@ use crate::normalization::{
     inscatter_normalization, NormalizationModel, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MIN_SUN_TRANSMITTANCE, MODEL_COLUMN_INTERVALS,
 };
 use crate::phase::{mie_phase, rayleigh_phase};
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec4};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -162,7 +162,7 @@ impl InscatterTexels {
     /// second), not clamped. A (ν, μ, r) texel's two columns are adjacent (x1 = x0 + 1, as
     /// `texel_pair` picks them in a table ≥ 2 wide), so each of the 8 texels is one run of 8
     /// floats (the two RGB triples and 2 floats past them, unused), summed lane by lane: the
-    /// same operations, in the same order, as one texel at a time. A lookup whose last run
+    /// same operations, in the same order, as one texel at a time (the fallback below). A lookup whose last run
     /// would end past the table (its last texel), or a 1-wide sun axis, reads texel by texel.
     #[inline(always)]
     fn columns(&self, table: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
@@ -170,17 +170,18 @@ impl InscatterTexels {
         let [x0, x1] = self.columns;
         // base[7] is the largest base (the larger texel of each pair: see `texels_4d`).
         if x1 == x0 + 1 && 3 * (self.base[7] + x0) + 8 <= flat.len() {
-            let mut sum = [0.0f32; 8];
+            // Two 4-lane SIMD sums (glam's `Vec4`): lanes 0–2 of `lo` the first column,
+            // lane 3 of `lo` and 0–1 of `hi` the second.
+            let (mut lo, mut hi) = (Vec4::ZERO, Vec4::ZERO);
             for i in 0..8 {
                 let start = 3 * (self.base[i] + x0);
-                // SAFETY: start + 8 ≤ 3·(base[7] + x0) + 8 ≤ flat.len() (checked above), and
-                // [f32; 8] has f32's alignment.
-                let run: &[f32; 8] = unsafe { &*(flat.as_ptr().add(start) as *const [f32; 8]) };
-                for l in 0..8 {
-                    sum[l] += self.weight[i] * run[l];
-                }
+                // SAFETY: start + 8 ≤ 3·(base[7] + x0) + 8 ≤ flat.len() (checked above).
+                let run = unsafe { flat.get_unchecked(start..start + 8) };
+                let w = Vec4::splat(self.weight[i]);
+                lo += w * Vec4::from_slice(&run[..4]);
+                hi += w * Vec4::from_slice(&run[4..]);
             }
-            return ([sum[0], sum[1], sum[2]], [sum[3], sum[4], sum[5]]);
+            return ([lo.x, lo.y, lo.z], [lo.w, hi.x, hi.y]);
         }
         let mut a = [0.0f32; 3];
         let mut b = [0.0f32; 3];
@@ -337,7 +338,7 @@ impl HotPath {
         let n = self.optical_depth_width;
         // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1).
         let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
-        let i0 = (coordinate as usize).min(n.saturating_sub(2));
+        let i0 = floor_index(coordinate).min(n.saturating_sub(2));
         let i1 = (i0 + 1).min(n - 1);
         let f = if i1 == i0 { 0.0 } else { coordinate - i0 as f64 };
         let (offsets, wy, _) = rows;
@@ -491,7 +492,7 @@ impl HotPath {
         }
         let origin = self.ray_origin(luts, p.bottom_radius + h);
         for (o, &v) in out.iter_mut().zip(views) {
-            let mu = v.as_dvec3().normalize_or(DVec3::Z).z;
+            let mu = unit(v).z;
             *o = self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
         }
     }
@@ -593,7 +594,7 @@ impl HotPath {
             let Some((sun, viewer)) = self.viewer_for(luts, height, sun) else {
                 return Vec3::ZERO;
             };
-            let v = view.as_dvec3().normalize_or(DVec3::Z);
+            let v = unit(view);
             return self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
         }
         let Some(e) = crate::sky::atmosphere_entry(&luts.atmosphere, height as f64, view.as_dvec3(), sun.as_dvec3()) else {
@@ -627,7 +628,7 @@ impl HotPath {
         }
         let viewer = self.viewer(luts, h, sun.z, true);
         for (o, &v) in out.iter_mut().zip(views) {
-            let v = v.as_dvec3().normalize_or(DVec3::Z);
+            let v = unit(v);
             *o = self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
         }
     }
@@ -765,7 +766,7 @@ fn optical_depth_rows_at(p: &Planet, horizon_length: f64, luts: &Luts, r: f64) -
 fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, z: (usize, usize, f64), x: (usize, usize, f32, f32)) -> InscatterTexels {
     let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
     let nu_coord = u_nu * (n_nu as f64 - 1.0);
-    let k0 = (nu_coord as usize).min(n_nu.saturating_sub(2));
+    let k0 = floor_index(nu_coord).min(n_nu.saturating_sub(2));
     let k1 = (k0 + 1).min(n_nu - 1);
     let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
     let (y0, y1, fy) = texel_pair(u_mu, h);
@@ -773,17 +774,40 @@ fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, 
     // The weights in f64, cast once: 1 − f in f32 would keep only the digits of f above
     // 2⁻²⁴, and a texel of weight 1 − f ≈ 10⁻⁶ can hold a value 10⁶ times its neighbour's
     // (twilight).
+    let (k, wk) = ([k0, k1], [1.0 - f_nu, f_nu]);
+    let (y, wy) = ([y0, y1], [1.0 - fy, fy]);
+    let (z, wz) = ([z0, z1], [1.0 - fz, fz]);
+    // Texel 4i + 2l + j: ν texel i, height texel l, μ texel j.
     let mut base = [0usize; 8];
-    let mut weight = [0.0f32; 8];
-    for (i, (k, wk)) in [(k0, 1.0 - f_nu), (k1, f_nu)].into_iter().enumerate() {
-        for (j, (y, wy)) in [(y0, 1.0 - fy), (y1, fy)].into_iter().enumerate() {
-            for (l, (z, wz)) in [(z0, 1.0 - fz), (z1, fz)].into_iter().enumerate() {
-                base[4 * i + 2 * l + j] = k * slice + w * (y + h * z);
-                weight[4 * i + 2 * l + j] = (wk * wy * wz) as f32;
-            }
-        }
+    let mut weight64 = [0.0f64; 8];
+    for t in 0..8 {
+        let (i, l, j) = (t >> 2, (t >> 1) & 1, t & 1);
+        base[t] = k[i] * slice + w * (y[j] + h * z[l]);
+        weight64[t] = wk[i] * wy[j] * wz[l];
     }
+    let weight = weight64.map(|w| w as f32);
     InscatterTexels { base, weight, columns: [x.0, x.1], sun_weight: x.2, sun_weight_complement: x.3 }
+}
+
+/// ⌊x⌋ of a coordinate x ≥ 0 (callers clamp it; NaN gives 0) as an index, through i32 (one
+/// conversion instruction and a saturation check, where `as usize` takes a dozen).
+#[inline(always)]
+fn floor_index(x: f64) -> usize {
+    x as i32 as usize
+}
+
+/// `view` normalized in f64, `DVec3::normalize_or(DVec3::Z)`'s exact values (the f64 path's
+/// `atmosphere_entry` computes them so: the ground decisions must agree) with a cheaper test
+/// of the reciprocal length (finite and > 0: between 0 and ∞, NaN failing both).
+#[inline(always)]
+fn unit(view: Vec3) -> DVec3 {
+    let v = view.as_dvec3();
+    let rcp = v.length().recip();
+    if rcp > 0.0 && rcp < f64::INFINITY {
+        v * rcp
+    } else {
+        DVec3::Z
+    }
 }
 
 /// `lut::texel_pair` without a libm `floor` call (x ≥ 0 after the clamp, so truncation is
@@ -791,7 +815,7 @@ fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, 
 #[inline(always)]
 fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
     let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
-    let i0 = (x as usize).min(n.saturating_sub(2));
+    let i0 = floor_index(x).min(n.saturating_sub(2));
     let i1 = (i0 + 1).min(n - 1);
     (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
 }
@@ -883,7 +907,17 @@ fn sunlit_model_column(planet: &Planet, r: f64, mu: f64, d: f64, inv_scale_heigh
         let altitude = q / ((bottom_squared + q).max(0.0).sqrt() + bottom32);
         column[i] = weight[i] * exp_f32(-altitude * inv_scale_height);
     }
-    column.iter().sum()
+    // Summed pairwise, lane by lane (vector adds; the f64 path's order differs by rounding).
+    let mut sum = [0.0f32; N];
+    for i in 0..N {
+        sum[i] = column[i] + column[N + i];
+    }
+    for width in [N / 2, N / 4, N / 8] {
+        for i in 0..width {
+            sum[i] += sum[width + i];
+        }
+    }
+    sum[0]
 }
 
 /// `normalization::sun_axis_blend` over eight lanes: a^{1−f}·b^f where `geometric` and both
