@@ -67,9 +67,10 @@ pub(crate) struct HotPath {
     model: NormalizationModel,
     mie_phase: MiePhase,
     mie_g: f64,
-    /// The optical-depth table with a zero fourth lane per texel (one 16-byte read each;
-    /// 16 bytes × 256 × 64 = 256 KiB for the default set).
-    optical_depth: Box<[[f32; 4]]>,
+    /// The optical-depth table as texel pairs: entry (row, i) holds texels i and i + 1 of the
+    /// row (the last texel twice at the row's end), each RGB and a zero lane: one 32-byte run
+    /// per row of a lookup (32 bytes × 256 × 64 = 512 KiB for the default set).
+    optical_depth: Box<[[f32; 8]]>,
     /// Its width (μ texels).
     optical_depth_width: usize,
     /// The optical-depth rows at the ground (the far end of every ground ray).
@@ -232,7 +233,7 @@ impl HotPath {
             model,
             mie_phase: a.mie_phase,
             mie_g: a.mie_g,
-            optical_depth: luts.optical_depth.iter().map(|t| [t[0], t[1], t[2], 0.0]).collect(),
+            optical_depth: optical_depth_pairs(luts),
             optical_depth_width: luts.sizes.optical_depth_mu as usize,
             ground_rows: optical_depth_rows_at(&planet, h, luts, planet.bottom_radius),
             ground_d_min: d_min,
@@ -336,22 +337,23 @@ impl HotPath {
     #[inline(always)]
     fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
         let n = self.optical_depth_width;
-        // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1).
+        // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1), the
+        // pair (i0, i0 + 1) (one texel twice in a 1-wide table).
         let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
         let i0 = floor_index(coordinate).min(n.saturating_sub(2));
-        let i1 = (i0 + 1).min(n - 1);
-        let f = if i1 == i0 { 0.0 } else { coordinate - i0 as f64 };
+        let f = if n < 2 { 0.0 } else { coordinate - i0 as f64 };
         let (offsets, wy, _) = rows;
-        let table = &self.optical_depth;
-        let mut tau = [0.0f64; 4];
+        // Lanes 0–3 the first texel's sum, 4–7 the second's.
+        let mut sum = [0.0f64; 8];
         for k in 0..3 {
-            let (a, b) = (table[offsets[k] + i0], table[offsets[k] + i1]);
+            let pair = &self.optical_depth[offsets[k] + i0];
             let (wa, wb) = ((1.0 - f) * wy[k], f * wy[k]);
-            for c in 0..4 {
-                tau[c] += wa * a[c] as f64 + wb * b[c] as f64;
+            for l in 0..4 {
+                sum[l] += wa * pair[l] as f64;
+                sum[4 + l] += wb * pair[4 + l] as f64;
             }
         }
-        tau.map(|t| t.max(0.0))
+        std::array::from_fn(|c| (sum[c] + sum[4 + c]).max(0.0))
     }
 
     /// τ of the whole ray of zenith cosine `mu` (in [−1, 1]) from `origin`, to the ground or
@@ -737,6 +739,18 @@ impl HotPath {
     }
 }
 
+/// [`HotPath::optical_depth`]: the table's texel pairs.
+fn optical_depth_pairs(luts: &Luts) -> Box<[[f32; 8]]> {
+    let w = luts.sizes.optical_depth_mu as usize;
+    let t = &luts.optical_depth;
+    (0..t.len())
+        .map(|i| {
+            let (a, b) = (t[i], t[if (i + 1) % w == 0 { i } else { i + 1 }]);
+            [a[0], a[1], a[2], 0.0, b[0], b[1], b[2], 0.0]
+        })
+        .collect()
+}
+
 /// The three optical-depth rows and weights at radius r (quadratic in the row coordinate,
 /// as `Luts::optical_depth_texels`), as offsets into the table, and ρ(r); `horizon_length`
 /// is the planet's H.
@@ -944,14 +958,56 @@ fn sun_axis_blend8(a: [f32; 8], b: [f32; 8], f: f32, one_minus_f: f32, geometric
     out
 }
 
+/// [`exp_lanes`] of 4 lanes. On x86_64 in SSE2 vectors (the baseline of the architecture):
+/// the compiler keeps 3- and 4-lane calls of [`exp_lanes`] scalar, and the bit steps (2ⁿ
+/// through the exponent bits) have no glam form. The same operations in the same order,
+/// lane by lane, so the same results (tested against [`exp_lanes`] below).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn exp4(x: [f32; 4]) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of every x86_64 CPU (the target's baseline features); these are
+    // register-only operations.
+    let y = unsafe {
+        let splat = |v: f32| _mm_set1_ps(v);
+        let x: __m128 = Vec4::from_array(x).into();
+        // max(lo, x) then min(hi, ·): NaN stays NaN, as `f32::clamp`.
+        let xc = _mm_min_ps(splat(88.0), _mm_max_ps(splat(-87.3), x));
+        let shifted = _mm_add_ps(_mm_mul_ps(xc, splat(std::f32::consts::LOG2_E)), splat(ROUNDING));
+        let n = _mm_sub_ps(shifted, splat(ROUNDING));
+        let n_int = _mm_sub_epi32(_mm_castps_si128(shifted), _mm_set1_epi32(ROUNDING.to_bits() as i32));
+        let g = _mm_sub_ps(_mm_sub_ps(xc, _mm_mul_ps(n, splat(0.693_359_4))), _mm_mul_ps(n, splat(-2.121_944_4e-4)));
+        let scale = _mm_castsi128_ps(_mm_slli_epi32::<23>(_mm_add_epi32(n_int, _mm_set1_epi32(127))));
+        let mut p = splat(1.987_569_1e-4);
+        for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1] {
+            p = _mm_add_ps(_mm_mul_ps(p, g), splat(c));
+        }
+        let y = _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(p, g), g), g), splat(1.0)), scale);
+        let above = _mm_cmpgt_ps(x, splat(88.0));
+        let y = _mm_or_ps(_mm_and_ps(above, splat(f32::INFINITY)), _mm_andnot_ps(above, y));
+        let y = _mm_andnot_ps(_mm_cmplt_ps(x, splat(-87.3)), y);
+        y
+    };
+    Vec4::from(y).to_array()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn exp4(x: [f32; 4]) -> [f32; 4] {
     exp_lanes(x)
 }
 
+/// [`exp_m1_lanes`] of 4 lanes, in glam's SIMD `Vec4` and [`exp4`] (the same results).
 #[inline(always)]
 fn exp_m1_4(x: [f32; 4]) -> [f32; 4] {
-    exp_m1_lanes(x)
+    let large = Vec4::from_array(exp4(x)) - Vec4::ONE;
+    let x = Vec4::from_array(x);
+    let mut p = Vec4::splat(1.0 / 40_320.0);
+    for c in [1.0 / 5_040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0] {
+        p = p * x + Vec4::splat(c);
+    }
+    let small = x * p;
+    Vec4::select(x.abs().cmplt(Vec4::splat(0.5)), small, large).to_array()
 }
 
 /// 1.5·2²³: adding and subtracting it rounds an f32 of magnitude < 2²² to an integer (round
@@ -1040,7 +1096,9 @@ pub(crate) fn exp_m1_f32(x: f32) -> f32 {
     exp_m1_lanes([x])[0]
 }
 
-/// [`exp_m1_f32`] of every lane (see [`exp_lanes`]).
+/// [`exp_m1_f32`] of every lane (see [`exp_lanes`]; the hot path uses its 4-lane twin
+/// [`exp_m1_4`]).
+#[cfg(test)]
 #[inline(always)]
 fn exp_m1_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
     let large = exp_lanes(x);
@@ -1104,6 +1162,14 @@ mod tests {
         let blended = sun_axis_blend8([3.1325288e-22, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [4.847396e-5, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.25167015, 1.0 - 0.25167015, true);
         let want = (3.1325288e-22f32 as f64).powf(1.0 - 0.25167015f32 as f64) * (4.847396e-5f32 as f64).powf(0.25167015f32 as f64);
         assert!((blended[0] as f64 / want - 1.0).abs() < 3e-6, "{} vs {want}", blended[0]);
+        // The 4-lane forms give the lane-by-lane values exactly.
+        for i in 0..100_000 {
+            let x = -95.0 + 190.0 * i as f32 / 100_000.0;
+            let xs = [x, -x, x * 0.5, x * 1e-3];
+            assert_eq!(exp4(xs).map(f32::to_bits), exp_lanes(xs).map(f32::to_bits), "exp4 {xs:?}");
+            assert_eq!(exp_m1_4(xs).map(f32::to_bits), exp_m1_lanes(xs).map(f32::to_bits), "exp_m1_4 {xs:?}");
+        }
+        assert!(exp4([f32::NAN; 4])[0].is_nan() && exp_lanes([f32::NAN])[0].is_nan());
         assert_eq!(exp_f32(-100.0), 0.0);
         assert_eq!(exp_f32(100.0), f32::INFINITY);
         assert_eq!(exp_f32(0.0), 1.0);
