@@ -341,7 +341,7 @@ impl HotPath {
         // pair (i0, i0 + 1) (one texel twice in a 1-wide table).
         let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
         let i0 = floor_index(coordinate).min(n.saturating_sub(2));
-        let f = if n < 2 { 0.0 } else { coordinate - i0 as f64 };
+        let f = if n < 2 { 0.0 } else { coordinate - i0 as i32 as f64 };
         let (offsets, wy, _) = rows;
         // Lanes 0–3 the first texel's sum, 4–7 the second's.
         let mut sum = [0.0f64; 8];
@@ -782,7 +782,7 @@ fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, 
     let nu_coord = u_nu * (n_nu as f64 - 1.0);
     let k0 = floor_index(nu_coord).min(n_nu.saturating_sub(2));
     let k1 = (k0 + 1).min(n_nu - 1);
-    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
+    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as i32 as f64).clamp(0.0, 1.0) };
     let (y0, y1, fy) = texel_pair(u_mu, h);
     let (z0, z1, fz) = z;
     // The weights in f64, cast once: 1 − f in f32 would keep only the digits of f above
@@ -831,7 +831,7 @@ fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
     let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
     let i0 = floor_index(x).min(n.saturating_sub(2));
     let i1 = (i0 + 1).min(n - 1);
-    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
+    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as i32 as f64 })
 }
 
 /// `Sky::sky_radiance` by the f64 path (tables the hot path does not cover).
