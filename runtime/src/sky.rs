@@ -291,6 +291,34 @@ mod tests {
         assert_eq!(sky.atmosphere(), &Atmosphere::earth());
     }
 
+    /// The scalar calls cache the last viewer per thread, keyed by the set: alternating two
+    /// sets at the same height and sun gives each its own f64 path's values. The second set's
+    /// optical depths are doubled, so its viewer (the sunlight at the viewer, which ground
+    /// rays use) differs; its Rayleigh table too.
+    #[test]
+    fn scalar_calls_keep_sets_apart() {
+        let a = Sky::earth();
+        let mut luts = a.luts().clone();
+        luts.rayleigh.iter_mut().flatten().for_each(|v| *v *= 2.0);
+        luts.optical_depth.iter_mut().flatten().for_each(|v| *v *= 2.0);
+        let b = Sky::new(luts);
+        let sun = dir(50.0, 20.0);
+        for i in 0..20 {
+            let view = dir(i as f32 * 9.0, i as f32 * 17.0);
+            for sky in [&a, &b, &a] {
+                let full = sky.sample(300.0, view, sun, None);
+                let fast = sky.sky_radiance(300.0, view, sun);
+                for c in 0..3 {
+                    // The hot path's bound (tests/tests/stability.rs).
+                    assert!((fast[c] as f64 - full.radiance[c]).abs() <= 1e-5 * full.radiance[c] + 1e-30, "view {view}: {fast} vs {:?}", full.radiance);
+                }
+            }
+        }
+        let down = dir(150.0, 0.0);
+        assert_ne!(a.sky_radiance(300.0, down, sun), b.sky_radiance(300.0, down, sun));
+        assert_ne!(a.transmittance(300.0, down, None), b.transmittance(300.0, down, None));
+    }
+
     #[test]
     fn viewer_in_space_sees_the_atmosphere_from_its_top() {
         let sky = Sky::earth();
