@@ -106,7 +106,7 @@ fn sigkill_during_a_rebake_leaves_a_complete_set() {
         let holds = sets.iter().position(|s| *s == loaded);
         let holds = holds.unwrap_or_else(|| panic!("run {run} (seed {seed}): the directory holds neither complete set"));
         assert!(holds == current || holds == target);
-        let hash = loaded.atmosphere.config_hash();
+        let hash = loaded.atmosphere().config_hash();
         assert!(String::from_utf8_lossy(&info.stdout).contains(&hash), "run {run}: info names another set than load_luts");
         current = holds;
     }

@@ -62,8 +62,8 @@ fn bake_with_a_profile() {
     let plan = std::fs::read_to_string(out.join("plan.toml")).unwrap();
     assert!(plan.contains("twilight = false") && plan.contains("aerial_mode"), "{plan}");
     let luts = skylut::load_luts(&out).unwrap();
-    assert!(luts.atmosphere.max_sun_zenith_deg < 91.0, "{}", luts.atmosphere.max_sun_zenith_deg);
-    assert!(luts.domain.max_view_height.is_some_and(|h| h <= 100.0), "{:?}", luts.domain);
+    assert!(luts.atmosphere().max_sun_zenith_deg < 91.0, "{}", luts.atmosphere().max_sun_zenith_deg);
+    assert!(luts.domain().max_view_height.is_some_and(|h| h <= 100.0), "{:?}", luts.domain());
     let _ = std::fs::remove_dir_all(&out);
 
     let o = skylut(&["bake", "--preset", "earth", "--profile", "moon", "--out", dir]);

@@ -41,10 +41,11 @@ fn the_default_set_passes_against_the_committed_reference() {
 
 #[test]
 fn a_two_percent_brighter_inscatter_fails() {
-    let mut luts = skylut::load_luts(Path::new(&root("runtime/luts/earth"))).unwrap();
+    let mut luts = skylut::load_luts(Path::new(&root("runtime/luts/earth"))).unwrap().into_parts();
     for v in luts.rayleigh.iter_mut().chain(luts.mie.iter_mut()).flatten() {
         *v *= 1.02;
     }
+    let luts = skylut::Luts::from_parts(luts);
     let dir = temp("perturbed");
     skylut::save_luts(&dir, &luts).unwrap();
     let o = skylut(&["verify", dir.to_str().unwrap(), "--against", &earth_csv()]);

@@ -65,7 +65,7 @@ pub use aerial_gpu::AerialRenderer;
 pub use atmosphere::{Atmosphere, ConfigError, DensityLayer, DensityProfile, MiePhase};
 pub use exr_io::Precision;
 pub use format::{load_luts, save_luts, LutError};
-pub use lut::{Luts, RaySample};
+pub use lut::{LutParts, Luts, RaySample};
 pub use mapping::{LutDomain, LutSizes, Parameterization};
 pub use multiple::{IrradianceSizes, MultipleMethod, MultipleScattering, MultipleSizes};
 pub use normalization::InscatterEncoding;

@@ -20,9 +20,43 @@ use crate::multiple::MultipleScattering;
 use crate::normalization::{decode_inscatter, inscatter_normalization, sun_axis_blend, InscatterEncoding, NormalizationModel};
 use crate::phase::{mie_phase, rayleigh_phase};
 
-/// The baked tables of one atmosphere.
+/// The baked tables of one atmosphere. Read them through the accessors; a bake builds them as
+/// [`LutParts`] (plain data) and wraps them with [`Luts::from_parts`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Luts {
+    /// The atmosphere the tables were baked from.
+    pub(crate) atmosphere: Atmosphere,
+    /// Axis sizes.
+    pub(crate) sizes: LutSizes,
+    /// Parameterization and covered view heights of the inscatter table.
+    pub(crate) domain: LutDomain,
+    /// How the inscatter values are normalized and interpolated along the sun axis.
+    pub(crate) encoding: InscatterEncoding,
+    /// Storage precision of the inscatter table (the optical depth is always float).
+    pub(crate) precision: Precision,
+    /// The power of two the inscatter table's stored samples are multiplied by (1 for float;
+    /// for half, chosen by the bake to keep small values out of f16's subnormals). The
+    /// `rayleigh` and `mie` vectors here are unscaled.
+    pub(crate) storage_scale: f32,
+    /// Optical depth to the top of the atmosphere (dimensionless), per texel, RGB.
+    pub(crate) optical_depth: Vec<[f32; 3]>,
+    /// Rayleigh column to the top of the atmosphere, ∫ρ_R dt (m), per texel of the same table.
+    pub(crate) rayleigh_column: Vec<f32>,
+    /// Rayleigh inscatter, phase-free (W m⁻² nm⁻¹; multiply by a phase function in sr⁻¹).
+    pub(crate) rayleigh: Vec<[f32; 3]>,
+    /// Mie inscatter, phase-free (W m⁻² nm⁻¹); empty when the atmosphere has Mie disabled
+    /// (see [`Luts::has_mie`]).
+    pub(crate) mie: Vec<[f32; 3]>,
+    /// Multiple scattering (orders ≥ 2) and the sky-irradiance table, when the set was baked
+    /// with them ([`crate::multiple`]); `None` for a single-scattering set.
+    pub(crate) multiple: Option<MultipleScattering>,
+}
+
+/// [`Luts`] as plain data, for code that builds or edits tables (the baker, tests):
+/// [`Luts::from_parts`] and [`Luts::into_parts`] convert. The vectors' lengths must match
+/// `sizes` (and `multiple`'s its own sizes): the lookups index them by the sizes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LutParts {
     /// The atmosphere the tables were baked from.
     pub atmosphere: Atmosphere,
     /// Axis sizes.
@@ -49,6 +83,80 @@ pub struct Luts {
     /// Multiple scattering (orders ≥ 2) and the sky-irradiance table, when the set was baked
     /// with them ([`crate::multiple`]); `None` for a single-scattering set.
     pub multiple: Option<MultipleScattering>,
+}
+
+impl Luts {
+    /// Wraps tables built as plain data (see [`LutParts`]).
+    pub fn from_parts(parts: LutParts) -> Luts {
+        let LutParts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple } = parts;
+        Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple }
+    }
+
+    /// The tables as plain data, to edit them.
+    pub fn into_parts(self) -> LutParts {
+        let Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple } = self;
+        LutParts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple }
+    }
+
+    /// The atmosphere the tables were baked from.
+    pub fn atmosphere(&self) -> &Atmosphere {
+        &self.atmosphere
+    }
+
+    /// Axis sizes.
+    pub fn sizes(&self) -> LutSizes {
+        self.sizes
+    }
+
+    /// Parameterization and covered view heights of the inscatter table.
+    pub fn domain(&self) -> LutDomain {
+        self.domain
+    }
+
+    /// How the inscatter values are normalized and interpolated along the sun axis.
+    pub fn encoding(&self) -> InscatterEncoding {
+        self.encoding
+    }
+
+    /// Storage precision of the inscatter table.
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
+    /// The power of two the inscatter table's stored samples are multiplied by.
+    pub fn storage_scale(&self) -> f32 {
+        self.storage_scale
+    }
+
+    /// Optical depth to the top of the atmosphere per texel, RGB.
+    pub fn optical_depth(&self) -> &[[f32; 3]] {
+        &self.optical_depth
+    }
+
+    /// Rayleigh column to the top of the atmosphere (m) per texel of the optical-depth table.
+    pub fn rayleigh_column(&self) -> &[f32] {
+        &self.rayleigh_column
+    }
+
+    /// Rayleigh inscatter, phase-free (W m⁻² nm⁻¹), as stored (normalized, unscaled).
+    pub fn rayleigh(&self) -> &[[f32; 3]] {
+        &self.rayleigh
+    }
+
+    /// Mie inscatter, phase-free (W m⁻² nm⁻¹); empty without Mie.
+    pub fn mie(&self) -> &[[f32; 3]] {
+        &self.mie
+    }
+
+    /// Multiple scattering and the sky-irradiance table, when baked.
+    pub fn multiple(&self) -> Option<&MultipleScattering> {
+        self.multiple.as_ref()
+    }
+
+    /// Replaces (or removes) the multiple-scattering tables.
+    pub fn set_multiple(&mut self, multiple: Option<MultipleScattering>) {
+        self.multiple = multiple;
+    }
 }
 
 /// Sky radiance and transmittance along one view ray.

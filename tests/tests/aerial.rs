@@ -32,8 +32,8 @@ fn small_luts(atmosphere: &Atmosphere) -> Luts {
 fn earth_luts() -> Luts {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
     match skylut::load_luts(&dir) {
-        Ok(mut luts) if luts.atmosphere == Atmosphere::earth() && luts.sizes == LutSizes::default() => {
-            luts.multiple = None;
+        Ok(mut luts) if *luts.atmosphere() == Atmosphere::earth() && luts.sizes() == LutSizes::default() => {
+            luts.set_multiple(None);
             luts
         }
         other => {
@@ -335,7 +335,7 @@ fn exponential_optical_depth_is_its_closed_form() {
 #[test]
 fn lut_mode_is_continuous_across_the_horizon() {
     let luts = earth_luts();
-    let bottom = luts.atmosphere.bottom_radius;
+    let bottom = luts.atmosphere().bottom_radius;
     let mut worst_plain = (0.0f64, String::new());
     for height in [10.0, 300.0, 2000.0, 10_000.0] {
         let r = bottom + height;
@@ -376,7 +376,7 @@ fn lut_mode_is_continuous_across_the_horizon() {
     println!("largest step across the horizon of the plain two-lookup difference: {:.2} % ({})", 100.0 * worst_plain.0, worst_plain.1);
     // The reference integrator itself is continuous there (which is what the above relies on):
     // within 10⁻⁵ (its quadrature splits the ray at different points on the two sides).
-    let atmosphere = luts.atmosphere.clone();
+    let atmosphere = luts.atmosphere().clone();
     for (height, distance) in [(10.0, 1000.0), (10.0, 10_000.0), (2000.0, 50_000.0)] {
         let r = bottom + height;
         let mu_h = horizon_mu(r, bottom);
@@ -429,7 +429,7 @@ fn grid() -> Vec<Query> {
 #[test]
 fn accuracy_against_the_reference() {
     let luts = earth_luts();
-    let atmosphere = luts.atmosphere.clone();
+    let atmosphere = luts.atmosphere().clone();
     let queries = grid();
     let start = std::time::Instant::now();
     let reference: Vec<_> = queries

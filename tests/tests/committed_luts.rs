@@ -32,13 +32,13 @@ fn committed_default_tables_match_a_fresh_bake() {
     // orders of multiple scattering.
     let options = BakeOptions { multiple: MultipleOptions::default_orders(), ..BakeOptions::default() };
     let (baked, _) = bake_cpu(&Atmosphere::earth(), &options);
-    assert_eq!(committed.atmosphere, baked.atmosphere);
-    assert_eq!(committed.sizes, baked.sizes, "runtime/luts/earth was baked with other sizes than the defaults");
-    assert_eq!(committed.precision, baked.precision);
-    close("optical_depth", &committed.optical_depth, &baked.optical_depth);
-    close("rayleigh", &committed.rayleigh, &baked.rayleigh);
-    close("mie", &committed.mie, &baked.mie);
-    let (m, b) = (committed.multiple.as_ref().expect("committed set has multiple scattering"), baked.multiple.as_ref().unwrap());
+    assert_eq!(committed.atmosphere(), baked.atmosphere());
+    assert_eq!(committed.sizes(), baked.sizes(), "runtime/luts/earth was baked with other sizes than the defaults");
+    assert_eq!(committed.precision(), baked.precision());
+    close("optical_depth", committed.optical_depth(), baked.optical_depth());
+    close("rayleigh", committed.rayleigh(), baked.rayleigh());
+    close("mie", committed.mie(), baked.mie());
+    let (m, b) = (committed.multiple().expect("committed set has multiple scattering"), baked.multiple().unwrap());
     assert_eq!((m.method, m.sizes, m.irradiance_sizes), (b.method, b.sizes, b.irradiance_sizes));
     close("multiple", &m.radiance, &b.radiance);
     close("irradiance", &m.irradiance, &b.irradiance);

@@ -18,13 +18,13 @@ use skylut_baker::{bake_cpu, bake_gpu, BakeOptions, Samples};
 fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let planet = luts.planet();
     let model = luts.normalization_model();
-    let [w, h, _] = luts.sizes.inscatter_extent();
+    let [w, h, _] = luts.sizes().inscatter_extent();
     stored
         .iter()
         .enumerate()
         .map(|(i, v)| {
             let i = i as u32;
-            let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &luts.sizes);
+            let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &luts.sizes());
             let sun = if t.ray_hits_ground { luts.sun_transmittance(t.r, t.mu_s) } else { [1.0; 3] };
             let n = skylut::normalization::inscatter_normalization(&model, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
             std::array::from_fn(|c| (v[c] as f64 * n[c]) as f32)
@@ -83,13 +83,13 @@ fn check_with(atmosphere: &Atmosphere, sizes: LutSizes, domain: LutDomain) {
     let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
     println!("GPU: {}; {domain:?}", report.device);
     let (c, _) = bake_cpu(atmosphere, &options);
-    assert_eq!((g.domain, c.domain), (domain, domain));
-    compare("optical_depth", &g.optical_depth, &c.optical_depth);
-    compare_above("rayleigh", &decoded(&c, &g.rayleigh), &decoded(&c, &c.rayleigh), 1e-5);
+    assert_eq!((g.domain(), c.domain()), (domain, domain));
+    compare("optical_depth", g.optical_depth(), c.optical_depth());
+    compare_above("rayleigh", &decoded(&c, g.rayleigh()), &decoded(&c, c.rayleigh()), 1e-5);
     assert_eq!(g.has_mie(), atmosphere.mie_enabled);
     assert_eq!(c.has_mie(), atmosphere.mie_enabled);
     if atmosphere.mie_enabled {
-        compare_above("mie", &decoded(&c, &g.mie), &decoded(&c, &c.mie), 1e-5);
+        compare_above("mie", &decoded(&c, g.mie()), &decoded(&c, c.mie()), 1e-5);
     }
 }
 
@@ -141,7 +141,7 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
     let (g, report) = bake_gpu(&gpu, atmosphere, &options).expect("GPU bake");
     println!("GPU: {}; {:?}", report.device, report.passes);
     let (c, _) = bake_cpu(atmosphere, &options);
-    let (g, c) = (g.multiple.expect("GPU multiple tables"), c.multiple.expect("CPU multiple tables"));
+    let (g, c) = (g.multiple().expect("GPU multiple tables"), c.multiple().expect("CPU multiple tables"));
     assert_eq!((g.method, c.method), (method, method));
     // Rays shorter than SHORT_RAY: the bottom row's near-vertical ground rays, 1 m up. The table
     // stores L / (1 − T) and 1 − T ≈ τ ≈ 10⁻⁵ there is the difference of two optical depths of

@@ -6,7 +6,7 @@
 
 use skylut::exr_io::{read_table, write_table_atomic, Channel};
 use skylut::format::{MAPPING, INSCATTER_FILE, OPTICAL_DEPTH_FILE};
-use skylut::{load_luts, save_luts, Atmosphere, LutDomain, LutSizes, Luts, Parameterization, Precision};
+use skylut::{load_luts, save_luts, Atmosphere, LutDomain, LutParts, LutSizes, Luts, Parameterization, Precision};
 use skylut_baker::accuracy::{lut_sample, reference_samples, relative_errors, standard_queries, ErrorStats, Query};
 use skylut_baker::{bake_cpu, BakeOptions, Samples};
 use std::path::{Path, PathBuf};
@@ -51,7 +51,7 @@ fn each_option_round_trips_through_the_files() {
     ];
     for (name, atmosphere, sizes, domain) in cases {
         let luts = small_bake(atmosphere, sizes, domain);
-        assert_eq!(luts.domain, domain);
+        assert_eq!(luts.domain(), domain);
         let dir = saved(name, &luts);
         let back = load_luts(&dir).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(back, luts, "{name}: loads back exactly as baked");
@@ -76,7 +76,7 @@ fn old_style_headers_load_as_the_defaults() {
     for file in [OPTICAL_DEPTH_FILE, INSCATTER_FILE] {
         assert_eq!(read_table(&committed.join(file)).unwrap().attribute("skylut.mapping"), Some(MAPPING));
     }
-    assert_eq!(load_luts(&committed).unwrap().domain, LutDomain::default());
+    assert_eq!(load_luts(&committed).unwrap().domain(), LutDomain::default());
 
     // An old Mie-disabled set: zero Mie channels present.
     let no_mie = Atmosphere { mie_enabled: false, ..Atmosphere::earth() };
@@ -126,7 +126,7 @@ fn bad_domain_headers_are_errors_naming_the_value() {
     let e = load_luts(&dir).expect_err("must not load").to_string();
     assert!(e.contains("inscatter.exr") && e.contains("skylut.mapping"), "{e}");
     // Saving a set with a bad domain is refused before anything is written.
-    let bad = Luts { domain: LutDomain { max_view_height: Some(0.0), ..LutDomain::default() }, ..luts };
+    let bad = Luts::from_parts(LutParts { domain: LutDomain { max_view_height: Some(0.0), ..LutDomain::default() }, ..luts.into_parts() });
     let dir = temp_dir("bad-save");
     let e = save_luts(&dir, &bad).expect_err("must not save").to_string();
     assert!(e.contains("max_view_height = 0"), "{e}");
@@ -138,7 +138,7 @@ fn a_mie_disabled_set_has_no_mie_channels_and_a_smaller_file() {
     let earth = Atmosphere::earth();
     let with = saved("with-mie", &small_bake(&earth, SMALL, LutDomain::default()));
     let luts = small_bake(&Atmosphere { mie_enabled: false, ..earth }, SMALL, LutDomain::default());
-    assert!(!luts.has_mie() && luts.mie.is_empty());
+    assert!(!luts.has_mie() && luts.mie().is_empty());
     let without = saved("without-mie", &luts);
     let image = read_table(&without.join(INSCATTER_FILE)).unwrap();
     let names: Vec<&str> = image.channels.iter().map(|c| c.name.as_str()).collect();
@@ -146,7 +146,7 @@ fn a_mie_disabled_set_has_no_mie_channels_and_a_smaller_file() {
     let size = |dir: &Path| std::fs::metadata(dir.join(INSCATTER_FILE)).unwrap().len();
     assert!(size(&without) < size(&with), "{} vs {} bytes", size(&without), size(&with));
     // The CPU lookup has Mie = 0: the radiance is the Rayleigh part alone.
-    let (_, mie) = luts.inscatter(luts.atmosphere.bottom_radius + 100.0, 0.2, 0.5, 0.9, false);
+    let (_, mie) = luts.inscatter(luts.atmosphere().bottom_radius + 100.0, 0.2, 0.5, 0.9, false);
     assert_eq!(mie, [0.0; 3]);
 }
 

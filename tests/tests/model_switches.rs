@@ -21,8 +21,8 @@ fn switches_change_what_they_should() {
 
     let no_mie = Atmosphere { mie_enabled: false, ..earth.clone() };
     let (luts, _) = bake_cpu(&no_mie, &options());
-    assert!(!luts.has_mie() && luts.mie.is_empty(), "Mie off: no Mie table");
-    assert!(luts.rayleigh.iter().flatten().any(|v| *v > 0.0));
+    assert!(!luts.has_mie() && luts.mie().is_empty(), "Mie off: no Mie table");
+    assert!(luts.rayleigh().iter().flatten().any(|v| *v > 0.0));
     if let Some(gpu) = &gpu {
         let (g, _) = bake_gpu(gpu, &no_mie, &options()).unwrap();
         assert!(!g.has_mie(), "GPU: Mie off, no Mie table");
@@ -34,7 +34,7 @@ fn switches_change_what_they_should() {
     let no_ozone = Atmosphere { ozone_enabled: false, ..earth.clone() };
     let (luts, _) = bake_cpu(&no_ozone, &options());
     for c in 0..3 {
-        let lost = (base.optical_depth[0][c] - luts.optical_depth[0][c]) as f64;
+        let lost = (base.optical_depth()[0][c] - luts.optical_depth()[0][c]) as f64;
         let column = earth.absorption_extinction[c] * 15_000.0;
         assert!((lost / column - 1.0).abs() < 1e-3, "channel {c}: ozone column {lost} vs {column}");
     }
@@ -46,7 +46,7 @@ fn switches_change_what_they_should() {
     let (luts, _) = bake_cpu(&bright, &options());
     let [w, h, _] = options().sizes.inscatter_extent();
     let sky = |i: &usize| (*i as u32 / w) % h >= h / 2;
-    let pairs: Vec<_> = (0..luts.rayleigh.len()).filter(sky).map(|i| (luts.rayleigh[i][2], base.rayleigh[i][2])).collect();
+    let pairs: Vec<_> = (0..luts.rayleigh().len()).filter(sky).map(|i| (luts.rayleigh()[i][2], base.rayleigh()[i][2])).collect();
     let more = pairs.iter().filter(|(a, b)| *a > *b * 1.001).count();
     let less = pairs.iter().filter(|(a, b)| *a < *b * 0.999).count();
     assert!(more > pairs.len() / 4 && less == 0, "more {more}, less {less} of {}", pairs.len());

@@ -36,7 +36,7 @@ fn a_set_with_multiple_scattering_round_trips() {
     for method in [MultipleMethod::Orders(2), MultipleMethod::Lut] {
         let d = dir(&method.name());
         let (luts, _) = bake_cpu(&Atmosphere::earth(), &options(Some(method)));
-        let multiple = luts.multiple.as_ref().expect("baked with multiple scattering");
+        let multiple = luts.multiple().expect("baked with multiple scattering");
         assert_eq!(multiple.method, method);
         assert!(multiple.radiance.iter().flatten().any(|&v| v > 0.0) && multiple.irradiance.iter().flatten().any(|&v| v > 0.0));
         save_luts(&d, &luts).unwrap();
@@ -98,6 +98,6 @@ fn a_version_2_set_still_loads_without_multiple_scattering() {
         write_table_atomic(&path, &image).unwrap();
     }
     let loaded = load_luts(&d).unwrap();
-    assert!(loaded.multiple.is_none());
+    assert!(loaded.multiple().is_none());
     assert_eq!(loaded.sky_irradiance(6_360_000.0, 0.5), [0.0; 3]);
 }

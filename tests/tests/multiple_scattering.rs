@@ -35,7 +35,7 @@ fn group(results: &[(&'static str, GroupResult)], name: &str) -> GroupResult {
 fn committed_tables_match_the_path_tracer() {
     let sky = Sky::earth();
     let luts = sky.luts();
-    assert!(luts.multiple.is_some(), "the committed default set is baked with multiple scattering");
+    assert!(luts.multiple().is_some(), "the committed default set is baked with multiple scattering");
     let rows = load_path_traced(docs().join("path_traced.csv")).unwrap();
     assert!(rows.len() >= 150, "{} cached queries", rows.len());
     let results = total_errors(luts, &rows);
@@ -58,7 +58,7 @@ fn committed_tables_match_the_path_tracer() {
 #[test]
 fn single_scattering_alone_misses_the_path_traced_sky() {
     let mut luts: Luts = Sky::earth().luts().clone();
-    luts.multiple = None;
+    luts.set_multiple(None);
     let rows = load_path_traced(docs().join("path_traced.csv")).unwrap();
     let day = group(&total_errors(&luts, &rows), "day");
     assert!(day.bias < -0.15 && day.all.rms > 0.15, "{:?} bias {}", day.all, day.bias);
@@ -104,16 +104,16 @@ fn small_multiple(atmosphere: &Atmosphere, method: MultipleMethod) -> Luts {
 fn vacuum_has_no_multiple_scattering_and_extreme_atmospheres_stay_finite() {
     for method in [MultipleMethod::Orders(3), MultipleMethod::Lut] {
         let luts = small_multiple(&extreme_atmospheres::vacuum(), method);
-        let m = luts.multiple.as_ref().unwrap();
+        let m = luts.multiple().unwrap();
         assert!(m.radiance.iter().chain(&m.irradiance).flatten().all(|&v| v == 0.0), "{method:?}: a vacuum has multiple scattering");
         for (name, atmosphere) in extreme_atmospheres::all() {
             let luts = small_multiple(&atmosphere, method);
-            let m = luts.multiple.as_ref().unwrap();
+            let m = luts.multiple().unwrap();
             assert!(m.radiance.iter().chain(&m.irradiance).flatten().all(|v| v.is_finite() && *v >= 0.0), "{method:?}: {name}");
         }
     }
     let luts = small_multiple(&extreme_atmospheres::dense(100.0), MultipleMethod::Orders(3));
-    let m = luts.multiple.as_ref().unwrap();
+    let m = luts.multiple().unwrap();
     assert!(m.radiance.iter().chain(&m.irradiance).flatten().all(|v| v.is_finite() && *v >= 0.0), "100× density");
     assert!(m.radiance.iter().flatten().any(|&v| v > 0.0), "100× density has no multiple scattering");
 }

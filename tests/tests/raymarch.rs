@@ -198,7 +198,7 @@ fn ray_marched_frame_matches_the_lut_frame() {
     // The ray march is single scattering: compare it with the tables' single scattering (the
     // default set's multiple-scattering tables left out).
     let mut luts = skylut::Sky::earth().luts().clone();
-    luts.multiple = None;
+    luts.set_multiple(None);
     let sky = skylut::Sky::new(luts);
     let atmosphere = sky.atmosphere();
     let lut = skylut::SkyRenderer::new(&gpu.device, &gpu.queue, sky.luts(), wgpu::TextureFormat::Rgba32Float).unwrap();

@@ -437,11 +437,11 @@ fn other_phase_model_and_extreme_views_match_and_stay_finite() {
     let Some((gpu, _)) = renderer(&sky) else { return };
     // Henyey–Greenstein and no sun attenuation (the `paper` preset's switches) on the same
     // tables: not a physical set, but it exercises the other shader branches against the CPU.
-    let mut luts = sky.luts().clone();
+    let mut luts = sky.luts().clone().into_parts();
     luts.atmosphere.mie_phase = skylut::MiePhase::HenyeyGreenstein;
     luts.atmosphere.mie_g = 0.76;
     luts.atmosphere.sun_attenuation = false;
-    let hg_sky = Sky::new(luts);
+    let hg_sky = Sky::new(skylut::Luts::from_parts(luts));
     let hg = SkyRenderer::new(&gpu.device, &gpu.queue, hg_sky.luts(), wgpu::TextureFormat::Rgba32Float).expect("renderer");
     let view = SkyView {
         projection: Projection::Panorama,

@@ -78,7 +78,7 @@ fn sky_view_vs_reference_and_the_4d_tables() {
     // The reference is single scattering: compare the single-scattering tables (the multiple
     // scattering is measured against the path tracer, tests/tests/multiple_scattering.rs).
     let mut luts = Sky::earth().luts().clone();
-    luts.multiple = None;
+    luts.set_multiple(None);
     let sky = Sky::new(luts);
     println!("case                      | 4D rms   4D max   | sky-view rms  max");
     let mut results = Vec::new();

@@ -84,7 +84,7 @@ struct Query {
 }
 
 fn query(atmosphere: usize, sel: (u8, u8, u8), x: (f64, f64, f64, f64, f64)) -> Query {
-    let a = &baked()[atmosphere].1.atmosphere;
+    let a = &baked()[atmosphere].1.atmosphere();
     let height = height_of(a, sel.0, x.0);
     let mu = view_mu_of(a, height, sel.1, x.1);
     // The sun anywhere, with extra weight on the horizon band and beyond the covered range.
@@ -163,7 +163,7 @@ proptest! {
     /// to 10⁸ m above it, on every planet.
     #[test]
     fn geometry_is_finite_everywhere(q in any_query(), t in 0.0..1.0f64) {
-        let a = &baked()[q.atmosphere].1.atmosphere;
+        let a = &baked()[q.atmosphere].1.atmosphere();
         let (bottom, top) = (a.bottom_radius, a.top_radius);
         let r = bottom + q.height.max(0.0);
         let t = 10f64.powf(-3.0 + 15.0 * t);
@@ -199,12 +199,12 @@ proptest! {
         let r = (planet.bottom_radius + q.height.max(0.0)).min(planet.top_radius);
         let ground = ray_hits_ground(r, q.mu, planet.bottom_radius);
         let what = format!("{q:?}");
-        let od = optical_depth_uv(&planet, r, q.mu, &luts.sizes);
-        for u in od.into_iter().chain(inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, ground, &luts.sizes)) {
+        let od = optical_depth_uv(&planet, r, q.mu, &luts.sizes());
+        for u in od.into_iter().chain(inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, ground, &luts.sizes())) {
             prop_assert!(u.is_finite() && (0.0..=1.0).contains(&u), "{}: coordinate {}", what, u);
         }
         for both in [true, false] {
-            for u in inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, both, &luts.sizes) {
+            for u in inscatter_uvwz(&planet, r, q.mu, q.mu_s, q.nu, both, &luts.sizes()) {
                 prop_assert!(u.is_finite() && (0.0..=1.0).contains(&u), "{} ground={}: coordinate {}", what, both, u);
             }
         }
@@ -218,10 +218,10 @@ proptest! {
         use skylut::mapping::{inscatter_texel, optical_depth_r_mu};
         let luts = &baked()[atmosphere].1;
         let planet = luts.planet();
-        let (r, mu) = optical_depth_r_mu(&planet, [u, v], &luts.sizes);
+        let (r, mu) = optical_depth_r_mu(&planet, [u, v], &luts.sizes());
         prop_assert!(r.is_finite() && r >= planet.bottom_radius && r <= planet.top_radius, "{} {} {}: r {}", atmosphere, u, v, r);
         prop_assert!(mu.is_finite() && (-1.0..=1.0).contains(&mu), "{} {} {}: mu {}", atmosphere, u, v, mu);
-        let t = inscatter_texel(&planet, [texel.0, texel.1, texel.2], &luts.sizes);
+        let t = inscatter_texel(&planet, [texel.0, texel.1, texel.2], &luts.sizes());
         prop_assert!(t.r.is_finite() && t.r >= planet.bottom_radius && t.r <= planet.top_radius, "{:?}", t);
         for c in [t.mu, t.mu_s, t.nu] {
             prop_assert!(c.is_finite() && (-1.0..=1.0).contains(&c), "{:?}", t);
@@ -309,7 +309,7 @@ fn hot_path_carries_multiple_scattering() {
         psi_size: 8,
     };
     let luts = skylut_baker::bake_cpu(&Atmosphere::earth(), &options).0;
-    assert!(luts.multiple.is_some());
+    assert!(luts.multiple().is_some());
     let sky = Sky::new(luts);
     let mut checked = 0;
     for height in [0.0f32, 1000.0, 60_000.0, 1e6] {
@@ -334,7 +334,7 @@ proptest! {
     /// `reference::sky_sample` at reduced sample counts.
     #[test]
     fn reference_sky_sample_is_finite_everywhere(q in any_query()) {
-        let a = &baked()[q.atmosphere].1.atmosphere;
+        let a = &baked()[q.atmosphere].1.atmosphere();
         let s = sky_sample(a, q.height, q.mu, q.mu_s, q.nu, q.distance, SMALL_SAMPLES);
         check_sample(&format!("{q:?}"), &s).map_err(TestCaseError::fail)?;
     }
@@ -354,12 +354,12 @@ fn every_atmosphere_validates_and_bakes_finite_tables() {
         a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
         let (cpu, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
         check_tables(&format!("{name} cpu"), &cpu).unwrap();
-        println!("{name}: cpu bake {:?}, notices {:?}", cpu.precision, report.notices);
+        println!("{name}: cpu bake {:?}, notices {:?}", cpu.precision(), report.notices);
         if let Some(gpu) = &gpu {
             let (luts, report) = skylut_baker::bake_gpu(gpu, &a, &small_options(Precision::Half))
                 .unwrap_or_else(|e| panic!("{name}: gpu bake: {e}"));
             check_tables(&format!("{name} gpu"), &luts).unwrap();
-            println!("{name}: gpu bake {:?}, notices {:?}", luts.precision, report.notices);
+            println!("{name}: gpu bake {:?}, notices {:?}", luts.precision(), report.notices);
             lookup_grid(&format!("{name} gpu"), &luts);
         }
         lookup_grid(&format!("{name} cpu"), &cpu);
@@ -367,12 +367,12 @@ fn every_atmosphere_validates_and_bakes_finite_tables() {
             let options = small_multiple_options(Precision::Half, method);
             let what = format!("{name} {}", method.name());
             let (cpu, _) = skylut_baker::bake_cpu(&a, &options);
-            assert!(cpu.multiple.is_some(), "{what}: no multiple tables");
+            assert!(cpu.multiple().is_some(), "{what}: no multiple tables");
             check_tables(&format!("{what} cpu"), &cpu).unwrap();
             lookup_grid(&format!("{what} cpu"), &cpu);
             if let Some(gpu) = &gpu {
                 let (luts, _) = skylut_baker::bake_gpu(gpu, &a, &options).unwrap_or_else(|e| panic!("{what}: gpu bake: {e}"));
-                assert!(luts.multiple.is_some(), "{what}: no multiple tables on the GPU");
+                assert!(luts.multiple().is_some(), "{what}: no multiple tables on the GPU");
                 check_tables(&format!("{what} gpu"), &luts).unwrap();
                 lookup_grid(&format!("{what} gpu"), &luts);
             }
@@ -399,7 +399,7 @@ fn vacuum_has_no_multiple_scattering() {
             bakes.push(("gpu", skylut_baker::bake_gpu(gpu, &vacuum(), &options).unwrap().0));
         }
         for (backend, luts) in bakes {
-            let m = luts.multiple.as_ref().unwrap_or_else(|| panic!("{backend} {}: no multiple tables", method.name()));
+            let m = luts.multiple().unwrap_or_else(|| panic!("{backend} {}: no multiple tables", method.name()));
             assert!(m.radiance.iter().all(|t| *t == [0.0; 3]), "{backend} {}: vacuum multiple radiance not all zero", method.name());
             assert!(m.irradiance.iter().all(|t| *t == [0.0; 3]), "{backend} {}: vacuum sky irradiance not all zero", method.name());
         }
@@ -408,7 +408,7 @@ fn vacuum_has_no_multiple_scattering() {
 
 /// Every lookup API over a coarse grid of the domain: finite, non-negative, T ∈ [0, 1].
 fn lookup_grid(what: &str, luts: &Luts) {
-    let a = &luts.atmosphere;
+    let a = luts.atmosphere();
     let sky = Sky::new(luts.clone());
     for height in [-1000.0, 0.0, 1.0, 0.5 * (a.top_radius - a.bottom_radius), a.top_radius - a.bottom_radius, 1e6, 1e8] {
         for view_zenith in (0..=12).map(|k| k as f64 * 15.0) {
@@ -438,10 +438,10 @@ fn lookup_grid(what: &str, luts: &Luts) {
 fn vacuum_scatters_nothing_and_transmits_everything() {
     let luts = &baked()[2].1;
     assert_eq!(baked()[2].0, "vacuum");
-    assert!(luts.rayleigh.iter().chain(&luts.mie).all(|t| *t == [0.0; 3]), "vacuum inscatter table not all zero");
-    assert!(luts.optical_depth.iter().all(|t| *t == [0.0; 3]), "vacuum optical depth not all zero");
+    assert!(luts.rayleigh().iter().chain(luts.mie()).all(|t| *t == [0.0; 3]), "vacuum inscatter table not all zero");
+    assert!(luts.optical_depth().iter().all(|t| *t == [0.0; 3]), "vacuum optical depth not all zero");
     let sky = Sky::new(luts.clone());
-    let top = luts.atmosphere.top_radius - luts.atmosphere.bottom_radius;
+    let top = luts.atmosphere().top_radius - luts.atmosphere().bottom_radius;
     for height in [-10.0, 0.0, 0.5 * top, top, 1e6, 1e8] {
         for view_zenith in [0.0, 60.0, 90.0, 91.0, 120.0, 180.0] {
             for sun_zenith in [0.0, 89.0, 90.0, 95.0, 150.0] {
@@ -451,7 +451,7 @@ fn vacuum_scatters_nothing_and_transmits_everything() {
                 for distance in [None, Some(1.0), Some(5e4), Some(f64::INFINITY)] {
                     let s = luts.sample(height, mu, mu_s, nu, distance);
                     assert_eq!((s.radiance, s.transmittance), ([0.0; 3], [1.0; 3]), "{what} {distance:?}");
-                    let r = sky_sample(&luts.atmosphere, height, mu, mu_s, nu, distance, SMALL_SAMPLES);
+                    let r = sky_sample(luts.atmosphere(), height, mu, mu_s, nu, distance, SMALL_SAMPLES);
                     assert_eq!((r.radiance, r.transmittance), ([0.0; 3], [1.0; 3]), "reference {what} {distance:?}");
                 }
                 for mode in AerialMode::ALL {
@@ -467,7 +467,7 @@ fn vacuum_scatters_nothing_and_transmits_everything() {
                 // Unattenuated sunlight wherever the disk is above the horizon.
                 let e = sky.sun_irradiance(height as f32, sun);
                 if e != Vec3::ZERO {
-                    let fraction = e.x as f64 / luts.atmosphere.solar_irradiance[0];
+                    let fraction = e.x as f64 / luts.atmosphere().solar_irradiance[0];
                     assert!(fraction > 0.0 && fraction <= 1.0 + 1e-6, "{what}: {e}");
                 }
             }
@@ -490,15 +490,15 @@ fn half_tables_keep_every_value_that_matters() {
     for (name, a) in [("earth", Atmosphere::earth()), ("dense100", dense(100.0)), ("mars", mars())] {
         let (half, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
         let (float, _) = skylut_baker::bake_cpu(&a, &small_options(Precision::Float));
-        assert_eq!(half.precision, Precision::Half, "{name}");
+        assert_eq!(half.precision(), Precision::Half, "{name}");
         assert!(report.notices.is_empty(), "{name}: {:?}", report.notices);
-        let pairs = || half.rayleigh.iter().chain(&half.mie).flatten().zip(float.rayleigh.iter().chain(&float.mie).flatten());
-        let max = float.rayleigh.iter().chain(&float.mie).flatten().fold(0.0f32, |m, v| m.max(*v));
+        let pairs = || half.rayleigh().iter().chain(half.mie()).flatten().zip(float.rayleigh().iter().chain(float.mie()).flatten());
+        let max = float.rayleigh().iter().chain(float.mie()).flatten().fold(0.0f32, |m, v| m.max(*v));
         let mut subnormal = 0;
         for (&h, &f) in pairs() {
             if f > 0.0 && f >= max * HALF_NEGLIGIBLE {
                 assert!(((h - f) / f).abs() <= 1.0 / 256.0, "{name}: {f} stored as {h} (max {max})");
-                subnormal += (f * half.storage_scale < 6.1e-5) as usize;
+                subnormal += (f * half.storage_scale() < 6.1e-5) as usize;
             }
         }
         println!("{name}: {subnormal} values that matter are f16 subnormals, all within 2^-8");
@@ -513,12 +513,12 @@ fn faint_tables_are_stored_as_float_with_a_notice() {
     let a = Atmosphere { solar_irradiance: [1e-38; 3], ..Atmosphere::earth() };
     a.validate().unwrap();
     let (luts, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
-    assert_eq!(luts.precision, Precision::Float);
-    assert_eq!(luts.storage_scale, 1.0);
+    assert_eq!(luts.precision(), Precision::Float);
+    assert_eq!(luts.storage_scale(), 1.0);
     assert!(report.notices.iter().any(|n| n.contains("stored as float")), "{:?}", report.notices);
     check_tables("faint", &luts).unwrap();
     let (float, _) = skylut_baker::bake_cpu(&a, &small_options(Precision::Float));
-    assert_eq!(luts.rayleigh, float.rayleigh);
+    assert_eq!(luts.rayleigh(), float.rayleigh());
 }
 
 /// The branches on synthetic tables: non-finite or negative values (float), a few coarse
@@ -592,7 +592,7 @@ fn tables_match_the_reference_at_texel_centres() {
         let options = skylut_baker::BakeOptions { sizes: skylut::LutSizes { inscatter_nu: 1, ..SMALL_SIZES }, ..small_options(Precision::Half) };
         let luts = &skylut_baker::bake_cpu(a, &options).0;
         let planet = luts.planet();
-        let s = luts.sizes;
+        let s = luts.sizes();
         for (i, j) in [(3, 0), (10, 3), (20, 5), (31, 7)] {
             let uv = [(i as f64 + 0.5) / s.optical_depth_mu as f64, (j as f64 + 0.5) / s.optical_depth_r as f64];
             let (r, mu) = optical_depth_r_mu(&planet, uv, &s);
@@ -650,7 +650,7 @@ fn gpu_passes_are_finite_on_every_atmosphere() {
     let gpu = HeadlessGpu::new().expect("gpu_for_tests found an adapter, so must HeadlessGpu");
     // Earth's and the paper's passes are covered there; 10× Earth lies between Earth and 100×.
     for (name, luts) in baked().iter().filter(|(n, _)| !["earth", "paper", "dense10"].contains(n)) {
-        let a = &luts.atmosphere;
+        let a = luts.atmosphere();
         let top = (a.top_radius - a.bottom_radius) as f32;
         let sky = SkyRenderer::new(&gpu.device, &gpu.queue, luts, wgpu::TextureFormat::Rgba32Float).unwrap();
         let aerial: Vec<AerialRenderer> = AerialMode::ALL

@@ -8,7 +8,7 @@ use skylut::geometry::{altitude_along_ray, distance_to_top, radius_along_ray, su
 use skylut::lut::{planet_for, planet_of};
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, InscatterTexel};
 use skylut::normalization::{encode_inscatter, inscatter_normalization, MIN_RAY_LENGTH};
-use skylut::{Atmosphere, Luts};
+use skylut::{Atmosphere, LutParts, Luts};
 use std::time::Instant;
 
 /// Bakes on the CPU. With `mie_enabled` off the Mie table is not kept.
@@ -25,14 +25,13 @@ pub fn bake_cpu_reporting(atmosphere: &Atmosphere, options: &BakeOptions, on_pas
 
     on_pass("single_scattering");
     let start = Instant::now();
-    let mut luts = optical_depth_luts(atmosphere, options, optical_depth, rayleigh_column);
+    let luts = optical_depth_luts(atmosphere, options, optical_depth, rayleigh_column);
     let (rayleigh, mie) = single_scattering_pass(&luts, options);
-    luts.rayleigh = rayleigh;
-    luts.mie = mie;
+    let mut luts = Luts::from_parts(LutParts { rayleigh, mie, ..luts.into_parts() });
     let mut passes = vec![("optical_depth", optical_depth_time), ("single_scattering", start.elapsed())];
     if options.multiple.method.is_some() {
         let start = Instant::now();
-        luts.multiple = super::multiple::bake_multiple_cpu(&luts, options, on_pass);
+        luts.set_multiple(super::multiple::bake_multiple_cpu(&luts, options, on_pass));
         passes.push(("multiple_scattering", start.elapsed()));
     }
     let report = BakeReport { device: format!("cpu ({} threads)", rayon::current_num_threads()), passes, notices: Vec::new() };
@@ -63,7 +62,7 @@ fn optical_depth_pass(atmosphere: &Atmosphere, options: &BakeOptions) -> (Vec<[f
 /// Pass 2: the encoded single scattering (Rayleigh, Mie) of every inscatter texel, reading
 /// transmittances from `tables` (the optical-depth table of pass 1).
 fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
-    let planet = planet_for(&tables.atmosphere, &options.domain);
+    let planet = planet_for(tables.atmosphere(), &options.domain);
     let rule = gauss_legendre(options.samples.view);
     let [w, h, d] = options.sizes.inscatter_extent();
     let model = tables.normalization_model();
@@ -84,7 +83,7 @@ fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]
 /// least [`MIN_RAY_LENGTH`] (the encoding's d → 0 limit): E·β·Σ w·ρ(h)·T_view·T_sun·f_disk
 /// over the nodes of [`super::quadrature`], T from the optical-depth table.
 pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, rule: &[(f64, f64)], options: &BakeOptions) -> ([f64; 3], [f64; 3]) {
-    let a = &tables.atmosphere;
+    let a = tables.atmosphere();
     let bottom = a.bottom_radius;
     let (r, mu, mu_s, nu) = (t.r, t.mu, t.mu_s, t.nu);
     let d = t.ray_length.max(MIN_RAY_LENGTH);

@@ -9,7 +9,7 @@ use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
 use crate::gpu::{Gpu, GpuError};
 use skylut::atmosphere::AtmosphereUniforms;
 use skylut::render::SkyUniforms;
-use skylut::{Atmosphere, Luts};
+use skylut::{Atmosphere, LutParts, Luts};
 use std::time::Instant;
 
 /// The `Bake` uniform block of `runtime/shaders/bake_common.wgsl` (group 1, binding 0).
@@ -111,7 +111,7 @@ pub fn bake_gpu_reporting(
     on_pass("readback");
     let start = Instant::now();
     let optical_depth = chain.read("optical_depth")?;
-    let mut luts = optical_depth_luts(
+    let luts = optical_depth_luts(
         atmosphere,
         options,
         optical_depth.iter().map(|t| [t[0], t[1], t[2]]).collect(),
@@ -133,17 +133,18 @@ pub fn bake_gpu_reporting(
     let start = Instant::now();
     let rgb = |v: Vec<[f32; 4]>, n: usize| v.into_iter().take(n).map(|t| [t[0], t[1], t[2]]).collect::<Vec<_>>();
     let n = (w * h * d) as usize;
-    luts.rayleigh = rgb(chain.read("rayleigh")?, n);
-    luts.mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?, n) } else { Vec::new() };
+    let rayleigh = rgb(chain.read("rayleigh")?, n);
+    let mie = if atmosphere.mie_enabled { rgb(chain.read("mie")?, n) } else { Vec::new() };
+    let mut luts = Luts::from_parts(LutParts { rayleigh, mie, ..luts.into_parts() });
     if let Some(method) = options.multiple.method {
         let m = options.multiple;
-        luts.multiple = Some(skylut::MultipleScattering {
+        luts.set_multiple(Some(skylut::MultipleScattering {
             method,
             sizes: m.sizes,
             radiance: rgb(chain.read_buffer(super::gpu_multiple::RADIANCE)?, m.sizes.texel_count()),
             irradiance_sizes: m.irradiance_sizes,
             irradiance: rgb(chain.read_buffer(super::gpu_multiple::IRRADIANCE)?, m.irradiance_sizes.texel_count()),
-        });
+        }));
     }
     readback_time += start.elapsed();
     passes.push(("readback", readback_time));

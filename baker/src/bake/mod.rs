@@ -48,7 +48,7 @@ pub use half::{half_storage, HalfStorage, HALF_BANDED_LIMIT, HALF_MAX_RELATIVE_E
 use crate::reference::Samples;
 use ::half::f16;
 use skylut::mapping::{LutDomain, LutSizes};
-use skylut::{Atmosphere, InscatterEncoding, Luts, Precision};
+use skylut::{Atmosphere, InscatterEncoding, LutParts, Luts, Precision};
 use std::time::Duration;
 
 /// What to bake.
@@ -119,7 +119,7 @@ pub struct BakeReport {
 /// The baked optical-depth table as a [`Luts`] without inscatter, so that the inscatter pass
 /// reads it through the runtime's own lookups (`Luts::optical_depth_to_top`).
 fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_depth: Vec<[f32; 3]>, rayleigh_column: Vec<f32>) -> Luts {
-    Luts {
+    Luts::from_parts(LutParts {
         atmosphere: atmosphere.clone(),
         sizes: options.sizes,
         domain: options.domain,
@@ -131,14 +131,15 @@ fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_de
         rayleigh: Vec::new(),
         mie: Vec::new(),
         multiple: None,
-    }
+    })
 }
 
 /// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
 /// saved ones; half tables follow [`half_storage`]'s policy, which either picks a storage scale
 /// or falls back to float, and every fallback or imprecise value is reported in
 /// `report.notices` (the CLI prints them) — never a silent Inf or banding.
-fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Luts, BakeReport) {
+fn finish(luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Luts, BakeReport) {
+    let mut luts = luts.into_parts();
     if !luts.atmosphere.mie_enabled {
         luts.mie = Vec::new();
     }
@@ -159,5 +160,5 @@ fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Lut
             }
         }
     }
-    (luts, report)
+    (Luts::from_parts(luts), report)
 }

@@ -185,7 +185,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
                 on_pass("scattering_density");
                 let (gathered_r, gathered_m) = scattering_density(luts, &grid, m.directions, &previous, &bounce);
                 on_pass("multiple_scattering");
-                let a = &luts.atmosphere;
+                let a = luts.atmosphere();
                 let order_radiance = integrate_along_rays(luts, &grid, &rule, |r, mu, mu_s, nu, hits, h| {
                     let uvwz = inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes);
                     let (g_r, g_m) = (table_4d(&gathered_r, &grid.sizes, uvwz), table_4d(&gathered_m, &grid.sizes, uvwz));
@@ -215,7 +215,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
             on_pass("psi_ms");
             let psi = psi_ms(luts, m.psi_size, m.directions, &rule);
             on_pass("multiple_scattering");
-            let a = &luts.atmosphere;
+            let a = luts.atmosphere();
             let table = integrate_along_rays(luts, &grid, &rule, |r, _mu, mu_s, _nu, _hits, h| {
                 let psi = psi.lookup(&grid.planet, r, mu_s);
                 let (sr, sm) = (a.rayleigh_scattering_at(h), a.mie_scattering_at(h));
@@ -251,9 +251,9 @@ struct Grid {
 
 impl Grid {
     fn new(luts: &Luts, options: &BakeOptions) -> Grid {
-        let planet = planet_for(&luts.atmosphere, &options.domain);
+        let planet = planet_for(luts.atmosphere(), &options.domain);
         let sizes = options.multiple.sizes;
-        let lut_sizes = sizes.as_lut_sizes(&luts.sizes);
+        let lut_sizes = sizes.as_lut_sizes(&luts.sizes());
         let [w, h, d] = sizes.extent();
         // The bottom row's ground rays are baked GROUND_ROW_HEIGHT above the ground: at r = bottom
         // the mapping's ground half is degenerate (every ray of length 0, straight down), and a
@@ -308,7 +308,7 @@ impl Source {
         match self {
             Source::Single => {
                 let (rayleigh, mie) = luts.inscatter(r, mu, mu_s, nu, hits);
-                let a = &luts.atmosphere;
+                let a = luts.atmosphere();
                 let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(a.mie_phase, a.mie_g, nu));
                 std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m)
             }
@@ -333,7 +333,7 @@ enum GroundIrradiance {
 
 impl GroundIrradiance {
     fn at_ground(&self, luts: &Luts, grid: &Grid, mu_s: f64) -> [f64; 3] {
-        let bottom = luts.atmosphere.bottom_radius;
+        let bottom = luts.atmosphere().bottom_radius;
         match self {
             GroundIrradiance::Direct => luts.sun_irradiance(bottom, mu_s),
             GroundIrradiance::Table(table) => bilinear_irradiance(table, &grid.planet, &grid.irradiance_sizes, bottom, mu_s),
@@ -366,7 +366,7 @@ fn bilinear_irradiance(table: &[[f64; 3]], planet: &Planet, sizes: &IrradianceSi
 /// Radiance arriving at radius r from direction `dir` (sun at μs), of `source` plus the ground's
 /// Lambertian reflection of `bounce` where the direction hits the ground.
 fn incoming(luts: &Luts, grid: &Grid, source: &Source, bounce: Option<&GroundIrradiance>, r: f64, mu_s: f64, dir: &Direction) -> [f64; 3] {
-    let a = &luts.atmosphere;
+    let a = luts.atmosphere();
     let nu = dir.nu(mu_s);
     let hits = ray_hits_ground(r, dir.mu, a.bottom_radius);
     let mut l = source.radiance(luts, grid, r, dir.mu, mu_s, nu, hits);
@@ -388,7 +388,7 @@ fn incoming(luts: &Luts, grid: &Grid, source: &Source, bounce: Option<&GroundIrr
 /// height (1.2 km for Mie) between height rows kilometres apart — the ray integral multiplies
 /// them by the exact scattering coefficients at its nodes.
 fn scattering_density(luts: &Luts, grid: &Grid, bands: u32, previous: &Source, bounce: &GroundIrradiance) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
-    let a = &luts.atmosphere;
+    let a = luts.atmosphere();
     // Step 1: the incoming radiance per (r, μs) pair, over the gathering sphere at its r.
     let pairs = grid.pairs();
     let directions_by_pair: Vec<Vec<Direction>> = pairs.iter().map(|&(r, _)| gathering_directions(bands, r, a.bottom_radius)).collect();
@@ -436,7 +436,7 @@ fn integrate_along_rays<F>(luts: &Luts, grid: &Grid, rule: &[(f64, f64)], densit
 where
     F: Fn(f64, f64, f64, f64, bool, f64) -> [f64; 3] + Sync,
 {
-    let bottom = luts.atmosphere.bottom_radius;
+    let bottom = luts.atmosphere().bottom_radius;
     grid.texels
         .par_iter()
         .map(|t| {
@@ -517,8 +517,8 @@ impl PsiTable {
 /// direction), and the transfer f_ms = the fraction of isotropically scattered light scattered
 /// again; Ψ = L₂ / (1 − f_ms) sums the geometric series of all orders ≥ 2.
 pub fn psi_ms(luts: &Luts, size: u32, bands: u32, rule: &[(f64, f64)]) -> PsiTable {
-    let a = &luts.atmosphere;
-    let planet = planet_for(a, &luts.domain);
+    let a = luts.atmosphere();
+    let planet = planet_for(a, &luts.domain());
     let n = size as usize;
     let isotropic = 1.0 / (4.0 * PI);
     let values = (0..n * n)

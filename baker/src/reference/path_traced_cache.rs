@@ -307,7 +307,7 @@ fn rms_max(values: &[f64]) -> (f64, f64) {
 pub fn path_traced_summary(rows: &[PathTracedRow], luts: Option<&skylut::Luts>) -> String {
     // Tables of single scattering only are also compared with the single part (their own
     // error plus the path tracer's noise); with multiple scattering that comparison is moot.
-    let single_only = luts.is_some_and(|l| l.multiple.is_none());
+    let single_only = luts.is_some_and(|l| l.multiple().is_none());
     let mut text = String::from(
         "| group | rows | channel | path tracer's SE, RMS / max | orders ≥ 2 share, RMS / max | tables' error vs total, RMS / max |",
     );
@@ -386,8 +386,8 @@ pub fn path_traced_section(dir: &Path, luts: &skylut::Luts) -> Result<Option<Str
     );
     md += &format!(
         "Per group and channel (rows with a zero total, a ground viewer looking down, left out): the path tracer's relative SE of the total, the share of orders ≥ 2 in the total, and the default tables ({}) against the path-traced total{}:\n\n",
-        if luts.multiple.is_some() { "with multiple scattering" } else { "single scattering only" },
-        if luts.multiple.is_some() { "" } else { " and its single-scattering part" }
+        if luts.multiple().is_some() { "with multiple scattering" } else { "single scattering only" },
+        if luts.multiple().is_some() { "" } else { " and its single-scattering part" }
     );
     md += &path_traced_summary(&rows, Some(luts));
     if !irradiance.is_empty() {

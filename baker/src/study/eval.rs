@@ -198,7 +198,7 @@ pub fn sun_group(q: &Query) -> &'static str {
 /// Errors of `luts` over `queries` against `reference` (same order), grouped as in the module
 /// doc (a scene profile passes only the queries of its domain).
 pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample]) -> GroupErrors {
-    let bottom = luts.atmosphere.bottom_radius;
+    let bottom = luts.atmosphere().bottom_radius;
     let mut groups: [[Vec<f64>; 3]; 6] = Default::default();
     const SKY: usize = 0;
     const HORIZON: usize = 1;
@@ -475,7 +475,7 @@ pub fn measure(
     };
     let measured = Measured {
         config: config.clone(),
-        table_bytes: table_bytes(&luts.sizes, luts.precision, luts.has_mie()),
+        table_bytes: table_bytes(&luts.sizes(), luts.precision(), luts.has_mie()),
         file_bytes,
         bake_gpu_s,
         bake_cpu_s,
@@ -556,7 +556,7 @@ pub struct AerialRow {
 /// Each aerial-perspective mode of `luts` against the reference over [`aerial_segments`].
 pub fn aerial_study(luts: &Luts) -> Vec<AerialRow> {
     use rayon::prelude::*;
-    let atmosphere = &luts.atmosphere;
+    let atmosphere = luts.atmosphere();
     let segments = aerial_segments();
     let start = Instant::now();
     let reference: Vec<RaySample> = segments

@@ -121,7 +121,7 @@ pub fn total_errors(luts: &Luts, rows: &[PathTracedRow]) -> Vec<(&'static str, G
 /// Relative errors of the ground irradiance (direct sun + sky light on a horizontal surface) of
 /// `luts` against the path tracer's, for suns up to 90°.
 pub fn irradiance_errors(luts: &Luts, rows: &[PathTracedIrradianceRow]) -> Vec<f64> {
-    let bottom = luts.atmosphere.bottom_radius;
+    let bottom = luts.atmosphere().bottom_radius;
     let mut errors = Vec::new();
     for row in rows.iter().filter(|r| r.sun_zenith_deg <= 90.0) {
         let r = bottom + row.height_m;
@@ -146,7 +146,7 @@ pub fn run(single: &Luts, base: &BakeOptions, configs: &[MultipleConfig], rows: 
         let options = BakeOptions { multiple: config.options, ..*base };
         let start = Instant::now();
         let mut luts = single.clone();
-        luts.multiple = bake_multiple_cpu(single, &options, &|_| {});
+        luts.set_multiple(bake_multiple_cpu(single, &options, &|_| {}));
         let bake_cpu_s = start.elapsed().as_secs_f64();
         let bytes = table_bytes(&luts);
         let groups = total_errors(&luts, rows);
@@ -159,8 +159,8 @@ pub fn run(single: &Luts, base: &BakeOptions, configs: &[MultipleConfig], rows: 
                     .filter(|r| r.group == group && r.total.mean[1] > 0.0)
                     .map(|r| {
                         let (mu, mu_s, nu) = r.query.cosines();
-                        let hits = skylut::geometry::ray_hits_ground(luts.atmosphere.bottom_radius + r.query.height_m, mu, luts.atmosphere.bottom_radius);
-                        luts.multiple_radiance(luts.atmosphere.bottom_radius + r.query.height_m, mu, mu_s, nu, hits)[1] / r.total.mean[1]
+                        let hits = skylut::geometry::ray_hits_ground(luts.atmosphere().bottom_radius + r.query.height_m, mu, luts.atmosphere().bottom_radius);
+                        luts.multiple_radiance(luts.atmosphere().bottom_radius + r.query.height_m, mu, mu_s, nu, hits)[1] / r.total.mean[1]
                     })
                     .collect();
                 (group, if shares.is_empty() { 0.0 } else { shares.iter().sum::<f64>() / shares.len() as f64 })
@@ -180,7 +180,7 @@ pub fn run(single: &Luts, base: &BakeOptions, configs: &[MultipleConfig], rows: 
 
 /// Bytes of a set's multiple-scattering files as saved (0 without them).
 fn table_bytes(luts: &Luts) -> u64 {
-    if luts.multiple.is_none() {
+    if luts.multiple().is_none() {
         return 0;
     }
     let dir = std::env::temp_dir().join(format!("skylut-multiple-bytes-{}", std::process::id()));

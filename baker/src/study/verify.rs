@@ -288,7 +288,7 @@ impl ReferenceAnswers {
 /// Whether a query lies in what `luts` covers: its heights (a profile's restricted domain) and
 /// its sun zeniths.
 pub fn in_domain(luts: &Luts, q: &Query) -> bool {
-    q.height_m <= luts.planet().max_view_height && q.sun_zenith_deg <= luts.atmosphere.max_sun_zenith_deg
+    q.height_m <= luts.planet().max_view_height && q.sun_zenith_deg <= luts.atmosphere().max_sun_zenith_deg
 }
 
 /// One group's result.

@@ -163,18 +163,18 @@ pub fn check_non_negative(what: &str, values: &[f64]) -> Result<(), String> {
 /// finite and ≥ 0.
 pub fn check_tables(what: &str, luts: &Luts) -> Result<(), String> {
     let bad = |v: &f32| !(v.is_finite() && *v >= 0.0);
-    if let Some(i) = luts.optical_depth.iter().position(|t| t.iter().any(bad)) {
-        return Err(format!("{what}: optical depth texel {i} = {:?}", luts.optical_depth[i]));
+    if let Some(i) = luts.optical_depth().iter().position(|t| t.iter().any(bad)) {
+        return Err(format!("{what}: optical depth texel {i} = {:?}", luts.optical_depth()[i]));
     }
-    if let Some(i) = luts.rayleigh_column.iter().position(bad) {
-        return Err(format!("{what}: Rayleigh column texel {i} = {}", luts.rayleigh_column[i]));
+    if let Some(i) = luts.rayleigh_column().iter().position(bad) {
+        return Err(format!("{what}: Rayleigh column texel {i} = {}", luts.rayleigh_column()[i]));
     }
-    for (name, table) in [("rayleigh", &luts.rayleigh), ("mie", &luts.mie)] {
+    for (name, table) in [("rayleigh", luts.rayleigh()), ("mie", luts.mie())] {
         if let Some(i) = table.iter().position(|t| t.iter().any(bad)) {
             return Err(format!("{what}: {name} inscatter texel {i} = {:?}", table[i]));
         }
     }
-    if let Some(m) = &luts.multiple {
+    if let Some(m) = &luts.multiple() {
         for (name, table) in [("multiple radiance", &m.radiance), ("sky irradiance", &m.irradiance)] {
             if let Some(i) = table.iter().position(|t| t.iter().any(bad)) {
                 return Err(format!("{what}: {name} texel {i} = {:?}", table[i]));

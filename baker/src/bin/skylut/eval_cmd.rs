@@ -208,7 +208,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         let _spinner = Progress::after_a_second("default multiple scattering");
         let options = skylut_baker::BakeOptions { multiple: skylut_baker::multiple_study::multiple_sweep(false).into_iter().find(|c| c.name == format!("orders-{}", skylut_baker::bake::multiple::DEFAULT_ORDERS)).map(|c| c.options).unwrap_or_default(), ..skylut_baker::BakeOptions::default() };
         let mut luts = default_luts.clone();
-        luts.multiple = skylut_baker::bake::multiple::bake_multiple_cpu(&default_luts, &options, &|_| {});
+        luts.set_multiple(skylut_baker::bake::multiple::bake_multiple_cpu(&default_luts, &options, &|_| {}));
         luts
     };
     if let Some(section) = skylut_baker::reference::path_traced_cache::path_traced_section(&accuracy_dir, &shipped)? {

@@ -381,7 +381,7 @@ fn bake(args: BakeArgs) -> Result<(), String> {
     let progress = progress::Progress::after_a_second(&format!("writing {}", args.out.display()));
     skylut::save_luts(&args.out, &luts).map_err(|e| e.to_string())?;
     progress.finish();
-    outln!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere.config_hash()[..16]);
+    outln!("wrote {} (config hash {})", args.out.display(), &luts.atmosphere().config_hash()[..16]);
     if let Some(plan) = plan {
         let path = args.out.join("plan.toml");
         skylut_baker::eval::write_atomic(&path, plan.describe().as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
@@ -470,8 +470,8 @@ fn profile_plan(args: &BakeArgs, name: &str, atmosphere: &Atmosphere) -> Result<
 
 fn info(dir: &Path) -> Result<(), String> {
     let luts = skylut::load_luts(dir).map_err(|e| e.to_string())?;
-    let s = luts.sizes;
-    let a = &luts.atmosphere;
+    let s = luts.sizes();
+    let a = luts.atmosphere();
     let file_size = |name: &str| std::fs::metadata(dir.join(name)).map(|m| m.len()).unwrap_or(0);
     outln!("directory: {}", dir.display());
     outln!("format version: {}", skylut::format::FORMAT_VERSION);
@@ -489,16 +489,16 @@ fn info(dir: &Path) -> Result<(), String> {
         s.inscatter_mu_s,
         s.inscatter_mu,
         s.inscatter_r,
-        skylut::format::precision_name(luts.precision),
+        skylut::format::precision_name(luts.precision()),
         file_size(skylut::format::INSCATTER_FILE)
     );
     outln!(
         "inscatter domain: {} mapping, view heights 0–{} m{}",
-        luts.domain.parameterization.name(),
+        luts.domain().parameterization.name(),
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
-    match &luts.multiple {
+    match &luts.multiple() {
         Some(m) => {
             let [w, h, d] = m.sizes.extent();
             outln!(
@@ -508,7 +508,7 @@ fn info(dir: &Path) -> Result<(), String> {
                 m.sizes.mu,
                 m.sizes.r,
                 m.method.name(),
-                skylut::format::precision_name(luts.precision),
+                skylut::format::precision_name(luts.precision()),
                 file_size(skylut::format::MULTIPLE_FILE)
             );
             outln!(
@@ -556,7 +556,7 @@ fn sample(args: SampleArgs) -> Result<(), String> {
                 let mu_s = q.sun_zenith_deg.to_radians().cos();
                 let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
                 if args.reference {
-                    return Ok(skylut_baker::reference::sky_sample(&luts.atmosphere, q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE));
+                    return Ok(skylut_baker::reference::sky_sample(luts.atmosphere(), q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE));
                 }
                 match q.distance {
                     None => Ok(luts.sample(q.height, mu, mu_s, nu, None)),

@@ -40,14 +40,14 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
         return Err("--queries 0: need at least one query".into());
     }
     let luts = skylut::load_luts(&args.dir).map_err(|e| e.to_string())?;
-    let hash = luts.atmosphere.config_hash();
+    let hash = luts.atmosphere().config_hash();
     let (reference, source) = if args.against == "reference" {
         let n = args.queries.unwrap_or(DEFAULT_REFERENCE_QUERIES);
         // The eval's proportion of low-sun queries (1 200 to 2 000).
         let low_sun = n * skylut_baker::eval::LOW_SUN_QUERIES / skylut_baker::eval::STANDARD_QUERIES;
         let progress = crate::progress::Progress::bar((n + low_sun) as u64, "reference answers");
         let start = std::time::Instant::now();
-        let reference = ReferenceAnswers::compute_with_progress(&luts.atmosphere, n, low_sun, &|k| progress.inc(k as u64));
+        let reference = ReferenceAnswers::compute_with_progress(luts.atmosphere(), n, low_sun, &|k| progress.inc(k as u64));
         progress.finish();
         (
             reference,
