@@ -4,23 +4,31 @@
 //! - **Per-set constants once** ([`HotPath::new`], kept by `Sky`): the planet, H, the sun-axis
 //!   constant, the normalization model's scale height and k = β_R·c₀ per channel.
 //! - **Per viewer once** ([`Viewer`]): everything that depends only on the viewer's height and
-//!   the sun (the height and sun-zenith texels, the sunlight at the viewer); the batch calls
-//!   build it once for all their views.
-//! - **The ray's scalar geometry in f64**, exactly the operations of `mapping.rs` and `lut.rs`
-//!   (cosines, ground/sky decision, table coordinates, texel choice): a dozen operations, and
-//!   the ones whose f32 rounding would flip a texel or a ground/sky decision near the horizon.
-//! - **The bulk in f32 over fixed-size arrays** that the compiler vectorizes, without
-//!   allocation: the trilinear texel sums ([`InscatterTexels`]), the 16-node Simpson column of
-//!   the normalization model ([`sunlit_model_column`]), the geometric sun-axis blend and every
-//!   exponential (Cephes-style polynomials, [`exp_f32`], [`ln_f32`], [`exp_m1_f32`], within a
-//!   few ulp of the correctly rounded values, tested below).
+//!   the sun (the height and sun-zenith texels, the sunlight at the viewer, the
+//!   optical-depth rows: [`RayOrigin`]); the batch calls build it once for all their views,
+//!   the scalar calls keep the last one per thread ([`HotPath::viewer_for`],
+//!   [`HotPath::origin_for`]: a loop of scalar calls from one viewer costs what a batch does).
+//! - **The ray's scalar geometry in f64**, the operations of `mapping.rs` and `lut.rs`
+//!   (cosines, ground/sky decision, table coordinates, texel choice) with their square roots
+//!   shared: D = (rμ)² − (r² − bottom²) decides the ground, S = √(D + H²) and √D give the
+//!   inscatter mapping's distance and both optical-depth lookups of a whole ray (its far end
+//!   at the ground is at zenith cosine −√D/bottom). The ground/sky decision and the view's
+//!   normalization are the f64 path's exact expressions (a flip near the horizon would be a
+//!   different ray); the rest differs from it by f64 rounding.
+//! - **The bulk in f32**, without allocation: each inscatter texel's two sun columns as one
+//!   run of 8 floats summed in glam's SIMD `Vec4` ([`InscatterTexels::columns`]), the
+//!   optical-depth table as pre-paired texels (one 32-byte run per row, summed in f64), the
+//!   16-node Simpson column of the normalization model ([`sunlit_model_column`]), the
+//!   geometric sun-axis blend and every exponential (Cephes-style polynomials, [`exp_f32`],
+//!   [`ln_f32`], [`exp_m1_f32`], within a few ulp of the correctly rounded values, tested
+//!   below; the 4-lane ones in SSE2 vectors on x86_64, [`exp4`]).
 //! - Rays that the planet's shadow cuts (a set with the shadow model, part of the ray behind
 //!   the terminator: only with the sun low) evaluate the normalization with the f64
 //!   [`inscatter_normalization`] itself; tables with the study-only linear parameterization go
 //!   through the f64 path whole.
 //!
 //! The results equal the f64 path's to ≤ 10⁻⁵ relative over the stability suite's domain
-//! (`tests/tests/sky_f32.rs` states the bound and its floor); `baker/benches/cpu_api.rs`
+//! (`tests/tests/stability.rs`, `hot_path_matches_the_f64_path`, states the bound); `baker/benches/cpu_api.rs`
 //! measures both side by side.
 //!
 //! A set with multiple scattering adds its orders ≥ 2 from their own table over the same
@@ -55,7 +63,8 @@ pub(crate) struct HotPath {
     normalized: bool,
     shadow_model: bool,
     geometric_sun: bool,
-    /// The sun-attenuated model (`InscatterEncoding::sun_model`): evaluated by the f64 model.
+    /// The sun-attenuated model (`InscatterEncoding::sun_model`): the single scattering by the
+    /// f64 path (see [`HotPath::radiance_from`]).
     sun_model: bool,
     has_mie: bool,
     sun_attenuation: bool,
@@ -669,13 +678,29 @@ impl HotPath {
             (x.clamp(0.0, 1.0), d)
         };
         let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
-        let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
-        let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
-        let (rayleigh, mie) = self.stored(luts, &texels);
-        let norm = self.normalization(viewer, mu, nu, hits_ground, length);
-        let p_r = rayleigh_phase(nu) as f32;
-        let p_m = mie_phase(self.mie_phase, self.mie_g, nu) as f32;
-        let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m);
+        let rgb: [f32; 3] = if self.sun_model {
+            // The sun-attenuated model (format 4): its N spans f32's range and beyond (10³⁹ at
+            // twilight, on stored values in f32's subnormals, where the f32 sun blend turns
+            // linear): the f64 path's single scattering (`Luts::inscatter`) itself.
+            let (rayleigh, mie) = luts.inscatter(r, mu, viewer.mu_s, nu, hits_ground);
+            let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
+            std::array::from_fn(|c| (rayleigh[c] * p_r + mie[c] * p_m) as f32)
+        } else {
+            let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
+            let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
+            let (rayleigh, mie) = self.stored(luts, &texels);
+            let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
+            let rgb: [f32; 3] = match self.normalization(viewer, mu, nu, hits_ground, length) {
+                Normalization::F32(norm) => {
+                    let (p_r, p_m) = (p_r as f32, p_m as f32);
+                    std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m)
+                }
+                // N from the f64 model (rays the planet's shadow cuts) need not fit f32: the
+                // products in f64, as the f64 path forms them.
+                Normalization::F64(norm) => std::array::from_fn(|c| (norm[c] * rayleigh[c] as f64 * p_r + norm[c] * mie[c] as f64 * p_m) as f32),
+            };
+            rgb
+        };
         let mut radiance = Vec3::from_array(rgb);
         if let Some(m) = &luts.multiple {
             // The orders ≥ 2 (`MultipleScattering::radiance`): the table over the same mapping
@@ -716,31 +741,37 @@ impl HotPath {
     }
 
     /// The normalization model N of the ray (`normalization::inscatter_normalization`): in f32
-    /// for a wholly sunlit ray (one piece) of a set without the sun-attenuated model, else by
-    /// the f64 model.
+    /// for a wholly sunlit ray (one piece), else by the f64 model (a set with the
+    /// sun-attenuated model never gets here).
     #[inline(always)]
-    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> [f32; 3] {
+    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {
         if !self.normalized {
-            return [1.0; 3];
+            return Normalization::F32([1.0; 3]);
         }
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
-        if self.sun_model || (self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d)) {
+        if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
-            let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
-            return n.map(|x| x as f32);
+            return Normalization::F64(inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun));
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;
         let n = exp_m1_4(self.k.map(|k| -k * m));
-        std::array::from_fn(|c| {
+        Normalization::F32(std::array::from_fn(|c| {
             let k = self.k[c];
             // One sunlit piece: lit = whole, and the shadow floor max(lit, 1e-6·whole) is lit.
             let column = if k > 0.0 { -n[c] } else { m };
             let column = column.max(MIN_SHADOW_FRACTION as f32 * column);
             let n = if k > 0.0 { column / k } else { column };
             if hits_ground { n * viewer.sun_at_viewer[c] } else { n }
-        })
+        }))
     }
+}
+
+/// A ray's normalization N: from the f32 model column, or from the f64 model (whose values
+/// may lie outside f32's range).
+enum Normalization {
+    F32([f32; 3]),
+    F64([f64; 3]),
 }
 
 /// [`HotPath::optical_depth`]: the table's texel pairs.
