@@ -561,7 +561,7 @@ impl HotPath {
         let d_min = p.top_radius - p.bottom_radius;
         let d = distance_to_top(p.bottom_radius, mu_s, p.top_radius);
         let a = (d - d_min) / (self.horizon_length - d_min);
-        let x_mu_s = ((1.0 - a / self.big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0);
+        let x_mu_s = crate::mapping::warp_mu_s_unit(((1.0 - a / self.big_a).max(0.0) / (1.0 + a)).clamp(0.0, 1.0));
         let u_mu_s = texel_centre_from_unit(x_mu_s, s.inscatter_mu_s);
         let (z0, z1, fz) = texel_pair(u_r, s.inscatter_r as usize);
         let (x0, x1, fx) = texel_pair(u_mu_s, s.inscatter_mu_s as usize);
@@ -691,13 +691,13 @@ impl HotPath {
             let (rayleigh, mie) = self.stored(luts, &texels);
             let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
             let rgb: [f32; 3] = match self.normalization(viewer, mu, nu, hits_ground, length) {
-                Normalization::F32(norm) => {
+                Normalization::F32(norm, norm_mie) => {
                     let (p_r, p_m) = (p_r as f32, p_m as f32);
-                    std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm[c] * mie[c] * p_m)
+                    std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m)
                 }
                 // N from the f64 model (rays the planet's shadow cuts) need not fit f32: the
                 // products in f64, as the f64 path forms them.
-                Normalization::F64(norm) => std::array::from_fn(|c| (norm[c] * rayleigh[c] as f64 * p_r + norm[c] * mie[c] as f64 * p_m) as f32),
+                Normalization::F64(norm, norm_mie) => std::array::from_fn(|c| (norm[c] * rayleigh[c] as f64 * p_r + norm_mie[c] * mie[c] as f64 * p_m) as f32),
             };
             rgb
         };
@@ -744,34 +744,37 @@ impl HotPath {
     /// for a wholly sunlit ray (one piece), else by the f64 model (a set with the
     /// sun-attenuated model never gets here).
     #[inline(always)]
+    /// Returns the Rayleigh and the Mie table's N.
     fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {
         if !self.normalized {
-            return Normalization::F32([1.0; 3]);
+            return Normalization::F32([1.0; 3], [1.0; 3]);
         }
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
         if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
-            return Normalization::F64(inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun));
+            let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
+            return Normalization::F64(n.rayleigh, n.mie);
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;
         let n = exp_m1_4(self.k.map(|k| -k * m));
-        Normalization::F32(std::array::from_fn(|c| {
+        let norm = std::array::from_fn(|c| {
             let k = self.k[c];
             // One sunlit piece: lit = whole, and the shadow floor max(lit, 1e-6·whole) is lit.
             let column = if k > 0.0 { -n[c] } else { m };
             let column = column.max(MIN_SHADOW_FRACTION as f32 * column);
             let n = if k > 0.0 { column / k } else { column };
             if hits_ground { n * viewer.sun_at_viewer[c] } else { n }
-        }))
+        });
+        Normalization::F32(norm, norm)
     }
 }
 
-/// A ray's normalization N: from the f32 model column, or from the f64 model (whose values
-/// may lie outside f32's range).
+/// A ray's normalization N of the Rayleigh and of the Mie table: from the f32 model column
+/// (one N for both), or from the f64 model (whose values may lie outside f32's range).
 enum Normalization {
-    F32([f32; 3]),
-    F64([f64; 3]),
+    F32([f32; 3], [f32; 3]),
+    F64([f64; 3], [f64; 3]),
 }
 
 /// [`HotPath::optical_depth`]: the table's texel pairs.
