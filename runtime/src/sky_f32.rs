@@ -4,23 +4,31 @@
 //! - **Per-set constants once** ([`HotPath::new`], kept by `Sky`): the planet, H, the sun-axis
 //!   constant, the normalization model's scale height and k = β_R·c₀ per channel.
 //! - **Per viewer once** ([`Viewer`]): everything that depends only on the viewer's height and
-//!   the sun (the height and sun-zenith texels, the sunlight at the viewer); the batch calls
-//!   build it once for all their views.
-//! - **The ray's scalar geometry in f64**, exactly the operations of `mapping.rs` and `lut.rs`
-//!   (cosines, ground/sky decision, table coordinates, texel choice): a dozen operations, and
-//!   the ones whose f32 rounding would flip a texel or a ground/sky decision near the horizon.
-//! - **The bulk in f32 over fixed-size arrays** that the compiler vectorizes, without
-//!   allocation: the trilinear texel sums ([`InscatterTexels`]), the 16-node Simpson column of
-//!   the normalization model ([`sunlit_model_column`]), the geometric sun-axis blend and every
-//!   exponential (Cephes-style polynomials, [`exp_f32`], [`ln_f32`], [`exp_m1_f32`], within a
-//!   few ulp of the correctly rounded values, tested below).
+//!   the sun (the height and sun-zenith texels, the sunlight at the viewer, the
+//!   optical-depth rows: [`RayOrigin`]); the batch calls build it once for all their views,
+//!   the scalar calls keep the last one per thread ([`HotPath::viewer_for`],
+//!   [`HotPath::origin_for`]: a loop of scalar calls from one viewer costs what a batch does).
+//! - **The ray's scalar geometry in f64**, the operations of `mapping.rs` and `lut.rs`
+//!   (cosines, ground/sky decision, table coordinates, texel choice) with their square roots
+//!   shared: D = (rμ)² − (r² − bottom²) decides the ground, S = √(D + H²) and √D give the
+//!   inscatter mapping's distance and both optical-depth lookups of a whole ray (its far end
+//!   at the ground is at zenith cosine −√D/bottom). The ground/sky decision and the view's
+//!   normalization are the f64 path's exact expressions (a flip near the horizon would be a
+//!   different ray); the rest differs from it by f64 rounding.
+//! - **The bulk in f32**, without allocation: each inscatter texel's two sun columns as one
+//!   run of 8 floats summed in glam's SIMD `Vec4` ([`InscatterTexels::columns`]), the
+//!   optical-depth table as pre-paired texels (one 32-byte run per row, summed in f64), the
+//!   16-node Simpson column of the normalization model ([`sunlit_model_column`]), the
+//!   geometric sun-axis blend and every exponential (Cephes-style polynomials, [`exp_f32`],
+//!   [`ln_f32`], [`exp_m1_f32`], within a few ulp of the correctly rounded values, tested
+//!   below; the 4-lane ones in SSE2 vectors on x86_64, [`exp4`]).
 //! - Rays that the planet's shadow cuts (a set with the shadow model, part of the ray behind
 //!   the terminator: only with the sun low) evaluate the normalization with the f64
 //!   [`inscatter_normalization`] itself; tables with the study-only linear parameterization go
 //!   through the f64 path whole.
 //!
 //! The results equal the f64 path's to ≤ 10⁻⁵ relative over the stability suite's domain
-//! (`tests/tests/sky_f32.rs` states the bound and its floor); `baker/benches/cpu_api.rs`
+//! (`tests/tests/stability.rs`, `hot_path_matches_the_f64_path`, states the bound); `baker/benches/cpu_api.rs`
 //! measures both side by side.
 //!
 //! A set with multiple scattering adds its orders ≥ 2 from their own table over the same
@@ -35,7 +43,9 @@ use crate::normalization::{
     inscatter_normalization, NormalizationModel, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MIN_SUN_TRANSMITTANCE, MODEL_COLUMN_INTERVALS,
 };
 use crate::phase::{mie_phase, rayleigh_phase};
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec3, Vec4};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The per-set constants of the hot path (see the module doc).
 #[derive(Clone, Debug)]
@@ -53,7 +63,8 @@ pub(crate) struct HotPath {
     normalized: bool,
     shadow_model: bool,
     geometric_sun: bool,
-    /// The sun-attenuated model (`InscatterEncoding::sun_model`): evaluated by the f64 model.
+    /// The sun-attenuated model (`InscatterEncoding::sun_model`): the single scattering by the
+    /// f64 path (see [`HotPath::radiance_from`]).
     sun_model: bool,
     has_mie: bool,
     sun_attenuation: bool,
@@ -67,9 +78,59 @@ pub(crate) struct HotPath {
     model: NormalizationModel,
     mie_phase: MiePhase,
     mie_g: f64,
+    /// The optical-depth table as texel pairs: entry (row, i) holds texels i and i + 1 of the
+    /// row (the last texel twice at the row's end), each RGB and a zero lane: one 32-byte run
+    /// per row of a lookup (32 bytes × 256 × 64 = 512 KiB for the default set).
+    optical_depth: Box<[[f32; 8]]>,
+    /// Its width (μ texels).
+    optical_depth_width: usize,
+    /// The optical-depth rows at the ground (the far end of every ground ray).
+    ground_rows: Rows,
+    /// The ground end's μ-axis map: top − bottom (m, the shortest distance to the top) and
+    /// 1/(H − (top − bottom)) (m⁻¹).
+    ground_d_min: f64,
+    ground_inv_range: f64,
+    /// H² = top² − bottom² (m²).
+    horizon_squared: f64,
+    /// This set's key in the per-thread caches of the scalar calls: unique per
+    /// [`HotPath::new`] (a clone, of the same tables, shares it).
+    id: u64,
     /// The CPU has AVX2 (the entry points then run their AVX2-compiled copies).
     #[cfg(target_arch = "x86_64")]
     avx2: bool,
+}
+
+/// Distinguishes the hot paths of different sets in the per-thread caches ([`HotPath::id`]).
+static NEXT_ID: AtomicU64 = AtomicU64::new(0);
+
+/// A scalar call's per-viewer key: the set, the height's and the sun's bits.
+type ViewerKey = (u64, u32, [u32; 3]);
+
+thread_local! {
+    /// The last viewer a scalar `sky_radiance` built on this thread (see
+    /// [`HotPath::viewer_for`]).
+    static LAST_VIEWER: Cell<Option<(ViewerKey, DVec3, Viewer)>> = const { Cell::new(None) };
+    /// The last ray origin a scalar whole-ray `transmittance` built on this thread.
+    static LAST_ORIGIN: Cell<Option<((u64, u32), RayOrigin)>> = const { Cell::new(None) };
+}
+
+/// Three optical-depth rows (offsets into the table), their weights, and ρ at their radius.
+type Rows = ([usize; 3], [f64; 3], f64);
+
+/// What a whole-ray optical-depth lookup from one viewer radius shares between its rays (see
+/// [`HotPath::whole_ray_tau`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayOrigin {
+    /// Viewer radius (m), in [bottom, top].
+    r: f64,
+    /// (r − bottom)(r + bottom) (m²).
+    r2_minus_bottom2: f64,
+    /// The optical-depth rows at r.
+    rows: Rows,
+    /// The μ-axis map at r: top − r (m) and 1/(ρ + H − (top − r)) (m⁻¹; 0 where that range is
+    /// empty, as `mapping::optical_depth_uv`'s 0).
+    d_min: f64,
+    inv_range: f64,
 }
 
 /// What the hot path precomputes for one viewer height and sun: see [`HotPath::viewer`].
@@ -91,8 +152,9 @@ pub(crate) struct Viewer {
     /// (unused without one).
     multiple_z: (usize, usize, f64),
     multiple_x: (usize, usize, f32, f32),
-    /// The optical-depth rows at r (the whole ray's τ normalizes the multiple scattering).
-    rows: ([usize; 3], [f64; 3], f64),
+    /// The optical-depth rows and μ map at r (the whole ray's τ weights the multiple
+    /// scattering).
+    origin: RayOrigin,
 }
 
 /// The texels and weights of one inscatter lookup: 8 (ν, μ, r) texels per sun-zenith column,
@@ -108,51 +170,50 @@ pub(crate) struct InscatterTexels {
 }
 
 impl InscatterTexels {
-    /// The largest index the lookup reads in a table (the (ν, μ, r) texel with the larger of
-    /// each pair is the last base, the larger sun column the last column).
+    /// Both sun-zenith columns of `table`, each the trilinear sum over (ν, μ, r): (first,
+    /// second), not clamped. A (ν, μ, r) texel's two columns are adjacent (x1 = x0 + 1, as
+    /// `texel_pair` picks them in a table ≥ 2 wide), so each of the 8 texels is one run of 8
+    /// floats (the two RGB triples and 2 floats past them, unused), summed lane by lane: the
+    /// same operations, in the same order, as one texel at a time (the fallback below). A lookup whose last run
+    /// would end past the table (its last texel), or a 1-wide sun axis, reads texel by texel.
     #[inline(always)]
-    fn max_index(&self) -> usize {
-        self.base[7] + self.columns[0].max(self.columns[1])
-    }
-
-    /// One sun-zenith column of `table`: the trilinear sum over (ν, μ, r), clamped at ≥ 0
-    /// (the f64 path's `max(0)` after the ν blend). `table` must hold `max_index() + 1`
-    /// texels (checked once per table by [`InscatterTexels::checked`]).
-    #[inline(always)]
-    fn column(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
-        self.column_unclamped(table, x).max(Vec3A::ZERO)
-    }
-
-    /// [`InscatterTexels::column`] without the clamp.
-    #[inline(always)]
-    fn column_unclamped(&self, table: &[[f32; 3]], x: usize) -> Vec3A {
-        let mut sum = Vec3A::ZERO;
-        for i in 0..8 {
-            // SAFETY: `checked` asserted base[i] + x ≤ max_index() < table.len().
-            let t = unsafe { *table.get_unchecked(self.base[i] + x) };
-            sum += self.weight[i] * Vec3A::from_array(t);
+    fn columns(&self, table: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+        let flat: &[f32] = bytemuck::cast_slice(table);
+        let [x0, x1] = self.columns;
+        // base[7] is the largest base (the larger texel of each pair: see `texels_4d`).
+        if x1 == x0 + 1 && 3 * (self.base[7] + x0) + 8 <= flat.len() {
+            // Two 4-lane SIMD sums (glam's `Vec4`): lanes 0–2 of `lo` the first column,
+            // lane 3 of `lo` and 0–1 of `hi` the second.
+            let (mut lo, mut hi) = (Vec4::ZERO, Vec4::ZERO);
+            for i in 0..8 {
+                let start = 3 * (self.base[i] + x0);
+                // SAFETY: start + 8 ≤ 3·(base[7] + x0) + 8 ≤ flat.len() (checked above).
+                let run = unsafe { flat.get_unchecked(start..start + 8) };
+                let w = Vec4::splat(self.weight[i]);
+                lo += w * Vec4::from_slice(&run[..4]);
+                hi += w * Vec4::from_slice(&run[4..]);
+            }
+            return ([lo.x, lo.y, lo.z], [lo.w, hi.x, hi.y]);
         }
-        sum
-    }
-
-    /// `table` after checking that it holds every texel this lookup reads (the one bounds
-    /// check of the lookup; the indices are built below the table's extent, so it only fails
-    /// on a table of the wrong length).
-    #[inline(always)]
-    fn checked<'a>(&self, table: &'a [[f32; 3]]) -> &'a [[f32; 3]] {
-        assert!(self.max_index() < table.len(), "inscatter table of {} texels read at {}", table.len(), self.max_index());
-        table
+        let mut a = [0.0f32; 3];
+        let mut b = [0.0f32; 3];
+        for i in 0..8 {
+            let (ta, tb) = (table[self.base[i] + x0], table[self.base[i] + x1]);
+            for c in 0..3 {
+                a[c] += self.weight[i] * ta[c];
+                b[c] += self.weight[i] * tb[c];
+            }
+        }
+        (a, b)
     }
 
     /// A table without normalization (plain RGB over the inscatter mapping, e.g. the
-    /// multiple scattering): linear along the sun axis too, not clamped (`multiple::table_4d`
-    /// clamps after the sun blend).
+    /// multiple scattering): linear along the sun axis too, clamped at ≥ 0 after it (as
+    /// `multiple::table_4d`).
     #[inline(always)]
-    pub(crate) fn linear(&self, table: &[[f32; 3]]) -> Vec3A {
-        let table = self.checked(table);
-        let a = self.column_unclamped(table, self.columns[0]);
-        let b = self.column_unclamped(table, self.columns[1]);
-        a * self.sun_weight_complement + b * self.sun_weight
+    pub(crate) fn linear(&self, table: &[[f32; 3]]) -> [f32; 3] {
+        let (a, b) = self.columns(table);
+        std::array::from_fn(|c| (a[c] * self.sun_weight_complement + b[c] * self.sun_weight).max(0.0))
     }
 }
 
@@ -184,6 +245,13 @@ impl HotPath {
             model,
             mie_phase: a.mie_phase,
             mie_g: a.mie_g,
+            optical_depth: optical_depth_pairs(luts),
+            optical_depth_width: luts.sizes.optical_depth_mu as usize,
+            ground_rows: optical_depth_rows_at(&planet, h, luts, planet.bottom_radius),
+            ground_d_min: d_min,
+            ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            horizon_squared: (planet.top_radius - planet.bottom_radius) * (planet.top_radius + planet.bottom_radius),
             #[cfg(target_arch = "x86_64")]
             avx2: std::arch::is_x86_feature_detected!("avx2"),
         }
@@ -255,22 +323,78 @@ impl HotPath {
     /// The three optical-depth rows and weights at radius r (quadratic in the row coordinate,
     /// as `Luts::optical_depth_texels`), as offsets into the table, and ρ(r).
     #[inline(always)]
-    fn optical_depth_rows(&self, luts: &Luts, r: f64) -> ([usize; 3], [f64; 3], f64) {
+    fn optical_depth_rows(&self, luts: &Luts, r: f64) -> Rows {
+        optical_depth_rows_at(&self.planet, self.horizon_length, luts, r)
+    }
+
+    /// The optical-depth rows and μ-axis map of a viewer at radius r (in [bottom, top]).
+    #[inline(always)]
+    pub(crate) fn ray_origin(&self, luts: &Luts, r: f64) -> RayOrigin {
         let p = &self.planet;
-        let rho = p.rho(r);
-        let v = texel_centre_from_unit((rho / self.horizon_length).clamp(0.0, 1.0), luts.sizes.optical_depth_r);
-        let (w, h) = (luts.sizes.optical_depth_mu as usize, luts.sizes.optical_depth_r as usize);
-        let y = (v * h as f64 - 0.5).clamp(0.0, (h - 1) as f64);
-        let (rows, wy) = if h >= 3 {
-            // y ≥ 0: y + 0.5 truncated is y rounded (half away from zero, as `round`).
-            let j = ((y + 0.5) as usize).clamp(1, h - 2);
-            let t = y - j as f64;
-            ([j - 1, j, j + 1], [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
-        } else {
-            let (y0, y1, fy) = texel_pair(v, h);
-            ([y0, y1, y1], [1.0 - fy, fy, 0.0])
-        };
-        (rows.map(|j| j * w), wy, rho)
+        let rows = self.optical_depth_rows(luts, r);
+        let d_min = p.top_radius - r;
+        let d_max = rows.2 + self.horizon_length;
+        RayOrigin {
+            r,
+            r2_minus_bottom2: (r - p.bottom_radius) * (r + p.bottom_radius),
+            rows,
+            d_min,
+            inv_range: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 },
+        }
+    }
+
+    /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): linear over
+    /// the two nearest μ columns, the rows' weights over r, summed in f64 (see
+    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0.
+    #[inline(always)]
+    fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
+        let n = self.optical_depth_width;
+        // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1), the
+        // pair (i0, i0 + 1) (one texel twice in a 1-wide table).
+        let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
+        let i0 = floor_index(coordinate).min(n.saturating_sub(2));
+        let f = if n < 2 { 0.0 } else { coordinate - i0 as i32 as f64 };
+        let (offsets, wy, _) = rows;
+        // Lanes 0–3 the first texel's sum, 4–7 the second's.
+        let mut sum = [0.0f64; 8];
+        for k in 0..3 {
+            let pair = &self.optical_depth[offsets[k] + i0];
+            let (wa, wb) = ((1.0 - f) * wy[k], f * wy[k]);
+            for l in 0..4 {
+                sum[l] += wa * pair[l] as f64;
+                sum[4 + l] += wb * pair[4 + l] as f64;
+            }
+        }
+        std::array::from_fn(|c| (sum[c] + sum[4 + c]).max(0.0))
+    }
+
+    /// τ of the whole ray of zenith cosine `mu` (in [−1, 1]) from `origin`, to the ground or
+    /// the top (the ground decision is `geometry::ray_hits_ground`'s expression). One square root for a ray to the top, two for a ground ray, shared by its
+    /// two lookups: with D = (rμ)² − (r² − bottom²) and S = √(D + H²), the distance to the
+    /// top is −rμ + S along the ray and rμ + S backwards; a ground ray meets the ground at
+    /// zenith cosine −√D/bottom, from where the top is S − √D away.
+    #[inline(always)]
+    fn whole_ray_tau(&self, origin: &RayOrigin, mu: f64) -> [f64; 4] {
+        let r_mu = origin.r * mu;
+        let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
+        let hits_ground = mu < 0.0 && discriminant >= 0.0;
+        let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
+        let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
+        self.whole_ray_tau_from(origin, r_mu, hits_ground, s, root)
+    }
+
+    /// [`HotPath::whole_ray_tau`] given rμ, the ground decision, S and (ground rays) √D.
+    #[inline(always)]
+    fn whole_ray_tau_from(&self, origin: &RayOrigin, r_mu: f64, hits_ground: bool, s: f64, root: f64) -> [f64; 4] {
+        if !hits_ground {
+            let x = ((-r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
+            return self.optical_depth_at(&origin.rows, x);
+        }
+        let x_viewer = ((r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
+        let x_ground = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
+        let far = self.optical_depth_at(&self.ground_rows, x_ground);
+        let near = self.optical_depth_at(&origin.rows, x_viewer);
+        std::array::from_fn(|c| (far[c] - near[c]).max(0.0))
     }
 
     /// Optical depth τ(r, μ) to the top (a ray that misses the ground), ≥ 0; `rows` from
@@ -311,9 +435,9 @@ impl HotPath {
     /// Transmittance of the view ray from a viewer at `height` (m) along `view` (ENU, any
     /// length): the whole ray, or its first `distance` metres. `Sky::transmittance`.
     #[inline(always)]
-    fn transmittance_portable(&self, luts: &Luts, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
+    fn transmittance_portable(&self, luts: &Luts, height_f32: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
         let p = &self.planet;
-        let height = (height as f64).max(0.0);
+        let height = (height_f32 as f64).max(0.0);
         let (r, mu, advanced) = if p.bottom_radius + height <= p.top_radius {
             let v = view.as_dvec3().normalize_or(DVec3::Z);
             (p.bottom_radius + height, v.z, 0.0)
@@ -323,8 +447,21 @@ impl HotPath {
             };
             ((p.bottom_radius + e.height).min(p.top_radius), e.mu, e.advanced)
         };
+        let Some(distance) = distance else {
+            let origin = if advanced == 0.0 { self.origin_for(luts, height_f32, r) } else { self.ray_origin(luts, r) };
+            return self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
+        };
         let rows = self.optical_depth_rows(luts, r);
-        self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), distance.map(|s| s as f64 - advanced), &rows)
+        self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
+    }
+
+    /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin`.
+    #[inline(always)]
+    fn whole_ray_transmittance(&self, origin: &RayOrigin, mu: f64) -> Vec3 {
+        let tau = self.whole_ray_tau(origin, mu);
+        // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
+        let t = exp4(tau.map(|t| -t as f32));
+        Vec3::new(t[0], t[1], t[2])
     }
 
     /// The transmittance of the ray (r, μ) over its first `distance` metres (None: whole);
@@ -367,12 +504,48 @@ impl HotPath {
             }
             return;
         }
-        let r = p.bottom_radius + h;
-        let rows = self.optical_depth_rows(luts, r);
+        let origin = self.ray_origin(luts, p.bottom_radius + h);
         for (o, &v) in out.iter_mut().zip(views) {
-            let mu = v.as_dvec3().normalize_or(DVec3::Z).z;
-            *o = self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), None, &rows);
+            let mu = unit(v).z;
+            *o = self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
         }
+    }
+
+    /// The normalized sun direction and the [`Viewer`] of a viewer at `height` (m, in the
+    /// atmosphere) with the sun towards `sun` (None: the sun is below the table's μs_min),
+    /// from this thread's one-entry cache when the last call asked for the same set, height
+    /// and sun (the per-viewer work is then skipped: a scalar call in a loop over views costs
+    /// what a batch element costs).
+    #[inline(always)]
+    fn viewer_for(&self, luts: &Luts, height: f32, sun: Vec3) -> Option<(DVec3, Viewer)> {
+        let key = (self.id, height.to_bits(), sun.to_array().map(f32::to_bits));
+        if let Some((k, sun, viewer)) = LAST_VIEWER.with(Cell::get) {
+            if k == key {
+                return Some((sun, viewer));
+            }
+        }
+        let sun = sun.as_dvec3().normalize_or(DVec3::Z);
+        if sun.z < self.planet.mu_s_min {
+            return None;
+        }
+        let viewer = self.viewer(luts, (height as f64).max(0.0), sun.z, true);
+        LAST_VIEWER.with(|c| c.set(Some((key, sun, viewer))));
+        Some((sun, viewer))
+    }
+
+    /// [`HotPath::ray_origin`] at r = bottom + `height` (m), from this thread's one-entry
+    /// cache as [`HotPath::viewer_for`].
+    #[inline(always)]
+    fn origin_for(&self, luts: &Luts, height: f32, r: f64) -> RayOrigin {
+        let key = (self.id, height.to_bits());
+        if let Some((k, origin)) = LAST_ORIGIN.with(Cell::get) {
+            if k == key {
+                return origin;
+            }
+        }
+        let origin = self.ray_origin(luts, r);
+        LAST_ORIGIN.with(|c| c.set(Some((key, origin))));
+        origin
     }
 
     /// The per-viewer part of a radiance lookup, for a viewer at `height` (m, in the
@@ -418,7 +591,7 @@ impl HotPath {
             sun_at_viewer: sun_at_viewer.map(|t| t.max(MIN_SUN_TRANSMITTANCE as f32)),
             multiple_z,
             multiple_x,
-            rows: self.optical_depth_rows(luts, r),
+            origin: self.ray_origin(luts, r),
         }
     }
 
@@ -428,6 +601,15 @@ impl HotPath {
     fn sky_radiance_portable(&self, luts: &Luts, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
         if self.linear {
             return f64_sky_radiance(luts, height, view, sun);
+        }
+        let h = (height as f64).max(0.0);
+        if self.planet.bottom_radius + h <= self.planet.top_radius {
+            // In the atmosphere: the batch's steps for one view, the viewer from the cache.
+            let Some((sun, viewer)) = self.viewer_for(luts, height, sun) else {
+                return Vec3::ZERO;
+            };
+            let v = unit(view);
+            return self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
         }
         let Some(e) = crate::sky::atmosphere_entry(&luts.atmosphere, height as f64, view.as_dvec3(), sun.as_dvec3()) else {
             return Vec3::ZERO;
@@ -460,7 +642,7 @@ impl HotPath {
         }
         let viewer = self.viewer(luts, h, sun.z, true);
         for (o, &v) in out.iter_mut().zip(views) {
-            let v = v.as_dvec3().normalize_or(DVec3::Z);
+            let v = unit(v);
             *o = self.radiance_from(luts, &viewer, v.z, v.dot(sun).clamp(-1.0, 1.0));
         }
     }
@@ -473,36 +655,52 @@ impl HotPath {
         let s = &luts.sizes;
         let r = viewer.r;
         let mu = mu.clamp(-1.0, 1.0);
-        let hits_ground = ray_hits_ground(r, mu, p.bottom_radius);
-        // mapping::inscatter_uvwz's u_μ, and the ray's length (lut.rs).
+        // mapping::inscatter_uvwz's u_μ, and the ray's length (lut.rs). D = (rμ)² − (r² −
+        // bottom²) decides the ground (`ray_hits_ground`'s expression); S = √(D + H²) is the
+        // sky half's distance term and, with √D, the whole ray's optical-depth lookups'.
         let r_mu = r * mu;
-        let discriminant = r_mu * r_mu - (r - p.bottom_radius) * (r + p.bottom_radius);
+        let discriminant = r_mu * r_mu - viewer.origin.r2_minus_bottom2;
+        let hits_ground = mu < 0.0 && discriminant >= 0.0;
+        let s_top = (discriminant + self.horizon_squared).max(0.0).sqrt();
+        let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
         let half = s.inscatter_mu / 2;
         // The unit coordinate of the ray's μ within its half (ground or sky) of the μ axis.
         let (x_mu, length) = if hits_ground {
-            let root = discriminant.max(0.0).sqrt();
             let d = -r_mu - root;
             let d_min = r - p.bottom_radius;
             let d_max = viewer.rho;
             let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
-            let length = if mu >= 0.0 { 0.0 } else { ((r - p.bottom_radius) * (r + p.bottom_radius) / (-r_mu + root)).max(0.0) };
+            let length = if mu >= 0.0 { 0.0 } else { (viewer.origin.r2_minus_bottom2 / (-r_mu + root)).max(0.0) };
             (x.clamp(0.0, 1.0), length)
         } else {
-            let h = self.horizon_length;
-            let d = -r_mu + (discriminant + h * h).max(0.0).sqrt();
-            let d_min = p.top_radius - r;
-            let d_max = viewer.rho + h;
-            let x = if d_max > d_min { (d - d_min) / (d_max - d_min) } else { 0.0 };
-            (x.clamp(0.0, 1.0), distance_to_top(r, mu, p.top_radius))
+            let d = (-r_mu + s_top).max(0.0);
+            let x = (d - viewer.origin.d_min) * viewer.origin.inv_range;
+            (x.clamp(0.0, 1.0), d)
         };
         let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
-        let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
-        let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
-        let (rayleigh, mie) = self.stored(luts, &texels);
-        let (norm, norm_mie) = self.normalization(viewer, mu, nu, hits_ground, length);
-        let p_r = rayleigh_phase(nu) as f32;
-        let p_m = mie_phase(self.mie_phase, self.mie_g, nu) as f32;
-        let rgb: [f32; 3] = std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m);
+        let rgb: [f32; 3] = if self.sun_model {
+            // The sun-attenuated model (format 4): its N spans f32's range and beyond (10³⁹ at
+            // twilight, on stored values in f32's subnormals, where the f32 sun blend turns
+            // linear): the f64 path's single scattering (`Luts::inscatter`) itself.
+            let (rayleigh, mie) = luts.inscatter(r, mu, viewer.mu_s, nu, hits_ground);
+            let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
+            std::array::from_fn(|c| (rayleigh[c] * p_r + mie[c] * p_m) as f32)
+        } else {
+            let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
+            let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
+            let (rayleigh, mie) = self.stored(luts, &texels);
+            let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
+            let rgb: [f32; 3] = match self.normalization(viewer, mu, nu, hits_ground, length) {
+                Normalization::F32(norm, norm_mie) => {
+                    let (p_r, p_m) = (p_r as f32, p_m as f32);
+                    std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m)
+                }
+                // N from the f64 model (rays the planet's shadow cuts) need not fit f32: the
+                // products in f64, as the f64 path forms them.
+                Normalization::F64(norm, norm_mie) => std::array::from_fn(|c| (norm[c] * rayleigh[c] as f64 * p_r + norm_mie[c] * mie[c] as f64 * p_m) as f32),
+            };
+            rgb
+        };
         let mut radiance = Vec3::from_array(rgb);
         if let Some(m) = &luts.multiple {
             // The orders ≥ 2 (`MultipleScattering::radiance`): the table over the same mapping
@@ -511,62 +709,52 @@ impl HotPath {
             let z = &m.sizes;
             let (w, h) = ((z.nu * z.mu_s) as usize, z.mu as usize);
             let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_of(z.mu / 2), viewer.multiple_z, viewer.multiple_x);
-            let stored = texels.linear(&m.radiance).max(Vec3A::ZERO);
-            let tau = self.whole_ray_optical_depth(luts, r, mu, hits_ground, length, &viewer.rows);
-            let opacity = exp_m1_4([-tau[0] as f32, -tau[1] as f32, -tau[2] as f32, 0.0]);
-            radiance += Vec3::new(-opacity[0] * stored.x, -opacity[1] * stored.y, -opacity[2] * stored.z);
+            let stored = texels.linear(&m.radiance);
+            let tau = self.whole_ray_tau_from(&viewer.origin, r_mu, hits_ground, s_top, root);
+            let opacity = exp_m1_4(tau.map(|t| -t as f32));
+            radiance += Vec3::new(-opacity[0] * stored[0], -opacity[1] * stored[1], -opacity[2] * stored[2]);
         }
         radiance
-    }
-
-    /// `Luts::whole_ray_optical_depth`: τ of the whole ray (r, μ) of length `length` (to the
-    /// ground or the top); `rows` at r.
-    #[inline(always)]
-    fn whole_ray_optical_depth(&self, luts: &Luts, r: f64, mu: f64, hits_ground: bool, length: f64, rows: &([usize; 3], [f64; 3], f64)) -> [f64; 3] {
-        if !hits_ground {
-            return self.optical_depth_with_rows(luts, r, mu, rows);
-        }
-        let r_d = radius_along_ray(r, mu, length);
-        let mu_d = if r_d > 0.0 { ((r * mu + length) / r_d).clamp(-1.0, 1.0) } else { mu };
-        let a = self.optical_depth_to_top(luts, r_d, -mu_d);
-        let b = self.optical_depth_with_rows(luts, r, -mu, rows);
-        std::array::from_fn(|c| (a[c] - b[c]).max(0.0))
     }
 
     /// The stored (normalized) Rayleigh and Mie values at `texels`, blended along the sun axis
     /// (geometrically with `geometric_sun`, as `normalization::sun_axis_blend`).
     #[inline(always)]
     fn stored(&self, luts: &Luts, texels: &InscatterTexels) -> ([f32; 3], [f32; 3]) {
+        // Each column clamped at ≥ 0 (the f64 path's `max(0)` after the ν blend).
         let mut a = [0.0f32; 8];
         let mut b = [0.0f32; 8];
-        let [x0, x1] = texels.columns;
-        let rayleigh = texels.checked(&luts.rayleigh);
-        a[..3].copy_from_slice(&texels.column(rayleigh, x0).to_array());
-        b[..3].copy_from_slice(&texels.column(rayleigh, x1).to_array());
+        let (ra, rb) = texels.columns(&luts.rayleigh);
+        for c in 0..3 {
+            a[c] = ra[c].max(0.0);
+            b[c] = rb[c].max(0.0);
+        }
         if self.has_mie {
-            let mie = texels.checked(&luts.mie);
-            a[4..7].copy_from_slice(&texels.column(mie, x0).to_array());
-            b[4..7].copy_from_slice(&texels.column(mie, x1).to_array());
+            let (ma, mb) = texels.columns(&luts.mie);
+            for c in 0..3 {
+                a[4 + c] = ma[c].max(0.0);
+                b[4 + c] = mb[c].max(0.0);
+            }
         }
         let blended = sun_axis_blend8(a, b, texels.sun_weight, texels.sun_weight_complement, self.geometric_sun);
         ([blended[0], blended[1], blended[2]], [blended[4], blended[5], blended[6]])
     }
 
     /// The normalization model N of the ray (`normalization::inscatter_normalization`): in f32
-    /// for a wholly sunlit ray (one piece) of a set without the sun-attenuated model, else by
-    /// the f64 model.
+    /// for a wholly sunlit ray (one piece), else by the f64 model (a set with the
+    /// sun-attenuated model never gets here).
     #[inline(always)]
     /// Returns the Rayleigh and the Mie table's N.
-    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> ([f32; 3], [f32; 3]) {
+    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {
         if !self.normalized {
-            return ([1.0; 3], [1.0; 3]);
+            return Normalization::F32([1.0; 3], [1.0; 3]);
         }
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
-        if self.sun_model || (self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d)) {
+        if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
             let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
-            return (n.rayleigh.map(|x| x as f32), n.mie.map(|x| x as f32));
+            return Normalization::F64(n.rayleigh, n.mie);
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;
         let n = exp_m1_4(self.k.map(|k| -k * m));
@@ -578,8 +766,48 @@ impl HotPath {
             let n = if k > 0.0 { column / k } else { column };
             if hits_ground { n * viewer.sun_at_viewer[c] } else { n }
         });
-        (norm, norm)
+        Normalization::F32(norm, norm)
     }
+}
+
+/// A ray's normalization N of the Rayleigh and of the Mie table: from the f32 model column
+/// (one N for both), or from the f64 model (whose values may lie outside f32's range).
+enum Normalization {
+    F32([f32; 3], [f32; 3]),
+    F64([f64; 3], [f64; 3]),
+}
+
+/// [`HotPath::optical_depth`]: the table's texel pairs.
+fn optical_depth_pairs(luts: &Luts) -> Box<[[f32; 8]]> {
+    let w = luts.sizes.optical_depth_mu as usize;
+    let t = &luts.optical_depth;
+    (0..t.len())
+        .map(|i| {
+            let (a, b) = (t[i], t[if (i + 1) % w == 0 { i } else { i + 1 }]);
+            [a[0], a[1], a[2], 0.0, b[0], b[1], b[2], 0.0]
+        })
+        .collect()
+}
+
+/// The three optical-depth rows and weights at radius r (quadratic in the row coordinate,
+/// as `Luts::optical_depth_texels`), as offsets into the table, and ρ(r); `horizon_length`
+/// is the planet's H.
+#[inline(always)]
+fn optical_depth_rows_at(p: &Planet, horizon_length: f64, luts: &Luts, r: f64) -> Rows {
+    let rho = p.rho(r);
+    let v = texel_centre_from_unit((rho / horizon_length).clamp(0.0, 1.0), luts.sizes.optical_depth_r);
+    let (w, h) = (luts.sizes.optical_depth_mu as usize, luts.sizes.optical_depth_r as usize);
+    let y = (v * h as f64 - 0.5).clamp(0.0, (h - 1) as f64);
+    let (rows, wy) = if h >= 3 {
+        // y ≥ 0: y + 0.5 truncated is y rounded (half away from zero, as `round`).
+        let j = ((y + 0.5) as usize).clamp(1, h - 2);
+        let t = y - j as f64;
+        ([j - 1, j, j + 1], [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)])
+    } else {
+        let (y0, y1, fy) = texel_pair(v, h);
+        ([y0, y1, y1], [1.0 - fy, fy, 0.0])
+    };
+    (rows.map(|j| j * w), wy, rho)
 }
 
 /// The texels and weights of a lookup in a table packed like the inscatter table (`n_nu` ν
@@ -590,25 +818,48 @@ impl HotPath {
 fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, z: (usize, usize, f64), x: (usize, usize, f32, f32)) -> InscatterTexels {
     let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
     let nu_coord = u_nu * (n_nu as f64 - 1.0);
-    let k0 = (nu_coord as usize).min(n_nu.saturating_sub(2));
+    let k0 = floor_index(nu_coord).min(n_nu.saturating_sub(2));
     let k1 = (k0 + 1).min(n_nu - 1);
-    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as f64).clamp(0.0, 1.0) };
+    let f_nu = if k1 == k0 { 0.0 } else { (nu_coord - k0 as i32 as f64).clamp(0.0, 1.0) };
     let (y0, y1, fy) = texel_pair(u_mu, h);
     let (z0, z1, fz) = z;
     // The weights in f64, cast once: 1 − f in f32 would keep only the digits of f above
     // 2⁻²⁴, and a texel of weight 1 − f ≈ 10⁻⁶ can hold a value 10⁶ times its neighbour's
     // (twilight).
+    let (k, wk) = ([k0, k1], [1.0 - f_nu, f_nu]);
+    let (y, wy) = ([y0, y1], [1.0 - fy, fy]);
+    let (z, wz) = ([z0, z1], [1.0 - fz, fz]);
+    // Texel 4i + 2l + j: ν texel i, height texel l, μ texel j.
     let mut base = [0usize; 8];
-    let mut weight = [0.0f32; 8];
-    for (i, (k, wk)) in [(k0, 1.0 - f_nu), (k1, f_nu)].into_iter().enumerate() {
-        for (j, (y, wy)) in [(y0, 1.0 - fy), (y1, fy)].into_iter().enumerate() {
-            for (l, (z, wz)) in [(z0, 1.0 - fz), (z1, fz)].into_iter().enumerate() {
-                base[4 * i + 2 * l + j] = k * slice + w * (y + h * z);
-                weight[4 * i + 2 * l + j] = (wk * wy * wz) as f32;
-            }
-        }
+    let mut weight64 = [0.0f64; 8];
+    for t in 0..8 {
+        let (i, l, j) = (t >> 2, (t >> 1) & 1, t & 1);
+        base[t] = k[i] * slice + w * (y[j] + h * z[l]);
+        weight64[t] = wk[i] * wy[j] * wz[l];
     }
+    let weight = weight64.map(|w| w as f32);
     InscatterTexels { base, weight, columns: [x.0, x.1], sun_weight: x.2, sun_weight_complement: x.3 }
+}
+
+/// ⌊x⌋ of a coordinate x ≥ 0 (callers clamp it; NaN gives 0) as an index, through i32 (one
+/// conversion instruction and a saturation check, where `as usize` takes a dozen).
+#[inline(always)]
+fn floor_index(x: f64) -> usize {
+    x as i32 as usize
+}
+
+/// `view` normalized in f64, `DVec3::normalize_or(DVec3::Z)`'s exact values (the f64 path's
+/// `atmosphere_entry` computes them so: the ground decisions must agree) with a cheaper test
+/// of the reciprocal length (finite and > 0: between 0 and ∞, NaN failing both).
+#[inline(always)]
+fn unit(view: Vec3) -> DVec3 {
+    let v = view.as_dvec3();
+    let rcp = v.length().recip();
+    if rcp > 0.0 && rcp < f64::INFINITY {
+        v * rcp
+    } else {
+        DVec3::Z
+    }
 }
 
 /// `lut::texel_pair` without a libm `floor` call (x ≥ 0 after the clamp, so truncation is
@@ -616,9 +867,9 @@ fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, 
 #[inline(always)]
 fn texel_pair(u: f64, n: usize) -> (usize, usize, f64) {
     let x = (u * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
-    let i0 = (x as usize).min(n.saturating_sub(2));
+    let i0 = floor_index(x).min(n.saturating_sub(2));
     let i1 = (i0 + 1).min(n - 1);
-    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as f64 })
+    (i0, i1, if i1 == i0 { 0.0 } else { x - i0 as i32 as f64 })
 }
 
 /// `Sky::sky_radiance` by the f64 path (tables the hot path does not cover).
@@ -708,7 +959,17 @@ fn sunlit_model_column(planet: &Planet, r: f64, mu: f64, d: f64, inv_scale_heigh
         let altitude = q / ((bottom_squared + q).max(0.0).sqrt() + bottom32);
         column[i] = weight[i] * exp_f32(-altitude * inv_scale_height);
     }
-    column.iter().sum()
+    // Summed pairwise, lane by lane (vector adds; the f64 path's order differs by rounding).
+    let mut sum = [0.0f32; N];
+    for i in 0..N {
+        sum[i] = column[i] + column[N + i];
+    }
+    for width in [N / 2, N / 4, N / 8] {
+        for i in 0..width {
+            sum[i] += sum[width + i];
+        }
+    }
+    sum[0]
 }
 
 /// `normalization::sun_axis_blend` over eight lanes: a^{1−f}·b^f where `geometric` and both
@@ -735,22 +996,56 @@ fn sun_axis_blend8(a: [f32; 8], b: [f32; 8], f: f32, one_minus_f: f32, geometric
     out
 }
 
+/// [`exp_lanes`] of 4 lanes. On x86_64 in SSE2 vectors (the baseline of the architecture):
+/// the compiler keeps 3- and 4-lane calls of [`exp_lanes`] scalar, and the bit steps (2ⁿ
+/// through the exponent bits) have no glam form. The same operations in the same order,
+/// lane by lane, so the same results (tested against [`exp_lanes`] below).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn exp4(x: [f32; 4]) -> [f32; 4] {
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = exp_f32(x[i]);
-    }
-    out
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of every x86_64 CPU (the target's baseline features); these are
+    // register-only operations.
+    let y = unsafe {
+        let splat = |v: f32| _mm_set1_ps(v);
+        let x: __m128 = Vec4::from_array(x).into();
+        // max(lo, x) then min(hi, ·): NaN stays NaN, as `f32::clamp`.
+        let xc = _mm_min_ps(splat(88.0), _mm_max_ps(splat(-87.3), x));
+        let shifted = _mm_add_ps(_mm_mul_ps(xc, splat(std::f32::consts::LOG2_E)), splat(ROUNDING));
+        let n = _mm_sub_ps(shifted, splat(ROUNDING));
+        let n_int = _mm_sub_epi32(_mm_castps_si128(shifted), _mm_set1_epi32(ROUNDING.to_bits() as i32));
+        let g = _mm_sub_ps(_mm_sub_ps(xc, _mm_mul_ps(n, splat(0.693_359_4))), _mm_mul_ps(n, splat(-2.121_944_4e-4)));
+        let scale = _mm_castsi128_ps(_mm_slli_epi32::<23>(_mm_add_epi32(n_int, _mm_set1_epi32(127))));
+        let mut p = splat(1.987_569_1e-4);
+        for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1] {
+            p = _mm_add_ps(_mm_mul_ps(p, g), splat(c));
+        }
+        let y = _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(p, g), g), g), splat(1.0)), scale);
+        let above = _mm_cmpgt_ps(x, splat(88.0));
+        let y = _mm_or_ps(_mm_and_ps(above, splat(f32::INFINITY)), _mm_andnot_ps(above, y));
+        let y = _mm_andnot_ps(_mm_cmplt_ps(x, splat(-87.3)), y);
+        y
+    };
+    Vec4::from(y).to_array()
 }
 
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn exp4(x: [f32; 4]) -> [f32; 4] {
+    exp_lanes(x)
+}
+
+/// [`exp_m1_lanes`] of 4 lanes, in glam's SIMD `Vec4` and [`exp4`] (the same results).
 #[inline(always)]
 fn exp_m1_4(x: [f32; 4]) -> [f32; 4] {
-    let mut out = [0.0; 4];
-    for i in 0..4 {
-        out[i] = exp_m1_f32(x[i]);
+    let large = Vec4::from_array(exp4(x)) - Vec4::ONE;
+    let x = Vec4::from_array(x);
+    let mut p = Vec4::splat(1.0 / 40_320.0);
+    for c in [1.0 / 5_040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0] {
+        p = p * x + Vec4::splat(c);
     }
-    out
+    let small = x * p;
+    Vec4::select(x.abs().cmplt(Vec4::splat(0.5)), small, large).to_array()
 }
 
 /// 1.5·2²³: adding and subtracting it rounds an f32 of magnitude < 2²² to an integer (round
@@ -764,27 +1059,43 @@ const ROUNDING: f32 = 12_582_912.0;
 /// ≤ 0 and of blends of logarithms of f32 values).
 #[inline(always)]
 pub(crate) fn exp_f32(x: f32) -> f32 {
-    let xc = x.clamp(-87.3, 88.0);
-    let shifted = xc * std::f32::consts::LOG2_E + ROUNDING;
-    let n = shifted - ROUNDING;
-    let n_int = (shifted.to_bits() as i32).wrapping_sub(ROUNDING.to_bits() as i32);
-    let g = xc - n * 0.693_359_4 - n * -2.121_944_4e-4;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * g + 1.398_199_9e-3;
-    p = p * g + 8.333_452e-3;
-    p = p * g + 4.166_579_6e-2;
-    p = p * g + 1.666_666_5e-1;
-    p = p * g + 5.000_000_1e-1;
-    let y = p * g * g + g + 1.0;
-    let scale = f32::from_bits(((n_int + 127) as u32) << 23);
-    let y = y * scale;
-    if x < -87.3 {
-        0.0
-    } else if x > 88.0 {
-        f32::INFINITY
-    } else {
-        y
+    exp_lanes([x])[0]
+}
+
+/// [`exp_f32`] of every lane, each step a loop over the lanes (so that it vectorizes: the
+/// same operations per lane, the same results as one lane at a time).
+#[inline(always)]
+fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let mut xc = [0.0f32; N];
+    let mut g = [0.0f32; N];
+    let mut scale = [0.0f32; N];
+    for i in 0..N {
+        xc[i] = x[i].clamp(-87.3, 88.0);
+        let shifted = xc[i] * std::f32::consts::LOG2_E + ROUNDING;
+        let n = shifted - ROUNDING;
+        let n_int = (shifted.to_bits() as i32).wrapping_sub(ROUNDING.to_bits() as i32);
+        g[i] = xc[i] - n * 0.693_359_4 - n * -2.121_944_4e-4;
+        scale[i] = f32::from_bits(((n_int + 127) as u32) << 23);
     }
+    let mut out = [0.0f32; N];
+    for i in 0..N {
+        let g = g[i];
+        let mut p = 1.987_569_1e-4f32;
+        p = p * g + 1.398_199_9e-3;
+        p = p * g + 8.333_452e-3;
+        p = p * g + 4.166_579_6e-2;
+        p = p * g + 1.666_666_5e-1;
+        p = p * g + 5.000_000_1e-1;
+        let y = (p * g * g + g + 1.0) * scale[i];
+        out[i] = if x[i] < -87.3 {
+            0.0
+        } else if x[i] > 88.0 {
+            f32::INFINITY
+        } else {
+            y
+        };
+    }
+    out
 }
 
 /// ln x in f32 for positive normal x, branch-free (Cephes `logf`: x = 2^e·m with m ∈
@@ -818,21 +1129,33 @@ pub(crate) fn ln_f32(x: f32) -> f32 {
 /// e^x − 1 in f32, branch-free: a degree-8 Taylor polynomial for |x| < 0.5 (truncation below
 /// 10⁻⁸ relative), [`exp_f32`] − 1 beyond (no cancellation there).
 #[inline(always)]
+#[cfg(test)]
 pub(crate) fn exp_m1_f32(x: f32) -> f32 {
-    let mut p = 1.0f32 + x / 8.0;
-    p = 1.0 + x / 7.0 * p;
-    p = 1.0 + x / 6.0 * p;
-    p = 1.0 + x / 5.0 * p;
-    p = 1.0 + x / 4.0 * p;
-    p = 1.0 + x / 3.0 * p;
-    p = 1.0 + x / 2.0 * p;
-    let small = x * p;
-    let large = exp_f32(x) - 1.0;
-    if x.abs() < 0.5 {
-        small
-    } else {
-        large
+    exp_m1_lanes([x])[0]
+}
+
+/// [`exp_m1_f32`] of every lane (see [`exp_lanes`]; the hot path uses its 4-lane twin
+/// [`exp_m1_4`]).
+#[cfg(test)]
+#[inline(always)]
+fn exp_m1_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+    let large = exp_lanes(x);
+    let mut out = [0.0f32; N];
+    for i in 0..N {
+        let x = x[i];
+        // Σ_{k=1..8} x^k/k! by Horner's rule over the coefficients 1/k! (in f32).
+        let mut p = 1.0f32 / 40_320.0;
+        p = p * x + 1.0 / 5_040.0;
+        p = p * x + 1.0 / 720.0;
+        p = p * x + 1.0 / 120.0;
+        p = p * x + 1.0 / 24.0;
+        p = p * x + 1.0 / 6.0;
+        p = p * x + 0.5;
+        p = p * x + 1.0;
+        let small = x * p;
+        out[i] = if x.abs() < 0.5 { small } else { large[i] - 1.0 };
     }
+    out
 }
 
 #[cfg(test)]
@@ -877,6 +1200,14 @@ mod tests {
         let blended = sun_axis_blend8([3.1325288e-22, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [4.847396e-5, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.25167015, 1.0 - 0.25167015, true);
         let want = (3.1325288e-22f32 as f64).powf(1.0 - 0.25167015f32 as f64) * (4.847396e-5f32 as f64).powf(0.25167015f32 as f64);
         assert!((blended[0] as f64 / want - 1.0).abs() < 3e-6, "{} vs {want}", blended[0]);
+        // The 4-lane forms give the lane-by-lane values exactly.
+        for i in 0..100_000 {
+            let x = -95.0 + 190.0 * i as f32 / 100_000.0;
+            let xs = [x, -x, x * 0.5, x * 1e-3];
+            assert_eq!(exp4(xs).map(f32::to_bits), exp_lanes(xs).map(f32::to_bits), "exp4 {xs:?}");
+            assert_eq!(exp_m1_4(xs).map(f32::to_bits), exp_m1_lanes(xs).map(f32::to_bits), "exp_m1_4 {xs:?}");
+        }
+        assert!(exp4([f32::NAN; 4])[0].is_nan() && exp_lanes([f32::NAN])[0].is_nan());
         assert_eq!(exp_f32(-100.0), 0.0);
         assert_eq!(exp_f32(100.0), f32::INFINITY);
         assert_eq!(exp_f32(0.0), 1.0);

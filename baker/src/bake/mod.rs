@@ -48,7 +48,7 @@ pub use half::{half_storage, HalfStorage, HALF_BANDED_LIMIT, HALF_MAX_RELATIVE_E
 use crate::reference::Samples;
 use ::half::f16;
 use skylut::mapping::{LutDomain, LutSizes};
-use skylut::{Atmosphere, InscatterEncoding, Luts, Precision};
+use skylut::{Atmosphere, InscatterEncoding, LutParts, Luts, Precision};
 use std::time::Duration;
 
 /// What to bake.
@@ -121,7 +121,7 @@ pub struct BakeReport {
 /// Its encoding is the options' with the sun-attenuated model switched off where it does not
 /// suit the atmosphere ([`skylut::normalization::sun_model_suits`]; [`finish`] says so).
 fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_depth: Vec<[f32; 3]>, rayleigh_column: Vec<f32>) -> Luts {
-    let mut luts = Luts {
+    let mut luts = LutParts {
         atmosphere: atmosphere.clone(),
         sizes: options.sizes,
         domain: options.domain,
@@ -137,14 +137,15 @@ fn optical_depth_luts(atmosphere: &Atmosphere, options: &BakeOptions, optical_de
     if luts.encoding.sun_model && !skylut::normalization::sun_model_suits(atmosphere) {
         luts.encoding.sun_model = false;
     }
-    luts
+    Luts::from_parts(luts)
 }
 
 /// Rounds the inscatter table to the storage precision, so the in-memory tables equal the
 /// saved ones; half tables follow [`half_storage`]'s policy, which either picks a storage scale
 /// or falls back to float, and every fallback or imprecise value is reported in
 /// `report.notices` (the CLI prints them) — never a silent Inf or banding.
-fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Luts, BakeReport) {
+fn finish(luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Luts, BakeReport) {
+    let mut luts = luts.into_parts();
     if options.encoding.sun_model && !luts.encoding.sun_model {
         report.notices.push(format!(
             "sun-attenuated normalization model off: the atmosphere's vertical optical depth exceeds {} (the plain model is used)",
@@ -171,5 +172,5 @@ fn finish(mut luts: Luts, options: &BakeOptions, mut report: BakeReport) -> (Lut
             }
         }
     }
-    (luts, report)
+    (Luts::from_parts(luts), report)
 }
