@@ -2,7 +2,6 @@
 //! a damaged or mixed directory gives an error naming the file — never a silent single-only
 //! load of a set that had them.
 
-use skylut::exr_io::{read_table, write_table_atomic};
 use skylut::multiple::{IrradianceSizes, MultipleSizes};
 use skylut::{load_luts, save_luts, Atmosphere, LutSizes, MultipleMethod, Precision};
 use skylut_baker::bake::MultipleOptions;
