@@ -6,7 +6,7 @@
 // `incoming_by_pair` step of scattering_density in baker/src/bake/multiple.rs. Needs
 // bake_multiple.wgsl.
 
-@group(2) @binding(4) var<storage, read_write> incoming_out: array<vec4<f32>>;
+@group(2) @binding(4) var incoming_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_incoming(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -18,7 +18,6 @@ fn bake_incoming(@builtin(global_invocation_id) id: vec3<u32>) {
     let texel = multiple_texel(vec3<u32>(id.y, 0u, id.z));
     let pair = id.z * s.y + id.y;
     let l = incoming_radiance(texel.r, texel.h0, texel.mu_s, direction(id.z, id.x));
-    // Direction-major, so that the density pass's neighbouring invocations (neighbouring μs)
-    // read neighbouring texels.
-    incoming_out[id.x * s.y * s.w + pair] = vec4<f32>(l, 0.0);
+    // x: the pair, y: the direction (a 2D texture, read with textureLoad by the density pass).
+    textureStore(incoming_out, vec2<u32>(pair, id.x), vec4<f32>(l, 0.0));
 }

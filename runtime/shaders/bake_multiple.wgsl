@@ -7,7 +7,7 @@
 //
 // Group 2, bindings 0–3 (each pass adds its own from 4 on):
 // | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
-// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance (stored like the multiple table, divided by the ray's opacity), or the scattering density's two gathered radiances (two texels each) |
+// | 1 | `var table_in: texture_3d<f32>` | a 4D table packed like the inscatter texture (RGB used): the previous order's radiance, stored like the multiple table (divided by the ray's opacity) |
 // | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
 // | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance, density) or of the Ψ table, or the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
 
@@ -38,7 +38,7 @@ struct Direction {
 }
 
 @group(2) @binding(0) var<uniform> multiple: Multiple;
-@group(2) @binding(1) var<storage, read> table_in: array<vec4<f32>>;
+@group(2) @binding(1) var table_in: texture_3d<f32>;
 @group(2) @binding(2) var<storage, read> irradiance_in: array<vec4<f32>>;
 @group(2) @binding(3) var<storage, read> directions: array<Direction>;
 
@@ -59,63 +59,90 @@ fn mie_scattering_at(h: f32) -> vec3<f32> {
     return bake.atmosphere.mie_scattering.xyz * profile_density(bake.atmosphere.mie_density, h);
 }
 
-// Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
-// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. `table_in` holds `stride`
-// (1 or 2) tables interleaved per texel: this blends the first into `first` and, with stride
-// 2, the second into `second` with the same weights. Twin of skylut::multiple::table_4d.
+// The two ν slices k0, k1 of the table that a ν coordinate u_nu (inscatter_uvwz's, linear in
+// ν) falls between over `n` slices, and the weight f of k1. A coordinate within 10⁻⁵ of a slice
+// snaps onto it (f = 0): the texels' own ν lie on their slices, which f32 rounding misses by
+// ~10⁻⁷, and one slice is half the fetches of two (the CPU twin blends both with a weight of
+// ~10⁻¹⁶; snapping changes the blend by ≤ 10⁻⁵ of the slices' difference).
+struct NuPair {
+    k0: u32,
+    k1: u32,
+    f: f32,
+}
+
+fn nu_pair(u_nu: f32, n: u32) -> NuPair {
+    let nu_coord = u_nu * (f32(n) - 1.0);
+    var out: NuPair;
+    out.k0 = min(u32(floor(nu_coord)), max(n, 2u) - 2u);
+    out.k1 = min(out.k0 + 1u, n - 1u);
+    out.f = 0.0;
+    if (out.k1 != out.k0) {
+        out.f = clamp(nu_coord - f32(out.k0), 0.0, 1.0);
+    }
+    if (out.f < 1e-5) {
+        out.f = 0.0;
+    } else if (out.f > 1.0 - 1e-5) {
+        out.k0 = out.k1;
+        out.f = 0.0;
+    }
+    return out;
+}
+
+// Two tables' blends with the same weights (the scattering density's G_R and G_M).
 struct TablePair {
     first: vec3<f32>,
     second: vec3<f32>,
 }
 
-fn table_4d_pair(u: vec4<f32>, stride: u32) -> TablePair {
+// Quadrilinear lookup of a 4D table packed like the inscatter texture (a 3D texture of
+// `multiple.grid`'s axes, RGB used) at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
+// inscatter_uvwz, whose ν slices are `nu`; the blend of `second` too where `both`; negative
+// blends clamp to 0. Twin of skylut::multiple::table_4d (of each table).
+fn table_4d_textures(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, nu: NuPair, u: vec4<f32>) -> TablePair {
     let s = multiple.grid.inscatter;
-    let slice = s.y;
-    let w = s.x * s.y;
-    let h = s.z;
-    let nu_coord = u.x * (f32(s.x) - 1.0);
-    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
-    let k1 = min(k0 + 1u, s.x - 1u);
-    var f_nu = 0.0;
-    if (k1 != k0) {
-        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
-    }
-    let x = sky_texel_pair(u.y, slice);
-    let y = sky_texel_pair(u.z, h);
+    let x = sky_texel_pair(u.y, s.y);
+    let y = sky_texel_pair(u.z, s.z);
     let z = sky_texel_pair(u.w, s.w);
     var out: TablePair;
     out.first = vec3<f32>(0.0);
     out.second = vec3<f32>(0.0);
-    for (var corner = 0u; corner < 16u; corner = corner + 1u) {
-        var k = k0;
-        var wk = 1.0 - f_nu;
-        if ((corner & 1u) != 0u) {
-            k = k1;
-            wk = f_nu;
+    // One ν slice where ν lies on it (e.g. a texel's own ν), else two.
+    var slices = 2u;
+    if (nu.f == 0.0) {
+        slices = 1u;
+    }
+    for (var slice = 0u; slice < slices; slice = slice + 1u) {
+        var k = nu.k0;
+        var wk = 1.0 - nu.f;
+        if (slice == 1u) {
+            k = nu.k1;
+            wk = nu.f;
         }
-        var ix = x.i0;
-        var wx = 1.0 - x.f;
-        if ((corner & 2u) != 0u) {
-            ix = x.i1;
-            wx = x.f;
-        }
-        var iy = y.i0;
-        var wy = 1.0 - y.f;
-        if ((corner & 4u) != 0u) {
-            iy = y.i1;
-            wy = y.f;
-        }
-        var iz = z.i0;
-        var wz = 1.0 - z.f;
-        if ((corner & 8u) != 0u) {
-            iz = z.i1;
-            wz = z.f;
-        }
-        let weight = wk * wx * wy * wz;
-        let index = (k * slice + ix + w * (iy + h * iz)) * stride;
-        out.first = out.first + weight * table_in[index].rgb;
-        if (stride == 2u) {
-            out.second = out.second + weight * table_in[index + 1u].rgb;
+        for (var corner = 0u; corner < 8u; corner = corner + 1u) {
+            var ix = x.i0;
+            var wx = 1.0 - x.f;
+            if ((corner & 1u) != 0u) {
+                ix = x.i1;
+                wx = x.f;
+            }
+            var iy = y.i0;
+            var wy = 1.0 - y.f;
+            if ((corner & 2u) != 0u) {
+                iy = y.i1;
+                wy = y.f;
+            }
+            var iz = z.i0;
+            var wz = 1.0 - z.f;
+            if ((corner & 4u) != 0u) {
+                iz = z.i1;
+                wz = z.f;
+            }
+            let weight = wk * wx * wy * wz;
+            let texel = vec3<u32>(k * s.y + ix, iy, iz);
+            out.first = out.first + weight * textureLoad(first, texel, 0).rgb;
+            if (both) {
+                out.second = out.second + weight * textureLoad(second, texel, 0).rgb;
+            }
         }
     }
     out.first = max(out.first, vec3<f32>(0.0));
@@ -200,7 +227,8 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
     }
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
     let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
-    let stored = table_4d_pair(multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground), 1u).first;
+    let u = multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground);
+    let stored = table_4d_textures(table_in, table_in, false, nu_pair(u.x, multiple.grid.inscatter.x), u).first;
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 
@@ -332,4 +360,59 @@ fn multiple_index(id: vec3<u32>) -> u32 {
 fn outside_multiple_table(id: vec3<u32>) -> bool {
     let s = multiple.grid.inscatter;
     return id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w;
+}
+
+// Node i of the ray of the multiple table's texels of μ row `mu_row` and height row `r_row`,
+// from bake_ray_nodes.wgsl's table `nodes`: the node's distance t, radius r_t, altitude h_t,
+// table coordinates u_mu, u_r, its weight × the viewer's transmittance × σ_R and × σ_M, and
+// whether it is a node of a non-empty piece.
+struct RayNodeData {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+    t: f32,
+    r: f32,
+    h: f32,
+    u_mu: f32,
+    u_r: f32,
+    live: bool,
+}
+
+fn ray_node_data(nodes: texture_3d<f32>, i: u32, mu_row: u32, r_row: u32) -> RayNodeData {
+    let c = textureLoad(nodes, vec3<u32>(3u * i + 2u, mu_row, r_row), 0);
+    var out: RayNodeData;
+    out.u_mu = c.x;
+    out.u_r = c.y;
+    out.h = c.z;
+    out.live = c.w > 0.0;
+    if (out.live) {
+        let a = textureLoad(nodes, vec3<u32>(3u * i, mu_row, r_row), 0);
+        let b = textureLoad(nodes, vec3<u32>(3u * i + 1u, mu_row, r_row), 0);
+        out.rayleigh = a.xyz;
+        out.t = a.w;
+        out.mie = b.xyz;
+        out.r = b.w;
+    }
+    return out;
+}
+
+// The optical depth of the whole ray of μ row `mu_row` and height row `r_row`, from `nodes`.
+fn ray_optical_depth(nodes: texture_3d<f32>, mu_row: u32, r_row: u32) -> vec3<f32> {
+    return textureLoad(nodes, vec3<u32>(6u * bake.view_nodes, mu_row, r_row), 0).xyz;
+}
+
+// The table coordinate over μs of the multiple table (inscatter_uvwz_at's u_mu_s).
+fn multiple_u_mu_s(mu_s: f32) -> f32 {
+    let p = bake_planet();
+    if (SKYLUT_LINEAR_MAPPING) {
+        return texel_centre_from_unit(clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0), multiple.grid.inscatter.y);
+    }
+    return texel_centre_from_unit(unit_from_mu_s(p, mu_s), multiple.grid.inscatter.y);
+}
+
+// The texel of the multiple table at a ray-integral pass's invocation: one 8 × 8 workgroup
+// per 64 ν·μs columns of one (μ, r) ray (workgroup (i, μ, r), columns 64·i + local index), so
+// that the workgroup reads the same node of `ray_nodes` at once. Dispatched over invocations
+// [8·⌈nν·nμs/64⌉, 8·nμ, nr]; x ≥ nν·nμs is outside the table.
+fn ray_pass_texel_id(group: vec3<u32>, local: u32) -> vec3<u32> {
+    return vec3<u32>(group.x * 64u + local, group.y, group.z);
 }

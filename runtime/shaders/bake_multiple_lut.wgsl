@@ -6,6 +6,8 @@
 
 @group(2) @binding(4) var<storage, read_write> radiance_out: array<vec4<f32>>;
 @group(2) @binding(5) var<storage, read> psi_in: array<vec4<f32>>;
+// The same radiance as a texture, which the irradiance pass reads as its `table_in`.
+@group(2) @binding(6) var radiance_texture_out: texture_storage_3d<rgba32float, write>;
 
 // Ψ at altitude h and sun zenith cosine mu_s, bilinear: twin of PsiTable::lookup.
 fn psi_lookup(h: f32, mu_s: f32) -> vec3<f32> {
@@ -41,5 +43,7 @@ fn bake_multiple_lut(@builtin(global_invocation_id) id: vec3<u32>) {
         let source = (rayleigh_scattering_at(y.h) + mie_scattering_at(y.h)) * psi_lookup(y.h, y.mu_s);
         sum = sum + node.weight * y.transmittance * source;
     }
-    radiance_out[multiple_index(id)] = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
+    let stored = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
+    radiance_out[multiple_index(id)] = stored;
+    textureStore(radiance_texture_out, id, stored);
 }

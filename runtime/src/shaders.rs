@@ -44,6 +44,7 @@ pub const MODULES: &[Module] = &[
     module!("bake_multiple.wgsl", ["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]),
     module!("bake_incoming.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_scattering_density.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_ray_nodes.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_multiple_order.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_irradiance.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_psi_ms.wgsl", ["bake_multiple.wgsl"]),

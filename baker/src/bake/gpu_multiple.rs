@@ -101,6 +101,24 @@ fn texels_of(directions: &[Direction]) -> Vec<DirectionTexel> {
         .collect()
 }
 
+/// The directions of a sphere or hemisphere ([`gathering_directions`], [`hemisphere_directions`])
+/// whose azimuth lies in (0, π), each solid angle times `weight`. The sets are symmetric about
+/// the sun's vertical plane (azimuth φ and −φ: the sets' azimuths are (j + ½)·2π/n), and so is
+/// every field the passes gather over them — the incoming radiance depends on a direction
+/// through μ and its cosine with the sun ν = sinθ sinθs cosφ + μ μs only — so each direction
+/// of the half stands for itself and its mirror: sums of the field (irradiance, Ψ) take each
+/// twice (`weight` 2), the scattering density evaluates the two phases with one radiance
+/// (`weight` 1). Half the incoming-radiance lookups of the whole set, and the same sums as the
+/// CPU twin's over the whole set up to f32 rounding.
+fn azimuth_half(directions: &[Direction], weight: f64) -> Vec<Direction> {
+    directions.iter().filter(|d| d.sin_phi > 0.0).map(|d| Direction { solid_angle: d.solid_angle * weight, ..*d }).collect()
+}
+
+/// Directions per height row of a gathering buffer of `rows` rows.
+fn sphere_count_of(gathering: &[DirectionTexel], rows: u32) -> u32 {
+    (gathering.len() / rows as usize) as u32
+}
+
 /// The WGSL module of one multiple-scattering pass, composed from its declared dependencies
 /// (`skylut::shaders`: the bake library and bake_multiple.wgsl).
 fn shader(pass: &str) -> String {
@@ -112,6 +130,7 @@ pub fn shaders() -> Vec<(&'static str, String)> {
     vec![
         ("bake_incoming", shader("bake_incoming.wgsl")),
         ("bake_scattering_density", shader("bake_scattering_density.wgsl")),
+        ("bake_ray_nodes", shader("bake_ray_nodes.wgsl")),
         ("bake_multiple_order", shader("bake_multiple_order.wgsl")),
         ("bake_irradiance", shader("bake_irradiance.wgsl")),
         ("bake_psi_ms", shader("bake_psi_ms.wgsl")),
@@ -149,16 +168,22 @@ pub fn run_multiple(
         let t = inscatter_texel(&planet, [0, 0, z], &lut_sizes);
         if z == 0 && t.ray_hits_ground { planet.bottom_radius + GROUND_ROW_HEIGHT } else { t.r }
     };
-    let gathering: Vec<DirectionTexel> = (0..m.sizes.r).flat_map(|z| texels_of(&gathering_directions(m.directions, row_radius(z), a.bottom_radius))).collect();
+    let gathering: Vec<DirectionTexel> =
+        (0..m.sizes.r).flat_map(|z| texels_of(&azimuth_half(&gathering_directions(m.directions, row_radius(z), a.bottom_radius), 1.0))).collect();
     let psi_radius = |j: u32| {
         let r = planet.bottom_radius + (planet.top_radius - planet.bottom_radius) * j as f64 / (m.psi_size - 1) as f64;
         r.clamp(planet.bottom_radius + 1.0, planet.top_radius - 1.0)
     };
-    let psi_gathering: Vec<DirectionTexel> = (0..m.psi_size).flat_map(|j| texels_of(&gathering_directions(m.directions, psi_radius(j), a.bottom_radius))).collect();
-    let hemisphere = texels_of(&hemisphere_directions(m.directions));
-    let sphere_count = (gathering.len() / m.sizes.r as usize) as u32;
+    let psi_gathering: Vec<DirectionTexel> =
+        (0..m.psi_size).flat_map(|j| texels_of(&azimuth_half(&gathering_directions(m.directions, psi_radius(j), a.bottom_radius), 2.0))).collect();
+    let hemisphere = texels_of(&azimuth_half(&hemisphere_directions(m.directions), 2.0));
+    let sphere_count = sphere_count_of(&gathering, m.sizes.r);
     let hemisphere_count = hemisphere.len() as u32;
     chain.buffer_init("gathering", bytemuck::cast_slice(&gathering))?;
+    // The density pass's copy: one texel per direction (its unit vector ω′ in the sun's frame,
+    // solid angle), a row per height row.
+    let vectors: Vec<[f32; 4]> = gathering.iter().map(|d| [d.sin * d.cos_phi, d.sin * d.sin_phi, d.mu, d.solid_angle]).collect();
+    chain.texture_init("gathering_vectors", [sphere_count_of(&gathering, m.sizes.r), m.sizes.r], &vectors)?;
     chain.buffer_init("psi_gathering", bytemuck::cast_slice(&psi_gathering))?;
     chain.buffer_init("hemisphere", bytemuck::cast_slice(&hemisphere))?;
     let texels = m.sizes.texel_count();
@@ -170,6 +195,14 @@ pub fn run_multiple(
     chain.buffer("irradiance1", irradiance_texels)?;
     let table_invocations = m.sizes.extent();
     let irradiance_invocations = [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 1];
+    // bake_scattering_density: one 8 × 8 workgroup per (r, μs) pair and 64 of its (ν, μ) texels.
+    // bake_ray_nodes: one invocation per node (and one for the whole ray) of each (μ, r) ray;
+    // the ray integrals: one 8 × 8 workgroup per 64 ν·μs columns of one ray.
+    let nodes = 2 * bake.view_nodes;
+    chain.texture("ray_nodes", [3 * nodes + 1, m.sizes.mu, m.sizes.r])?;
+    let ray_nodes_invocations = [nodes + 1, m.sizes.mu, m.sizes.r];
+    let ray_invocations = [8 * (m.sizes.nu * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
+    let density_invocations = [8 * (m.sizes.nu * m.sizes.mu).div_ceil(64), 8 * m.sizes.mu_s, m.sizes.r];
     let shaders = shaders();
     let uniforms = |source, bounce, count| bytemuck::bytes_of(&MultipleUniforms::new(options, source, bounce, count)).to_vec();
     let single = uniforms(SOURCE_SINGLE, BOUNCE_NONE, hemisphere_count);
@@ -183,7 +216,7 @@ pub fn run_multiple(
             "bake_irradiance",
             uniforms,
             vec![
-                (1, Binding::Storage(table_in)),
+                (1, Binding::Read(table_in)),
                 (2, Binding::Storage(IRRADIANCE_PING_PONG[((n + 1) % 2) as usize])),
                 (3, Binding::Storage("hemisphere")),
                 (4, Binding::StorageWrite(IRRADIANCE_PING_PONG[(n % 2) as usize])),
@@ -195,26 +228,42 @@ pub fn run_multiple(
     let mut times = Vec::new();
     match method {
         MultipleMethod::Orders(orders) => {
-            chain.buffer("order", texels)?;
-            chain.buffer("density", 2 * texels)?; // G_R and G_M interleaved
-            chain.buffer("incoming", pairs * sphere_count as usize)?;
+            chain.texture("order", m.sizes.extent())?;
+            let [w, h, d] = m.sizes.extent();
+            chain.texture("density_rayleigh", [w, h, d])?; // G_R
+            chain.texture("density_mie", [w, h, d])?; // G_M
+            chain.texture("incoming", [pairs as u32, sphere_count, 0])?; // x: (r, μs) pair, y: direction
             let start = Instant::now();
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
             // sunlit ground; later orders from "order" over the ground lit by E_{n−2}.
-            let mut passes = vec![irradiance_pass(&single, "order", 1)];
+            let mut passes = vec![
+                p.pass("bake_ray_nodes", &single, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                irradiance_pass(&single, "order", 1),
+            ];
             for n in 2..=orders {
                 let uniforms: &[u8] = if n == 2 { &first } else { &later };
                 let incoming = vec![
-                    (1, Binding::Storage("order")),
+                    (1, Binding::Read("order")),
                     (2, Binding::Storage(IRRADIANCE_PING_PONG[(n % 2) as usize])),
                     (3, Binding::Storage("gathering")),
-                    (4, Binding::StorageWrite("incoming")),
+                    (4, Binding::Write("incoming")),
                 ];
                 passes.push(p.pass("bake_incoming", uniforms, incoming, [sphere_count, m.sizes.mu_s, m.sizes.r]));
-                let density = vec![(3, Binding::Storage("gathering")), (4, Binding::StorageWrite("density")), (5, Binding::Storage("incoming"))];
-                passes.push(p.pass("bake_scattering_density", uniforms, density, table_invocations));
-                let order = vec![(1, Binding::Storage("density")), (4, Binding::StorageWrite("order")), (5, Binding::StorageWrite(RADIANCE))];
-                passes.push(p.pass("bake_multiple_order", uniforms, order, table_invocations));
+                let density = vec![
+                    (4, Binding::Write("density_rayleigh")),
+                    (5, Binding::Read("incoming")),
+                    (6, Binding::Write("density_mie")),
+                    (7, Binding::Read("gathering_vectors")),
+                ];
+                passes.push(p.pass("bake_scattering_density", uniforms, density, density_invocations));
+                let order = vec![
+                    (4, Binding::Write("order")),
+                    (5, Binding::StorageWrite(RADIANCE)),
+                    (6, Binding::Read("density_rayleigh")),
+                    (7, Binding::Read("density_mie")),
+                    (8, Binding::Read("ray_nodes")),
+                ];
+                passes.push(p.pass("bake_multiple_order", uniforms, order, ray_invocations));
                 passes.push(irradiance_pass(&table, "order", n));
             }
             chain.run(&passes)?;
@@ -227,11 +276,12 @@ pub fn run_multiple(
             chain.run(&[p.pass("bake_psi_ms", &psi_uniforms, psi, [m.psi_size, m.psi_size, 1])])?;
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
-            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi"))];
+            chain.texture("order", m.sizes.extent())?;
+            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order"))];
             chain.run(&[
                 p.pass("bake_multiple_lut", &single, lut, table_invocations),
-                irradiance_pass(&single, "irradiance0", 1),
-                irradiance_pass(&table, RADIANCE, 2),
+                irradiance_pass(&single, "order", 1),
+                irradiance_pass(&table, "order", 2),
             ])?;
             times.push(("multiple_scattering", start.elapsed()));
         }

@@ -123,10 +123,26 @@ impl<'g> Chain<'g> {
             sample_count: 1,
             dimension,
             format: FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         self.textures.insert(name.to_string(), texture);
+        Ok(())
+    }
+
+    /// Declares a 2D texture of `size` holding `texels` (x fastest), e.g. a table computed on
+    /// the CPU that passes read with `textureLoad` (on a CPU driver such as lavapipe a texel
+    /// fetch is a vector gather, a storage-buffer read a loop over the lanes).
+    pub fn texture_init(&mut self, name: &str, size: [u32; 2], texels: &[[f32; 4]]) -> Result<(), GpuError> {
+        assert_eq!(texels.len(), (size[0] * size[1]) as usize, "texture {name:?}: texel count");
+        self.texture(name, [size[0], size[1], 0])?;
+        let texture = self.get(name)?;
+        self.gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+            bytemuck::cast_slice(texels),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * size[0]), rows_per_image: Some(size[1]) },
+            wgpu::Extent3d { width: size[0], height: size[1], depth_or_array_layers: 1 },
+        );
         Ok(())
     }
 
