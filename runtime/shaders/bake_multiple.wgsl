@@ -19,7 +19,7 @@ struct Multiple {
     bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
     psi_size: u32,               // axes of Hillaire's Ψ table
     ground_row_height: f32,      // m: the bottom row's ground rays are baked this high (GROUND_ROW_HEIGHT)
-    _pad0: f32,
+    azimuths: u32,               // directions per zenith band in each row of `directions`
     _pad1: f32,
     _pad2: f32,
 }
@@ -415,4 +415,11 @@ fn multiple_u_mu_s(mu_s: f32) -> f32 {
 // [8·⌈nν·nμs/64⌉, 8·nμ, nr]; x ≥ nν·nμs is outside the table.
 fn ray_pass_texel_id(group: vec3<u32>, local: u32) -> vec3<u32> {
     return vec3<u32>(group.x * 64u + local, group.y, group.z);
+}
+
+// Altitude (m) of height row j of the Ψ table: even over the atmosphere, kept 1 m inside it.
+// Twin of the row radius of psi_ms.
+fn psi_row_altitude(j: u32) -> f32 {
+    let a = bake.atmosphere;
+    return clamp((a.top_radius - a.bottom_radius) * f32(j) / f32(multiple.psi_size - 1u), 1.0, a.top_radius - a.bottom_radius - 1.0);
 }

@@ -47,6 +47,7 @@ pub const MODULES: &[Module] = &[
     module!("bake_ray_nodes.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_multiple_order.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_irradiance.wgsl", ["bake_multiple.wgsl"]),
+    module!("bake_psi_rays.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_psi_ms.wgsl", ["bake_multiple.wgsl"]),
     module!("bake_multiple_lut.wgsl", ["bake_multiple.wgsl"]),
     module!("raymarch.wgsl", ["enums.wgsl", "atmosphere.wgsl", "geometry.wgsl", "view.wgsl", "sun_disk.wgsl"]),

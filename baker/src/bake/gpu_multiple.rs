@@ -41,7 +41,10 @@ pub struct MultipleUniforms {
     pub psi_size: u32,
     /// Height (m) of the bottom row's ground rays ([`GROUND_ROW_HEIGHT`]).
     pub ground_row_height: f32,
-    pub _pad: [f32; 3],
+    /// Directions per zenith band in each row of the bound `directions` buffer (the halves of
+    /// [`azimuth_half`]: as many as the zenith bands).
+    pub azimuths: u32,
+    pub _pad: [f32; 2],
 }
 
 /// The single-scattering tables (order 1), phases applied.
@@ -69,7 +72,8 @@ impl MultipleUniforms {
             bounce,
             psi_size: m.psi_size,
             ground_row_height: GROUND_ROW_HEIGHT as f32,
-            _pad: [0.0; 3],
+            azimuths: m.directions,
+            _pad: [0.0; 2],
         }
     }
 }
@@ -133,6 +137,7 @@ pub fn shaders() -> Vec<(&'static str, String)> {
         ("bake_ray_nodes", shader("bake_ray_nodes.wgsl")),
         ("bake_multiple_order", shader("bake_multiple_order.wgsl")),
         ("bake_irradiance", shader("bake_irradiance.wgsl")),
+        ("bake_psi_rays", shader("bake_psi_rays.wgsl")),
         ("bake_psi_ms", shader("bake_psi_ms.wgsl")),
         ("bake_multiple_lut", shader("bake_multiple_lut.wgsl")),
     ]
@@ -272,8 +277,13 @@ pub fn run_multiple(
         MultipleMethod::Lut => {
             chain.buffer("psi", (m.psi_size * m.psi_size) as usize)?;
             let start = Instant::now();
-            let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi"))];
-            chain.run(&[p.pass("bake_psi_ms", &psi_uniforms, psi, [m.psi_size, m.psi_size, 1])])?;
+            chain.texture("psi_rays", [4 * bake.view_nodes + 2, m.directions, m.psi_size])?;
+            let rays = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::Write("psi_rays"))];
+            let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi")), (6, Binding::Read("psi_rays"))];
+            chain.run(&[
+                p.pass("bake_psi_rays", &psi_uniforms, rays, [m.directions, m.psi_size, 1]),
+                p.pass("bake_psi_ms", &psi_uniforms, psi, [m.psi_size, m.psi_size, 1]),
+            ])?;
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
             chain.texture("order", m.sizes.extent())?;
