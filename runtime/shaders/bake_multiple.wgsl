@@ -98,55 +98,57 @@ struct TablePair {
 // `multiple.grid`'s axes, RGB used) at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
 // inscatter_uvwz, whose ν slices are `nu`; the blend of `second` too where `both`; negative
 // blends clamp to 0. Twin of skylut::multiple::table_4d (of each table).
-fn table_4d_textures(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, nu: NuPair, u: vec4<f32>) -> TablePair {
+// `two_slices` false reads slice nu.k0 alone (for a caller whose ν lies on a slice; a constant
+// at each call, so that such a pass carries no code for the second slice: on lavapipe the
+// code's size alone, run or not, costs a pass of the order integral ~40 %).
+fn table_4d_textures(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
     let s = multiple.grid.inscatter;
     let x = sky_texel_pair(u.y, s.y);
     let y = sky_texel_pair(u.z, s.z);
     let z = sky_texel_pair(u.w, s.w);
-    var out: TablePair;
-    out.first = vec3<f32>(0.0);
-    out.second = vec3<f32>(0.0);
-    // One ν slice where ν lies on it (e.g. a texel's own ν), else two.
-    var slices = 2u;
-    if (nu.f == 0.0) {
-        slices = 1u;
-    }
-    for (var slice = 0u; slice < slices; slice = slice + 1u) {
-        var k = nu.k0;
-        var wk = 1.0 - nu.f;
-        if (slice == 1u) {
-            k = nu.k1;
-            wk = nu.f;
-        }
-        for (var corner = 0u; corner < 8u; corner = corner + 1u) {
-            var ix = x.i0;
-            var wx = 1.0 - x.f;
-            if ((corner & 1u) != 0u) {
-                ix = x.i1;
-                wx = x.f;
-            }
-            var iy = y.i0;
-            var wy = 1.0 - y.f;
-            if ((corner & 2u) != 0u) {
-                iy = y.i1;
-                wy = y.f;
-            }
-            var iz = z.i0;
-            var wz = 1.0 - z.f;
-            if ((corner & 4u) != 0u) {
-                iz = z.i1;
-                wz = z.f;
-            }
-            let weight = wk * wx * wy * wz;
-            let texel = vec3<u32>(k * s.y + ix, iy, iz);
-            out.first = out.first + weight * textureLoad(first, texel, 0).rgb;
-            if (both) {
-                out.second = out.second + weight * textureLoad(second, texel, 0).rgb;
-            }
-        }
+    var out = table_slice(first, second, both, nu.k0 * s.y, 1.0 - nu.f, x, y, z);
+    // The second ν slice only where ν lies off the first (not on a texel's own ν).
+    if (two_slices && nu.f != 0.0) {
+        let b = table_slice(first, second, both, nu.k1 * s.y, nu.f, x, y, z);
+        out.first = out.first + b.first;
+        out.second = out.second + b.second;
     }
     out.first = max(out.first, vec3<f32>(0.0));
     out.second = max(out.second, vec3<f32>(0.0));
+    return out;
+}
+
+// One ν slice's trilinear blend (columns from x0 on), times its weight wk.
+fn table_slice(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TablePair {
+    var out: TablePair;
+    out.first = vec3<f32>(0.0);
+    out.second = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 8u; corner = corner + 1u) {
+        var ix = x.i0;
+        var wx = 1.0 - x.f;
+        if ((corner & 1u) != 0u) {
+            ix = x.i1;
+            wx = x.f;
+        }
+        var iy = y.i0;
+        var wy = 1.0 - y.f;
+        if ((corner & 2u) != 0u) {
+            iy = y.i1;
+            wy = y.f;
+        }
+        var iz = z.i0;
+        var wz = 1.0 - z.f;
+        if ((corner & 4u) != 0u) {
+            iz = z.i1;
+            wz = z.f;
+        }
+        let weight = wk * wx * wy * wz;
+        let texel = vec3<u32>(x0 + ix, iy, iz);
+        out.first = out.first + weight * textureLoad(first, texel, 0).rgb;
+        if (both) {
+            out.second = out.second + weight * textureLoad(second, texel, 0).rgb;
+        }
+    }
     return out;
 }
 
@@ -228,7 +230,7 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
     let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
     let u = multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground);
-    let stored = table_4d_textures(table_in, table_in, false, nu_pair(u.x, multiple.grid.inscatter.x), u).first;
+    let stored = table_4d_textures(table_in, table_in, false, nu_pair(u.x, multiple.grid.inscatter.x), u, true).first;
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 

@@ -118,6 +118,38 @@ fn azimuth_half(directions: &[Direction], weight: f64) -> Vec<Direction> {
     directions.iter().filter(|d| d.sin_phi > 0.0).map(|d| Direction { solid_angle: d.solid_angle * weight, ..*d }).collect()
 }
 
+/// How far (in ν) a texel's ν may lie from its slice's and count as on it; one farther off is
+/// at its cone's edge (`inscatter_texel` clamped it). Either way the GPU bakes the right value
+/// (an edge's value is the integral at the clamped ν): this only picks how.
+const EDGE_TOLERANCE: f64 = 1e-5;
+
+/// `bake_multiple_order`'s list of the multiple table's texels (`extent`, addressed by
+/// `lut_sizes`): the index of each texel on its ν slice, then of each at its cone's edge with bit
+/// 31 set (and bit 30 for the upper edge), padded with 0xffffffff to whole workgroups of 64.
+fn order_texel_list(planet: &skylut::mapping::Planet, lut_sizes: &skylut::LutSizes, extent: [u32; 3]) -> Vec<u32> {
+    let [w, h, d] = extent;
+    let n_nu = lut_sizes.inscatter_nu;
+    let lifted = planet.bottom_radius + GROUND_ROW_HEIGHT;
+    let lifted_x = planet.rho(lifted) / planet.inscatter_rho_max();
+    let (mut on_slice, mut edges) = (Vec::new(), Vec::new());
+    for i in 0..w * h * d {
+        let texel = [i % w, (i / w) % h, i / (w * h)];
+        let mut t = inscatter_texel(planet, texel, lut_sizes);
+        if texel[2] == 0 && t.ray_hits_ground {
+            t = skylut::mapping::inscatter_texel_at(planet, texel, lut_sizes, lifted, lifted_x);
+        }
+        let slice = 2.0 * (texel[0] / lut_sizes.inscatter_mu_s) as f64 / (n_nu.max(2) - 1) as f64 - 1.0;
+        if n_nu == 1 || (t.nu - slice).abs() <= EDGE_TOLERANCE {
+            on_slice.push(i);
+        } else {
+            edges.push(i | 1 << 31 | if slice > t.nu { 1 << 30 } else { 0 });
+        }
+    }
+    on_slice.extend(edges);
+    on_slice.resize(on_slice.len().div_ceil(64) * 64, u32::MAX);
+    on_slice
+}
+
 /// Directions per height row of a gathering buffer of `rows` rows.
 fn sphere_count_of(gathering: &[DirectionTexel], rows: u32) -> u32 {
     (gathering.len() / rows as usize) as u32
@@ -135,6 +167,7 @@ pub fn shaders() -> Vec<(&'static str, String)> {
         ("bake_incoming", shader("bake_incoming.wgsl")),
         ("bake_scattering_density", shader("bake_scattering_density.wgsl")),
         ("bake_ray_nodes", shader("bake_ray_nodes.wgsl")),
+        ("bake_multiple_order_edges", shader("bake_multiple_order.wgsl")),
         ("bake_multiple_order", shader("bake_multiple_order.wgsl")),
         ("bake_irradiance", shader("bake_irradiance.wgsl")),
         ("bake_psi_rays", shader("bake_psi_rays.wgsl")),
@@ -206,7 +239,7 @@ pub fn run_multiple(
     let nodes = 2 * bake.view_nodes;
     chain.texture("ray_nodes", [3 * nodes + 1, m.sizes.mu, m.sizes.r])?;
     let ray_nodes_invocations = [nodes + 1, m.sizes.mu, m.sizes.r];
-    let ray_invocations = [8 * (m.sizes.nu * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
+    let edge_invocations = [8 * (2 * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
     let density_invocations = [8 * (m.sizes.nu * m.sizes.mu).div_ceil(64), 8 * m.sizes.mu_s, m.sizes.r];
     let shaders = shaders();
     let uniforms = |source, bounce, count| bytemuck::bytes_of(&MultipleUniforms::new(options, source, bounce, count)).to_vec();
@@ -234,6 +267,10 @@ pub fn run_multiple(
     match method {
         MultipleMethod::Orders(orders) => {
             chain.texture("order", m.sizes.extent())?;
+            chain.texture("order_edges", [2 * m.sizes.mu_s, m.sizes.mu, m.sizes.r])?; // the cone's two edges per (μs, μ, r)
+            let list = order_texel_list(&planet, &lut_sizes, m.sizes.extent());
+            let list_invocations = [8 * (list.len() as u32).div_ceil(64), 8, 1];
+            chain.buffer_init("order_texels", bytemuck::cast_slice(&list))?;
             let [w, h, d] = m.sizes.extent();
             chain.texture("density_rayleigh", [w, h, d])?; // G_R
             chain.texture("density_mie", [w, h, d])?; // G_M
@@ -261,14 +298,23 @@ pub fn run_multiple(
                     (7, Binding::Read("gathering_vectors")),
                 ];
                 passes.push(p.pass("bake_scattering_density", uniforms, density, density_invocations));
+                let edges = vec![
+                    (6, Binding::Read("density_rayleigh")),
+                    (7, Binding::Read("density_mie")),
+                    (8, Binding::Read("ray_nodes")),
+                    (9, Binding::Write("order_edges")),
+                ];
+                passes.push(p.pass("bake_multiple_order_edges", uniforms, edges, edge_invocations));
                 let order = vec![
                     (4, Binding::Write("order")),
                     (5, Binding::StorageWrite(RADIANCE)),
                     (6, Binding::Read("density_rayleigh")),
                     (7, Binding::Read("density_mie")),
                     (8, Binding::Read("ray_nodes")),
+                    (10, Binding::Read("order_edges")),
+                    (11, Binding::Storage("order_texels")),
                 ];
-                passes.push(p.pass("bake_multiple_order", uniforms, order, ray_invocations));
+                passes.push(p.pass("bake_multiple_order", uniforms, order, list_invocations));
                 passes.push(irradiance_pass(&table, "order", n));
             }
             chain.run(&passes)?;
