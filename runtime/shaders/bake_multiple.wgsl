@@ -9,7 +9,7 @@
 // | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
 // | 1 | `var table_in: texture_3d<f32>` | a 4D table packed like the inscatter texture (RGB used): the previous order's radiance, stored like the multiple table (divided by the ray's opacity) |
 // | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
-// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance, density) or of the Ψ table, or the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
+// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the half with azimuth in (0, π) (gpu_multiple.rs's azimuth_half: each stands for itself and its mirror) of the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance) or of the Ψ table, or of the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
 
 struct Multiple {
     grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)

@@ -1,6 +1,7 @@
 // Hillaire's method, the multiple table: ∫ T(x→y)·σ_s(y)·Ψ(r_y, μs_y) dt along each texel's
 // ray, σ_s = σ_R + σ_M, Ψ from bake_psi_ms.wgsl bilinear — the ray integral of
-// bake_multiple_order.wgsl with another source, encoded the same way. One invocation per texel; twin of the
+// bake_multiple_order.wgsl with another source (its sun-independent part from
+// bake_ray_nodes.wgsl), encoded the same way. One invocation per texel (ray_pass_texel_id); twin of the
 // MultipleMethod::Lut branch of bake_multiple_cpu (integrate_along_rays, PsiTable::lookup) in
 // baker/src/bake/multiple.rs. Needs bake_multiple.wgsl.
 
@@ -8,6 +9,8 @@
 @group(2) @binding(5) var<storage, read> psi_in: array<vec4<f32>>;
 // The same radiance as a texture, which the irradiance pass reads as its `table_in`.
 @group(2) @binding(6) var radiance_texture_out: texture_storage_3d<rgba32float, write>;
+// bake_ray_nodes.wgsl's nodes of each (μ, r) ray.
+@group(2) @binding(8) var ray_nodes_in: texture_3d<f32>;
 
 // Ψ at altitude h and sun zenith cosine mu_s, bilinear: twin of PsiTable::lookup.
 fn psi_lookup(h: f32, mu_s: f32) -> vec3<f32> {
@@ -25,25 +28,22 @@ fn psi_lookup(h: f32, mu_s: f32) -> vec3<f32> {
 }
 
 @compute @workgroup_size(8, 8, 1)
-fn bake_multiple_lut(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bake_multiple_lut(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    let id = ray_pass_texel_id(group, local);
     if (outside_multiple_table(id)) {
         return;
     }
     let texel = multiple_texel(id);
-    let d = max(texel.ray_length, MIN_RAY_LENGTH);
-    let t_low = clamp(-texel.r * texel.mu, 0.0, d);
-    let tau_viewer = viewer_optical_depth(texel);
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < 2u * bake.view_nodes; i = i + 1u) {
-        let node = view_ray_node(t_low, d, i);
-        if (node.weight <= 0.0) {
+        let node = ray_node_data(ray_nodes_in, i, id.y, id.z);
+        if (!node.live) {
             continue;
         }
-        let y = ray_point(texel, tau_viewer, node.t);
-        let source = (rayleigh_scattering_at(y.h) + mie_scattering_at(y.h)) * psi_lookup(y.h, y.mu_s);
-        sum = sum + node.weight * y.transmittance * source;
+        let mu_s = sun_mu_along_ray(texel.r, texel.mu_s, texel.nu, node.t, node.r);
+        sum = sum + (node.rayleigh + node.mie) * psi_lookup(node.h, mu_s);
     }
-    let stored = vec4<f32>(encode_multiple(sum, sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground)), 0.0);
+    let stored = vec4<f32>(encode_multiple(sum, ray_optical_depth(ray_nodes_in, id.y, id.z)), 0.0);
     radiance_out[multiple_index(id)] = stored;
     textureStore(radiance_texture_out, id, stored);
 }

@@ -1,15 +1,26 @@
 //! The multiple-scattering passes on the GPU: the f32 twins (WGSL in `runtime/shaders/`,
 //! shared functions in `bake_multiple.wgsl`) of [`super::multiple`]'s CPU passes, chained
 //! after single scattering on the same [`Chain`] — the optical-depth and single-scattering
-//! textures and every intermediate table (storage buffers) stay on the GPU; only the total
-//! radiance and the sky irradiance are read back, with the other tables.
+//! textures and every intermediate table (textures, read with `textureLoad`, and storage
+//! buffers) stay on the GPU; only the total radiance and the sky irradiance are read back,
+//! with the other tables.
 //!
-//! Orders (one submission for all of them):
-//! `bake_irradiance` of single scattering (E₁), then for n = 2..=N `bake_incoming` (per
-//! (r, μs) pair and direction) → `bake_scattering_density` → `bake_multiple_order` (L_n, added
-//! to the total) → `bake_irradiance` (E_n, added to the total; kept for the bounce of order
-//! n + 2). Hillaire's LUT: `bake_psi_ms` (its own submission, so its time is reported alone),
-//! then `bake_multiple_lut` → `bake_irradiance` of single scattering and of the LUT radiance.
+//! Orders (one submission for all of them): `bake_ray_nodes` (the sun-independent part of
+//! every node of every (μ, r) ray, once for all orders), `bake_irradiance` of single
+//! scattering (E₁), then for n = 2..=N `bake_incoming` (per (r, μs) pair and direction) →
+//! `bake_scattering_density` → `bake_multiple_order_edges` and `bake_multiple_order` (L_n,
+//! added to the total) → `bake_irradiance` (E_n, added to the total; kept for the bounce of
+//! order n + 2). Hillaire's LUT: `bake_psi_rays` → `bake_psi_ms` (their own submission, so
+//! that Ψ's time is reported alone), then `bake_ray_nodes` → `bake_multiple_lut` →
+//! `bake_irradiance` of single scattering and of the LUT radiance.
+//!
+//! The same sums as the CPU twin's, rearranged for a CPU driver such as lavapipe, where a
+//! storage-buffer read with a per-invocation index is a loop over the lanes and a texel fetch a
+//! vector gather, and where divergent lanes and code never run still cost: each gathering
+//! sphere is used by its half with azimuth in (0, π) ([`azimuth_half`]), what does not depend
+//! on the sun is computed once per ray (`bake_ray_nodes`, `bake_psi_rays`), and the table's
+//! texels clamped to the edge of their view–sun cone share one integral per edge
+//! ([`order_texel_list`]).
 
 use super::gpu_bake::BakeUniforms;
 use super::graph::{Binding, Chain, Pass};
@@ -231,7 +242,6 @@ pub fn run_multiple(
     chain.buffer(IRRADIANCE, irradiance_texels)?;
     chain.buffer("irradiance0", irradiance_texels)?;
     chain.buffer("irradiance1", irradiance_texels)?;
-    let table_invocations = m.sizes.extent();
     let irradiance_invocations = [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 1];
     // bake_scattering_density: one 8 × 8 workgroup per (r, μs) pair and 64 of its (ν, μ) texels.
     // bake_ray_nodes: one invocation per node (and one for the whole ray) of each (μ, r) ray;
@@ -239,6 +249,7 @@ pub fn run_multiple(
     let nodes = 2 * bake.view_nodes;
     chain.texture("ray_nodes", [3 * nodes + 1, m.sizes.mu, m.sizes.r])?;
     let ray_nodes_invocations = [nodes + 1, m.sizes.mu, m.sizes.r];
+    let ray_invocations = [8 * (m.sizes.nu * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
     let edge_invocations = [8 * (2 * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
     let density_invocations = [8 * (m.sizes.nu * m.sizes.mu).div_ceil(64), 8 * m.sizes.mu_s, m.sizes.r];
     let shaders = shaders();
@@ -333,9 +344,10 @@ pub fn run_multiple(
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
             chain.texture("order", m.sizes.extent())?;
-            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order"))];
+            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order")), (8, Binding::Read("ray_nodes"))];
             chain.run(&[
-                p.pass("bake_multiple_lut", &single, lut, table_invocations),
+                p.pass("bake_ray_nodes", &single, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                p.pass("bake_multiple_lut", &single, lut, ray_invocations),
                 irradiance_pass(&single, "order", 1),
                 irradiance_pass(&table, "order", 2),
             ])?;

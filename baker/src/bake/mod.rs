@@ -25,9 +25,10 @@
 //! in one submission, then the optical-depth table is read back (the multiple passes decode
 //! the single scattering with sky.wgsl, whose uniforms carry its Rayleigh column c₀), then
 //! every multiple-scattering pass in one submission (Hillaire's Ψ pass in its own, to time
-//! it alone): `bake_irradiance` (E₁), then per order `bake_incoming` → `bake_scattering_density`
-//! → `bake_multiple_order` → `bake_irradiance`; or `bake_psi_ms`, then `bake_multiple_lut` →
-//! `bake_irradiance` ×2. Each pipeline compiles once per device ([`gpu::Gpu`]). Their textures and
+//! it alone): `bake_ray_nodes` (what every order's ray integral needs that does not depend on
+//! the sun), `bake_irradiance` (E₁), then per order `bake_incoming` → `bake_scattering_density`
+//! → `bake_multiple_order_edges` → `bake_multiple_order` → `bake_irradiance`; or `bake_psi_rays`
+//! → `bake_psi_ms`, then `bake_ray_nodes` → `bake_multiple_lut` → `bake_irradiance` ×2. Each pipeline compiles once per device ([`gpu::Gpu`]). Their textures and
 //! storage buffers stay on the GPU; the inscatter, multiple and irradiance tables are read
 //! back at the end.
 
