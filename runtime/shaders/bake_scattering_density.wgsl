@@ -16,8 +16,9 @@
 @group(2) @binding(4) var density_rayleigh_out: texture_storage_3d<rgba32float, write>;
 @group(2) @binding(5) var incoming_in: texture_2d<f32>;
 @group(2) @binding(6) var density_mie_out: texture_storage_3d<rgba32float, write>;
-// The gathering sphere of each height row (y) as texels (ω′ in the sun's frame, solid angle).
-@group(2) @binding(7) var gathering_vectors: texture_2d<f32>;
+// The zenith bands of each height row's (y) half sphere: (sinθ′, μ′, each direction's solid
+// angle, 0).
+@group(2) @binding(7) var gathering_bands: texture_2d<f32>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_scattering_density(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
@@ -44,21 +45,44 @@ fn bake_scattering_density(@builtin(workgroup_id) group: vec3<u32>, @builtin(loc
     var jr = vec3<f32>(0.0);
     var jm = vec3<f32>(0.0);
     let n = multiple.direction_count;
-    let view = vec3<f32>(sin_view * cos_phi, sin_view * sin_phi, t.mu);
-    // The directions are the sphere's half with azimuth in (0, π) (gpu_multiple.rs's
-    // azimuth_half): each stands for itself and its mirror (y → −y), whose incoming radiance is
-    // the same.
-    for (var k = 0u; k < n; k = k + 1u) {
-        let dir = textureLoad(gathering_vectors, vec2<u32>(k, row), 0);
-        let l = textureLoad(incoming_in, vec2<u32>(pair, k), 0).rgb;
-        let cos = clamp(dot(view, dir.xyz), -1.0, 1.0);
-        let cos_mirror = clamp(dot(view, dir.xyz * vec3<f32>(1.0, -1.0, 1.0)), -1.0, 1.0);
-        let p_r = (rayleigh_phase(cos) + rayleigh_phase(cos_mirror)) * dir.w;
-        let p_m = (sky_mie_phase(cos) + sky_mie_phase(cos_mirror)) * dir.w;
-        sum_r = sum_r + p_r;
-        sum_m = sum_m + p_m;
-        jr = jr + p_r * l;
-        jm = jm + p_m * l;
+    // The directions are the sphere's half with azimuth φ′ in (0, π) (gpu_multiple.rs's
+    // azimuth_half), each standing for itself and its mirror −φ′, whose incoming radiance is
+    // the same: cosines with the view sinθ sinθ′ cos(φ ∓ φ′) + μ μ′. The azimuths are
+    // φ′_j = (j + ½)·Δ, Δ = π/azimuths, so cos(φ ∓ φ′_j) follow by rotating by ∓Δ per step
+    // (f32 rounding grows ~10⁻⁷ a step: ≤ 10⁻⁵ in the cosine for 64 bands).
+    let azimuths = multiple.azimuths;
+    let bands = n / azimuths;
+    let step = MULTIPLE_PI / f32(azimuths);
+    let c_step = cos(step);
+    let s_step = sin(step);
+    let c_half = cos(0.5 * step);
+    let s_half = sin(0.5 * step);
+    for (var band = 0u; band < bands; band = band + 1u) {
+        let b = textureLoad(gathering_bands, vec2<u32>(band, row), 0);
+        let across = sin_view * b.x;
+        let along = t.mu * b.y;
+        // cos and sin of φ − φ′_0 and of φ + φ′_0.
+        var c_minus = cos_phi * c_half + sin_phi * s_half;
+        var s_minus = sin_phi * c_half - cos_phi * s_half;
+        var c_plus = cos_phi * c_half - sin_phi * s_half;
+        var s_plus = sin_phi * c_half + cos_phi * s_half;
+        for (var j = 0u; j < azimuths; j = j + 1u) {
+            let l = textureLoad(incoming_in, vec2<u32>(pair, band * azimuths + j), 0).rgb;
+            let cos = clamp(across * c_minus + along, -1.0, 1.0);
+            let cos_mirror = clamp(across * c_plus + along, -1.0, 1.0);
+            let p_r = (rayleigh_phase(cos) + rayleigh_phase(cos_mirror)) * b.z;
+            let p_m = (sky_mie_phase(cos) + sky_mie_phase(cos_mirror)) * b.z;
+            sum_r = sum_r + p_r;
+            sum_m = sum_m + p_m;
+            jr = jr + p_r * l;
+            jm = jm + p_m * l;
+            let c_m = c_minus * c_step + s_minus * s_step;
+            s_minus = s_minus * c_step - c_minus * s_step;
+            c_minus = c_m;
+            let c_p = c_plus * c_step - s_plus * s_step;
+            s_plus = s_plus * c_step + c_plus * s_step;
+            c_plus = c_p;
+        }
     }
     var g_m = vec3<f32>(0.0);
     if (sum_m > 0.0 && SKYLUT_HAS_MIE) {

@@ -229,10 +229,11 @@ pub fn run_multiple(
     let sphere_count = sphere_count_of(&gathering, m.sizes.r);
     let hemisphere_count = hemisphere.len() as u32;
     chain.buffer_init("gathering", bytemuck::cast_slice(&gathering))?;
-    // The density pass's copy: one texel per direction (its unit vector ω′ in the sun's frame,
-    // solid angle), a row per height row.
-    let vectors: Vec<[f32; 4]> = gathering.iter().map(|d| [d.sin * d.cos_phi, d.sin * d.sin_phi, d.mu, d.solid_angle]).collect();
-    chain.texture_init("gathering_vectors", [sphere_count_of(&gathering, m.sizes.r), m.sizes.r], &vectors)?;
+    // The density pass's copy: one texel per zenith band of each row's half sphere (its sine,
+    // cosine and each direction's solid angle; the azimuths are (j + ½)·π/azimuths, j < azimuths).
+    let azimuths = m.directions as usize;
+    let bands: Vec<[f32; 4]> = gathering.iter().step_by(azimuths).map(|d| [d.sin, d.mu, d.solid_angle, 0.0]).collect();
+    chain.texture_init("gathering_bands", [sphere_count_of(&gathering, m.sizes.r) / m.directions, m.sizes.r], &bands)?;
     chain.buffer_init("psi_gathering", bytemuck::cast_slice(&psi_gathering))?;
     chain.buffer_init("hemisphere", bytemuck::cast_slice(&hemisphere))?;
     let texels = m.sizes.texel_count();
@@ -306,7 +307,7 @@ pub fn run_multiple(
                     (4, Binding::Write("density_rayleigh")),
                     (5, Binding::Read("incoming")),
                     (6, Binding::Write("density_mie")),
-                    (7, Binding::Read("gathering_vectors")),
+                    (7, Binding::Read("gathering_bands")),
                 ];
                 passes.push(p.pass("bake_scattering_density", uniforms, density, density_invocations));
                 let edges = vec![
