@@ -15,8 +15,8 @@ struct Multiple {
     grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)
     irradiance_sizes: vec4<u32>, // x: mu_s, y: r
     direction_count: u32,        // directions per row of `directions`
-    source: u32,                 // what the incoming radiance reads: 0 single scattering (order 1), 1 `table_in`
-    bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
+    _pad_a: u32,
+    _pad_b: u32,
     psi_size: u32,               // axes of Hillaire's Ψ table
     ground_row_height: f32,      // m: the bottom row's ground rays are baked this high (GROUND_ROW_HEIGHT)
     azimuths: u32,               // directions per zenith band in each row of `directions`
@@ -38,6 +38,13 @@ struct Direction {
 }
 
 @group(2) @binding(0) var<uniform> multiple: Multiple;
+
+// Per pipeline (gpu_multiple.rs's SOURCE_* and BOUNCE_*; constants, so that each pipeline
+// carries the code of its own source alone): what the incoming radiance reads, 0 single
+// scattering (order 1), 1 `table_in`; what the ground reflects, 0 nothing, 1 the direct sun
+// (order 0), 2 `irradiance_in`.
+override MULTIPLE_SOURCE: u32 = 0u;
+override MULTIPLE_BOUNCE: u32 = 0u;
 @group(2) @binding(1) var table_in: texture_3d<f32>;
 @group(2) @binding(2) var<storage, read> irradiance_in: array<vec4<f32>>;
 @group(2) @binding(3) var<storage, read> directions: array<Direction>;
@@ -220,7 +227,7 @@ fn encode_multiple(radiance: vec3<f32>, optical_depth: vec3<f32>) -> vec3<f32> {
 // ray's opacity). Twin of Source::radiance.
 fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = bake_planet();
-    if (multiple.source == 0u) {
+    if (MULTIPLE_SOURCE == 0u) {
         let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
         return s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
     }
@@ -237,7 +244,7 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
 // The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun
 // (Luts::sun_irradiance at the ground) or `irradiance_in`. Twin of GroundIrradiance::at_ground.
 fn ground_irradiance(mu_s: f32) -> vec3<f32> {
-    if (multiple.bounce == 1u) {
+    if (MULTIPLE_BOUNCE == 1u) {
         return direct_ground_irradiance(mu_s);
     }
     return irradiance_lookup(0.0, mu_s);
@@ -252,14 +259,14 @@ fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
 }
 
 // Radiance arriving at radius r (altitude h) from direction `dir` (sun at μs): the source plus, where the
-// direction hits the ground and `multiple.bounce` ≠ 0, the ground's Lambertian reflection of
+// direction hits the ground and MULTIPLE_BOUNCE ≠ 0, the ground's Lambertian reflection of
 // the bounce's irradiance attenuated to r. Twin of incoming.
 fn incoming_radiance(r: f32, h: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
     let bottom = bake.atmosphere.bottom_radius;
     let nu = direction_nu(dir, mu_s);
     let hits = ray_hits_ground(r, dir.mu, bottom);
     var l = source_radiance(r, h, dir.mu, mu_s, nu, hits);
-    if (hits && multiple.bounce != 0u) {
+    if (hits && MULTIPLE_BOUNCE != 0u) {
         let d = distance_to_bottom(r, dir.mu, bottom);
         let t = exp(-sky_optical_depth_segment(r, dir.mu, d, true));
         let mu_s_ground = sun_mu_along_ray(r, mu_s, nu, d, bottom);

@@ -44,10 +44,7 @@ pub struct MultipleUniforms {
     pub irradiance_sizes: [u32; 4],
     /// Directions per row of the bound `directions` buffer.
     pub direction_count: u32,
-    /// What the incoming radiance reads: [`SOURCE_SINGLE`] or [`SOURCE_TABLE`].
-    pub source: u32,
-    /// What the ground reflects: [`BOUNCE_NONE`], [`BOUNCE_SUN`] or [`BOUNCE_TABLE`].
-    pub bounce: u32,
+    pub _pad0: [u32; 2],
     /// Axes of Hillaire's Ψ table.
     pub psi_size: u32,
     /// Height (m) of the bottom row's ground rays ([`GROUND_ROW_HEIGHT`]).
@@ -58,11 +55,14 @@ pub struct MultipleUniforms {
     pub _pad: [f32; 2],
 }
 
-/// The single-scattering tables (order 1), phases applied.
+/// What the incoming radiance reads, the pipeline constant `MULTIPLE_SOURCE` of
+/// bake_multiple.wgsl (a constant, not a uniform, so that each pipeline carries the code of its
+/// source alone: on lavapipe code that never runs still costs): the single-scattering tables
+/// (order 1), phases applied.
 pub const SOURCE_SINGLE: u32 = 0;
 /// The 4D table bound as `table_in`.
 pub const SOURCE_TABLE: u32 = 1;
-/// No ground reflection.
+/// What the ground reflects, the pipeline constant `MULTIPLE_BOUNCE`: nothing.
 pub const BOUNCE_NONE: u32 = 0;
 /// The ground reflects the direct sun (order 0).
 pub const BOUNCE_SUN: u32 = 1;
@@ -71,7 +71,7 @@ pub const BOUNCE_TABLE: u32 = 2;
 
 impl MultipleUniforms {
     /// The uniforms of a pass reading `directions` rows of `direction_count` each.
-    pub fn new(options: &BakeOptions, source: u32, bounce: u32, direction_count: u32) -> MultipleUniforms {
+    pub fn new(options: &BakeOptions, direction_count: u32) -> MultipleUniforms {
         let m = options.multiple;
         let s = options.sizes;
         MultipleUniforms {
@@ -79,8 +79,7 @@ impl MultipleUniforms {
             grid_inscatter_sizes: [m.sizes.nu, m.sizes.mu_s, m.sizes.mu, m.sizes.r],
             irradiance_sizes: [m.irradiance_sizes.mu_s, m.irradiance_sizes.r, 0, 0],
             direction_count,
-            source,
-            bounce,
+            _pad0: [0; 2],
             psi_size: m.psi_size,
             ground_row_height: GROUND_ROW_HEIGHT as f32,
             azimuths: m.directions,
@@ -254,17 +253,24 @@ pub fn run_multiple(
     let edge_invocations = [8 * (2 * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
     let density_invocations = [8 * (m.sizes.nu * m.sizes.mu).div_ceil(64), 8 * m.sizes.mu_s, m.sizes.r];
     let shaders = shaders();
-    let uniforms = |source, bounce, count| bytemuck::bytes_of(&MultipleUniforms::new(options, source, bounce, count)).to_vec();
-    let single = uniforms(SOURCE_SINGLE, BOUNCE_NONE, hemisphere_count);
-    let table = uniforms(SOURCE_TABLE, BOUNCE_NONE, hemisphere_count);
-    let first = uniforms(SOURCE_SINGLE, BOUNCE_SUN, sphere_count);
-    let later = uniforms(SOURCE_TABLE, BOUNCE_TABLE, sphere_count);
-    let psi_uniforms = uniforms(SOURCE_SINGLE, BOUNCE_NONE, sphere_count);
-    let p = PassMaker { shaders: &shaders, sky, bake: bytemuck::bytes_of(bake), constants };
-    let irradiance_pass = |uniforms, table_in, n: u32| {
-        p.pass(
+    let uniforms = |count| bytemuck::bytes_of(&MultipleUniforms::new(options, count)).to_vec();
+    let hemisphere_uniforms = uniforms(hemisphere_count);
+    let sphere_uniforms = uniforms(sphere_count);
+    // The pipeline constants of the set plus a source and a bounce; passes that read neither
+    // take the first, so that they share one pipeline.
+    let specialized = |source: u32, bounce: u32| {
+        let mut c = constants.to_vec();
+        c.extend([("MULTIPLE_SOURCE", source as f64), ("MULTIPLE_BOUNCE", bounce as f64)]);
+        c
+    };
+    let (single, table) = (specialized(SOURCE_SINGLE, BOUNCE_NONE), specialized(SOURCE_TABLE, BOUNCE_NONE));
+    let (first, later) = (specialized(SOURCE_SINGLE, BOUNCE_SUN), specialized(SOURCE_TABLE, BOUNCE_TABLE));
+    let p = PassMaker { shaders: &shaders, sky, bake: bytemuck::bytes_of(bake), constants: &single };
+    let irradiance_pass = |constants, table_in, n: u32| {
+        p.pass_with(
+            constants,
             "bake_irradiance",
-            uniforms,
+            &hemisphere_uniforms,
             vec![
                 (1, Binding::Read(table_in)),
                 (2, Binding::Storage(IRRADIANCE_PING_PONG[((n + 1) % 2) as usize])),
@@ -291,18 +297,18 @@ pub fn run_multiple(
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
             // sunlit ground; later orders from "order" over the ground lit by E_{n−2}.
             let mut passes = vec![
-                p.pass("bake_ray_nodes", &single, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
                 irradiance_pass(&single, "order", 1),
             ];
             for n in 2..=orders {
-                let uniforms: &[u8] = if n == 2 { &first } else { &later };
+                let (uniforms, specialization) = (&sphere_uniforms, if n == 2 { &first } else { &later });
                 let incoming = vec![
                     (1, Binding::Read("order")),
                     (2, Binding::Storage(IRRADIANCE_PING_PONG[(n % 2) as usize])),
                     (3, Binding::Storage("gathering")),
                     (4, Binding::Write("incoming")),
                 ];
-                passes.push(p.pass("bake_incoming", uniforms, incoming, [sphere_count, m.sizes.mu_s, m.sizes.r]));
+                passes.push(p.pass_with(specialization, "bake_incoming", uniforms, incoming, [sphere_count, m.sizes.mu_s, m.sizes.r]));
                 let density = vec![
                     (4, Binding::Write("density_rayleigh")),
                     (5, Binding::Read("incoming")),
@@ -339,16 +345,16 @@ pub fn run_multiple(
             let rays = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::Write("psi_rays"))];
             let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi")), (6, Binding::Read("psi_rays"))];
             chain.run(&[
-                p.pass("bake_psi_rays", &psi_uniforms, rays, [m.directions, m.psi_size, 1]),
-                p.pass("bake_psi_ms", &psi_uniforms, psi, [m.psi_size, m.psi_size, 1]),
+                p.pass("bake_psi_rays", &sphere_uniforms, rays, [m.directions, m.psi_size, 1]),
+                p.pass("bake_psi_ms", &sphere_uniforms, psi, [m.psi_size, m.psi_size, 1]),
             ])?;
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
             chain.texture("order", m.sizes.extent())?;
             let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order")), (8, Binding::Read("ray_nodes"))];
             chain.run(&[
-                p.pass("bake_ray_nodes", &single, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
-                p.pass("bake_multiple_lut", &single, lut, ray_invocations),
+                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                p.pass("bake_multiple_lut", &sphere_uniforms, lut, ray_invocations),
                 irradiance_pass(&single, "order", 1),
                 irradiance_pass(&table, "order", 2),
             ])?;
@@ -374,6 +380,11 @@ struct PassMaker<'a> {
 impl<'a> PassMaker<'a> {
     /// The pass of `entry`, with `uniforms` at group 2 binding 0 and `group2` after it.
     fn pass(&self, entry: &'static str, uniforms: &'a [u8], group2: Vec<(u32, Binding<'a>)>, invocations: [u32; 3]) -> Pass<'a> {
+        self.pass_with(self.constants, entry, uniforms, group2, invocations)
+    }
+
+    /// [`PassMaker::pass`] with other pipeline constants.
+    fn pass_with(&self, constants: &'a [(&'a str, f64)], entry: &'static str, uniforms: &'a [u8], group2: Vec<(u32, Binding<'a>)>, invocations: [u32; 3]) -> Pass<'a> {
         let wgsl = self.shaders.iter().find(|(e, _)| *e == entry).map(|(_, s)| s.as_str()).expect("every entry point has a shader");
         let mut multiple = vec![(0, Binding::Uniform(uniforms))];
         multiple.extend(group2);
@@ -381,7 +392,7 @@ impl<'a> PassMaker<'a> {
             label: entry,
             wgsl,
             entry,
-            constants: self.constants,
+            constants,
             groups: vec![
                 vec![(0, Binding::Uniform(self.sky)), (1, Binding::Read("optical_depth")), (2, Binding::Read("rayleigh")), (3, Binding::Read("mie"))],
                 vec![(0, Binding::Uniform(self.bake))],
