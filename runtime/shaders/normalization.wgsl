@@ -9,6 +9,8 @@
 // (InscatterEncoding::geometric_sun, used by sky.wgsl).
 override SKYLUT_SHADOW_MODEL: bool = true;
 override SKYLUT_GEOMETRIC_SUN: bool = true;
+// SKYLUT_SUN_MODEL attenuates the model's sunlight along the ray (InscatterEncoding::sun_model).
+override SKYLUT_SUN_MODEL: bool = true;
 
 const MIN_RAY_LENGTH: f32 = 1.0;
 // Twin of skylut::normalization::NEAR_AXIS.
@@ -16,6 +18,10 @@ const NEAR_AXIS: f32 = 1e-5;
 // Twin of skylut::normalization::MIN_SHADOW_FRACTION.
 const MIN_SHADOW_FRACTION: f32 = 1e-6;
 const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
+// Twin of skylut::normalization::MODEL_SUN_INTERVALS.
+const MODEL_SUN_INTERVALS: u32 = 8u;
+// Twin of skylut::normalization::MODEL_MAX_EXPONENT.
+const MODEL_MAX_EXPONENT: f32 = 0.0;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
 // radius shrinks by alpha per metre (alpha > 0: umbra; < 0: penumbra's outer edge), clipped to
@@ -168,17 +174,167 @@ fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     }
 }
 
-// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν); sun_at_viewer is
-// the sunlight transmittance to the viewer (ground rays). Twin of
-// skylut::normalization::inscatter_normalization.
-fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool,
-                           ray_length: f32, sun_at_viewer: vec3<f32>, reference_column: f32,
-                           rayleigh_scattering: vec3<f32>, sun_angular_radius: f32) -> vec3<f32> {
-    if (SKYLUT_LINEAR_MAPPING || reference_column <= 0.0) {
+// Chapman function for μ ≥ 0 (x = r/H): twin of skylut::normalization::model_chapman.
+fn model_chapman(x: f32, mu: f32) -> f32 {
+    let y = sqrt(0.5 * x) * mu;
+    return sqrt(2.0 * x) / (y + sqrt(y * y + 1.2732395));
+}
+
+// Column (m) of the model atmosphere from radius r (altitude h, exact) towards a sun at zenith
+// cosine mu_s: twin of skylut::normalization::model_sun_column.
+fn model_sun_column(r: f32, h: f32, mu_s: f32, bottom: f32, scale_height: f32) -> f32 {
+    let x = r / scale_height;
+    let density = exp(-h / scale_height);
+    if (mu_s >= 0.0) {
+        return scale_height * density * model_chapman(x, mu_s);
+    }
+    let r_tangent = r * sqrt(max(1.0 - mu_s * mu_s, 0.0));
+    let tangent_chapman = sqrt(1.5707963 * r_tangent / scale_height);
+    let below = ((r * mu_s) * (r * mu_s) - h * (2.0 * bottom + h)) / (bottom + r_tangent);
+    let exponent = min(below / scale_height, MODEL_MAX_EXPONENT);
+    return scale_height * (2.0 * tangent_chapman * exp(exponent) - density * model_chapman(x, -mu_s));
+}
+
+// What the model needs besides the ray: twin of skylut::normalization::NormalizationModel
+// (sky.wgsl's sky_normalization_model and bake_common.wgsl's bake_normalization_model build it).
+struct NormalizationModel {
+    reference_column: f32,         // vertical Rayleigh column c₀ (m); 0: N = 1
+    mie_column: f32,               // vertical Mie column c_M (m); 0: no Mie
+    sun_angular_radius: f32,       // rad
+    sun_attenuation: f32,          // 1: the model's sunlight is attenuated, 0: not
+    rayleigh_scattering: vec3<f32>, // β_R (m⁻¹)
+    mie_extinction: vec3<f32>,     // β_M extinction (m⁻¹)
+}
+
+// The model's value for one ray, per table: twin of skylut::normalization::InscatterNorm.
+struct InscatterNorm {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+}
+
+// Twin of skylut::normalization::model_mie_scale_height.
+const MODEL_MAX_MIE_SCALE_HEIGHTS: f32 = 85.0;
+fn model_mie_scale_height(p: Planet, mie_column: f32) -> f32 {
+    return max(mie_column, (p.top_radius - p.bottom_radius) / MODEL_MAX_MIE_SCALE_HEIGHTS);
+}
+
+struct SunlitPiece {
+    norm: InscatterNorm,
+    m: vec2<f32>, // the view ray's Rayleigh (units of c₀) and Mie (units of c_M) columns at b
+}
+
+// One piece [a, b] of the sun-attenuated model, the view ray's columns m_a at a: twin of
+// skylut::normalization::model_sunlit_piece.
+fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
+                      a: f32, b: f32, m_a: vec2<f32>) -> SunlitPiece {
+    let bottom = p.bottom_radius;
+    let has_mie = model.mie_column > 0.0;
+    let heights = vec2<f32>(model_scale_height(p, model.reference_column), model_mie_scale_height(p, max(model.mie_column, 0.0)));
+    var columns = vec2<f32>(model.reference_column, 1.0);
+    var beta_mie = vec3<f32>(0.0);
+    if (has_mie) {
+        columns.y = model.mie_column;
+        beta_mie = model.mie_extinction;
+    }
+    let t_low = clamp(-r * mu, a, b);
+    let n = MODEL_SUN_INTERVALS;
+    let dx = 1.0 / f32(n);
+    var out: SunlitPiece;
+    out.norm.rayleigh = vec3<f32>(0.0);
+    out.norm.mie = vec3<f32>(0.0);
+    var m = m_a;
+    for (var side = 0u; side < 2u; side = side + 1u) {
+        var length = b - t_low;
+        if (side == 0u) {
+            length = t_low - a;
+        }
+        if (length <= 0.0) {
+            continue;
+        }
+        // Per node: dm/dx of both constituents and the sunlight's optical depth; then the
+        // columns by Simpson's rule over node pairs.
+        var dm_dx: array<vec2<f32>, 9>;
+        var sun_tau: array<vec3<f32>, 9>;
+        for (var i = 0u; i <= n; i = i + 1u) {
+            let x = f32(i) * dx;
+            var t = t_low + length * x * x;
+            var dt_dx = 2.0 * length * x;
+            if (side == 0u) {
+                t = t_low - length * (1.0 - x) * (1.0 - x);
+                dt_dx = 2.0 * length * (1.0 - x);
+            }
+            let h = altitude_along_ray_from(r, h0, mu, t, bottom);
+            let r_t = max(radius_along_ray(r, mu, t), bottom);
+            let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+            dm_dx[i] = exp(-h / heights) * dt_dx / columns;
+            var tau = vec3<f32>(0.0);
+            if (model.sun_attenuation > 0.0) {
+                tau = model.rayleigh_scattering * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.x);
+                if (has_mie) {
+                    tau = tau + beta_mie * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.y);
+                }
+            }
+            sun_tau[i] = tau;
+        }
+        var m_even = m;
+        for (var i = 0u; i <= n; i = i + 1u) {
+            if (i % 2u == 1u) {
+                m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1u] + 8.0 * dm_dx[i] - dm_dx[i + 1u]);
+            } else if (i > 0u) {
+                m = m_even + dx / 3.0 * (dm_dx[i - 2u] + 4.0 * dm_dx[i - 1u] + dm_dx[i]);
+            }
+            if (i % 2u == 0u) {
+                m_even = m;
+            }
+            var simpson = 2.0;
+            if (i == 0u || i == n) {
+                simpson = 1.0;
+            } else if (i % 2u == 1u) {
+                simpson = 4.0;
+            }
+            let tau = model.rayleigh_scattering * model.reference_column * m.x + beta_mie * columns.y * m.y + sun_tau[i];
+            let attenuation = simpson * dx / 3.0 * exp(-tau);
+            out.norm.rayleigh = out.norm.rayleigh + attenuation * dm_dx[i].x;
+            out.norm.mie = out.norm.mie + attenuation * dm_dx[i].y;
+        }
+    }
+    if (!has_mie) {
+        out.norm.mie = out.norm.rayleigh;
+    }
+    out.m = m;
+    return out;
+}
+
+// The model's sunlight transmittance at radius r (altitude h) for a sun at μs: twin of
+// skylut::normalization::model_sun_transmittance.
+fn model_sun_transmittance(p: Planet, model: NormalizationModel, r: f32, h: f32, mu_s: f32) -> vec3<f32> {
+    if (model.sun_attenuation <= 0.0) {
         return vec3<f32>(1.0);
     }
+    let rr = max(r, p.bottom_radius);
+    let hh = max(h, 0.0);
+    var tau = model.rayleigh_scattering * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_scale_height(p, model.reference_column));
+    if (model.mie_column > 0.0) {
+        tau = tau + model.mie_extinction * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_mie_scale_height(p, model.mie_column));
+    }
+    return exp(-tau);
+}
+
+// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν), per table;
+// sun_at_viewer is the sunlight transmittance to the viewer (ground rays). Twin of
+// skylut::normalization::inscatter_normalization.
+fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
+                           hits_ground: bool, ray_length: f32, sun_at_viewer: vec3<f32>) -> InscatterNorm {
+    var out: InscatterNorm;
+    if (SKYLUT_LINEAR_MAPPING || model.reference_column <= 0.0) {
+        out.rayleigh = vec3<f32>(1.0);
+        out.mie = vec3<f32>(1.0);
+        return out;
+    }
     let d = max(ray_length, MIN_RAY_LENGTH);
-    let c0 = reference_column;
+    let c0 = model.reference_column;
+    let sun_angular_radius = model.sun_angular_radius;
+    let rayleigh_scattering = model.rayleigh_scattering;
     let scale_height = model_scale_height(p, c0);
     var cuts: array<f32, 8>;
     cuts[0] = 0.0;
@@ -201,16 +357,16 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
         }
         sort_cuts(&cuts, count);
     }
-    var column = vec3<f32>(0.0);
-    var whole = vec3<f32>(0.0); // the model without the shadow
+    var lit = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0));
+    var whole = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0)); // the model without the shadow
     var m_a = 0.0; // column from the viewer to the current cut, in units of c₀
+    var m_sun = vec2<f32>(0.0); // both columns, for the sun-attenuated model
     for (var i = 0u; i + 1u < count; i = i + 1u) {
         let a = cuts[i];
         let b = cuts[i + 1u];
         if (b <= a) {
             continue;
         }
-        let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
         let middle = 0.5 * (a + b);
         var weight = 1.0;
         if (umbra.z > 0.0 && middle > umbra.x && middle < umbra.y) {
@@ -221,22 +377,43 @@ fn inscatter_normalization(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f
                 + 4.0 * model_disk_fraction(p, r, h0, mu, mu_s, nu, middle, sun_angular_radius)
                 + model_disk_fraction(p, r, h0, mu, mu_s, nu, b, sun_angular_radius)) / 6.0;
         }
+        if (SKYLUT_SUN_MODEL) {
+            let piece = model_sunlit_piece(p, model, r, h0, mu, mu_s, nu, a, b, m_sun);
+            m_sun = piece.m;
+            lit.rayleigh = lit.rayleigh + weight * piece.norm.rayleigh;
+            lit.mie = lit.mie + weight * piece.norm.mie;
+            whole.rayleigh = whole.rayleigh + piece.norm.rayleigh;
+            whole.mie = whole.mie + piece.norm.mie;
+            continue;
+        }
+        let m_b = m_a + model_column(p, r, h0, mu, a, b, scale_height) / c0;
         for (var c = 0; c < 3; c = c + 1) {
             let k = rayleigh_scattering[c] * c0;
             var piece_column = m_b - m_a;
             if (k > 0.0) {
                 piece_column = exp(-k * m_a) * one_minus_exp_neg(k * (m_b - m_a)) / k;
             }
-            column[c] = column[c] + weight * piece_column;
-            whole[c] = whole[c] + piece_column;
+            lit.rayleigh[c] = lit.rayleigh[c] + weight * piece_column;
+            whole.rayleigh[c] = whole.rayleigh[c] + piece_column;
         }
         m_a = m_b;
     }
-    column = max(column, MIN_SHADOW_FRACTION * whole);
-    if (hits_ground) {
-        column = column * max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+    if (!SKYLUT_SUN_MODEL) {
+        lit.mie = lit.rayleigh;
+        whole.mie = whole.rayleigh;
     }
-    return column;
+    out.rayleigh = max(lit.rayleigh, MIN_SHADOW_FRACTION * whole.rayleigh);
+    out.mie = max(lit.mie, MIN_SHADOW_FRACTION * whole.mie);
+    if (hits_ground) {
+        var sun = max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+        if (SKYLUT_SUN_MODEL) {
+            // The table's sunlight at the viewer in place of the model's there.
+            sun = sun / max(model_sun_transmittance(p, model, r, h0, mu_s), vec3<f32>(MIN_SUN_TRANSMITTANCE));
+        }
+        out.rayleigh = out.rayleigh * sun;
+        out.mie = out.mie * sun;
+    }
+    return out;
 }
 
 // S/N (0 where N is 0): twin of skylut::normalization::encode_inscatter.
