@@ -12,7 +12,8 @@
 //! submission (every pass of 4 orders; pipelines compiled by an earlier bake on the device,
 //! the first bake's time with their creation printed apart) against the CPU backend's
 //! `bake_multiple_cpu` on the same single-scattering tables, and Hillaire's Ψ table alone
-//! (`psi_ms`: the GPU pass against `multiple::psi_ms`), printed with their ratios. With
+//! (`psi_ms`: the GPU submission of `bake_psi_rays` and `bake_psi_ms` against
+//! `multiple::psi_ms`), printed with their ratios. With
 //! `SKYLUT_BENCH_FULL=1` also the knobs that trade the passes' cost for accuracy: coarser
 //! gathering spheres (8 and 4 zenith bands: 128 and 32 directions instead of the default 12
 //! bands' 288) and a multiple table of half the default axes (4 × 16 × 32 × 8, 1/16 of the
