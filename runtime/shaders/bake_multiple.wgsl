@@ -7,19 +7,19 @@
 //
 // Group 2, bindings 0–3 (each pass adds its own from 4 on):
 // | 0 | `var<uniform> multiple: Multiple` | below; `MultipleUniforms` in baker/src/bake/gpu_multiple.rs |
-// | 1 | `var<storage, read> table_in` | a 4D table packed like the inscatter texture (vec4 texels, RGB used): the previous order's radiance (stored like the multiple table, divided by the ray's opacity), or the scattering density's two gathered radiances (two texels each) |
+// | 1 | `var table_in: texture_3d<f32>` | a 4D table packed like the inscatter texture (RGB used): the previous order's radiance, stored like the multiple table (divided by the ray's opacity) |
 // | 2 | `var<storage, read> irradiance_in` | an irradiance table over (μs, r): the ground irradiance a bounce reflects |
-// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance, density) or of the Ψ table, or the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
+// | 3 | `var<storage, read> directions` | rows of `direction_count` directions computed on the CPU: the half with azimuth in (0, π) (gpu_multiple.rs's azimuth_half: each stands for itself and its mirror) of the gathering sphere `gathering_directions(bands, r)` at each height row of the multiple table (incoming radiance) or of the Ψ table, or of the hemisphere `hemisphere_directions(bands)` (irradiance, one row) |
 
 struct Multiple {
     grid: LutSizes,              // the multiple table's axes as inscatter axes (optical depth: the set's)
     irradiance_sizes: vec4<u32>, // x: mu_s, y: r
     direction_count: u32,        // directions per row of `directions`
-    source: u32,                 // what the incoming radiance reads: 0 single scattering (order 1), 1 `table_in`
-    bounce: u32,                 // ground reflection of: 0 nothing, 1 the direct sun (order 0), 2 `irradiance_in`
+    _pad_a: u32,
+    _pad_b: u32,
     psi_size: u32,               // axes of Hillaire's Ψ table
     ground_row_height: f32,      // m: the bottom row's ground rays are baked this high (GROUND_ROW_HEIGHT)
-    _pad0: f32,
+    azimuths: u32,               // directions per zenith band in each row of `directions`
     _pad1: f32,
     _pad2: f32,
 }
@@ -38,7 +38,14 @@ struct Direction {
 }
 
 @group(2) @binding(0) var<uniform> multiple: Multiple;
-@group(2) @binding(1) var<storage, read> table_in: array<vec4<f32>>;
+
+// Per pipeline (gpu_multiple.rs's SOURCE_* and BOUNCE_*; constants, so that each pipeline
+// carries the code of its own source alone): what the incoming radiance reads, 0 single
+// scattering (order 1), 1 `table_in`; what the ground reflects, 0 nothing, 1 the direct sun
+// (order 0), 2 `irradiance_in`.
+override MULTIPLE_SOURCE: u32 = 0u;
+override MULTIPLE_BOUNCE: u32 = 0u;
+@group(2) @binding(1) var table_in: texture_3d<f32>;
 @group(2) @binding(2) var<storage, read> irradiance_in: array<vec4<f32>>;
 @group(2) @binding(3) var<storage, read> directions: array<Direction>;
 
@@ -59,67 +66,96 @@ fn mie_scattering_at(h: f32) -> vec3<f32> {
     return bake.atmosphere.mie_scattering.xyz * profile_density(bake.atmosphere.mie_density, h);
 }
 
-// Quadrilinear lookup of `table_in` at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
-// inscatter_uvwz over `multiple.grid`; negative blends clamp to 0. `table_in` holds `stride`
-// (1 or 2) tables interleaved per texel: this blends the first into `first` and, with stride
-// 2, the second into `second` with the same weights. Twin of skylut::multiple::table_4d.
+// The two ν slices k0, k1 of the table that a ν coordinate u_nu (inscatter_uvwz's, linear in
+// ν) falls between over `n` slices, and the weight f of k1. A coordinate within 10⁻⁵ of a slice
+// snaps onto it (f = 0): the texels' own ν lie on their slices, which f32 rounding misses by
+// ~10⁻⁷, and one slice is half the fetches of two (the CPU twin blends both with a weight of
+// ~10⁻¹⁶; snapping changes the blend by ≤ 10⁻⁵ of the slices' difference).
+struct NuPair {
+    k0: u32,
+    k1: u32,
+    f: f32,
+}
+
+fn nu_pair(u_nu: f32, n: u32) -> NuPair {
+    let nu_coord = u_nu * (f32(n) - 1.0);
+    var out: NuPair;
+    out.k0 = min(u32(floor(nu_coord)), max(n, 2u) - 2u);
+    out.k1 = min(out.k0 + 1u, n - 1u);
+    out.f = 0.0;
+    if (out.k1 != out.k0) {
+        out.f = clamp(nu_coord - f32(out.k0), 0.0, 1.0);
+    }
+    if (out.f < 1e-5) {
+        out.f = 0.0;
+    } else if (out.f > 1.0 - 1e-5) {
+        out.k0 = out.k1;
+        out.f = 0.0;
+    }
+    return out;
+}
+
+// Two tables' blends with the same weights (the scattering density's G_R and G_M).
 struct TablePair {
     first: vec3<f32>,
     second: vec3<f32>,
 }
 
-fn table_4d_pair(u: vec4<f32>, stride: u32) -> TablePair {
+// Quadrilinear lookup of a 4D table packed like the inscatter texture (a 3D texture of
+// `multiple.grid`'s axes, RGB used) at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
+// inscatter_uvwz, whose ν slices are `nu`; the blend of `second` too where `both`; negative
+// blends clamp to 0. Twin of skylut::multiple::table_4d (of each table).
+// `two_slices` false reads slice nu.k0 alone (for a caller whose ν lies on a slice; a constant
+// at each call, so that such a pass carries no code for the second slice: on lavapipe the
+// code's size alone, run or not, costs a pass of the order integral ~40 %).
+fn table_4d_textures(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
     let s = multiple.grid.inscatter;
-    let slice = s.y;
-    let w = s.x * s.y;
-    let h = s.z;
-    let nu_coord = u.x * (f32(s.x) - 1.0);
-    let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
-    let k1 = min(k0 + 1u, s.x - 1u);
-    var f_nu = 0.0;
-    if (k1 != k0) {
-        f_nu = clamp(nu_coord - f32(k0), 0.0, 1.0);
-    }
-    let x = sky_texel_pair(u.y, slice);
-    let y = sky_texel_pair(u.z, h);
+    let x = sky_texel_pair(u.y, s.y);
+    let y = sky_texel_pair(u.z, s.z);
     let z = sky_texel_pair(u.w, s.w);
+    var out = table_slice(first, second, both, nu.k0 * s.y, 1.0 - nu.f, x, y, z);
+    // The second ν slice only where ν lies off the first (not on a texel's own ν).
+    if (two_slices && nu.f != 0.0) {
+        let b = table_slice(first, second, both, nu.k1 * s.y, nu.f, x, y, z);
+        out.first = out.first + b.first;
+        out.second = out.second + b.second;
+    }
+    out.first = max(out.first, vec3<f32>(0.0));
+    out.second = max(out.second, vec3<f32>(0.0));
+    return out;
+}
+
+// One ν slice's trilinear blend (columns from x0 on), times its weight wk.
+fn table_slice(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TablePair {
     var out: TablePair;
     out.first = vec3<f32>(0.0);
     out.second = vec3<f32>(0.0);
-    for (var corner = 0u; corner < 16u; corner = corner + 1u) {
-        var k = k0;
-        var wk = 1.0 - f_nu;
-        if ((corner & 1u) != 0u) {
-            k = k1;
-            wk = f_nu;
-        }
+    for (var corner = 0u; corner < 8u; corner = corner + 1u) {
         var ix = x.i0;
         var wx = 1.0 - x.f;
-        if ((corner & 2u) != 0u) {
+        if ((corner & 1u) != 0u) {
             ix = x.i1;
             wx = x.f;
         }
         var iy = y.i0;
         var wy = 1.0 - y.f;
-        if ((corner & 4u) != 0u) {
+        if ((corner & 2u) != 0u) {
             iy = y.i1;
             wy = y.f;
         }
         var iz = z.i0;
         var wz = 1.0 - z.f;
-        if ((corner & 8u) != 0u) {
+        if ((corner & 4u) != 0u) {
             iz = z.i1;
             wz = z.f;
         }
         let weight = wk * wx * wy * wz;
-        let index = (k * slice + ix + w * (iy + h * iz)) * stride;
-        out.first = out.first + weight * table_in[index].rgb;
-        if (stride == 2u) {
-            out.second = out.second + weight * table_in[index + 1u].rgb;
+        let texel = vec3<u32>(x0 + ix, iy, iz);
+        out.first = out.first + weight * textureLoad(first, texel, 0).rgb;
+        if (both) {
+            out.second = out.second + weight * textureLoad(second, texel, 0).rgb;
         }
     }
-    out.first = max(out.first, vec3<f32>(0.0));
-    out.second = max(out.second, vec3<f32>(0.0));
     return out;
 }
 
@@ -191,7 +227,7 @@ fn encode_multiple(radiance: vec3<f32>, optical_depth: vec3<f32>) -> vec3<f32> {
 // ray's opacity). Twin of Source::radiance.
 fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = bake_planet();
-    if (multiple.source == 0u) {
+    if (MULTIPLE_SOURCE == 0u) {
         let s = sky_inscatter(r, mu, mu_s, nu, hits_ground);
         return s.rayleigh * rayleigh_phase(nu) + s.mie * sky_mie_phase(nu);
     }
@@ -200,14 +236,15 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
     }
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
     let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
-    let stored = table_4d_pair(multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground), 1u).first;
+    let u = multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground);
+    let stored = table_4d_textures(table_in, table_in, false, nu_pair(u.x, multiple.grid.inscatter.x), u, true).first;
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 
 // The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun
 // (Luts::sun_irradiance at the ground) or `irradiance_in`. Twin of GroundIrradiance::at_ground.
 fn ground_irradiance(mu_s: f32) -> vec3<f32> {
-    if (multiple.bounce == 1u) {
+    if (MULTIPLE_BOUNCE == 1u) {
         return direct_ground_irradiance(mu_s);
     }
     return irradiance_lookup(0.0, mu_s);
@@ -222,14 +259,14 @@ fn direct_ground_irradiance(mu_s: f32) -> vec3<f32> {
 }
 
 // Radiance arriving at radius r (altitude h) from direction `dir` (sun at μs): the source plus, where the
-// direction hits the ground and `multiple.bounce` ≠ 0, the ground's Lambertian reflection of
+// direction hits the ground and MULTIPLE_BOUNCE ≠ 0, the ground's Lambertian reflection of
 // the bounce's irradiance attenuated to r. Twin of incoming.
 fn incoming_radiance(r: f32, h: f32, mu_s: f32, dir: Direction) -> vec3<f32> {
     let bottom = bake.atmosphere.bottom_radius;
     let nu = direction_nu(dir, mu_s);
     let hits = ray_hits_ground(r, dir.mu, bottom);
     var l = source_radiance(r, h, dir.mu, mu_s, nu, hits);
-    if (hits && multiple.bounce != 0u) {
+    if (hits && MULTIPLE_BOUNCE != 0u) {
         let d = distance_to_bottom(r, dir.mu, bottom);
         let t = exp(-sky_optical_depth_segment(r, dir.mu, d, true));
         let mu_s_ground = sun_mu_along_ray(r, mu_s, nu, d, bottom);
@@ -332,4 +369,66 @@ fn multiple_index(id: vec3<u32>) -> u32 {
 fn outside_multiple_table(id: vec3<u32>) -> bool {
     let s = multiple.grid.inscatter;
     return id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w;
+}
+
+// Node i of the ray of the multiple table's texels of μ row `mu_row` and height row `r_row`,
+// from bake_ray_nodes.wgsl's table `nodes`: the node's distance t, radius r_t, altitude h_t,
+// table coordinates u_mu, u_r, its weight × the viewer's transmittance × σ_R and × σ_M, and
+// whether it is a node of a non-empty piece.
+struct RayNodeData {
+    rayleigh: vec3<f32>,
+    mie: vec3<f32>,
+    t: f32,
+    r: f32,
+    h: f32,
+    u_mu: f32,
+    u_r: f32,
+    live: bool,
+}
+
+fn ray_node_data(nodes: texture_3d<f32>, i: u32, mu_row: u32, r_row: u32) -> RayNodeData {
+    let c = textureLoad(nodes, vec3<u32>(3u * i + 2u, mu_row, r_row), 0);
+    var out: RayNodeData;
+    out.u_mu = c.x;
+    out.u_r = c.y;
+    out.h = c.z;
+    out.live = c.w > 0.0;
+    if (out.live) {
+        let a = textureLoad(nodes, vec3<u32>(3u * i, mu_row, r_row), 0);
+        let b = textureLoad(nodes, vec3<u32>(3u * i + 1u, mu_row, r_row), 0);
+        out.rayleigh = a.xyz;
+        out.t = a.w;
+        out.mie = b.xyz;
+        out.r = b.w;
+    }
+    return out;
+}
+
+// The optical depth of the whole ray of μ row `mu_row` and height row `r_row`, from `nodes`.
+fn ray_optical_depth(nodes: texture_3d<f32>, mu_row: u32, r_row: u32) -> vec3<f32> {
+    return textureLoad(nodes, vec3<u32>(6u * bake.view_nodes, mu_row, r_row), 0).xyz;
+}
+
+// The table coordinate over μs of the multiple table (inscatter_uvwz_at's u_mu_s).
+fn multiple_u_mu_s(mu_s: f32) -> f32 {
+    let p = bake_planet();
+    if (SKYLUT_LINEAR_MAPPING) {
+        return texel_centre_from_unit(clamp((mu_s - p.mu_s_min) / (1.0 - p.mu_s_min), 0.0, 1.0), multiple.grid.inscatter.y);
+    }
+    return texel_centre_from_unit(unit_from_mu_s(p, mu_s), multiple.grid.inscatter.y);
+}
+
+// The texel of the multiple table at a ray-integral pass's invocation: one 8 × 8 workgroup
+// per 64 ν·μs columns of one (μ, r) ray (workgroup (i, μ, r), columns 64·i + local index), so
+// that the workgroup reads the same node of `ray_nodes` at once. Dispatched over invocations
+// [8·⌈nν·nμs/64⌉, 8·nμ, nr]; x ≥ nν·nμs is outside the table.
+fn ray_pass_texel_id(group: vec3<u32>, local: u32) -> vec3<u32> {
+    return vec3<u32>(group.x * 64u + local, group.y, group.z);
+}
+
+// Altitude (m) of height row j of the Ψ table: even over the atmosphere, kept 1 m inside it.
+// Twin of the row radius of psi_ms.
+fn psi_row_altitude(j: u32) -> f32 {
+    let a = bake.atmosphere;
+    return clamp((a.top_radius - a.bottom_radius) * f32(j) / f32(multiple.psi_size - 1u), 1.0, a.top_radius - a.bottom_radius - 1.0);
 }

@@ -1,22 +1,37 @@
 // Multiple-scattering bake, step 2 of an order: the scattering density J_n = σ_R(h)·G_R +
 // σ_M(h)·G_M over the multiple table's texels, stored as its two phase-weighted mean incoming
 // radiances G_R = Σ P_R(ω·ω′)L(ω′)Δω′ / Σ P_R Δω′ and G_M (the same with P_M; W m⁻² sr⁻¹ nm⁻¹),
-// interleaved per texel (G_R at 2i, G_M at 2i + 1), from the incoming radiance of
-// bake_incoming.wgsl; the order pass multiplies them by the exact σ at its nodes. One
-// invocation per texel; twin of scattering_density in baker/src/bake/multiple.rs. Needs
+// in two 3D textures packed like the table (`density_rayleigh_out`, `density_mie_out`), from
+// the incoming radiance of bake_incoming.wgsl; the order pass multiplies them by the exact σ at
+// its nodes. Twin of scattering_density in baker/src/bake/multiple.rs. Needs
 // bake_multiple.wgsl.
+//
+// One workgroup per (r, μs) pair and 64 of its (ν, μ) texels: workgroup (i, j, z) holds the
+// texels (ν, μ) = flat % nν, flat / nν for flat = 64·i + the invocation's local index, at μs
+// column j and height row z. The pair's incoming radiance and gathering sphere are then the
+// same for every invocation of the workgroup, so the direction loop's reads are uniform (one
+// load for the workgroup instead of one per invocation on a CPU driver such as lavapipe).
+// Dispatched over invocations [8·⌈nν·nμ/64⌉, 8·nμs, nr].
 
-@group(2) @binding(4) var<storage, read_write> density_out: array<vec4<f32>>;
-@group(2) @binding(5) var<storage, read> incoming_in: array<vec4<f32>>;
+@group(2) @binding(4) var density_rayleigh_out: texture_storage_3d<rgba32float, write>;
+@group(2) @binding(5) var incoming_in: texture_2d<f32>;
+@group(2) @binding(6) var density_mie_out: texture_storage_3d<rgba32float, write>;
+// The zenith bands of each height row's (y) half sphere: (sinθ′, μ′, each direction's solid
+// angle, 0).
+@group(2) @binding(7) var gathering_bands: texture_2d<f32>;
 
 @compute @workgroup_size(8, 8, 1)
-fn bake_scattering_density(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (outside_multiple_table(id)) {
-        return;
-    }
+fn bake_scattering_density(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     let s = multiple.grid.inscatter;
+    let flat = group.x * 64u + local;
+    let inside = flat < s.x * s.z;
+    // Texels past the table's end compute the last texel again and store nothing.
+    let f = min(flat, s.x * s.z - 1u);
+    let mu_s_index = group.y;
+    let row = group.z;
+    let id = vec3<u32>((f % s.x) * s.y + mu_s_index, f / s.x, row);
     let t = multiple_texel(id);
-    let pair = id.z * s.y + id.x % s.y;
+    let pair = row * s.y + mu_s_index;
     // The view direction in the sun's frame: azimuth from ν = sinθ sinθs cosφ + μ μs.
     let sin_view = sqrt(max(1.0 - t.mu * t.mu, 0.0));
     let sin_sun = sqrt(max(1.0 - t.mu_s * t.mu_s, 0.0));
@@ -30,22 +45,51 @@ fn bake_scattering_density(@builtin(global_invocation_id) id: vec3<u32>) {
     var jr = vec3<f32>(0.0);
     var jm = vec3<f32>(0.0);
     let n = multiple.direction_count;
-    for (var k = 0u; k < n; k = k + 1u) {
-        let dir = direction(id.z, k);
-        let l = incoming_in[k * s.y * s.w + pair].rgb;
-        let cos = clamp(sin_view * dir.sin * (cos_phi * dir.cos_phi + sin_phi * dir.sin_phi) + t.mu * dir.mu, -1.0, 1.0);
-        let p_r = rayleigh_phase(cos) * dir.solid_angle;
-        let p_m = sky_mie_phase(cos) * dir.solid_angle;
-        sum_r = sum_r + p_r;
-        sum_m = sum_m + p_m;
-        jr = jr + p_r * l;
-        jm = jm + p_m * l;
+    // The directions are the sphere's half with azimuth φ′ in (0, π) (gpu_multiple.rs's
+    // azimuth_half), each standing for itself and its mirror −φ′, whose incoming radiance is
+    // the same: cosines with the view sinθ sinθ′ cos(φ ∓ φ′) + μ μ′. The azimuths are
+    // φ′_j = (j + ½)·Δ, Δ = π/azimuths, so cos(φ ∓ φ′_j) follow by rotating by ∓Δ per step
+    // (f32 rounding grows ~10⁻⁷ a step: ≤ 10⁻⁵ in the cosine for 64 bands).
+    let azimuths = multiple.azimuths;
+    let bands = n / azimuths;
+    let step = MULTIPLE_PI / f32(azimuths);
+    let c_step = cos(step);
+    let s_step = sin(step);
+    let c_half = cos(0.5 * step);
+    let s_half = sin(0.5 * step);
+    for (var band = 0u; band < bands; band = band + 1u) {
+        let b = textureLoad(gathering_bands, vec2<u32>(band, row), 0);
+        let across = sin_view * b.x;
+        let along = t.mu * b.y;
+        // cos and sin of φ − φ′_0 and of φ + φ′_0.
+        var c_minus = cos_phi * c_half + sin_phi * s_half;
+        var s_minus = sin_phi * c_half - cos_phi * s_half;
+        var c_plus = cos_phi * c_half - sin_phi * s_half;
+        var s_plus = sin_phi * c_half + cos_phi * s_half;
+        for (var j = 0u; j < azimuths; j = j + 1u) {
+            let l = textureLoad(incoming_in, vec2<u32>(pair, band * azimuths + j), 0).rgb;
+            let cos = clamp(across * c_minus + along, -1.0, 1.0);
+            let cos_mirror = clamp(across * c_plus + along, -1.0, 1.0);
+            let p_r = (rayleigh_phase(cos) + rayleigh_phase(cos_mirror)) * b.z;
+            let p_m = (sky_mie_phase(cos) + sky_mie_phase(cos_mirror)) * b.z;
+            sum_r = sum_r + p_r;
+            sum_m = sum_m + p_m;
+            jr = jr + p_r * l;
+            jm = jm + p_m * l;
+            let c_m = c_minus * c_step + s_minus * s_step;
+            s_minus = s_minus * c_step - c_minus * s_step;
+            c_minus = c_m;
+            let c_p = c_plus * c_step - s_plus * s_step;
+            s_plus = s_plus * c_step + c_plus * s_step;
+            c_plus = c_p;
+        }
     }
     var g_m = vec3<f32>(0.0);
     if (sum_m > 0.0 && SKYLUT_HAS_MIE) {
         g_m = jm / sum_m;
     }
-    let index = multiple_index(id);
-    density_out[2u * index] = vec4<f32>(jr / sum_r, 0.0);
-    density_out[2u * index + 1u] = vec4<f32>(g_m, 0.0);
+    if (inside) {
+        textureStore(density_rayleigh_out, id, vec4<f32>(jr / sum_r, 0.0));
+        textureStore(density_mie_out, id, vec4<f32>(g_m, 0.0));
+    }
 }
