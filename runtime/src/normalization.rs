@@ -625,9 +625,9 @@ mod tests {
         assert_eq!(model_pieces(R + 10.0, -0.5, -0.5, 0.0, 20.0, R, ALPHA), vec![(0.0, 20.0, 0.0)]);
     }
 
-    #[test]
-    fn closed_form_model_is_the_integral_of_its_integrand() {
-        // N = ∫ e^{−k m(t)} dm(t)/… : check against a fine Riemann sum of the same model.
+    /// Earth's Rayleigh model atmosphere (c₀ = 8 km) under a 100 km top, with a Mie model of
+    /// vertical column `mie_column` (0: none; Earth's extinction otherwise).
+    fn earth_like_model(mie_column: f64, encoding: InscatterEncoding) -> NormalizationModel {
         let planet = Planet {
             bottom_radius: R,
             top_radius: R + 100_000.0,
@@ -635,16 +635,22 @@ mod tests {
             max_view_height: 100_000.0,
             parameterization: Parameterization::HorizonAware,
         };
-        let model = NormalizationModel {
+        NormalizationModel {
             planet,
             reference_column: 8000.0,
             rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
             sun_angular_radius: ALPHA,
-            mie_column: 0.0,
-            mie_extinction: [0.0; 3],
+            mie_column,
+            mie_extinction: if mie_column > 0.0 { [4.44e-6; 3] } else { [0.0; 3] },
             sun_attenuation: true,
-            encoding: InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false },
-        };
+            encoding,
+        }
+    }
+
+    #[test]
+    fn closed_form_model_is_the_integral_of_its_integrand() {
+        // N = ∫ e^{−k m(t)} dm(t)/… : check against a fine Riemann sum of the same model.
+        let model = earth_like_model(0.0, InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false });
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
         let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]).rayleigh;
         let steps = 200_000;
@@ -708,26 +714,11 @@ mod tests {
         // Riemann sum of the same integrand against the model's 9 nodes per side (Simpson):
         // ~1 % for the Rayleigh table and ~5 % for the Mie table on this ray (its integrand
         // falls off 7× faster than Rayleigh's around the ray's lowest point), so 3 % and 7 %:
-        // the model needs only to be smooth, not converged; an integral that ignored the sunlight's attenuation would be off
-        // by 1 − e^{−βC} ≈ 20–100 % for the low suns checked, one that weighted the Mie table by
-        // the Rayleigh density by far more (scale heights 1.2 vs 8 km).
-        let planet = Planet {
-            bottom_radius: R,
-            top_radius: R + 100_000.0,
-            mu_s_min: -0.2,
-            max_view_height: 100_000.0,
-            parameterization: Parameterization::HorizonAware,
-        };
-        let model = NormalizationModel {
-            planet,
-            reference_column: 8000.0,
-            rayleigh_scattering: [5.8e-6, 13.558e-6, 33.1e-6],
-            sun_angular_radius: ALPHA,
-            mie_column: 1200.0,
-            mie_extinction: [4.44e-6; 3],
-            sun_attenuation: true,
-            encoding: InscatterEncoding::default(),
-        };
+        // the model needs only to be smooth, not converged; an integral that ignored the
+        // sunlight's attenuation would be off by 1 − e^{−βC} ≈ 20–100 % for the low suns
+        // checked, one that weighted the Mie table by the Rayleigh density by far more (scale
+        // heights 1.2 vs 8 km).
+        let model = earth_like_model(1200.0, InscatterEncoding::default());
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
         for (mu_s, nu) in [(1.0, mu), (0.1, 0.8), (0.02, -0.5)] {
             let (_, piece, _) = model_sunlit_piece(&model, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
