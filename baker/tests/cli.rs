@@ -42,6 +42,7 @@ fn bake_info_and_sample() {
     assert!(info.status.success(), "{}", stderr(&info));
     let info = String::from_utf8_lossy(&info.stdout);
     assert!(info.contains("inscatter.exr: 8 x 8 x 4") && info.contains("half"), "{info}");
+    assert!(info.contains("inscatter encoding: shadow_model=on sun_interpolation=geometric sun_model=on"), "{info}");
 
     let queries = dir.join("q.csv");
     std::fs::write(

@@ -498,6 +498,7 @@ fn info(dir: &Path) -> Result<(), String> {
         luts.planet().max_view_height,
         if luts.has_mie() { "" } else { ", no Mie table" }
     );
+    outln!("inscatter encoding: {}", skylut::format::encoding_attribute(&luts.encoding()));
     match &luts.multiple() {
         Some(m) => {
             let [w, h, d] = m.sizes.extent();
