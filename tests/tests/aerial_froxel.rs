@@ -111,7 +111,7 @@ fn gpu_matches_the_cpu_twin() {
 #[test]
 fn froxels_vs_the_lut_mode_and_the_reference() {
     let mut luts = Sky::earth().luts().clone();
-    luts.multiple = None;
+    luts.set_multiple(None);
     let samples = Samples { optical_depth: 256, view: 128, sun: 64 };
     let config = FroxelConfig::default();
     println!("case                      | froxel L rms / max   T max   | lut L rms / max   T max");
@@ -135,7 +135,7 @@ fn froxels_vs_the_lut_mode_and_the_reference() {
                 let dir = pixel_direction(&v, x, y).unwrap().as_dvec3().normalize();
                 let (mu, mu_s, nu) = (dir.z, sun.z, dir.dot(sun));
                 let lut = aerial_perspective(&luts, AerialMode::Lut, height_m as f64, mu, mu_s, nu, d as f64).unwrap();
-                let reference = sky_sample(&luts.atmosphere, height_m as f64, mu, mu_s, nu, Some(d as f64), samples);
+                let reference = sky_sample(luts.atmosphere(), height_m as f64, mu, mu_s, nu, Some(d as f64), samples);
                 Some((froxel, lut, reference))
             })
             .collect();
@@ -185,7 +185,7 @@ fn froxels_vs_the_lut_mode_and_the_reference() {
 fn froxels_carry_the_multiple_scattering_like_the_lut_mode() {
     let sky = Sky::earth();
     let luts = sky.luts();
-    assert!(luts.multiple.is_some(), "the default tables have multiple scattering");
+    assert!(luts.multiple().is_some(), "the default tables have multiple scattering");
     let config = FroxelConfig::default();
     for (height_m, pitch, sun_zenith) in [(2.0f32, -3.0f32, 45.0f32), (1000.0, -10.0, 85.0)] {
         let v = view(32, 18, height_m, pitch, sun_dir(sun_zenith, 25.0));
