@@ -727,6 +727,7 @@ fn luts_from_tables(mut tables: Vec<(PathBuf, Option<TableImage>)>) -> Result<Lu
         v
     };
     let luts = Luts {
+        mie_column: crate::normalization::mie_vertical_column(&atmosphere),
         optical_depth: rgb_from(&od_path, &od, "", od.width * od.height)?,
         rayleigh_column: checked_channel(&od_path, &od, "rayleigh_column", od.width * od.height)?.to_vec(),
         rayleigh: unscale(rgb_from(&in_path, &inscatter, "rayleigh", texels)?),

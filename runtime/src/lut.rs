@@ -50,6 +50,10 @@ pub struct Luts {
     /// Multiple scattering (orders ≥ 2) and the sky-irradiance table, when the set was baked
     /// with them ([`crate::multiple`]); `None` for a single-scattering set.
     pub(crate) multiple: Option<MultipleScattering>,
+    /// The atmosphere's vertical Mie column (m; `normalization::mie_vertical_column`), computed
+    /// once: the normalization model of every lookup needs it, and its 512-interval integral
+    /// per lookup was most of a lookup's cost.
+    pub(crate) mie_column: f64,
 }
 
 /// [`Luts`] as plain data, for code that builds or edits tables (the baker, tests):
@@ -89,12 +93,13 @@ impl Luts {
     /// Wraps tables built as plain data (see [`LutParts`]).
     pub fn from_parts(parts: LutParts) -> Luts {
         let LutParts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple } = parts;
-        Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple }
+        let mie_column = crate::normalization::mie_vertical_column(&atmosphere);
+        Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple, mie_column }
     }
 
     /// The tables as plain data, to edit them.
     pub fn into_parts(self) -> LutParts {
-        let Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple } = self;
+        let Luts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple, .. } = self;
         LutParts { atmosphere, sizes, domain, encoding, precision, storage_scale, optical_depth, rayleigh_column, rayleigh, mie, multiple }
     }
 
@@ -292,7 +297,7 @@ impl Luts {
             reference_column: self.reference_column(),
             rayleigh_scattering: self.atmosphere.rayleigh_scattering,
             sun_angular_radius: self.atmosphere.sun_angular_radius,
-            mie_column: crate::normalization::mie_vertical_column(&self.atmosphere),
+            mie_column: self.mie_column,
             mie_extinction: if self.atmosphere.mie_enabled { self.atmosphere.mie_extinction } else { [0.0; 3] },
             sun_attenuation: self.atmosphere.sun_attenuation,
             encoding: self.encoding,
