@@ -237,11 +237,11 @@ pub fn shadow_cone_interval(r: f64, mu: f64, mu_s: f64, nu: f64, bottom: f64, d:
     }
 }
 
-/// The ray [0, d] cut at the umbra's and the penumbra's ends into consecutive pieces [a, b]
-/// with their model weight: 1 in full sun, the sun disk's visible fraction at the piece's
-/// piece in the penumbra (Simpson's mean of its ends and middle), 0 in the umbra. At most 5
-/// pieces.
-pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<(f64, f64, f64)> {
+/// The distances 0, d and the umbra's and penumbra's ends on the ray [0, d], sorted and without
+/// repeats, with the two cone intervals ([`shadow_cone_interval`]): the pieces' ends of
+/// [`model_pieces`] and of the sun-attenuated model (which takes the visible fraction per node
+/// and needs no piece weights).
+fn model_cuts(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> (Vec<f64>, Option<(f64, f64)>, Option<(f64, f64)>) {
     let umbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, sun_angular_radius);
     let penumbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, -sun_angular_radius);
     let mut cuts = vec![0.0, d];
@@ -250,6 +250,15 @@ pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, su
     }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
+    (cuts, umbra, penumbra)
+}
+
+/// The ray [0, d] cut at the umbra's and the penumbra's ends into consecutive pieces [a, b]
+/// with their model weight: 1 in full sun, the sun disk's visible fraction at the piece's
+/// piece in the penumbra (Simpson's mean of its ends and middle), 0 in the umbra. At most 5
+/// pieces.
+pub fn model_pieces(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, sun_angular_radius: f64) -> Vec<(f64, f64, f64)> {
+    let (cuts, umbra, penumbra) = model_cuts(r, mu, mu_s, nu, d, bottom, sun_angular_radius);
     let inside = |interval: Option<(f64, f64)>, t: f64| interval.is_some_and(|(a, b)| t > a && t < b);
     cuts.windows(2)
         .filter(|p| p[1] > p[0])
@@ -489,15 +498,16 @@ pub fn inscatter_normalization(
     let d = ray_length.max(MIN_RAY_LENGTH);
     let c0 = model.reference_column;
     let scale_height = model_scale_height(planet, c0);
-    let pieces = if model.encoding.shadow_model {
-        model_pieces(r, mu, mu_s, nu, d, planet.bottom_radius, model.sun_angular_radius)
-    } else {
-        vec![(0.0, d, 1.0)]
-    };
     if model.encoding.sun_model {
+        // The visible fraction is taken at each node: the pieces need only their ends.
+        let cuts = if model.encoding.shadow_model {
+            model_cuts(r, mu, mu_s, nu, d, planet.bottom_radius, model.sun_angular_radius).0
+        } else {
+            vec![0.0, d]
+        };
         let (mut m, mut lit, mut whole) = ([0.0; 2], [[0.0; 3]; 2], [[0.0; 3]; 2]);
-        for &(a, b, _) in &pieces {
-            let (piece, unshadowed, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (a, b), m);
+        for piece in cuts.windows(2).filter(|p| p[1] > p[0]) {
+            let (piece, unshadowed, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (piece[0], piece[1]), m);
             m = m_b;
             for c in 0..3 {
                 lit[0][c] += piece.rayleigh[c];
@@ -517,6 +527,11 @@ pub fn inscatter_normalization(
         };
         return InscatterNorm { rayleigh: norm(0), mie: norm(1) };
     }
+    let pieces = if model.encoding.shadow_model {
+        model_pieces(r, mu, mu_s, nu, d, planet.bottom_radius, model.sun_angular_radius)
+    } else {
+        vec![(0.0, d, 1.0)]
+    };
     // Columns (in units of c₀) from the viewer to each piece's ends, accumulated piece by
     // piece (umbra pieces included: the view ray is attenuated there too).
     let mut m_a = 0.0;
