@@ -120,16 +120,10 @@ fn froxel_lookup(pixel: vec2<f32>, view: vec3<f32>, distance: f32) -> AerialResu
 
 @fragment
 fn fs_aerial_froxel(in: VertexOut) -> @location(0) vec4<f32> {
-    let pixel = vec2<u32>(in.position.xy);
-    let colour = textureLoad(aerial_colour, pixel, 0);
-    let depth = textureLoad(aerial_distance, pixel, 0).r;
-    if (!(depth < AERIAL_SKY_DISTANCE) || !(depth > 0.0)) {
-        return colour;
+    let px = aerial_pixel(in.position.xy);
+    if (!px.fogged) {
+        return px.colour;
     }
-    let d = pixel_direction(in.position.xy);
-    if (d.w == 0.0) {
-        return colour;
-    }
-    let ap = froxel_lookup(in.position.xy, normalize(d.xyz), depth);
-    return vec4<f32>(ap.transmittance * colour.rgb + ap.inscatter * render_view.exposure, colour.a);
+    let ap = froxel_lookup(in.position.xy, normalize(px.direction), px.depth);
+    return vec4<f32>(ap.transmittance * px.colour.rgb + ap.inscatter * render_view.exposure, px.colour.a);
 }

@@ -25,23 +25,43 @@ override AERIAL_MODE: u32 = 2u;
 
 const AERIAL_SKY_DISTANCE: f32 = 1e30;
 
+// A pixel's colour, distance (m) and view direction (not normalized); `fogged` is false for
+// the pixels passed through unchanged (sky, NaN or non-positive distance, outside the
+// fisheye circle). Shared by fs_aerial and aerial_froxel_pass.wgsl's fs_aerial_froxel.
+struct AerialPixel {
+    colour: vec4<f32>,
+    depth: f32,
+    direction: vec3<f32>,
+    fogged: bool,
+}
+
+fn aerial_pixel(position: vec2<f32>) -> AerialPixel {
+    var out: AerialPixel;
+    let pixel = vec2<u32>(position);
+    out.colour = textureLoad(aerial_colour, pixel, 0);
+    out.depth = textureLoad(aerial_distance, pixel, 0).r;
+    out.fogged = false;
+    if (!(out.depth < AERIAL_SKY_DISTANCE) || !(out.depth > 0.0)) {
+        return out;
+    }
+    let d = pixel_direction(position);
+    out.direction = d.xyz;
+    out.fogged = d.w != 0.0;
+    return out;
+}
+
 @fragment
 fn fs_aerial(in: VertexOut) -> @location(0) vec4<f32> {
-    let pixel = vec2<u32>(in.position.xy);
-    let colour = textureLoad(aerial_colour, pixel, 0);
-    let depth = textureLoad(aerial_distance, pixel, 0).r;
-    if (!(depth < AERIAL_SKY_DISTANCE) || !(depth > 0.0)) {
+    let px = aerial_pixel(in.position.xy);
+    let colour = px.colour;
+    if (!px.fogged) {
         return colour;
     }
-    let d = pixel_direction(in.position.xy);
-    if (d.w == 0.0) {
-        return colour;
-    }
-    let e = sky_enter(render_view.height_m, d.xyz, render_view.sun_direction);
+    let e = sky_enter(render_view.height_m, px.direction, render_view.sun_direction);
     if (!e.valid) {
         return colour;
     }
-    let distance = depth - e.advanced;
+    let distance = px.depth - e.advanced;
     if (!(distance > 0.0)) {
         return colour;
     }
