@@ -78,7 +78,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
             }
             var sun = vec3<f32>(1.0);
             if (bake.sun_attenuation == 1u) {
-                sun = exp(-sky_optical_depth_to_top(r_t, max(mu_s_t, horizon_mu_at_altitude(h_t, bottom))));
+                sun = exp(-model_sun_optical_depth(r_t, h_t, mu_s_t, bottom));
             }
             let mu_t = clamp((r * mu + t) / r_t, -1.0, 1.0);
             var tau_view: vec3<f32>;
@@ -97,7 +97,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
 
     var sun_viewer = vec3<f32>(1.0);
     if (texel.hits_ground && bake.sun_attenuation == 1u) {
-        sun_viewer = exp(-sky_optical_depth_to_top(r, max(mu_s, horizon_mu_at_altitude(h0, bottom))));
+        sun_viewer = exp(-model_sun_optical_depth(r, h0, mu_s, bottom));
     }
     // The vertical Rayleigh column c₀ is texel 0 of pass 1's column channel, as on load.
     let reference_column = textureLoad(sky_optical_depth_lut, vec2<u32>(0u, 0u), 0).a;

@@ -1,7 +1,9 @@
 // What the inscatter table stores: S divided by a cheap model N of it, evaluated exactly at
 // the query. The WGSL twin of runtime/src/normalization.rs (read its module doc for the
 // model); tested against it in tests/tests/wgsl_normalization.rs.
-// Needs geometry.wgsl and mapping.wgsl (Planet, model_scale_height).
+// Needs geometry.wgsl, mapping.wgsl (Planet, model_scale_height), sun_disk.wgsl and sky.wgsl
+// (sky_optical_depth_to_top: the sun-attenuated model's sunlight is the set's optical-depth
+// table, which sky.wgsl binds; sky.wgsl in turn decodes with this file).
 //
 // Pipeline-overridable constants (skylut::Luts::wgsl_constants gives a set's values):
 // SKYLUT_SHADOW_MODEL cuts the model at the planet's umbra and penumbra (InscatterEncoding::
@@ -20,8 +22,6 @@ const MIN_SHADOW_FRACTION: f32 = 1e-6;
 const MIN_SUN_TRANSMITTANCE: f32 = 1e-30;
 // Twin of skylut::normalization::MODEL_SUN_INTERVALS.
 const MODEL_SUN_INTERVALS: u32 = 8u;
-// Twin of skylut::normalization::MODEL_MAX_EXPONENT.
-const MODEL_MAX_EXPONENT: f32 = 0.0;
 
 // Distances [lo, hi] along the ray (r, μ) inside the shadow cone behind the planet whose
 // radius shrinks by alpha per metre (alpha > 0: umbra; < 0: penumbra's outer edge), clipped to
@@ -174,25 +174,11 @@ fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     }
 }
 
-// Chapman function for μ ≥ 0 (x = r/H): twin of skylut::normalization::model_chapman.
-fn model_chapman(x: f32, mu: f32) -> f32 {
-    let y = sqrt(0.5 * x) * mu;
-    return sqrt(2.0 * x) / (y + sqrt(y * y + 1.2732395));
-}
-
-// Column (m) of the model atmosphere from radius r (altitude h, exact) towards a sun at zenith
-// cosine mu_s: twin of skylut::normalization::model_sun_column.
-fn model_sun_column(r: f32, h: f32, mu_s: f32, bottom: f32, scale_height: f32) -> f32 {
-    let x = r / scale_height;
-    let density = exp(-h / scale_height);
-    if (mu_s >= 0.0) {
-        return scale_height * density * model_chapman(x, mu_s);
-    }
-    let r_tangent = r * sqrt(max(1.0 - mu_s * mu_s, 0.0));
-    let tangent_chapman = sqrt(1.5707963 * r_tangent / scale_height);
-    let below = ((r * mu_s) * (r * mu_s) - h * (2.0 * bottom + h)) / (bottom + r_tangent);
-    let exponent = min(below / scale_height, MODEL_MAX_EXPONENT);
-    return scale_height * (2.0 * tangent_chapman * exp(exponent) - density * model_chapman(x, -mu_s));
+// The model's sunlight optical depth at radius r (altitude h, exact) for a sun at zenith
+// cosine mu_s: the set's optical-depth table (sky.wgsl) along the sun ray, or along the grazing
+// ray below the local horizon. Twin of skylut::normalization::model_sun_optical_depth.
+fn model_sun_optical_depth(r: f32, h: f32, mu_s: f32, bottom: f32) -> vec3<f32> {
+    return sky_optical_depth_to_top(r, max(mu_s, horizon_mu_at_altitude(h, bottom)));
 }
 
 // What the model needs besides the ray: twin of skylut::normalization::NormalizationModel
@@ -274,14 +260,10 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
                 visible[i] = sun_disk_visible_fraction(r_t, max(h, 0.0), mu_t, bottom, model.sun_angular_radius);
             }
             dm_dx[i] = exp(-h / heights) * dt_dx / columns;
-            var tau = vec3<f32>(0.0);
+            sun_tau[i] = vec3<f32>(0.0);
             if (model.sun_attenuation > 0.0) {
-                tau = model.rayleigh_scattering * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.x);
-                if (has_mie) {
-                    tau = tau + beta_mie * model_sun_column(r_t, max(h, 0.0), mu_t, bottom, heights.y);
-                }
+                sun_tau[i] = model_sun_optical_depth(r_t, max(h, 0.0), mu_t, bottom);
             }
-            sun_tau[i] = tau;
         }
         var m_even = m;
         for (var i = 0u; i <= n; i = i + 1u) {
@@ -315,23 +297,9 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
     return out;
 }
 
-// The model's sunlight transmittance at radius r (altitude h) for a sun at μs: twin of
-// skylut::normalization::model_sun_transmittance.
-fn model_sun_transmittance(p: Planet, model: NormalizationModel, r: f32, h: f32, mu_s: f32) -> vec3<f32> {
-    if (model.sun_attenuation <= 0.0) {
-        return vec3<f32>(1.0);
-    }
-    let rr = max(r, p.bottom_radius);
-    let hh = max(h, 0.0);
-    var tau = model.rayleigh_scattering * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_scale_height(p, model.reference_column));
-    if (model.mie_column > 0.0) {
-        tau = tau + model.mie_extinction * model_sun_column(rr, hh, mu_s, p.bottom_radius, model_mie_scale_height(p, model.mie_column));
-    }
-    return exp(-tau);
-}
-
 // The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν), per table;
-// sun_at_viewer is the sunlight transmittance to the viewer (ground rays). Twin of
+// sun_at_viewer is the sunlight transmittance to the viewer (ground rays without the
+// sun-attenuated model). Twin of
 // skylut::normalization::inscatter_normalization.
 fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
                            hits_ground: bool, ray_length: f32, sun_at_viewer: vec3<f32>) -> InscatterNorm {
@@ -415,12 +383,10 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
     }
     out.rayleigh = max(lit.rayleigh, MIN_SHADOW_FRACTION * whole.rayleigh);
     out.mie = max(lit.mie, MIN_SHADOW_FRACTION * whole.mie);
-    if (hits_ground) {
-        var sun = max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
-        if (SKYLUT_SUN_MODEL) {
-            // The table's sunlight at the viewer in place of the model's there.
-            sun = sun / max(model_sun_transmittance(p, model, r, h0, mu_s), vec3<f32>(MIN_SUN_TRANSMITTANCE));
-        }
+    // Ground rays carry the sunlight at the viewer; the sun-attenuated model's is already the
+    // table's there.
+    if (hits_ground && !SKYLUT_SUN_MODEL) {
+        let sun = max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
         out.rayleigh = out.rayleigh * sun;
         out.mie = out.mie * sun;
     }

@@ -25,9 +25,13 @@ use std::path::{Path, PathBuf};
 /// ([`InscatterEncoding::sun_model`], `sun_model=on` in `skylut.encoding`) and a Mie table of
 /// its own normalization: version-2 and -3 sets would be looked up at the wrong sun zeniths,
 /// so they are refused with a message to re-bake.
-pub const FORMAT_VERSION: &str = "4";
+/// Version 5 (skylut 0.5) takes the sun-attenuated model's sunlight from the set's own
+/// optical-depth table ([`crate::normalization::model_sun_optical_depth`]) instead of a
+/// Chapman-function model: a version-4 set would be decoded with the wrong N, so it is refused
+/// with a message to re-bake too.
+pub const FORMAT_VERSION: &str = "5";
 /// Versions this skylut reads.
-pub const READABLE_VERSIONS: [&str; 1] = ["4"];
+pub const READABLE_VERSIONS: [&str; 1] = ["5"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -524,6 +528,12 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         return Err(invalid(
             path,
             format!("format version {version:?} (skylut 0.2–0.3: sun-zenith axis without the twilight stretch, inscatter normalized without the sun-attenuated model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
+        ));
+    }
+    if version == "4" {
+        return Err(invalid(
+            path,
+            format!("format version \"4\" (skylut 0.4: inscatter normalized by the sun-attenuated model with a Chapman-function sunlight) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
         ));
     }
     if !READABLE_VERSIONS.contains(&version) {

@@ -28,17 +28,18 @@
 //!   along the ray is attenuated too and the Mie table gets a model of its own: each piece
 //!   integrates f(t)·e^{−τ(t)} dm over 9 nodes on each side of its lowest point
 //!   ([`model_sunlit_piece`]), with m the view ray's Rayleigh column (the Mie table: its Mie
-//!   column, scale height c_M), τ the model's Rayleigh + Mie extinction along the view ray and
-//!   along the sunlight to each node ([`model_sun_column`], a Chapman-function approximation)
-//!   and f the sun disk's visible fraction at the node; so N follows the grazing sunlight that
-//!   makes S vary by orders of magnitude within one sun-zenith texel at sunset and in
-//!   twilight, and the Mie table's 1.2 km scale height near the limb. Ground rays carry the
-//!   table's sunlight at the viewer divided by the model's there. Used where the atmosphere's
-//!   vertical optical depth is ≤ 1 ([`sun_model_suits`]). Measured on the eval's query sets at
-//!   default sizes against format 3's model: day max 3.2 % → 1.3 %, sunset p99 4.6 % → 1.0 %
-//!   and max 11 % → 4.2 %, twilight RMS 26 % → 3.1 % (with the sun axis of
-//!   [`crate::mapping::MU_S_WARP`]; `docs/ACCURACY.md` has the current numbers). It costs the
-//!   lookup several times the plain model's work.
+//!   column, scale height c_M), τ the model's Rayleigh + Mie extinction along the view ray plus
+//!   the sunlight's optical depth to the node read from the set's own optical-depth table
+//!   ([`model_sun_optical_depth`]: Rayleigh, Mie and ozone, along the grazing ray when the sun
+//!   is below the node's horizon; format version 5, where version 4 used a Chapman-function
+//!   column of the Rayleigh and Mie model) and f the sun disk's visible fraction at the node;
+//!   so N follows the grazing sunlight that makes S vary by orders of magnitude within one
+//!   sun-zenith texel at sunset and in twilight, the ozone layer's green and red absorption
+//!   of that light, and the Mie table's 1.2 km scale height near the limb. Ground rays need no
+//!   factor of their own (the model's sunlight at the viewer is the table's). Used where the
+//!   atmosphere's vertical optical depth is ≤ 1 ([`sun_model_suits`]). It costs the lookup 18
+//!   optical-depth lookups on top of the plain model's work; `docs/ACCURACY.md` has what it
+//!   buys at each sun zenith.
 //!
 //! Sets baked without the shadow model ([`InscatterEncoding::shadow_model`] = false) treat the
 //! whole ray as sunlit (the model of format version 1, for the accuracy study).
@@ -57,8 +58,9 @@ pub struct InscatterEncoding {
     /// instead of linearly (default true): the stored ratio still varies close to
     /// exponentially with the sun zenith in twilight (sunlight grazing the ground).
     pub geometric_sun: bool,
-    /// Attenuate the model's sunlight along the ray by the model atmosphere's sun optical depth
-    /// at each of its nodes ([`model_sun_column`]; default true since format version 4): at
+    /// Attenuate the model's sunlight along the ray by the sun optical depth at each of its
+    /// nodes ([`model_sun_optical_depth`], read from the set's optical-depth table since format
+    /// version 5; default true since format version 4): at
     /// sunset and in twilight the light a ray scatters comes through long grazing sun paths
     /// whose transmittance varies by orders of magnitude within one sun-zenith texel.
     /// Sets of format versions 2 and 3 were baked without it.
@@ -321,7 +323,7 @@ pub fn model_column(planet: &Planet, r: f64, mu: f64, t0: f64, t1: f64, scale_he
 pub const SUN_MODEL_MAX_VERTICAL_DEPTH: f64 = 1.0;
 
 /// Whether the sun-attenuated model suits an atmosphere: its vertical Rayleigh + Mie optical
-/// depth (the model's; ozone is not in the model) is at most [`SUN_MODEL_MAX_VERTICAL_DEPTH`]
+/// depth (its view-ray model's; ozone is not in it) is at most [`SUN_MODEL_MAX_VERTICAL_DEPTH`]
 /// in every channel.
 pub fn sun_model_suits(atmosphere: &crate::Atmosphere) -> bool {
     let top = atmosphere.top_radius - atmosphere.bottom_radius;
@@ -333,41 +335,19 @@ pub fn sun_model_suits(atmosphere: &crate::Atmosphere) -> bool {
 /// Intervals per side of the ray's lowest point of [`model_sunlit_piece`] (Simpson; even).
 pub const MODEL_SUN_INTERVALS: u32 = 8;
 
-/// Largest exponent the model's Chapman term is allowed (e⁶⁰ ≈ 10²⁶: H·e⁶⁰ stays inside f32): points
-/// whose sun ray passes deep below the ground are in the umbra, where the model's value is
-/// irrelevant; capping keeps the f32 twin finite.
-pub const MODEL_MAX_EXPONENT: f64 = 0.0;
+/// Optical depth (dimensionless, per channel) from radius r (m) to the top of the atmosphere
+/// along zenith cosine μ, as the set's optical-depth table gives it
+/// ([`crate::Luts::optical_depth_to_top`]): what the sun-attenuated model reads for the
+/// sunlight at each of its nodes (sky.wgsl's `sky_optical_depth_to_top` in the WGSL twin).
+pub type OpticalDepthToTop<'a> = &'a dyn Fn(f64, f64) -> [f64; 3];
 
-/// Chapman function Ch(x, μ) for μ ≥ 0 (x = r/H): √(πx/2)·erfcx(y), y = μ√(x/2), the
-/// large-x form, with erfcx(y) ≈ 2/(√π(y + √(y² + 4/π))) (the upper bound of Abramowitz &
-/// Stegun 7.1.13: exact at the horizon and at the zenith, at most 5.3 % high in between).
-fn model_chapman(x: f64, mu: f64) -> f64 {
-    let y = (0.5 * x).sqrt() * mu;
-    (2.0 * x).sqrt() / (y + (y * y + 4.0 / std::f64::consts::PI).sqrt())
-}
-
-/// Column (m) of the model atmosphere (density e^{−h/H}, scale height `scale_height` = H, m)
-/// from radius `r` (m) towards a sun at zenith cosine `mu_s`, through the whole atmosphere
-/// around the planet of radius `bottom` (m): H·e^{−h/H}·Ch(r/H, μs) for μs ≥ 0, and for μs < 0
-/// the sun ray's whole path through its tangent point at radius r√(1 − μs²) (Ch = √(πx/2)
-/// there) minus the part behind the point. Only a model, within 5.3 % of the exact column of
-/// the exponential atmosphere (tested), smooth in (r, μs) and cheap; below the geometric
-/// horizon it keeps growing as if the planet were transparent, the sun ray's tangent point
-/// sinking below the ground.
-pub fn model_sun_column(r: f64, mu_s: f64, bottom: f64, scale_height: f64) -> f64 {
-    let h = r - bottom;
-    let x = r / scale_height;
-    let density = (-h / scale_height).exp();
-    if mu_s >= 0.0 {
-        return scale_height * density * model_chapman(x, mu_s);
-    }
-    let r_tangent = r * (1.0 - mu_s * mu_s).max(0.0).sqrt();
-    let tangent_chapman = (std::f64::consts::FRAC_PI_2 * r_tangent / scale_height).sqrt();
-    // R − r_tangent = ((rμs)² − h(2R + h))/(R + r_tangent), without cancellation (the f32 twin
-    // would lose ~0.5 m, i.e. ~10⁻³ of a grazing sun's optical depth, in the difference).
-    let below = ((r * mu_s) * (r * mu_s) - h * (2.0 * bottom + h)) / (bottom + r_tangent);
-    let exponent = (below / scale_height).min(MODEL_MAX_EXPONENT);
-    scale_height * (2.0 * tangent_chapman * exponent.exp() - density * model_chapman(x, -mu_s))
+/// The model's sunlight optical depth at radius `r` (m) for a sun at zenith cosine `mu_s`: the
+/// table's along the sun ray, or, for a sun below the local horizon, along the grazing ray
+/// (the light that still reaches the penumbra comes over the limb), as the bake's own sunlight
+/// ([`crate::Luts::sun_transmittance`]). The table holds Rayleigh, Mie and ozone, so the model's
+/// sunlight is the table's wherever the sun is visible.
+pub fn model_sun_optical_depth(optical_depth_to_top: OpticalDepthToTop, r: f64, mu_s: f64, bottom: f64) -> [f64; 3] {
+    optical_depth_to_top(r, mu_s.max(crate::geometry::horizon_mu(r, bottom)))
 }
 
 /// One piece [a, b] of the ray (r, μ) in the sun-attenuated model
@@ -375,13 +355,18 @@ pub fn model_sun_column(r: f64, mu_s: f64, bottom: f64, scale_height: f64) -> f6
 /// ∫ f(t)·e^{−τ(t)} dm_R(t) and for the Mie table ∫ f(t)·e^{−τ(t)} dm_M(t) (f the sun disk's
 /// visible fraction at t with the shadow model, else 1), where m_R, m_M are the view
 /// ray's model columns from the viewer (units of c₀ and c_M; `m_a` holds both at a) and
-/// τ(t) = β_R(c₀ m_R + C_R(t)) + β_M(c_M m_M + C_M(t)), C the model sun columns at t
-/// ([`model_sun_column`], zero without sun attenuation). Split at the ray's lowest point, each
-/// side by Simpson with [`MODEL_SUN_INTERVALS`] in x with t = t* − L·(1 − x)² before it and
-/// t* + L·x² after it (nodes crowd where the air is densest; they run in increasing t, and the
-/// columns accumulate by Simpson's rule over node pairs). Returns the two integrals, the same
-/// without f (the shadow floor's reference) and the columns at b.
-pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), m_a: [f64; 2]) -> (InscatterNorm, InscatterNorm, [f64; 2]) {
+/// τ(t) = β_R·c₀·m_R + β_M·c_M·m_M + τ_sun(t), τ_sun the sunlight's optical depth to the node
+/// from the set's table ([`model_sun_optical_depth`]; zero without sun attenuation). Split at
+/// the ray's lowest point, each side by Simpson with [`MODEL_SUN_INTERVALS`] in x with
+/// t = t* − L·(1 − x)² before it and t* + L·x² after it (nodes crowd where the air is densest;
+/// they run in increasing t, and the columns accumulate by Simpson's rule over node pairs).
+/// Returns the two integrals, the same without f (the shadow floor's reference) and the
+/// columns at b.
+#[allow(clippy::too_many_arguments)]
+pub fn model_sunlit_piece(
+    model: &NormalizationModel,
+    optical_depth_to_top: OpticalDepthToTop,
+    r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), m_a: [f64; 2]) -> (InscatterNorm, InscatterNorm, [f64; 2]) {
     let planet = &model.planet;
     let bottom = planet.bottom_radius;
     let c0 = model.reference_column;
@@ -421,12 +406,9 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
             }
             for k in 0..2 {
                 dm_dx[i][k] = (-h / heights[k]).exp() * dt_dx / columns[k];
-                if model.sun_attenuation && (k == 0 || has_mie) {
-                    let column = model_sun_column(r_t, mu_t, bottom, heights[k]);
-                    for c in 0..3 {
-                        sun_tau[i][c] += beta[k][c] * column;
-                    }
-                }
+            }
+            if model.sun_attenuation {
+                sun_tau[i] = model_sun_optical_depth(optical_depth_to_top, r_t, mu_t, bottom);
             }
         }
         let mut m_even = m; // the columns at the last even node
@@ -459,30 +441,15 @@ pub fn model_sunlit_piece(model: &NormalizationModel, r: f64, mu: f64, mu_s: f64
     (norm, whole, m)
 }
 
-/// The sun-attenuated model's sunlight transmittance at radius `r` for a sun at zenith cosine
-/// `mu_s` (1 without sun attenuation): what ground rays divide out when they carry the table's.
-pub fn model_sun_transmittance(model: &NormalizationModel, r: f64, mu_s: f64) -> [f64; 3] {
-    if !model.sun_attenuation {
-        return [1.0; 3];
-    }
-    let planet = &model.planet;
-    let r = r.max(planet.bottom_radius);
-    let rayleigh = model_sun_column(r, mu_s, planet.bottom_radius, model_scale_height(planet, model.reference_column));
-    let mie = if model.mie_column > 0.0 {
-        model_sun_column(r, mu_s, planet.bottom_radius, model_mie_scale_height(planet, model.mie_column))
-    } else {
-        0.0
-    };
-    std::array::from_fn(|c| (-(model.rayleigh_scattering[c] * rayleigh + model.mie_extinction[c] * mie)).exp())
-}
-
 /// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
-/// zenith cosine μs and view–sun cosine ν; `sun_at_viewer` is the sunlight transmittance to the
-/// viewer (used by ground rays; [`crate::Luts::sun_transmittance`] gives it).
-/// Linear tables store S itself (N = 1).
+/// zenith cosine μs and view–sun cosine ν; `optical_depth_to_top` is the set's optical-depth
+/// table (the sun-attenuated model's sunlight) and `sun_at_viewer` the sunlight transmittance
+/// to the viewer (ground rays without the sun-attenuated model; [`crate::Luts::sun_transmittance`]
+/// gives it). Linear tables store S itself (N = 1).
 #[allow(clippy::too_many_arguments)]
 pub fn inscatter_normalization(
     model: &NormalizationModel,
+    optical_depth_to_top: OpticalDepthToTop,
     r: f64,
     mu: f64,
     mu_s: f64,
@@ -507,7 +474,7 @@ pub fn inscatter_normalization(
         };
         let (mut m, mut lit, mut whole) = ([0.0; 2], [[0.0; 3]; 2], [[0.0; 3]; 2]);
         for piece in cuts.windows(2).filter(|p| p[1] > p[0]) {
-            let (piece, unshadowed, m_b) = model_sunlit_piece(model, r, mu, mu_s, nu, (piece[0], piece[1]), m);
+            let (piece, unshadowed, m_b) = model_sunlit_piece(model, optical_depth_to_top, r, mu, mu_s, nu, (piece[0], piece[1]), m);
             m = m_b;
             for c in 0..3 {
                 lit[0][c] += piece.rayleigh[c];
@@ -516,15 +483,9 @@ pub fn inscatter_normalization(
                 whole[1][c] += unshadowed.mie[c];
             }
         }
-        // Ground rays: the table's sunlight at the viewer (Mie and ozone included) in place of
-        // the model's there.
-        let at_viewer = model_sun_transmittance(model, r, mu_s);
-        let norm = |k: usize| -> [f64; 3] {
-            std::array::from_fn(|c| {
-                let n = lit[k][c].max(MIN_SHADOW_FRACTION * whole[k][c]);
-                if ray_hits_ground { n * sun_at_viewer[c].max(MIN_SUN_TRANSMITTANCE) / at_viewer[c].max(MIN_SUN_TRANSMITTANCE) } else { n }
-            })
-        };
+        // Ground rays need no factor of their own: the model's sunlight at the viewer is
+        // already the table's.
+        let norm = |k: usize| -> [f64; 3] { std::array::from_fn(|c| lit[k][c].max(MIN_SHADOW_FRACTION * whole[k][c])) };
         return InscatterNorm { rayleigh: norm(0), mie: norm(1) };
     }
     let pieces = if model.encoding.shadow_model {
@@ -667,7 +628,7 @@ mod tests {
         // N = ∫ e^{−k m(t)} dm(t)/… : check against a fine Riemann sum of the same model.
         let model = earth_like_model(0.0, InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false });
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
-        let n = inscatter_normalization(&model, r, mu, 0.5, 0.1, false, d, [1.0; 3]).rayleigh;
+        let n = inscatter_normalization(&model, &|_, _| [0.0; 3], r, mu, 0.5, 0.1, false, d, [1.0; 3]).rayleigh;
         let steps = 200_000;
         for c in 0..3 {
             let beta = model.rayleigh_scattering[c];
@@ -684,43 +645,23 @@ mod tests {
         }
     }
 
-    /// The exact column of the exponential atmosphere along the sun ray, by quadrature (to 5 000
-    /// km: e^{−h/H} is 0 in f64 long before).
-    fn exact_sun_column(r: f64, mu_s: f64, scale_height: f64) -> f64 {
-        let (steps, length) = (400_000, 5_000_000.0);
-        let dt = length / steps as f64;
-        (0..steps)
-            .map(|i| {
-                let t = (i as f64 + 0.5) * dt;
-                let h = (r * r + t * (t + 2.0 * r * mu_s)).sqrt() - R;
-                (-h / scale_height).exp() * dt
-            })
-            .sum()
+    /// A smooth stand-in for a set's optical-depth table (Rayleigh-like, 8 km scale height,
+    /// growing towards the horizon): the model's quadrature is tested, not the table.
+    fn stand_in_optical_depth(r: f64, mu: f64) -> [f64; 3] {
+        let column = 8000.0 * (-(r - R) / 8000.0).exp() / (mu + 0.12).max(0.02);
+        [5.8e-6 * column, 13.558e-6 * column, 33.1e-6 * column]
     }
 
     #[test]
-    fn model_sun_column_follows_the_chapman_function() {
-        // The erfcx bound behind `model_chapman` is at most 5.3 % high (at y = μ√(x/2) ≈ 1), and
-        // the large-x Chapman form adds O(1/x) ≈ 0.1 % for R/H = 795: 6 %. That is what the
-        // model needs: its exponent within 6 % of the model atmosphere's sun optical depth, the
-        // stored ratio keeps at most e^{±0.06 τ} of the sunlight's variation instead of e^{±τ}.
-        let scale_height = 8000.0;
-        let mut checked = 0;
-        for h in [0.0, 2000.0, 10_000.0, 40_000.0, 100_000.0] {
-            let r = R + h;
-            let horizon = -(1.0 - (R / r) * (R / r)).sqrt();
-            for mu_s in [1.0, 0.5, 0.2, 0.05, 0.0, -0.02, -0.05, -0.1, -0.15] {
-                // Below the geometric horizon the exact ray hits the ground (no column to compare).
-                if mu_s < horizon + 0.002 {
-                    continue;
-                }
-                let exact = exact_sun_column(r, mu_s, scale_height);
-                let model = model_sun_column(r, mu_s, R, scale_height);
-                assert!((model / exact - 1.0).abs() < 0.06, "h {h} mu_s {mu_s}: model {model} exact {exact}");
-                checked += 1;
-            }
-        }
-        assert!(checked >= 30);
+    fn model_sunlight_is_the_tables_along_the_sun_or_the_grazing_ray() {
+        let seen = |r: f64, mu: f64| [r, mu, 0.0];
+        // Sun above the local horizon: the table at (r, μs) itself.
+        assert_eq!(model_sun_optical_depth(&seen, R + 1000.0, 0.3, R), [R + 1000.0, 0.3, 0.0]);
+        // Below it (the penumbra's light comes over the limb): the grazing ray at the horizon.
+        let r = R + 20_000.0;
+        let got = model_sun_optical_depth(&seen, r, -0.2, R);
+        assert_eq!(got[1], crate::geometry::horizon_mu(r, R));
+        assert!(got[1] > -0.2 && got[1] < 0.0);
     }
 
     #[test]
@@ -736,7 +677,7 @@ mod tests {
         let model = earth_like_model(1200.0, InscatterEncoding::default());
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
         for (mu_s, nu) in [(1.0, mu), (0.1, 0.8), (0.02, -0.5)] {
-            let (_, piece, _) = model_sunlit_piece(&model, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
+            let (_, piece, _) = model_sunlit_piece(&model, &stand_in_optical_depth, r, mu, mu_s, nu, (0.0, d), [0.0; 2]);
             let steps = 200_000;
             let dt = d / steps as f64;
             let (mut m, mut sum) = ([0.0; 2], [[0.0; 3]; 2]);
@@ -746,10 +687,11 @@ mod tests {
                 let dm = [(-h / 8000.0).exp() * dt / 8000.0, (-h / 1200.0).exp() * dt / 1200.0];
                 let r_t = radius_along_ray(r, mu, t);
                 let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
-                let sun = [model_sun_column(r_t, mu_t, R, 8000.0), model_sun_column(r_t, mu_t, R, 1200.0)];
+                let sun = model_sun_optical_depth(&stand_in_optical_depth, r_t, mu_t, R);
                 for c in 0..3 {
-                    let tau = model.rayleigh_scattering[c] * (8000.0 * (m[0] + 0.5 * dm[0]) + sun[0])
-                        + model.mie_extinction[c] * (1200.0 * (m[1] + 0.5 * dm[1]) + sun[1]);
+                    let tau = model.rayleigh_scattering[c] * 8000.0 * (m[0] + 0.5 * dm[0])
+                        + model.mie_extinction[c] * 1200.0 * (m[1] + 0.5 * dm[1])
+                        + sun[c];
                     sum[0][c] += (-tau).exp() * dm[0];
                     sum[1][c] += (-tau).exp() * dm[1];
                 }

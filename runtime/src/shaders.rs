@@ -26,7 +26,7 @@ pub const MODULES: &[Module] = &[
     module!("geometry.wgsl", []),
     module!("atmosphere.wgsl", []),
     module!("mapping.wgsl", ["geometry.wgsl"]),
-    module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl", "sun_disk.wgsl"]),
+    module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl", "sun_disk.wgsl", "sky.wgsl"]),
     module!("sky.wgsl", ["enums.wgsl", "geometry.wgsl", "mapping.wgsl", "normalization.wgsl", "sun_disk.wgsl"]),
     module!("sun_disk.wgsl", ["geometry.wgsl"]),
     module!("aerial.wgsl", ["enums.wgsl", "atmosphere.wgsl", "sky.wgsl"]),

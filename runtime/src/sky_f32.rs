@@ -690,7 +690,7 @@ impl HotPath {
             let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
             let (rayleigh, mie) = self.stored(luts, &texels);
             let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
-            let rgb: [f32; 3] = match self.normalization(viewer, mu, nu, hits_ground, length) {
+            let rgb: [f32; 3] = match self.normalization(luts, viewer, mu, nu, hits_ground, length) {
                 Normalization::F32(norm, norm_mie) => {
                     let (p_r, p_m) = (p_r as f32, p_m as f32);
                     std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m)
@@ -745,7 +745,7 @@ impl HotPath {
     /// sun-attenuated model never gets here).
     #[inline(always)]
     /// Returns the Rayleigh and the Mie table's N.
-    fn normalization(&self, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {
+    fn normalization(&self, luts: &Luts, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {
         if !self.normalized {
             return Normalization::F32([1.0; 3], [1.0; 3]);
         }
@@ -753,7 +753,7 @@ impl HotPath {
         let d = length.max(MIN_RAY_LENGTH);
         if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
             let sun = viewer.sun_at_viewer.map(|t| t as f64);
-            let n = inscatter_normalization(&self.model, r, mu, viewer.mu_s, nu, hits_ground, length, sun);
+            let n = inscatter_normalization(&self.model, &|r, mu| luts.optical_depth_to_top(r, mu), r, mu, viewer.mu_s, nu, hits_ground, length, sun);
             return Normalization::F64(n.rayleigh, n.mie);
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;

@@ -154,11 +154,12 @@ fn previous_format_version_asks_for_a_re_bake() {
 }
 
 /// Sets of versions 2 and 3 (sun-zenith axis without version 4's twilight stretch, inscatter
-/// normalized without the sun-attenuated model) are refused too, naming the version and asking
-/// for a re-bake, never looked up at the wrong sun zeniths.
+/// normalized without the sun-attenuated model) and 4 (the sun-attenuated model with a
+/// Chapman-function sunlight, not version 5's optical-depth table) are refused too, naming the
+/// version and asking for a re-bake, never decoded with the wrong model.
 #[test]
-fn versions_2_and_3_ask_for_a_re_bake() {
-    for version in ["2", "3"] {
+fn versions_2_to_4_ask_for_a_re_bake() {
+    for version in ["2", "3", "4"] {
         let dir = baked(&format!("version{version}"), &Atmosphere::earth());
         for file in ["optical_depth.exr", "inscatter.exr"] {
             set_attribute(&dir.join(file), "skylut.format_version", version);
