@@ -12,13 +12,14 @@
 //! - day (sun zenith ≤ 80°) RMS ≤ 0.25 % — issue 8's target, "no worse than before" (format 1
 //!   measured 0.246 % on the standard queries) — and p99 ≤ 1 %, the just-noticeable luminance
 //!   step;
-//! - day max ≤ 2 %: issue 8's target (format 4 measures 1.29 %, at the limb seen from high up);
+//! - day max ≤ 2 %: issue 8's target (format 5 measures 1.27 %, at the limb seen from high up);
 //! - sunset (80–90°), horizon band included: issue 8's targets, RMS ≤ 1 %, p99 ≤ 3 %,
-//!   max ≤ 5 % (format 4 measures 0.25 %, 0.97 %, 4.2 %; format 3: 1.06 %, 5.1 %, 11.5 %);
-//! - twilight (90–102°, reference ≥ 10⁻⁶): issue 8's targets are RMS ≤ 3 %, p99 ≤ 10 %; the
-//!   default tables come close but do **not** meet them (measured RMS 3.1 %, p99 11.8 %;
-//!   format 3: 32 %, 62 %): the bounds below are regression guards at 1.3× the measured level
-//!   (the GPU/CPU and run-to-run spread of a group dominated by a few texel-phase outliers).
+//!   max ≤ 5 % (format 5 measures 0.12 %, 0.55 %, 1.5 %; format 4: 0.25 %, 0.97 %, 4.2 %;
+//!   format 3: 1.06 %, 5.1 %, 11.5 %);
+//! - twilight (90–102°, reference ≥ 10⁻⁶): issue 8's targets, RMS ≤ 3 %, p99 ≤ 10 % (format 5
+//!   measures 2.7 % and 5.4 %, its RMS made mostly by two rays at 50–63 %: a ground viewer
+//!   looking 0.4° above the horizon away from a sun 0.7° down, and a 25 km viewer looking
+//!   down past its own terminator; format 4: 3.1 %, 11.8 %; format 3: 32 %, 62 %).
 
 use skylut::{Atmosphere, Precision};
 use skylut_baker::accuracy::{lut_sample, relative_errors, ErrorStats};
@@ -66,5 +67,5 @@ fn default_tables_match_the_reference_by_group() {
     assert!(e.sky.all.rms <= 0.0025 && e.sky.all.p99 <= 0.01 && e.sky.all.max <= 0.02, "day {}", e.sky.all);
     assert!(e.sunset.all.rms <= 0.01 && e.sunset.all.p99 <= 0.03 && e.sunset.all.max <= 0.05, "sunset {}", e.sunset.all);
     assert!(e.sunset_horizon.all.rms <= 0.01 && e.sunset_horizon.all.max <= 0.05, "sunset horizon band {}", e.sunset_horizon.all);
-    assert!(e.twilight.all.rms <= 0.04 && e.twilight.all.p99 <= 0.155, "twilight {}", e.twilight.all);
+    assert!(e.twilight.all.rms <= 0.03 && e.twilight.all.p99 <= 0.10, "twilight {}", e.twilight.all);
 }

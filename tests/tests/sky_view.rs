@@ -96,25 +96,23 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured, RMS / max (64 × 144 texels, f16, 64 steps), against two generations of the
-    // default 4D tables:
-    //                             | 4D, main b442d43      | 4D, main 8956429         | sky-view
-    //   day, ground, sun 45°      | 1.18e-3 / 7.94e-3     | 1.49e-4 / 3.71e-4        | 4.27e-4 / 2.37e-3
-    //   day, 5 km, sun 30°        | 5.03e-4 / 4.19e-3     | 1.72e-4 / 4.15e-4        | 4.05e-4 / 1.45e-3
-    //   sunset, ground, sun 88°   | 6.14e-3 / 3.64e-2     | 1.65e-3 / 8.26e-3        | 1.06e-3 / 6.53e-3
-    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1     | 4.23e-3 / 3.11e-2        | 4.06e-3 / 4.83e-2
-    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1     | 2.36e-2 / 3.93e-1        | 9.93e-3 / 1.18e-1
+    // Measured, RMS / max (64 × 144 texels, f16, 64 steps), against three generations of the
+    // default 4D tables (format 3, format 4, format 5 with the table's sunlight in the model):
+    //                             | 4D, b442d43       | 4D, 8956429       | 4D, d5ca9c9       | sky-view
+    //   day, ground, sun 45°      | 1.18e-3 / 7.94e-3 | 1.49e-4 / 3.71e-4 | 1.25e-4 / 2.89e-4 | 4.27e-4 / 2.37e-3
+    //   day, 5 km, sun 30°        | 5.03e-4 / 4.19e-3 | 1.72e-4 / 4.15e-4 | 1.60e-4 / 5.10e-4 | 4.05e-4 / 1.45e-3
+    //   sunset, ground, sun 88°   | 6.14e-3 / 3.64e-2 | 1.65e-3 / 8.26e-3 | 3.19e-4 / 1.36e-3 | 1.06e-3 / 6.53e-3
+    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1 | 4.23e-3 / 3.11e-2 | 2.30e-3 / 7.68e-3 | 4.06e-3 / 4.83e-2
+    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1 | 2.36e-2 / 3.93e-1 | 2.43e-2 / 4.19e-1 | 9.93e-3 / 1.18e-1
     // (The size and the steps were chosen against the first generation: see SKY_VIEW_SIZE,
     // SKY_VIEW_STEPS.) Against the current tables the sky-view path is behind by day (2.5–3×
-    // in RMS): its floor there is the bilinear interpolation over its 144 zenith rows (288 rows
+    // in RMS: its floor there is the bilinear interpolation over its 144 zenith rows; 288 rows
     // and a Richardson-extrapolated march bring the 5 km RMS to 2.1·10⁻⁴, still above the
-    // tables, at 2–3× the fill), so only these claims hold and are asserted: better in twilight
-    // by at least 2× in RMS and max, better at a 88° sunset in RMS and max.
+    // tables, at 2–3× the fill) and now at sunset too (3× at 88°), so only this claim holds
+    // and is asserted: better in twilight by at least 2× in RMS and max.
     let by_name = |n: &str| results.iter().find(|r| r.0.starts_with(n)).unwrap();
     let (_, lut4d, sky_view) = by_name("twilight");
     assert!(sky_view.rms < 0.5 * lut4d.rms && sky_view.max < 0.5 * lut4d.max, "twilight: sky-view not clearly better");
-    let (_, lut4d, sky_view) = by_name("sunset, ground, sun 88°");
-    assert!(sky_view.rms < lut4d.rms && sky_view.max < lut4d.max, "sunset 88°: sky-view not better");
     // And absolute bounds, with ~2× margin over the measured values above.
     let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (2e-2, 0.25)];
     for ((name, _, sky_view), (rms, max)) in results.iter().zip(bound) {

@@ -508,13 +508,13 @@ fn half_tables_keep_every_value_that_matters() {
     }
 }
 
-/// A table too faint for any f32 scale (solar irradiance 10⁻⁴¹: the largest stored value is
-/// 1.04·10⁻⁴¹, the default model's ratios peaking at ~1 per unit of solar irradiance, and
-/// would need a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals: it is
-/// stored as float, with a notice, and keeps its values exactly.
+/// A table too faint for any f32 scale (solar irradiance 10⁻⁴²: the largest stored value is
+/// 3.0·10⁻⁴³, the default model's ratios peaking at ~0.3 per unit of solar irradiance, and
+/// would need a scale beyond 2¹²⁷) would lose most of its values to f16 subnormals (47 % of
+/// those that matter): it is stored as float, with a notice, and keeps its values exactly.
 #[test]
 fn faint_tables_are_stored_as_float_with_a_notice() {
-    let a = Atmosphere { solar_irradiance: [1e-41; 3], ..Atmosphere::earth() };
+    let a = Atmosphere { solar_irradiance: [1e-42; 3], ..Atmosphere::earth() };
     a.validate().unwrap();
     let (luts, report) = skylut_baker::bake_cpu(&a, &small_options(Precision::Half));
     assert_eq!(luts.precision(), Precision::Float);
