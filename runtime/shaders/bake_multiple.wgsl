@@ -201,7 +201,7 @@ fn irradiance_texel(texel: vec2<u32>) -> vec3<f32> {
 // 0.5 m) and the ground half of the mapping would be off by half its range
 // (mapping.wgsl's inscatter_uvwz_at).
 fn multiple_uvwz(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec4<f32> {
-    return inscatter_uvwz_at(bake_planet(), r, h, mu, mu_s, nu, hits_ground, multiple.grid);
+    return multiple_uvwz_at(bake_planet(), r, h, mu, mu_s, nu, hits_ground, multiple.grid);
 }
 
 // Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth
@@ -347,11 +347,11 @@ fn viewer_optical_depth(texel: InscatterTexel) -> vec3<f32> {
 // and its index in the packed table.
 fn multiple_texel(id: vec3<u32>) -> InscatterTexel {
     let p = bake_planet();
-    let t = inscatter_texel(p, id, multiple.grid);
+    let t = multiple_texel_of(p, id, multiple.grid);
     if (id.z == 0u && t.hits_ground) {
         let h = multiple.ground_row_height;
         let rho = sqrt(h * (2.0 * p.bottom_radius + h));
-        return inscatter_texel_at(p, id, multiple.grid, p.bottom_radius + h, h, rho / inscatter_rho_max(p));
+        return multiple_texel_at(p, id, multiple.grid, p.bottom_radius + h, h, rho / inscatter_rho_max(p));
     }
     return t;
 }

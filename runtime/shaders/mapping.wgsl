@@ -283,6 +283,98 @@ fn inscatter_texel_at(p: Planet, texel: vec3<u32>, sizes: LutSizes, r_in: f32, h
     return out;
 }
 
+// Unit coordinate of a ground ray of length d in the multiple-scattering table's ground half
+// (d_min = r − bottom, d_max = ρ): the mean of the linear and the logarithmic coordinates; 0
+// where the half is degenerate. Twin of skylut::mapping::multiple_ground_unit.
+fn multiple_ground_unit(d: f32, d_min: f32, d_max: f32) -> f32 {
+    if (!(d_min > 0.0 && d_max > d_min)) {
+        return 0.0;
+    }
+    let linear = clamp((d - d_min) / (d_max - d_min), 0.0, 1.0);
+    let log_unit = clamp(log(max(d, d_min) / d_min) / log(d_max / d_min), 0.0, 1.0);
+    return 0.5 * (linear + log_unit);
+}
+
+// The ground ray length whose multiple_ground_unit is x, by bisection over s = ln(d/d_min).
+// Twin of skylut::mapping::multiple_ground_distance.
+const MULTIPLE_GROUND_BISECTIONS: u32 = 40u;
+fn multiple_ground_distance(x_in: f32, d_min: f32, d_max: f32) -> f32 {
+    if (!(d_min > 0.0 && d_max > d_min)) {
+        return d_min + x_in * (d_max - d_min);
+    }
+    let x = clamp(x_in, 0.0, 1.0);
+    let l = log(d_max / d_min);
+    var lo = 0.0;
+    var hi = l;
+    for (var i = 0u; i < MULTIPLE_GROUND_BISECTIONS; i = i + 1u) {
+        let mid = 0.5 * (lo + hi);
+        let unit = 0.5 * (min(d_min * (exp(mid) - 1.0) / (d_max - d_min), 1.0) + mid / l);
+        if (unit < x) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return clamp(d_min * exp(0.5 * (lo + hi)), d_min, d_max);
+}
+
+// inscatter_uvwz_at of the multiple-scattering table: horizon-aware ground rays spaced by
+// multiple_ground_unit, the ray's length d = ρ²/(−rμ + √D) (no cancellation a few metres up).
+// Twin of skylut::mapping::multiple_uvwz.
+fn multiple_uvwz_at(p: Planet, r: f32, h_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool, sizes: LutSizes) -> vec4<f32> {
+    var u = inscatter_uvwz_at(p, r, h_in, mu, mu_s, nu, hits_ground, sizes);
+    if (SKYLUT_LINEAR_MAPPING || !hits_ground) {
+        return u;
+    }
+    let h0 = max(h_in, 0.0);
+    let rho2 = h0 * (2.0 * p.bottom_radius + h0);
+    let r_mu = r * mu;
+    let denominator = -r_mu + sqrt(max(r_mu * r_mu - rho2, 0.0));
+    var d = 0.0;
+    if (denominator > 0.0) {
+        d = rho2 / denominator;
+    }
+    let x = multiple_ground_unit(d, h0, sqrt(rho2));
+    u.z = 0.5 - 0.5 * texel_centre_from_unit(x, sizes.inscatter.z / 2u);
+    return u;
+}
+
+// inscatter_texel_at of the multiple-scattering table, whose horizon-aware ground rows are
+// spaced by multiple_ground_unit. Twin of skylut::mapping::multiple_texel_at.
+fn multiple_texel_at(p: Planet, texel: vec3<u32>, sizes: LutSizes, r_in: f32, h0_in: f32, x_r: f32) -> InscatterTexel {
+    var out = inscatter_texel_at(p, texel, sizes, r_in, h0_in, x_r);
+    let u_mu = (f32(texel.y) + 0.5) / f32(sizes.inscatter.z);
+    if (SKYLUT_LINEAR_MAPPING || u_mu >= 0.5) {
+        return out;
+    }
+    let rho = inscatter_rho_max(p) * x_r;
+    let h0 = out.h0;
+    let d_min = h0;
+    let d = multiple_ground_distance(clamp(unit_from_texel_centre(1.0 - 2.0 * u_mu, sizes.inscatter.z / 2u), 0.0, 1.0), d_min, rho);
+    var one_plus_mu = 0.0;
+    if (d > 0.0) {
+        one_plus_mu = clamp((d - d_min) * (2.0 * p.bottom_radius + h0 - d) / (2.0 * out.r * d), 0.0, 2.0);
+    }
+    out.mu = one_plus_mu - 1.0;
+    let sin_view = sqrt(one_plus_mu * (2.0 - one_plus_mu));
+    out.ray_length = d;
+    let spread = sin_view * sqrt(max(1.0 - out.mu_s * out.mu_s, 0.0));
+    if (sizes.inscatter.x == 1u) {
+        out.nu = out.mu * out.mu_s;
+    } else {
+        let u_nu = f32(texel.x / sizes.inscatter.y) / f32(sizes.inscatter.x - 1u);
+        out.nu = clamp(2.0 * u_nu - 1.0, out.mu * out.mu_s - spread, out.mu * out.mu_s + spread);
+    }
+    return out;
+}
+
+// multiple_texel_at at the texel's own height row (inscatter_texel's).
+fn multiple_texel_of(p: Planet, texel: vec3<u32>, sizes: LutSizes) -> InscatterTexel {
+    let t = inscatter_texel(p, texel, sizes);
+    let x_r = unit_from_texel_centre((f32(texel.z) + 0.5) / f32(sizes.inscatter.w), sizes.inscatter.w);
+    return multiple_texel_at(p, texel, sizes, t.r, t.h0, x_r);
+}
+
 // Twin of skylut::mapping::model_scale_height: at least (top − bottom)/50, so the model
 // density never underflows.
 const MODEL_MAX_SCALE_HEIGHTS: f32 = 50.0;

@@ -302,7 +302,7 @@ fn sky_multiple_ratio(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_groun
     var sizes = sky.sizes;
     sizes.inscatter = sky.multiple_sizes;
     let s = sky.multiple_sizes;
-    let u = inscatter_uvwz_at(p, r, clamp(h, 0.0, p.top_radius - p.bottom_radius), mu, mu_s, nu, hits_ground, sizes);
+    let u = multiple_uvwz_at(p, r, clamp(h, 0.0, p.top_radius - p.bottom_radius), mu, mu_s, nu, hits_ground, sizes);
     let nu_coord = u.x * (f32(s.x) - 1.0);
     let k0 = min(u32(floor(nu_coord)), max(s.x, 2u) - 2u);
     let k1 = min(k0 + 1u, s.x - 1u);

@@ -28,10 +28,13 @@ use std::path::{Path, PathBuf};
 /// Version 5 (skylut 0.5) takes the sun-attenuated model's sunlight from the set's own
 /// optical-depth table ([`crate::normalization::model_sun_optical_depth`]) instead of a
 /// Chapman-function model: a version-4 set would be decoded with the wrong N, so it is refused
-/// with a message to re-bake too.
-pub const FORMAT_VERSION: &str = "5";
+/// with a message to re-bake too. Version 6 spaces the multiple-scattering table's ground rows
+/// by [`crate::mapping::multiple_ground_unit`] (their length's logarithm blended with the
+/// length) instead of linearly in the length: a version-5 set's ground rays would be looked up
+/// at the wrong rows, so it is refused with a message to re-bake.
+pub const FORMAT_VERSION: &str = "6";
 /// Versions this skylut reads.
-pub const READABLE_VERSIONS: [&str; 1] = ["5"];
+pub const READABLE_VERSIONS: [&str; 1] = ["6"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -534,6 +537,12 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         return Err(invalid(
             path,
             format!("format version \"4\" (skylut 0.4: inscatter normalized by the sun-attenuated model with a Chapman-function sunlight) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
+        ));
+    }
+    if version == "5" {
+        return Err(invalid(
+            path,
+            format!("format version \"5\" (multiple-scattering table with ground rows linear in the ray's length) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
         ));
     }
     if !READABLE_VERSIONS.contains(&version) {

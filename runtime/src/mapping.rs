@@ -298,6 +298,71 @@ pub fn inscatter_uvwz(
     ray_hits_ground: bool,
     sizes: &LutSizes,
 ) -> [f64; 4] {
+    uvwz_with(planet, r, mu, mu_s, nu, ray_hits_ground, sizes, GroundRows::Length)
+}
+
+/// [`inscatter_uvwz`] of the multiple-scattering table: the same, except that horizon-aware
+/// ground rays are spaced by [`multiple_ground_unit`] (their length's logarithm blended with
+/// the length) instead of linearly in the length.
+pub fn multiple_uvwz(planet: &Planet, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool, sizes: &LutSizes) -> [f64; 4] {
+    uvwz_with(planet, r, mu, mu_s, nu, ray_hits_ground, sizes, GroundRows::LogLength)
+}
+
+/// How the ground half of the view-zenith axis spaces its rows (horizon-aware only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum GroundRows {
+    /// Linear in the ray's length d (the inscatter table).
+    Length,
+    /// [`multiple_ground_unit`] (the multiple-scattering table).
+    LogLength,
+}
+
+/// Unit coordinate of a ground ray of length `d` in the multiple-scattering table's ground
+/// half, between `d_min` = r − bottom (straight down) and `d_max` = ρ (grazing the ground):
+/// the mean of the linear coordinate (d − d_min)/(d_max − d_min) and the logarithmic one
+/// ln(d/d_min)/ln(d_max/d_min). Near the ground every ground ray but the steepest is nearly
+/// horizontal in the linear coordinate (from 10 m up, rays 0–80° from straight down span
+/// 0.4 % of it, less than one of 32 rows), yet their multiply-scattered light changes with the
+/// direction through the phase functions (the sky is brightest towards the horizon at sunset):
+/// the logarithm resolves those directions (at 10 m, 40° from straight down is 0.6 rows up),
+/// the linear part keeps half the linear rows' resolution where rays grow long towards the
+/// horizon. 0 where the half is degenerate (at the ground).
+pub fn multiple_ground_unit(d: f64, d_min: f64, d_max: f64) -> f64 {
+    if !(d_min > 0.0 && d_max > d_min) {
+        return 0.0;
+    }
+    let linear = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0);
+    let log = ((d.max(d_min) / d_min).ln() / (d_max / d_min).ln()).clamp(0.0, 1.0);
+    0.5 * (linear + log)
+}
+
+/// The ground ray length d (m) whose [`multiple_ground_unit`] is `x`: bisection over
+/// s = ln(d/d_min) (the coordinate increases with s); d_min + x·(d_max − d_min) where the half
+/// is degenerate.
+pub fn multiple_ground_distance(x: f64, d_min: f64, d_max: f64) -> f64 {
+    if !(d_min > 0.0 && d_max > d_min) {
+        return d_min + x * (d_max - d_min);
+    }
+    let x = x.clamp(0.0, 1.0);
+    let l = (d_max / d_min).ln();
+    let unit = |s: f64| 0.5 * ((d_min * s.exp_m1() / (d_max - d_min)).min(1.0) + s / l);
+    let (mut lo, mut hi) = (0.0, l);
+    for _ in 0..MULTIPLE_GROUND_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if unit(mid) < x {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (d_min * (0.5 * (lo + hi)).exp()).clamp(d_min, d_max)
+}
+
+/// Bisection steps of [`multiple_ground_distance`] (and its WGSL twin): 2⁻⁴⁰ of ln(d_max/d_min).
+pub const MULTIPLE_GROUND_BISECTIONS: u32 = 40;
+
+#[allow(clippy::too_many_arguments)]
+fn uvwz_with(planet: &Planet, r: f64, mu: f64, mu_s: f64, nu: f64, ray_hits_ground: bool, sizes: &LutSizes, rows: GroundRows) -> [f64; 4] {
     let u_r = texel_centre_from_unit(planet.inscatter_unit_r(r), sizes.inscatter_r);
     let u_nu = ((nu + 1.0) / 2.0).clamp(0.0, 1.0);
     if planet.parameterization == Parameterization::Linear {
@@ -316,7 +381,11 @@ pub fn inscatter_uvwz(
         let d = -r_mu - discriminant.max(0.0).sqrt();
         let d_min = r - planet.bottom_radius;
         let d_max = rho;
-        let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
+        let x = match rows {
+            GroundRows::Length if d_max == d_min => 0.0,
+            GroundRows::Length => (d - d_min) / (d_max - d_min),
+            GroundRows::LogLength => multiple_ground_unit(d, d_min, d_max),
+        };
         0.5 - 0.5 * texel_centre_from_unit(x.clamp(0.0, 1.0), half)
     } else {
         // Distance to the top, between top − r (straight up) and ρ + H (the horizon).
@@ -420,11 +489,28 @@ pub fn inscatter_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> In
     inscatter_texel_at(planet, texel, sizes, planet.inscatter_radius_from_unit(x_r), x_r)
 }
 
+/// [`inscatter_texel`] of the multiple-scattering table ([`multiple_texel_at`]).
+pub fn multiple_texel(planet: &Planet, texel: [u32; 3], sizes: &LutSizes) -> InscatterTexel {
+    let u_r = (texel[2] as f64 + 0.5) / sizes.inscatter_r as f64;
+    let x_r = unit_from_texel_centre(u_r, sizes.inscatter_r);
+    multiple_texel_at(planet, texel, sizes, planet.inscatter_radius_from_unit(x_r), x_r)
+}
+
 /// [`inscatter_texel`] with the texel's radius given as `r` (and its unit height coordinate
 /// `x_r`): the multiple-scattering bake evaluates the ground rays of the bottom row slightly
 /// above the ground, where the mapping's ground half is not degenerate (at r = bottom every
 /// ground ray has length 0 and points straight down).
 pub fn inscatter_texel_at(planet: &Planet, texel: [u32; 3], sizes: &LutSizes, r: f64, x_r: f64) -> InscatterTexel {
+    texel_with(planet, texel, sizes, r, x_r, GroundRows::Length)
+}
+
+/// [`inscatter_texel_at`] of the multiple-scattering table, whose horizon-aware ground rows
+/// are spaced by [`multiple_ground_unit`] ([`multiple_uvwz`] inverts it).
+pub fn multiple_texel_at(planet: &Planet, texel: [u32; 3], sizes: &LutSizes, r: f64, x_r: f64) -> InscatterTexel {
+    texel_with(planet, texel, sizes, r, x_r, GroundRows::LogLength)
+}
+
+fn texel_with(planet: &Planet, texel: [u32; 3], sizes: &LutSizes, r: f64, x_r: f64, rows: GroundRows) -> InscatterTexel {
     let h = planet.horizon_length();
     let nu_index = texel[0] / sizes.inscatter_mu_s;
     let mu_s_index = texel[0] % sizes.inscatter_mu_s;
@@ -452,7 +538,11 @@ pub fn inscatter_texel_at(planet: &Planet, texel: [u32; 3], sizes: &LutSizes, r:
         let (mu, sin_view, ground, length) = if u_mu < 0.5 {
             let d_min = h0;
             let d_max = rho;
-            let d = d_min + (d_max - d_min) * unit_from_texel_centre(1.0 - 2.0 * u_mu, half).clamp(0.0, 1.0);
+            let x = unit_from_texel_centre(1.0 - 2.0 * u_mu, half).clamp(0.0, 1.0);
+            let d = match rows {
+                GroundRows::Length => d_min + (d_max - d_min) * x,
+                GroundRows::LogLength => multiple_ground_distance(x, d_min, d_max),
+            };
             // 1 + μ = (R² − (r − d)²) / (2rd) = (d − h0)(2R + h0 − d) / (2rd)
             let one_plus_mu = if d <= 0.0 { 0.0 } else { ((d - d_min) * (2.0 * planet.bottom_radius + h0 - d) / (2.0 * r * d)).clamp(0.0, 2.0) };
             (one_plus_mu - 1.0, (one_plus_mu * (2.0 - one_plus_mu)).sqrt(), true, d)

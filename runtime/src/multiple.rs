@@ -19,7 +19,7 @@
 //! this project's parameterization) or by Hillaire 2020's isotropic multiple-scattering LUT.
 
 use crate::lut::{lerp, texel_pair};
-use crate::mapping::{inscatter_uvwz, LutSizes, Planet};
+use crate::mapping::{multiple_uvwz, LutSizes, Planet};
 
 /// Name of the WGSL pipeline-overridable constant (sky.wgsl) that enables the
 /// multiple-scattering lookups; a set without them builds its pipelines with it false.
@@ -40,13 +40,16 @@ pub struct MultipleSizes {
 
 impl Default for MultipleSizes {
     /// Chosen by measurement against the path tracer (docs/ACCURACY.md, "Multiple scattering"):
-    /// 8 ν × 32 μs × 64 μ × 16 r (262 144 texels). 64 view-zenith rows instead of 32 take the
+    /// 16 ν × 32 μs × 64 μ × 16 r (524 288 texels). 64 view-zenith rows instead of 32 take the
     /// daytime max error of the total sky radiance from 6.2 % to 2.3 % and its RMS from 1.2 % to
-    /// 0.9 %; 24 or 32 height rows change nothing there; 64 sun zeniths lower the twilight RMS
-    /// from 13.7 % to 11.0 % at twice the bytes (twilight is dominated by the single-scattering
-    /// table's own error); fewer than 8 ν slices double the twilight error.
+    /// 0.9 %; 24 or 32 height rows change nothing there. Format 6's tables (single scattering
+    /// within 3 % in twilight, ground rows of [`crate::mapping::multiple_ground_unit`]): 16 ν
+    /// slices instead of 8 take the twilight RMS from 5.2 % to 3.7 % and its p99 from 23 % to
+    /// 11 % (limb rays from high up, whose multiply-scattered light comes from the sunlit air
+    /// towards the sun: 8 slices are 44° apart next to it), the day and sunset unchanged; 64
+    /// sun zeniths instead of 32 gave 4.4 % at the same bytes.
     fn default() -> Self {
-        MultipleSizes { nu: 8, mu_s: 32, mu: 64, r: 16 }
+        MultipleSizes { nu: 16, mu_s: 32, mu: 64, r: 16 }
     }
 }
 
@@ -198,7 +201,7 @@ impl MultipleScattering {
         }
         let r = r.clamp(planet.bottom_radius, planet.top_radius);
         let sizes = self.sizes.as_lut_sizes(base);
-        table_4d(&self.radiance, &self.sizes, inscatter_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes))
+        table_4d(&self.radiance, &self.sizes, multiple_uvwz(planet, r, mu, mu_s, nu, ray_hits_ground, &sizes))
     }
 
     /// Sky irradiance on a horizontal surface at radius r for a sun at zenith cosine μs

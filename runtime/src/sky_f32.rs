@@ -665,19 +665,22 @@ impl HotPath {
         let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
         let half = s.inscatter_mu / 2;
         // The unit coordinate of the ray's μ within its half (ground or sky) of the μ axis.
-        let (x_mu, length) = if hits_ground {
+        // The multiple-scattering table spaces its ground rows by `multiple_ground_unit`.
+        let (x_mu, x_multiple, length) = if hits_ground {
             let d = -r_mu - root;
             let d_min = r - p.bottom_radius;
             let d_max = viewer.rho;
             let x = if d_max == d_min { 0.0 } else { (d - d_min) / (d_max - d_min) };
             let length = if mu >= 0.0 { 0.0 } else { (viewer.origin.r2_minus_bottom2 / (-r_mu + root)).max(0.0) };
-            (x.clamp(0.0, 1.0), length)
+            let x_multiple = if luts.multiple.is_some() { crate::mapping::multiple_ground_unit(d, d_min, d_max) } else { 0.0 };
+            (x.clamp(0.0, 1.0), x_multiple, length)
         } else {
             let d = (-r_mu + s_top).max(0.0);
             let x = (d - viewer.origin.d_min) * viewer.origin.inv_range;
-            (x.clamp(0.0, 1.0), d)
+            (x.clamp(0.0, 1.0), x.clamp(0.0, 1.0), d)
         };
-        let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
+        let u_mu_at = |x: f64, n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x, n) };
+        let u_mu_of = |n: u32| u_mu_at(x_mu, n);
         let rgb: [f32; 3] = if self.sun_model {
             // The sun-attenuated model (format 4): its N spans f32's range and beyond (10³⁹ at
             // twilight, on stored values in f32's subnormals, where the f32 sun blend turns
@@ -708,7 +711,7 @@ impl HotPath {
             // ray's opacity 1 − e^{−τ}.
             let z = &m.sizes;
             let (w, h) = ((z.nu * z.mu_s) as usize, z.mu as usize);
-            let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_of(z.mu / 2), viewer.multiple_z, viewer.multiple_x);
+            let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_at(x_multiple, z.mu / 2), viewer.multiple_z, viewer.multiple_x);
             let stored = texels.linear(&m.radiance);
             let tau = self.whole_ray_tau_from(&viewer.origin, r_mu, hits_ground, s_top, root);
             let opacity = exp_m1_4(tau.map(|t| -t as f32));

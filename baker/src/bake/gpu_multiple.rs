@@ -24,7 +24,7 @@
 
 use super::gpu_bake::BakeUniforms;
 use super::graph::{Binding, Chain, Pass};
-use super::multiple::{gathering_directions, hemisphere_directions, Direction, GROUND_ROW_HEIGHT};
+use super::multiple::{gathering_directions, hemisphere_directions, irradiance_bands, Direction, GROUND_ROW_HEIGHT};
 use super::BakeOptions;
 use crate::gpu::GpuError;
 use skylut::lut::planet_for;
@@ -144,9 +144,9 @@ fn order_texel_list(planet: &skylut::mapping::Planet, lut_sizes: &skylut::LutSiz
     let (mut on_slice, mut edges) = (Vec::new(), Vec::new());
     for i in 0..w * h * d {
         let texel = [i % w, (i / w) % h, i / (w * h)];
-        let mut t = inscatter_texel(planet, texel, lut_sizes);
+        let mut t = skylut::mapping::multiple_texel(planet, texel, lut_sizes);
         if texel[2] == 0 && t.ray_hits_ground {
-            t = skylut::mapping::inscatter_texel_at(planet, texel, lut_sizes, lifted, lifted_x);
+            t = skylut::mapping::multiple_texel_at(planet, texel, lut_sizes, lifted, lifted_x);
         }
         let slice = 2.0 * (texel[0] / lut_sizes.inscatter_mu_s) as f64 / (n_nu.max(2) - 1) as f64 - 1.0;
         if n_nu == 1 || (t.nu - slice).abs() <= EDGE_TOLERANCE {
@@ -224,7 +224,7 @@ pub fn run_multiple(
     };
     let psi_gathering: Vec<DirectionTexel> =
         (0..m.psi_size).flat_map(|j| texels_of(&azimuth_half(&gathering_directions(m.directions, psi_radius(j), a.bottom_radius), 2.0))).collect();
-    let hemisphere = texels_of(&azimuth_half(&hemisphere_directions(m.directions), 2.0));
+    let hemisphere = texels_of(&azimuth_half(&hemisphere_directions(irradiance_bands(m.directions)), 2.0));
     let sphere_count = sphere_count_of(&gathering, m.sizes.r);
     let hemisphere_count = hemisphere.len() as u32;
     chain.buffer_init("gathering", bytemuck::cast_slice(&gathering))?;

@@ -32,7 +32,7 @@ use super::BakeOptions;
 use rayon::prelude::*;
 use skylut::geometry::{distance_to_bottom, distance_to_top, radius_along_ray, ray_hits_ground, sun_mu_along_ray};
 use skylut::lut::planet_for;
-use skylut::mapping::{inscatter_texel, inscatter_texel_at, inscatter_uvwz, InscatterTexel, LutSizes, Planet};
+use skylut::mapping::{multiple_texel, multiple_texel_at, multiple_uvwz, InscatterTexel, LutSizes, Planet};
 use skylut::multiple::{encode_multiple, irradiance_texel, multiple_normalization, table_4d};
 use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::{IrradianceSizes, Luts, MultipleMethod, MultipleScattering, MultipleSizes};
@@ -136,6 +136,17 @@ pub fn gathering_directions(bands: u32, r: f64, bottom: f64) -> Vec<Direction> {
     directions_over(&edges, 2 * bands)
 }
 
+/// Zenith bands of the hemisphere the irradiance of each order is summed over
+/// ([`hemisphere_directions`]), for a gathering sphere of `directions` bands: twice as many (at
+/// the default 12, 12 bands over the hemisphere instead of 6). Measured against the path
+/// tracer's ground irradiance: 6 bands over the hemisphere put the sky light of a sun on the
+/// horizon 1.2 % high (the sky is brightest in a narrow band along the horizon towards the
+/// sun), 12 bands 0.6 %; 24 bands change < 0.2 %. The sum is cheap (the irradiance table is
+/// 4 096 texels).
+pub fn irradiance_bands(directions: u32) -> u32 {
+    2 * directions
+}
+
 /// The upper hemisphere of a horizontal surface for its irradiance: `bands`/2 zenith bands over
 /// [0, π/2] crowded towards the horizon like [`gathering_directions`]' sky half, × 2·`bands`
 /// azimuths.
@@ -169,7 +180,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
     let m = options.multiple;
     let method = m.method?;
     let grid = Grid::new(luts, options);
-    let directions = hemisphere_directions(m.directions);
+    let directions = hemisphere_directions(irradiance_bands(m.directions));
     let rule = gauss_legendre(options.samples.view);
     on_pass("irradiance");
     // Sky irradiance of each order; and at the ground, what the next order's bounce reflects.
@@ -187,7 +198,7 @@ pub fn bake_multiple_cpu(luts: &Luts, options: &BakeOptions, on_pass: &dyn Fn(&'
                 on_pass("multiple_scattering");
                 let a = luts.atmosphere();
                 let order_radiance = integrate_along_rays(luts, &grid, &rule, |r, mu, mu_s, nu, hits, h| {
-                    let uvwz = inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes);
+                    let uvwz = multiple_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes);
                     let (g_r, g_m) = (table_4d(&gathered_r, &grid.sizes, uvwz), table_4d(&gathered_m, &grid.sizes, uvwz));
                     let (sr, sm) = (a.rayleigh_scattering_at(h), a.mie_scattering_at(h));
                     std::array::from_fn(|c| sr[c] * g_r[c] + sm[c] * g_m[c])
@@ -264,8 +275,8 @@ impl Grid {
         let texels = (0..w * h * d)
             .map(|i| {
                 let texel = [i % w, (i / w) % h, i / (w * h)];
-                let t = inscatter_texel(&planet, texel, &lut_sizes);
-                if texel[2] == 0 && t.ray_hits_ground { inscatter_texel_at(&planet, texel, &lut_sizes, lifted, lifted_x) } else { t }
+                let t = multiple_texel(&planet, texel, &lut_sizes);
+                if texel[2] == 0 && t.ray_hits_ground { multiple_texel_at(&planet, texel, &lut_sizes, lifted, lifted_x) } else { t }
             })
             .collect();
         Grid { planet, sizes, lut_sizes, irradiance_sizes: options.multiple.irradiance_sizes, texels }
@@ -317,7 +328,7 @@ impl Source {
                     return [0.0; 3];
                 }
                 let r = r.clamp(grid.planet.bottom_radius, grid.planet.top_radius);
-                let stored = table_4d(table, &grid.sizes, inscatter_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes));
+                let stored = table_4d(table, &grid.sizes, multiple_uvwz(&grid.planet, r, mu, mu_s, nu, hits, &grid.lut_sizes));
                 let n = multiple_normalization(luts.whole_ray_optical_depth(r, mu, hits));
                 std::array::from_fn(|c| stored[c] * n[c])
             }
