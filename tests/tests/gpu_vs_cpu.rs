@@ -156,11 +156,15 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
     let (c, _) = bake_cpu(atmosphere, &options);
     let (g, c) = (g.multiple().expect("GPU multiple tables"), c.multiple().expect("CPU multiple tables"));
     assert_eq!((g.method, c.method), (method, method));
-    // Rays shorter than SHORT_RAY: the bottom row's near-vertical ground rays, 1 m up. The table
-    // stores L / (1 − T) and 1 − T ≈ τ ≈ 10⁻⁵ there is the difference of two optical depths of
-    // ~0.3 from the optical-depth table: f32 keeps ~2 of its digits (measured 1.3·10⁻³ relative
-    // on a 1.5 m ray, the same in the LUT method, whose sources need no other table), f64 all.
-    // The lookups decode with the same f32 difference, so what is seen is the ray's L, not this.
+    // Rays shorter than SHORT_RAY: the bottom row's ground rays, 1 m up. The table stores
+    // L / (1 − T) and 1 − T ≈ τ there is the difference of two optical depths from the
+    // optical-depth table: near-vertical rays (1 − T ≈ 10⁻⁵ from two depths of ~0.3) keep ~2 of
+    // its digits in f32 (measured 1.3·10⁻³ relative on a 1.5 m ray, the same in the LUT method,
+    // whose sources need no other table), f64 all; nearly horizontal ones (format 6's ground
+    // rows put one 422 m long at μ = −0.0024 in these sizes) difference two depths of ~30 in
+    // blue for a τ of ~0.015: measured 1.8–2.8·10⁻³ in blue, the same in all three methods (the
+    // opacity, not the radiance), while the next row's 1 045 m ray is within 10⁻³. The lookups
+    // decode with the same f32 difference, so what is seen is the ray's L, not this.
     let planet = skylut::lut::planet_for(atmosphere, &options.domain);
     let sizes = options.multiple.sizes;
     let lut_sizes = sizes.as_lut_sizes(&options.sizes);
@@ -169,9 +173,9 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
     let long_ray = |i: usize| {
         let i = i as u32;
         let texel = [i % w, (i / w) % h, i / (w * h)];
-        let t = skylut::mapping::inscatter_texel(&planet, texel, &lut_sizes);
+        let t = skylut::mapping::multiple_texel(&planet, texel, &lut_sizes);
         let t = if texel[2] == 0 && t.ray_hits_ground {
-            skylut::mapping::inscatter_texel_at(&planet, texel, &lut_sizes, lifted, planet.rho(lifted) / planet.inscatter_rho_max())
+            skylut::mapping::multiple_texel_at(&planet, texel, &lut_sizes, lifted, planet.rho(lifted) / planet.inscatter_rho_max())
         } else {
             t
         };
@@ -197,7 +201,7 @@ const MULTIPLE_FLOOR: f64 = 1e-5;
 
 /// Length (m) under which a multiple-scattering texel's ray is left out of the comparison (see
 /// `check_multiple`).
-const SHORT_RAY: f64 = 100.0;
+const SHORT_RAY: f64 = 500.0;
 
 #[test]
 fn gpu_matches_cpu_two_orders() {
