@@ -117,3 +117,80 @@ fn check(gpu: &skylut_baker::gpu::Gpu, sizes: LutSizes, domain: LutDomain) {
     }
     println!("worst |Δμ| = {worst_mu:.2e}");
 }
+
+/// The multiple-scattering table's mapping (format 6: ground rows by `multiple_ground_unit`),
+/// WGSL `multiple_texel_of` / `multiple_texel_at` / `multiple_uvwz_at` against Rust's
+/// `multiple_texel` / `multiple_texel_at` / `multiple_uvwz`: each texel of the table, and the
+/// bottom row's ground rays lifted 1 m as the bake lifts them.
+const MULTIPLE_ENTRY: &str = r#"
+@group(1) @binding(1) var texel_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(2) var coords_out: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(3) var lifted_out: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8, 1)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = bake.sizes.inscatter;
+    if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
+        return;
+    }
+    let p = bake_planet();
+    let t = multiple_texel_of(p, id, bake.sizes);
+    textureStore(texel_out, id, vec4<f32>(t.h0, t.mu, t.ray_length, t.nu));
+    let u = multiple_uvwz_at(p, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, bake.sizes);
+    textureStore(coords_out, id, vec4<f32>(u.yzw, select(0.0, 1.0, t.hits_ground)));
+    let rho = sqrt(2.0 * p.bottom_radius + 1.0);
+    let l = multiple_texel_at(p, id, bake.sizes, p.bottom_radius + 1.0, 1.0, rho / inscatter_rho_max(p));
+    let ul = multiple_uvwz_at(p, l.r, 1.0, l.mu, l.mu_s, l.nu, l.hits_ground, bake.sizes);
+    textureStore(lifted_out, id, vec4<f32>(l.mu, l.ray_length, ul.z, l.nu));
+}
+"#;
+
+#[test]
+fn wgsl_multiple_mapping_matches_rust() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    use skylut::mapping::{multiple_texel, multiple_texel_at, multiple_uvwz};
+    let atmosphere = Atmosphere::earth();
+    let sizes = SIZES;
+    let options = BakeOptions { sizes, precision: Precision::Float, samples: Samples::BAKE, ..BakeOptions::default() };
+    let extent = sizes.inscatter_extent();
+    let out = run_probe(&gpu, &atmosphere, &options, MULTIPLE_ENTRY, "probe", extent, 3).expect("probe shader");
+    let planet = planet_of(&atmosphere);
+    let [w, h, _] = extent;
+    let lifted = planet.bottom_radius + 1.0;
+    let (mut worst_mu, mut worst_length, mut worst_coord) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, ((texel, coords), lift)) in out[0].iter().zip(&out[1]).zip(&out[2]).enumerate() {
+        let i = i as u32;
+        let id = [i % w, (i / w) % h, i / (w * h)];
+        let t = multiple_texel(&planet, id, &sizes);
+        let l = multiple_texel_at(&planet, id, &sizes, lifted, planet.rho(lifted) / planet.inscatter_rho_max());
+        assert_eq!(coords[3] == 1.0, t.ray_hits_ground, "texel {id:?}: ground flag");
+        // μ within 10⁻⁵ as inscatter_texel's; the length within 10⁻⁵ relative plus 1 mm (f32's
+        // exp of the bisection's s, and for sky rays its distance).
+        for (got, want) in [(texel[1] as f64, t.mu), (lift[0] as f64, l.mu), (texel[3] as f64, t.nu), (lift[3] as f64, l.nu)] {
+            worst_mu = worst_mu.max((got - want).abs());
+            assert!((got - want).abs() < 1e-5, "texel {id:?}: μ or ν {got} vs {want}");
+        }
+        for (got, want) in [(texel[2] as f64, t.ray_length), (lift[1] as f64, l.ray_length)] {
+            let rel = (got - want).abs() / (want.abs() + 1e-3);
+            worst_length = worst_length.max(rel);
+            assert!(rel < 1e-4, "texel {id:?}: ray length {got} vs {want}");
+        }
+        // Back to coordinates (in texels of the μ axis): the rows of rays that exactly graze
+        // the ground (y = 0 and y = MU − 1) as in `check` (0.25 texel: √ of a vanishing
+        // discriminant), 10⁻² texel elsewhere. The degenerate ground half at r = bottom is
+        // skipped, as there.
+        let u = multiple_uvwz(&planet, t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, &sizes);
+        let ul = multiple_uvwz(&planet, l.r, l.mu, l.mu_s, l.nu, l.ray_hits_ground, &sizes);
+        let grazing = id[1] == 0 || id[1] == sizes.inscatter_mu - 1;
+        let tolerance = if grazing { 0.25 } else { 1e-2 };
+        let n = sizes.inscatter_mu as f64;
+        if !(id[2] == 0 && t.ray_hits_ground) {
+            worst_coord = worst_coord.max(((coords[1] as f64 - u[2]) * n).abs());
+            assert!(((coords[1] as f64 - u[2]) * n).abs() < tolerance, "texel {id:?}: μ coordinate {} vs {}", coords[1], u[2]);
+        }
+        if l.ray_hits_ground {
+            assert!(((lift[2] as f64 - ul[2]) * n).abs() < tolerance, "lifted texel {id:?}: μ coordinate {} vs {}", lift[2], ul[2]);
+        }
+    }
+    println!("multiple mapping: worst |Δμ| {worst_mu:.2e}, ray length {worst_length:.2e} relative, μ coordinate {worst_coord:.2e} texel");
+}
