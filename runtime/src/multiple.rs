@@ -5,8 +5,10 @@
 //! - **multiple** (4D, RGB): the radiance scattered two or more times before reaching the
 //!   viewer along the whole ray (r, μ) to the ground or the top, for a sun at (μs, ν),
 //!   phase functions included, sun disk excluded (W m⁻² sr⁻¹ nm⁻¹). It uses the inscatter
-//!   table's parameterization ([`crate::mapping::inscatter_uvwz`]) over its own, smaller axes
-//!   ([`MultipleSizes`]). The multiply-scattered light has no sharp features (no shadow edge,
+//!   table's parameterization over its own, smaller axes ([`MultipleSizes`]), except that its
+//!   ground rows are spaced by [`crate::mapping::multiple_ground_unit`]
+//!   ([`crate::mapping::multiple_uvwz`]; format 6), which resolves the directions of downward
+//!   rays near the ground. The multiply-scattered light has no sharp features (no shadow edge,
 //!   no forward peak), but it grows from 0 with the ray's length, and near the ground the
 //!   table's rows are far apart in length for ground rays: the table stores it divided by the
 //!   ray's opacity 1 − T (per channel, [`multiple_normalization`]), a smooth mean source
@@ -67,7 +69,7 @@ impl MultipleSizes {
     }
 
     /// A [`LutSizes`] whose inscatter axes are these, so that the inscatter mapping functions
-    /// ([`inscatter_uvwz`], [`crate::mapping::inscatter_texel`]) address this table.
+    /// ([`multiple_uvwz`], [`crate::mapping::multiple_texel`]) address this table.
     pub fn as_lut_sizes(&self, base: &LutSizes) -> LutSizes {
         LutSizes { inscatter_nu: self.nu, inscatter_mu_s: self.mu_s, inscatter_mu: self.mu, inscatter_r: self.r, ..*base }
     }
@@ -270,7 +272,7 @@ pub fn irradiance_texel(planet: &Planet, texel: [u32; 2], sizes: &IrradianceSize
 }
 
 /// Quadrilinear lookup of a table packed like the inscatter table, at the coordinates
-/// `[u_nu, u_mu_s, u_mu, u_r]` of [`inscatter_uvwz`]; negative blends clamp to 0.
+/// `[u_nu, u_mu_s, u_mu, u_r]` of [`multiple_uvwz`]; negative blends clamp to 0.
 pub fn table_4d(table: &[[f32; 3]], sizes: &MultipleSizes, [u_nu, u_mu_s, u_mu, u_r]: [f64; 4]) -> [f64; 3] {
     let slice = sizes.mu_s as usize;
     let (w, h) = ((sizes.nu * sizes.mu_s) as usize, sizes.mu as usize);

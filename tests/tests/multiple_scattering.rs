@@ -23,17 +23,15 @@ fn group(results: &[(&'static str, GroupResult)], name: &str) -> GroupResult {
 /// the reference's relative standard error is ≤ ¼ of the group's bound (`multiple_study`), so
 /// the reference's noise adds at most √(1 + 1/16) − 1 ≈ 3 % of the bound to an RMS.
 ///
-/// Issue 9's targets met are asserted as targets; those the default set does not meet (the
-/// closing note and docs/ACCURACY.md give the curve) are asserted as regression guards a
-/// little above what it measures, so a change that makes them worse fails:
-/// - day: RMS ≤ 1 %, p99 ≤ 3 % (targets);
-/// - sunset: RMS ≤ 2 % (target), p99 ≤ 7.5 % (guard, measured 6.3 %; target 5 %: the
-///   single-scattering table is now within 1 % there, and the worst samples are downward rays
-///   near the ground whose orders ≥ 2, most of their radiance, the multiple table puts
-///   8–18 % low);
-/// - twilight: RMS ≤ 6.5 % (guard, measured 5.2 %; target 5 %: the single-scattering table is
-///   within 3 % of the float64 integrator, the orders ≥ 2 — 54 % of the twilight sky — are
-///   15–45 % off on the worst samples).
+/// Issue 9's targets, all met by the default set since format 6 (measured on the committed
+/// tables: day RMS 0.64 %, p99 1.68 %; sunset RMS 0.86 %, p99 2.5 %; twilight RMS 3.7 %):
+/// - day: RMS ≤ 1 %, p99 ≤ 3 %;
+/// - sunset: RMS ≤ 2 %, p99 ≤ 5 % (format 5 missed the p99 with 6.4 %: downward rays 10 m up,
+///   whose orders ≥ 2 are most of their radiance, were 8–18 % low because the table's ground
+///   rows, linear in the ray's length, put every ray 0–80° from straight down within one row
+///   of the vertical one; `multiple_ground_unit` resolves their directions);
+/// - twilight: RMS ≤ 5 % (format 5: 5.2 % with 8 ν slices; limb rays from high up were
+///   15–45 % off, 16 slices resolve the sunlit air towards the sun).
 #[test]
 fn committed_tables_match_the_path_tracer() {
     let sky = Sky::earth();
@@ -51,9 +49,8 @@ fn committed_tables_match_the_path_tracer() {
         assert!(g.all.count >= needed, "{name}: only {} samples count", g.all.count);
     }
     assert!(day.all.rms <= 0.01 && day.all.p99 <= 0.03, "day {:?}", day.all);
-    assert!(sunset.all.rms <= 0.02, "sunset {:?}", sunset.all);
-    assert!(sunset.all.p99 <= 0.075, "sunset p99 regressed: {:?}", sunset.all);
-    assert!(twilight.all.rms <= 0.065, "twilight RMS regressed: {:?}", twilight.all);
+    assert!(sunset.all.rms <= 0.02 && sunset.all.p99 <= 0.05, "sunset {:?}", sunset.all);
+    assert!(twilight.all.rms <= 0.05, "twilight {:?}", twilight.all);
 }
 
 /// Without multiple scattering the same tables miss a quarter of the daylight (issue 9
@@ -81,11 +78,12 @@ fn ground_irradiance_matches_the_path_tracer() {
     let (max, horizon_max) = (max_of(errors), max_of(irradiance_errors(&luts, &at_horizon)));
     println!("ground irradiance: max {:.3} % (sun < 90°), {:.3} % (sun at the horizon)", 100.0 * max, 100.0 * horizon_max);
     // Issue 9's target: ≤ 1 % for every sun ≤ 90° (the sky part's SE is ≤ 0.3 % of the total).
-    // Met below the horizon sun (0.40 % since format 4); with the sun's centre on the horizon
-    // the sky light is 1.07 % off (1.35 % with format 3's single-scattering tables, whose
-    // sunset errors fed the orders) — asserted as a regression guard there.
+    // Measured 0.78 % below the horizon sun and 0.61 % with the sun's centre on the horizon
+    // since format 6 sums each order's irradiance over twice the gathering sphere's bands
+    // (`irradiance_bands`): 6 bands over the hemisphere put a horizon sun's sky light 1.1 %
+    // high (and, by cancelling the orders' −0.5 to −1 % in blue, the higher suns 0.4 %).
     assert!(max <= 0.01, "ground irradiance off by {:.2} %", 100.0 * max);
-    assert!(horizon_max <= 0.013, "ground irradiance at a horizon sun regressed: {:.2} %", 100.0 * horizon_max);
+    assert!(horizon_max <= 0.01, "ground irradiance at a horizon sun off by {:.2} %", 100.0 * horizon_max);
 }
 
 fn small_multiple(atmosphere: &Atmosphere, method: MultipleMethod) -> Luts {
