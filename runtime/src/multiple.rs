@@ -42,16 +42,17 @@ pub struct MultipleSizes {
 
 impl Default for MultipleSizes {
     /// Chosen by measurement against the path tracer (docs/ACCURACY.md, "Multiple scattering"):
-    /// 16 ν × 32 μs × 64 μ × 16 r (524 288 texels). 64 view-zenith rows instead of 32 take the
+    /// 12 ν × 32 μs × 64 μ × 16 r (393 216 texels). 64 view-zenith rows instead of 32 take the
     /// daytime max error of the total sky radiance from 6.2 % to 2.3 % and its RMS from 1.2 % to
     /// 0.9 %; 24 or 32 height rows change nothing there. Format 6's tables (single scattering
-    /// within 3 % in twilight, ground rows of [`crate::mapping::multiple_ground_unit`]): 16 ν
-    /// slices instead of 8 take the twilight RMS from 5.2 % to 3.7 % and its p99 from 23 % to
-    /// 11 % (limb rays from high up, whose multiply-scattered light comes from the sunlit air
-    /// towards the sun: 8 slices are 44° apart next to it), the day and sunset unchanged; 64
-    /// sun zeniths instead of 32 gave 4.4 % at the same bytes.
+    /// within 3 % in twilight, ground rows of [`crate::mapping::multiple_ground_unit`]): 12 ν
+    /// slices instead of 8 take the twilight RMS from 5.2 % to 3.9 % and its p99 from 23 % to
+    /// 13 % (limb rays from high up, whose multiply-scattered light comes from the sunlit air
+    /// towards the sun: 8 slices are 44° apart next to it), 16 slices to 3.7 % / 11 % at 4/3
+    /// the bytes and bake time; the day and sunset unchanged; 64 sun zeniths instead of 32 (at
+    /// 8 ν, format 5) gave 4.4 %.
     fn default() -> Self {
-        MultipleSizes { nu: 16, mu_s: 32, mu: 64, r: 16 }
+        MultipleSizes { nu: 12, mu_s: 32, mu: 64, r: 16 }
     }
 }
 

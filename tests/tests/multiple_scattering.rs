@@ -24,14 +24,14 @@ fn group(results: &[(&'static str, GroupResult)], name: &str) -> GroupResult {
 /// the reference's noise adds at most √(1 + 1/16) − 1 ≈ 3 % of the bound to an RMS.
 ///
 /// Issue 9's targets, all met by the default set since format 6 (measured on the committed
-/// tables: day RMS 0.64 %, p99 1.68 %; sunset RMS 0.86 %, p99 2.5 %; twilight RMS 3.7 %):
+/// tables: day RMS 0.65 %, p99 1.69 %; sunset RMS 0.86 %, p99 2.5 %; twilight RMS 3.9 %):
 /// - day: RMS ≤ 1 %, p99 ≤ 3 %;
 /// - sunset: RMS ≤ 2 %, p99 ≤ 5 % (format 5 missed the p99 with 6.4 %: downward rays 10 m up,
 ///   whose orders ≥ 2 are most of their radiance, were 8–18 % low because the table's ground
 ///   rows, linear in the ray's length, put every ray 0–80° from straight down within one row
 ///   of the vertical one; `multiple_ground_unit` resolves their directions);
 /// - twilight: RMS ≤ 5 % (format 5: 5.2 % with 8 ν slices; limb rays from high up were
-///   15–45 % off, 16 slices resolve the sunlit air towards the sun).
+///   15–45 % off, 12 slices resolve the sunlit air towards the sun).
 #[test]
 fn committed_tables_match_the_path_tracer() {
     let sky = Sky::earth();
@@ -78,8 +78,8 @@ fn ground_irradiance_matches_the_path_tracer() {
     let (max, horizon_max) = (max_of(errors), max_of(irradiance_errors(&luts, &at_horizon)));
     println!("ground irradiance: max {:.3} % (sun < 90°), {:.3} % (sun at the horizon)", 100.0 * max, 100.0 * horizon_max);
     // Issue 9's target: ≤ 1 % for every sun ≤ 90° (the sky part's SE is ≤ 0.3 % of the total).
-    // Measured 0.78 % below the horizon sun and 0.61 % with the sun's centre on the horizon
-    // since format 6 sums each order's irradiance over twice the gathering sphere's bands
+    // Measured 0.59 % below the horizon sun and 0.80 % with the sun's centre on the horizon
+    // since format 6 sums each order's irradiance over 4/3 of the gathering sphere's bands
     // (`irradiance_bands`): 6 bands over the hemisphere put a horizon sun's sky light 1.1 %
     // high (and, by cancelling the orders' −0.5 to −1 % in blue, the higher suns 0.4 %).
     assert!(max <= 0.01, "ground irradiance off by {:.2} %", 100.0 * max);

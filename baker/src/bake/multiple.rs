@@ -137,14 +137,16 @@ pub fn gathering_directions(bands: u32, r: f64, bottom: f64) -> Vec<Direction> {
 }
 
 /// Zenith bands of the hemisphere the irradiance of each order is summed over
-/// ([`hemisphere_directions`]), for a gathering sphere of `directions` bands: twice as many (at
-/// the default 12, 12 bands over the hemisphere instead of 6). Measured against the path
-/// tracer's ground irradiance: 6 bands over the hemisphere put the sky light of a sun on the
-/// horizon 1.2 % high (the sky is brightest in a narrow band along the horizon towards the
-/// sun), 12 bands 0.6 %; 24 bands change < 0.2 %. The sum is cheap (the irradiance table is
-/// 4 096 texels).
+/// ([`hemisphere_directions`]), for a gathering sphere of `directions` bands: 4/3 as many,
+/// rounded up to even (at the default 12: 16, 8 bands over the hemisphere instead of 6).
+/// Measured against the path tracer's ground irradiance (default set): 6 bands over the
+/// hemisphere put the sky light of a sun on the horizon 1.2 % high (the sky is brightest in a
+/// narrow band along the horizon towards the sun), 8 bands 0.81 %, 9 bands 0.74 %, 12 bands
+/// 0.61 % — while the suns above the horizon go from 0.32 % to 0.58 %, 0.66 %, 0.78 %: the
+/// coarse hemisphere's excess had hidden the orders' own −0.5 to −1 % in blue. 16 bands cost
+/// the CPU bake +0.4 s, 24 bands +4.7 s (of ~11 s).
 pub fn irradiance_bands(directions: u32) -> u32 {
-    2 * directions
+    2 * (2 * directions).div_ceil(3)
 }
 
 /// The upper hemisphere of a horizontal surface for its irradiance: `bands`/2 zenith bands over
