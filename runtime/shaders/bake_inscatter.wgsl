@@ -2,7 +2,7 @@
 // two 3D textures. One invocation per texel: the view ray is cut at its lowest point and at the
 // planet's umbra and penumbra, each piece integrated by Gauss–Legendre in x with t = a + L·x²;
 // the view ray's and the sun's transmittance to each node come from the optical-depth table of
-// pass 1 (bound as sky.wgsl's `sky_optical_depth_lut`, read with the runtime's interpolation).
+// pass 1 (a storage buffer, optical_depth_buffer.wgsl, read with the runtime's interpolation).
 // The twin of baker/src/bake/cpu.rs + quadrature.rs. Needs atmosphere, geometry, mapping,
 // integrate (sun_visible_fraction), normalization, sky and bake_common.
 
@@ -100,7 +100,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
         sun_viewer = exp(-model_sun_optical_depth(r, h0, mu_s, bottom));
     }
     // The vertical Rayleigh column c₀ is texel 0 of pass 1's column channel, as on load.
-    let reference_column = textureLoad(sky_optical_depth_lut, vec2<u32>(0u, 0u), 0).a;
+    let reference_column = sky_optical_depth_texel(0u, 0u, bake.sizes.optical_depth.x).a;
     let norm = inscatter_normalization(p, bake_normalization_model(reference_column), r, h0, mu, mu_s, nu,
                                        texel.hits_ground, texel.ray_length, sun_viewer);
     textureStore(rayleigh_out, id, vec4<f32>(encode_inscatter(rayleigh, norm.rayleigh), 0.0));

@@ -1,8 +1,9 @@
 // Bake pass 1: optical depth to the top of the atmosphere over (view zenith, view height).
 // One invocation per texel; writes RGB optical depth (dimensionless) and, in alpha, the
-// Rayleigh column ∫ρ_R dt (m) into a 2D texture that pass 2 reads where it is.
+// Rayleigh column ∫ρ_R dt (m) into a storage buffer, row after row, that the later passes read
+// where it is (optical_depth_buffer.wgsl).
 
-@group(1) @binding(1) var optical_depth_out: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(1) var<storage, read_write> optical_depth_out: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_optical_depth(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -16,5 +17,5 @@ fn bake_optical_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = bake.optical_depth_intervals;
     let tau = optical_depth(bake.atmosphere, r_mu.x, r_mu.y, d, n);
     let column = rayleigh_column(bake.atmosphere, r_mu.x, r_mu.y, d, n);
-    textureStore(optical_depth_out, id.xy, vec4<f32>(tau, column));
+    optical_depth_out[id.y * sizes.x + id.x] = vec4<f32>(tau, column);
 }

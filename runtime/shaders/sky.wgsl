@@ -68,7 +68,8 @@ struct SkyUniforms {
 }
 
 @group(0) @binding(0) var<uniform> sky: SkyUniforms;
-@group(0) @binding(1) var sky_optical_depth_lut: texture_2d<f32>;
+// Binding 1, the optical-depth table: optical_depth_texture.wgsl (or, in the bake passes,
+// optical_depth_buffer.wgsl), read through sky_optical_depth_texel.
 @group(0) @binding(2) var sky_rayleigh_lut: texture_3d<f32>;
 @group(0) @binding(3) var sky_mie_lut: texture_3d<f32>;
 @group(0) @binding(10) var sky_multiple_lut: texture_3d<f32>;
@@ -154,8 +155,8 @@ fn sky_optical_depth_and_column(r_in: f32, mu: f32) -> vec4<f32> {
     }
     var sum = vec4<f32>(0.0);
     for (var k = 0u; k < 3u; k++) {
-        let a = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, rows[k]), 0);
-        let b = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, rows[k]), 0);
+        let a = sky_optical_depth_texel(x.i0, rows[k], sky.sizes.optical_depth.x);
+        let b = sky_optical_depth_texel(x.i1, rows[k], sky.sizes.optical_depth.x);
         sum = sum + wy[k] * ((1.0 - x.f) * a + x.f * b);
     }
     return max(sum, vec4<f32>(0.0));

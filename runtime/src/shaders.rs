@@ -27,7 +27,9 @@ pub const MODULES: &[Module] = &[
     module!("atmosphere.wgsl", []),
     module!("mapping.wgsl", ["geometry.wgsl"]),
     module!("normalization.wgsl", ["geometry.wgsl", "mapping.wgsl", "sun_disk.wgsl", "sky.wgsl"]),
-    module!("sky.wgsl", ["enums.wgsl", "geometry.wgsl", "mapping.wgsl", "normalization.wgsl", "sun_disk.wgsl"]),
+    module!("optical_depth_texture.wgsl", []),
+    module!("optical_depth_buffer.wgsl", []),
+    module!("sky.wgsl", ["enums.wgsl", "geometry.wgsl", "mapping.wgsl", "normalization.wgsl", "sun_disk.wgsl", "optical_depth_texture.wgsl"]),
     module!("sun_disk.wgsl", ["geometry.wgsl"]),
     module!("aerial.wgsl", ["enums.wgsl", "atmosphere.wgsl", "sky.wgsl"]),
     module!("view.wgsl", ["enums.wgsl"]),
@@ -69,14 +71,22 @@ pub fn module(name: &str) -> Option<&'static Module> {
 /// joined by newlines. Panics on a name that is not in [`MODULES`] (the names are the crate's
 /// own constants; the tests compose every module).
 pub fn compose(names: &[&str]) -> String {
-    fn visit(name: &str, done: &mut Vec<&'static str>, out: &mut String) {
+    compose_with(names, &[])
+}
+
+/// [`compose`] with modules replaced: each (`from`, `to`) of `substitutions` composes `to`
+/// wherever `from` is named or required. For files that provide the same functions over
+/// different bindings (`optical_depth_texture.wgsl`, `optical_depth_buffer.wgsl`).
+pub fn compose_with(names: &[&str], substitutions: &[(&str, &str)]) -> String {
+    fn visit(name: &str, substitutions: &[(&str, &str)], done: &mut Vec<&'static str>, out: &mut String) {
+        let name = substitutions.iter().find(|(from, _)| *from == name).map_or(name, |(_, to)| *to);
         let m = module(name).unwrap_or_else(|| panic!("no WGSL module {name:?} in skylut::shaders::MODULES"));
         if done.contains(&m.name) {
             return;
         }
         done.push(m.name);
         for dep in m.requires {
-            visit(dep, done, out);
+            visit(dep, substitutions, done, out);
         }
         out.push_str(&format!("// ---- {} ----\n", m.name));
         out.push_str(m.source);
@@ -84,9 +94,18 @@ pub fn compose(names: &[&str]) -> String {
     }
     let (mut done, mut out) = (Vec::new(), String::new());
     for name in names {
-        visit(name, &mut done, &mut out);
+        visit(name, substitutions, &mut done, &mut out);
     }
     out
+}
+
+/// The substitution of the bake passes: the optical-depth table is the storage buffer that
+/// pass 1 writes (`optical_depth_buffer.wgsl`), not the renderers' texture.
+pub const BAKE_SUBSTITUTIONS: &[(&str, &str)] = &[("optical_depth_texture.wgsl", "optical_depth_buffer.wgsl")];
+
+/// `names` composed for a bake pass ([`compose_with`] and [`BAKE_SUBSTITUTIONS`]).
+pub fn compose_for_bake(names: &[&str]) -> String {
+    compose_with(names, BAKE_SUBSTITUTIONS)
 }
 
 /// Test helper: the WGSL struct `struct_name` of `module_name` (composed with its

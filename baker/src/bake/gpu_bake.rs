@@ -60,13 +60,13 @@ impl BakeUniforms {
 /// The WGSL module of pass 1 (`bake_optical_depth`), composed from its declared
 /// dependencies (`skylut::shaders`).
 pub fn optical_depth_shader() -> String {
-    skylut::shaders::compose(&["bake_optical_depth.wgsl"])
+    skylut::shaders::compose_for_bake(&["bake_optical_depth.wgsl"])
 }
 
 /// The WGSL module of pass 2 (`bake_single_scattering`), composed from its declared
 /// dependencies.
 pub fn single_scattering_shader() -> String {
-    skylut::shaders::compose(&["bake_inscatter.wgsl"])
+    skylut::shaders::compose_for_bake(&["bake_inscatter.wgsl"])
 }
 
 /// The set being baked before it has tables: what pass 2's uniforms and pipeline constants
@@ -110,7 +110,7 @@ pub fn bake_gpu_reporting(
     // scattering with sky.wgsl, whose uniforms carry its vertical Rayleigh column c₀.
     on_pass("readback");
     let start = Instant::now();
-    let optical_depth = chain.read("optical_depth")?;
+    let optical_depth = chain.read_buffer("optical_depth")?;
     let luts = optical_depth_luts(
         atmosphere,
         options,
@@ -178,7 +178,7 @@ fn run_after_optical_depth(
     let stub = stub(atmosphere, options);
     let sky = SkyUniforms::new(&stub);
     let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(bake), bytemuck::bytes_of(&sky));
-    chain.texture("optical_depth", [s.optical_depth_mu, s.optical_depth_r, 0])?;
+    chain.buffer("optical_depth", (s.optical_depth_mu * s.optical_depth_r) as usize)?;
     let od_shader = optical_depth_shader();
     let constants = stage_constants(&stub);
     let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
@@ -191,7 +191,7 @@ fn run_after_optical_depth(
             wgsl: &od_shader,
             entry: "bake_optical_depth",
             constants: &[],
-            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::Write("optical_depth"))]],
+            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::StorageWrite("optical_depth"))]],
             invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
         },
         Pass {
@@ -199,7 +199,7 @@ fn run_after_optical_depth(
             wgsl,
             entry,
             constants: &constants,
-            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Read("optical_depth"))], group1],
+            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Storage("optical_depth"))], group1],
             invocations,
         },
     ])
@@ -225,7 +225,7 @@ pub fn run_probe(
     for name in &names {
         chain.texture(name, invocations)?;
     }
-    let library = skylut::shaders::compose(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
+    let library = skylut::shaders::compose_for_bake(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
     let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
     run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
     names.iter().map(|name| chain.read(name)).collect()

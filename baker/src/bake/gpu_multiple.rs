@@ -168,7 +168,7 @@ fn sphere_count_of(gathering: &[DirectionTexel], rows: u32) -> u32 {
 /// The WGSL module of one multiple-scattering pass, composed from its declared dependencies
 /// (`skylut::shaders`: the bake library and bake_multiple.wgsl).
 fn shader(pass: &str) -> String {
-    skylut::shaders::compose(&[pass])
+    skylut::shaders::compose_for_bake(&[pass])
 }
 
 /// The WGSL modules of the passes, by entry point.
@@ -191,7 +191,7 @@ pub fn shaders() -> Vec<(&'static str, String)> {
 pub const RADIANCE: &str = "multiple_total";
 pub const IRRADIANCE: &str = "irradiance_total";
 
-/// Runs `method`'s passes on `chain`, which holds the textures `optical_depth`, `rayleigh` and
+/// Runs `method`'s passes on `chain`, which holds the buffer `optical_depth` and the textures `rayleigh` and
 /// `mie` of the same bake; `sky` is sky.wgsl's uniform block and `constants` the pipeline
 /// constants of the set. Leaves the results in the buffers [`RADIANCE`] and [`IRRADIANCE`] and
 /// returns each submission's (name, time): `multiple_scattering` (and, for the LUT,
@@ -394,7 +394,7 @@ impl<'a> PassMaker<'a> {
             entry,
             constants,
             groups: vec![
-                vec![(0, Binding::Uniform(self.sky)), (1, Binding::Read("optical_depth")), (2, Binding::Read("rayleigh")), (3, Binding::Read("mie"))],
+                vec![(0, Binding::Uniform(self.sky)), (1, Binding::Storage("optical_depth")), (2, Binding::Read("rayleigh")), (3, Binding::Read("mie"))],
                 vec![(0, Binding::Uniform(self.bake))],
                 multiple,
             ],
