@@ -16,4 +16,4 @@ pub mod study;
 pub use bake::gpu;
 pub use bake::{bake_cpu, bake_cpu_reporting, bake_gpu, bake_gpu_reporting, half_storage, BakeOptions, BakeReport, HalfStorage};
 pub use reference::Samples;
-pub use study::{accuracy, eval, eval_report, image_out, multiple_study, profile, raymarch, raymarch_gpu};
+pub use study::{accuracy, bruneton, eval, eval_report, image_out, multiple_study, profile, raymarch, raymarch_gpu};

@@ -198,7 +198,12 @@ pub fn sun_group(q: &Query) -> &'static str {
 /// Errors of `luts` over `queries` against `reference` (same order), grouped as in the module
 /// doc (a scene profile passes only the queries of its domain).
 pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample]) -> GroupErrors {
-    let bottom = luts.atmosphere().bottom_radius;
+    group_errors_by(luts.atmosphere().bottom_radius, queries, reference, |q| lut_sample(luts, q))
+}
+
+/// [`group_errors`] of any single-scattering lookup `sample` (e.g. another method's tables,
+/// `crate::bruneton`) on a planet of radius `bottom` (m).
+pub fn group_errors_by(bottom: f64, queries: &[Query], reference: &[RaySample], sample: impl Fn(&Query) -> RaySample) -> GroupErrors {
     let mut groups: [[Vec<f64>; 3]; 6] = Default::default();
     const SKY: usize = 0;
     const HORIZON: usize = 1;
@@ -207,7 +212,7 @@ pub fn group_errors(luts: &Luts, queries: &[Query], reference: &[RaySample]) -> 
     const TWILIGHT: usize = 4;
     const TRANSMITTANCE: usize = 5;
     for (q, want) in queries.iter().zip(reference) {
-        let got = lut_sample(luts, q);
+        let got = sample(q);
         let at_horizon = (q.view_zenith_deg - q.horizon_zenith_deg(bottom)).abs() <= 1.0;
         for c in 0..3 {
             let one = |a: f64, b: f64, floor: f64| relative_errors([a; 3], [b; 3], floor).next();

@@ -2,6 +2,7 @@
 //! profiles, the ray-march baseline and image output.
 
 pub mod accuracy;
+pub mod bruneton;
 pub mod eval;
 pub mod eval_report;
 pub mod image_out;
