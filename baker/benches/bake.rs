@@ -7,6 +7,17 @@
 //! `SKYLUT_BENCH_FULL=1` the default sizes are also baked once per backend and each pass's
 //! time printed. Each pass is timed from the bake's own report (`BakeReport::passes`).
 //!
+//! (c), first, before anything else builds pipelines on the device (skipped by `-- --test`
+//! and without an adapter): Bruneton 2017's first order side by side with this repo's bake
+//! without multiple scattering at the default sizes (`skylut_baker::bruneton`): his
+//! transmittance + single-scattering passes against our optical depth + single scattering,
+//! the same span of device work, alternated 5 times after a first run each (which builds the
+//! pipelines: printed apart), the fastest of each and their ratio; then both methods'
+//! single-scattering errors against the float64 reference on the eval's queries
+//! (`docs/accuracy/reference.csv`, read only), by the eval's groups, his tables in half (his
+//! demo's storage) and in float. `cargo bench -p skylut-baker --bench bake -- bruneton` runs
+//! only this part.
+//!
 //! (b) Multiple scattering at the default sizes (a few bakes per configuration and backend,
 //! each takes seconds; skipped by `-- --test`): the GPU chain's `multiple_scattering`
 //! submission (every pass of 4 orders; pipelines compiled by an earlier bake on the device,
@@ -47,6 +58,14 @@ fn bench_bakes(c: &mut Criterion) {
             None
         }
     };
+    if std::env::args().any(|a| a == "--test") {
+        println!("bruneton: skipped in --test mode");
+    } else if let Some(gpu) = &gpu {
+        bruneton_side_by_side(&atmosphere, gpu);
+    }
+    if std::env::args().skip(1).any(|a| a == "bruneton") {
+        return;
+    }
     if common::full() {
         let options = BakeOptions::default();
         let (_, report) = bake_cpu(&atmosphere, &options);
@@ -86,6 +105,31 @@ fn bench_bakes(c: &mut Criterion) {
         }
     }
     group.finish();
+}
+
+/// Part (c) of the module doc.
+fn bruneton_side_by_side(atmosphere: &Atmosphere, gpu: &skylut_baker::gpu::Gpu) {
+    use skylut_baker::bruneton::{accuracy_table, bake_bruneton, group_errors, time_side_by_side};
+    use skylut_baker::eval::{reference_set_read_only, LOW_SUN_QUERIES, STANDARD_QUERIES};
+    let (times, half_tables, ours) = time_side_by_side(gpu, atmosphere, 5).expect("GPU bakes");
+    println!("bruneton: {times}");
+    let (float_tables, _) = bake_bruneton(gpu, atmosphere, Precision::Float).expect("Bruneton's passes");
+    let cache = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/reference.csv");
+    let (queries, reference) = reference_set_read_only(atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, &cache).expect("reference set");
+    let table = accuracy_table(&[
+        ("Bruneton 2017 (half)", group_errors(&half_tables, &queries, &reference)),
+        ("Bruneton 2017 (float)", group_errors(&float_tables, &queries, &reference)),
+        ("ours (default, single)", skylut_baker::eval::group_errors(&ours, &queries, &reference)),
+    ]);
+    println!("bruneton: single scattering against the float64 reference, all channels pooled:\n{table}");
+    // The same without the rays to the ground from below his second r row (≈ 105 m), where
+    // his r axis alone is off by up to 3×.
+    let (queries, reference): (Vec<_>, Vec<_>) = queries.iter().zip(&reference).filter(|(q, _)| !half_tables.low_ray_to_ground(q)).unzip();
+    let table = accuracy_table(&[
+        ("Bruneton 2017 (half)", group_errors(&half_tables, &queries, &reference)),
+        ("ours (default, single)", skylut_baker::eval::group_errors(&ours, &queries, &reference)),
+    ]);
+    println!("bruneton: the same without rays to the ground from below 105 m:\n{table}");
 }
 
 /// Part (b) of the module doc: a few bakes per backend and configuration, the fastest of each

@@ -22,7 +22,7 @@
 
 use skylut::{Atmosphere, Precision};
 use skylut_baker::accuracy::{lut_sample, relative_errors, ErrorStats};
-use skylut_baker::eval::{group_errors, reference_set, LOW_SUN_QUERIES, STANDARD_QUERIES};
+use skylut_baker::eval::{group_errors, reference_set_read_only, LOW_SUN_QUERIES, STANDARD_QUERIES};
 use skylut_baker::{bake_cpu, BakeOptions};
 use std::path::Path;
 
@@ -31,15 +31,7 @@ fn default_tables_match_the_reference_by_group() {
     let atmosphere = Atmosphere::earth();
     let cache = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/reference.csv");
     // Read only: a stale cache is recomputed in memory (slow) rather than rewritten by a test.
-    let (queries, reference) = if std::fs::read_to_string(&cache).is_ok() {
-        let scratch = std::env::temp_dir().join(format!("skylut-accuracy-{}.csv", std::process::id()));
-        std::fs::copy(&cache, &scratch).expect("copy the reference cache");
-        let set = reference_set(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, Some(&scratch)).expect("reference set");
-        let _ = std::fs::remove_file(&scratch);
-        set
-    } else {
-        reference_set(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, None).expect("reference set")
-    };
+    let (queries, reference) = reference_set_read_only(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, &cache).expect("reference set");
     let options = BakeOptions { precision: Precision::Half, ..BakeOptions::default() };
     let (luts, _) = bake_cpu(&atmosphere, &options);
 

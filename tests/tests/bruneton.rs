@@ -6,6 +6,7 @@
 
 use skylut::{Atmosphere, Precision};
 use skylut_baker::accuracy::{relative_errors, ErrorStats};
+use skylut_baker::eval::{LOW_SUN_QUERIES, STANDARD_QUERIES};
 use skylut_baker::bruneton::{bake_bruneton, BrunetonTables, SCATTERING_SIZE, TRANSMITTANCE_SIZE};
 use std::path::Path;
 
@@ -84,16 +85,18 @@ fn lookup_at_texel_centres_returns_the_texels() {
 fn agrees_with_the_reference_by_day() {
     let Some(t) = tables() else { return };
     let atmosphere = Atmosphere::earth();
-    let (queries, reference) = skylut_baker::eval::reference_set(&atmosphere, 2000, 1200, Some(Path::new("../docs/accuracy/reference.csv"))).expect("reference set");
-    let second_row = t.scattering_texel([0, 0, 1]).r - atmosphere.bottom_radius;
+    let (queries, reference) = {
+        // Read only: a stale cache is recomputed in memory (slow) rather than rewritten by a test.
+        let cache = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/reference.csv");
+        skylut_baker::eval::reference_set_read_only(&atmosphere, STANDARD_QUERIES, LOW_SUN_QUERIES, &cache).expect("reference set")
+    };
     let (mut kept, mut low_ground) = (Vec::new(), Vec::new());
-    for (q, want) in queries.iter().zip(&reference).take(2000) {
+    for (q, want) in queries.iter().zip(&reference).take(STANDARD_QUERIES) {
         if q.sun_zenith_deg > 60.0 {
             continue;
         }
         let got = t.query_sample(q).radiance;
-        let (mu, _, _) = q.cosines();
-        if q.height_m < second_row && t.ray_hits_ground(atmosphere.bottom_radius + q.height_m, mu) {
+        if t.low_ray_to_ground(q) {
             low_ground.extend((0..3).filter(|&c| want.radiance[c] > 0.0).map(|c| got[c] / want.radiance[c]));
         } else {
             kept.extend(relative_errors(got, want.radiance, skylut_baker::eval::TWILIGHT_FLOOR));
@@ -101,7 +104,7 @@ fn agrees_with_the_reference_by_day() {
     }
     let stats = ErrorStats::of(&kept);
     let largest_ratio = low_ground.iter().fold(0.0f64, |m, r| m.max(*r));
-    println!("sun zenith <= 60°: {stats}; {} channels of rays to the ground from below {second_row:.0} m: largest ratio {largest_ratio:.2}", low_ground.len());
+    println!("sun zenith <= 60°: {stats}; {} channels of rays to the ground from below his second r row: largest ratio {largest_ratio:.2}", low_ground.len());
     assert!(stats.count > 1000, "{stats}");
     assert!(stats.rms <= 0.02 && stats.p99 <= 0.08 && stats.max <= 0.20, "{stats}");
     assert!(largest_ratio >= 2.0, "{largest_ratio}");

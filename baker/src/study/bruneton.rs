@@ -347,6 +347,16 @@ impl BrunetonTables {
         RaySample { radiance: std::array::from_fn(|c| rayleigh[c] * p_r + mie[c] * p_m), transmittance }
     }
 
+    /// Whether query `q` is a ray to the ground from below his second r row (≈ 105 m above
+    /// the ground for Earth): his r axis starts at the ground, where every ray to the ground
+    /// has length 0, so such rays are interpolated between 0 and a ray ~10× longer (up to ~3×
+    /// the true radiance, tests/tests/bruneton.rs).
+    pub fn low_ray_to_ground(&self, q: &Query) -> bool {
+        let second_row = self.scattering_texel([0, 0, 1]).r - self.bottom();
+        let (mu, _, _) = q.cosines();
+        q.height_m < second_row && self.ray_hits_ground(self.bottom() + q.height_m.max(0.0), mu)
+    }
+
     /// [`BrunetonTables::sky_sample`] of an eval query.
     pub fn query_sample(&self, q: &Query) -> RaySample {
         let (mu, mu_s, nu) = q.cosines();
@@ -428,4 +438,34 @@ pub fn time_side_by_side(gpu: &Gpu, atmosphere: &Atmosphere, runs: usize) -> Res
 /// eval's queries, by the eval's groups ([`crate::eval::group_errors_by`]).
 pub fn group_errors(tables: &BrunetonTables, queries: &[Query], reference: &[RaySample]) -> crate::eval::GroupErrors {
     crate::eval::group_errors_by(tables.atmosphere.bottom_radius, queries, reference, |q| tables.query_sample(q))
+}
+
+/// A Markdown table of single-scattering errors by the eval's groups, one column per method
+/// (`columns`: name, errors): RMS / p99 / max in %, all channels pooled, and each group's count.
+pub fn accuracy_table(columns: &[(&str, crate::eval::GroupErrors)]) -> String {
+    let mut out = String::from("| group |");
+    for (name, _) in columns {
+        out += &format!(" {name}: RMS / p99 / max |");
+    }
+    out += "\n|---|";
+    out += &"---|".repeat(columns.len());
+    out += "\n";
+    type Pick = fn(&crate::eval::GroupErrors) -> crate::accuracy::ErrorStats;
+    let groups: [(&str, Pick); 6] = [
+        ("day (sun ≤ 80°)", |e| e.sky.all),
+        ("day horizon (±1°)", |e| e.horizon.all),
+        ("sunset (80–90°)", |e| e.sunset.all),
+        ("sunset horizon (±1°)", |e| e.sunset_horizon.all),
+        ("twilight (90–102°, ≥ 10⁻⁶)", |e| e.twilight.all),
+        ("view transmittance (≥ 10⁻³)", |e| e.transmittance.all),
+    ];
+    for (label, pick) in groups {
+        out += &format!("| {label} (n = {}) |", pick(&columns[0].1).count);
+        for (_, errors) in columns {
+            let s = pick(errors);
+            out += &format!(" {:.2} / {:.1} / {:.0} % |", 100.0 * s.rms, 100.0 * s.p99, 100.0 * s.max);
+        }
+        out += "\n";
+    }
+    out
 }

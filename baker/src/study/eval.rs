@@ -314,15 +314,8 @@ pub fn eval_queries(n: usize, n_low_sun: usize, bottom_radius: f64) -> Vec<Query
 /// reference counts.
 pub fn reference_set(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, cache: Option<&Path>) -> Result<(Vec<Query>, Vec<RaySample>), String> {
     let queries = eval_queries(n, n_low_sun, atmosphere.bottom_radius);
-    let stamp = reference_stamp(atmosphere, n, n_low_sun);
-    if let Some(path) = cache {
-        if let Ok(text) = std::fs::read_to_string(path) {
-            if text.lines().next() == Some(stamp.as_str()) {
-                if let Some(reference) = parse_reference(&text, &queries) {
-                    return Ok((queries, reference));
-                }
-            }
-        }
+    if let Some(reference) = cache.and_then(|path| read_reference(atmosphere, n, n_low_sun, &queries, path)) {
+        return Ok((queries, reference));
     }
     let start = Instant::now();
     let reference = reference_samples(atmosphere, &queries, Samples::REFERENCE);
@@ -332,6 +325,25 @@ pub fn reference_set(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, cache:
         write_atomic(path, text.as_bytes()).map_err(|e| format!("writing {}: {e}", path.display()))?;
     }
     Ok((queries, reference))
+}
+
+/// [`reference_set`] reading `cache` when it matches but never writing it (a stale or missing
+/// cache is recomputed in memory, slowly): for tests and benches.
+pub fn reference_set_read_only(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, cache: &Path) -> Result<(Vec<Query>, Vec<RaySample>), String> {
+    let queries = eval_queries(n, n_low_sun, atmosphere.bottom_radius);
+    match read_reference(atmosphere, n, n_low_sun, &queries, cache) {
+        Some(reference) => Ok((queries, reference)),
+        None => reference_set(atmosphere, n, n_low_sun, None),
+    }
+}
+
+/// The reference answers in the cache `path`, if it was written for these queries.
+fn read_reference(atmosphere: &Atmosphere, n: usize, n_low_sun: usize, queries: &[Query], path: &Path) -> Option<Vec<RaySample>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    if text.lines().next() != Some(reference_stamp(atmosphere, n, n_low_sun).as_str()) {
+        return None;
+    }
+    parse_reference(&text, queries)
 }
 
 /// The first line of a reference cache: what it was computed for.
