@@ -6,7 +6,8 @@
 //! - [`reference`]: the float64 integrator every table is measured against;
 //! - [`study`]: what measures the tables — the query sets and errors ([`accuracy`]), the
 //!   speed/accuracy sweep ([`eval`], [`eval_report`]), scene profiles ([`profile`]), the
-//!   ray-march baseline ([`raymarch`], [`raymarch_gpu`]) and image output ([`image_out`]);
+//!   ray-march baseline ([`raymarch`], [`raymarch_gpu`]), Bruneton 2017's first order re-implemented
+//!   for comparison ([`bruneton`]) and image output ([`image_out`]);
 //! - `bin/skylut/`: the command-line tool.
 
 pub mod bake;

@@ -463,7 +463,7 @@ pub fn accuracy_table(columns: &[(&str, crate::eval::GroupErrors)]) -> String {
         out += &format!("| {label} (n = {}) |", pick(&columns[0].1).count);
         for (_, errors) in columns {
             let s = pick(errors);
-            out += &format!(" {:.2} / {:.1} / {:.0} % |", 100.0 * s.rms, 100.0 * s.p99, 100.0 * s.max);
+            out += &format!(" {:.2} / {:.1} / {:.1} % |", 100.0 * s.rms, 100.0 * s.p99, 100.0 * s.max);
         }
         out += "\n";
     }
