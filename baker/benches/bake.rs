@@ -15,7 +15,9 @@
 //! pipelines: printed apart), the fastest of each and their ratio; then both methods'
 //! single-scattering errors against the float64 reference on the eval's queries
 //! (`docs/accuracy/reference.csv`, read only), by the eval's groups, his tables in half (his
-//! demo's storage) and in float. `cargo bench -p skylut-baker --bench bake -- bruneton` runs
+//! demo's storage) and in float. His passes are timed twice: the transmittance read with four
+//! `textureLoad`s of the float table (as our passes read theirs) and through a linear sampler
+//! on a half-float copy (the texture unit, as his GL code does). `cargo bench -p skylut-baker --bench bake -- bruneton` runs
 //! only this part.
 //!
 //! (b) Multiple scattering at the default sizes (a few bakes per configuration and backend,
@@ -111,7 +113,7 @@ fn bench_bakes(c: &mut Criterion) {
 fn bruneton_side_by_side(atmosphere: &Atmosphere, gpu: &skylut_baker::gpu::Gpu) {
     use skylut_baker::bruneton::{accuracy_table, bake_bruneton, group_errors, time_side_by_side};
     use skylut_baker::eval::{reference_set_read_only, LOW_SUN_QUERIES, STANDARD_QUERIES};
-    let (times, half_tables, ours) = time_side_by_side(gpu, atmosphere, 5).expect("GPU bakes");
+    let (times, half_tables, sampled_tables, ours) = time_side_by_side(gpu, atmosphere, 5).expect("GPU bakes");
     println!("bruneton: {times}");
     let (float_tables, _) = bake_bruneton(gpu, atmosphere, Precision::Float).expect("Bruneton's passes");
     let cache = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/accuracy/reference.csv");
@@ -119,6 +121,7 @@ fn bruneton_side_by_side(atmosphere: &Atmosphere, gpu: &skylut_baker::gpu::Gpu) 
     let table = accuracy_table(&[
         ("Bruneton 2017 (half)", group_errors(&half_tables, &queries, &reference)),
         ("Bruneton 2017 (float)", group_errors(&float_tables, &queries, &reference)),
+        ("Bruneton 2017 (half, sampler)", group_errors(&sampled_tables, &queries, &reference)),
         ("ours (default, single)", skylut_baker::eval::group_errors(&ours, &queries, &reference)),
     ]);
     println!("bruneton: single scattering against the float64 reference, all channels pooled:\n{table}");

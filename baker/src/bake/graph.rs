@@ -3,7 +3,8 @@
 //! submit once, then read back only the tables the bake keeps.
 //!
 //! Each pass names, per bind group, its bindings: a uniform block (bytes), a texture it reads
-//! (`texture_2d<f32>` / `texture_3d<f32>`, `textureLoad` only), a texture it writes
+//! (`texture_2d<f32>` / `texture_3d<f32>`, `textureLoad`; or, for a filterable format such as
+//! rgba16float, sampled with a linear sampler, `textureSampleLevel`), a texture it writes
 //! (`texture_storage_*<rgba32float, write>`), or a storage buffer of `vec4<f32>` texels it
 //! reads (`var<storage, read>`) or reads and writes (`var<storage, read_write>`, e.g. to
 //! accumulate a sum over passes). A texture or buffer written by one pass and read by a later
@@ -32,6 +33,11 @@ pub enum Binding<'a> {
     Storage(&'a str),
     /// A chain buffer the pass reads and writes (`var<storage, read_write>`).
     StorageWrite(&'a str),
+    /// A chain texture of a filterable format (e.g. rgba16float) the pass samples
+    /// (`textureSampleLevel`), with a sampler from [`Binding::LinearSampler`].
+    Filtered(&'a str),
+    /// A sampler with linear filtering and clamp-to-edge addressing.
+    LinearSampler,
 }
 
 /// One compute dispatch of a chain.
@@ -106,6 +112,12 @@ impl<'g> Chain<'g> {
     /// Declares a texture: `size[2]` = 0 makes it 2D, else 3D. Checked against the adapter's
     /// limits before any GPU work.
     pub fn texture(&mut self, name: &str, size: [u32; 3]) -> Result<(), GpuError> {
+        self.texture_with_format(name, size, FORMAT)
+    }
+
+    /// [`Chain::texture`] in another format (a storage-capable one if a pass writes it, e.g.
+    /// rgba16float, which passes can also sample through [`Binding::Filtered`]).
+    pub fn texture_with_format(&mut self, name: &str, size: [u32; 3], format: wgpu::TextureFormat) -> Result<(), GpuError> {
         let limits = self.gpu.device.limits();
         let (dimension, limit) = if size[2] == 0 {
             (wgpu::TextureDimension::D2, limits.max_texture_dimension_2d)
@@ -122,7 +134,7 @@ impl<'g> Chain<'g> {
             mip_level_count: 1,
             sample_count: 1,
             dimension,
-            format: FORMAT,
+            format,
             usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
@@ -158,13 +170,13 @@ impl<'g> Chain<'g> {
             for group in &pass.groups {
                 for (_, binding) in group {
                     match binding {
-                        Binding::Read(name) | Binding::Write(name) => {
+                        Binding::Read(name) | Binding::Write(name) | Binding::Filtered(name) => {
                             self.get(name)?;
                         }
                         Binding::Storage(name) | Binding::StorageWrite(name) => {
                             self.get_buffer(name)?;
                         }
-                        Binding::Uniform(_) => {}
+                        Binding::Uniform(_) | Binding::LinearSampler => {}
                     }
                 }
             }
@@ -227,6 +239,7 @@ impl<'g> Chain<'g> {
         let mut buffers = Vec::new();
         let mut views = Vec::new();
         let mut storage = Vec::new();
+        let mut samplers = Vec::new();
         for &(binding, what) in group {
             let ty = match what {
                 Binding::Uniform(bytes) => {
@@ -244,7 +257,16 @@ impl<'g> Chain<'g> {
                     let read_only = matches!(what, Binding::Storage(_));
                     wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None }
                 }
-                Binding::Read(name) | Binding::Write(name) => {
+                Binding::LinearSampler => {
+                    samplers.push((binding, device.create_sampler(&wgpu::SamplerDescriptor {
+                        label: Some(label),
+                        mag_filter: wgpu::FilterMode::Linear,
+                        min_filter: wgpu::FilterMode::Linear,
+                        ..Default::default()
+                    })));
+                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering)
+                }
+                Binding::Read(name) | Binding::Write(name) | Binding::Filtered(name) => {
                     let texture = self.get(name)?;
                     let view_dimension = match texture.dimension() {
                         wgpu::TextureDimension::D3 => wgpu::TextureViewDimension::D3,
@@ -252,12 +274,12 @@ impl<'g> Chain<'g> {
                     };
                     views.push((binding, texture.create_view(&wgpu::TextureViewDescriptor::default())));
                     match what {
-                        Binding::Read(_) => wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        Binding::Read(_) | Binding::Filtered(_) => wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: matches!(what, Binding::Filtered(_)) },
                             view_dimension,
                             multisampled: false,
                         },
-                        _ => wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format: FORMAT, view_dimension },
+                        _ => wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format: texture.format(), view_dimension },
                     }
                 }
             };
@@ -273,6 +295,9 @@ impl<'g> Chain<'g> {
         }
         for (binding, view) in &views {
             entries.push(wgpu::BindGroupEntry { binding: *binding, resource: wgpu::BindingResource::TextureView(view) });
+        }
+        for (binding, sampler) in &samplers {
+            entries.push(wgpu::BindGroupEntry { binding: *binding, resource: wgpu::BindingResource::Sampler(sampler) });
         }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: &layout, entries: &entries });
         Ok((layout, bind_group))
@@ -307,6 +332,8 @@ fn pipeline_key(pass: &Pass) -> String {
                         Binding::Write(_) => "write",
                         Binding::Storage(_) => "storage",
                         Binding::StorageWrite(_) => "storage_write",
+                        Binding::Filtered(_) => "filtered",
+                        Binding::LinearSampler => "sampler",
                     };
                     (*binding, kind)
                 })

@@ -89,14 +89,38 @@ pub struct ScatteringTexel {
     pub hits_ground: bool,
 }
 
+/// How his single-scattering pass filters the transmittance table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TransmittanceFiltering {
+    /// Four `textureLoad`s of the float32 table and two lerps: exact, as this repo's passes
+    /// read their tables (rgba32float is not filterable in core WebGPU).
+    Loads,
+    /// `textureSampleLevel` of a half-float copy through a linear sampler: the texture unit's
+    /// path his GL code takes (on an RGBA32F texture there), here at half precision.
+    Sampler,
+}
+
 /// Runs his first order on `gpu` for `atmosphere`: transmittance then single scattering, one
-/// submission, then reads the tables back, the scattering tables stored at `precision`.
+/// submission, then reads the tables back, the scattering tables stored at `precision`; the
+/// transmittance read with [`TransmittanceFiltering::Loads`].
 pub fn bake_bruneton(gpu: &Gpu, atmosphere: &Atmosphere, precision: Precision) -> Result<(BrunetonTables, BrunetonTimes), GpuError> {
+    bake_bruneton_with(gpu, atmosphere, precision, TransmittanceFiltering::Loads)
+}
+
+/// [`bake_bruneton`] with the transmittance read as `filtering` says.
+pub fn bake_bruneton_with(
+    gpu: &Gpu,
+    atmosphere: &Atmosphere,
+    precision: Precision,
+    filtering: TransmittanceFiltering,
+) -> Result<(BrunetonTables, BrunetonTimes), GpuError> {
     let start = Instant::now();
     let uniforms = AtmosphereUniforms::new(atmosphere);
     let bytes = bytemuck::bytes_of(&uniforms);
     let mut chain = Chain::new(gpu);
     chain.texture("bruneton transmittance", [TRANSMITTANCE_SIZE[0], TRANSMITTANCE_SIZE[1], 0])?;
+    chain.texture_with_format("bruneton transmittance half", [TRANSMITTANCE_SIZE[0], TRANSMITTANCE_SIZE[1], 0], wgpu::TextureFormat::Rgba16Float)?;
+    let constants = [("BRUNETON_SAMPLED", if filtering == TransmittanceFiltering::Sampler { 1.0 } else { 0.0 })];
     chain.texture("bruneton rayleigh", SCATTERING_SIZE)?;
     chain.texture("bruneton mie", SCATTERING_SIZE)?;
     let wgsl = BRUNETON_WGSL.as_str();
@@ -106,17 +130,23 @@ pub fn bake_bruneton(gpu: &Gpu, atmosphere: &Atmosphere, precision: Precision) -
             wgsl,
             entry: "bruneton_transmittance",
             constants: &[],
-            groups: vec![vec![(0, Binding::Uniform(bytes)), (1, Binding::Write("bruneton transmittance"))]],
+            groups: vec![vec![
+                (0, Binding::Uniform(bytes)),
+                (1, Binding::Write("bruneton transmittance")),
+                (5, Binding::Write("bruneton transmittance half")),
+            ]],
             invocations: [TRANSMITTANCE_SIZE[0], TRANSMITTANCE_SIZE[1], 1],
         },
         Pass {
             label: "bruneton single scattering",
             wgsl,
             entry: "bruneton_single_scattering",
-            constants: &[],
+            constants: &constants,
             groups: vec![vec![
                 (0, Binding::Uniform(bytes)),
                 (2, Binding::Read("bruneton transmittance")),
+                (6, Binding::Filtered("bruneton transmittance half")),
+                (7, Binding::LinearSampler),
                 (3, Binding::Write("bruneton rayleigh")),
                 (4, Binding::Write("bruneton mie")),
             ]],
@@ -372,6 +402,9 @@ pub struct SideBySide {
     /// run on the device (pipeline creation included) and the fastest later one.
     pub bruneton_first: Duration,
     pub bruneton: Duration,
+    /// The same with [`TransmittanceFiltering::Sampler`] (the texture unit's path).
+    pub bruneton_sampled_first: Duration,
+    pub bruneton_sampled: Duration,
     /// This repo's `bake_gpu` at the default sizes without multiple scattering (its report's
     /// `optical_depth + single_scattering`: the same span of work), first and fastest later.
     pub ours_first: Duration,
@@ -385,6 +418,11 @@ impl SideBySide {
     pub fn speedup(&self) -> f64 {
         self.bruneton.as_secs_f64() / self.ours.as_secs_f64()
     }
+
+    /// His warm pass time with the sampler over ours.
+    pub fn speedup_sampled(&self) -> f64 {
+        self.bruneton_sampled.as_secs_f64() / self.ours.as_secs_f64()
+    }
 }
 
 impl std::fmt::Display for SideBySide {
@@ -392,12 +430,15 @@ impl std::fmt::Display for SideBySide {
         let ms = |d: Duration| 1e3 * d.as_secs_f64();
         write!(
             f,
-            "Bruneton 2017 first order {:.0} ms (first run {:.0} ms), ours {:.0} ms (first run {:.0} ms), Bruneton/ours {:.2} (fastest of {} warm runs each, alternated)",
+            "Bruneton 2017 first order {:.0} ms (first run {:.0} ms), with the sampler {:.0} ms (first run {:.0} ms); ours {:.0} ms (first run {:.0} ms); Bruneton/ours {:.2}, with the sampler {:.2} (fastest of {} warm runs each, alternated)",
             ms(self.bruneton),
             ms(self.bruneton_first),
+            ms(self.bruneton_sampled),
+            ms(self.bruneton_sampled_first),
             ms(self.ours),
             ms(self.ours_first),
             self.speedup(),
+            self.speedup_sampled(),
             self.runs
         )
     }
@@ -408,30 +449,37 @@ pub fn our_options() -> crate::BakeOptions {
     crate::BakeOptions { multiple: crate::bake::MultipleOptions { method: None, ..Default::default() }, ..Default::default() }
 }
 
-/// Times his first order ([`bake_bruneton`], half storage) and [`our_options`]' `bake_gpu` on
-/// `gpu`, alternating (so that the load of a shared machine falls on both), `runs` times each
+/// Times his first order ([`bake_bruneton`], half storage, with each
+/// [`TransmittanceFiltering`]) and [`our_options`]' `bake_gpu` on `gpu`, alternating (so that the load of a shared machine falls on both), `runs` times each
 /// after a first run of each: the first runs build the pipelines (if nothing on `gpu` has
 /// built them before), the fastest later run is the least disturbed. Returns the times and
-/// the last tables of each.
-pub fn time_side_by_side(gpu: &Gpu, atmosphere: &Atmosphere, runs: usize) -> Result<(SideBySide, BrunetonTables, skylut::Luts), GpuError> {
+/// the last tables of each (his: with the loads, then with the sampler).
+#[allow(clippy::type_complexity)]
+pub fn time_side_by_side(gpu: &Gpu, atmosphere: &Atmosphere, runs: usize) -> Result<(SideBySide, BrunetonTables, BrunetonTables, skylut::Luts), GpuError> {
     let options = our_options();
     let ours_pass = |report: &crate::BakeReport| {
         report.passes.iter().find(|(name, _)| *name == "optical_depth + single_scattering").map(|(_, t)| *t).expect("bake_gpu reports its passes")
     };
     let (mut tables, times) = bake_bruneton(gpu, atmosphere, Precision::Half)?;
     let bruneton_first = times.passes;
+    let sampled = |gpu| bake_bruneton_with(gpu, atmosphere, Precision::Half, TransmittanceFiltering::Sampler);
+    let (mut sampled_tables, times) = sampled(gpu)?;
+    let bruneton_sampled_first = times.passes;
     let (mut luts, report) = crate::bake_gpu(gpu, atmosphere, &options)?;
     let ours_first = ours_pass(&report);
-    let (mut bruneton, mut ours) = (Duration::MAX, Duration::MAX);
+    let (mut bruneton, mut bruneton_sampled, mut ours) = (Duration::MAX, Duration::MAX, Duration::MAX);
     for _ in 0..runs {
         let (t, times) = bake_bruneton(gpu, atmosphere, Precision::Half)?;
         bruneton = bruneton.min(times.passes);
         tables = t;
+        let (t, times) = sampled(gpu)?;
+        bruneton_sampled = bruneton_sampled.min(times.passes);
+        sampled_tables = t;
         let (l, report) = crate::bake_gpu(gpu, atmosphere, &options)?;
         ours = ours.min(ours_pass(&report));
         luts = l;
     }
-    Ok((SideBySide { bruneton_first, bruneton, ours_first, ours, runs }, tables, luts))
+    Ok((SideBySide { bruneton_first, bruneton, bruneton_sampled_first, bruneton_sampled, ours_first, ours, runs }, tables, sampled_tables, luts))
 }
 
 /// His tables' and ours' single-scattering errors against the float64 reference on the

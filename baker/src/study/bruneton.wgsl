@@ -9,9 +9,12 @@
 // texels, 500 trapezoid intervals per profile along each ray to the top; single scattering
 // 8 ν × 32 μs × 128 μ × 32 r texels (packed 256 × 128 × 32), 50 trapezoid intervals per view
 // ray, the view ray's and the sun's transmittance read from the transmittance table.
-// Differences from his code, none in the numbers: compute passes instead of fragment shaders,
-// and the transmittance table's bilinear filtering done with four `textureLoad`s (the bake
-// chain binds unfilterable rgba32float textures; lavapipe filters in software either way).
+// Differences from his code: compute passes instead of fragment shaders, and the transmittance
+// table's bilinear filtering, which his code leaves to the texture unit on an RGBA32F texture:
+// here either four `textureLoad`s of the rgba32float table and two lerps (the default, exact,
+// as this repo's bake reads its tables; rgba32float is not filterable in core WebGPU), or,
+// with the override `BRUNETON_SAMPLED`, `textureSampleLevel` of an rgba16float copy through a
+// linear sampler (the texture unit's path, at half precision: for timing his method's cost).
 
 const TRANSMITTANCE_WIDTH: u32 = 256u;   // μ
 const TRANSMITTANCE_HEIGHT: u32 = 64u;   // r
@@ -22,11 +25,17 @@ const SCATTERING_R: u32 = 32u;
 const TRANSMITTANCE_INTERVALS: i32 = 500;
 const SCATTERING_INTERVALS: i32 = 50;
 
+// Whether pass 2 samples the rgba16float copy of the transmittance through the sampler.
+override BRUNETON_SAMPLED: bool = false;
+
 @group(0) @binding(0) var<uniform> atmosphere: Atmosphere;
-// Pass 1's output.
+// Pass 1's outputs: the table and its half-float copy.
 @group(0) @binding(1) var transmittance_out: texture_storage_2d<rgba32float, write>;
-// Pass 2's input and outputs.
+@group(0) @binding(5) var transmittance_half_out: texture_storage_2d<rgba16float, write>;
+// Pass 2's inputs and outputs.
 @group(0) @binding(2) var transmittance_table: texture_2d<f32>;
+@group(0) @binding(6) var transmittance_half: texture_2d<f32>;
+@group(0) @binding(7) var transmittance_sampler: sampler;
 @group(0) @binding(3) var rayleigh_out: texture_storage_3d<rgba32float, write>;
 @group(0) @binding(4) var mie_out: texture_storage_3d<rgba32float, write>;
 
@@ -122,6 +131,9 @@ fn b_transmittance_r_mu(uv: vec2<f32>) -> vec2<f32> {
 
 // Bilinear, clamp-to-edge read of the transmittance table at texture coordinate uv.
 fn b_transmittance_filtered(uv: vec2<f32>) -> vec3<f32> {
+    if (BRUNETON_SAMPLED) {
+        return textureSampleLevel(transmittance_half, transmittance_sampler, uv, 0.0).xyz;
+    }
     let size = vec2<f32>(f32(TRANSMITTANCE_WIDTH), f32(TRANSMITTANCE_HEIGHT));
     let p = uv * size - 0.5;
     let base = floor(p);
@@ -243,7 +255,9 @@ fn bruneton_transmittance(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(f32(TRANSMITTANCE_WIDTH), f32(TRANSMITTANCE_HEIGHT));
     let r_mu = b_transmittance_r_mu(uv);
-    textureStore(transmittance_out, vec2<i32>(id.xy), vec4<f32>(b_transmittance_to_top_integrated(r_mu.x, r_mu.y), 1.0));
+    let t = vec4<f32>(b_transmittance_to_top_integrated(r_mu.x, r_mu.y), 1.0);
+    textureStore(transmittance_out, vec2<i32>(id.xy), t);
+    textureStore(transmittance_half_out, vec2<i32>(id.xy), t);
 }
 
 // Pass 2: the single Rayleigh and Mie tables, one texel per invocation: x = ν slice × 32 + μs,
