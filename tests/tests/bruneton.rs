@@ -111,3 +111,36 @@ fn agrees_with_the_reference_by_day() {
 }
 
 
+
+/// His pass with the transmittance through the sampler (`TransmittanceFiltering::Sampler`, the
+/// variant the bake bench also times) computes the same tables as with the loads, up to the
+/// half-float copy of the transmittance it samples (2⁻¹¹ ≈ 4.9·10⁻⁴ relative per read, a few
+/// reads per node) and the sampler's own filtering arithmetic (reduced-precision weights on many
+/// devices): on the texels that matter (≥ 10⁻⁶ of the table's largest) the median relative
+/// difference must be ≤ 10⁻³ and 90 % of them within 3·10⁻³ (measured on lavapipe: median
+/// 3.3·10⁻⁴, p90 5.8·10⁻⁴). A few differ much more — where his ray transmittance is a ratio of
+/// two nearly equal reads (rays grazing the ground), which amplifies any read's error; the
+/// bench's horizon groups show it — so no max is asserted. A pass that read the wrong texture
+/// or coordinates would differ by tens of % almost everywhere.
+#[test]
+fn sampler_variant_computes_the_same_tables() {
+    let Some(gpu) = skylut_baker::gpu::gpu_for_tests() else { return };
+    let atmosphere = Atmosphere::earth();
+    let bake = |filtering| skylut_baker::bruneton::bake_bruneton_with(&gpu, &atmosphere, Precision::Float, filtering).expect("Bruneton's passes run").0;
+    let loads = bake(skylut_baker::bruneton::TransmittanceFiltering::Loads);
+    let sampled = bake(skylut_baker::bruneton::TransmittanceFiltering::Sampler);
+    for (what, a, b) in [("rayleigh", &loads.rayleigh, &sampled.rayleigh), ("mie", &loads.mie, &sampled.mie)] {
+        let max = a.iter().flatten().fold(0.0f32, |m, v| m.max(*v));
+        let mut diffs: Vec<f64> = a
+            .iter()
+            .zip(b.iter())
+            .flat_map(|(x, y)| (0..3).map(move |c| (x[c] as f64, y[c] as f64)))
+            .filter(|(x, _)| *x >= 1e-6 * max as f64)
+            .map(|(x, y)| (y - x).abs() / x)
+            .collect();
+        diffs.sort_by(f64::total_cmp);
+        let (median, p90) = (diffs[diffs.len() / 2], diffs[diffs.len() * 9 / 10]);
+        println!("{what}: median {median:.2e}, p90 {p90:.2e}, max {:.2e} over {}", diffs[diffs.len() - 1], diffs.len());
+        assert!(median <= 1e-3 && p90 <= 3e-3, "{what}: median {median}, p90 {p90}");
+    }
+}
