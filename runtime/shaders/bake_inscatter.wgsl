@@ -95,6 +95,12 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     rayleigh = rayleigh * a.rayleigh_scattering.xyz * a.solar_irradiance.xyz;
     mie = mie * a.mie_scattering.xyz * a.solar_irradiance.xyz;
 
+    // A ray wholly in the umbra stores 0 whatever its model (encode_inscatter): skip the model.
+    if (all(rayleigh == vec3<f32>(0.0)) && all(mie == vec3<f32>(0.0))) {
+        textureStore(rayleigh_out, id, vec4<f32>(0.0));
+        textureStore(mie_out, id, vec4<f32>(0.0));
+        return;
+    }
     var sun_viewer = vec3<f32>(1.0);
     if (texel.hits_ground && bake.sun_attenuation == 1u) {
         sun_viewer = exp(-model_sun_optical_depth(r, h0, mu_s, bottom));
