@@ -1,4 +1,4 @@
-// Aerial perspective on the GPU: the WGSL twin of runtime/src/aerial.rs (read its docs; every
+// Aerial perspective on the GPU: the WGSL twin of runtime/src/sample/aerial.rs (read its docs; every
 // function here names its Rust twin). A scene point of radiance L₀ at distance S along a view
 // ray is seen as T·L₀ + L_in; `aerial_perspective(mode, …)` returns T and L_in of the segment
 // for the three modes of skylut::aerial::AerialMode (0 Paper, 1 Exponential, 2 Lut).
@@ -29,7 +29,7 @@ struct AerialParams {
 
 // AERIAL_PAPER, AERIAL_EXPONENTIAL, AERIAL_LUT and the DENSITY_* kinds: enums.wgsl.
 
-// Twins of the constants of runtime/src/aerial.rs (checked by tests/tests/aerial_gpu.rs).
+// Twins of the constants of runtime/src/sample/aerial.rs (checked by tests/tests/aerial_gpu.rs).
 const AERIAL_EXPONENTIAL_PIECES: u32 = 4u;
 const AERIAL_HORIZON_BAND: f32 = 0.004;
 const AERIAL_LOOKUP_ERROR: f32 = 0.005;

@@ -1,5 +1,5 @@
 // The aerial-perspective froxel volume: its slices, the march that fills one column of it and
-// the trilinear lookup of a pixel. Twin of runtime/src/aerial_froxel.rs (read its module doc
+// the trilinear lookup of a pixel. Twin of runtime/src/sample/aerial_froxel.rs (read its module doc
 // for the layout and the march). Needs geometry.wgsl, atmosphere.wgsl, sky.wgsl (bindings 0–3,
 // 10, 11) and aerial.wgsl (binding 5, the atmosphere and the sunlight); declares binding 6, the
 // volume's parameters (skylut::aerial_gpu::FroxelUniforms).

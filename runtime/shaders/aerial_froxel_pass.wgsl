@@ -4,7 +4,7 @@
 // three hardware trilinear fetches. Appended after aerial_pass.wgsl (group 1: colour,
 // distance; render_view at binding 4) and aerial_froxel.wgsl (binding 6). Group 0: 7 the
 // volume read (fragment; rgba16float), 8 its sampler (linear, clamped), 9 the volume written
-// (compute). Twin of runtime/src/aerial_froxel.rs (`froxel_column`, `FroxelVolume`).
+// (compute). Twin of runtime/src/sample/aerial_froxel.rs (`froxel_column`, `FroxelVolume`).
 
 @group(0) @binding(7) var froxel_volume: texture_3d<f32>;
 @group(0) @binding(8) var froxel_sampler: sampler;

@@ -1,5 +1,5 @@
 // Atmosphere parameters and the density of each constituent: the WGSL twin of
-// runtime/src/atmosphere.rs. Units: metres, m⁻¹, W m⁻² nm⁻¹. RGB channels are 680/550/440 nm.
+// runtime/src/model/atmosphere.rs. Units: metres, m⁻¹, W m⁻² nm⁻¹. RGB channels are 680/550/440 nm.
 // Model switches are folded into the coefficients on upload: Mie off zeroes the Mie
 // coefficients, ozone off zeroes `absorption_extinction`.
 

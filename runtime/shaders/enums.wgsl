@@ -1,4 +1,4 @@
-// Generated from runtime/src/enums.rs (skylut::enums::enums_wgsl); do not edit: the test
+// Generated from runtime/src/gpu/enums.rs (skylut::enums::enums_wgsl); do not edit: the test
 // enums_wgsl_is_generated_from_rust checks this file and prints it when they differ.
 // The integer codes of the Rust enums in the uniform blocks.
 const PROJECTION_PERSPECTIVE: u32 = 0u;

@@ -1,7 +1,7 @@
 // One frame of the application's renderer as skylut's recording passes see it: the Frame
 // uniform block (skylut::sky_pass::FrameUniforms, from skylut::frame::Frame), independent of the
 // image size. The pass that includes it declares `frame`, its binding of Frame. Twin of
-// runtime/src/frame.rs.
+// runtime/src/sample/frame.rs.
 
 struct Frame {
     clip_to_enu: mat4x4<f32>,  // inverse of projection × view rotation: clip space → ENU

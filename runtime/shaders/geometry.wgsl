@@ -1,4 +1,4 @@
-// Ray geometry on a spherical planet: the WGSL twin of runtime/src/geometry.rs. A ray starts
+// Ray geometry on a spherical planet: the WGSL twin of runtime/src/model/geometry.rs. A ray starts
 // at distance r (m) from the centre with zenith cosine mu. Discriminants are written as
 // (r·μ)² ± (R − r)(R + r) to stay accurate in f32 near the horizon.
 

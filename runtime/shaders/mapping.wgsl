@@ -1,4 +1,4 @@
-// The LUT parameterization: the WGSL twin of runtime/src/mapping.rs (Bruneton 2017's
+// The LUT parameterization: the WGSL twin of runtime/src/table/mapping.rs (Bruneton 2017's
 // distance-based mapping with texel-centre remap). See docs/FORMAT.md.
 // Needs geometry.wgsl and the `Planet` values below.
 //

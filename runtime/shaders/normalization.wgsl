@@ -1,5 +1,5 @@
 // What the inscatter table stores: S divided by a cheap model N of it, evaluated exactly at
-// the query. The WGSL twin of runtime/src/normalization.rs (read its module doc for the
+// the query. The WGSL twin of runtime/src/table/normalization.rs (read its module doc for the
 // model); tested against it in tests/tests/wgsl_normalization.rs.
 // Needs geometry.wgsl, mapping.wgsl (Planet, model_scale_height), sun_disk.wgsl and sky.wgsl
 // (sky_optical_depth_to_top: the sun-attenuated model's sunlight is the set's optical-depth

@@ -1,6 +1,6 @@
 // skylut's user-facing WGSL library: sky radiance, transmittance and sunlight from the baked
-// tables, the GPU twin of the CPU API (runtime/src/lut.rs `Luts`, runtime/src/sky.rs `Sky`,
-// runtime/src/phase.rs).
+// tables, the GPU twin of the CPU API (runtime/src/table/lut.rs `Luts`, runtime/src/sample/sky.rs `Sky`,
+// runtime/src/model/phase.rs).
 //
 // Include it after geometry.wgsl, mapping.wgsl and normalization.wgsl (plain concatenation, in
 // that order: geometry.wgsl, mapping.wgsl, normalization.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
@@ -39,7 +39,7 @@ override SKYLUT_HAS_MULTIPLE: bool = true;
 // quadratic over the three nearest r rows, in the 3D table trilinear within each of the two
 // nearest ν slices then linear between them,
 // with the texel pairs clamped to the edge texel centres exactly like `texel_pair` in
-// runtime/src/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
+// runtime/src/table/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
 // textures are not filterable without it), hardware filtering's 8-bit weights never cost
 // accuracy, the ν blend never bleeds across slices, and GPU and CPU results agree to f32
 // rounding. There is no hardware-filtered path to fall back from: skylut always filters
@@ -110,7 +110,7 @@ fn sky_mie_phase(nu: f32) -> f32 {
 // ---------------------------------------------------------------- manual filtering
 
 // The two texels a linear filter blends at coordinate u over n texels and the second's weight,
-// clamped to the edge texel centres: twin of texel_pair in runtime/src/lut.rs.
+// clamped to the edge texel centres: twin of texel_pair in runtime/src/table/lut.rs.
 struct TexelPair {
     i0: u32,
     i1: u32,
@@ -281,7 +281,7 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
 // Radiance of the scattering orders ≥ 2 along the whole ray (r, μ), sun at (μs, ν)
 // (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the multiple-scattering table, 0 without one or for a
 // sun below the lowest covered zenith. Twin of MultipleScattering::radiance
-// (runtime/src/multiple.rs).
+// (runtime/src/table/multiple.rs).
 // `h` is r's altitude, given exactly (f32 cannot hold it inside r).
 fn sky_multiple_radiance(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = sky.planet;
@@ -352,7 +352,7 @@ fn multiple_segment(ratio_x: vec3<f32>, ratio_p: vec3<f32>, transmittance: vec3<
 
 // The multiple-scattering table's normalization, the whole ray's opacity 1 − e^{−τ} per
 // channel (its series below 10⁻³, where f32 would cancel). Twin of multiple_normalization in
-// runtime/src/multiple.rs.
+// runtime/src/table/multiple.rs.
 fn multiple_normalization(tau_in: vec3<f32>) -> vec3<f32> {
     let tau = max(tau_in, vec3<f32>(0.0));
     return select(1.0 - exp(-tau), tau * (1.0 - 0.5 * tau), tau < vec3<f32>(1e-3));
@@ -433,7 +433,7 @@ fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -
 }
 
 // A view ray prepared for the tables: a viewer above the top is moved to where its ray enters
-// the atmosphere. Twin of Sky::enter (runtime/src/sky.rs).
+// the atmosphere. Twin of Sky::enter (runtime/src/sample/sky.rs).
 struct SkyEntry {
     valid: bool,       // false: the ray never enters the atmosphere
     height: f32,       // of the (possibly advanced) viewer, in [0, top − bottom]

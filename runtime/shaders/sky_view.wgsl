@@ -1,5 +1,5 @@
 // The per-frame sky-view table (Hillaire 2020): its mapping, the march that fills a texel and
-// the bilinear lookup. Twin of runtime/src/sky_view.rs (read its module doc for the mapping
+// the bilinear lookup. Twin of runtime/src/sample/sky_view.rs (read its module doc for the mapping
 // and the march). Needs geometry.wgsl, mapping.wgsl, atmosphere.wgsl, sky.wgsl (bindings 0–3)
 // and sun_disk.wgsl; declares binding 5, the atmosphere (skylut::atmosphere::AtmosphereUniforms).
 
@@ -15,7 +15,7 @@ struct SkyViewTexel {
 
 // Texture coordinates of the view with zenith cosine mu and azimuth cosine cos_phi to the sun,
 // for a viewer whose horizon has zenith cosine mu_h (horizon_mu_at_altitude): square roots
-// only (runtime/src/sky_view.rs' module doc has the mapping).
+// only (runtime/src/sample/sky_view.rs' module doc has the mapping).
 fn sky_view_uv(mu_h: f32, mu_in: f32, cos_phi: f32) -> vec2<f32> {
     let mu = clamp(mu_in, -1.0, 1.0);
     var v: f32;

@@ -1,5 +1,5 @@
 // The sun disk: the one WGSL home of the visible fraction of the disk above the horizon and
-// of its limb darkening. Twin of runtime/src/sun_disk.rs. Needs geometry.wgsl.
+// of its limb darkening. Twin of runtime/src/model/sun_disk.rs. Needs geometry.wgsl.
 
 // Linear limb-darkening coefficient: I(μ)/I(1) = 1 − u(1 − μ).
 const SUN_DISK_LIMB_U: f32 = 0.6;

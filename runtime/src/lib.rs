@@ -16,47 +16,56 @@
 //! println!("radiance {:?} W m^-2 sr^-1 nm^-1, transmittance {:?}", s.radiance, s.transmittance);
 //! ```
 
-pub mod aerial;
-pub mod aerial_froxel;
+// The source tree: `model/` (physics), `table/` (the baked tables and their files),
+// `sample/` (CPU sampling), `gpu/` (wgpu, WGSL). The modules are re-exported at the crate
+// root under their own names, so that `skylut::normalization`, `crate::lut`, … name them
+// wherever they live.
+mod gpu;
+mod model;
+mod sample;
+mod table;
+
+pub use sample::aerial;
+pub use sample::aerial_froxel;
 #[cfg(feature = "gpu")]
-pub mod aerial_gpu;
-pub mod atmosphere;
+pub use gpu::aerial_gpu;
+pub use model::atmosphere;
 // Bake plumbing, public for skylut-baker and the workspace tests, not part of the API an
 // application uses (hidden from the docs; what applications need is re-exported below):
 // table coordinates, normalization, EXR details, the raw table lookups.
 #[doc(hidden)]
-pub mod exr_io;
+pub use table::exr_io;
 #[doc(hidden)]
-pub mod format;
+pub use table::format;
 #[doc(hidden)]
-pub mod geometry;
+pub use model::geometry;
 #[doc(hidden)]
-pub mod lut;
+pub use table::lut;
 #[doc(hidden)]
-pub mod mapping;
+pub use table::mapping;
 #[doc(hidden)]
-pub mod normalization;
-pub mod multiple;
-pub mod phase;
+pub use table::normalization;
+pub use table::multiple;
+pub use model::phase;
 #[doc(hidden)]
-pub mod enums;
+pub use gpu::enums;
 #[cfg(feature = "sun")]
-pub mod sun;
-pub mod sun_disk;
-pub mod sky;
-mod sky_f32;
+pub use model::sun;
+pub use model::sun_disk;
+pub use sample::sky;
+use sample::sky_f32;
 #[cfg(feature = "gpu")]
-pub mod render;
+pub use gpu::render;
 #[cfg(feature = "gpu")]
-pub mod gpu_luts;
+pub use gpu::gpu_luts;
 #[cfg(feature = "gpu")]
-pub mod sky_pass;
+pub use gpu::sky_pass;
 #[cfg(feature = "gpu")]
-pub mod shaders;
-pub mod frame;
-pub mod sky_view;
-pub mod render_cpu;
-pub mod view;
+pub use gpu::shaders;
+pub use sample::frame;
+pub use sample::sky_view;
+pub use sample::render_cpu;
+pub use sample::view;
 
 /// The vector types of the API.
 pub use glam;

@@ -1,4 +1,4 @@
-//! The aerial-perspective froxel volume (runtime/src/aerial_froxel.rs, its CPU twin;
+//! The aerial-perspective froxel volume (runtime/src/sample/aerial_froxel.rs, its CPU twin;
 //! runtime/shaders/aerial_froxel*.wgsl, the GPU pass of `AerialRenderer` with
 //! `AerialMethod::Froxels`): GPU vs CPU twin, both vs the per-pixel `lut` mode and the float64
 //! reference, finite everywhere (a viewer in space, zero distance, a sun below the horizon).

@@ -1,4 +1,4 @@
-//! The aerial-perspective GPU pass (runtime/src/aerial_gpu.rs, runtime/shaders/aerial.wgsl,
+//! The aerial-perspective GPU pass (runtime/src/gpu/aerial_gpu.rs, runtime/shaders/aerial.wgsl,
 //! runtime/shaders/aerial_pass.wgsl) against its CPU twin: per pixel, the CPU side is
 //! `skylut::aerial::aerial_perspective` (f64) for the view direction of
 //! `skylut::render::pixel_direction`, applied as T·L₀ + L_in (`skylut::aerial_gpu::apply_cpu`).

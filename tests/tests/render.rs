@@ -1,4 +1,4 @@
-//! The sky renderer (runtime/src/render.rs, runtime/shaders/sky.wgsl, runtime/shaders/render_sky.wgsl): GPU
+//! The sky renderer (runtime/src/gpu/render.rs, runtime/shaders/sky.wgsl, runtime/shaders/render_sky.wgsl): GPU
 //! images against their CPU twin `render_cpu`, no NaN or negative pixel, and physics sanity
 //! checks that a wrong implementation fails (blue zenith, red sunset, dimmer low sun, the blue
 //! limb seen from space).

@@ -1,4 +1,4 @@
-//! The recording sky pass (runtime/src/sky_pass.rs, runtime/shaders/sky_pass.wgsl,
+//! The recording sky pass (runtime/src/gpu/sky_pass.rs, runtime/shaders/sky_pass.wgsl,
 //! frame.wgsl): the sky recorded into the caller's own render pass with a depth buffer, after
 //! an opaque object. Checks: the object's pixels keep its colour (the sky neither clears nor
 //! draws over nearer depth), every other pixel is the CPU twin `render_frame_cpu` within the

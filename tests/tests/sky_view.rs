@@ -1,4 +1,4 @@
-//! The per-frame sky-view path (runtime/src/sky_view.rs, its CPU twin of the GPU pass) against
+//! The per-frame sky-view path (runtime/src/sample/sky_view.rs, its CPU twin of the GPU pass) against
 //! the float64 reference and against the 4D-table path, by day, at sunset and in twilight;
 //! finite everywhere, space viewers included. (GPU vs this CPU twin: tests/tests/render_record.rs.)
 //!

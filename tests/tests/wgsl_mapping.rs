@@ -1,4 +1,4 @@
-//! The LUT parameterization is written twice, in Rust (runtime/src/mapping.rs) and in WGSL
+//! The LUT parameterization is written twice, in Rust (runtime/src/table/mapping.rs) and in WGSL
 //! (runtime/shaders/mapping.wgsl). This runs the WGSL on the GPU over every texel of a table and
 //! compares with the Rust, both ways (texel → (r, μ, μs, ν) and back to coordinates).
 //! Tolerances: f32 carries ~7 digits; the mapping's worst conditioning is μ near the

@@ -1,4 +1,4 @@
-//! The inscatter normalization is written twice, in Rust (runtime/src/normalization.rs) and in
+//! The inscatter normalization is written twice, in Rust (runtime/src/table/normalization.rs) and in
 //! WGSL (runtime/shaders/normalization.wgsl). This evaluates the WGSL on the GPU for the ray of
 //! every texel of a table (day, sunset and twilight suns, ground and sky rays, every height)
 //! and compares it with the Rust. Tolerance: 10⁻³ relative where the model is above 10⁻⁶ of

@@ -66,7 +66,7 @@ pub fn named_codes() -> Vec<(&'static str, u32)> {
 /// The text of `runtime/shaders/enums.wgsl`.
 pub fn enums_wgsl() -> String {
     let mut out = String::from(
-        "// Generated from runtime/src/enums.rs (skylut::enums::enums_wgsl); do not edit: the test\n\
+        "// Generated from runtime/src/gpu/enums.rs (skylut::enums::enums_wgsl); do not edit: the test\n\
          // enums_wgsl_is_generated_from_rust checks this file and prints it when they differ.\n\
          // The integer codes of the Rust enums in the uniform blocks.\n",
     );
@@ -80,7 +80,7 @@ pub fn enums_wgsl() -> String {
 mod tests {
     #[test]
     fn enums_wgsl_is_generated_from_rust() {
-        let committed = include_str!("../shaders/enums.wgsl");
+        let committed = include_str!("../../shaders/enums.wgsl");
         let generated = super::enums_wgsl();
         assert!(committed == generated, "runtime/shaders/enums.wgsl is stale; commit this text:\n{generated}");
     }

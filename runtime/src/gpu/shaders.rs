@@ -16,7 +16,7 @@ pub struct Module {
 
 macro_rules! module {
     ($name:literal, [$($dep:literal),*]) => {
-        Module { name: $name, source: include_str!(concat!("../shaders/", $name)), requires: &[$($dep),*] }
+        Module { name: $name, source: include_str!(concat!("../../shaders/", $name)), requires: &[$($dep),*] }
     };
 }
 

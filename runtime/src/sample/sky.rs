@@ -91,10 +91,10 @@ impl Sky {
     /// (cargo feature `embedded-luts`, on by default).
     #[cfg(feature = "embedded-luts")]
     pub fn earth() -> Sky {
-        static OPTICAL_DEPTH: &[u8] = include_bytes!("../luts/earth/optical_depth.exr");
-        static INSCATTER: &[u8] = include_bytes!("../luts/earth/inscatter.exr");
-        static MULTIPLE: &[u8] = include_bytes!("../luts/earth/multiple.exr");
-        static IRRADIANCE: &[u8] = include_bytes!("../luts/earth/irradiance.exr");
+        static OPTICAL_DEPTH: &[u8] = include_bytes!("../../luts/earth/optical_depth.exr");
+        static INSCATTER: &[u8] = include_bytes!("../../luts/earth/inscatter.exr");
+        static MULTIPLE: &[u8] = include_bytes!("../../luts/earth/multiple.exr");
+        static IRRADIANCE: &[u8] = include_bytes!("../../luts/earth/irradiance.exr");
         let luts = crate::format::load_set_from_bytes("embedded:luts/earth", OPTICAL_DEPTH, INSCATTER, Some((MULTIPLE, IRRADIANCE)))
             .expect("the embedded Earth tables are validated by the test suite");
         Sky::new(luts)
