@@ -2,16 +2,17 @@
 // tables, the GPU twin of the CPU API (runtime/src/table/lut.rs `Luts`, runtime/src/sample/sky.rs `Sky`,
 // runtime/src/model/phase.rs).
 //
-// Include it after geometry.wgsl, mapping.wgsl and normalization.wgsl (plain concatenation, in
-// that order: geometry.wgsl, mapping.wgsl, normalization.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
-// concatenation, ready to prepend to your shader.
+// It needs enums.wgsl, geometry.wgsl, mapping.wgsl, sun_disk.wgsl, normalization.wgsl (whose
+// sun-attenuated model reads this file's optical-depth lookup) and optical_depth_texture.wgsl
+// (binding 1); WGSL lets the files come in any order. `skylut::render::SKY_WGSL` is the
+// concatenation (`skylut::shaders::compose(&["sky.wgsl"])`), ready to prepend to your shader.
 //
 // ## Bind group (group 0; copy these declarations' numbers if you need another group)
 //
 // | binding | WGSL | content |
 // |---|---|---|
 // | 0 | `var<uniform> sky: SkyUniforms` | below; `skylut::render::SkyUniforms::new(&luts)` fills it |
-// | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` |
+// | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` (declared in optical_depth_texture.wgsl; the bake passes bind a storage buffer of the same texels instead, optical_depth_buffer.wgsl) |
 // | 2 | `texture_3d<f32>` | Rayleigh inscatter, phase-free, **unscaled** (W m⁻² nm⁻¹ / N): rgba32float or rgba16float, `(nu·mu_s) × mu × r` |
 // | 3 | `texture_3d<f32>` | Mie inscatter, the same layout (any 1-texel texture when `SKYLUT_HAS_MIE` is false) |
 // | 10 | `texture_3d<f32>` | multiple scattering (orders ≥ 2), radiance RGB, phase included, unscaled: `(nu·mu_s) × mu × r` of `multiple_sizes` (any 1-texel texture when `SKYLUT_HAS_MULTIPLE` is false) |

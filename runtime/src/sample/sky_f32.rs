@@ -679,7 +679,7 @@ impl HotPath {
         };
         let u_mu_of = |n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x_mu, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x_mu, n) };
         let rgb: [f32; 3] = if self.sun_model {
-            // The sun-attenuated model (format 4): its N spans f32's range and beyond (10³⁹ at
+            // The sun-attenuated model (formats 4 and 5): its N spans f32's range and beyond (10³⁹ at
             // twilight, on stored values in f32's subnormals, where the f32 sun blend turns
             // linear): the f64 path's single scattering (`Luts::inscatter`) itself.
             let (rayleigh, mie) = luts.inscatter(r, mu, viewer.mu_s, nu, hits_ground);
