@@ -1,17 +1,18 @@
 // skylut's user-facing WGSL library: sky radiance, transmittance and sunlight from the baked
-// tables, the GPU twin of the CPU API (runtime/src/lut.rs `Luts`, runtime/src/sky.rs `Sky`,
-// runtime/src/phase.rs).
+// tables, the GPU twin of the CPU API (runtime/src/table/lut.rs `Luts`, runtime/src/sample/sky.rs `Sky`,
+// runtime/src/model/phase.rs).
 //
-// Include it after geometry.wgsl, mapping.wgsl and normalization.wgsl (plain concatenation, in
-// that order: geometry.wgsl, mapping.wgsl, normalization.wgsl, sky.wgsl, then your code). `skylut::render::SKY_WGSL` is that
-// concatenation, ready to prepend to your shader.
+// It needs enums.wgsl, geometry.wgsl, mapping.wgsl, sun_disk.wgsl, normalization.wgsl (whose
+// sun-attenuated model reads this file's optical-depth lookup) and optical_depth_texture.wgsl
+// (binding 1); WGSL lets the files come in any order. `skylut::render::SKY_WGSL` is the
+// concatenation (`skylut::shaders::compose(&["sky.wgsl"])`), ready to prepend to your shader.
 //
 // ## Bind group (group 0; copy these declarations' numbers if you need another group)
 //
 // | binding | WGSL | content |
 // |---|---|---|
 // | 0 | `var<uniform> sky: SkyUniforms` | below; `skylut::render::SkyUniforms::new(&luts)` fills it |
-// | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` |
+// | 1 | `texture_2d<f32>` | optical depth: rgba32float, RGB τ to the top, A the Rayleigh column (m); `optical_depth_mu × optical_depth_r` (declared in optical_depth_texture.wgsl; the bake passes bind a storage buffer of the same texels instead, optical_depth_buffer.wgsl) |
 // | 2 | `texture_3d<f32>` | Rayleigh inscatter, phase-free, **unscaled** (W m⁻² nm⁻¹ / N): rgba32float or rgba16float, `(nu·mu_s) × mu × r` |
 // | 3 | `texture_3d<f32>` | Mie inscatter, the same layout (any 1-texel texture when `SKYLUT_HAS_MIE` is false) |
 // | 10 | `texture_3d<f32>` | multiple scattering (orders ≥ 2), radiance RGB, phase included, unscaled: `(nu·mu_s) × mu × r` of `multiple_sizes` (any 1-texel texture when `SKYLUT_HAS_MULTIPLE` is false) |
@@ -39,7 +40,7 @@ override SKYLUT_HAS_MULTIPLE: bool = true;
 // quadratic over the three nearest r rows, in the 3D table trilinear within each of the two
 // nearest ν slices then linear between them,
 // with the texel pairs clamped to the edge texel centres exactly like `texel_pair` in
-// runtime/src/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
+// runtime/src/table/lut.rs. So no sampler and no `FLOAT32_FILTERABLE` feature is needed (rgba32float
 // textures are not filterable without it), hardware filtering's 8-bit weights never cost
 // accuracy, the ν blend never bleeds across slices, and GPU and CPU results agree to f32
 // rounding. There is no hardware-filtered path to fall back from: skylut always filters
@@ -68,7 +69,8 @@ struct SkyUniforms {
 }
 
 @group(0) @binding(0) var<uniform> sky: SkyUniforms;
-@group(0) @binding(1) var sky_optical_depth_lut: texture_2d<f32>;
+// Binding 1, the optical-depth table: optical_depth_texture.wgsl (or, in the bake passes,
+// optical_depth_buffer.wgsl), read through sky_optical_depth_texel.
 @group(0) @binding(2) var sky_rayleigh_lut: texture_3d<f32>;
 @group(0) @binding(3) var sky_mie_lut: texture_3d<f32>;
 @group(0) @binding(10) var sky_multiple_lut: texture_3d<f32>;
@@ -109,7 +111,7 @@ fn sky_mie_phase(nu: f32) -> f32 {
 // ---------------------------------------------------------------- manual filtering
 
 // The two texels a linear filter blends at coordinate u over n texels and the second's weight,
-// clamped to the edge texel centres: twin of texel_pair in runtime/src/lut.rs.
+// clamped to the edge texel centres: twin of texel_pair in runtime/src/table/lut.rs.
 struct TexelPair {
     i0: u32,
     i1: u32,
@@ -154,8 +156,8 @@ fn sky_optical_depth_and_column(r_in: f32, mu: f32) -> vec4<f32> {
     }
     var sum = vec4<f32>(0.0);
     for (var k = 0u; k < 3u; k++) {
-        let a = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i0, rows[k]), 0);
-        let b = textureLoad(sky_optical_depth_lut, vec2<u32>(x.i1, rows[k]), 0);
+        let a = sky_optical_depth_texel(x.i0, rows[k], sky.sizes.optical_depth.x);
+        let b = sky_optical_depth_texel(x.i1, rows[k], sky.sizes.optical_depth.x);
         sum = sum + wy[k] * ((1.0 - x.f) * a + x.f * b);
     }
     return max(sum, vec4<f32>(0.0));
@@ -280,7 +282,7 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
 // Radiance of the scattering orders ≥ 2 along the whole ray (r, μ), sun at (μs, ν)
 // (W m⁻² sr⁻¹ nm⁻¹): quadrilinear over the multiple-scattering table, 0 without one or for a
 // sun below the lowest covered zenith. Twin of MultipleScattering::radiance
-// (runtime/src/multiple.rs).
+// (runtime/src/table/multiple.rs).
 // `h` is r's altitude, given exactly (f32 cannot hold it inside r).
 fn sky_multiple_radiance(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> vec3<f32> {
     let p = sky.planet;
@@ -351,7 +353,7 @@ fn multiple_segment(ratio_x: vec3<f32>, ratio_p: vec3<f32>, transmittance: vec3<
 
 // The multiple-scattering table's normalization, the whole ray's opacity 1 − e^{−τ} per
 // channel (its series below 10⁻³, where f32 would cancel). Twin of multiple_normalization in
-// runtime/src/multiple.rs.
+// runtime/src/table/multiple.rs.
 fn multiple_normalization(tau_in: vec3<f32>) -> vec3<f32> {
     let tau = max(tau_in, vec3<f32>(0.0));
     return select(1.0 - exp(-tau), tau * (1.0 - 0.5 * tau), tau < vec3<f32>(1e-3));
@@ -432,7 +434,7 @@ fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -
 }
 
 // A view ray prepared for the tables: a viewer above the top is moved to where its ray enters
-// the atmosphere. Twin of Sky::enter (runtime/src/sky.rs).
+// the atmosphere. Twin of Sky::enter (runtime/src/sample/sky.rs).
 struct SkyEntry {
     valid: bool,       // false: the ray never enters the atmosphere
     height: f32,       // of the (possibly advanced) viewer, in [0, top − bottom]
