@@ -1,7 +1,7 @@
 // Multiple-scattering bake, step 3 of an order: the order-n radiance L_n = ∫ T(x→y)·J_n(y) dt
 // along each texel's ray (Gauss–Legendre pieces split at the lowest point; T from the
 // optical-depth table; J_n = σ_R(h)·G_R + σ_M(h)·G_M with the gathered radiances interpolated
-// in their tables, the textures `density_rayleigh` and `density_mie` of
+// in their tables, the storage buffers `density_rayleigh` and `density_mie` of
 // bake_scattering_density.wgsl, and the exact σ at the node), encoded for the table (divided
 // by the ray's opacity) and written to `order_out` and added to `total`. The sun-independent
 // part of each node (weight × T × σ, the table coordinates over μ and r) comes from
@@ -20,14 +20,50 @@
 
 @group(2) @binding(4) var order_out: texture_storage_3d<rgba32float, write>;
 @group(2) @binding(5) var<storage, read_write> total: array<vec4<f32>>;
-@group(2) @binding(6) var density_rayleigh: texture_3d<f32>;
-@group(2) @binding(7) var density_mie: texture_3d<f32>;
+@group(2) @binding(6) var<storage, read> density_rayleigh: array<vec4<f32>>;
+@group(2) @binding(7) var<storage, read> density_mie: array<vec4<f32>>;
 @group(2) @binding(8) var ray_nodes_in: texture_3d<f32>;
 @group(2) @binding(9) var order_edges_out: texture_storage_3d<rgba32float, write>;
 @group(2) @binding(10) var order_edges_in: texture_3d<f32>;
 // Entries: the texel's index in the table (bits 0–29), bit 31 set for a texel at its cone's
 // edge (copied; bit 30: the upper edge), 0xffffffff for padding.
 @group(2) @binding(11) var<storage, read> order_texels: array<u32>;
+
+// table_4d_textures (bake_multiple.wgsl) over the two density buffers (the Mie one where
+// SKYLUT_HAS_MIE): the same corners and weights (table_corner), read from the buffers.
+fn density_4d(nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
+    let s = multiple.grid.inscatter;
+    let x = sky_texel_pair(u.y, s.y);
+    let y = sky_texel_pair(u.z, s.z);
+    let z = sky_texel_pair(u.w, s.w);
+    var out = density_slice(nu.k0 * s.y, 1.0 - nu.f, x, y, z);
+    if (two_slices && nu.f != 0.0) {
+        let b = density_slice(nu.k1 * s.y, nu.f, x, y, z);
+        out.first = out.first + b.first;
+        out.second = out.second + b.second;
+    }
+    out.first = max(out.first, vec3<f32>(0.0));
+    out.second = max(out.second, vec3<f32>(0.0));
+    return out;
+}
+
+fn density_slice(x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TablePair {
+    let s = multiple.grid.inscatter;
+    let w = s.x * s.y;
+    let h = s.z;
+    var out: TablePair;
+    out.first = vec3<f32>(0.0);
+    out.second = vec3<f32>(0.0);
+    for (var corner = 0u; corner < 8u; corner = corner + 1u) {
+        let c = table_corner(corner, x0, wk, x, y, z);
+        let at = c.texel.x + w * (c.texel.y + h * c.texel.z);
+        out.first = out.first + c.weight * density_rayleigh[at].rgb;
+        if (SKYLUT_HAS_MIE) {
+            out.second = out.second + c.weight * density_mie[at].rgb;
+        }
+    }
+    return out;
+}
 
 // The order's radiance of `texel` (of μ row mu_row, height row r_row) encoded for the table, its
 // ν between the slices `nu` (`on_slice`: on slice nu.k0, a constant at each call).
@@ -40,7 +76,7 @@ fn order_radiance(texel: InscatterTexel, mu_row: u32, r_row: u32, nu: NuPair, on
         }
         let mu_s = sun_mu_along_ray(texel.r, texel.mu_s, texel.nu, node.t, node.r);
         let u = vec4<f32>(0.0, multiple_u_mu_s(mu_s), node.u_mu, node.u_r);
-        let g = table_4d_textures(density_rayleigh, density_mie, SKYLUT_HAS_MIE, nu, u, !on_slice);
+        let g = density_4d(nu, u, !on_slice);
         sum = sum + node.rayleigh * g.first + node.mie * g.second;
     }
     return vec4<f32>(encode_multiple(sum, ray_optical_depth(ray_nodes_in, mu_row, r_row)), 0.0);

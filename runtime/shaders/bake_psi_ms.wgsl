@@ -11,7 +11,7 @@
 // bake_multiple.wgsl.
 
 @group(2) @binding(4) var<storage, read_write> psi_out: array<vec4<f32>>;
-@group(2) @binding(6) var psi_rays: texture_3d<f32>;
+@group(2) @binding(6) var<storage, read> psi_rays: array<vec4<f32>>;
 
 // Sunlight transmittance to altitude h (sun raised to the horizon there): twin of
 // Luts::sun_transmittance, with the altitude kept exact in f32.
@@ -38,18 +38,18 @@ fn bake_psi_ms(@builtin(global_invocation_id) id: vec3<u32>) {
     var l2 = vec3<f32>(0.0);
     var f_ms = vec3<f32>(0.0);
     for (var band = 0u; band < bands; band = band + 1u) {
-        let ground = textureLoad(psi_rays, vec3<u32>(2u * nodes, band, id.y), 0);
-        let f = textureLoad(psi_rays, vec3<u32>(2u * nodes + 1u, band, id.y), 0).rgb;
+        let ground = psi_rays[psi_ray_index(2u * nodes, band, id.y)];
+        let f = psi_rays[psi_ray_index(2u * nodes + 1u, band, id.y)].rgb;
         for (var k = band * multiple.azimuths; k < (band + 1u) * multiple.azimuths; k = k + 1u) {
             let dir = direction(id.y, k);
             let nu = direction_nu(dir, mu_s);
             var l = vec3<f32>(0.0);
             for (var i = 0u; i < nodes; i = i + 1u) {
-                let at = textureLoad(psi_rays, vec3<u32>(2u * i + 1u, band, id.y), 0);
+                let at = psi_rays[psi_ray_index(2u * i + 1u, band, id.y)];
                 if (at.w == 0.0) {
                     continue;
                 }
-                let carried = textureLoad(psi_rays, vec3<u32>(2u * i, band, id.y), 0);
+                let carried = psi_rays[psi_ray_index(2u * i, band, id.y)];
                 let mu_s_t = sun_mu_along_ray(r, mu_s, nu, carried.w, at.x);
                 let fraction = sun_disk_visible_fraction(at.x, at.y, mu_s_t, bottom, a.sun_angular_radius);
                 l = l + carried.rgb * sun_transmittance_at(at.x, at.y, mu_s_t) * fraction;

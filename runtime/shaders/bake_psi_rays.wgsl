@@ -7,12 +7,13 @@
 // over its nodes (the transfer f_ms's part). Twin of the sun-independent part of psi_ms in
 // baker/src/bake/multiple.rs. Needs bake_multiple.wgsl.
 //
-// `psi_rays_out` (3D, y: zenith band, z: height row of the Ψ table): node i at x = 2i
+// `psi_rays_out` (a storage buffer indexed as a 3D table by psi_ray_index, y: zenith band, z:
+// height row of the Ψ table): node i at x = 2i
 // (w·T·σ_s, t) and 2i + 1 (r_t, h_t, 0, 1 for a node of a non-empty piece, else 0); at
 // x = 4·view_nodes (T to the ground, the ray's length d; −1 for a ray to the top), at
 // 4·view_nodes + 1 (Σ w·T·σ_s, 0). One invocation per (band, height row).
 
-@group(2) @binding(4) var psi_rays_out: texture_storage_3d<rgba32float, write>;
+@group(2) @binding(4) var<storage, read_write> psi_rays_out: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_psi_rays(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -53,14 +54,14 @@ fn bake_psi_rays(@builtin(global_invocation_id) id: vec3<u32>) {
             carried = vec4<f32>(c, node.t);
             at = vec4<f32>(y.r, y.h, 0.0, 1.0);
         }
-        textureStore(psi_rays_out, vec3<u32>(2u * i, id.x, id.y), carried);
-        textureStore(psi_rays_out, vec3<u32>(2u * i + 1u, id.x, id.y), at);
+        psi_rays_out[psi_ray_index(2u * i, id.x, id.y)] = carried;
+        psi_rays_out[psi_ray_index(2u * i + 1u, id.x, id.y)] = at;
     }
     var ground = vec4<f32>(0.0, 0.0, 0.0, -1.0);
     if (ray.hits_ground) {
         let mu_ground = clamp((r * dir.mu + d) / bottom, -1.0, 1.0);
         ground = vec4<f32>(exp(-max(sky_optical_depth_to_top(bottom, -mu_ground) - tau_viewer, vec3<f32>(0.0))), d);
     }
-    textureStore(psi_rays_out, vec3<u32>(2u * n, id.x, id.y), ground);
-    textureStore(psi_rays_out, vec3<u32>(2u * n + 1u, id.x, id.y), vec4<f32>(f, 0.0));
+    psi_rays_out[psi_ray_index(2u * n, id.x, id.y)] = ground;
+    psi_rays_out[psi_ray_index(2u * n + 1u, id.x, id.y)] = vec4<f32>(f, 0.0);
 }

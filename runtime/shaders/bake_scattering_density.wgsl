@@ -1,7 +1,7 @@
 // Multiple-scattering bake, step 2 of an order: the scattering density J_n = σ_R(h)·G_R +
 // σ_M(h)·G_M over the multiple table's texels, stored as its two phase-weighted mean incoming
 // radiances G_R = Σ P_R(ω·ω′)L(ω′)Δω′ / Σ P_R Δω′ and G_M (the same with P_M; W m⁻² sr⁻¹ nm⁻¹),
-// in two 3D textures packed like the table (`density_rayleigh_out`, `density_mie_out`), from
+// in two storage buffers packed like the table (`density_rayleigh_out`, `density_mie_out`), from
 // the incoming radiance of bake_incoming.wgsl; the order pass multiplies them by the exact σ at
 // its nodes. Twin of scattering_density in baker/src/bake/multiple.rs. Needs
 // bake_multiple.wgsl.
@@ -13,9 +13,11 @@
 // load for the workgroup instead of one per invocation on a CPU driver such as lavapipe).
 // Dispatched over invocations [8·⌈nν·nμ/64⌉, 8·nμs, nr].
 
-@group(2) @binding(4) var density_rayleigh_out: texture_storage_3d<rgba32float, write>;
+// G_R and G_M as storage buffers, texel (x, y, z) of the table's packing at x + w·(y + h·z)
+// (lavapipe reads a buffer faster than a texture; the order passes read them ~400 times a texel).
+@group(2) @binding(4) var<storage, read_write> density_rayleigh_out: array<vec4<f32>>;
 @group(2) @binding(5) var incoming_in: texture_2d<f32>;
-@group(2) @binding(6) var density_mie_out: texture_storage_3d<rgba32float, write>;
+@group(2) @binding(6) var<storage, read_write> density_mie_out: array<vec4<f32>>;
 // The zenith bands of each height row's (y) half sphere: (sinθ′, μ′, each direction's solid
 // angle, 0).
 @group(2) @binding(7) var gathering_bands: texture_2d<f32>;
@@ -89,7 +91,8 @@ fn bake_scattering_density(@builtin(workgroup_id) group: vec3<u32>, @builtin(loc
         g_m = jm / sum_m;
     }
     if (inside) {
-        textureStore(density_rayleigh_out, id, vec4<f32>(jr / sum_r, 0.0));
-        textureStore(density_mie_out, id, vec4<f32>(g_m, 0.0));
+        let at = id.x + s.x * s.y * (id.y + s.z * id.z);
+        density_rayleigh_out[at] = vec4<f32>(jr / sum_r, 0.0);
+        density_mie_out[at] = vec4<f32>(g_m, 0.0);
     }
 }

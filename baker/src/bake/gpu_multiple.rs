@@ -290,8 +290,8 @@ pub fn run_multiple(
             let list_invocations = [8 * (list.len() as u32).div_ceil(64), 8, 1];
             chain.buffer_init("order_texels", bytemuck::cast_slice(&list))?;
             let [w, h, d] = m.sizes.extent();
-            chain.texture("density_rayleigh", [w, h, d])?; // G_R
-            chain.texture("density_mie", [w, h, d])?; // G_M
+            chain.buffer("density_rayleigh", (w * h * d) as usize)?; // G_R
+            chain.buffer("density_mie", (w * h * d) as usize)?; // G_M
             chain.texture("incoming", [pairs as u32, sphere_count, 0])?; // x: (r, μs) pair, y: direction
             let start = Instant::now();
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
@@ -310,15 +310,15 @@ pub fn run_multiple(
                 ];
                 passes.push(p.pass_with(specialization, "bake_incoming", uniforms, incoming, [sphere_count, m.sizes.mu_s, m.sizes.r]));
                 let density = vec![
-                    (4, Binding::Write("density_rayleigh")),
+                    (4, Binding::StorageWrite("density_rayleigh")),
                     (5, Binding::Read("incoming")),
-                    (6, Binding::Write("density_mie")),
+                    (6, Binding::StorageWrite("density_mie")),
                     (7, Binding::Read("gathering_bands")),
                 ];
                 passes.push(p.pass("bake_scattering_density", uniforms, density, density_invocations));
                 let edges = vec![
-                    (6, Binding::Read("density_rayleigh")),
-                    (7, Binding::Read("density_mie")),
+                    (6, Binding::Storage("density_rayleigh")),
+                    (7, Binding::Storage("density_mie")),
                     (8, Binding::Read("ray_nodes")),
                     (9, Binding::Write("order_edges")),
                 ];
@@ -326,8 +326,8 @@ pub fn run_multiple(
                 let order = vec![
                     (4, Binding::Write("order")),
                     (5, Binding::StorageWrite(RADIANCE)),
-                    (6, Binding::Read("density_rayleigh")),
-                    (7, Binding::Read("density_mie")),
+                    (6, Binding::Storage("density_rayleigh")),
+                    (7, Binding::Storage("density_mie")),
                     (8, Binding::Read("ray_nodes")),
                     (10, Binding::Read("order_edges")),
                     (11, Binding::Storage("order_texels")),
@@ -341,9 +341,9 @@ pub fn run_multiple(
         MultipleMethod::Lut => {
             chain.buffer("psi", (m.psi_size * m.psi_size) as usize)?;
             let start = Instant::now();
-            chain.texture("psi_rays", [4 * bake.view_nodes + 2, m.directions, m.psi_size])?;
-            let rays = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::Write("psi_rays"))];
-            let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi")), (6, Binding::Read("psi_rays"))];
+            chain.buffer("psi_rays", ((4 * bake.view_nodes + 2) * m.directions * m.psi_size) as usize)?;
+            let rays = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi_rays"))];
+            let psi = vec![(3, Binding::Storage("psi_gathering")), (4, Binding::StorageWrite("psi")), (6, Binding::Storage("psi_rays"))];
             chain.run(&[
                 p.pass("bake_psi_rays", &sphere_uniforms, rays, [m.directions, m.psi_size, 1]),
                 p.pass("bake_psi_ms", &sphere_uniforms, psi, [m.psi_size, m.psi_size, 1]),
