@@ -388,7 +388,7 @@ fn outside_multiple_table(id: vec3<u32>) -> bool {
 }
 
 // Node i of the ray of the multiple table's texels of μ row `mu_row` and height row `r_row`,
-// from bake_ray_nodes.wgsl's table `nodes`: the node's distance t, radius r_t, altitude h_t,
+// from bake_ray_nodes.wgsl's table: the node's distance t, radius r_t, altitude h_t,
 // table coordinates u_mu, u_r, its weight × the viewer's transmittance × σ_R and × σ_M, and
 // whether it is a node of a non-empty piece.
 struct RayNodeData {
@@ -402,16 +402,26 @@ struct RayNodeData {
     live: bool,
 }
 
-fn ray_node_data(nodes: texture_3d<f32>, i: u32, mu_row: u32, r_row: u32) -> RayNodeData {
-    let c = textureLoad(nodes, vec3<u32>(3u * i + 2u, mu_row, r_row), 0);
+// bake_ray_nodes.wgsl's table, read by the order passes and Hillaire's LUT pass (binding 8,
+// unused by the other passes): a storage buffer indexed by ray_node_index.
+@group(2) @binding(8) var<storage, read> ray_nodes_in: array<vec4<f32>>;
+
+// Index of entry x of the ray of μ row `mu_row` and height row `r_row` in the ray-node table:
+// 3·2·view_nodes + 1 entries a ray.
+fn ray_node_index(x: u32, mu_row: u32, r_row: u32) -> u32 {
+    return x + (6u * bake.view_nodes + 1u) * (mu_row + multiple.grid.inscatter.z * r_row);
+}
+
+fn ray_node_data(i: u32, mu_row: u32, r_row: u32) -> RayNodeData {
+    let c = ray_nodes_in[ray_node_index(3u * i + 2u, mu_row, r_row)];
     var out: RayNodeData;
     out.u_mu = c.x;
     out.u_r = c.y;
     out.h = c.z;
     out.live = c.w > 0.0;
     if (out.live) {
-        let a = textureLoad(nodes, vec3<u32>(3u * i, mu_row, r_row), 0);
-        let b = textureLoad(nodes, vec3<u32>(3u * i + 1u, mu_row, r_row), 0);
+        let a = ray_nodes_in[ray_node_index(3u * i, mu_row, r_row)];
+        let b = ray_nodes_in[ray_node_index(3u * i + 1u, mu_row, r_row)];
         out.rayleigh = a.xyz;
         out.t = a.w;
         out.mie = b.xyz;
@@ -420,9 +430,10 @@ fn ray_node_data(nodes: texture_3d<f32>, i: u32, mu_row: u32, r_row: u32) -> Ray
     return out;
 }
 
-// The optical depth of the whole ray of μ row `mu_row` and height row `r_row`, from `nodes`.
-fn ray_optical_depth(nodes: texture_3d<f32>, mu_row: u32, r_row: u32) -> vec3<f32> {
-    return textureLoad(nodes, vec3<u32>(6u * bake.view_nodes, mu_row, r_row), 0).xyz;
+// The optical depth of the whole ray of μ row `mu_row` and height row `r_row`, from the
+// ray-node table.
+fn ray_optical_depth(mu_row: u32, r_row: u32) -> vec3<f32> {
+    return ray_nodes_in[ray_node_index(6u * bake.view_nodes, mu_row, r_row)].xyz;
 }
 
 // The table coordinate over μs of the multiple table (inscatter_uvwz_at's u_mu_s).

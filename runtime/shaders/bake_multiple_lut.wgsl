@@ -10,7 +10,6 @@
 // The same radiance as a texture, which the irradiance pass reads as its `table_in`.
 @group(2) @binding(6) var radiance_texture_out: texture_storage_3d<rgba32float, write>;
 // bake_ray_nodes.wgsl's nodes of each (μ, r) ray.
-@group(2) @binding(8) var ray_nodes_in: texture_3d<f32>;
 
 // Ψ at altitude h and sun zenith cosine mu_s, bilinear: twin of PsiTable::lookup.
 fn psi_lookup(h: f32, mu_s: f32) -> vec3<f32> {
@@ -36,14 +35,14 @@ fn bake_multiple_lut(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_inv
     let texel = multiple_texel(id);
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < 2u * bake.view_nodes; i = i + 1u) {
-        let node = ray_node_data(ray_nodes_in, i, id.y, id.z);
+        let node = ray_node_data(i, id.y, id.z);
         if (!node.live) {
             continue;
         }
         let mu_s = sun_mu_along_ray(texel.r, texel.mu_s, texel.nu, node.t, node.r);
         sum = sum + (node.rayleigh + node.mie) * psi_lookup(node.h, mu_s);
     }
-    let stored = vec4<f32>(encode_multiple(sum, ray_optical_depth(ray_nodes_in, id.y, id.z)), 0.0);
+    let stored = vec4<f32>(encode_multiple(sum, ray_optical_depth(id.y, id.z)), 0.0);
     radiance_out[multiple_index(id)] = stored;
     textureStore(radiance_texture_out, id, stored);
 }

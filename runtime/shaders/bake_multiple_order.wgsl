@@ -22,7 +22,6 @@
 @group(2) @binding(5) var<storage, read_write> total: array<vec4<f32>>;
 @group(2) @binding(6) var<storage, read> density_rayleigh: array<vec4<f32>>;
 @group(2) @binding(7) var<storage, read> density_mie: array<vec4<f32>>;
-@group(2) @binding(8) var ray_nodes_in: texture_3d<f32>;
 @group(2) @binding(9) var order_edges_out: texture_storage_3d<rgba32float, write>;
 @group(2) @binding(10) var order_edges_in: texture_3d<f32>;
 // Entries: the texel's index in the table (bits 0–29), bit 31 set for a texel at its cone's
@@ -70,7 +69,7 @@ fn density_slice(x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> 
 fn order_radiance(texel: InscatterTexel, mu_row: u32, r_row: u32, nu: NuPair, on_slice: bool) -> vec4<f32> {
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < 2u * bake.view_nodes; i = i + 1u) {
-        let node = ray_node_data(ray_nodes_in, i, mu_row, r_row);
+        let node = ray_node_data(i, mu_row, r_row);
         if (!node.live) {
             continue;
         }
@@ -79,7 +78,7 @@ fn order_radiance(texel: InscatterTexel, mu_row: u32, r_row: u32, nu: NuPair, on
         let g = density_4d(nu, u, !on_slice);
         sum = sum + node.rayleigh * g.first + node.mie * g.second;
     }
-    return vec4<f32>(encode_multiple(sum, ray_optical_depth(ray_nodes_in, mu_row, r_row)), 0.0);
+    return vec4<f32>(encode_multiple(sum, ray_optical_depth(mu_row, r_row)), 0.0);
 }
 
 @compute @workgroup_size(8, 8, 1)

@@ -10,13 +10,13 @@
 // sun-independent part of integrate_along_rays in baker/src/bake/multiple.rs. Needs
 // bake_multiple.wgsl.
 //
-// `ray_nodes_out` (3D, x: 3 texels per node then one for the ray, y: μ row, z: height row; see
-// ray_node in bake_multiple.wgsl): node i at x = 3i (w·T·σ_R, t), 3i + 1 (w·T·σ_M, r_t),
+// `ray_nodes_out` (a storage buffer indexed as a 3D table by ray_node_index, x: 3 entries per
+// node then one for the ray, y: μ row, z: height row; see ray_node_data in bake_multiple.wgsl): node i at x = 3i (w·T·σ_R, t), 3i + 1 (w·T·σ_M, r_t),
 // 3i + 2 (u_mu, u_r, h_t, 1 for a node of a non-empty piece, else 0); x = 3·2·view_nodes holds
 // the optical depth of the whole ray (what the table is normalized by). One invocation per
 // (node or the whole ray, μ row, height row): [2·view_nodes + 1, nμ, nr].
 
-@group(2) @binding(4) var ray_nodes_out: texture_storage_3d<rgba32float, write>;
+@group(2) @binding(4) var<storage, read_write> ray_nodes_out: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8, 1)
 fn bake_ray_nodes(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -29,7 +29,7 @@ fn bake_ray_nodes(@builtin(global_invocation_id) id: vec3<u32>) {
     let texel = multiple_texel(vec3<u32>(0u, id.y, id.z));
     let d = max(texel.ray_length, MIN_RAY_LENGTH);
     if (id.x == n) {
-        textureStore(ray_nodes_out, vec3<u32>(3u * n, id.y, id.z), vec4<f32>(sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground), 0.0));
+        ray_nodes_out[ray_node_index(3u * n, id.y, id.z)] = vec4<f32>(sky_optical_depth_segment(texel.r, texel.mu, d, texel.hits_ground), 0.0);
         return;
     }
     let t_low = clamp(-texel.r * texel.mu, 0.0, d);
@@ -45,7 +45,7 @@ fn bake_ray_nodes(@builtin(global_invocation_id) id: vec3<u32>) {
         b = vec4<f32>(carried * mie_scattering_at(y.h), y.r);
         c = vec4<f32>(u.z, u.w, y.h, 1.0);
     }
-    textureStore(ray_nodes_out, vec3<u32>(3u * id.x, id.y, id.z), a);
-    textureStore(ray_nodes_out, vec3<u32>(3u * id.x + 1u, id.y, id.z), b);
-    textureStore(ray_nodes_out, vec3<u32>(3u * id.x + 2u, id.y, id.z), c);
+    ray_nodes_out[ray_node_index(3u * id.x, id.y, id.z)] = a;
+    ray_nodes_out[ray_node_index(3u * id.x + 1u, id.y, id.z)] = b;
+    ray_nodes_out[ray_node_index(3u * id.x + 2u, id.y, id.z)] = c;
 }

@@ -247,7 +247,7 @@ pub fn run_multiple(
     // bake_ray_nodes: one invocation per node (and one for the whole ray) of each (μ, r) ray;
     // the ray integrals: one 8 × 8 workgroup per 64 ν·μs columns of one ray.
     let nodes = 2 * bake.view_nodes;
-    chain.texture("ray_nodes", [3 * nodes + 1, m.sizes.mu, m.sizes.r])?;
+    chain.buffer("ray_nodes", ((3 * nodes + 1) * m.sizes.mu * m.sizes.r) as usize)?;
     let ray_nodes_invocations = [nodes + 1, m.sizes.mu, m.sizes.r];
     let ray_invocations = [8 * (m.sizes.nu * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
     let edge_invocations = [8 * (2 * m.sizes.mu_s).div_ceil(64), 8 * m.sizes.mu, m.sizes.r];
@@ -297,7 +297,7 @@ pub fn run_multiple(
             // Order n's incoming radiance: order 1 from the single-scattering tables over the
             // sunlit ground; later orders from "order" over the ground lit by E_{n−2}.
             let mut passes = vec![
-                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::StorageWrite("ray_nodes"))], ray_nodes_invocations),
                 irradiance_pass(&single, "order", 1),
             ];
             for n in 2..=orders {
@@ -319,7 +319,7 @@ pub fn run_multiple(
                 let edges = vec![
                     (6, Binding::Storage("density_rayleigh")),
                     (7, Binding::Storage("density_mie")),
-                    (8, Binding::Read("ray_nodes")),
+                    (8, Binding::Storage("ray_nodes")),
                     (9, Binding::Write("order_edges")),
                 ];
                 passes.push(p.pass("bake_multiple_order_edges", uniforms, edges, edge_invocations));
@@ -328,7 +328,7 @@ pub fn run_multiple(
                     (5, Binding::StorageWrite(RADIANCE)),
                     (6, Binding::Storage("density_rayleigh")),
                     (7, Binding::Storage("density_mie")),
-                    (8, Binding::Read("ray_nodes")),
+                    (8, Binding::Storage("ray_nodes")),
                     (10, Binding::Read("order_edges")),
                     (11, Binding::Storage("order_texels")),
                 ];
@@ -351,9 +351,9 @@ pub fn run_multiple(
             times.push(("psi_ms", start.elapsed()));
             let start = Instant::now();
             chain.texture("order", m.sizes.extent())?;
-            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order")), (8, Binding::Read("ray_nodes"))];
+            let lut = vec![(4, Binding::StorageWrite(RADIANCE)), (5, Binding::Storage("psi")), (6, Binding::Write("order")), (8, Binding::Storage("ray_nodes"))];
             chain.run(&[
-                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::Write("ray_nodes"))], ray_nodes_invocations),
+                p.pass("bake_ray_nodes", &sphere_uniforms, vec![(4, Binding::StorageWrite("ray_nodes"))], ray_nodes_invocations),
                 p.pass("bake_multiple_lut", &sphere_uniforms, lut, ray_invocations),
                 irradiance_pass(&single, "order", 1),
                 irradiance_pass(&table, "order", 2),
