@@ -131,45 +131,17 @@ fn psi_ray_index(x: u32, band: u32, row: u32) -> u32 {
     return x + (4u * bake.view_nodes + 2u) * (band + (multiple.direction_count / multiple.azimuths) * row);
 }
 
-// Corner `corner` (bit 0: x, bit 1: y, bit 2: z) of one ν slice's trilinear blend (columns
-// from x0 on, slice weight wk): its texel and weight.
-struct TableCorner {
-    texel: vec3<u32>,
-    weight: f32,
-}
-
-fn table_corner(corner: u32, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TableCorner {
-    var ix = x.i0;
-    var wx = 1.0 - x.f;
-    if ((corner & 1u) != 0u) {
-        ix = x.i1;
-        wx = x.f;
-    }
-    var iy = y.i0;
-    var wy = 1.0 - y.f;
-    if ((corner & 2u) != 0u) {
-        iy = y.i1;
-        wy = y.f;
-    }
-    var iz = z.i0;
-    var wz = 1.0 - z.f;
-    if ((corner & 4u) != 0u) {
-        iz = z.i1;
-        wz = z.f;
-    }
-    return TableCorner(vec3<u32>(x0 + ix, iy, iz), wk * wx * wy * wz);
-}
-
 // One ν slice's trilinear blend (columns from x0 on), times its weight wk.
 fn table_slice(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TablePair {
     var out: TablePair;
     out.first = vec3<f32>(0.0);
     out.second = vec3<f32>(0.0);
     for (var corner = 0u; corner < 8u; corner = corner + 1u) {
-        let c = table_corner(corner, x0, wk, x, y, z);
-        out.first = out.first + c.weight * textureLoad(first, c.texel, 0).rgb;
+        let c = sky_table_corner(corner, x, 1u, x0, y, z);
+        let weight = wk * c.weight;
+        out.first = out.first + weight * textureLoad(first, c.texel, 0).rgb;
         if (both) {
-            out.second = out.second + c.weight * textureLoad(second, c.texel, 0).rgb;
+            out.second = out.second + weight * textureLoad(second, c.texel, 0).rgb;
         }
     }
     return out;

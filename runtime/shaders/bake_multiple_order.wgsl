@@ -29,7 +29,8 @@
 @group(2) @binding(11) var<storage, read> order_texels: array<u32>;
 
 // table_4d_textures (bake_multiple.wgsl) over the two density buffers (the Mie one where
-// SKYLUT_HAS_MIE): the same corners and weights (table_corner), read from the buffers.
+// SKYLUT_HAS_MIE): the same corners and weights (sky.wgsl's sky_table_corner), read from the
+// buffers.
 fn density_4d(nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
     let s = multiple.grid.inscatter;
     let x = sky_texel_pair(u.y, s.y);
@@ -54,11 +55,12 @@ fn density_slice(x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> 
     out.first = vec3<f32>(0.0);
     out.second = vec3<f32>(0.0);
     for (var corner = 0u; corner < 8u; corner = corner + 1u) {
-        let c = table_corner(corner, x0, wk, x, y, z);
+        let c = sky_table_corner(corner, x, 1u, x0, y, z);
+        let weight = wk * c.weight;
         let at = c.texel.x + w * (c.texel.y + h * c.texel.z);
-        out.first = out.first + c.weight * density_rayleigh[at].rgb;
+        out.first = out.first + weight * density_rayleigh[at].rgb;
         if (SKYLUT_HAS_MIE) {
-            out.second = out.second + c.weight * density_mie[at].rgb;
+            out.second = out.second + weight * density_mie[at].rgb;
         }
     }
     return out;

@@ -188,6 +188,37 @@ fn sky_optical_depth_segment(r: f32, mu: f32, d: f32, hits_ground: bool) -> vec3
     return max(tau, vec3<f32>(0.0));
 }
 
+// Corner `corner` (bit 0: pair a, bit 1: y, bit 2: z) of a trilinear blend over the texel
+// pairs a, y, z of a 3D texture whose x is a_offset + a_stride·(a's index): the texel and its
+// weight. The 4D tables' blends (here, and the multiple-scattering bake's) walk their corners
+// with it.
+struct TableCorner {
+    texel: vec3<u32>,
+    weight: f32,
+}
+
+fn sky_table_corner(corner: u32, a: TexelPair, a_stride: u32, a_offset: u32, y: TexelPair, z: TexelPair) -> TableCorner {
+    var ia = a.i0;
+    var wa = 1.0 - a.f;
+    if ((corner & 1u) != 0u) {
+        ia = a.i1;
+        wa = a.f;
+    }
+    var iy = y.i0;
+    var wy = 1.0 - y.f;
+    if ((corner & 2u) != 0u) {
+        iy = y.i1;
+        wy = y.f;
+    }
+    var iz = z.i0;
+    var wz = 1.0 - z.f;
+    if ((corner & 4u) != 0u) {
+        iz = z.i1;
+        wz = z.f;
+    }
+    return TableCorner(vec3<u32>(a_offset + a_stride * ia, iy, iz), wa * wy * wz);
+}
+
 // The stored ratio (rayleigh.rgb, mie.rgb) of one sun-zenith column ix: bilinear over (μ, r)
 // in ν slices k0 and k1, linear between them.
 struct InscatterPair {
@@ -198,30 +229,12 @@ struct InscatterPair {
 fn sky_inscatter_column(ix: u32, k0: u32, k1: u32, f_nu: f32, y: TexelPair, z: TexelPair) -> InscatterPair {
     var rayleigh = vec3<f32>(0.0);
     var mie = vec3<f32>(0.0);
+    let slices = TexelPair(k0, k1, f_nu);
     for (var corner = 0u; corner < 8u; corner = corner + 1u) {
-        var k = k0;
-        var wk = 1.0 - f_nu;
-        if ((corner & 1u) != 0u) {
-            k = k1;
-            wk = f_nu;
-        }
-        var iy = y.i0;
-        var wy = 1.0 - y.f;
-        if ((corner & 2u) != 0u) {
-            iy = y.i1;
-            wy = y.f;
-        }
-        var iz = z.i0;
-        var wz = 1.0 - z.f;
-        if ((corner & 4u) != 0u) {
-            iz = z.i1;
-            wz = z.f;
-        }
-        let w = wk * wy * wz;
-        let texel = vec3<u32>(k * sky.sizes.inscatter.y + ix, iy, iz);
-        rayleigh = rayleigh + w * textureLoad(sky_rayleigh_lut, texel, 0).rgb;
+        let c = sky_table_corner(corner, slices, sky.sizes.inscatter.y, ix, y, z);
+        rayleigh = rayleigh + c.weight * textureLoad(sky_rayleigh_lut, c.texel, 0).rgb;
         if (SKYLUT_HAS_MIE) {
-            mie = mie + w * textureLoad(sky_mie_lut, texel, 0).rgb;
+            mie = mie + c.weight * textureLoad(sky_mie_lut, c.texel, 0).rgb;
         }
     }
     var out: InscatterPair;
