@@ -103,26 +103,19 @@ struct TablePair {
 
 // Quadrilinear lookup of a 4D table packed like the inscatter texture (a 3D texture of
 // `multiple.grid`'s axes, RGB used) at the coordinates (u_nu, u_mu_s, u_mu, u_r) of
-// inscatter_uvwz, whose ν slices are `nu`; the blend of `second` too where `both`; negative
-// blends clamp to 0. Twin of skylut::multiple::table_4d (of each table).
-// `two_slices` false reads slice nu.k0 alone (for a caller whose ν lies on a slice; a constant
-// at each call, so that such a pass carries no code for the second slice: on lavapipe the
-// code's size alone, run or not, costs a pass of the order integral ~40 %).
-fn table_4d_textures(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
+// inscatter_uvwz, whose ν slices are `nu`; negative blends clamp to 0. Twin of
+// skylut::multiple::table_4d.
+fn table_4d_texture(table: texture_3d<f32>, nu: NuPair, u: vec4<f32>) -> vec3<f32> {
     let s = multiple.grid.inscatter;
     let x = sky_texel_pair(u.y, s.y);
     let y = sky_texel_pair(u.z, s.z);
     let z = sky_texel_pair(u.w, s.w);
-    var out = table_slice(first, second, both, nu.k0 * s.y, 1.0 - nu.f, x, y, z);
+    var out = table_slice(table, nu.k0 * s.y, 1.0 - nu.f, x, y, z);
     // The second ν slice only where ν lies off the first (not on a texel's own ν).
-    if (two_slices && nu.f != 0.0) {
-        let b = table_slice(first, second, both, nu.k1 * s.y, nu.f, x, y, z);
-        out.first = out.first + b.first;
-        out.second = out.second + b.second;
+    if (nu.f != 0.0) {
+        out = out + table_slice(table, nu.k1 * s.y, nu.f, x, y, z);
     }
-    out.first = max(out.first, vec3<f32>(0.0));
-    out.second = max(out.second, vec3<f32>(0.0));
-    return out;
+    return max(out, vec3<f32>(0.0));
 }
 
 // Index in the `psi_rays` buffer (bake_psi_rays.wgsl, read by bake_psi_ms.wgsl) of entry x of
@@ -132,17 +125,11 @@ fn psi_ray_index(x: u32, band: u32, row: u32) -> u32 {
 }
 
 // One ν slice's trilinear blend (columns from x0 on), times its weight wk.
-fn table_slice(first: texture_3d<f32>, second: texture_3d<f32>, both: bool, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> TablePair {
-    var out: TablePair;
-    out.first = vec3<f32>(0.0);
-    out.second = vec3<f32>(0.0);
+fn table_slice(table: texture_3d<f32>, x0: u32, wk: f32, x: TexelPair, y: TexelPair, z: TexelPair) -> vec3<f32> {
+    var out = vec3<f32>(0.0);
     for (var corner = 0u; corner < 8u; corner = corner + 1u) {
         let c = sky_table_corner(corner, x, 1u, x0, y, z);
-        let weight = wk * c.weight;
-        out.first = out.first + weight * textureLoad(first, c.texel, 0).rgb;
-        if (both) {
-            out.second = out.second + weight * textureLoad(second, c.texel, 0).rgb;
-        }
+        out = out + wk * c.weight * textureLoad(table, c.texel, 0).rgb;
     }
     return out;
 }
@@ -225,7 +212,7 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
     let r_clamped = clamp(r, p.bottom_radius, p.top_radius);
     let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
     let u = multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground);
-    let stored = table_4d_textures(table_in, table_in, false, nu_pair(u.x, multiple.grid.inscatter.x), u, true).first;
+    let stored = table_4d_texture(table_in, nu_pair(u.x, multiple.grid.inscatter.x), u);
     return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
 }
 

@@ -28,9 +28,11 @@
 // edge (copied; bit 30: the upper edge), 0xffffffff for padding.
 @group(2) @binding(11) var<storage, read> order_texels: array<u32>;
 
-// table_4d_textures (bake_multiple.wgsl) over the two density buffers (the Mie one where
-// SKYLUT_HAS_MIE): the same corners and weights (sky.wgsl's sky_table_corner), read from the
-// buffers.
+// table_4d_texture (bake_multiple.wgsl) over the two density buffers at once (the Mie one
+// where SKYLUT_HAS_MIE): the same corners and weights (sky.wgsl's sky_table_corner), read from
+// the buffers. `two_slices` false reads slice nu.k0 alone (for a caller whose ν lies on a
+// slice; a constant at each call, so that such a pass carries no code for the second slice:
+// on lavapipe the code's size alone, run or not, costs a pass of the order integral ~40 %).
 fn density_4d(nu: NuPair, u: vec4<f32>, two_slices: bool) -> TablePair {
     let s = multiple.grid.inscatter;
     let x = sky_texel_pair(u.y, s.y);
