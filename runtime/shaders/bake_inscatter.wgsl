@@ -101,14 +101,10 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
         textureStore(mie_out, id, vec4<f32>(0.0));
         return;
     }
-    var sun_viewer = vec3<f32>(1.0);
-    if (texel.hits_ground && bake.sun_attenuation == 1u) {
-        sun_viewer = exp(-model_sun_optical_depth(r, h0, mu_s, bottom));
-    }
     // The vertical Rayleigh column c₀ is texel 0 of pass 1's column channel, as on load.
     let reference_column = sky_optical_depth_texel(0u, 0u, bake.sizes.optical_depth.x).a;
     let norm = inscatter_normalization(p, bake_normalization_model(reference_column), r, h0, mu, mu_s, nu,
-                                       texel.hits_ground, texel.ray_length, sun_viewer);
+                                       texel.hits_ground, texel.ray_length);
     textureStore(rayleigh_out, id, vec4<f32>(encode_inscatter(rayleigh, norm.rayleigh), 0.0));
     textureStore(mie_out, id, vec4<f32>(encode_inscatter(mie, norm.mie), 0.0));
 }

@@ -297,12 +297,10 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
     return out;
 }
 
-// The model N of the ray (r, μ) of length ray_length for a sun at (μs, ν), per table;
-// sun_at_viewer is the sunlight transmittance to the viewer (ground rays without the
-// sun-attenuated model). Twin of
-// skylut::normalization::inscatter_normalization.
+// The model N of the ray (r, μ) (altitude h0) of length ray_length for a sun at (μs, ν), per
+// table. Twin of skylut::normalization::inscatter_normalization.
 fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
-                           hits_ground: bool, ray_length: f32, sun_at_viewer: vec3<f32>) -> InscatterNorm {
+                           hits_ground: bool, ray_length: f32) -> InscatterNorm {
     var out: InscatterNorm;
     if (SKYLUT_LINEAR_MAPPING || model.reference_column <= 0.0) {
         out.rayleigh = vec3<f32>(1.0);
@@ -383,10 +381,10 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
     }
     out.rayleigh = max(lit.rayleigh, MIN_SHADOW_FRACTION * whole.rayleigh);
     out.mie = max(lit.mie, MIN_SHADOW_FRACTION * whole.mie);
-    // Ground rays carry the sunlight at the viewer; the sun-attenuated model's is already the
-    // table's there.
-    if (hits_ground && !SKYLUT_SUN_MODEL) {
-        let sun = max(sun_at_viewer, vec3<f32>(MIN_SUN_TRANSMITTANCE));
+    // Ground rays carry the sunlight at the viewer (from the table); the sun-attenuated model's
+    // is already the table's there.
+    if (hits_ground && !SKYLUT_SUN_MODEL && model.sun_attenuation > 0.0) {
+        let sun = max(exp(-model_sun_optical_depth(r, h0, mu_s, p.bottom_radius)), vec3<f32>(MIN_SUN_TRANSMITTANCE));
         out.rayleigh = out.rayleigh * sun;
         out.mie = out.mie * sun;
     }

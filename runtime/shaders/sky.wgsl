@@ -279,14 +279,12 @@ fn sky_inscatter(r_in: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool) -> I
     let a = sky_inscatter_column(x.i0, k0, k1, f_nu, y, z);
     let b = sky_inscatter_column(x.i1, k0, k1, f_nu, y, z);
     var length: f32;
-    var sun = vec3<f32>(1.0);
     if (hits_ground) {
-        sun = sky_sun_transmittance(r, mu_s);
         length = distance_to_bottom(r, mu, p.bottom_radius);
     } else {
         length = distance_to_top(r, mu, p.top_radius);
     }
-    let norm = inscatter_normalization(p, sky_normalization_model(), r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, length, sun);
+    let norm = inscatter_normalization(p, sky_normalization_model(), r, r - p.bottom_radius, mu, mu_s, nu, hits_ground, length);
     out.rayleigh = decode_inscatter(sun_axis_blend(a.rayleigh, b.rayleigh, x.f), norm.rayleigh);
     out.mie = decode_inscatter(sun_axis_blend(a.mie, b.mie, x.f), norm.mie);
     return out;

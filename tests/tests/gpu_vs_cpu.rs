@@ -26,8 +26,7 @@ fn decoded(luts: &skylut::Luts, stored: &[[f32; 3]], mie: bool) -> Vec<[f32; 3]>
         .map(|(i, v)| {
             let i = i as u32;
             let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &luts.sizes());
-            let sun = if t.ray_hits_ground { luts.sun_transmittance(t.r, t.mu_s) } else { [1.0; 3] };
-            let n = skylut::normalization::inscatter_normalization(&model, &|r, mu| luts.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
+            let n = skylut::normalization::inscatter_normalization(&model, &|r, mu| luts.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length);
             let n = if mie { n.mie } else { n.rayleigh };
             std::array::from_fn(|c| (v[c] as f64 * n[c]) as f32)
         })

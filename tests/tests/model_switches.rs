@@ -52,7 +52,7 @@ fn switches_change_what_they_should() {
         let planet = set.planet();
         let i = i as u32;
         let t = skylut::mapping::inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &set.sizes());
-        let n = skylut::normalization::inscatter_normalization(&set.normalization_model(), &|r, mu| set.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, [1.0; 3]);
+        let n = skylut::normalization::inscatter_normalization(&set.normalization_model(), &|r, mu| set.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length);
         set.rayleigh()[i as usize][2] as f64 * n.rayleigh[2]
     };
     let pairs: Vec<_> = (0..luts.rayleigh().len()).filter(sky).map(|i| (decoded(&luts, i), decoded(&base, i))).collect();

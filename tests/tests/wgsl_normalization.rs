@@ -28,12 +28,11 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let p = bake_planet();
     let t = inscatter_texel(p, id, bake.sizes);
-    // A stand-in sunlight transmittance at the viewer, so that the ground-ray factor of the
-    // plain model is exercised (the sun-attenuated model takes its sunlight from the table).
+    // Both models take their sunlight from the table (the plain one at the viewer of ground
+    // rays, the sun-attenuated one at its nodes).
     let c0 = 8000.0;
-    let sun = vec3<f32>(0.5, 0.25, 0.125);
     let model = bake_normalization_model(c0);
-    let n = inscatter_normalization(p, model, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length, sun);
+    let n = inscatter_normalization(p, model, t.r, t.h0, t.mu, t.mu_s, t.nu, t.hits_ground, t.ray_length);
     textureStore(norm_out, id, vec4<f32>(n.rayleigh, 0.0));
     textureStore(mie_out, id, vec4<f32>(n.mie, 0.0));
 }
@@ -83,7 +82,7 @@ fn wgsl_normalization_matches_rust() {
         let optical_depth_to_top = |r: f64, mu: f64| tables.optical_depth_to_top(r, mu);
         let [w, h, _] = extent;
         let norm_at = |r: f64, mu: f64, mu_s: f64, nu: f64, t: &InscatterTexel| {
-            inscatter_normalization(&model, &optical_depth_to_top, r, mu, mu_s, nu, t.ray_hits_ground, t.ray_length, [0.5, 0.25, 0.125])
+            inscatter_normalization(&model, &optical_depth_to_top, r, mu, mu_s, nu, t.ray_hits_ground, t.ray_length)
         };
         let want: Vec<InscatterNorm> = (0..out[0].len() as u32)
             .map(|i| {

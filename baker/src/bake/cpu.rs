@@ -75,8 +75,7 @@ fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]
             if rayleigh == [0.0; 3] && mie == [0.0; 3] {
                 return ([0.0; 3], [0.0; 3]);
             }
-            let sun = if t.ray_hits_ground { tables.sun_transmittance(t.r, t.mu_s) } else { [1.0; 3] };
-            let norm = inscatter_normalization(&model, &|r, mu| tables.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length, sun);
+            let norm = inscatter_normalization(&model, &|r, mu| tables.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length);
             let store = |s: [f64; 3], norm: [f64; 3]| encode_inscatter(s, norm).map(|v| v as f32);
             (store(rayleigh, norm.rayleigh), store(mie, norm.mie))
         })

@@ -755,8 +755,7 @@ impl HotPath {
         let r = viewer.r;
         let d = length.max(MIN_RAY_LENGTH);
         if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
-            let sun = viewer.sun_at_viewer.map(|t| t as f64);
-            let n = inscatter_normalization(&self.model, &|r, mu| luts.optical_depth_to_top(r, mu), r, mu, viewer.mu_s, nu, hits_ground, length, sun);
+            let n = inscatter_normalization(&self.model, &|r, mu| luts.optical_depth_to_top(r, mu), r, mu, viewer.mu_s, nu, hits_ground, length);
             return Normalization::F64(n.rayleigh, n.mie);
         }
         let m = sunlit_model_column(&self.planet, r, mu, d, self.inv_scale_height) / self.reference_column as f32;

@@ -357,8 +357,7 @@ impl Luts {
         } else {
             distance_to_top(r, mu, planet.top_radius)
         };
-        let sun = if ray_hits_ground { self.sun_transmittance(r, mu_s) } else { [1.0; 3] };
-        let norm = inscatter_normalization(&self.normalization_model(), &|r, mu| self.optical_depth_to_top(r, mu), r, mu, mu_s, nu, ray_hits_ground, length, sun);
+        let norm = inscatter_normalization(&self.normalization_model(), &|r, mu| self.optical_depth_to_top(r, mu), r, mu, mu_s, nu, ray_hits_ground, length);
         let mie = if self.has_mie() { decode_inscatter(stored(&self.mie), norm.mie) } else { [0.0; 3] };
         (decode_inscatter(stored(&self.rayleigh), norm.rayleigh), mie)
     }

@@ -22,8 +22,8 @@
 //!   is the model of earlier versions; at sunset and in twilight N follows the Earth's shadow
 //!   as it sweeps over the ray, which is what made S vary by orders of magnitude within one
 //!   texel of the sun axis;
-//! - ground rays also carry the sunlight transmittance to the viewer `sun_at_viewer` (from the
-//!   optical-depth table), which varies exponentially with the sun zenith near sunset;
+//! - ground rays also carry the sunlight transmittance to the viewer (from the optical-depth
+//!   table), which varies exponentially with the sun zenith near sunset;
 //! - with [`InscatterEncoding::sun_model`] (the default since format version 4) the sunlight
 //!   along the ray is attenuated too and the Mie table gets a model of its own: each piece
 //!   integrates f(t)·e^{−τ(t)} dm over 9 nodes on each side of its lowest point
@@ -443,9 +443,8 @@ pub fn model_sunlit_piece(
 
 /// The model N (see the module doc) of the ray (r, μ) of length `ray_length` (m) for a sun at
 /// zenith cosine μs and view–sun cosine ν; `optical_depth_to_top` is the set's optical-depth
-/// table (the sun-attenuated model's sunlight) and `sun_at_viewer` the sunlight transmittance
-/// to the viewer (ground rays without the sun-attenuated model; [`crate::Luts::sun_transmittance`]
-/// gives it). Linear tables store S itself (N = 1).
+/// table (the sun-attenuated model's sunlight, and the plain model's sunlight at the viewer
+/// for ground rays, [`model_sun_optical_depth`] at r). Linear tables store S itself (N = 1).
 #[allow(clippy::too_many_arguments)]
 pub fn inscatter_normalization(
     model: &NormalizationModel,
@@ -456,7 +455,6 @@ pub fn inscatter_normalization(
     nu: f64,
     ray_hits_ground: bool,
     ray_length: f64,
-    sun_at_viewer: [f64; 3],
 ) -> InscatterNorm {
     let planet = &model.planet;
     if planet.parameterization == Parameterization::Linear || model.reference_column <= 0.0 {
@@ -505,6 +503,12 @@ pub fn inscatter_normalization(
             end
         })
         .collect();
+    // Ground rays carry the sunlight at the viewer (Luts::sun_transmittance's value).
+    let sun_at_viewer = if ray_hits_ground && model.sun_attenuation {
+        model_sun_optical_depth(optical_depth_to_top, r, mu_s, planet.bottom_radius).map(|t| (-t).exp())
+    } else {
+        [1.0; 3]
+    };
     let norm = std::array::from_fn(|c| {
         let k = model.rayleigh_scattering[c] * c0;
         let piece = |m_a: f64, m_b: f64| if k > 0.0 { -(-k * m_a).exp() * (-k * (m_b - m_a)).exp_m1() } else { m_b - m_a };
@@ -628,7 +632,7 @@ mod tests {
         // N = ∫ e^{−k m(t)} dm(t)/… : check against a fine Riemann sum of the same model.
         let model = earth_like_model(0.0, InscatterEncoding { shadow_model: false, geometric_sun: false, sun_model: false });
         let (r, mu, d) = (R + 500.0, 0.05, 900_000.0);
-        let n = inscatter_normalization(&model, &|_, _| [0.0; 3], r, mu, 0.5, 0.1, false, d, [1.0; 3]).rayleigh;
+        let n = inscatter_normalization(&model, &|_, _| [0.0; 3], r, mu, 0.5, 0.1, false, d).rayleigh;
         let steps = 200_000;
         for c in 0..3 {
             let beta = model.rayleigh_scattering[c];
