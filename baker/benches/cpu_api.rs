@@ -2,8 +2,8 @@
 //! `sun_irradiance`, their batch forms, and the per-sun precomputation `Sky::for_sun`
 //! (`SkyViewLut::radiance`, one bilinear lookup pair per view), beside the f64 path they
 //! replace (`Sky::sample`, `f64_*`). 1000 view directions over the sphere from 300 m, sun 60°
-//! from the zenith (day) and 93° (twilight: rays the Earth's shadow cuts take the f64
-//! normalization); criterion reports elements/s.
+//! from the zenith (day), 88° (sunset: the Earth's shadow cuts the longest rays away from the
+//! sun) and 93° (twilight); criterion reports elements/s.
 
 mod common;
 
@@ -50,6 +50,14 @@ fn bench_cpu_api(c: &mut Criterion) {
     let mut out = vec![Vec3::ZERO; views.len()];
     group.bench_function("sky_radiance_batch", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, sun, &mut out)));
     group.bench_function("transmittance_batch", |b| b.iter(|| sky.transmittance_batch(black_box(height), &views, &mut out)));
+    let sunset = Vec3::new(0.0, 88f32.to_radians().sin(), 88f32.to_radians().cos());
+    group.bench_function("f64_sky_radiance_sunset", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, sunset, None).radiance[1] as f32).sum::<f32>())
+    });
+    group.bench_function("sky_radiance_sunset", |b| {
+        b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, sunset).y).sum::<f32>())
+    });
+    group.bench_function("sky_radiance_batch_sunset", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, sunset, &mut out)));
     let twilight = Vec3::new(0.0, 93f32.to_radians().sin(), 93f32.to_radians().cos());
     group.bench_function("f64_sky_radiance_twilight", |b| {
         b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, twilight, None).radiance[1] as f32).sum::<f32>())
