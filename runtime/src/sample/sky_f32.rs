@@ -43,6 +43,7 @@ use crate::normalization::{
     inscatter_normalization, NormalizationModel, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MIN_SUN_TRANSMITTANCE, MODEL_COLUMN_INTERVALS,
 };
 use crate::phase::{mie_phase, rayleigh_phase};
+use crate::sky_f32_sun_model::{SunModel, SunModelNorm};
 use glam::{DVec3, Vec3, Vec4};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -63,9 +64,6 @@ pub(crate) struct HotPath {
     normalized: bool,
     shadow_model: bool,
     geometric_sun: bool,
-    /// The sun-attenuated model (`InscatterEncoding::sun_model`): the single scattering by the
-    /// f64 path (see [`HotPath::radiance_from`]).
-    sun_model: bool,
     has_mie: bool,
     sun_attenuation: bool,
     /// The vertical Rayleigh column c₀ (m).
@@ -74,8 +72,10 @@ pub(crate) struct HotPath {
     inv_scale_height: f32,
     /// k = β_R·c₀ per channel (lane 3 unused).
     k: [f32; 4],
-    /// The f64 model, for rays the shadow cuts.
+    /// The f64 model, for rays the shadow cuts (sets without the sun-attenuated model).
     model: NormalizationModel,
+    /// The sun-attenuated model in f32 (sets with it: `InscatterEncoding::sun_model`).
+    sun: Option<SunModel>,
     mie_phase: MiePhase,
     mie_g: f64,
     /// The optical-depth table as texel pairs: entry (row, i) holds texels i and i + 1 of the
@@ -236,13 +236,13 @@ impl HotPath {
             normalized: !linear && c0 > 0.0,
             shadow_model: luts.encoding.shadow_model,
             geometric_sun: luts.encoding.geometric_sun,
-            sun_model: luts.encoding.sun_model,
             has_mie: luts.has_mie(),
             sun_attenuation: a.sun_attenuation,
             reference_column: c0,
             inv_scale_height: (1.0 / model_scale_height(&planet, c0)) as f32,
             k: [0, 1, 2, 0].map(|c| (a.rayleigh_scattering[c] * c0) as f32),
             model,
+            sun: (luts.encoding.sun_model && !linear && c0 > 0.0).then(|| SunModel::new(luts)),
             mie_phase: a.mie_phase,
             mie_g: a.mie_g,
             optical_depth: optical_depth_pairs(luts),
@@ -681,28 +681,25 @@ impl HotPath {
         };
         let u_mu_at = |x: f64, n: u32| if hits_ground { 0.5 - 0.5 * texel_centre_from_unit(x, n) } else { 0.5 + 0.5 * texel_centre_from_unit(x, n) };
         let u_mu_of = |n: u32| u_mu_at(x_mu, n);
-        let rgb: [f32; 3] = if self.sun_model {
-            // The sun-attenuated model (formats 4 and 5): its N spans f32's range and beyond (10³⁹ at
-            // twilight, on stored values in f32's subnormals, where the f32 sun blend turns
-            // linear): the f64 path's single scattering (`Luts::inscatter`) itself.
-            let (rayleigh, mie) = luts.inscatter(r, mu, viewer.mu_s, nu, hits_ground);
-            let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
-            std::array::from_fn(|c| (rayleigh[c] * p_r + mie[c] * p_m) as f32)
-        } else {
+        let rgb: [f32; 3] = {
             let (w, h) = ((s.inscatter_nu * s.inscatter_mu_s) as usize, s.inscatter_mu as usize);
             let texels = texels_4d(s.inscatter_nu as usize, s.inscatter_mu_s as usize, w, h, nu, u_mu_of(half), viewer.z, viewer.x);
             let (rayleigh, mie) = self.stored(luts, &texels);
             let (p_r, p_m) = (rayleigh_phase(nu), mie_phase(self.mie_phase, self.mie_g, nu));
-            let rgb: [f32; 3] = match self.normalization(luts, viewer, mu, nu, hits_ground, length) {
+            match self.normalization(luts, viewer, mu, nu, hits_ground, length) {
                 Normalization::F32(norm, norm_mie) => {
                     let (p_r, p_m) = (p_r as f32, p_m as f32);
                     std::array::from_fn(|c| norm[c] * rayleigh[c] * p_r + norm_mie[c] * mie[c] * p_m)
                 }
+                // The sun-attenuated model: N as scaled factors (its range exceeds f32's).
+                Normalization::Sun(n) => {
+                    let (p_r, p_m) = (p_r as f32, p_m as f32);
+                    std::array::from_fn(|c| n.decode(0, c, rayleigh[c], p_r) + n.decode(1, c, mie[c], p_m))
+                }
                 // N from the f64 model (rays the planet's shadow cuts) need not fit f32: the
                 // products in f64, as the f64 path forms them.
                 Normalization::F64(norm, norm_mie) => std::array::from_fn(|c| (norm[c] * rayleigh[c] as f64 * p_r + norm_mie[c] * mie[c] as f64 * p_m) as f32),
-            };
-            rgb
+            }
         };
         let mut radiance = Vec3::from_array(rgb);
         if let Some(m) = &luts.multiple {
@@ -753,6 +750,9 @@ impl HotPath {
             return Normalization::F32([1.0; 3], [1.0; 3]);
         }
         let r = viewer.r;
+        if let Some(sun) = &self.sun {
+            return Normalization::Sun(sun.norm(luts, &self.optical_depth, r, mu, viewer.mu_s, nu, length));
+        }
         let d = length.max(MIN_RAY_LENGTH);
         if self.shadow_model && !wholly_sunlit(r, viewer.mu_s, nu, d) {
             let n = inscatter_normalization(&self.model, &|r, mu| luts.optical_depth_to_top(r, mu), r, mu, viewer.mu_s, nu, hits_ground, length);
@@ -776,6 +776,7 @@ impl HotPath {
 /// (one N for both), or from the f64 model (whose values may lie outside f32's range).
 enum Normalization {
     F32([f32; 3], [f32; 3]),
+    Sun(SunModelNorm),
     F64([f64; 3], [f64; 3]),
 }
 
@@ -886,7 +887,7 @@ fn f64_sky_radiance(luts: &Luts, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
 /// Whether no point of the ray [0, d] from radius r lies behind the planet (r·μs + t·ν < 0),
 /// decided exactly as `normalization::shadow_cone_interval`'s first bound (both cones are
 /// then empty, so the model is one sunlit piece).
-fn wholly_sunlit(r: f64, mu_s: f64, nu: f64, d: f64) -> bool {
+pub(crate) fn wholly_sunlit(r: f64, mu_s: f64, nu: f64, d: f64) -> bool {
     let (lo, hi) = if nu > 0.0 {
         (0.0, d.min((0.0 - r * mu_s) / nu))
     } else if nu < 0.0 {
@@ -1004,7 +1005,7 @@ fn sun_axis_blend8(a: [f32; 8], b: [f32; 8], f: f32, one_minus_f: f32, geometric
 /// lane by lane, so the same results (tested against [`exp_lanes`] below).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn exp4(x: [f32; 4]) -> [f32; 4] {
+pub(crate) fn exp4(x: [f32; 4]) -> [f32; 4] {
     use std::arch::x86_64::*;
     // SAFETY: SSE2 is part of every x86_64 CPU (the target's baseline features); these are
     // register-only operations.
@@ -1033,7 +1034,7 @@ fn exp4(x: [f32; 4]) -> [f32; 4] {
 
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn exp4(x: [f32; 4]) -> [f32; 4] {
+pub(crate) fn exp4(x: [f32; 4]) -> [f32; 4] {
     exp_lanes(x)
 }
 
@@ -1067,7 +1068,7 @@ pub(crate) fn exp_f32(x: f32) -> f32 {
 /// [`exp_f32`] of every lane, each step a loop over the lanes (so that it vectorizes: the
 /// same operations per lane, the same results as one lane at a time).
 #[inline(always)]
-fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+pub(crate) fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
     let mut xc = [0.0f32; N];
     let mut g = [0.0f32; N];
     let mut scale = [0.0f32; N];

@@ -1,0 +1,515 @@
+//! The sun-attenuated normalization model (`normalization::inscatter_normalization` with
+//! `InscatterEncoding::sun_model`, the default tables' encoding) in f32, for the hot path of
+//! `Sky::sky_radiance` (`sky_f32.rs`).
+//!
+//! The same quadrature as the f64 model ([`crate::normalization::model_sunlit_piece`]): the ray
+//! cut at the umbra's and penumbra's ends (the cones solved in f64 by
+//! [`shadow_cone_interval`], so the pieces are the f64 model's), each piece split at its
+//! lowest point, 8 Simpson intervals a side; per node the model densities, the sun disk's
+//! visible fraction and the sunlight's optical depth from the set's optical-depth table. The
+//! two nodes at the lowest point have zero weight (dt/dx = 0 there), so a piece has 16
+//! weighted nodes, evaluated as arrays of 16 f32 lanes (the AVX2 copy of the entry points
+//! runs them 8 wide).
+//!
+//! **Range.** N spans more than f32's range over the domain (the Mie density e^{−h/H} reaches
+//! e^{−85} at the top; grazing sunlight's e^{−τ} underflows f32 in steep atmospheres), so each
+//! term is kept as a weight times e^{E} with E = −(h − h_ref)/H − τ (h_ref the ray's lowest
+//! altitude), every piece's sum scaled by its largest e^{E} and the pieces merged by the
+//! larger scale: the sums stay near 1, and the result is N = M·e^{−h_ref/H}·e^{E_max} with
+//! the three factors applied to the decoded value one at a time ([`SunModelNorm::decode`]),
+//! so nothing under- or overflows before the result itself would.
+//!
+//! **Precision.** The altitudes come from r² − R² written as q* + σ(e + σ) around the piece's
+//! lowest point (as `sky_f32::sunlit_model_column`), the table's μ coordinate from
+//! top² − r² = (top − r)(top + r) and a conjugate form of the distance to the top, the visible
+//! fraction's argument (r·μs + t·ν + ρ(t))/(2Rα) in f64 for rays the shadow cuts (the sum
+//! cancels near the terminator). The optical-depth table's rows are interpolated
+//! quadratically over the three nearest, whose choice jumps where the row coordinate crosses
+//! a half-integer: a node within 10⁻³ of such a crossing reads its sunlight through the f64
+//! lookup itself (`Luts::optical_depth_to_top`), so both paths pick the same rows.
+
+use crate::lut::Luts;
+use crate::mapping::{model_scale_height, Planet};
+use crate::normalization::{model_mie_scale_height, shadow_cone_interval, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MODEL_SUN_INTERVALS};
+
+const SIDE: usize = MODEL_SUN_INTERVALS as usize;
+/// Weighted nodes per piece: x = 0..7/8 before the lowest point, 1/8..1 after it.
+const NODES: usize = 2 * SIDE;
+
+/// Per node: σ/L (σ = t − t*, L the side's length), (dt/dx)/L and the Simpson weight Δx/3·c.
+const NODE_SIGMA: [f32; NODES] = node_table(0);
+const NODE_DT_DX: [f32; NODES] = node_table(1);
+const NODE_SIMPSON: [f32; NODES] = node_table(2);
+const NODE_SIGMA64: [f64; NODES] = node_sigma64();
+
+const fn node_x(n: usize) -> (f64, bool) {
+    if n < SIDE { (n as f64 / SIDE as f64, true) } else { ((n - SIDE + 1) as f64 / SIDE as f64, false) }
+}
+
+const fn node_sigma64() -> [f64; NODES] {
+    let mut out = [0.0; NODES];
+    let mut n = 0;
+    while n < NODES {
+        let (x, before) = node_x(n);
+        out[n] = if before { -(1.0 - x) * (1.0 - x) } else { x * x };
+        n += 1;
+    }
+    out
+}
+
+const fn node_table(which: u32) -> [f32; NODES] {
+    let mut out = [0.0; NODES];
+    let mut n = 0;
+    while n < NODES {
+        let (x, before) = node_x(n);
+        let i = if before { n } else { n - SIDE + 1 };
+        out[n] = match which {
+            0 => (if before { -(1.0 - x) * (1.0 - x) } else { x * x }) as f32,
+            1 => (if before { 2.0 * (1.0 - x) } else { 2.0 * x }) as f32,
+            _ => {
+                let c = if i == 0 || i == SIDE { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                (c / SIDE as f64 / 3.0) as f32
+            }
+        };
+        n += 1;
+    }
+    out
+}
+
+/// The per-set constants of the f32 model.
+#[derive(Clone, Debug)]
+pub(crate) struct SunModel {
+    planet: Planet,
+    bottom32: f32,
+    bottom_squared32: f32,
+    /// top − bottom (m).
+    thickness: f32,
+    top32: f32,
+    /// H = √(top² − bottom²) (m).
+    horizon_length32: f32,
+    /// 1 / the model's scale heights (Rayleigh, Mie) (m⁻¹), in f64 and f32.
+    inv_heights: [f64; 2],
+    inv_heights32: [f32; 2],
+    /// 1 / the vertical columns c₀, c_M (m⁻¹).
+    inv_columns: [f32; 2],
+    /// β_R·c₀ and β_M·c_M per channel: the view ray's optical depth per unit of each column.
+    depth: [[f32; 3]; 2],
+    mie: bool,
+    sun_attenuation: bool,
+    shadow_model: bool,
+    sun_angular_radius: f64,
+    /// 1/(2Rα) (m⁻¹): the visible fraction's argument per metre of r·μs + t·ν + ρ.
+    inv_penumbra_width: f32,
+    inv_penumbra_width64: f64,
+    /// (rows − 1)/H: the optical-depth table's row coordinate per metre of ρ.
+    rows_scale64: f64,
+    rows: usize,
+    width: usize,
+}
+
+/// One query's model, N = M·e^{−h_ref/H}·e^{E} per table (Rayleigh, Mie) and channel.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SunModelNorm {
+    /// max(lit, 10⁻⁶·whole) of the scaled sums, times e^{−h_ref/H}.
+    m: [[f32; 3]; 2],
+    /// e^{E_max/2} (applied twice).
+    half_scale: [[f32; 3]; 2],
+}
+
+impl SunModelNorm {
+    /// The decoded single scattering of table `k` (0 Rayleigh, 1 Mie), channel `c`, times
+    /// `phase`: phase·stored·N, the factors applied from the largest down.
+    #[inline(always)]
+    pub(crate) fn decode(&self, k: usize, c: usize, stored: f32, phase: f32) -> f32 {
+        phase * stored * self.m[k][c] * self.half_scale[k][c] * self.half_scale[k][c]
+    }
+}
+
+/// The running sums of the pieces: scaled by e^{−E}.
+#[derive(Clone, Copy)]
+struct Sums {
+    lit: [[f32; 3]; 2],
+    whole: [[f32; 3]; 2],
+    /// E of the scale (per table, channel); −∞ before the first piece.
+    scale: [[f64; 3]; 2],
+}
+
+impl SunModel {
+    pub(crate) fn new(luts: &Luts) -> SunModel {
+        let model = luts.normalization_model();
+        let planet = model.planet;
+        let c0 = model.reference_column;
+        let c_m = model.mie_column;
+        let mie = c_m > 0.0;
+        let heights = [model_scale_height(&planet, c0), model_mie_scale_height(&planet, c_m.max(0.0))];
+        let columns = [c0, if mie { c_m } else { 1.0 }];
+        let h = planet.horizon_length();
+        let rows = luts.sizes.optical_depth_r as usize;
+        SunModel {
+            planet,
+            bottom32: planet.bottom_radius as f32,
+            bottom_squared32: (planet.bottom_radius * planet.bottom_radius) as f32,
+            thickness: (planet.top_radius - planet.bottom_radius) as f32,
+            top32: planet.top_radius as f32,
+            horizon_length32: h as f32,
+            inv_heights: heights.map(|x| 1.0 / x),
+            inv_heights32: heights.map(|x| (1.0 / x) as f32),
+            inv_columns: columns.map(|x| (1.0 / x) as f32),
+            depth: [
+                std::array::from_fn(|c| (model.rayleigh_scattering[c] * c0) as f32),
+                std::array::from_fn(|c| if mie { (model.mie_extinction[c] * c_m) as f32 } else { 0.0 }),
+            ],
+            mie,
+            sun_attenuation: model.sun_attenuation,
+            shadow_model: model.encoding.shadow_model,
+            sun_angular_radius: model.sun_angular_radius,
+            inv_penumbra_width: (1.0 / (2.0 * planet.bottom_radius * model.sun_angular_radius)) as f32,
+            inv_penumbra_width64: 1.0 / (2.0 * planet.bottom_radius * model.sun_angular_radius),
+            rows_scale64: if h > 0.0 { rows.saturating_sub(1) as f64 / h } else { 0.0 },
+            rows,
+            width: luts.sizes.optical_depth_mu as usize,
+        }
+    }
+
+    /// N of the ray (r, μ) of length `length` (m) for a sun at zenith cosine μs and view–sun
+    /// cosine ν; `optical_depth` the hot path's paired optical-depth table.
+    #[inline(always)]
+    pub(crate) fn norm(&self, luts: &Luts, optical_depth: &[[f32; 8]], r: f64, mu: f64, mu_s: f64, nu: f64, length: f64) -> SunModelNorm {
+        let d = length.max(MIN_RAY_LENGTH);
+        let bottom = self.planet.bottom_radius;
+        // The cuts: 0, d and the cones' ends (the f64 model's `model_cuts`).
+        let mut cuts = [0.0f64; 6];
+        cuts[1] = d;
+        let mut count = 2;
+        let mut shadowed = false;
+        if self.shadow_model && !crate::sky_f32::wholly_sunlit(r, mu_s, nu, d) {
+            shadowed = true;
+            for alpha in [self.sun_angular_radius, -self.sun_angular_radius] {
+                if let Some((a, b)) = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, alpha) {
+                    cuts[count] = a;
+                    cuts[count + 1] = b;
+                    count += 2;
+                }
+            }
+            let cuts = &mut cuts[..count];
+            cuts.sort_unstable_by(f64::total_cmp);
+        }
+        let t_ref = (-r * mu).clamp(0.0, d);
+        let h_ref = crate::geometry::altitude_along_ray(r, mu, t_ref, bottom);
+        let mut sums = Sums { lit: [[0.0; 3]; 2], whole: [[0.0; 3]; 2], scale: [[f64::NEG_INFINITY; 3]; 2] };
+        let mut m = [0.0f32; 2];
+        for i in 1..count {
+            let (a, b) = (cuts[i - 1], cuts[i]);
+            // Sorted, so a repeat (the f64 model's `dedup`) or an empty piece has b ≤ a.
+            if !(b > a) {
+                continue;
+            }
+            m = self.piece(luts, optical_depth, r, mu, mu_s, nu, (a, b), h_ref, shadowed, m, &mut sums);
+        }
+        // e^{−h_ref/H}·e^{E}: the exponent in f64, split into two halves whose f32 roundings
+        // (up to 10²·2⁻²⁴ each) are corrected to first order.
+        let mut norm = SunModelNorm { m: [[0.0; 3]; 2], half_scale: [[0.0; 3]; 2] };
+        for k in 0..2 {
+            let kk = if self.mie { k } else { 0 };
+            let x: [f64; 4] = [0, 1, 2, 2].map(|c| 0.5 * (sums.scale[kk][c].max(-1e30) - h_ref * self.inv_heights[kk]));
+            let x32 = x.map(|x| x as f32);
+            let half = crate::sky_f32::exp4(x32);
+            for c in 0..3 {
+                let lit = sums.lit[kk][c].max(MIN_SHADOW_FRACTION as f32 * sums.whole[kk][c]);
+                norm.m[k][c] = lit * (1.0 + 2.0 * (x[c] - x32[c] as f64) as f32);
+                norm.half_scale[k][c] = half[c];
+            }
+        }
+        norm
+    }
+
+    /// One piece [a, b]: adds its scaled sums into `sums`; returns the view ray's columns
+    /// (units of c₀, c_M) at b from those at a.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn piece(&self, luts: &Luts, optical_depth: &[[f32; 8]], r: f64, mu: f64, mu_s: f64, nu: f64, (a, b): (f64, f64), h_ref: f64, shadowed: bool, m_a: [f32; 2], sums: &mut Sums) -> [f32; 2] {
+        let bottom = self.planet.bottom_radius;
+        let t_low = (-r * mu).clamp(a, b);
+        let lengths = [t_low - a, b - t_low];
+        let h0 = r - bottom;
+        let q_low64 = h0 * (2.0 * bottom + h0) + t_low * (t_low + 2.0 * r * mu);
+        let e64 = 2.0 * (t_low + r * mu);
+        let p_low64 = r * mu_s + t_low * nu;
+        let h_low = crate::geometry::altitude_along_ray(r, mu, t_low, bottom);
+        let (q_low, e, p_low, nu32) = (q_low64 as f32, e64 as f32, p_low64 as f32, nu as f32);
+        let dh_low = [0, 1].map(|k| ((h_low - h_ref) * self.inv_heights[k]) as f32);
+        let r_low = bottom + h_low;
+        // (h − h*) = σ(e + σ)/(r_t + R)·(1 − q*/((r* + R)(r_t + r*))): no cancellation.
+        let (r_low32, q_over) = (r_low as f32, (q_low64 / (r_low + bottom)) as f32);
+        let mut sigma = [0.0f32; NODES];
+        let mut dt_dx = [0.0f32; NODES];
+        for n in 0..NODES {
+            let l = if n < SIDE { lengths[0] } else { lengths[1] } as f32;
+            let l = if l > 0.0 { l } else { 0.0 };
+            sigma[n] = l * NODE_SIGMA[n];
+            dt_dx[n] = l * NODE_DT_DX[n];
+        }
+        // Per node in f64 (no square root but ρ's): r_t² − R² = q, r_t·μ_t = p, ρ = √q and
+        // G = q − p² (= r_t² sin² θ_sun − R²; it and p + ρ cancel in f32 near the terminator).
+        let mut q64 = [0.0f64; NODES];
+        let mut p64 = [0.0f64; NODES];
+        let mut rho64 = [0.0f64; NODES];
+        for n in 0..NODES {
+            let s = lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
+            q64[n] = (q_low64 + s * (e64 + s)).max(0.0);
+            p64[n] = p_low64 + s * nu;
+            rho64[n] = q64[n].sqrt();
+        }
+        let mut rho = [0.0f32; NODES];
+        let mut r_t = [0.0f32; NODES];
+        let mut h = [0.0f32; NODES];
+        let mut dh = [0.0f32; NODES];
+        let mut p = [0.0f32; NODES];
+        for n in 0..NODES {
+            let s = sigma[n];
+            let rise = s * (e + s);
+            let q = q_low + rise;
+            let qc = if q > 0.0 { q } else { 0.0 };
+            r_t[n] = (self.bottom_squared32 + qc).sqrt();
+            rho[n] = rho64[n] as f32;
+            h[n] = q / (r_t[n] + self.bottom32);
+            let rise = if rise > 0.0 { rise } else { 0.0 };
+            dh[n] = rise / (r_t[n] + self.bottom32) * (1.0 - q_over / (r_t[n] + r_low32));
+            p[n] = p_low + s * nu32;
+        }
+        // The visible fraction: smoothstep of (p + ρ)/(2Rα) + ½ (μ_t − μ_horizon over the
+        // disk's ±(R/r)α, times r/(R·2α)).
+        let mut visible = [1.0f32; NODES];
+        if self.shadow_model {
+            let mut x = [0.0f32; NODES];
+            if shadowed {
+                // p + ρ cancels near the terminator, and x ≪ 1 at the umbra's edge keeps its
+                // relative precision (the smoothstep ~ 3x² there) only if the ½ is added
+                // before rounding: in f64.
+                for n in 0..NODES {
+                    x[n] = ((p64[n] + rho64[n]) * self.inv_penumbra_width64 + 0.5) as f32;
+                }
+            } else {
+                // p ≥ 0 on a ray wholly in front of the planet: x ≥ ½.
+                for n in 0..NODES {
+                    x[n] = (p[n] + rho[n]) * self.inv_penumbra_width + 0.5;
+                }
+            }
+            for n in 0..NODES {
+                let x = x[n].clamp(0.0, 1.0);
+                visible[n] = x * x * (3.0 - 2.0 * x);
+            }
+        }
+        // The sunlight's optical depth at each node (`model_sun_optical_depth`).
+        let mut sun = [[0.0f64; NODES]; 3];
+        if self.sun_attenuation {
+            // The μ coordinate x and 1 − x (the latter exact near the horizon column, where τ
+            // is steepest in x: 10² per unit for grazing sunlight).
+            let mut x_mu = [0.0f32; NODES];
+            let mut x_rem = [0.0f32; NODES];
+            let mut y = [0.0f64; NODES];
+            for n in 0..NODES {
+                let hc = h[n].clamp(0.0, self.thickness);
+                // r_t μ_t, raised to the horizon's −ρ.
+                let pm = p[n].max(-rho[n]);
+                let d_min = self.thickness - hc;
+                let big_a = d_min * (self.top32 + r_t[n]);
+                let s = (big_a + pm * pm).sqrt();
+                let range = rho[n] + self.horizon_length32 - d_min;
+                let (x, rem) = if !(range > 0.0) {
+                    (0.0, 1.0)
+                } else if pm > 0.0 {
+                    // Up from the node: d = A/(p + s), no cancellation.
+                    let x = ((big_a / (pm + s) - d_min) / range).clamp(0.0, 1.0);
+                    (x, 1.0 - x)
+                } else {
+                    // Down: d_max − d = (ρ − p) + (H − s) = G/(ρ − p) + G/(H + s) (d_max = ρ + H,
+                    // s² = H² − q + p²), G = max(q − p², 0) from f64.
+                    let g = (q64[n] - p64[n] * p64[n]).max(0.0) as f32;
+                    let gap = if rho[n] - pm > 0.0 { g / (rho[n] - pm) + g / (self.horizon_length32 + s) } else { 0.0 };
+                    let rem = (gap / range).clamp(0.0, 1.0);
+                    (1.0 - rem, rem)
+                };
+                x_mu[n] = x;
+                x_rem[n] = rem;
+                y[n] = (rho64[n] * self.rows_scale64).clamp(0.0, (self.rows - 1) as f64);
+            }
+            for n in 0..NODES {
+                // A node above the top (a 1 m ray from a viewer there): the f64 lookup clamps
+                // r to the top but not the sun's cosine, a form this one does not follow.
+                let y = if h[n] < self.thickness { y[n] } else { f64::NAN };
+                let tau = self.sun_optical_depth(luts, optical_depth, x_mu[n], x_rem[n], y, || {
+                    let t = t_low + lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
+                    let rt = crate::geometry::radius_along_ray(r, mu, t).max(bottom);
+                    let mut_ = crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, rt);
+                    crate::normalization::model_sun_optical_depth(&|r, mu| luts.optical_depth_to_top(r, mu), rt, mut_, bottom)
+                });
+                for c in 0..3 {
+                    sun[c][n] = tau[c];
+                }
+            }
+        }
+        if std::env::var("SUN_DEBUG").is_ok() {
+            for n in 0..NODES {
+                let t = t_low + lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
+                let rt = crate::geometry::radius_along_ray(r, mu, t).max(bottom);
+                let mut_ = crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, rt);
+                let want = crate::normalization::model_sun_optical_depth(&|r, mu| luts.optical_depth_to_top(r, mu), rt, mut_, bottom);
+                let vis = crate::geometry::sun_visible_fraction(rt, mut_, bottom, self.sun_angular_radius);
+                eprintln!("node {n} t {t} sun {:?} want {:?} vis {} want {} h {} want {}", [sun[0][n], sun[1][n], sun[2][n]], want, visible[n], vis, h[n], crate::geometry::altitude_along_ray(r, mu, t, bottom));
+            }
+        }
+        // dm/dx per node (absolute, for the columns) and the exponent of its density relative
+        // to h_ref.
+        let mut dm = [[0.0f32; NODES]; 2];
+        let mut density_exponent = [[0.0f32; NODES]; 2];
+        let kinds = if self.mie { 2 } else { 1 };
+        for k in 0..kinds {
+            let mut arg = [0.0f32; NODES];
+            for n in 0..NODES {
+                density_exponent[k][n] = -(dh[n] * self.inv_heights32[k] + dh_low[k]);
+                arg[n] = -h[n] * self.inv_heights32[k];
+            }
+            let density = crate::sky_f32::exp_lanes(arg);
+            for n in 0..NODES {
+                dm[k][n] = density[n] * dt_dx[n] * self.inv_columns[k];
+            }
+        }
+        // The columns at each node by Simpson's rule over node pairs (the f64 model's
+        // accumulation; dm/dx = 0 at the lowest point).
+        let mut column = [[0.0f32; NODES]; 2];
+        let mut m = m_a;
+        for k in 0..kinds {
+            for side in 0..2 {
+                let mut f = [0.0f32; SIDE + 1];
+                for i in 0..=SIDE {
+                    f[i] = if side == 0 { if i < SIDE { dm[k][i] } else { 0.0 } } else if i > 0 { dm[k][SIDE + i - 1] } else { 0.0 };
+                }
+                let dx = 1.0 / SIDE as f32;
+                let mut at = [0.0f32; SIDE + 1];
+                at[0] = m[k];
+                for i in 1..=SIDE {
+                    at[i] = if i % 2 == 1 {
+                        at[i - 1] + dx / 12.0 * (5.0 * f[i - 1] + 8.0 * f[i] - f[i + 1])
+                    } else {
+                        at[i - 2] + dx / 3.0 * (f[i - 2] + 4.0 * f[i - 1] + f[i])
+                    };
+                }
+                for i in 0..SIDE {
+                    let (node, j) = if side == 0 { (i, i) } else { (SIDE + i, i + 1) };
+                    column[k][node] = at[j];
+                }
+                m[k] = at[SIDE];
+            }
+        }
+        // Per table and channel: E = −(h − h_ref)/H − τ, the sums scaled by the piece's
+        // largest e^{E}. E in f64 (τ reaches 10² in grazing sunlight, where f32's rounding
+        // of it alone would be 10⁻⁵ of e^{−τ}): only the differences from the largest, near 0
+        // for the nodes that matter, go to f32.
+        let mut tau = [[0.0f64; NODES]; 3];
+        for c in 0..3 {
+            for n in 0..NODES {
+                tau[c][n] = (self.depth[0][c] * column[0][n] + self.depth[1][c] * column[1][n]) as f64 + sun[c][n];
+            }
+        }
+        for k in 0..kinds {
+            let mut weight = [0.0f32; NODES];
+            for n in 0..NODES {
+                weight[n] = NODE_SIMPSON[n] * dt_dx[n] * self.inv_columns[k];
+            }
+            for c in 0..3 {
+                let mut x = [0.0f64; NODES];
+                let mut largest = f64::NEG_INFINITY;
+                for n in 0..NODES {
+                    x[n] = if weight[n] > 0.0 { density_exponent[k][n] as f64 - tau[c][n] } else { f64::NEG_INFINITY };
+                    largest = largest.max(x[n]);
+                }
+                if largest == f64::NEG_INFINITY {
+                    continue;
+                }
+                let mut exponent = [0.0f32; NODES];
+                for n in 0..NODES {
+                    exponent[n] = (x[n] - largest) as f32;
+                }
+                let terms = crate::sky_f32::exp_lanes(exponent);
+                let (mut lit, mut whole) = (0.0f32, 0.0f32);
+                for n in 0..NODES {
+                    let w = weight[n] * terms[n];
+                    whole += w;
+                    lit += visible[n] * w;
+                }
+                // Merge with the earlier pieces by the larger scale.
+                let old = sums.scale[k][c];
+                let new = old.max(largest);
+                let (f_old, f_new) = (crate::sky_f32::exp_f32((old - new) as f32), crate::sky_f32::exp_f32((largest - new) as f32));
+                let f_old = if old == f64::NEG_INFINITY { 0.0 } else { f_old };
+                sums.lit[k][c] = sums.lit[k][c] * f_old + lit * f_new;
+                sums.whole[k][c] = sums.whole[k][c] * f_old + whole * f_new;
+                sums.scale[k][c] = new;
+            }
+        }
+        m
+    }
+
+    /// τ to the top at the optical-depth table's μ unit coordinate `x_mu` (`x_rem` = 1 − it,
+    /// exact where small) and row coordinate `y` (`HotPath::optical_depth_at`'s blend), or
+    /// `exact()` where `y` is within 10⁻⁹ of a half-integer (where the quadratic's rows change:
+    /// both paths then pick the same) or NaN.
+    #[inline(always)]
+    fn sun_optical_depth(&self, _luts: &Luts, table: &[[f32; 8]], x_mu: f32, x_rem: f32, y: f64, exact: impl FnOnce() -> [f64; 3]) -> [f64; 3] {
+        let (w, h) = (self.width, self.rows);
+        if h < 3 || w < 2 {
+            return exact();
+        }
+        let j = ((y + 0.5) as i32 as usize).clamp(1, h - 2);
+        let t = y - j as f64;
+        if y.is_nan() || ((t.abs() - 0.5).abs() < 1e-9 && y > 0.5 && y < (h - 1) as f64 - 0.5) {
+            return exact();
+        }
+        let t = t as f32;
+        let wy = [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)];
+        // The pair (i0, i0 + 1) and the weight of each, the smaller one from the nearer end
+        // of the axis (1 − f rounded from f would keep only f's digits above 2⁻²⁴).
+        let (i0, wa, wb) = if x_rem < 0.5 {
+            let c = x_rem * (w - 1) as f32;
+            let k = (c as i32 as usize).min(w - 2);
+            let g = c - k as f32; // towards i0 = w − 2 − k
+            (w - 2 - k, g, 1.0 - g)
+        } else {
+            let c = x_mu * (w - 1) as f32;
+            let i0 = (c as i32 as usize).min(w - 2);
+            let f = c - i0 as f32;
+            (i0, 1.0 - f, f)
+        };
+        // Summed in f64 (as the f64 path sums): τ reaches 10² along grazing sunlight.
+        let mut sum = [0.0f64; 8];
+        for k in 0..3 {
+            // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
+            let pair = &table[(j - 1 + k) * w + i0];
+            let (wa, wb) = ((wa * wy[k]) as f64, (wb * wy[k]) as f64);
+            for l in 0..4 {
+                sum[l] += wa * pair[l] as f64;
+                sum[4 + l] += wb * pair[4 + l] as f64;
+            }
+        }
+        let tau: [f64; 3] = std::array::from_fn(|c| (sum[c] + sum[4 + c]).max(0.0));
+        tau
+    }
+}
+
+/// Scratch: the f32 model's N as f64 (Rayleigh, Mie).
+#[doc(hidden)]
+pub fn debug_sun_model_norm(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, length: f64) -> ([f64; 3], [f64; 3]) {
+    let model = SunModel::new(luts);
+    let w = luts.sizes.optical_depth_mu as usize;
+    let t = &luts.optical_depth;
+    let pairs: Vec<[f32; 8]> = (0..t.len())
+        .map(|i| {
+            let (a, b) = (t[i], t[if (i + 1) % w == 0 { i } else { i + 1 }]);
+            [a[0], a[1], a[2], 0.0, b[0], b[1], b[2], 0.0]
+        })
+        .collect();
+    let n = model.norm(luts, &pairs, r, mu, mu_s, nu, length);
+    let f = |k: usize| std::array::from_fn(|c| n.m[k][c] as f64 * n.half_scale[k][c] as f64 * n.half_scale[k][c] as f64);
+    (f(0), f(1))
+}
