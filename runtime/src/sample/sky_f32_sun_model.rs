@@ -103,6 +103,8 @@ pub(crate) struct SunModel {
     inv_penumbra_width64: f64,
     /// (rows − 1)/H: the optical-depth table's row coordinate per metre of ρ.
     rows_scale64: f64,
+    /// r² − R² (m²) of a node 10⁻⁴ m above the top (H²(1 + 10⁻¹²)).
+    above_top_q: f64,
     rows: usize,
     width: usize,
 }
@@ -165,6 +167,7 @@ impl SunModel {
             sun_angular_radius: model.sun_angular_radius,
             inv_penumbra_width: (1.0 / (2.0 * planet.bottom_radius * model.sun_angular_radius)) as f32,
             inv_penumbra_width64: 1.0 / (2.0 * planet.bottom_radius * model.sun_angular_radius),
+            above_top_q: h * h * (1.0 + 1e-12),
             rows_scale64: if h > 0.0 { rows.saturating_sub(1) as f64 / h } else { 0.0 },
             rows,
             width: luts.sizes.optical_depth_mu as usize,
@@ -196,7 +199,7 @@ impl SunModel {
         }
         let t_ref = (-r * mu).clamp(0.0, d);
         let h_ref = crate::geometry::altitude_along_ray(r, mu, t_ref, bottom);
-        let mut sums = Sums { lit: [[0.0; 3]; 2], whole: [[0.0; 3]; 2], scale: [[f64::NEG_INFINITY; 3]; 2] };
+        let mut sums = Sums { lit: [[0.0; 3]; 2], whole: [[0.0; 3]; 2], scale: [[-1e300; 3]; 2] };
         let mut m = [0.0f32; 2];
         for i in 1..count {
             let (a, b) = (cuts[i - 1], cuts[i]);
@@ -316,28 +319,29 @@ impl SunModel {
                 let big_a = d_min * (self.top32 + r_t[n]);
                 let s = (big_a + pm * pm).sqrt();
                 let range = rho[n] + self.horizon_length32 - d_min;
+                // d_max − d = (ρ + p) + (H − s) with H − s = G/(H + s) (d_max = ρ + H,
+                // s² = H² − q + p²), G = q − p² from f64; for p < 0, ρ + p = G/(ρ − p).
+                let pm64 = p64[n].max(-rho64[n]);
+                let g = (q64[n] - pm64 * pm64) as f32;
+                let near = if pm > 0.0 { rho[n] + pm } else if rho[n] - pm > 0.0 { g / (rho[n] - pm) } else { 0.0 };
+                let gap = near + g / (self.horizon_length32 + s);
                 let (x, rem) = if !(range > 0.0) {
                     (0.0, 1.0)
-                } else if pm > 0.0 {
-                    // Up from the node: d = A/(p + s), no cancellation.
-                    let x = ((big_a / (pm + s) - d_min) / range).clamp(0.0, 1.0);
-                    (x, 1.0 - x)
                 } else {
-                    // Down: d_max − d = (ρ − p) + (H − s) = G/(ρ − p) + G/(H + s) (d_max = ρ + H,
-                    // s² = H² − q + p²), G = max(q − p², 0) from f64.
-                    let g = (q64[n] - p64[n] * p64[n]).max(0.0) as f32;
-                    let gap = if rho[n] - pm > 0.0 { g / (rho[n] - pm) + g / (self.horizon_length32 + s) } else { 0.0 };
                     let rem = (gap / range).clamp(0.0, 1.0);
-                    (1.0 - rem, rem)
+                    // Up from the node, far from the horizon: d = A/(p + s), no cancellation.
+                    let x = if pm > 0.0 { ((big_a / (pm + s) - d_min) / range).clamp(0.0, 1.0) } else { 1.0 - rem };
+                    (x, rem)
                 };
                 x_mu[n] = x;
                 x_rem[n] = rem;
                 y[n] = (rho64[n] * self.rows_scale64).clamp(0.0, (self.rows - 1) as f64);
             }
             for n in 0..NODES {
-                // A node above the top (a 1 m ray from a viewer there): the f64 lookup clamps
-                // r to the top but not the sun's cosine, a form this one does not follow.
-                let y = if h[n] < self.thickness { y[n] } else { f64::NAN };
+                // A node above the top (a 1 m ray from a viewer there; not a ray's end at the
+                // top, to rounding): the f64 lookup clamps r to the top but not the sun's
+                // cosine, a form this one does not follow.
+                let y = if q64[n] <= self.above_top_q { y[n] } else { f64::NAN };
                 let tau = self.sun_optical_depth(luts, optical_depth, x_mu[n], x_rem[n], y, || {
                     let t = t_low + lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
                     let rt = crate::geometry::radius_along_ray(r, mu, t).max(bottom);
@@ -347,16 +351,6 @@ impl SunModel {
                 for c in 0..3 {
                     sun[c][n] = tau[c];
                 }
-            }
-        }
-        if std::env::var("SUN_DEBUG").is_ok() {
-            for n in 0..NODES {
-                let t = t_low + lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
-                let rt = crate::geometry::radius_along_ray(r, mu, t).max(bottom);
-                let mut_ = crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, rt);
-                let want = crate::normalization::model_sun_optical_depth(&|r, mu| luts.optical_depth_to_top(r, mu), rt, mut_, bottom);
-                let vis = crate::geometry::sun_visible_fraction(rt, mut_, bottom, self.sun_angular_radius);
-                eprintln!("node {n} t {t} sun {:?} want {:?} vis {} want {} h {} want {}", [sun[0][n], sun[1][n], sun[2][n]], want, visible[n], vis, h[n], crate::geometry::altitude_along_ray(r, mu, t, bottom));
             }
         }
         // dm/dx per node (absolute, for the columns) and the exponent of its density relative
@@ -412,40 +406,53 @@ impl SunModel {
                 tau[c][n] = (self.depth[0][c] * column[0][n] + self.depth[1][c] * column[1][n]) as f64 + sun[c][n];
             }
         }
+        // Laid out as 6 rows of 16 lanes (table k, channel c: row 3k + c), each step over all
+        // of them (vector loops; the maxima and sums as trees).
+        let mut weight = [[0.0f32; NODES]; 2];
+        let mut x = [[0.0f64; NODES]; 6];
         for k in 0..kinds {
-            let mut weight = [0.0f32; NODES];
             for n in 0..NODES {
-                weight[n] = NODE_SIMPSON[n] * dt_dx[n] * self.inv_columns[k];
+                weight[k][n] = NODE_SIMPSON[n] * dt_dx[n] * self.inv_columns[k];
             }
             for c in 0..3 {
-                let mut x = [0.0f64; NODES];
-                let mut largest = f64::NEG_INFINITY;
                 for n in 0..NODES {
-                    x[n] = if weight[n] > 0.0 { density_exponent[k][n] as f64 - tau[c][n] } else { f64::NEG_INFINITY };
-                    largest = largest.max(x[n]);
+                    let e = density_exponent[k][n] as f64 - tau[c][n];
+                    // Zero-weight nodes (a side of length 0) must not set the scale.
+                    x[3 * k + c][n] = if weight[k][n] > 0.0 { e } else { -1e30 };
                 }
-                if largest == f64::NEG_INFINITY {
-                    continue;
-                }
-                let mut exponent = [0.0f32; NODES];
+            }
+        }
+        let largest: [f64; 6] = std::array::from_fn(|i| max16(&x[i]));
+        let mut exponent = [0.0f32; 6 * NODES];
+        for i in 0..6 {
+            for n in 0..NODES {
+                exponent[i * NODES + n] = (x[i][n] - largest[i]) as f32;
+            }
+        }
+        let terms = crate::sky_f32::exp_lanes(exponent);
+        for k in 0..kinds {
+            let mut lit = [0.0f32; 4];
+            let mut whole = [0.0f32; 4];
+            for c in 0..3 {
+                let mut w = [0.0f32; NODES];
+                let mut v = [0.0f32; NODES];
                 for n in 0..NODES {
-                    exponent[n] = (x[n] - largest) as f32;
+                    w[n] = weight[k][n] * terms[(3 * k + c) * NODES + n];
+                    v[n] = visible[n] * w[n];
                 }
-                let terms = crate::sky_f32::exp_lanes(exponent);
-                let (mut lit, mut whole) = (0.0f32, 0.0f32);
-                for n in 0..NODES {
-                    let w = weight[n] * terms[n];
-                    whole += w;
-                    lit += visible[n] * w;
-                }
-                // Merge with the earlier pieces by the larger scale.
-                let old = sums.scale[k][c];
-                let new = old.max(largest);
-                let (f_old, f_new) = (crate::sky_f32::exp_f32((old - new) as f32), crate::sky_f32::exp_f32((largest - new) as f32));
-                let f_old = if old == f64::NEG_INFINITY { 0.0 } else { f_old };
-                sums.lit[k][c] = sums.lit[k][c] * f_old + lit * f_new;
-                sums.whole[k][c] = sums.whole[k][c] * f_old + whole * f_new;
-                sums.scale[k][c] = new;
+                whole[c] = sum16(w);
+                lit[c] = sum16(v);
+            }
+            // Merge with the earlier pieces by the larger scale (the first piece: scale −∞,
+            // sums 0).
+            let old = sums.scale[k];
+            let new: [f64; 3] = std::array::from_fn(|c| old[c].max(largest[3 * k + c]));
+            let f_old = crate::sky_f32::exp4([0, 1, 2, 2].map(|c| (old[c] - new[c]).max(-1e30) as f32));
+            let f_new = crate::sky_f32::exp4([0, 1, 2, 2].map(|c| (largest[3 * k + c] - new[c]) as f32));
+            for c in 0..3 {
+                sums.lit[k][c] = sums.lit[k][c] * f_old[c] + lit[c] * f_new[c];
+                sums.whole[k][c] = sums.whole[k][c] * f_old[c] + whole[c] * f_new[c];
+                sums.scale[k][c] = new[c];
             }
         }
         m
@@ -512,4 +519,27 @@ pub fn debug_sun_model_norm(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, le
     let n = model.norm(luts, &pairs, r, mu, mu_s, nu, length);
     let f = |k: usize| std::array::from_fn(|c| n.m[k][c] as f64 * n.half_scale[k][c] as f64 * n.half_scale[k][c] as f64);
     (f(0), f(1))
+}
+
+/// The largest of 16 values (a tree of comparisons: vector maxima; no NaN among them).
+#[inline(always)]
+fn max16(x: &[f64; NODES]) -> f64 {
+    let mut a = *x;
+    for width in [8, 4, 2, 1] {
+        for i in 0..width {
+            a[i] = if a[i + width] > a[i] { a[i + width] } else { a[i] };
+        }
+    }
+    a[0]
+}
+
+/// The sum of 16 values, pairwise (vector adds).
+#[inline(always)]
+fn sum16(mut a: [f32; NODES]) -> f32 {
+    for width in [8, 4, 2, 1] {
+        for i in 0..width {
+            a[i] += a[i + width];
+        }
+    }
+    a[0]
 }
