@@ -54,7 +54,7 @@ pub use model::sun;
 pub use model::sun_disk;
 pub use sample::sky;
 use sample::sky_f32;
-pub use sample::sky_f32_sun_model;
+use sample::sky_f32_sun_model;
 #[cfg(feature = "gpu")]
 pub use gpu::render;
 #[cfg(feature = "gpu")]

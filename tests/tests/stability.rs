@@ -294,6 +294,41 @@ proptest! {
     }
 }
 
+/// The hot path against the f64 path within [`hot_path_close`]'s bound on a fixed grid of every
+/// atmosphere's small bake and the committed Earth set: heights from the ground to space (with
+/// extra rows near the ground and the top, where the sun-attenuated model's grazing sunlight
+/// and 1 m rays are most sensitive), views over the sphere, suns from the zenith through the
+/// twilight band to below the covered range, 5 azimuths. The sets with the sun-attenuated
+/// model (the default encoding) take its f32 twin (`runtime/src/sample/sky_f32_sun_model.rs`).
+#[test]
+fn hot_path_matches_the_f64_path_on_a_grid() {
+    let mut skies: Vec<(String, Sky)> = baked().iter().map(|(name, luts)| (name.to_string(), Sky::new(luts.clone()))).collect();
+    skies.push(("committed earth".into(), Sky::earth()));
+    let mut lit = 0;
+    for (name, sky) in &skies {
+        let a = sky.atmosphere();
+        let top = (a.top_radius - a.bottom_radius) as f32;
+        for height in [0.0, 1.0, 10.0, 300.0, 2000.0, 10_000.0, 0.3 * top, 0.6 * top, 0.85 * top, 0.95 * top, 0.99 * top, top, 10.0 * top] {
+            for i in 0..21 {
+                let mu = -1.0 + 2.0 * i as f64 / 20.0;
+                for j in 0..25 {
+                    let mu_s = if j < 12 { -0.2 + 0.25 * j as f64 / 12.0 } else { 0.05 + 0.95 * (j - 12) as f64 / 12.0 };
+                    for k in 0..5 {
+                        let view_az = 0.7 * (i + j) as f64;
+                        let view = direction(mu, view_az);
+                        let sun = direction(mu_s, view_az + PI * k as f64 / 4.0);
+                        let full = sky.sample(height, view, sun, None);
+                        let what = format!("{name}: h {height} view {view} sun {sun}");
+                        hot_path_close(&what, sky.sky_radiance(height, view, sun), full.radiance).unwrap();
+                        lit += (full.radiance[1] > 1e-30) as usize;
+                    }
+                }
+            }
+        }
+    }
+    assert!(lit > 100_000, "{lit} lit rays");
+}
+
 /// The hot path on a set with multiple scattering (orders ≥ 2 added to the single
 /// scattering): equal to the f64 path within [`hot_path_close`]'s bound over a grid of
 /// heights (ground to space), views and suns (day, sunset, twilight, below the covered range).

@@ -9,6 +9,6 @@ pub mod frame;
 pub mod render_cpu;
 pub mod sky;
 pub(crate) mod sky_f32;
-pub mod sky_f32_sun_model;
+pub(crate) mod sky_f32_sun_model;
 pub mod sky_view;
 pub mod view;

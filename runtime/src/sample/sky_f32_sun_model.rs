@@ -504,23 +504,6 @@ impl SunModel {
     }
 }
 
-/// Scratch: the f32 model's N as f64 (Rayleigh, Mie).
-#[doc(hidden)]
-pub fn debug_sun_model_norm(luts: &Luts, r: f64, mu: f64, mu_s: f64, nu: f64, length: f64) -> ([f64; 3], [f64; 3]) {
-    let model = SunModel::new(luts);
-    let w = luts.sizes.optical_depth_mu as usize;
-    let t = &luts.optical_depth;
-    let pairs: Vec<[f32; 8]> = (0..t.len())
-        .map(|i| {
-            let (a, b) = (t[i], t[if (i + 1) % w == 0 { i } else { i + 1 }]);
-            [a[0], a[1], a[2], 0.0, b[0], b[1], b[2], 0.0]
-        })
-        .collect();
-    let n = model.norm(luts, &pairs, r, mu, mu_s, nu, length);
-    let f = |k: usize| std::array::from_fn(|c| n.m[k][c] as f64 * n.half_scale[k][c] as f64 * n.half_scale[k][c] as f64);
-    (f(0), f(1))
-}
-
 /// The largest of 16 values (a tree of comparisons: vector maxima; no NaN among them).
 #[inline(always)]
 fn max16(x: &[f64; NODES]) -> f64 {
