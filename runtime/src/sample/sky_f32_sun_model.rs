@@ -263,7 +263,7 @@ impl SunModel {
             p64[n] = p_low64 + s * nu;
             rho64[n] = q64[n].sqrt();
         }
-        let mut rho = [0.0f32; NODES];
+        let rho: [f32; NODES] = std::array::from_fn(|n| rho64[n] as f32);
         let mut r_t = [0.0f32; NODES];
         let mut h = [0.0f32; NODES];
         let mut dh = [0.0f32; NODES];
@@ -274,7 +274,6 @@ impl SunModel {
             let q = q_low + rise;
             let qc = if q > 0.0 { q } else { 0.0 };
             r_t[n] = (self.bottom_squared32 + qc).sqrt();
-            rho[n] = rho64[n] as f32;
             h[n] = q / (r_t[n] + self.bottom32);
             let rise = if rise > 0.0 { rise } else { 0.0 };
             dh[n] = rise / (r_t[n] + self.bottom32) * (1.0 - q_over / (r_t[n] + r_low32));
@@ -308,9 +307,18 @@ impl SunModel {
         if self.sun_attenuation {
             // The μ coordinate x and 1 − x (the latter exact near the horizon column, where τ
             // is steepest in x: 10² per unit for grazing sunlight).
+            // G = q − p² (p raised to the horizon's −ρ) and the row coordinate, from f64 (a
+            // loop of its own: f64 lanes).
+            let mut g = [0.0f32; NODES];
+            let mut y = [0.0f64; NODES];
+            for n in 0..NODES {
+                let pm64 = p64[n].max(-rho64[n]);
+                g[n] = (q64[n] - pm64 * pm64) as f32;
+                y[n] = (rho64[n] * self.rows_scale64).clamp(0.0, (self.rows - 1) as f64);
+            }
+            // f32 lanes from here, branch-free (selects: the loop vectorizes).
             let mut x_mu = [0.0f32; NODES];
             let mut x_rem = [0.0f32; NODES];
-            let mut y = [0.0f64; NODES];
             for n in 0..NODES {
                 let hc = h[n].clamp(0.0, self.thickness);
                 // r_t μ_t, raised to the horizon's −ρ.
@@ -319,37 +327,37 @@ impl SunModel {
                 let big_a = d_min * (self.top32 + r_t[n]);
                 let s = (big_a + pm * pm).sqrt();
                 let range = rho[n] + self.horizon_length32 - d_min;
+                let inv_range = if range > 0.0 { 1.0 / range } else { 0.0 };
                 // d_max − d = (ρ + p) + (H − s) with H − s = G/(H + s) (d_max = ρ + H,
-                // s² = H² − q + p²), G = q − p² from f64; for p < 0, ρ + p = G/(ρ − p).
-                let pm64 = p64[n].max(-rho64[n]);
-                let g = (q64[n] - pm64 * pm64) as f32;
-                let near = if pm > 0.0 { rho[n] + pm } else if rho[n] - pm > 0.0 { g / (rho[n] - pm) } else { 0.0 };
-                let gap = near + g / (self.horizon_length32 + s);
-                let (x, rem) = if !(range > 0.0) {
-                    (0.0, 1.0)
-                } else {
-                    let rem = (gap / range).clamp(0.0, 1.0);
-                    // Up from the node, far from the horizon: d = A/(p + s), no cancellation.
-                    let x = if pm > 0.0 { ((big_a / (pm + s) - d_min) / range).clamp(0.0, 1.0) } else { 1.0 - rem };
-                    (x, rem)
-                };
-                x_mu[n] = x;
-                x_rem[n] = rem;
-                y[n] = (rho64[n] * self.rows_scale64).clamp(0.0, (self.rows - 1) as f64);
+                // s² = H² − q + p²); for p < 0, ρ + p = G/(ρ − p).
+                let below = rho[n] - pm;
+                let near = if pm > 0.0 { rho[n] + pm } else if below > 0.0 { g[n] / below } else { 0.0 };
+                let gap = near + g[n] / (self.horizon_length32 + s);
+                let rem = (gap * inv_range).clamp(0.0, 1.0);
+                // Up from the node, far from the horizon: d = A/(p + s), no cancellation.
+                let up = ((big_a / (pm + s) - d_min) * inv_range).clamp(0.0, 1.0);
+                let x = if pm > 0.0 { up } else { 1.0 - rem };
+                x_mu[n] = if range > 0.0 { x } else { 0.0 };
+                x_rem[n] = if range > 0.0 { rem } else { 1.0 };
             }
+            // A node above the top (a 1 m ray from a viewer there; not a ray's end at the
+            // top, to rounding): the f64 lookup clamps r to the top but not the sun's cosine,
+            // a form this one does not follow.
             for n in 0..NODES {
-                // A node above the top (a 1 m ray from a viewer there; not a ray's end at the
-                // top, to rounding): the f64 lookup clamps r to the top but not the sun's
-                // cosine, a form this one does not follow.
-                let y = if q64[n] <= self.above_top_q { y[n] } else { f64::NAN };
-                let tau = self.sun_optical_depth(luts, optical_depth, x_mu[n], x_rem[n], y, || {
+                if q64[n] > self.above_top_q {
+                    y[n] = f64::NAN;
+                }
+            }
+            let exact = self.sun_optical_depths(optical_depth, &x_mu, &x_rem, &y, &mut sun);
+            if exact != 0 {
+                for n in (0..NODES).filter(|n| exact & (1 << n) != 0) {
                     let t = t_low + lengths[(n >= SIDE) as usize] * NODE_SIGMA64[n];
                     let rt = crate::geometry::radius_along_ray(r, mu, t).max(bottom);
-                    let mut_ = crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, rt);
-                    crate::normalization::model_sun_optical_depth(&|r, mu| luts.optical_depth_to_top(r, mu), rt, mut_, bottom)
-                });
-                for c in 0..3 {
-                    sun[c][n] = tau[c];
+                    let mu_t = crate::geometry::sun_mu_along_ray(r, mu_s, nu, t, rt);
+                    let tau = crate::normalization::model_sun_optical_depth(&|r, mu| luts.optical_depth_to_top(r, mu), rt, mu_t, bottom);
+                    for c in 0..3 {
+                        sun[c][n] = tau[c];
+                    }
                 }
             }
         }
@@ -458,49 +466,65 @@ impl SunModel {
         m
     }
 
-    /// τ to the top at the optical-depth table's μ unit coordinate `x_mu` (`x_rem` = 1 − it,
-    /// exact where small) and row coordinate `y` (`HotPath::optical_depth_at`'s blend), or
-    /// `exact()` where `y` is within 10⁻⁹ of a half-integer (where the quadratic's rows change:
-    /// both paths then pick the same) or NaN.
+    /// τ to the top at each node's optical-depth table μ unit coordinate `x_mu` (`x_rem` =
+    /// 1 − it, exact where small) and row coordinate `y`, into `sun` (`HotPath::optical_depth_at`'s
+    /// blend, summed in f64 as the f64 path sums: τ reaches 10² along grazing sunlight).
+    /// Returns the nodes (bit n) left for the f64 lookup: `y` within 10⁻⁹ of a half-integer,
+    /// where the quadratic's rows change (both paths then pick the same), or NaN.
     #[inline(always)]
-    fn sun_optical_depth(&self, _luts: &Luts, table: &[[f32; 8]], x_mu: f32, x_rem: f32, y: f64, exact: impl FnOnce() -> [f64; 3]) -> [f64; 3] {
+    fn sun_optical_depths(&self, table: &[[f32; 8]], x_mu: &[f32; NODES], x_rem: &[f32; NODES], y: &[f64; NODES], sun: &mut [[f64; NODES]; 3]) -> u32 {
         let (w, h) = (self.width, self.rows);
         if h < 3 || w < 2 {
-            return exact();
+            return (1 << NODES) - 1;
         }
-        let j = ((y + 0.5) as i32 as usize).clamp(1, h - 2);
-        let t = y - j as f64;
-        if y.is_nan() || ((t.abs() - 0.5).abs() < 1e-9 && y > 0.5 && y < (h - 1) as f64 - 0.5) {
-            return exact();
+        // Indices and weights, lane by lane (vector loops, selects instead of branches).
+        let mut base = [0usize; NODES];
+        let mut weight = [[0.0f32; NODES]; 6];
+        let mut exact = 0u32;
+        let mut row = [0i32; NODES];
+        let mut t = [0.0f32; NODES];
+        for n in 0..NODES {
+            let yn = y[n];
+            let j = ((yn + 0.5) as i32).clamp(1, h as i32 - 2);
+            let tn = yn - j as f64;
+            let odd = yn.is_nan() || ((tn.abs() - 0.5).abs() < 1e-9 && yn > 0.5 && yn < (h - 1) as f64 - 0.5);
+            exact |= (odd as u32) << n;
+            row[n] = j;
+            t[n] = if yn.is_nan() { 0.0 } else { tn as f32 };
         }
-        let t = t as f32;
-        let wy = [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)];
-        // The pair (i0, i0 + 1) and the weight of each, the smaller one from the nearer end
-        // of the axis (1 − f rounded from f would keep only f's digits above 2⁻²⁴).
-        let (i0, wa, wb) = if x_rem < 0.5 {
-            let c = x_rem * (w - 1) as f32;
-            let k = (c as i32 as usize).min(w - 2);
-            let g = c - k as f32; // towards i0 = w − 2 − k
-            (w - 2 - k, g, 1.0 - g)
-        } else {
-            let c = x_mu * (w - 1) as f32;
-            let i0 = (c as i32 as usize).min(w - 2);
-            let f = c - i0 as f32;
-            (i0, 1.0 - f, f)
-        };
-        // Summed in f64 (as the f64 path sums): τ reaches 10² along grazing sunlight.
-        let mut sum = [0.0f64; 8];
-        for k in 0..3 {
-            // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
-            let pair = &table[(j - 1 + k) * w + i0];
-            let (wa, wb) = ((wa * wy[k]) as f64, (wb * wy[k]) as f64);
-            for l in 0..4 {
-                sum[l] += wa * pair[l] as f64;
-                sum[4 + l] += wb * pair[4 + l] as f64;
+        for n in 0..NODES {
+            let t = t[n];
+            let wy = [0.5 * t * (t - 1.0), 1.0 - t * t, 0.5 * t * (t + 1.0)];
+            // The pair (i0, i0 + 1) and the weight of each, the smaller one from the nearer
+            // end of the axis (1 − f rounded from f would keep only f's digits above 2⁻²⁴).
+            let from_end = x_rem[n] < 0.5;
+            let c = if from_end { x_rem[n] } else { x_mu[n] } * (w - 1) as f32;
+            let k = (c as i32).min(w as i32 - 2);
+            let g = c - k as f32;
+            let i0 = if from_end { w as i32 - 2 - k } else { k };
+            let (wa, wb) = if from_end { (g, 1.0 - g) } else { (1.0 - g, g) };
+            base[n] = ((row[n] - 1) * w as i32 + i0) as usize;
+            for r in 0..3 {
+                weight[2 * r][n] = wa * wy[r];
+                weight[2 * r + 1][n] = wb * wy[r];
             }
         }
-        let tau: [f64; 3] = std::array::from_fn(|c| (sum[c] + sum[4 + c]).max(0.0));
-        tau
+        for n in 0..NODES {
+            let mut sum = [0.0f64; 8];
+            for r in 0..3 {
+                // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
+                let pair = &table[base[n] + r * w];
+                let (wa, wb) = (weight[2 * r][n] as f64, weight[2 * r + 1][n] as f64);
+                for l in 0..4 {
+                    sum[l] += wa * pair[l] as f64;
+                    sum[4 + l] += wb * pair[4 + l] as f64;
+                }
+            }
+            for c in 0..3 {
+                sun[c][n] = (sum[c] + sum[4 + c]).max(0.0);
+            }
+        }
+        exact
     }
 }
 
