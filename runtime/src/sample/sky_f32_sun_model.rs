@@ -29,6 +29,7 @@
 //! lookup itself (`Luts::optical_depth_to_top`), so both paths pick the same rows.
 
 use crate::lut::Luts;
+use glam::Vec4;
 use crate::mapping::{model_scale_height, Planet};
 use crate::normalization::{model_mie_scale_height, shadow_cone_interval, MIN_RAY_LENGTH, MIN_SHADOW_FRACTION, MODEL_SUN_INTERVALS};
 
@@ -72,6 +73,46 @@ const fn node_table(which: u32) -> [f32; NODES] {
             }
         };
         n += 1;
+    }
+    out
+}
+
+/// Simpson's cumulative rule over one side's 9 nodes (Δx = 1/8) as weights: the column at
+/// node i is the column at node 0 plus Σⱼ `SIMPSON_PREFIX[i][j]`·(dm/dx)ⱼ — the f64 model's
+/// recurrence (pairs of intervals, the one-interval form Δx/12·(5f₀ + 8f₁ − f₂) at odd nodes)
+/// written out.
+const SIMPSON_PREFIX: [[f32; SIDE + 1]; SIDE + 1] = simpson_prefix();
+
+const fn simpson_prefix() -> [[f32; SIDE + 1]; SIDE + 1] {
+    let dx = 1.0 / SIDE as f64;
+    let mut at = [[0.0f64; SIDE + 1]; SIDE + 1];
+    let mut i = 1;
+    while i <= SIDE {
+        let mut j = 0;
+        while j <= SIDE {
+            at[i][j] = if i % 2 == 1 { at[i - 1][j] } else { at[i - 2][j] };
+            j += 1;
+        }
+        if i % 2 == 1 {
+            at[i][i - 1] += dx / 12.0 * 5.0;
+            at[i][i] += dx / 12.0 * 8.0;
+            at[i][i + 1] -= dx / 12.0;
+        } else {
+            at[i][i - 2] += dx / 3.0;
+            at[i][i - 1] += dx / 3.0 * 4.0;
+            at[i][i] += dx / 3.0;
+        }
+        i += 1;
+    }
+    let mut out = [[0.0f32; SIDE + 1]; SIDE + 1];
+    let mut i = 0;
+    while i <= SIDE {
+        let mut j = 0;
+        while j <= SIDE {
+            out[i][j] = at[i][j] as f32;
+            j += 1;
+        }
+        i += 1;
     }
     out
 }
@@ -214,8 +255,12 @@ impl SunModel {
         let mut norm = SunModelNorm { m: [[0.0; 3]; 2], half_scale: [[0.0; 3]; 2] };
         for k in 0..2 {
             let kk = if self.mie { k } else { 0 };
-            let x: [f64; 4] = [0, 1, 2, 2].map(|c| 0.5 * (sums.scale[kk][c].max(-1e30) - h_ref * self.inv_heights[kk]));
-            let x32 = x.map(|x| x as f32);
+            let mut x = [0.0f64; 4];
+            let mut x32 = [0.0f32; 4];
+            for c in 0..3 {
+                x[c] = 0.5 * (sums.scale[kk][c].max(-1e30) - h_ref * self.inv_heights[kk]);
+                x32[c] = x[c] as f32;
+            }
             let half = crate::sky_f32::exp4(x32);
             for c in 0..3 {
                 let lit = sums.lit[kk][c].max(MIN_SHADOW_FRACTION as f32 * sums.whole[kk][c]);
@@ -378,31 +423,30 @@ impl SunModel {
             }
         }
         // The columns at each node by Simpson's rule over node pairs (the f64 model's
-        // accumulation; dm/dx = 0 at the lowest point).
+        // accumulation; dm/dx = 0 at the lowest point), as fixed weights of the dm/dx values
+        // ([`simpson_prefix`]): vector multiply-adds.
         let mut column = [[0.0f32; NODES]; 2];
         let mut m = m_a;
         for k in 0..kinds {
-            for side in 0..2 {
-                let mut f = [0.0f32; SIDE + 1];
-                for i in 0..=SIDE {
-                    f[i] = if side == 0 { if i < SIDE { dm[k][i] } else { 0.0 } } else if i > 0 { dm[k][SIDE + i - 1] } else { 0.0 };
-                }
-                let dx = 1.0 / SIDE as f32;
-                let mut at = [0.0f32; SIDE + 1];
-                at[0] = m[k];
-                for i in 1..=SIDE {
-                    at[i] = if i % 2 == 1 {
-                        at[i - 1] + dx / 12.0 * (5.0 * f[i - 1] + 8.0 * f[i] - f[i + 1])
-                    } else {
-                        at[i - 2] + dx / 3.0 * (f[i - 2] + 4.0 * f[i - 1] + f[i])
-                    };
-                }
+            let mut before = [m[k]; SIDE];
+            let mut middle = m[k];
+            for j in 0..SIDE {
                 for i in 0..SIDE {
-                    let (node, j) = if side == 0 { (i, i) } else { (SIDE + i, i + 1) };
-                    column[k][node] = at[j];
+                    before[i] += SIMPSON_PREFIX[i][j] * dm[k][j];
                 }
-                m[k] = at[SIDE];
+                middle += SIMPSON_PREFIX[SIDE][j] * dm[k][j];
             }
+            let mut after = [middle; SIDE];
+            let mut end = middle;
+            for j in 1..=SIDE {
+                for i in 0..SIDE {
+                    after[i] += SIMPSON_PREFIX[i + 1][j] * dm[k][SIDE + j - 1];
+                }
+                end += SIMPSON_PREFIX[SIDE][j] * dm[k][SIDE + j - 1];
+            }
+            column[k][..SIDE].copy_from_slice(&before);
+            column[k][SIDE..].copy_from_slice(&after);
+            m[k] = end;
         }
         // Per table and channel: E = −(h − h_ref)/H − τ, the sums scaled by the piece's
         // largest e^{E}. E in f64 (τ reaches 10² in grazing sunlight, where f32's rounding
@@ -455,8 +499,13 @@ impl SunModel {
             // sums 0).
             let old = sums.scale[k];
             let new: [f64; 3] = std::array::from_fn(|c| old[c].max(largest[3 * k + c]));
-            let f_old = crate::sky_f32::exp4([0, 1, 2, 2].map(|c| (old[c] - new[c]).max(-1e30) as f32));
-            let f_new = crate::sky_f32::exp4([0, 1, 2, 2].map(|c| (largest[3 * k + c] - new[c]) as f32));
+            let mut arg = [0.0f32; 8];
+            for c in 0..3 {
+                arg[c] = (old[c] - new[c]).max(-1e30) as f32;
+                arg[4 + c] = (largest[3 * k + c] - new[c]) as f32;
+            }
+            let f = crate::sky_f32::exp_lanes(arg);
+            let (f_old, f_new) = ([f[0], f[1], f[2]], [f[4], f[5], f[6]]);
             for c in 0..3 {
                 sums.lit[k][c] = sums.lit[k][c] * f_old[c] + lit[c] * f_new[c];
                 sums.whole[k][c] = sums.whole[k][c] * f_old[c] + whole[c] * f_new[c];
@@ -510,18 +559,21 @@ impl SunModel {
             }
         }
         for n in 0..NODES {
-            let mut sum = [0.0f64; 8];
+            // τ = v₀ + Σ wᵢ(vᵢ − v₀), v₀ the first texel: the weights sum to 1, so the f32 sum
+            // carries only the texels' differences (its rounding ~2⁻²⁴ of them, where a sum of
+            // the values would round ~2⁻²⁴ of τ, 10² along grazing sunlight), and v₀ is added
+            // in f64.
+            let first = &table[base[n]];
+            let v0 = Vec4::from_slice(&first[..4]);
+            let mut sum = Vec4::ZERO;
             for r in 0..3 {
                 // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
                 let pair = &table[base[n] + r * w];
-                let (wa, wb) = (weight[2 * r][n] as f64, weight[2 * r + 1][n] as f64);
-                for l in 0..4 {
-                    sum[l] += wa * pair[l] as f64;
-                    sum[4 + l] += wb * pair[4 + l] as f64;
-                }
+                sum += (Vec4::from_slice(&pair[..4]) - v0) * weight[2 * r][n];
+                sum += (Vec4::from_slice(&pair[4..]) - v0) * weight[2 * r + 1][n];
             }
             for c in 0..3 {
-                sun[c][n] = (sum[c] + sum[4 + c]).max(0.0);
+                sun[c][n] = (v0[c] as f64 + sum[c] as f64).max(0.0);
             }
         }
         exact
