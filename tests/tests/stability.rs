@@ -305,6 +305,7 @@ fn hot_path_matches_the_f64_path_on_a_grid() {
     let mut skies: Vec<(String, Sky)> = baked().iter().map(|(name, luts)| (name.to_string(), Sky::new(luts.clone()))).collect();
     skies.push(("committed earth".into(), Sky::earth()));
     let mut lit = 0;
+    let mut worst = (0.0f64, String::new());
     for (name, sky) in &skies {
         let a = sky.atmosphere();
         let top = (a.top_radius - a.bottom_radius) as f32;
@@ -319,13 +320,24 @@ fn hot_path_matches_the_f64_path_on_a_grid() {
                         let sun = direction(mu_s, view_az + PI * k as f64 / 4.0);
                         let full = sky.sample(height, view, sun, None);
                         let what = format!("{name}: h {height} view {view} sun {sun}");
-                        hot_path_close(&what, sky.sky_radiance(height, view, sun), full.radiance).unwrap();
+                        let fast = sky.sky_radiance(height, view, sun);
+                        hot_path_close(&what, fast, full.radiance).unwrap();
                         lit += (full.radiance[1] > 1e-30) as usize;
+                        for c in 0..3 {
+                            let want = full.radiance[c] as f32 as f64;
+                            if want > 1e-25 {
+                                let e = (fast[c] as f64 - want).abs() / want;
+                                if e > worst.0 {
+                                    worst = (e, what.clone());
+                                }
+                            }
+                        }
                     }
                 }
             }
         }
     }
+    println!("worst relative difference {:.2e} at {}", worst.0, worst.1);
     assert!(lit > 100_000, "{lit} lit rays");
 }
 

@@ -22,10 +22,13 @@
 //!   geometric sun-axis blend and every exponential (Cephes-style polynomials, [`exp_f32`],
 //!   [`ln_f32`], [`exp_m1_f32`], within a few ulp of the correctly rounded values, tested
 //!   below; the 4-lane ones in SSE2 vectors on x86_64, [`exp4`]).
-//! - Rays that the planet's shadow cuts (a set with the shadow model, part of the ray behind
-//!   the terminator: only with the sun low) evaluate the normalization with the f64
-//!   [`inscatter_normalization`] itself; tables with the study-only linear parameterization go
-//!   through the f64 path whole.
+//! - Sets with the sun-attenuated normalization model (`InscatterEncoding::sun_model`, the
+//!   default tables' encoding) evaluate it in f32 for every ray, the Earth's shadow included
+//!   (`sky_f32_sun_model.rs`: its 16 weighted nodes per piece as vector lanes, N kept as
+//!   scaled factors because it spans more than f32's range). On sets without it, rays that
+//!   the planet's shadow cuts (part of the ray behind the terminator: only with the sun low)
+//!   evaluate the normalization with the f64 [`inscatter_normalization`] itself; tables with
+//!   the study-only linear parameterization go through the f64 path whole.
 //!
 //! The results equal the f64 path's to ≤ 10⁻⁵ relative over the stability suite's domain
 //! (`tests/tests/stability.rs`, `hot_path_matches_the_f64_path`, states the bound); `baker/benches/cpu_api.rs`
@@ -740,9 +743,9 @@ impl HotPath {
         ([blended[0], blended[1], blended[2]], [blended[4], blended[5], blended[6]])
     }
 
-    /// The normalization model N of the ray (`normalization::inscatter_normalization`): in f32
-    /// for a wholly sunlit ray (one piece), else by the f64 model (a set with the
-    /// sun-attenuated model never gets here).
+    /// The normalization model N of the ray (`normalization::inscatter_normalization`): the
+    /// sun-attenuated model's f32 twin on sets with it; else in f32 for a wholly sunlit ray
+    /// (one piece), by the f64 model for the rest.
     #[inline(always)]
     /// Returns the Rayleigh and the Mie table's N.
     fn normalization(&self, luts: &Luts, viewer: &Viewer, mu: f64, nu: f64, hits_ground: bool, length: f64) -> Normalization {

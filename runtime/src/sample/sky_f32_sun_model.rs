@@ -19,14 +19,27 @@
 //! the three factors applied to the decoded value one at a time ([`SunModelNorm::decode`]),
 //! so nothing under- or overflows before the result itself would.
 //!
-//! **Precision.** The altitudes come from r² − R² written as q* + σ(e + σ) around the piece's
-//! lowest point (as `sky_f32::sunlit_model_column`), the table's μ coordinate from
-//! top² − r² = (top − r)(top + r) and a conjugate form of the distance to the top, the visible
-//! fraction's argument (r·μs + t·ν + ρ(t))/(2Rα) in f64 for rays the shadow cuts (the sum
-//! cancels near the terminator). The optical-depth table's rows are interpolated
-//! quadratically over the three nearest, whose choice jumps where the row coordinate crosses
-//! a half-integer: a node within 10⁻³ of such a crossing reads its sunlight through the f64
-//! lookup itself (`Luts::optical_depth_to_top`), so both paths pick the same rows.
+//! **Precision** (10⁻⁵ relative of the f64 model is the bound the hot path states; N alone
+//! stays within ~6·10⁻⁶ over a grid of every test atmosphere, ~3·10⁻⁶ on Earth's). What f32
+//! cannot hold is done in f64, per node without a square root but ρ's: r² − R² = q* + σ(e + σ)
+//! around the piece's lowest point, r·μs + t·ν, ρ = √q, G = q − p² (the sun ray's
+//! r² sin² θ − R²), because
+//! - the visible fraction's argument (p + ρ)/(2Rα) + ½ cancels near the terminator, and at the
+//!   umbra's edge (the smoothstep ~ 3x²) needs x to its own relative precision;
+//! - the optical-depth table's τ is steepest near its horizon column (10² per unit of its μ
+//!   coordinate for grazing sunlight): the coordinate's distance to that column,
+//!   (d_max − d)/(d_max − d_min) = (G/(ρ − p) + G/(H + s))/(d_max − d_min), is formed from G
+//!   and the texel weights from that side, so the small weight keeps its digits; the rows'
+//!   coordinate ρ·(n − 1)/H in f64 (its rounding times ∂τ/∂ρ would be 10⁻⁵ high up);
+//! - τ reaches 10² along grazing sunlight: the texels are summed as f32 differences from the
+//!   first one, which is added in f64, and the exponents E are f64 until only their
+//!   differences from the largest are left.
+//!
+//! The rest is f32 (altitudes from q, as `sky_f32::sunlit_model_column`; the densities, the
+//! view ray's columns by Simpson's cumulative weights, the exponentials). The quadratic rows
+//! change where the row coordinate crosses a half-integer: a node within 10⁻⁹ of one, or above
+//! the top (a 1 m ray from a viewer there, which the f64 lookup clamps differently), reads its
+//! sunlight through the f64 lookup itself (`Luts::optical_depth_to_top`).
 
 use crate::lut::Luts;
 use glam::Vec4;
