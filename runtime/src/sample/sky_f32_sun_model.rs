@@ -540,7 +540,7 @@ impl SunModel {
             return (1 << NODES) - 1;
         }
         // Indices and weights, lane by lane (vector loops, selects instead of branches).
-        let mut base = [0usize; NODES];
+        let mut base = [0i32; NODES];
         let mut weight = [[0.0f32; NODES]; 6];
         let mut exact = 0u32;
         let mut row = [0i32; NODES];
@@ -565,28 +565,35 @@ impl SunModel {
             let g = c - k as f32;
             let i0 = if from_end { w as i32 - 2 - k } else { k };
             let (wa, wb) = if from_end { (g, 1.0 - g) } else { (1.0 - g, g) };
-            base[n] = ((row[n] - 1) * w as i32 + i0) as usize;
+            base[n] = (row[n] - 1) * w as i32 + i0;
             for r in 0..3 {
                 weight[2 * r][n] = wa * wy[r];
                 weight[2 * r + 1][n] = wb * wy[r];
             }
         }
+        let mut first = [[0.0f32; 4]; NODES];
+        let mut rest = [[0.0f32; 4]; NODES];
         for n in 0..NODES {
             // τ = v₀ + Σ wᵢ(vᵢ − v₀), v₀ the first texel: the weights sum to 1, so the f32 sum
             // carries only the texels' differences (its rounding ~2⁻²⁴ of them, where a sum of
             // the values would round ~2⁻²⁴ of τ, 10² along grazing sunlight), and v₀ is added
             // in f64.
-            let first = &table[base[n]];
-            let v0 = Vec4::from_slice(&first[..4]);
+            let base = base[n] as usize;
+            let v0 = Vec4::from_slice(&table[base][..4]);
             let mut sum = Vec4::ZERO;
             for r in 0..3 {
                 // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
-                let pair = &table[base[n] + r * w];
+                let pair = &table[base + r * w];
                 sum += (Vec4::from_slice(&pair[..4]) - v0) * weight[2 * r][n];
                 sum += (Vec4::from_slice(&pair[4..]) - v0) * weight[2 * r + 1][n];
             }
-            for c in 0..3 {
-                sun[c][n] = (v0[c] as f64 + sum[c] as f64).max(0.0);
+            first[n] = v0.to_array();
+            rest[n] = sum.to_array();
+        }
+        for c in 0..3 {
+            for n in 0..NODES {
+                let tau = first[n][c] as f64 + rest[n][c] as f64;
+                sun[c][n] = if tau > 0.0 { tau } else { 0.0 };
             }
         }
         exact
