@@ -8,13 +8,117 @@
 
 @group(1) @binding(1) var rayleigh_out: texture_storage_3d<rgba32float, write>;
 @group(1) @binding(2) var mie_out: texture_storage_3d<rgba32float, write>;
+// The view-ray profiles of pass 2a, read by pass 2b.
+@group(1) @binding(3) var<storage, read_write> view_profile: array<vec4<f32>>;
 
+// Intervals per side of a view ray's profile: samples at x = k/VIEW_PROFILE_INTERVALS with
+// t = t* ∓ L·x², as the pieces' nodes crowd. Set by the bake from
+// skylut_baker::bake::quadrature::VIEW_PROFILE_INTERVALS (pipeline constant).
+override VIEW_PROFILE_INTERVALS: u32 = 256u;
+
+// The first sample of side `side` (0: before the lowest point t*, 1: after it) of the profile of
+// the view ray of inscatter row (mu_index, r_index).
+fn view_profile_base(mu_index: u32, r_index: u32, side: u32) -> u32 {
+    return ((r_index * bake.sizes.inscatter.z + mu_index) * 2u + side) * (VIEW_PROFILE_INTERVALS + 1u);
+}
+
+// The view ray's geometry shared by both passes: its length d (floored) and its lowest point t*.
+struct ViewRay {
+    d: f32,
+    t_low: f32,
+}
+
+fn view_ray(texel: InscatterTexel) -> ViewRay {
+    var out: ViewRay;
+    out.d = max(texel.ray_length, MIN_RAY_LENGTH);
+    out.t_low = clamp(-texel.r * texel.mu, 0.0, out.d);
+    return out;
+}
+
+// dτ/dx (per channel) of the view ray's optical depth at sample x of one side of its lowest
+// point (t = t* ∓ L·x², dt/dx = 2L·x): the extinction there times the Jacobian.
+fn view_extinction_dx(texel: InscatterTexel, ray: ViewRay, side: u32, x: f32) -> vec3<f32> {
+    var length = ray.d - ray.t_low;
+    var t = ray.t_low + length * x * x;
+    if (side == 0u) {
+        length = ray.t_low;
+        t = ray.t_low - length * x * x;
+    }
+    let h = max(altitude_along_ray_from(texel.r, texel.h0, texel.mu, t, bake.atmosphere.bottom_radius), 0.0);
+    return extinction_at(bake.atmosphere, h) * 2.0 * length * x;
+}
+
+// Pass 2a: the optical depth from the viewer along each inscatter row's view ray (the same for
+// all its sun texels) at VIEW_PROFILE_INTERVALS + 1 samples per side of its lowest point,
+// integrated along the ray by Simpson's rule over the samples (the one-interval form
+// Δx/12·(5f₀ + 8f₁ − f₂) at odd samples): side 0 from the viewer (x = 1) down to t* (x = 0),
+// then side 1 from t* on. One invocation per row; twin of
+// skylut_baker::bake::quadrature::ViewProfile::new.
 @compute @workgroup_size(8, 8, 1)
-fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bake_view_profile(@builtin(global_invocation_id) id: vec3<u32>) {
     let s = bake.sizes.inscatter;
-    if (id.x >= s.x * s.y || id.y >= s.z || id.z >= s.w) {
+    if (id.x >= s.z || id.y >= s.w) {
         return;
     }
+    let texel = inscatter_texel(bake_planet(), vec3<u32>(0u, id.x, id.y), bake.sizes);
+    let ray = view_ray(texel);
+    let n = VIEW_PROFILE_INTERVALS;
+    let dx = 1.0 / f32(n);
+    var tau = vec3<f32>(0.0);
+    for (var side = 0u; side < 2u; side = side + 1u) {
+        let base = view_profile_base(id.x, id.y, side);
+        // Sample j of the walk is x = k/n with k = n − j on side 0 (walked from the viewer)
+        // and k = j on side 1.
+        var k0 = 0u;
+        if (side == 0u) {
+            k0 = n;
+        }
+        view_profile[base + k0] = vec4<f32>(tau, 0.0);
+        var f0 = view_extinction_dx(texel, ray, side, f32(k0) * dx);
+        for (var j = 1u; j < n; j = j + 2u) {
+            var k1 = j;
+            var k2 = j + 1u;
+            if (side == 0u) {
+                k1 = n - j;
+                k2 = n - j - 1u;
+            }
+            let f1 = view_extinction_dx(texel, ray, side, f32(k1) * dx);
+            let f2 = view_extinction_dx(texel, ray, side, f32(k2) * dx);
+            view_profile[base + k1] = vec4<f32>(tau + dx / 12.0 * (5.0 * f0 + 8.0 * f1 - f2), 0.0);
+            tau = tau + dx / 3.0 * (f0 + 4.0 * f1 + f2);
+            view_profile[base + k2] = vec4<f32>(tau, 0.0);
+            f0 = f2;
+        }
+    }
+}
+
+// The view ray's optical depth to distance t from its profile (linear in x between samples).
+fn view_optical_depth(mu_index: u32, r_index: u32, ray: ViewRay, t: f32) -> vec3<f32> {
+    var side = 1u;
+    var s = 0.0;
+    if (t < ray.t_low) {
+        side = 0u;
+        s = (ray.t_low - t) / ray.t_low;
+    } else if (ray.d > ray.t_low) {
+        s = (t - ray.t_low) / (ray.d - ray.t_low);
+    }
+    let x = sqrt(clamp(s, 0.0, 1.0)) * f32(VIEW_PROFILE_INTERVALS);
+    let i = min(u32(x), VIEW_PROFILE_INTERVALS - 1u);
+    let f = x - f32(i);
+    let base = view_profile_base(mu_index, r_index, side) + i;
+    return mix(view_profile[base].rgb, view_profile[base + 1u].rgb, f);
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn bake_single_scattering(@builtin(global_invocation_id) invocation: vec3<u32>) {
+    let s = bake.sizes.inscatter;
+    if (invocation.x >= s.x * s.y || invocation.y >= s.z || invocation.z >= s.w) {
+        return;
+    }
+    // Consecutive invocations take consecutive ν slices of one sun zenith (texel x is
+    // ν_index·Nμs + μs_index): lavapipe runs them side by side in SIMD lanes, which then
+    // share the sun's elevation and mostly the same pieces (~4 % faster than μs-major).
+    let id = vec3<u32>((invocation.x % s.x) * s.y + invocation.x / s.x, invocation.y, invocation.z);
     let a = bake.atmosphere;
     let p = bake_planet();
     let bottom = a.bottom_radius;
@@ -24,8 +128,9 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     let mu = texel.mu;
     let mu_s = texel.mu_s;
     let nu = texel.nu;
-    let d = max(texel.ray_length, MIN_RAY_LENGTH);
-    let t_low = clamp(-r * mu, 0.0, d);
+    let ray = view_ray(texel);
+    let d = ray.d;
+    let t_low = ray.t_low;
 
     // Cuts: 0, t*, the umbra's and penumbra's ends, d.
     var cuts: array<f32, 8>; // 0, t*, d and up to 4 cone ends
@@ -47,11 +152,6 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     sort_cuts(&cuts, count);
 
-    var mu_viewer = mu;
-    if (texel.hits_ground) {
-        mu_viewer = -mu;
-    }
-    let tau_viewer = sky_optical_depth_to_top(r, mu_viewer);
     var rayleigh = vec3<f32>(0.0);
     var mie = vec3<f32>(0.0);
     for (var piece = 0u; piece + 1u < count; piece = piece + 1u) {
@@ -80,13 +180,7 @@ fn bake_single_scattering(@builtin(global_invocation_id) id: vec3<u32>) {
             if (bake.sun_attenuation == 1u) {
                 sun = exp(-model_sun_optical_depth(r_t, h_t, mu_s_t, bottom));
             }
-            let mu_t = clamp((r * mu + t) / r_t, -1.0, 1.0);
-            var tau_view: vec3<f32>;
-            if (texel.hits_ground) {
-                tau_view = max(sky_optical_depth_to_top(r_t, -mu_t) - tau_viewer, vec3<f32>(0.0));
-            } else {
-                tau_view = max(tau_viewer - sky_optical_depth_to_top(r_t, mu_t), vec3<f32>(0.0));
-            }
+            let tau_view = view_optical_depth(id.y, id.z, ray, t);
             let carried = weight * fraction * sun * exp(-tau_view);
             rayleigh = rayleigh + carried * profile_density(a.rayleigh_density, h_t);
             mie = mie + carried * profile_density(a.mie_density, h_t);

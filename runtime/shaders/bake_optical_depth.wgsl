@@ -15,7 +15,5 @@ fn bake_optical_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     let r_mu = optical_depth_r_mu(bake_planet(), uv, bake.sizes);
     let d = distance_to_top(r_mu.x, r_mu.y, bake.atmosphere.top_radius);
     let n = bake.optical_depth_intervals;
-    let tau = optical_depth(bake.atmosphere, r_mu.x, r_mu.y, d, n);
-    let column = rayleigh_column(bake.atmosphere, r_mu.x, r_mu.y, d, n);
-    optical_depth_out[id.y * sizes.x + id.x] = vec4<f32>(tau, column);
+    optical_depth_out[id.y * sizes.x + id.x] = optical_depth_and_rayleigh_column(bake.atmosphere, r_mu.x, r_mu.y, d, n);
 }

@@ -78,15 +78,22 @@ fn optical_depth(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> vec
     return tau;
 }
 
-// Rayleigh column ∫ρ_R dt (m) of the segment [0, d] of the ray (r, μ).
-fn rayleigh_column(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> f32 {
+// Optical depth (RGB, as optical_depth) and Rayleigh column ∫ρ_R dt (m, A) of the segment
+// [0, d] of the ray (r, μ), over the same nodes in one loop (each node's Rayleigh density
+// serves both).
+fn optical_depth_and_rayleigh_column(atmosphere: Atmosphere, r: f32, mu: f32, d: f32, n: u32) -> vec4<f32> {
     let nodes = ray_nodes(r, mu, d, n);
-    var column = 0.0;
+    var sum = vec4<f32>(0.0);
     for (var k = 0u; k < nodes.count; k = k + 1u) {
         let node = ray_node(nodes, k);
-        column = column + node.weight * profile_density(atmosphere.rayleigh_density, altitude_along_ray(r, mu, node.t, atmosphere.bottom_radius));
+        let h = altitude_along_ray(r, mu, node.t, atmosphere.bottom_radius);
+        let rayleigh = profile_density(atmosphere.rayleigh_density, h);
+        let extinction = atmosphere.rayleigh_scattering.xyz * rayleigh
+            + atmosphere.mie_extinction.xyz * profile_density(atmosphere.mie_density, h)
+            + atmosphere.absorption_extinction.xyz * profile_density(atmosphere.absorption_density, h);
+        sum = sum + node.weight * vec4<f32>(extinction, rayleigh);
     }
-    return column;
+    return sum;
 }
 
 fn optical_depth_to_top(atmosphere: Atmosphere, r: f32, mu: f32, n: u32) -> vec3<f32> {

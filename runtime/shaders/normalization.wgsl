@@ -210,11 +210,43 @@ struct SunlitPiece {
     m: vec2<f32>,         // the view ray's Rayleigh (units of c₀) and Mie (units of c_M) columns at b
 }
 
+// The model's integrand at node x of one side of a piece (see model_sunlit_piece).
+struct ModelNode {
+    dm_dx: vec2<f32>,  // dm/dx of the Rayleigh (units of c₀) and Mie (units of c_M) columns
+    sun_tau: vec3<f32>, // the sunlight's optical depth to the node
+    visible: f32,      // the sun disk's visible fraction at the node (1 without the shadow model)
+}
+
+fn model_node(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
+              t_low: f32, length: f32, before: bool, x: f32, heights: vec2<f32>, columns: vec2<f32>) -> ModelNode {
+    let bottom = p.bottom_radius;
+    var t = t_low + length * x * x;
+    var dt_dx = 2.0 * length * x;
+    if (before) {
+        t = t_low - length * (1.0 - x) * (1.0 - x);
+        dt_dx = 2.0 * length * (1.0 - x);
+    }
+    let h = altitude_along_ray_from(r, h0, mu, t, bottom);
+    let r_t = max(radius_along_ray(r, mu, t), bottom);
+    let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
+    var out: ModelNode;
+    out.visible = 1.0;
+    if (SKYLUT_SHADOW_MODEL) {
+        out.visible = sun_disk_visible_fraction(r_t, max(h, 0.0), mu_t, bottom, model.sun_angular_radius);
+    }
+    out.dm_dx = exp(-h / heights) * dt_dx / columns;
+    out.sun_tau = vec3<f32>(0.0);
+    if (model.sun_attenuation > 0.0) {
+        out.sun_tau = model_sun_optical_depth(r_t, max(h, 0.0), mu_t, bottom);
+    }
+    return out;
+}
+
 // One piece [a, b] of the sun-attenuated model, the view ray's columns m_a at a: twin of
-// skylut::normalization::model_sunlit_piece.
+// skylut::normalization::model_sunlit_piece. The nodes are taken in pairs (odd, even): the
+// columns at both come from Simpson's rule over the last even node and the pair.
 fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32,
                       a: f32, b: f32, m_a: vec2<f32>) -> SunlitPiece {
-    let bottom = p.bottom_radius;
     let has_mie = model.mie_column > 0.0;
     let heights = vec2<f32>(model_scale_height(p, model.reference_column), model_mie_scale_height(p, max(model.mie_column, 0.0)));
     var columns = vec2<f32>(model.reference_column, 1.0);
@@ -239,54 +271,39 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
         if (length <= 0.0) {
             continue;
         }
-        // Per node: dm/dx of both constituents and the sunlight's optical depth; then the
-        // columns by Simpson's rule over node pairs.
-        var dm_dx: array<vec2<f32>, 9>;
-        var sun_tau: array<vec3<f32>, 9>;
-        var visible: array<f32, 9>;
-        for (var i = 0u; i <= n; i = i + 1u) {
-            let x = f32(i) * dx;
-            var t = t_low + length * x * x;
-            var dt_dx = 2.0 * length * x;
-            if (side == 0u) {
-                t = t_low - length * (1.0 - x) * (1.0 - x);
-                dt_dx = 2.0 * length * (1.0 - x);
+        let before = side == 0u;
+        var n0 = model_node(p, model, r, h0, mu, mu_s, nu, t_low, length, before, 0.0, heights, columns);
+        // Node 0 (Simpson weight 1), the columns unchanged.
+        var tau = model.rayleigh_scattering * model.reference_column * m.x + beta_mie * columns.y * m.y + n0.sun_tau;
+        var attenuation = dx / 3.0 * exp(-tau);
+        out.whole.rayleigh = out.whole.rayleigh + attenuation * n0.dm_dx.x;
+        out.whole.mie = out.whole.mie + attenuation * n0.dm_dx.y;
+        out.norm.rayleigh = out.norm.rayleigh + n0.visible * attenuation * n0.dm_dx.x;
+        out.norm.mie = out.norm.mie + n0.visible * attenuation * n0.dm_dx.y;
+        for (var i = 1u; i < n; i = i + 2u) {
+            let n1 = model_node(p, model, r, h0, mu, mu_s, nu, t_low, length, before, f32(i) * dx, heights, columns);
+            let n2 = model_node(p, model, r, h0, mu, mu_s, nu, t_low, length, before, f32(i + 1u) * dx, heights, columns);
+            let m1 = m + dx / 12.0 * (5.0 * n0.dm_dx + 8.0 * n1.dm_dx - n2.dm_dx);
+            let m2 = m + dx / 3.0 * (n0.dm_dx + 4.0 * n1.dm_dx + n2.dm_dx);
+            // Node i (odd, weight 4) and node i + 1 (even, weight 2; 1 at the end).
+            tau = model.rayleigh_scattering * model.reference_column * m1.x + beta_mie * columns.y * m1.y + n1.sun_tau;
+            attenuation = 4.0 * dx / 3.0 * exp(-tau);
+            out.whole.rayleigh = out.whole.rayleigh + attenuation * n1.dm_dx.x;
+            out.whole.mie = out.whole.mie + attenuation * n1.dm_dx.y;
+            out.norm.rayleigh = out.norm.rayleigh + n1.visible * attenuation * n1.dm_dx.x;
+            out.norm.mie = out.norm.mie + n1.visible * attenuation * n1.dm_dx.y;
+            var weight = 2.0;
+            if (i + 1u == n) {
+                weight = 1.0;
             }
-            let h = altitude_along_ray_from(r, h0, mu, t, bottom);
-            let r_t = max(radius_along_ray(r, mu, t), bottom);
-            let mu_t = sun_mu_along_ray(r, mu_s, nu, t, r_t);
-            visible[i] = 1.0;
-            if (SKYLUT_SHADOW_MODEL) {
-                visible[i] = sun_disk_visible_fraction(r_t, max(h, 0.0), mu_t, bottom, model.sun_angular_radius);
-            }
-            dm_dx[i] = exp(-h / heights) * dt_dx / columns;
-            sun_tau[i] = vec3<f32>(0.0);
-            if (model.sun_attenuation > 0.0) {
-                sun_tau[i] = model_sun_optical_depth(r_t, max(h, 0.0), mu_t, bottom);
-            }
-        }
-        var m_even = m;
-        for (var i = 0u; i <= n; i = i + 1u) {
-            if (i % 2u == 1u) {
-                m = m_even + dx / 12.0 * (5.0 * dm_dx[i - 1u] + 8.0 * dm_dx[i] - dm_dx[i + 1u]);
-            } else if (i > 0u) {
-                m = m_even + dx / 3.0 * (dm_dx[i - 2u] + 4.0 * dm_dx[i - 1u] + dm_dx[i]);
-            }
-            if (i % 2u == 0u) {
-                m_even = m;
-            }
-            var simpson = 2.0;
-            if (i == 0u || i == n) {
-                simpson = 1.0;
-            } else if (i % 2u == 1u) {
-                simpson = 4.0;
-            }
-            let tau = model.rayleigh_scattering * model.reference_column * m.x + beta_mie * columns.y * m.y + sun_tau[i];
-            let attenuation = simpson * dx / 3.0 * exp(-tau);
-            out.whole.rayleigh = out.whole.rayleigh + attenuation * dm_dx[i].x;
-            out.whole.mie = out.whole.mie + attenuation * dm_dx[i].y;
-            out.norm.rayleigh = out.norm.rayleigh + visible[i] * attenuation * dm_dx[i].x;
-            out.norm.mie = out.norm.mie + visible[i] * attenuation * dm_dx[i].y;
+            tau = model.rayleigh_scattering * model.reference_column * m2.x + beta_mie * columns.y * m2.y + n2.sun_tau;
+            attenuation = weight * dx / 3.0 * exp(-tau);
+            out.whole.rayleigh = out.whole.rayleigh + attenuation * n2.dm_dx.x;
+            out.whole.mie = out.whole.mie + attenuation * n2.dm_dx.y;
+            out.norm.rayleigh = out.norm.rayleigh + n2.visible * attenuation * n2.dm_dx.x;
+            out.norm.mie = out.norm.mie + n2.visible * attenuation * n2.dm_dx.y;
+            m = m2;
+            n0 = n2;
         }
     }
     if (!has_mie) {

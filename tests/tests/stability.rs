@@ -587,7 +587,7 @@ fn tables_match_the_reference_at_texel_centres() {
     use skylut::geometry::distance_to_top;
     use skylut::mapping::{inscatter_texel, optical_depth_r_mu};
     use skylut_baker::bake::cpu::texel_single_scattering;
-    use skylut_baker::bake::quadrature::gauss_legendre;
+    use skylut_baker::bake::quadrature::{gauss_legendre, ViewProfile};
     use skylut_baker::reference::optical_depth;
     for name in ["mars", "dense10", "dense100", "tiny", "huge", "steep"] {
         let a = &all().into_iter().find(|(n, _)| *n == name).unwrap().1;
@@ -617,7 +617,8 @@ fn tables_match_the_reference_at_texel_centres() {
                     for z in 0..s.inscatter_r {
                         let t = inscatter_texel(&planet, [slice * s.inscatter_mu_s + x, y, z], &s);
                         let (rayleigh, mie) = luts.inscatter(t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground);
-                        let (want_r, want_m) = texel_single_scattering(luts, &t, &gauss_legendre(options.samples.view), &options);
+                        let profile = ViewProfile::new(luts.atmosphere(), t.r, t.mu, t.ray_length);
+                        let (want_r, want_m) = texel_single_scattering(luts, &t, &profile, &gauss_legendre(options.samples.view), &options);
                         for c in 0..3 {
                             pairs.push((rayleigh[c], want_r[c], format!("rayleigh texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));
                             pairs.push((mie[c], want_m[c], format!("mie texel ({slice}, {x}, {y}, {z}) c {c} {t:?}")));

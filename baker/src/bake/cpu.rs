@@ -1,6 +1,6 @@
 //! The CPU bake: the passes of [`crate::bake`] in float64, parallel with rayon.
 
-use super::quadrature::{gauss_legendre, view_ray_cuts, view_ray_nodes};
+use super::quadrature::{gauss_legendre, view_ray_cuts, view_ray_nodes, ViewProfile};
 use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
 use crate::reference;
 use rayon::prelude::*;
@@ -66,35 +66,41 @@ fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]
     let rule = gauss_legendre(options.samples.view);
     let [w, h, d] = options.sizes.inscatter_extent();
     let model = tables.normalization_model();
-    (0..w * h * d)
+    // One view ray per (μ, r) row of w sun texels: its profile is sampled once for the row.
+    let rows: Vec<Vec<([f32; 3], [f32; 3])>> = (0..h * d)
         .into_par_iter()
-        .map(|i| {
-            let t = inscatter_texel(&planet, [i % w, (i / w) % h, i / (w * h)], &options.sizes);
-            let (rayleigh, mie) = texel_single_scattering(tables, &t, &rule, options);
-            // A ray wholly in the umbra stores 0 whatever its model: skip the model.
-            if rayleigh == [0.0; 3] && mie == [0.0; 3] {
-                return ([0.0; 3], [0.0; 3]);
-            }
-            let norm = inscatter_normalization(&model, &|r, mu| tables.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length);
-            let store = |s: [f64; 3], norm: [f64; 3]| encode_inscatter(s, norm).map(|v| v as f32);
-            (store(rayleigh, norm.rayleigh), store(mie, norm.mie))
+        .map(|row| {
+            let ray = inscatter_texel(&planet, [0, row % h, row / h], &options.sizes);
+            let profile = ViewProfile::new(tables.atmosphere(), ray.r, ray.mu, ray.ray_length);
+            (0..w)
+                .map(|x| {
+                    let t = inscatter_texel(&planet, [x, row % h, row / h], &options.sizes);
+                    let (rayleigh, mie) = texel_single_scattering(tables, &t, &profile, &rule, options);
+                    // A ray wholly in the umbra stores 0 whatever its model: skip the model.
+                    if rayleigh == [0.0; 3] && mie == [0.0; 3] {
+                        return ([0.0; 3], [0.0; 3]);
+                    }
+                    let norm = inscatter_normalization(&model, &|r, mu| tables.optical_depth_to_top(r, mu), t.r, t.mu, t.mu_s, t.nu, t.ray_hits_ground, t.ray_length);
+                    let store = |s: [f64; 3], norm: [f64; 3]| encode_inscatter(s, norm).map(|v| v as f32);
+                    (store(rayleigh, norm.rayleigh), store(mie, norm.mie))
+                })
+                .collect()
         })
-        .unzip()
+        .collect();
+    rows.into_iter().flatten().unzip()
 }
 
 /// Phase-free single scattering (W m⁻² nm⁻¹; Rayleigh, Mie) of one texel's ray, of length at
 /// least [`MIN_RAY_LENGTH`] (the encoding's d → 0 limit): E·β·Σ w·ρ(h)·T_view·T_sun·f_disk
-/// over the nodes of [`super::quadrature`], T from the optical-depth table.
-pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, rule: &[(f64, f64)], options: &BakeOptions) -> ([f64; 3], [f64; 3]) {
+/// over the nodes of [`super::quadrature`], T_sun from the optical-depth table, T_view from
+/// `profile`, the ray's [`ViewProfile`] (built from the same table).
+pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, profile: &ViewProfile, rule: &[(f64, f64)], options: &BakeOptions) -> ([f64; 3], [f64; 3]) {
     let a = tables.atmosphere();
     let bottom = a.bottom_radius;
     let (r, mu, mu_s, nu) = (t.r, t.mu, t.mu_s, t.nu);
     let d = t.ray_length.max(MIN_RAY_LENGTH);
     let t_low = (-r * mu).clamp(0.0, d);
     let cuts = view_ray_cuts(r, mu, mu_s, nu, d, bottom, a.sun_angular_radius);
-    // τ from the viewer to the top along the ray (sky rays) or along its reverse (ground rays):
-    // the optical depth to a node is then one more lookup and a difference.
-    let tau_viewer = tables.optical_depth_to_top(r, if t.ray_hits_ground { -mu } else { mu });
     let (mut rayleigh, mut mie) = ([0.0; 3], [0.0; 3]);
     for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {
         let r_t = radius_along_ray(r, mu, node).max(bottom);
@@ -108,14 +114,7 @@ pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, rule: &[(f64, 
         } else {
             tables.sun_transmittance(r_t, mu_s_t)
         };
-        let mu_t = ((r * mu + node) / r_t).clamp(-1.0, 1.0);
-        let tau_view: [f64; 3] = if t.ray_hits_ground {
-            let far = tables.optical_depth_to_top(r_t, -mu_t);
-            std::array::from_fn(|c| (far[c] - tau_viewer[c]).max(0.0))
-        } else {
-            let far = tables.optical_depth_to_top(r_t, mu_t);
-            std::array::from_fn(|c| (tau_viewer[c] - far[c]).max(0.0))
-        };
+        let tau_view = profile.optical_depth(node);
         let h = altitude_along_ray(r, mu, node, bottom);
         let rayleigh_density = a.rayleigh_density.density(h);
         let mie_density = if a.mie_enabled { a.mie_density.density(h) } else { 0.0 };

@@ -4,7 +4,7 @@
 //! readback of every table.
 
 use super::graph::{Binding, Chain, Pass};
-use super::quadrature::{gauss_legendre, MAX_NODES};
+use super::quadrature::{gauss_legendre, MAX_NODES, VIEW_PROFILE_INTERVALS};
 use super::{finish, optical_depth_luts, BakeOptions, BakeReport};
 use crate::gpu::{Gpu, GpuError};
 use skylut::atmosphere::AtmosphereUniforms;
@@ -103,7 +103,8 @@ pub fn bake_gpu_reporting(
     chain.texture("mie", [w, h, d])?;
     let shader = single_scattering_shader();
     on_pass("optical_depth + single_scattering");
-    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d])?;
+    let profile = Some(ViewProfile { rows: [s.inscatter_mu, s.inscatter_r] });
+    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d], profile)?;
     let passes_time = start.elapsed();
 
     // The optical-depth table first: the multiple-scattering passes decode the single
@@ -160,9 +161,17 @@ fn stage_constants(stub: &Luts) -> Vec<(&'static str, f64)> {
     vec![linear, shadow_model, geometric_sun, sun_model]
 }
 
-/// Declares the chain's optical-depth texture and runs pass 1 into it, then `entry` of `wgsl`
-/// with pass 2's bindings: group 0 = sky.wgsl's uniforms and the optical-depth table (read),
-/// group 1 = `bake` and `outputs` (declared by the caller) at bindings 1, 2, ….
+/// Pass 2a of the single-scattering bake: `bake_view_profile` of pass 2's module, one
+/// invocation per inscatter row (μ, r), into the chain buffer `view_profile` (2 ×
+/// (VIEW_PROFILE_INTERVALS + 1) texels a row) bound after pass 2's outputs.
+struct ViewProfile {
+    rows: [u32; 2],
+}
+
+/// Declares the chain's optical-depth texture and runs pass 1 into it, then (with `profile`)
+/// pass 2a, then `entry` of `wgsl` with pass 2's bindings: group 0 = sky.wgsl's uniforms and
+/// the optical-depth table (read), group 1 = `bake` and `outputs` (declared by the caller) at
+/// bindings 1, 2, …, and the view profiles after them.
 #[allow(clippy::too_many_arguments)]
 fn run_after_optical_depth(
     chain: &mut Chain,
@@ -173,6 +182,7 @@ fn run_after_optical_depth(
     entry: &str,
     outputs: &[&str],
     invocations: [u32; 3],
+    profile: Option<ViewProfile>,
 ) -> Result<(), GpuError> {
     let s = options.sizes;
     let stub = stub(atmosphere, options);
@@ -180,29 +190,48 @@ fn run_after_optical_depth(
     let (bake_bytes, sky_bytes) = (bytemuck::bytes_of(bake), bytemuck::bytes_of(&sky));
     chain.buffer("optical_depth", (s.optical_depth_mu * s.optical_depth_r) as usize)?;
     let od_shader = optical_depth_shader();
-    let constants = stage_constants(&stub);
+    let mut constants = stage_constants(&stub);
+    if profile.is_some() {
+        constants.push(("VIEW_PROFILE_INTERVALS", VIEW_PROFILE_INTERVALS as f64));
+    }
     let mut group1 = vec![(0, Binding::Uniform(bake_bytes))];
     for (i, name) in outputs.iter().enumerate() {
         group1.push((i as u32 + 1, Binding::Write(name)));
     }
-    chain.run(&[
-        Pass {
-            label: "bake optical depth",
-            wgsl: &od_shader,
-            entry: "bake_optical_depth",
-            constants: &[],
-            groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::StorageWrite("optical_depth"))]],
-            invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
-        },
-        Pass {
-            label: entry,
+    let profile_binding = outputs.len() as u32 + 1;
+    if let Some(profile) = &profile {
+        let [rows, heights] = profile.rows;
+        chain.buffer("view_profile", 2 * (VIEW_PROFILE_INTERVALS + 1) * (rows * heights) as usize)?;
+        group1.push((profile_binding, Binding::StorageWrite("view_profile")));
+    }
+    let group0 = || vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Storage("optical_depth"))];
+    let mut passes = vec![Pass {
+        label: "bake optical depth",
+        wgsl: &od_shader,
+        entry: "bake_optical_depth",
+        constants: &[],
+        groups: vec![vec![], vec![(0, Binding::Uniform(bake_bytes)), (1, Binding::StorageWrite("optical_depth"))]],
+        invocations: [s.optical_depth_mu, s.optical_depth_r, 1],
+    }];
+    if let Some(profile) = &profile {
+        passes.push(Pass {
+            label: "bake view profile",
             wgsl,
-            entry,
+            entry: "bake_view_profile",
             constants: &constants,
-            groups: vec![vec![(0, Binding::Uniform(sky_bytes)), (1, Binding::Storage("optical_depth"))], group1],
-            invocations,
-        },
-    ])
+            groups: vec![group0(), vec![(0, Binding::Uniform(bake_bytes)), (profile_binding, Binding::StorageWrite("view_profile"))]],
+            invocations: [profile.rows[0], profile.rows[1], 1],
+        });
+    }
+    passes.push(Pass {
+        label: entry,
+        wgsl,
+        entry,
+        constants: &constants,
+        groups: vec![group0(), group1],
+        invocations,
+    });
+    chain.run(&passes)
 }
 
 /// Runs a test probe against the bake's WGSL library: the optical-depth pass, then `entry`
@@ -227,6 +256,6 @@ pub fn run_probe(
     }
     let library = skylut::shaders::compose_for_bake(&["bake_common.wgsl", "integrate.wgsl", "normalization.wgsl", "sky.wgsl"]) + "\n" + probe_wgsl;
     let outputs: Vec<&str> = names.iter().map(String::as_str).collect();
-    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations)?;
+    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &library, entry, &outputs, invocations, None)?;
     names.iter().map(|name| chain.read(name)).collect()
 }

@@ -1,5 +1,5 @@
-//! The quadrature of the inscatter bake along a view ray (the WGSL twin is
-//! `bake_view_nodes` / `bake_piece_node` in `runtime/shaders/bake_inscatter.wgsl`).
+//! The quadrature of the inscatter bake along a view ray (the WGSL twin is the node loop of
+//! `bake_single_scattering` and `bake_view_profile` in `runtime/shaders/bake_inscatter.wgsl`).
 //!
 //! The ray [0, d] is cut at its lowest point t* (where the density peaks) and where it
 //! enters or leaves the planet's umbra and penumbra (`skylut::normalization::shadow_cone_interval`,
@@ -11,6 +11,14 @@
 //! (1.3 % max) of the float64 reference at the texel centres in twilight and much better by
 //! day (measured by `skylut eval`'s bake-samples configurations and asserted in
 //! `tests/tests/accuracy.rs`).
+//!
+//! The sunlight's transmittance to each node comes from the optical-depth table; the view
+//! ray's, the same for every sun texel of one (μ, r) row, from the row's [`ViewProfile`]: the
+//! extinction integrated along the ray once (Simpson, 256 intervals on each side of t*) and
+//! read back linearly at the nodes. Reading it from the table instead (two table lookups per
+//! node) cost the GPU pass ~25 % more and was less accurate: the table's interpolation in r
+//! and μ was most of the default set's daytime error (RMS 0.111 → 0.061 %, max 1.27 → 1.18 %
+//! against the reference).
 
 use skylut::normalization::shadow_cone_interval;
 
@@ -76,6 +84,79 @@ pub fn view_ray_nodes(cuts: &[f64], t_low: f64, rule: &[(f64, f64)]) -> Vec<(f64
         }
     }
     nodes
+}
+
+/// Intervals per side of the lowest point of a [`ViewProfile`] (the WGSL override
+/// `VIEW_PROFILE_INTERVALS` of `runtime/shaders/bake_inscatter.wgsl` is set from it; even).
+pub const VIEW_PROFILE_INTERVALS: usize = 256;
+
+/// The optical depth (per channel, dimensionless) from the viewer to distance t along one view
+/// ray of the inscatter table, integrated once per ray for all its sun texels: samples at
+/// t = t* − t*·x² before the ray's lowest point t* and t = t* + (d − t*)·x² after it, for
+/// x = k / [`VIEW_PROFILE_INTERVALS`], the extinction integrated along the ray by Simpson's
+/// rule over them (at odd samples its one-interval form Δx/12·(5f₀ + 8f₁ − f₂)), from the
+/// viewer to t* and on to d; between samples linear in x (the nodes of [`view_ray_nodes`]
+/// crowd toward t* the same way). The WGSL twin is `bake_view_profile` /
+/// `view_optical_depth` in `runtime/shaders/bake_inscatter.wgsl`.
+pub struct ViewProfile {
+    /// The ray's length, at least `MIN_RAY_LENGTH` (m).
+    pub d: f64,
+    /// The ray's lowest point t* (m), clamped to [0, d].
+    pub t_low: f64,
+    /// Samples before t* (index k at x = k/n) and after it.
+    sides: [Vec<[f64; 3]>; 2],
+}
+
+impl ViewProfile {
+    /// The profile of the ray (r, μ) of length `ray_length` (m) in `atmosphere`.
+    pub fn new(atmosphere: &skylut::Atmosphere, r: f64, mu: f64, ray_length: f64) -> ViewProfile {
+        use skylut::geometry::altitude_along_ray;
+        let bottom = atmosphere.bottom_radius;
+        let d = ray_length.max(skylut::normalization::MIN_RAY_LENGTH);
+        let t_low = (-r * mu).clamp(0.0, d);
+        let n = VIEW_PROFILE_INTERVALS;
+        let dx = 1.0 / n as f64;
+        // dτ/dx at sample k of a side (t = t* ∓ L·x², dt/dx = 2L·x).
+        let extinction_dx = |side: usize, k: usize| -> [f64; 3] {
+            let x = k as f64 * dx;
+            let (length, t) = if side == 0 { (t_low, t_low - t_low * x * x) } else { (d - t_low, t_low + (d - t_low) * x * x) };
+            let e = atmosphere.extinction_at(altitude_along_ray(r, mu, t, bottom).max(0.0));
+            e.map(|v| v * 2.0 * length * x)
+        };
+        let mut sides = [vec![[0.0; 3]; n + 1], vec![[0.0; 3]; n + 1]];
+        let mut tau = [0.0; 3];
+        for (side, samples) in sides.iter_mut().enumerate() {
+            // Sample j of the walk is k = n − j on side 0 (walked from the viewer), k = j on side 1.
+            let k = |j: usize| if side == 0 { n - j } else { j };
+            samples[k(0)] = tau;
+            let mut f0 = extinction_dx(side, k(0));
+            for j in (1..n).step_by(2) {
+                let (f1, f2) = (extinction_dx(side, k(j)), extinction_dx(side, k(j + 1)));
+                samples[k(j)] = std::array::from_fn(|c| tau[c] + dx / 12.0 * (5.0 * f0[c] + 8.0 * f1[c] - f2[c]));
+                tau = std::array::from_fn(|c| tau[c] + dx / 3.0 * (f0[c] + 4.0 * f1[c] + f2[c]));
+                samples[k(j + 1)] = tau;
+                f0 = f2;
+            }
+        }
+        ViewProfile { d, t_low, sides }
+    }
+
+    /// The optical depth from the viewer to distance t (m) along the ray.
+    pub fn optical_depth(&self, t: f64) -> [f64; 3] {
+        let (side, s) = if t < self.t_low {
+            (0, (self.t_low - t) / self.t_low)
+        } else if self.d > self.t_low {
+            (1, (t - self.t_low) / (self.d - self.t_low))
+        } else {
+            (1, 0.0)
+        };
+        let n = VIEW_PROFILE_INTERVALS;
+        let x = s.clamp(0.0, 1.0).sqrt() * n as f64;
+        let i = (x as usize).min(n - 1);
+        let f = x - i as f64;
+        let (a, b) = (self.sides[side][i], self.sides[side][i + 1]);
+        std::array::from_fn(|c| a[c] + f * (b[c] - a[c]))
+    }
 }
 
 #[cfg(test)]
