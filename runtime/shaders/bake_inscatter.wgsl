@@ -1,8 +1,13 @@
 // Bake pass 2: encoded single-scattering inscatter over (ν·μs, μ, r), Rayleigh and Mie into
-// two 3D textures. One invocation per texel: the view ray is cut at its lowest point and at the
-// planet's umbra and penumbra, each piece integrated by Gauss–Legendre in x with t = a + L·x²;
-// the view ray's and the sun's transmittance to each node come from the optical-depth table of
-// pass 1 (a storage buffer, optical_depth_buffer.wgsl, read with the runtime's interpolation).
+// two 3D textures, in two dispatches:
+// - 2a (bake_view_profile), one invocation per (μ, r) row: the row's view ray's optical depth
+//   from the viewer, integrated along the ray once at VIEW_PROFILE_INTERVALS + 1 samples per
+//   side of its lowest point, into a storage buffer;
+// - 2b (bake_single_scattering), one invocation per texel: the view ray is cut at its lowest
+//   point and at the planet's umbra and penumbra, each piece integrated by Gauss–Legendre in x
+//   with t = a + L·x²; the sun's transmittance to each node comes from the optical-depth table
+//   of pass 1 (a storage buffer, optical_depth_buffer.wgsl, read with the runtime's
+//   interpolation), the view ray's from the row's profile (linear between its samples).
 // The twin of baker/src/bake/cpu.rs + quadrature.rs. Needs atmosphere, geometry, mapping,
 // integrate (sun_visible_fraction), normalization, sky and bake_common.
 

@@ -8,9 +8,11 @@
 //!    table, by the reference quadrature at `samples.optical_depth` intervals per piece;
 //! 2. **single scattering** over the inscatter table: per texel, the view ray is cut at its
 //!    lowest point and at the planet's umbra and penumbra ([`quadrature`]), each piece
-//!    integrated by Gauss–Legendre at `samples.view` nodes, with the view ray's and the sun's
-//!    transmittance to every node read from the optical-depth table of pass 1 through the
-//!    runtime's own interpolation (not integrated again per node), then encoded with
+//!    integrated by Gauss–Legendre at `samples.view` nodes, with the sun's transmittance to
+//!    every node read from the optical-depth table of pass 1 through the runtime's own
+//!    interpolation (not integrated again per node) and the view ray's from the ray's
+//!    [`quadrature::ViewProfile`] (its extinction integrated once per (μ, r) row, shared by
+//!    the row's sun texels; on the GPU pass 2a), then encoded with
 //!    `skylut::normalization::encode_inscatter`.
 //!
 //! 3. **multiple scattering** (when [`BakeOptions::multiple`] asks for it; [`multiple`] on the
