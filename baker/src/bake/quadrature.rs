@@ -177,6 +177,38 @@ mod tests {
     }
 
     #[test]
+    fn view_profile_is_the_optical_depth_along_the_ray() {
+        use skylut::geometry::{distance_to_bottom, distance_to_top, ray_hits_ground};
+        let a = skylut::Atmosphere::earth();
+        let bottom = a.bottom_radius;
+        let mut worst = 0.0f64;
+        // (height m, μ): straight up, a limb ray from 80 km, a grazing ray 1 m up, a ground
+        // ray 2 km up, straight down from the top.
+        for (h, mu) in [(0.0, 1.0), (80_000.0, -0.155), (1.0, -0.0001), (2_000.0, -0.03), (100_000.0, -1.0)] {
+            let r = bottom + h;
+            let d = if ray_hits_ground(r, mu, bottom) { distance_to_bottom(r, mu, bottom) } else { distance_to_top(r, mu, a.top_radius) };
+            let profile = ViewProfile::new(&a, r, mu, d);
+            for f in [0.0, 0.01, 0.3, 0.5, 0.77, 0.999, 1.0] {
+                let t = f * d;
+                let want = crate::reference::optical_depth(&a, r, mu, t, 4096);
+                let got = profile.optical_depth(t);
+                for c in 0..3 {
+                    // What the bake needs is τ's absolute error (e^{−τ} is off by that much,
+                    // relative). Simpson over 256 intervals per side is converged to ~10⁻⁸ of
+                    // τ; linear interpolation in x between samples 1/256 apart is off by at
+                    // most (1/256)²/8·max|τ''(x)|, with τ'' ≈ 2L·β(h*) at the ray's lowest
+                    // point (L its length there): ≤ ~120 for the 1 m grazing ray (1 100 km
+                    // through sea-level air, blue), so 2.3·10⁻⁴.
+                    let e = (got[c] - want[c]).abs();
+                    worst = worst.max(e);
+                    assert!(e < 2.5e-4 + 1e-7 * want[c], "h {h} μ {mu} t {t}: profile {got:?} vs reference {want:?}");
+                }
+            }
+        }
+        println!("view profile vs reference: worst {worst:.2e}");
+    }
+
+    #[test]
     fn nodes_integrate_the_ray_length_and_stay_on_it() {
         let rule = gauss_legendre(12);
         for (r, mu, mu_s, nu, d) in [
