@@ -164,12 +164,15 @@ fn model_disk_fraction(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, 
 // Sorts the first `count` entries of a cut list (at most 8) in place.
 fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
     for (var i = 1u; i < count; i = i + 1u) {
-        var j = i;
-        while (j > 0u && (*cuts)[j - 1u] > (*cuts)[j]) {
+        // j ≥ 1 is tested before cuts[j − 1] is read (a `j > 0u && cuts[j − 1u] > …` condition
+        // may be compiled without the short circuit).
+        for (var j = i; j > 0u; j = j - 1u) {
+            if ((*cuts)[j - 1u] <= (*cuts)[j]) {
+                break;
+            }
             let swap = (*cuts)[j];
             (*cuts)[j] = (*cuts)[j - 1u];
             (*cuts)[j - 1u] = swap;
-            j = j - 1u;
         }
     }
 }
