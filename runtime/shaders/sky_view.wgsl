@@ -5,7 +5,14 @@
 
 @group(0) @binding(5) var<uniform> sky_view_atmosphere: Atmosphere;
 
-const SKY_VIEW_STEPS: u32 = 64u;
+// Simpson intervals per view ray (skylut::sky_view::SKY_VIEW_INTERVALS).
+const SKY_VIEW_INTERVALS: u32 = 48u;
+
+// v of the horizon (skylut::sky_view::HORIZON_V): the sky gets v ∈ [0, ⅔), the ground ⅓.
+const SKY_VIEW_HORIZON_V: f32 = 0.6666666666666666;
+
+// The scale of a texel's f16 residual part (skylut::sky_view::SKY_VIEW_RESIDUAL_SCALE).
+const SKY_VIEW_RESIDUAL_SCALE: f32 = 2048.0;
 
 // A texel: phase-free Rayleigh inscatter (+ the lit ground / P_R(ν)) and Mie inscatter.
 struct SkyViewTexel {
@@ -21,16 +28,16 @@ fn sky_view_uv(mu_h: f32, mu_in: f32, cos_phi: f32) -> vec2<f32> {
     var v: f32;
     if (mu > mu_h) {
         let x = 1.0 - sqrt(min((1.0 - mu) / (1.0 - mu_h), 1.0));
-        v = 0.5 * (1.0 - sqrt(max(sky_view_horizon_stretch(x), 0.0)));
+        v = SKY_VIEW_HORIZON_V * (1.0 - sqrt(max(sky_view_horizon_stretch(x), 0.0)));
     } else {
         let x = 1.0 - sqrt(min((1.0 + mu) / max(1.0 + mu_h, 1e-12), 1.0));
-        v = 0.5 * (1.0 + sqrt(max(sky_view_horizon_stretch(x), 0.0)));
+        v = SKY_VIEW_HORIZON_V + (1.0 - SKY_VIEW_HORIZON_V) * sqrt(max(sky_view_horizon_stretch(x), 0.0));
     }
     return vec2<f32>(sky_view_azimuth_u(cos_phi), v);
 }
 
-// k of the horizon stretch s(x) = kx/(1 + (k − 1)x): 4/π (skylut::sky_view::HORIZON_STRETCH).
-const SKY_VIEW_HORIZON_STRETCH: f32 = 1.2732395447351628;
+// k of the horizon stretch s(x) = kx/(1 + (k − 1)x): 2 (skylut::sky_view::HORIZON_STRETCH).
+const SKY_VIEW_HORIZON_STRETCH: f32 = 2.0;
 
 fn sky_view_horizon_stretch(x: f32) -> f32 {
     return SKY_VIEW_HORIZON_STRETCH * x / (1.0 + (SKY_VIEW_HORIZON_STRETCH - 1.0) * x);
@@ -49,12 +56,12 @@ fn sky_view_azimuth_u(cos_phi: f32) -> f32 {
 // The inverse of sky_view_uv: (μ, cos φ) at uv.
 fn sky_view_angles(mu_h: f32, uv: vec2<f32>) -> vec2<f32> {
     var mu: f32;
-    if (uv.y < 0.5) {
-        let c = 1.0 - 2.0 * uv.y;
+    if (uv.y < SKY_VIEW_HORIZON_V) {
+        let c = 1.0 - uv.y / SKY_VIEW_HORIZON_V;
         let t = 1.0 - sky_view_horizon_unstretch(c * c);
         mu = 1.0 - t * t * (1.0 - mu_h);
     } else {
-        let c = 2.0 * uv.y - 1.0;
+        let c = (uv.y - SKY_VIEW_HORIZON_V) / (1.0 - SKY_VIEW_HORIZON_V);
         let t = 1.0 - sky_view_horizon_unstretch(c * c);
         mu = t * t * (1.0 + mu_h) - 1.0;
     }
@@ -89,6 +96,14 @@ fn sky_view_sun_transmittance(h: f32, mu_s: f32) -> vec3<f32> {
     return fraction * sky_transmittance_to_top(r, mu);
 }
 
+// Simpson's weight of node k of m intervals, in units of the interval: 1/3, 4/3, 2/3, …, 1/3.
+fn sky_view_simpson_weight(k: u32, m: u32) -> f32 {
+    if (k == 0u || k == m) {
+        return 1.0 / 3.0;
+    }
+    return select(2.0 / 3.0, 4.0 / 3.0, k % 2u == 1u);
+}
+
 // The texel of one view ray: viewer at `height`, view zenith cosine mu, sun zenith cosine
 // mu_s, azimuth cosine cos_phi. Twin of skylut::sky_view::sky_view_march.
 fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel {
@@ -113,15 +128,18 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel
     } else {
         d = distance_to_top(r, e.mu, sky.planet.top_radius);
     }
-    let n = f32(SKY_VIEW_STEPS);
-    var transmittance = vec3<f32>(1.0);
-    for (var i = 0u; i < SKY_VIEW_STEPS; i++) {
-        let x0 = f32(i) / n;
-        let x1 = f32(i + 1u) / n;
-        let t0 = d * x0 * x0;
-        let t1 = d * x1 * x1;
-        let t = 0.5 * (t0 + t1);
-        let dt = t1 - t0;
+    // Composite Simpson in x ∈ [0, 1] with t = d·x² (dt/dx = 2dx); the optical depth from
+    // the viewer to each node by the three-point rule h/12·(−f₋₁ + 8f₀ + 5f₁) over the last
+    // interval (the trapezoid on the first). f = σ·dt/dx.
+    let m = SKY_VIEW_INTERVALS;
+    let hx = 1.0 / f32(m);
+    var tau = vec3<f32>(0.0);
+    var f1 = vec3<f32>(0.0);
+    var f2 = vec3<f32>(0.0);
+    for (var k = 0u; k <= m; k++) {
+        let x = f32(k) * hx;
+        let t = d * x * x;
+        let jacobian = 2.0 * d * x;
         let h = max(altitude_along_ray_from(r, e.height, e.mu, t, bottom), 0.0);
         let r_t = bottom + h;
         let density_r = profile_density(a.rayleigh_density, h);
@@ -129,14 +147,21 @@ fn sky_view_march(height: f32, mu: f32, mu_s: f32, cos_phi: f32) -> SkyViewTexel
         // extinction_at (atmosphere.wgsl) with the two densities computed once.
         let extinction = a.rayleigh_scattering.xyz * density_r + a.mie_extinction.xyz * density_m
             + a.absorption_extinction.xyz * profile_density(a.absorption_density, h);
+        let f = extinction * jacobian;
+        if (k == 1u) {
+            tau = tau + 0.5 * hx * (f1 + f);
+        } else if (k > 1u) {
+            tau = tau + hx / 12.0 * (-f2 + 8.0 * f1 + 5.0 * f);
+        }
+        f2 = f1;
+        f1 = f;
         let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
-        let step = exp(-extinction * dt);
-        let integral = select(vec3<f32>(dt), (1.0 - step) / max(extinction, vec3<f32>(1e-30)), extinction > vec3<f32>(0.0));
-        let weight = transmittance * a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t) * integral;
-        out.rayleigh = out.rayleigh + weight * a.rayleigh_scattering.xyz * density_r;
-        out.mie = out.mie + weight * a.mie_scattering.xyz * density_m;
-        transmittance = transmittance * step;
+        let weight = sky_view_simpson_weight(k, m) * hx * jacobian;
+        let scattered = weight * exp(-tau) * a.solar_irradiance.xyz * sky_view_sun_transmittance(h, mu_s_t);
+        out.rayleigh = out.rayleigh + scattered * a.rayleigh_scattering.xyz * density_r;
+        out.mie = out.mie + scattered * a.mie_scattering.xyz * density_m;
     }
+    let transmittance = exp(-tau);
     // Light that reaches the viewer phase-included (the ground, the multiple scattering) joins
     // the Rayleigh part divided by its phase, which the per-pixel P_R(ν)·rayleigh restores.
     if (hits_ground) {

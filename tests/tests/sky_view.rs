@@ -127,8 +127,15 @@ fn sky_view_is_finite_for_every_viewer() {
         for sun_zenith in [0.0f32, 60.0, 89.9, 90.0, 96.0, 120.0, 180.0] {
             let s = sun_zenith.to_radians();
             let lut = skylut::sky_view::SkyViewLut::new(&sky, height, Vec3::new(s.sin(), 0.0, s.cos()), [24, 16]);
+            // Every stored f16 finite; every texel's value (value + residual quarters) ≥ 0
+            // (a residual quarter alone is signed).
             for (i, t) in lut.texels().iter().enumerate() {
-                assert!(t.iter().all(|v| v.is_finite() && *v >= 0.0), "height {height}, sun {sun_zenith}°: texel {i} = {t:?}");
+                assert!(t.iter().all(|v| v.is_finite()), "height {height}, sun {sun_zenith}°: texel {i} = {t:?}");
+            }
+            let [w, h] = lut.size();
+            for (i, j) in (0..h).flat_map(|j| (0..w).map(move |i| (i, j))) {
+                let parts = lut.parts(i, j);
+                assert!(parts.iter().all(|p| p.is_finite() && p.min_element() >= 0.0), "height {height}, sun {sun_zenith}°: texel ({i}, {j}) = {parts:?}");
             }
             for view in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.2, 0.01)] {
                 let l = lut.view_radiance(&sky, view);

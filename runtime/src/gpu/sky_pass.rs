@@ -25,8 +25,8 @@ pub enum SkyMode {
     /// Per pixel from the baked 4D inscatter table (two ν slices of trilinear lookups).
     Lut4d,
     /// Per frame a sky-view table of `size` texels (azimuth, zenith) is filled by a compute
-    /// pass for the frame's viewer and sun ([`crate::sky_view`], Hillaire 2020); per pixel one
-    /// hardware bilinear fetch per part (rgba16float). [`crate::sky_view::SKY_VIEW_SIZE`] is the
+    /// pass for the frame's viewer and sun ([`crate::sky_view`], Hillaire 2020); per pixel two
+    /// hardware bilinear fetches per part (rgba16float value and residual). [`crate::sky_view::SKY_VIEW_SIZE`] is the
     /// default size.
     SkyView { size: [u32; 2] },
 }
@@ -166,8 +166,8 @@ impl SkyPass {
     pub fn new(device: &wgpu::Device, luts: &GpuLuts, target: SkyPassTarget, mode: SkyMode) -> Result<SkyPass, RenderError> {
         if let SkyMode::SkyView { size } = mode {
             let limit = device.limits().max_texture_dimension_2d;
-            if size[0] < 2 || size[1] < 2 || 2 * size[0] > limit || size[1] > limit {
-                return Err(RenderError::BadView(format!("sky-view size {size:?}: each side must be in 2..={}", limit / 2)));
+            if size[0] < 2 || size[1] < 2 || 4 * size[0] > limit || size[1] > limit {
+                return Err(RenderError::BadView(format!("sky-view size {size:?}: each side must be in 2..={}", limit / 4)));
             }
         }
         let (built, error) = capture_errors(device, || {
@@ -199,8 +199,9 @@ impl SkyPass {
             if let SkyMode::SkyView { size } = mode {
                 let texture = device.create_texture(&wgpu::TextureDescriptor {
                     label: Some("skylut sky-view table"),
-                    // Each row: size[0] Rayleigh texels, then size[0] Mie texels.
-                    size: wgpu::Extent3d { width: 2 * size[0], height: size[1], depth_or_array_layers: 1 },
+                    // Each row: size[0] Rayleigh, Mie, Rayleigh-residual and Mie-residual
+                    // texels (crate::sky_view::SkyViewLut).
+                    size: wgpu::Extent3d { width: 4 * size[0], height: size[1], depth_or_array_layers: 1 },
                     mip_level_count: 1,
                     sample_count: 1,
                     dimension: wgpu::TextureDimension::D2,

@@ -40,21 +40,16 @@ use crate::render_cpu::sun_disk_radiance;
 use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
-/// Default table size: 64 azimuths × 144 zenith angles, 9216 texels of two parts, chosen by
-/// measurement (tests/tests/sky_view.rs, errors vs the float64 reference) against the 4D tables
-/// of main b442d43 (RMS by day at 5 km 5.0·10⁻⁴, twilight 2.9·10⁻²): 128 rows instead of 144
-/// leave those ahead by day at 5 km (5.4·10⁻⁴) and give 1.7·10⁻² in twilight; 48 azimuths are
-/// as good by day and at sunset but 1.6·10⁻² in twilight (9.9·10⁻³ at 64), short of 2× better
-/// than those tables; 80 or 96 azimuths gain ~25 % in twilight only. The 4D tables merged later
-/// are 3× better by day, where this table's floor is its zenith rows (128 × 288 texels and a
-/// better march give 2.1·10⁻⁴ at 5 km, still above their 1.7·10⁻⁴, at 2–3× the fill).
-pub const SKY_VIEW_SIZE: [u32; 2] = [64, 144];
+/// Default table size: 64 azimuths × 288 zenith angles (192 above the horizon), chosen by
+/// measurement (tests/tests/sky_view.rs, the error curve in its comments).
+pub const SKY_VIEW_SIZE: [u32; 2] = [64, 288];
 
-/// Segments per view ray, by measurement (same cases): RMS by day at 5 km 5.6·10⁻⁴ with 48,
-/// 4.05·10⁻⁴ with 64, 3.75·10⁻⁴ with 128 (on the ground 4.3·10⁻⁴ → 2.5·10⁻⁴ from 64 to 128, at
-/// twice the fill). A Richardson extrapolation of a 48- and a 24-segment march gives 2.5·10⁻⁴ /
-/// 6.4·10⁻⁴ on the ground for 72 segments' cost (not adopted: at 5 km the rows dominate).
-pub const SKY_VIEW_STEPS: u32 = 64;
+/// Simpson intervals per view ray (even; one node more), by measurement (same cases).
+pub const SKY_VIEW_INTERVALS: u32 = 48;
+
+/// The scale of a texel's f16 residual part: residual = f16((value − f16(value))·2¹¹) (see
+/// [`SkyViewLut`]).
+pub const SKY_VIEW_RESIDUAL_SCALE: f64 = 2048.0;
 
 /// The azimuth cosine between `view` and `sun` about the local vertical (z), 1 where either
 /// is vertical.
@@ -71,16 +66,19 @@ pub fn sky_view_uv(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
     let mu = mu.clamp(-1.0, 1.0);
     let v = if mu > mu_h {
         let x = 1.0 - ((1.0 - mu) / (1.0 - mu_h)).min(1.0).sqrt();
-        0.5 * (1.0 - horizon_stretch(x).max(0.0).sqrt())
+        HORIZON_V * (1.0 - horizon_stretch(x).max(0.0).sqrt())
     } else {
         let x = 1.0 - ((1.0 + mu) / (1.0 + mu_h).max(1e-12)).min(1.0).sqrt();
-        0.5 * (1.0 + horizon_stretch(x).max(0.0).sqrt())
+        HORIZON_V + (1.0 - HORIZON_V) * horizon_stretch(x).max(0.0).sqrt()
     };
     [azimuth_u(cos_phi), v]
 }
 
+/// v of the horizon: the sky above it gets the rows v ∈ [0, ⅔), the ground ⅓ (module doc).
+pub const HORIZON_V: f64 = 2.0 / 3.0;
+
 /// The mapping's k of s(x) = kx/(1 + (k − 1)x) (module doc).
-pub const HORIZON_STRETCH: f64 = 4.0 / std::f64::consts::PI;
+pub const HORIZON_STRETCH: f64 = 2.0;
 
 /// s(x) = kx/(1 + (k − 1)x): [0, 1] onto itself, slope k at the horizon (x = 0).
 fn horizon_stretch(x: f64) -> f64 {
@@ -102,12 +100,12 @@ pub fn azimuth_u(cos_phi: f64) -> f64 {
 pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
     let mu_h = horizon_mu(r.max(bottom), bottom);
     let [u, v] = uv;
-    let mu = if v < 0.5 {
-        let c = 1.0 - 2.0 * v;
+    let mu = if v < HORIZON_V {
+        let c = 1.0 - v / HORIZON_V;
         let t = 1.0 - horizon_unstretch(c * c);
         1.0 - t * t * (1.0 - mu_h)
     } else {
-        let c = 2.0 * v - 1.0;
+        let c = (v - HORIZON_V) / (1.0 - HORIZON_V);
         let t = 1.0 - horizon_unstretch(c * c);
         t * t * (1.0 + mu_h) - 1.0
     };
@@ -133,29 +131,43 @@ pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) 
     let r = bottom + e.height;
     let hits_ground = ray_hits_ground(r, e.mu, bottom);
     let d = if hits_ground { distance_to_bottom(r, e.mu, bottom) } else { distance_to_top(r, e.mu, a.top_radius) };
-    let n = SKY_VIEW_STEPS as f64;
+    // Composite Simpson in x ∈ [0, 1] with t = d·x² (dt/dx = 2dx): SKY_VIEW_INTERVALS
+    // intervals, one node more; the optical depth from the viewer to each node by the
+    // three-point rule h/12·(−f₋₁ + 8f₀ + 5f₁) over the last interval (the trapezoid on the
+    // first, where f = σ·dt/dx rises linearly from 0).
+    let m = SKY_VIEW_INTERVALS;
+    let hx = 1.0 / m as f64;
     let mut rayleigh = [0.0f64; 3];
     let mut mie = [0.0f64; 3];
-    let mut transmittance = [1.0f64; 3];
-    for i in 0..SKY_VIEW_STEPS {
-        let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
-        let (t0, t1) = (d * x0 * x0, d * x1 * x1);
-        let (t, dt) = (0.5 * (t0 + t1), t1 - t0);
+    let mut tau = [0.0f64; 3];
+    let (mut f1, mut f2) = ([0.0f64; 3], [0.0f64; 3]); // σ·dt/dx at the previous two nodes
+    for k in 0..=m {
+        let x = k as f64 * hx;
+        let t = d * x * x;
+        let jacobian = 2.0 * d * x;
         let r_t = radius_along_ray(r, e.mu, t);
         let h = crate::geometry::altitude_along_ray(r, e.mu, t, bottom).max(0.0);
         let extinction = a.extinction_at(h);
+        let f: [f64; 3] = std::array::from_fn(|c| extinction[c] * jacobian);
+        for c in 0..3 {
+            tau[c] += match k {
+                0 => 0.0,
+                1 => 0.5 * hx * (f1[c] + f[c]),
+                _ => hx / 12.0 * (-f2[c] + 8.0 * f1[c] + 5.0 * f[c]),
+            };
+        }
+        (f2, f1) = (f1, f);
         let (beta_r, beta_m) = (a.rayleigh_scattering_at(h), a.mie_scattering_at(h));
         let mu_s_t = sun_mu_along_ray(r, e.mu_s, e.nu, t, r_t);
         let sun_t = sun_transmittance(sky, r_t.max(bottom), mu_s_t);
+        let weight = simpson_weight(k, m) * hx * jacobian;
         for c in 0..3 {
-            let step = (-extinction[c] * dt).exp();
-            let integral = if extinction[c] > 0.0 { (1.0 - step) / extinction[c] } else { dt };
-            let weight = transmittance[c] * a.solar_irradiance[c] * sun_t[c] * integral;
-            rayleigh[c] += weight * beta_r[c];
-            mie[c] += weight * beta_m[c];
-            transmittance[c] *= step;
+            let common = weight * (-tau[c]).exp() * a.solar_irradiance[c] * sun_t[c];
+            rayleigh[c] += common * beta_r[c];
+            mie[c] += common * beta_m[c];
         }
     }
+    let transmittance = tau.map(|t| (-t).exp());
     // Light that reaches the viewer phase-included (the ground, the multiple scattering) joins
     // the Rayleigh part divided by its phase, which the per-pixel P_R(ν)·rayleigh restores.
     let phase_r = rayleigh_phase(e.nu);
@@ -173,6 +185,12 @@ pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) 
         rayleigh[c] += multiple[c] / phase_r;
     }
     [rayleigh, mie]
+}
+
+/// Simpson's weight of node `k` of `m` intervals, in units of the interval: 1/3, 4/3, 2/3, …,
+/// 4/3, 1/3.
+fn simpson_weight(k: u32, m: u32) -> f64 {
+    (if k == 0 || k == m { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 }) / 3.0
 }
 
 /// Sunlight transmittance to radius `r` for a sun at zenith cosine `mu_s` (dimensionless),
@@ -193,12 +211,14 @@ fn sun_transmittance(sky: &Sky, r: f64, mu_s: f64) -> [f64; 3] {
 }
 
 /// A sky-view table for one viewer height and one sun: `size` texels of phase-free Rayleigh
-/// (+ ground) and Mie inscatter, rounded to f16 as the GPU's rgba16float table holds them (a
-/// filterable format: one hardware bilinear fetch per part and pixel; the rounding, ≤ 2⁻¹¹
-/// relative, adds ~3·10⁻⁵ to the RMS error by day, measured): one texture `2·size[0]` wide,
-/// each row the Rayleigh half then the Mie half. Texel (i, j) lies at
-/// uv = (i/(w − 1), j/(h − 1)), so the zenith, the sun's azimuth and its opposite fall on
-/// texel centres and the horizon (v = ½) between two rows.
+/// (+ ground) and Mie inscatter, each held as the GPU's rgba16float table holds it (a
+/// filterable format: hardware bilinear fetches), in two f16 parts: the value rounded to f16
+/// and the residual, f16((value − f16(value))·[`SKY_VIEW_RESIDUAL_SCALE`]), so that the sum
+/// of the two bilinear fetches (the second divided by the scale) is the bilinear of the value
+/// to ~2⁻²² relative (f16 alone, ≤ 2⁻¹¹ per texel, gave 1.7·10⁻⁴ RMS by day, above the 4D
+/// tables: measured). One texture `4·size[0]` wide, each row the Rayleigh, Mie, Rayleigh
+/// residual and Mie residual quarters. Texel (i, j) lies at uv = (i/(w − 1), j/(h − 1)), so
+/// the zenith, the sun's azimuth and its opposite fall on texel centres.
 #[derive(Clone, Debug)]
 pub struct SkyViewLut {
     size: [u32; 2],
@@ -215,6 +235,11 @@ fn half_texel(v: f64) -> f32 {
     half::f16::from_f64(v).to_f32()
 }
 
+/// The residual part of `v` (see [`SkyViewLut`]): f16((v − f16(v))·scale).
+fn half_residual(v: f64) -> f32 {
+    half_texel((v - half_texel(v) as f64) * SKY_VIEW_RESIDUAL_SCALE)
+}
+
 impl SkyViewLut {
     /// Fills the table for a viewer at `height_m` and the sun towards `sun` (ENU, any length).
     pub fn new(sky: &Sky, height_m: f32, sun: Vec3, size: [u32; 2]) -> SkyViewLut {
@@ -222,15 +247,17 @@ impl SkyViewLut {
         let sun = sun.normalize_or(Vec3::Z);
         let radius = a.bottom_radius + (height_m as f64).max(0.0);
         let size = [size[0].max(2), size[1].max(2)];
-        let mut texels = vec![[0.0f32; 3]; (2 * size[0] * size[1]) as usize];
+        let mut texels = vec![[0.0f32; 3]; (4 * size[0] * size[1]) as usize];
         for j in 0..size[1] {
             for i in 0..size[0] {
                 let uv = [i as f64 / (size[0] - 1) as f64, j as f64 / (size[1] - 1) as f64];
                 let (mu, cos_phi) = sky_view_angles(radius, a.bottom_radius, uv);
                 let [rayleigh, mie] = sky_view_march(sky, height_m as f64, mu, sun.z as f64, cos_phi);
-                let row = (2 * j * size[0]) as usize;
-                texels[row + i as usize] = rayleigh.map(half_texel);
-                texels[row + (size[0] + i) as usize] = mie.map(half_texel);
+                let (row, w, i) = ((4 * j * size[0]) as usize, size[0] as usize, i as usize);
+                texels[row + i] = rayleigh.map(half_texel);
+                texels[row + w + i] = mie.map(half_texel);
+                texels[row + 2 * w + i] = rayleigh.map(half_residual);
+                texels[row + 3 * w + i] = mie.map(half_residual);
             }
         }
         SkyViewLut { size, height_m, sun, radius, bottom: a.bottom_radius, texels }
@@ -246,14 +273,23 @@ impl SkyViewLut {
         (self.height_m, self.sun)
     }
 
-    /// The texels, row by row (v), each row `size[0]` Rayleigh then `size[0]` Mie texels.
+    /// The texels, row by row (v), each row `size[0]` Rayleigh, Mie, Rayleigh-residual and
+    /// Mie-residual texels (the GPU texture's layout).
     pub fn texels(&self) -> &[[f32; 3]] {
         &self.texels
     }
 
+    /// The phase-free Rayleigh (+ ground) and Mie parts of texel (`i`, `j`) (W m⁻² nm⁻¹):
+    /// each its value quarter plus its residual quarter / [`SKY_VIEW_RESIDUAL_SCALE`].
+    pub fn parts(&self, i: u32, j: u32) -> [DVec3; 2] {
+        let w = self.size[0];
+        let texel = |quarter: u32| DVec3::from_array(self.texels[(4 * j * w + quarter * w + i) as usize].map(|x| x as f64));
+        [texel(0) + texel(2) / SKY_VIEW_RESIDUAL_SCALE, texel(1) + texel(3) / SKY_VIEW_RESIDUAL_SCALE]
+    }
+
     /// Radiance seen along `view` (ENU, any length), sun disk excluded: the phase functions
     /// of the view's own ν times the phase-free parts, each bilinear between the four nearest
-    /// texels (the twin of `sky_view_lookup`).
+    /// texels of its value and residual quarters (the twin of `sky_view_lookup`).
     pub fn radiance(&self, sky: &Sky, view: Vec3) -> Vec3 {
         let a = sky.atmosphere();
         let view = view.as_dvec3().normalize_or(DVec3::Z);
@@ -267,14 +303,14 @@ impl SkyViewLut {
         let (w, h) = (self.size[0], self.size[1]);
         let (i0, i1, wu) = pair(u, w);
         let (j0, j1, wv) = pair(v, h);
-        let part = |offset: u32| {
-            let at = |i: u32, j: u32| DVec3::from_array(self.texels[(2 * j * w + offset + i) as usize].map(|x| x as f64));
+        let part = |p: usize| {
+            let at = |i: u32, j: u32| self.parts(i, j)[p];
             let top = at(i0, j0) * (1.0 - wu) + at(i1, j0) * wu;
             let below = at(i0, j1) * (1.0 - wu) + at(i1, j1) * wu;
             top * (1.0 - wv) + below * wv
         };
         let nu = view.dot(sun).clamp(-1.0, 1.0);
-        (part(0) * rayleigh_phase(nu) + part(w) * mie_phase(a.mie_phase, a.mie_g, nu)).as_vec3()
+        (part(0) * rayleigh_phase(nu) + part(1) * mie_phase(a.mie_phase, a.mie_g, nu)).as_vec3()
     }
 }
 
@@ -286,7 +322,7 @@ impl SkyViewLut {
         let mut radiance = self.radiance(sky, view).as_dvec3();
         // The table's own split: below its horizon row (θ > θ_h) the ray hits the ground.
         let [_, v] = sky_view_uv(self.radius, self.bottom, view.z as f64, 1.0);
-        if v <= 0.5 {
+        if v <= HORIZON_V {
             radiance += sun_disk_radiance(sky, self.height_m, view, self.sun);
         }
         radiance.max(DVec3::ZERO).as_vec3()
@@ -318,11 +354,11 @@ mod tests {
         let bottom = 6_360_000.0;
         for r in [bottom, bottom + 2000.0, bottom + 100_000.0, bottom + 1e6] {
             let zenith_horizon = horizon_mu(r, bottom).acos();
-            for &uv in &[[0.1, 0.2], [0.9, 0.49], [0.5, 0.51], [0.0, 0.99], [0.3, 0.75]] {
+            for &uv in &[[0.1, 0.2], [0.9, 0.66], [0.5, 0.67], [0.0, 0.99], [0.3, 0.75], [0.7, 0.4]] {
                 let (mu, cos_phi) = sky_view_angles(r, bottom, uv);
                 let back = sky_view_uv(r, bottom, mu, cos_phi);
                 assert!((back[0] - uv[0]).abs() < 1e-9 && (back[1] - uv[1]).abs() < 1e-9, "r {r}: {uv:?} -> {back:?}");
-                assert_eq!(uv[1] < 0.5, mu.acos() < zenith_horizon, "r {r}: {uv:?}");
+                assert_eq!(uv[1] < HORIZON_V, mu.acos() < zenith_horizon, "r {r}: {uv:?}");
             }
         }
     }
