@@ -119,26 +119,26 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
     let sun = sun_dir(85.0, 40.0);
     let a = sky.atmosphere();
     let pixel = (vertical_fov / height as f32) as f64;
-    // The sky-view mode: GPU table (f32 march) vs the CPU twin's (f64): the same 64-step march
-    // on the same optical-depth texels, f32 accumulating ~10⁻⁵ per step; both round the texels
-    // to f16 (rgba16float), where a texel near a rounding midpoint can land one f16 ulp
-    // (≤ 2⁻¹⁰ ≈ 9.8·10⁻⁴ relative) apart — measured worst 9.5·10⁻⁴; the hardware bilinear
-    // weights (8-bit fractions on many GPUs) add ≤ 2⁻⁹ of a neighbour difference. 2·10⁻³
-    // relative + 10⁻⁵ of the max covers it.
+    // The sky-view mode: GPU table (f32 march) vs the CPU twin's (f64): the same 48-interval
+    // Simpson march on the same optical-depth texels, f32 accumulating ~10⁻⁶ per node; both
+    // store each texel as an f16 value plus its scaled f16 residual (~2⁻²² relative together,
+    // so an f16 rounding tie no longer costs an ulp of 2⁻¹⁰); the hardware bilinear weights
+    // (8-bit fractions on many GPUs) add ≤ 2⁻⁹ of a neighbour difference (≲ 1 % with 288 rows).
+    // Measured worst 1.3·10⁻⁵ on lavapipe; 10⁻⁴ relative + 10⁻⁵ of the max leaves room for
+    // GPUs with 8-bit filter weights.
     let cases = [
         (DepthConvention::Standard, SkyMode::Lut4d, 1e-3, 2000.0),
         (DepthConvention::Reversed, SkyMode::Lut4d, 1e-3, 2000.0),
-        (DepthConvention::Standard, SkyMode::SkyView { size: SKY_VIEW_SIZE }, 2e-3, 2000.0),
-        // From space (the table's viewer moved to the atmosphere per ray): the ground seen
-        // through ~10³ km of limb-ward air, f32 steps of up to 60 km; 5·10⁻³ (measured 2.3·10⁻³).
-        (DepthConvention::Standard, SkyMode::SkyView { size: SKY_VIEW_SIZE }, 5e-3, 400_000.0),
+        (DepthConvention::Standard, SkyMode::SkyView { size: SKY_VIEW_SIZE }, 1e-4, 2000.0),
+        // From space (the table's viewer moved to the atmosphere per ray), the limb included
+        // (rays between the top's and the ground's horizon, brightening by e per ~0.2° and
+        // crossing the Earth's shadow edge: f32 vs f64 marches there differed by up to 5 %
+        // with the former 64-segment midpoint march and were not compared): measured worst
+        // 1.05·10⁻⁴ over the whole image, 3·10⁻⁴.
+        (DepthConvention::Standard, SkyMode::SkyView { size: SKY_VIEW_SIZE }, 3e-4, 400_000.0),
     ];
     for (convention, mode, relative, height_m) in cases {
         let horizon_zenith = skylut::geometry::horizon_mu(a.bottom_radius + height_m as f64, a.bottom_radius).acos();
-        // The zenith angle of the atmosphere's top seen from above it (π/2... for viewers inside).
-        let r = a.bottom_radius + height_m as f64;
-        let limb_zenith = if r > a.top_radius { skylut::geometry::horizon_mu(r, a.top_radius).acos() } else { std::f64::consts::PI };
-        let mut limb_pixels = 0;
         let projection = match convention {
             DepthConvention::Standard => Mat4::perspective_rh(vertical_fov, width as f32 / height as f32, 0.1, 1e5),
             DepthConvention::Reversed => Mat4::perspective_infinite_reverse_rh(vertical_fov, width as f32 / height as f32, 0.1),
@@ -183,15 +183,6 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
                 if near_horizon || (sun_angle - a.sun_angular_radius).abs() < pixel {
                     continue;
                 }
-                // Seen from space, the limb (rays between the top's and the ground's horizon)
-                // brightens by e per ~0.2° and crosses the Earth's shadow edge: the sky-view
-                // texels there, marched in f32 on the GPU and f64 on the CPU, differ by up to
-                // 5 % (measured), beyond the tolerance, so the limb is not compared there.
-                let zenith = d.z.clamp(-1.0, 1.0).acos();
-                if matches!(mode, SkyMode::SkyView { .. }) && zenith > limb_zenith - pixel && zenith < horizon_zenith + pixel {
-                    limb_pixels += 1;
-                    continue;
-                }
                 sky_pixels += 1;
                 assert_eq!(image[i][3], 1.0, "{convention:?}: alpha of sky pixel ({x}, {y})");
                 for c in 0..3 {
@@ -204,7 +195,7 @@ fn sky_is_recorded_behind_the_apps_depth_and_matches_the_cpu_twin() {
                 }
             }
         }
-        println!("{convention:?} {mode:?} at {height_m} m: {object_pixels} object pixels kept, {sky_pixels} sky pixels vs CPU ({limb_pixels} limb pixels not compared), worst relative {worst:.2e}");
+        println!("{convention:?} {mode:?} at {height_m} m: {object_pixels} object pixels kept, {sky_pixels} sky pixels vs CPU, worst relative {worst:.2e}");
         let image_max = image.iter().flat_map(|p| p[..3].iter().copied()).fold(0.0f32, f32::max);
         assert!(image_max > 0.0, "a black image");
         assert!(object_pixels > 500 && sky_pixels > 2500, "{object_pixels} object, {sky_pixels} sky pixels");

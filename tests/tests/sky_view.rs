@@ -85,6 +85,7 @@ fn sky_view_vs_reference_and_the_4d_tables() {
     for (name, height, sun_zenith) in [
         ("day, ground, sun 45°", 2.0, 45.0),
         ("day, 5 km, sun 30°", 5000.0, 30.0),
+        ("day, 5 km, sun 45°", 5000.0, 45.0),
         ("sunset, ground, sun 88°", 2.0, 88.0),
         ("sunset, ground, sun 90°", 2.0, 90.0),
         ("twilight, ground, sun 94°", 2.0, 94.0),
@@ -96,25 +97,40 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured, RMS / max (64 × 144 texels, f16, 64 steps), against three generations of the
-    // default 4D tables (format 3, format 4, format 5 with the table's sunlight in the model):
-    //                             | 4D, b442d43       | 4D, 8956429       | 4D, d5ca9c9       | sky-view
-    //   day, ground, sun 45°      | 1.18e-3 / 7.94e-3 | 1.49e-4 / 3.71e-4 | 1.25e-4 / 2.89e-4 | 4.27e-4 / 2.37e-3
-    //   day, 5 km, sun 30°        | 5.03e-4 / 4.19e-3 | 1.72e-4 / 4.15e-4 | 1.60e-4 / 5.10e-4 | 4.05e-4 / 1.45e-3
-    //   sunset, ground, sun 88°   | 6.14e-3 / 3.64e-2 | 1.65e-3 / 8.26e-3 | 3.19e-4 / 1.36e-3 | 1.06e-3 / 6.53e-3
-    //   sunset, ground, sun 90°   | 1.57e-2 / 1.37e-1 | 4.23e-3 / 3.11e-2 | 2.30e-3 / 7.68e-3 | 4.06e-3 / 4.83e-2
-    //   twilight, ground, sun 94° | 2.85e-2 / 4.60e-1 | 2.36e-2 / 3.93e-1 | 2.43e-2 / 4.19e-1 | 9.93e-3 / 1.18e-1
-    // (The size and the steps were chosen against the first generation: see SKY_VIEW_SIZE,
-    // SKY_VIEW_STEPS.) Against the current tables the sky-view path is behind by day (2.5–3×
-    // in RMS: its floor there is the bilinear interpolation over its 144 zenith rows; 288 rows
-    // and a Richardson-extrapolated march bring the 5 km RMS to 2.1·10⁻⁴, still above the
-    // tables, at 2–3× the fill) and now at sunset too (3× at 88°), so only this claim holds
-    // and is asserted: better in twilight by at least 2× in RMS and max.
+    // Measured, RMS / max, against the current default 4D tables (format 6, d407043): the
+    // former sky-view table (64 × 144 texels, horizon at v = ½, 64-segment midpoint march,
+    // f16 texels) and the current one (64 × 288, horizon at v = ⅔, 48-interval Simpson
+    // march, f16 value + residual):
+    //                             | 4D                | sky-view, before  | sky-view, now
+    //   day, ground, sun 45°      | 1.25e-4 / 2.89e-4 | 4.27e-4 / 2.37e-3 | 5.31e-5 / 1.12e-4
+    //   day, 5 km, sun 30°        | 1.60e-4 / 5.10e-4 | 4.05e-4 / 1.45e-3 | 5.71e-5 / 1.66e-4
+    //   day, 5 km, sun 45°        | 1.69e-4 / 5.10e-4 | 3.9e-4 / 1.3e-3   | 5.69e-5 / 1.69e-4
+    //   sunset, ground, sun 88°   | 3.19e-4 / 1.36e-3 | 1.06e-3 / 6.53e-3 | 1.24e-4 / 9.18e-4
+    //   sunset, ground, sun 90°   | 2.30e-3 / 7.68e-3 | 4.06e-3 / 4.83e-2 | 5.58e-4 / 5.29e-3
+    //   twilight, ground, sun 94° | 2.43e-2 / 4.19e-1 | 9.93e-3 / 1.18e-1 | 7.23e-3 / 1.19e-1
+    // (tests/tests/sky_view_study.rs has where the error comes from and the curve behind the
+    // size and the intervals.) The claims, asserted:
     let by_name = |n: &str| results.iter().find(|r| r.0.starts_with(n)).unwrap();
+    // By day no worse than the 4D tables, RMS and max (the claim; measured 2.4–3.0×
+    // better in RMS, 2.6–3.1× in max; the absolute bounds below catch a regression short of
+    // parity).
+    for name in ["day, ground", "day, 5 km, sun 30", "day, 5 km, sun 45"] {
+        let (_, lut4d, sky_view) = by_name(name);
+        assert!(sky_view.rms <= lut4d.rms && sky_view.max <= lut4d.max, "{name}: sky-view rms {:.2e} max {:.2e} vs 4D {:.2e} {:.2e}", sky_view.rms, sky_view.max, lut4d.rms, lut4d.max);
+    }
+    // Better at sunset, RMS and max: measured 2.6× (88°) and 4.1× (90°) in RMS, 1.5× in max
+    // at both (the max sits on the rows nearest the horizon, where the interpolation over the
+    // table's 192 sky rows is coarsest). "Better" asserted as ≤ 0.8 of the 4D path's (measured
+    // 0.24–0.39 in RMS, 0.67–0.69 in max), so that a tie does not count as better.
+    for name in ["sunset, ground, sun 88", "sunset, ground, sun 90"] {
+        let (_, lut4d, sky_view) = by_name(name);
+        assert!(sky_view.rms <= 0.8 * lut4d.rms && sky_view.max <= 0.8 * lut4d.max, "{name}: sky-view rms {:.2e} max {:.2e} vs 4D {:.2e} {:.2e}", sky_view.rms, sky_view.max, lut4d.rms, lut4d.max);
+    }
+    // Better in twilight by at least 2× in RMS and max (measured 3.4× and 3.5×).
     let (_, lut4d, sky_view) = by_name("twilight");
     assert!(sky_view.rms < 0.5 * lut4d.rms && sky_view.max < 0.5 * lut4d.max, "twilight: sky-view not clearly better");
     // And absolute bounds, with ~2× margin over the measured values above.
-    let bound = [(1e-3, 5e-3), (1e-3, 3e-3), (3e-3, 1.5e-2), (1e-2, 0.1), (2e-2, 0.25)];
+    let bound = [(1e-4, 2.5e-4), (1.2e-4, 3.5e-4), (1.2e-4, 3.5e-4), (2.5e-4, 2e-3), (1.2e-3, 1.1e-2), (1.5e-2, 0.25)];
     for ((name, _, sky_view), (rms, max)) in results.iter().zip(bound) {
         assert!(sky_view.rms <= rms && sky_view.max <= max, "{name}: sky-view rms {:.2e} max {:.2e}", sky_view.rms, sky_view.max);
     }

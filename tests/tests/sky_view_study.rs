@@ -392,6 +392,23 @@ fn study() {
         }
         unsafe { MAP = MAP0 };
     }
+    if which.contains('f') {
+        // The shipped mapping (horizon at v = 2/3, k = 2, square root), f32 texels (what the
+        // value + residual f16 pair holds to ~2^-22), Simpson march.
+        unsafe { MAP = Map { vh: 2.0 / 3.0, p: 0.5, k: 2.0 } };
+        let simpson = |steps| Opts { steps, simpson: true, ..base };
+        report(&sky, &cases, "64x288 simpson 48 f16 only", Some([64, 288]), simpson(48), true);
+        for rows in [144u32, 192, 240, 288, 384] {
+            report(&sky, &cases, &format!("64x{rows} simpson 48"), Some([64, rows]), simpson(48), false);
+        }
+        for steps in [24u32, 32, 40, 64] {
+            report(&sky, &cases, &format!("64x288 simpson {steps}"), Some([64, 288]), simpson(steps), false);
+        }
+        for az in [32u32, 48, 96] {
+            report(&sky, &cases, &format!("{az}x288 simpson 48"), Some([az, 288]), simpson(48), false);
+        }
+        unsafe { MAP = MAP0 };
+    }
     if which.contains('b') {
         let fine = Opts { steps: 512, ..base };
         for size in [[64, 144], [64, 288], [128, 144], [64, 576], [32, 288]] {

@@ -3,8 +3,9 @@
 //! latitude–longitude table of everything seen along each view direction except the sun disk
 //! (single-scattered sky radiance with the phase functions applied, plus the lit ground below
 //! the horizon), filled by marching the view rays with the optical-depth table for the sun's
-//! transmittance. A pixel then costs two bilinear fetches (one per part, hardware-filtered on
-//! the GPU), and the sun angle is exact (no ν or μs interpolation as in the 4D table). [`SkyViewLut::new`] (or [`crate::Sky::for_sun`]) is
+//! transmittance. A pixel then costs four bilinear fetches (each part's f16 value and
+//! residual, hardware-filtered on the GPU), and the sun angle is exact (no ν or μs
+//! interpolation as in the 4D table). [`SkyViewLut::new`] (or [`crate::Sky::for_sun`]) is
 //! the CPU twin of the compute pass of `runtime/shaders/sky_view.wgsl` (same mapping, same
 //! march, f64).
 //!
@@ -17,21 +18,31 @@
 //! needs azimuths is the twilight sky away from the sun — measured in tests/tests/sky_view.rs,
 //! 64 near-uniform azimuths match 192 of sin(φ/2) at a 94° sun, while 64 of sin(φ/2) lose to
 //! the 4D tables there. The view zenith cosine μ maps, about the cosine μ_h of the planet's
-//! horizon seen from the viewer (μ_h = −√(r² − R²)/r), to v = ½(1 − √s(x)) above it with
-//! x = 1 − √((1 − μ)/(1 − μ_h)) = 1 − sin(θ/2)/sin(θ_h/2), and to v = ½(1 + √s(x′)) below it
-//! with x′ = 1 − √((1 + μ)/(1 + μ_h)) = 1 − cos(θ/2)/cos(θ_h/2): x and x′ are nearly linear in
-//! the angle from the horizon, so the square root crowds texels towards it from both sides as
-//! Hillaire's v = ½(1 ∓ √(angle from the horizon / its range)) does, without the acos (which
-//! costs as much as the rest of the pixel on lavapipe, measured). s(x) = kx/(1 + (k − 1)x)
-//! with k = 4/π stretches x near the horizon to Hillaire's angle fraction for a horizon at
-//! 90° (x ≈ angle/2 there, Hillaire's angle/(π/2)): without it the rows near the horizon
-//! are 11 % sparser and the sunset error grows by half (measured).
+//! horizon seen from the viewer (μ_h = −√(r² − R²)/r), to v = v_h(1 − √s(x)) above it with
+//! x = 1 − √((1 − μ)/(1 − μ_h)) = 1 − sin(θ/2)/sin(θ_h/2), and to v = v_h + (1 − v_h)√s(x′)
+//! below it with x′ = 1 − √((1 + μ)/(1 + μ_h)) = 1 − cos(θ/2)/cos(θ_h/2): x and x′ are nearly
+//! linear in the angle from the horizon, so the square root crowds texels towards it from both
+//! sides as Hillaire's v = ½(1 ∓ √(angle from the horizon / its range)) does, without the acos
+//! (which costs as much as the rest of the pixel on lavapipe, measured). The horizon sits at
+//! v_h = [`HORIZON_V`] = ⅔: the sky, where the errors are measured, gets two thirds of the
+//! rows (288 rows, k = 4/π, a converged march: 1.4·10⁻⁴ RMS by day at 5 km with the horizon
+//! at ½, 8.1·10⁻⁵ at ⅔). s(x) =
+//! kx/(1 + (k − 1)x) with k = [`HORIZON_STRETCH`] = 2 crowds the rows further towards the
+//! horizon (k = 1, 4/π, 2 at 288 rows, horizon at ½: 1.8, 1.4, 0.87·10⁻⁴ RMS by day at 5 km,
+//! 2.3, 1.7, 1.2·10⁻³ max at an 88° sun; at ⅔: 8.1 and 4.9·10⁻⁵ for 4/π and 2;
+//! tests/tests/sky_view_study.rs).
 //!
-//! **March**: [`SKY_VIEW_STEPS`] segments with quadratically growing lengths from the viewer
-//! (moved to where the ray enters the atmosphere if it is above it) to the ground or the top;
-//! per segment the extinction and scattering at its midpoint, the sun's transmittance there
-//! from the optical-depth table times the visible fraction of the disk, and the analytic
-//! integral of the attenuation over the segment (Hillaire's energy-conserving step).
+//! **March**: composite Simpson over [`SKY_VIEW_INTERVALS`] intervals in x ∈ [0, 1] with
+//! t = d·x² (nodes crowded towards the viewer, where the air is densest; the Jacobian 2dx),
+//! from the viewer (moved to where the ray enters the atmosphere if it is above it) to the
+//! ground or the top: per node the extinction and scattering, the sun's transmittance there
+//! from the optical-depth table times the visible fraction of the disk, and the viewer's
+//! optical depth to the node by a three-point rule over the last interval. It replaced a
+//! 64-segment midpoint march (Hillaire's energy-conserving step, second order): measured
+//! without a table (tests/tests/sky_view_study.rs, RMS by day on the ground), the midpoint
+//! march gives 5.1·10⁻⁴ with 64 segments and 1.3·10⁻⁴ with 128; Simpson 1.7·10⁻⁴ with 32
+//! intervals, 4.2·10⁻⁵ with 48, 1.7·10⁻⁵ with 64. Exact sun transmittance instead of the
+//! optical-depth table's changes nothing by day and ≤ 3·10⁻⁵ at sunset.
 
 use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray, sun_visible_fraction};
 use crate::phase::{mie_phase, rayleigh_phase};
@@ -41,10 +52,27 @@ use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
 /// Default table size: 64 azimuths × 288 zenith angles (192 above the horizon), chosen by
-/// measurement (tests/tests/sky_view.rs, the error curve in its comments).
+/// measurement (tests/tests/sky_view_study.rs, errors vs the float64 reference over the cases
+/// of tests/tests/sky_view.rs, 48 Simpson intervals, texels at f32 precision). RMS / max:
+///
+/// | rows | day, ground, sun 45° | day, 5 km, sun 30° | sunset 88°        | sunset 90°        |
+/// |------|----------------------|--------------------|-------------------|-------------------|
+/// | 144  | 1.2·10⁻⁴ / 2.5·10⁻⁴  | 1.8·10⁻⁴ / 6.1·10⁻⁴ | 3.7·10⁻⁴ / 2.9·10⁻³ | 2.0·10⁻³ / 2.7·10⁻² |
+/// | 192  | 8.6·10⁻⁵ / 1.9·10⁻⁴  | 1.2·10⁻⁴ / 3.0·10⁻⁴ | 2.6·10⁻⁴ / 1.6·10⁻³ | 1.2·10⁻³ / 1.3·10⁻² |
+/// | 240  | 6.3·10⁻⁵ / 1.3·10⁻⁴  | 8.2·10⁻⁵ / 2.0·10⁻⁴ | 1.7·10⁻⁴ / 1.1·10⁻³ | 6.5·10⁻⁴ / 6.7·10⁻³ |
+/// | 288  | 5.3·10⁻⁵ / 1.1·10⁻⁴  | 5.7·10⁻⁵ / 1.7·10⁻⁴ | 1.2·10⁻⁴ / 9.2·10⁻⁴ | 5.6·10⁻⁴ / 5.3·10⁻³ |
+/// | 384  | 4.5·10⁻⁵ / 1.1·10⁻⁴  | 3.5·10⁻⁵ / 9.2·10⁻⁵ | 7.1·10⁻⁵ / 4.7·10⁻⁴ | 3.3·10⁻⁴ / 3.6·10⁻³ |
+///
+/// against the 4D tables' 1.2·10⁻⁴ / 2.9·10⁻⁴, 1.6·10⁻⁴ / 5.1·10⁻⁴, 3.2·10⁻⁴ / 1.4·10⁻³ and
+/// 2.3·10⁻³ / 7.7·10⁻³: 288 rows is the fewest better than those in every case with room
+/// (240 is within 15 % of their max at 90°). The azimuths matter only at sunset and in
+/// twilight: 32, 48, 64, 96 give 1.6·10⁻², 1.3·10⁻², 7.2·10⁻³, 4.0·10⁻³ RMS at 94° (the 4D
+/// tables 2.4·10⁻²) and 1.0·10⁻³, 7.4·10⁻⁴, 5.6·10⁻⁴, 5.2·10⁻⁴ at 90°; by day all equal.
 pub const SKY_VIEW_SIZE: [u32; 2] = [64, 288];
 
-/// Simpson intervals per view ray (even; one node more), by measurement (same cases).
+/// Simpson intervals per view ray (even; one node more), by measurement (same cases, 64 × 288
+/// texels): RMS by day on the ground 4.6·10⁻⁴, 1.7·10⁻⁴, 8.6·10⁻⁵, 5.3·10⁻⁵, 3.7·10⁻⁵ with
+/// 24, 32, 40, 48, 64 intervals (at 5 km and at sunset the rows dominate from 40 on).
 pub const SKY_VIEW_INTERVALS: u32 = 48;
 
 /// The scale of a texel's f16 residual part: residual = f16((value − f16(value))·2¹¹) (see
