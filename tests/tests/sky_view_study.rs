@@ -1,5 +1,14 @@
-//! Study (ignored): where the sky-view error comes from. Run with
-//! `cargo test --release -p skylut-tests --test sky_view_study -- --ignored --nocapture`.
+//! A measurement, not a check (ignored; nothing asserted): where the error of the per-frame
+//! sky-view table (runtime/src/sample/sky_view.rs) comes from, and the curves behind its size,
+//! mapping and march (the numbers quoted in its docs). A replica of its march and table with
+//! knobs — node placement (t = d·x², x³, linear), midpoint vs Simpson, the optical-depth
+//! table's vs an exact sun transmittance, f16 vs f32 texels, table size, the zenith mapping's
+//! horizon row, exponent and stretch — each row of the printout is one variant's RMS / max
+//! relative error vs the float64 reference over the cases of tests/tests/sky_view.rs (which
+//! checks the shipped code itself; its numbers equal this replica's "64x288 simpson 48" row
+//! with f16 value + residual ≈ f32). `STUDY=a` march, `s` Simpson, `m`, `c`, `d` mappings,
+//! `f` the shipped mapping's curves, `b` sizes at the former mapping:
+//! `STUDY=f cargo test --release -p skylut-tests --test sky_view_study -- --ignored --nocapture`.
 
 use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray, sun_visible_fraction};
@@ -141,13 +150,13 @@ fn sun_tr(sky: &Sky, r_t: f64, mu_s_t: f64, exact: bool) -> [f64; 3] {
 
 #[derive(Clone, Copy)]
 struct Map { vh: f64, p: f64, k: f64 }
+/// The former mapping: horizon at v = ½, square root, k = 4/π.
 const MAP0: Map = Map { vh: 0.5, p: 0.5, k: 4.0 / std::f64::consts::PI };
-static mut MAP: Map = MAP0;
-fn map() -> Map { unsafe { MAP } }
+/// The shipped one (skylut::sky_view): horizon at v = ⅔, square root, k = 2.
+const SHIPPED: Map = Map { vh: 2.0 / 3.0, p: 0.5, k: 2.0 };
 fn st(x: f64, k: f64) -> f64 { k * x / (1.0 + (k - 1.0) * x) }
 fn ust(y: f64, k: f64) -> f64 { y / (k - (k - 1.0) * y) }
-fn uv_of(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
-    let m = map();
+fn uv_of(m: Map, r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
     let mu_h = horizon_mu(r.max(bottom), bottom);
     let mu = mu.clamp(-1.0, 1.0);
     let v = if mu > mu_h {
@@ -159,8 +168,7 @@ fn uv_of(r: f64, bottom: f64, mu: f64, cos_phi: f64) -> [f64; 2] {
     };
     [sky_view_uv(r, bottom, mu, cos_phi)[0], v]
 }
-fn angles_of(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
-    let m = map();
+fn angles_of(m: Map, r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
     let mu_h = horizon_mu(r.max(bottom), bottom);
     let (_, cos_phi) = sky_view_angles(r, bottom, uv);
     let v = uv[1];
@@ -177,13 +185,14 @@ fn angles_of(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
 }
 
 struct Table {
+    map: Map,
     size: [u32; 2],
     radius: f64,
     bottom: f64,
     texels: Vec<[[f64; 3]; 2]>,
 }
 
-fn table(sky: &Sky, height: f64, sun: DVec3, size: [u32; 2], o: Opts, f16: bool) -> Table {
+fn table(sky: &Sky, map: Map, height: f64, sun: DVec3, size: [u32; 2], o: Opts, f16: bool) -> Table {
     let a = sky.atmosphere();
     let radius = a.bottom_radius + height;
     let idx: Vec<_> = (0..size[1]).flat_map(|j| (0..size[0]).map(move |i| (i, j))).collect();
@@ -191,17 +200,17 @@ fn table(sky: &Sky, height: f64, sun: DVec3, size: [u32; 2], o: Opts, f16: bool)
         .par_iter()
         .map(|&(i, j)| {
             let uv = [i as f64 / (size[0] - 1) as f64, j as f64 / (size[1] - 1) as f64];
-            let (mu, cos_phi) = angles_of(radius, a.bottom_radius, uv);
+            let (mu, cos_phi) = angles_of(map, radius, a.bottom_radius, uv);
             let t = march(sky, height, mu, sun.z, cos_phi, o);
             if f16 { t.map(|p| p.map(|v| half::f16::from_f64(v).to_f64())) } else { t }
         })
         .collect();
-    Table { size, radius, bottom: a.bottom_radius, texels }
+    Table { map, size, radius, bottom: a.bottom_radius, texels }
 }
 
 impl Table {
     fn parts(&self, view: DVec3, sun: DVec3) -> [[f64; 3]; 2] {
-        let [u, v] = uv_of(self.radius, self.bottom, view.z, azimuth_cosine(view, sun));
+        let [u, v] = uv_of(self.map, self.radius, self.bottom, view.z, azimuth_cosine(view, sun));
         let pair = |x: f64, n: u32| {
             let p = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
             let i0 = (p.floor() as u32).min(n - 2);
@@ -281,7 +290,7 @@ fn cases(sky: &Sky) -> Vec<Case> {
     out
 }
 
-fn report(sky: &Sky, cases: &[Case], label: &str, size: Option<[u32; 2]>, o: Opts, f16: bool) {
+fn report(sky: &Sky, cases: &[Case], label: &str, map: Map, size: Option<[u32; 2]>, o: Opts, f16: bool) {
     let mut line = format!("{label:42}");
     for c in cases {
         let values: Vec<[f64; 3]> = match size {
@@ -294,7 +303,7 @@ fn report(sky: &Sky, cases: &[Case], label: &str, size: Option<[u32; 2]>, o: Opt
                 })
                 .collect(),
             Some(size) => {
-                let t = table(sky, c.height, c.sun, size, o, f16);
+                let t = table(sky, map, c.height, c.sun, size, o, f16);
                 c.views.iter().map(|v| combine(sky, t.parts(*v, c.sun), v.dot(c.sun))).collect()
             }
         };
@@ -325,33 +334,32 @@ fn study() {
     let base = Opts { steps: 64, nodes: Nodes::Square, exact_sun: false, mid_x: false, simpson: false };
     let which = std::env::var("STUDY").unwrap_or_default();
     if which.contains('a') {
-        report(&sky, &cases, "current table 64x144 f16", Some([64, 144]), base, true);
-        report(&sky, &cases, "table 64x144 f32", Some([64, 144]), base, false);
+        report(&sky, &cases, "former table 64x144 f16", MAP0, Some([64, 144]), base, true);
+        report(&sky, &cases, "table 64x144 f32", MAP0, Some([64, 144]), base, false);
         for steps in [32, 64, 128, 256, 1024] {
-            report(&sky, &cases, &format!("direct march {steps} sq"), None, Opts { steps, ..base }, false);
+            report(&sky, &cases, &format!("direct march {steps} sq"), MAP0, None, Opts { steps, ..base }, false);
         }
-        report(&sky, &cases, "direct march 64 sq exact sun", None, Opts { exact_sun: true, ..base }, false);
-        report(&sky, &cases, "direct march 1024 sq exact sun", None, Opts { steps: 1024, exact_sun: true, ..base }, false);
-        report(&sky, &cases, "direct march 64 sq mid_x", None, Opts { mid_x: true, ..base }, false);
-        report(&sky, &cases, "direct march 64 cube", None, Opts { nodes: Nodes::Cube, ..base }, false);
-        report(&sky, &cases, "direct march 64 linear", None, Opts { nodes: Nodes::Linear, ..base }, false);
+        report(&sky, &cases, "direct march 64 sq exact sun", MAP0, None, Opts { exact_sun: true, ..base }, false);
+        report(&sky, &cases, "direct march 1024 sq exact sun", MAP0, None, Opts { steps: 1024, exact_sun: true, ..base }, false);
+        report(&sky, &cases, "direct march 64 sq mid_x", MAP0, None, Opts { mid_x: true, ..base }, false);
+        report(&sky, &cases, "direct march 64 cube", MAP0, None, Opts { nodes: Nodes::Cube, ..base }, false);
+        report(&sky, &cases, "direct march 64 linear", MAP0, None, Opts { nodes: Nodes::Linear, ..base }, false);
     }
     if which.contains('s') {
         for steps in [16, 24, 32, 48, 64, 128] {
-            report(&sky, &cases, &format!("direct simpson {steps} sq"), None, Opts { steps, simpson: true, ..base }, false);
+            report(&sky, &cases, &format!("direct simpson {steps} sq"), MAP0, None, Opts { steps, simpson: true, ..base }, false);
         }
-        report(&sky, &cases, "direct simpson 32 cube", None, Opts { steps: 32, simpson: true, nodes: Nodes::Cube, ..base }, false);
-        report(&sky, &cases, "direct simpson 32 sq exact", None, Opts { steps: 32, simpson: true, exact_sun: true, ..base }, false);
+        report(&sky, &cases, "direct simpson 32 cube", MAP0, None, Opts { steps: 32, simpson: true, nodes: Nodes::Cube, ..base }, false);
+        report(&sky, &cases, "direct simpson 32 sq exact", MAP0, None, Opts { steps: 32, simpson: true, exact_sun: true, ..base }, false);
     }
     if which.contains('m') {
         let fine = Opts { steps: 512, ..base };
         for rows in [144, 288] {
             for (vh, p, k) in [(0.5, 0.5, 4.0 / std::f64::consts::PI), (0.5, 0.5, 1.0), (0.5, 0.5, 2.0), (0.5, 0.4, 1.27), (0.5, 0.6, 1.27), (0.5, 0.7, 1.27), (0.5, 1.0, 1.27), (0.6655, 0.5, 1.27), (0.75, 0.5, 1.27)] {
-                unsafe { MAP = Map { vh, p, k } };
-                report(&sky, &cases, &format!("rows {rows} vh {vh} p {p} k {k:.2}"), Some([64, rows]), fine, false);
+                let map = Map { vh, p, k };
+                report(&sky, &cases, &format!("rows {rows} vh {vh} p {p} k {k:.2}"), map, Some([64, rows]), fine, false);
             }
         }
-        unsafe { MAP = MAP0 };
     }
     if which.contains('c') {
         for (rows, vh, p, k, steps) in [
@@ -366,11 +374,10 @@ fn study() {
             (288, 191.5 / 287.0, 0.5, 1.27, 48),
             (288, 191.5 / 287.0, 0.45, 1.6, 40),
         ] {
-            unsafe { MAP = Map { vh, p, k } };
+            let map = Map { vh, p, k };
             let o = if steps == 512 { Opts { steps, ..base } } else { Opts { steps, simpson: true, ..base } };
-            report(&sky, &cases, &format!("{rows} vh {vh:.3} p {p} k {k:.2} st {steps} f16"), Some([64, rows]), o, true);
+            report(&sky, &cases, &format!("{rows} vh {vh:.3} p {p} k {k:.2} st {steps} f16"), map, Some([64, rows]), o, true);
         }
-        unsafe { MAP = MAP0 };
     }
     if which.contains('d') {
         for (rows, p, k, steps) in [
@@ -386,33 +393,31 @@ fn study() {
             (240, 0.5, 2.0, 40),
             (320, 0.5, 2.0, 40),
         ] {
-            unsafe { MAP = Map { vh: 2.0 / 3.0, p, k } };
+            let map = Map { vh: 2.0 / 3.0, p, k };
             let o = if steps == 512 { Opts { steps, ..base } } else { Opts { steps, simpson: true, ..base } };
-            report(&sky, &cases, &format!("{rows} p {p} k {k:.2} st {steps} f32"), Some([64, rows]), o, false);
+            report(&sky, &cases, &format!("{rows} p {p} k {k:.2} st {steps} f32"), map, Some([64, rows]), o, false);
         }
-        unsafe { MAP = MAP0 };
     }
     if which.contains('f') {
         // The shipped mapping (horizon at v = 2/3, k = 2, square root), f32 texels (what the
         // value + residual f16 pair holds to ~2^-22), Simpson march.
-        unsafe { MAP = Map { vh: 2.0 / 3.0, p: 0.5, k: 2.0 } };
+        let map = SHIPPED;
         let simpson = |steps| Opts { steps, simpson: true, ..base };
-        report(&sky, &cases, "64x288 simpson 48 f16 only", Some([64, 288]), simpson(48), true);
+        report(&sky, &cases, "64x288 simpson 48 f16 only", map, Some([64, 288]), simpson(48), true);
         for rows in [144u32, 192, 240, 288, 384] {
-            report(&sky, &cases, &format!("64x{rows} simpson 48"), Some([64, rows]), simpson(48), false);
+            report(&sky, &cases, &format!("64x{rows} simpson 48"), map, Some([64, rows]), simpson(48), false);
         }
         for steps in [24u32, 32, 40, 64] {
-            report(&sky, &cases, &format!("64x288 simpson {steps}"), Some([64, 288]), simpson(steps), false);
+            report(&sky, &cases, &format!("64x288 simpson {steps}"), map, Some([64, 288]), simpson(steps), false);
         }
         for az in [32u32, 48, 96] {
-            report(&sky, &cases, &format!("{az}x288 simpson 48"), Some([az, 288]), simpson(48), false);
+            report(&sky, &cases, &format!("{az}x288 simpson 48"), map, Some([az, 288]), simpson(48), false);
         }
-        unsafe { MAP = MAP0 };
     }
     if which.contains('b') {
         let fine = Opts { steps: 512, ..base };
         for size in [[64, 144], [64, 288], [128, 144], [64, 576], [32, 288]] {
-            report(&sky, &cases, &format!("table {size:?} f32 march 512"), Some(size), fine, false);
+            report(&sky, &cases, &format!("table {size:?} f32 march 512"), MAP0, Some(size), fine, false);
         }
     }
 }
