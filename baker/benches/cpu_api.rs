@@ -1,6 +1,7 @@
 //! The CPU API `Sky` on one thread: `sky_radiance`, `transmittance` (whole ray),
 //! `sun_irradiance`, their batch forms, and the per-sun precomputation `Sky::for_sun`
-//! (`SkyViewLut::radiance`, one bilinear lookup pair per view), beside the f64 path they
+//! (`SkyViewLut::radiance`, one bilinear lookup per part and view, each texel an f16 value plus
+//! its residual), beside the f64 path they
 //! replace (`Sky::sample`, `f64_*`). 1000 view directions over the sphere from 300 m, sun 60°
 //! from the zenith (day) and 93° (twilight: rays the Earth's shadow cuts take the f64
 //! normalization); criterion reports elements/s.
@@ -62,7 +63,7 @@ fn bench_cpu_api(c: &mut Criterion) {
     group.bench_function("for_sun_radiance", |b| b.iter(|| views.iter().map(|&v| lut.radiance(&sky, black_box(v)).y).sum::<f32>()));
     group.finish();
     let mut once = c.benchmark_group("cpu_api_once");
-    once.bench_function("for_sun_table_64x144", |b| b.iter(|| sky.for_sun(black_box(height), sun)));
+    once.bench_function("for_sun_table_64x288", |b| b.iter(|| sky.for_sun(black_box(height), sun)));
     once.finish();
 }
 

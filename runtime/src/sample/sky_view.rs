@@ -331,10 +331,10 @@ impl SkyViewLut {
         let (w, h) = (self.size[0], self.size[1]);
         let (i0, i1, wu) = pair(u, w);
         let (j0, j1, wv) = pair(v, h);
+        let corners = [self.parts(i0, j0), self.parts(i1, j0), self.parts(i0, j1), self.parts(i1, j1)];
         let part = |p: usize| {
-            let at = |i: u32, j: u32| self.parts(i, j)[p];
-            let top = at(i0, j0) * (1.0 - wu) + at(i1, j0) * wu;
-            let below = at(i0, j1) * (1.0 - wu) + at(i1, j1) * wu;
+            let top = corners[0][p] * (1.0 - wu) + corners[1][p] * wu;
+            let below = corners[2][p] * (1.0 - wu) + corners[3][p] * wu;
             top * (1.0 - wv) + below * wv
         };
         let nu = view.dot(sun).clamp(-1.0, 1.0);
