@@ -1,6 +1,6 @@
 //! A sky frame drawn by the recording `SkyPass` in its two modes — the 4D tables per pixel
 //! (`SkyMode::Lut4d`) and the per-frame sky-view table (`SkyMode::SkyView`: one compute pass
-//! filling 64×144 texels, then two hardware bilinear fetches per pixel) — at 1920×1080 and 3840×2160,
+//! filling 64×288 texels, then four hardware bilinear fetches per pixel: each part's f16 value and residual) — at 1920×1080 and 3840×2160,
 //! plus the sky-view fill alone. Timed per frame: uniform write, the fill (sky-view), one render
 //! pass into an rgba16float target with a depth buffer (cleared, nothing else drawn), submit
 //! and wait for the device (no readback). Then aerial perspective over a 1080p colour +
