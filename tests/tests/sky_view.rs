@@ -139,24 +139,34 @@ fn sky_view_vs_reference_and_the_4d_tables() {
 #[test]
 fn sky_view_is_finite_for_every_viewer() {
     let sky = Sky::earth();
+    let small = [24, 16];
+    // Every viewer and sun on a small table (16 rows: row 10 lies on the horizon, v = ⅔, a
+    // grazing ray), and the default size for a ground, a top and two space viewers.
+    let mut tables: Vec<(f32, f32, [u32; 2])> = Vec::new();
     for height in [0.0, 2.0, 10_000.0, 99_999.0, 100_000.0, 400_000.0, 1e7] {
         for sun_zenith in [0.0f32, 60.0, 89.9, 90.0, 96.0, 120.0, 180.0] {
-            let s = sun_zenith.to_radians();
-            let lut = skylut::sky_view::SkyViewLut::new(&sky, height, Vec3::new(s.sin(), 0.0, s.cos()), [24, 16]);
-            // Every stored f16 finite; every texel's value (value + residual quarters) ≥ 0
-            // (a residual quarter alone is signed).
-            for (i, t) in lut.texels().iter().enumerate() {
-                assert!(t.iter().all(|v| v.is_finite()), "height {height}, sun {sun_zenith}°: texel {i} = {t:?}");
-            }
-            let [w, h] = lut.size();
-            for (i, j) in (0..h).flat_map(|j| (0..w).map(move |i| (i, j))) {
-                let parts = lut.parts(i, j);
-                assert!(parts.iter().all(|p| p.is_finite() && p.min_element() >= 0.0), "height {height}, sun {sun_zenith}°: texel ({i}, {j}) = {parts:?}");
-            }
-            for view in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.2, 0.01)] {
-                let l = lut.view_radiance(&sky, view);
-                assert!(l.is_finite() && l.min_element() >= 0.0, "height {height}, sun {sun_zenith}°, view {view}: {l}");
-            }
+            tables.push((height, sun_zenith, small));
         }
     }
+    for height in [0.0, 100_000.0, 400_000.0, 1e7] {
+        tables.push((height, 90.0, skylut::sky_view::SKY_VIEW_SIZE));
+    }
+    tables.par_iter().for_each(|&(height, sun_zenith, size)| {
+        let s = sun_zenith.to_radians();
+        let lut = skylut::sky_view::SkyViewLut::new(&sky, height, Vec3::new(s.sin(), 0.0, s.cos()), size);
+        // Every stored f16 finite; every texel's value (value + residual quarters) ≥ 0
+        // (a residual quarter alone is signed).
+        for (i, t) in lut.texels().iter().enumerate() {
+            assert!(t.iter().all(|v| v.is_finite()), "height {height}, sun {sun_zenith}°: texel {i} = {t:?}");
+        }
+        let [w, h] = lut.size();
+        for (i, j) in (0..h).flat_map(|j| (0..w).map(move |i| (i, j))) {
+            let parts = lut.parts(i, j);
+            assert!(parts.iter().all(|p| p.is_finite() && p.min_element() >= 0.0), "height {height}, sun {sun_zenith}°: texel ({i}, {j}) = {parts:?}");
+        }
+        for view in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.2, 0.01), Vec3::new(0.0, 1.0, -0.3)] {
+            let l = lut.view_radiance(&sky, view);
+            assert!(l.is_finite() && l.min_element() >= 0.0, "height {height}, sun {sun_zenith}°, view {view}: {l}");
+        }
+    });
 }

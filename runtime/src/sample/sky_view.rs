@@ -377,6 +377,23 @@ pub fn render_frame_cpu_sky_view(sky: &Sky, frame: &Frame, width: u32, height: u
 mod tests {
     use super::*;
 
+    /// The WGSL twin's constants (runtime/shaders/sky_view.wgsl) equal these: a different
+    /// interval count or mapping constant would only shift the GPU image by ~10⁻⁵, within the
+    /// GPU-vs-CPU test's tolerance.
+    #[test]
+    fn wgsl_constants_match() {
+        let wgsl = include_str!("../../shaders/sky_view.wgsl");
+        let constant = |name: &str| -> f64 {
+            let line = wgsl.lines().find(|l| l.starts_with(&format!("const {name}:"))).unwrap_or_else(|| panic!("{name} not in sky_view.wgsl"));
+            let value = line.split('=').nth(1).unwrap().trim().trim_end_matches(';').trim_end_matches('u');
+            value.parse().unwrap_or_else(|e| panic!("{name}: {value}: {e}"))
+        };
+        assert_eq!(constant("SKY_VIEW_INTERVALS"), SKY_VIEW_INTERVALS as f64);
+        assert!((constant("SKY_VIEW_HORIZON_V") - HORIZON_V).abs() < 1e-15);
+        assert_eq!(constant("SKY_VIEW_HORIZON_STRETCH"), HORIZON_STRETCH);
+        assert_eq!(constant("SKY_VIEW_RESIDUAL_SCALE"), SKY_VIEW_RESIDUAL_SCALE);
+    }
+
     #[test]
     fn mapping_round_trips_and_splits_at_the_horizon() {
         let bottom = 6_360_000.0;
