@@ -63,7 +63,7 @@ use glam::{DVec3, Vec3};
 /// | 288  | 5.3·10⁻⁵ / 1.1·10⁻⁴  | 5.7·10⁻⁵ / 1.7·10⁻⁴ | 1.2·10⁻⁴ / 9.2·10⁻⁴ | 5.6·10⁻⁴ / 5.3·10⁻³ |
 /// | 384  | 4.5·10⁻⁵ / 1.1·10⁻⁴  | 3.5·10⁻⁵ / 9.2·10⁻⁵ | 7.1·10⁻⁵ / 4.7·10⁻⁴ | 3.3·10⁻⁴ / 3.6·10⁻³ |
 ///
-/// against the 4D tables' 1.2·10⁻⁴ / 2.9·10⁻⁴, 1.6·10⁻⁴ / 5.1·10⁻⁴, 3.2·10⁻⁴ / 1.4·10⁻³ and
+/// against the 4D tables' 1.2·10⁻⁴ / 2.9·10⁻⁴, 1.5·10⁻⁴ / 4.1·10⁻⁴, 3.2·10⁻⁴ / 1.4·10⁻³ and
 /// 2.3·10⁻³ / 7.7·10⁻³: 288 rows is the fewest better than those in every case with room
 /// (240 is within 15 % of their max at 90°). The azimuths matter only at sunset and in
 /// twilight: 32, 48, 64, 96 give 1.6·10⁻², 1.3·10⁻², 7.2·10⁻³, 4.0·10⁻³ RMS at 94° (the 4D
