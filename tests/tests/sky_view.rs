@@ -108,7 +108,7 @@ fn sky_view_vs_reference_and_the_4d_tables() {
     //   sunset, ground, sun 88°   | 3.20e-4 / 1.36e-3 | 1.06e-3 / 6.53e-3 | 1.24e-4 / 9.18e-4
     //   sunset, ground, sun 90°   | 2.30e-3 / 7.68e-3 | 4.06e-3 / 4.83e-2 | 5.58e-4 / 5.29e-3
     //   twilight, ground, sun 94° | 2.43e-2 / 4.19e-1 | 9.93e-3 / 1.18e-1 | 7.23e-3 / 1.19e-1
-    // (tests/tests/sky_view_study.rs has where the error comes from and the curve behind the
+    // (baker/examples/sky_view_study.rs has where the error comes from and the curve behind the
     // size and the intervals.) The claims, asserted:
     let by_name = |n: &str| results.iter().find(|r| r.0.starts_with(n)).unwrap();
     // By day no worse than the 4D tables, RMS and max (the claim; measured 2.4–2.7×

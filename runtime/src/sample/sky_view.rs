@@ -30,7 +30,7 @@
 //! kx/(1 + (k − 1)x) with k = [`HORIZON_STRETCH`] = 2 crowds the rows further towards the
 //! horizon (k = 1, 4/π, 2 at 288 rows, horizon at ½: 1.8, 1.4, 0.87·10⁻⁴ RMS by day at 5 km,
 //! 2.3, 1.7, 1.2·10⁻³ max at an 88° sun; at ⅔: 8.1 and 4.9·10⁻⁵ for 4/π and 2;
-//! tests/tests/sky_view_study.rs).
+//! baker/examples/sky_view_study.rs).
 //!
 //! **March**: composite Simpson over [`SKY_VIEW_INTERVALS`] intervals in x ∈ [0, 1] with
 //! t = d·x² (nodes crowded towards the viewer, where the air is densest; the Jacobian 2dx),
@@ -39,7 +39,7 @@
 //! from the optical-depth table times the visible fraction of the disk, and the viewer's
 //! optical depth to the node by a three-point rule over the last interval. It replaced a
 //! 64-segment midpoint march (Hillaire's energy-conserving step, second order): measured
-//! without a table (tests/tests/sky_view_study.rs, RMS by day on the ground), the midpoint
+//! without a table (baker/examples/sky_view_study.rs, RMS by day on the ground), the midpoint
 //! march gives 5.1·10⁻⁴ with 64 segments and 1.3·10⁻⁴ with 128; Simpson 1.7·10⁻⁴ with 32
 //! intervals, 4.2·10⁻⁵ with 48, 1.7·10⁻⁵ with 64. Exact sun transmittance instead of the
 //! optical-depth table's changes nothing by day and ≤ 3·10⁻⁵ at sunset.
@@ -52,7 +52,7 @@ use crate::sky::{atmosphere_entry, Sky};
 use glam::{DVec3, Vec3};
 
 /// Default table size: 64 azimuths × 288 zenith angles (192 above the horizon), chosen by
-/// measurement (tests/tests/sky_view_study.rs, errors vs the float64 reference over the cases
+/// measurement (baker/examples/sky_view_study.rs, errors vs the float64 reference over the cases
 /// of tests/tests/sky_view.rs, 48 Simpson intervals, texels at f32 precision). RMS / max:
 ///
 /// | rows | day, ground, sun 45° | day, 5 km, sun 30° | sunset 88°        | sunset 90°        |

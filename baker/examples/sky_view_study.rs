@@ -1,4 +1,4 @@
-//! A measurement, not a check (ignored; nothing asserted): where the error of the per-frame
+//! A measurement, not a check (a study example; nothing asserted): where the error of the per-frame
 //! sky-view table (runtime/src/sample/sky_view.rs) comes from, and the curves behind its size,
 //! mapping and march (the numbers quoted in its docs). A replica of its march and table with
 //! knobs — node placement (t = d·x², x³, linear), midpoint vs Simpson, the optical-depth
@@ -8,7 +8,7 @@
 //! checks the shipped code itself; its numbers equal this replica's "64x288 simpson 48" row
 //! with f16 value + residual ≈ f32). `STUDY=a` march, `s` Simpson, `m`, `c`, `d` mappings,
 //! `f` the shipped mapping's curves, `b` sizes at the former mapping:
-//! `STUDY=f cargo test --release -p skylut-tests --test sky_view_study -- --ignored --nocapture`.
+//! `STUDY=f cargo run --release -p skylut-baker --example sky_view_study`.
 
 use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray, sun_visible_fraction};
@@ -314,9 +314,7 @@ fn report(sky: &Sky, cases: &[Case], label: &str, map: Map, size: Option<[u32; 2
     println!("{line}");
 }
 
-#[test]
-#[ignore]
-fn study() {
+fn main() {
     let mut luts = Sky::earth().luts().clone();
     luts.set_multiple(None);
     let sky = Sky::new(luts);
