@@ -7,10 +7,9 @@
 //! transmittance × visible fraction of the sun disk — is smooth, so a Gauss–Legendre rule
 //! converges fast. Each piece [a, b] is integrated in x ∈ [0, 1] with t = a + (b − a)·x²
 //! (nodes crowd at the end nearer t*, where the air is densest, t = b − (b − a)·x² on the side
-//! before t*), Jacobian 2(b − a)·x. With 12 nodes per piece the bake is within 0.15 % RMS
-//! (1.3 % max) of the float64 reference at the texel centres in twilight and much better by
-//! day (measured by `skylut eval`'s bake-samples configurations and asserted in
-//! `tests/tests/accuracy.rs`).
+//! before t*), Jacobian 2(b − a)·x. The default is 10 nodes per piece (`Samples::BAKE`):
+//! `skylut eval`'s bake-samples configurations measure 8, 10, 12, 16 and 24 against the float64
+//! reference, and `tests/tests/accuracy.rs` asserts the default's errors.
 //!
 //! The sunlight's transmittance to each node comes from the optical-depth table; the view
 //! ray's, the same for every sun texel of one (μ, r) row, from the row's [`ViewProfile`]: the

@@ -30,10 +30,12 @@ pub struct Samples {
 
 impl Samples {
     /// The bake defaults (`docs/ACCURACY.md` has the study behind them): 256 Simpson intervals
-    /// per piece of an optical-depth ray, 12 Gauss–Legendre nodes per piece of a view ray (the
-    /// bake's own quadrature, `skylut_baker::bake::quadrature`), and 32 Simpson intervals per
-    /// sun-ray piece for the opt-in nested bake only.
-    pub const BAKE: Samples = Samples { optical_depth: 256, view: 12, sun: 32 };
+    /// per piece of an optical-depth ray, 10 Gauss–Legendre nodes per piece of a view ray (the
+    /// bake's own quadrature, `skylut_baker::bake::quadrature`: since the view ray's
+    /// transmittance comes from its integrated profile, 10 nodes are as accurate as 12 were and
+    /// bake ~9 % faster; 8 break the sunset max), and 32 Simpson intervals per sun-ray piece for
+    /// the opt-in nested bake only.
+    pub const BAKE: Samples = Samples { optical_depth: 256, view: 10, sun: 32 };
     /// Converged reference counts: doubling them changes results by < 10⁻⁶ relative, by day
     /// and in twilight (`tests/tests/reference.rs`; measured ≤ 1.2·10⁻⁷), given the reference's
     /// splits of view and sun rays at the shadow edges and at the density profiles' kinks.

@@ -102,6 +102,7 @@ pub fn sweep(quick: bool) -> Vec<Config> {
     for (label, samples) in [
         ("samples=128/6", Samples { optical_depth: 128, view: 6, ..d.samples }),
         ("samples=256/8", Samples { view: 8, ..d.samples }),
+        ("samples=256/12", Samples { view: 12, ..d.samples }),
         ("samples=256/16", Samples { view: 16, ..d.samples }),
         ("samples=512/24", Samples { optical_depth: 512, view: 24, ..d.samples }),
     ] {
