@@ -51,22 +51,17 @@ fn bench_cpu_api(c: &mut Criterion) {
     let mut out = vec![Vec3::ZERO; views.len()];
     group.bench_function("sky_radiance_batch", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, sun, &mut out)));
     group.bench_function("transmittance_batch", |b| b.iter(|| sky.transmittance_batch(black_box(height), &views, &mut out)));
-    let sunset = Vec3::new(0.0, 88f32.to_radians().sin(), 88f32.to_radians().cos());
-    group.bench_function("f64_sky_radiance_sunset", |b| {
-        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, sunset, None).radiance[1] as f32).sum::<f32>())
-    });
-    group.bench_function("sky_radiance_sunset", |b| {
-        b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, sunset).y).sum::<f32>())
-    });
-    group.bench_function("sky_radiance_batch_sunset", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, sunset, &mut out)));
-    let twilight = Vec3::new(0.0, 93f32.to_radians().sin(), 93f32.to_radians().cos());
-    group.bench_function("f64_sky_radiance_twilight", |b| {
-        b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, twilight, None).radiance[1] as f32).sum::<f32>())
-    });
-    group.bench_function("sky_radiance_twilight", |b| {
-        b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, twilight).y).sum::<f32>())
-    });
-    group.bench_function("sky_radiance_batch_twilight", |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, twilight, &mut out)));
+    // The f64 path, the hot path and its batch with the sun low: sunset (88°) and twilight (93°).
+    for (label, sun_zenith) in [("sunset", 88f32), ("twilight", 93f32)] {
+        let low_sun = Vec3::new(0.0, sun_zenith.to_radians().sin(), sun_zenith.to_radians().cos());
+        group.bench_function(format!("f64_sky_radiance_{label}"), |b| {
+            b.iter(|| views.iter().map(|&v| sky.sample(black_box(height), v, low_sun, None).radiance[1] as f32).sum::<f32>())
+        });
+        group.bench_function(format!("sky_radiance_{label}"), |b| {
+            b.iter(|| views.iter().map(|&v| sky.sky_radiance(black_box(height), v, low_sun).y).sum::<f32>())
+        });
+        group.bench_function(format!("sky_radiance_batch_{label}"), |b| b.iter(|| sky.sky_radiance_batch(black_box(height), &views, low_sun, &mut out)));
+    }
     let lut = sky.for_sun(height, sun);
     group.bench_function("for_sun_radiance", |b| b.iter(|| views.iter().map(|&v| lut.radiance(&sky, black_box(v)).y).sum::<f32>()));
     group.finish();

@@ -17,24 +17,16 @@ use skylut::phase::{mie_phase, rayleigh_phase};
 use skylut::sky::atmosphere_entry;
 use skylut::sky_view::{azimuth_cosine, sky_view_angles, sky_view_uv};
 use skylut::Sky;
+use skylut_baker::accuracy::{error_stats_above_peak, sky_view_case_views, SKY_VIEW_CASES};
 use skylut_baker::reference::{sky_sample, Samples};
 
 const SAMPLES: Samples = Samples { optical_depth: 1024, view: 256, sun: 128 };
 
+/// RMS and max relative error over the channels above 10⁻⁴ of the case's largest reference
+/// (the metric of tests/tests/sky_view.rs).
 fn errors(pairs: &[([f64; 3], [f64; 3])]) -> (f64, f64) {
-    let peak = pairs.iter().flat_map(|(_, r)| r.iter().copied()).fold(0.0, f64::max);
-    let (mut sum, mut n, mut max) = (0.0, 0usize, 0.0f64);
-    for (value, reference) in pairs {
-        for c in 0..3 {
-            if reference[c] > 1e-4 * peak {
-                let e = (value[c] - reference[c]).abs() / reference[c];
-                sum += e * e;
-                n += 1;
-                max = max.max(e);
-            }
-        }
-    }
-    ((sum / n.max(1) as f64).sqrt(), max)
+    let stats = error_stats_above_peak(pairs, 1e-4);
+    (stats.rms, stats.max)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -250,31 +242,12 @@ struct Case {
 fn cases(sky: &Sky) -> Vec<Case> {
     let a = sky.atmosphere();
     let mut out = Vec::new();
-    for (name, height, sun_zenith) in [
-        ("day, ground, 45", 2.0, 45.0f64),
-        ("day, 5 km, 30", 5000.0, 30.0),
-        ("day, 5 km, 45", 5000.0, 45.0),
-        ("sunset, 88", 2.0, 88.0),
-        ("sunset, 90", 2.0, 90.0),
-        ("twilight, 94", 2.0, 94.0),
-    ] {
+    for (name, height, sun_zenith) in SKY_VIEW_CASES {
+        let height = height as f64;
         let sz = sun_zenith.to_radians();
         let sun32 = Vec3::new(sz.sin() as f32, 0.0, sz.cos() as f32);
         let sun = sun32.as_dvec3();
-        let horizon = horizon_mu(a.bottom_radius + height, a.bottom_radius).acos();
-        let mut views = Vec::new();
-        for i in 0..18 {
-            let x = i as f64 / 17.0;
-            let zenith = (horizon - 1f64.to_radians()) * (1.0 - (1.0 - x) * (1.0 - x));
-            for j in 0..13 {
-                let azimuth = std::f64::consts::PI * j as f64 / 12.0;
-                let view = Vec3::new((zenith.sin() * azimuth.cos()) as f32, (zenith.sin() * azimuth.sin()) as f32, zenith.cos() as f32);
-                if view.as_dvec3().angle_between(sun) < 3.0 * a.sun_angular_radius {
-                    continue;
-                }
-                views.push(view.as_dvec3());
-            }
-        }
+        let views: Vec<DVec3> = sky_view_case_views(a, height, sun32).iter().map(|v| v.as_dvec3()).collect();
         let reference: Vec<_> = views
             .par_iter()
             .map(|v| sky_sample(a, height, v.z, sun.z, v.dot(sun), None, SAMPLES).radiance)

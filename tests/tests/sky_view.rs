@@ -9,68 +9,35 @@
 use rayon::prelude::*;
 use skylut::glam::Vec3;
 use skylut::Sky;
+use skylut_baker::accuracy::{error_stats_above_peak, sky_view_case_views, ErrorStats, SKY_VIEW_CASES};
 use skylut_baker::reference::{sky_sample, Samples};
+
+/// The metric's floor: channels whose reference is above this fraction of the case's largest.
+const PEAK_FRACTION: f64 = 1e-4;
 
 /// Converged well below the errors measured here (~10⁻³ and up): the reference's own error at
 /// these counts is ≲ 10⁻⁵ (tests/tests/reference.rs studies its convergence).
 const SAMPLES: Samples = Samples { optical_depth: 1024, view: 256, sun: 128 };
 
-struct Errors {
-    rms: f64,
-    max: f64,
-}
-
-fn errors(pairs: &[([f64; 3], [f64; 3])]) -> Errors {
-    let peak = pairs.iter().flat_map(|(_, r)| r.iter().copied()).fold(0.0, f64::max);
-    let (mut sum, mut n, mut max) = (0.0, 0usize, 0.0f64);
-    for (value, reference) in pairs {
-        for c in 0..3 {
-            if reference[c] > 1e-4 * peak {
-                let e = (value[c] - reference[c]).abs() / reference[c];
-                sum += e * e;
-                n += 1;
-                max = max.max(e);
-            }
-        }
-    }
-    Errors { rms: (sum / n.max(1) as f64).sqrt(), max }
-}
-
 /// (4D path, sky-view path) errors vs the reference for a viewer at `height` and the sun at
-/// `sun_zenith_deg`.
-fn case(sky: &Sky, height: f32, sun_zenith_deg: f64) -> (Errors, Errors) {
+/// `sun_zenith_deg`, over the case's views (`skylut_baker::accuracy::sky_view_case_views`).
+fn case(sky: &Sky, height: f32, sun_zenith_deg: f64) -> (ErrorStats, ErrorStats) {
     let a = sky.atmosphere();
     let sz = sun_zenith_deg.to_radians();
     let sun = Vec3::new(sz.sin() as f32, 0.0, sz.cos() as f32);
     let lut = sky.for_sun(height, sun);
-    let horizon = skylut::geometry::horizon_mu(a.bottom_radius + height as f64, a.bottom_radius).acos();
-    let mut queries = Vec::new();
-    for i in 0..18 {
-        // Zenith angles from 0 to 1° above the horizon, denser towards it.
-        let x = i as f64 / 17.0;
-        let zenith = (horizon - 1f64.to_radians()) * (1.0 - (1.0 - x) * (1.0 - x));
-        for j in 0..13 {
-            let azimuth = std::f64::consts::PI * j as f64 / 12.0;
-            queries.push((zenith, azimuth));
-        }
-    }
-    let pairs: Vec<_> = queries
+    let pairs: Vec<_> = sky_view_case_views(a, height as f64, sun)
         .par_iter()
-        .filter_map(|&(zenith, azimuth)| {
-            let view = Vec3::new((zenith.sin() * azimuth.cos()) as f32, (zenith.sin() * azimuth.sin()) as f32, zenith.cos() as f32);
-            // Off the sun disk (the reference excludes it; so do both paths' radiances).
-            if view.as_dvec3().angle_between(sun.as_dvec3()) < 3.0 * a.sun_angular_radius {
-                return None;
-            }
+        .map(|&view| {
             let (mu, mu_s, nu) = (view.z as f64, sun.z as f64, view.as_dvec3().dot(sun.as_dvec3()));
             let reference = sky_sample(a, height as f64, mu, mu_s, nu, None, SAMPLES).radiance;
             let lut4d = sky.sky_radiance(height, view, sun).as_dvec3().to_array();
             let sky_view = lut.radiance(sky, view).as_dvec3().to_array();
-            Some(((lut4d, reference), (sky_view, reference)))
+            ((lut4d, reference), (sky_view, reference))
         })
         .collect();
     let (a4, sv): (Vec<_>, Vec<_>) = pairs.into_iter().unzip();
-    (errors(&a4), errors(&sv))
+    (error_stats_above_peak(&a4, PEAK_FRACTION), error_stats_above_peak(&sv, PEAK_FRACTION))
 }
 
 #[test]
@@ -82,14 +49,7 @@ fn sky_view_vs_reference_and_the_4d_tables() {
     let sky = Sky::new(luts);
     println!("case                      | 4D rms   4D max   | sky-view rms  max");
     let mut results = Vec::new();
-    for (name, height, sun_zenith) in [
-        ("day, ground, sun 45°", 2.0, 45.0),
-        ("day, 5 km, sun 30°", 5000.0, 30.0),
-        ("day, 5 km, sun 45°", 5000.0, 45.0),
-        ("sunset, ground, sun 88°", 2.0, 88.0),
-        ("sunset, ground, sun 90°", 2.0, 90.0),
-        ("twilight, ground, sun 94°", 2.0, 94.0),
-    ] {
+    for (name, height, sun_zenith) in SKY_VIEW_CASES {
         let (lut4d, sky_view) = case(&sky, height, sun_zenith);
         println!(
             "{name:25} | {:.2e} {:.2e} | {:.2e} {:.2e}",

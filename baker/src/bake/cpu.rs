@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, distance_to_top, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
 use skylut::lut::{planet_for, planet_of};
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, InscatterTexel};
-use skylut::normalization::{encode_inscatter, inscatter_normalization, MIN_RAY_LENGTH};
+use skylut::normalization::{encode_inscatter, inscatter_normalization};
 use skylut::{Atmosphere, LutParts, Luts};
 use std::time::Instant;
 
@@ -91,15 +91,15 @@ fn single_scattering_pass(tables: &Luts, options: &BakeOptions) -> (Vec<[f32; 3]
 }
 
 /// Phase-free single scattering (W m⁻² nm⁻¹; Rayleigh, Mie) of one texel's ray, of length at
-/// least [`MIN_RAY_LENGTH`] (the encoding's d → 0 limit): E·β·Σ w·ρ(h)·T_view·T_sun·f_disk
+/// least [`skylut::normalization::MIN_RAY_LENGTH`] (the encoding's d → 0 limit): E·β·Σ w·ρ(h)·T_view·T_sun·f_disk
 /// over the nodes of [`super::quadrature`], T_sun from the optical-depth table, T_view from
 /// `profile`, the ray's [`ViewProfile`] (built from the same table).
 pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, profile: &ViewProfile, rule: &[(f64, f64)], options: &BakeOptions) -> ([f64; 3], [f64; 3]) {
     let a = tables.atmosphere();
     let bottom = a.bottom_radius;
     let (r, mu, mu_s, nu) = (t.r, t.mu, t.mu_s, t.nu);
-    let d = t.ray_length.max(MIN_RAY_LENGTH);
-    let t_low = (-r * mu).clamp(0.0, d);
+    // The ray's floored length and lowest point, as its profile has them.
+    let (d, t_low) = (profile.d, profile.t_low);
     let cuts = view_ray_cuts(r, mu, mu_s, nu, d, bottom, a.sun_angular_radius);
     let (mut rayleigh, mut mie) = ([0.0; 3], [0.0; 3]);
     for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {

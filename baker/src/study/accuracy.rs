@@ -150,6 +150,48 @@ impl std::fmt::Display for ErrorStats {
     }
 }
 
+/// [`ErrorStats`] of the relative errors of (value, reference) pairs, per channel, where the
+/// reference is above `fraction` of the largest reference value among the pairs.
+pub fn error_stats_above_peak(pairs: &[([f64; 3], [f64; 3])], fraction: f64) -> ErrorStats {
+    let peak = pairs.iter().flat_map(|(_, r)| r.iter().copied()).fold(0.0, f64::max);
+    let errors: Vec<f64> = pairs.iter().flat_map(|&(value, reference)| relative_errors(value, reference, fraction * peak)).collect();
+    ErrorStats::of(&errors)
+}
+
+/// The cases of the sky-view comparison (`tests/tests/sky_view.rs`, which asserts on them, and
+/// `baker/examples/sky_view_study.rs`, which measures variants on them): name, viewer height
+/// (m) and sun zenith (degrees).
+pub const SKY_VIEW_CASES: [(&str, f32, f64); 6] = [
+    ("day, ground, sun 45°", 2.0, 45.0),
+    ("day, 5 km, sun 30°", 5000.0, 30.0),
+    ("day, 5 km, sun 45°", 5000.0, 45.0),
+    ("sunset, ground, sun 88°", 2.0, 88.0),
+    ("sunset, ground, sun 90°", 2.0, 90.0),
+    ("twilight, ground, sun 94°", 2.0, 94.0),
+];
+
+/// The view directions of a sky-view case for a viewer at `height` (m) and the sun towards
+/// `sun`: 18 zenith angles from the zenith to 1° above the horizon (denser towards it) × 13
+/// azimuths over 0–180°, without those within 3 sun radii of the sun (the reference excludes
+/// the disk).
+pub fn sky_view_case_views(atmosphere: &Atmosphere, height: f64, sun: skylut::glam::Vec3) -> Vec<skylut::glam::Vec3> {
+    use skylut::glam::Vec3;
+    let horizon = skylut::geometry::horizon_mu(atmosphere.bottom_radius + height, atmosphere.bottom_radius).acos();
+    let mut views = Vec::new();
+    for i in 0..18 {
+        let x = i as f64 / 17.0;
+        let zenith = (horizon - 1f64.to_radians()) * (1.0 - (1.0 - x) * (1.0 - x));
+        for j in 0..13 {
+            let azimuth = std::f64::consts::PI * j as f64 / 12.0;
+            let view = Vec3::new((zenith.sin() * azimuth.cos()) as f32, (zenith.sin() * azimuth.sin()) as f32, zenith.cos() as f32);
+            if view.as_dvec3().angle_between(sun.as_dvec3()) >= 3.0 * atmosphere.sun_angular_radius {
+                views.push(view);
+            }
+        }
+    }
+    views
+}
+
 /// Relative error |a − b| / b per channel, for channels where the reference `b` is above `floor`.
 pub fn relative_errors(a: [f64; 3], b: [f64; 3], floor: f64) -> impl Iterator<Item = f64> {
     (0..3).filter(move |&c| b[c] > floor).map(move |c| (a[c] - b[c]).abs() / b[c])
