@@ -57,22 +57,24 @@ fn sky_view_vs_reference_and_the_4d_tables() {
         );
         results.push((name, lut4d, sky_view));
     }
-    // Measured, RMS / max, against the current default 4D tables (format 6, main 5b79141): the
-    // former sky-view table (64 × 144 texels, horizon at v = ½, 64-segment midpoint march,
-    // f16 texels) and the current one (64 × 288, horizon at v = ⅔, 48-interval Simpson
-    // march, f16 value + residual):
-    //                             | 4D                | sky-view, before  | sky-view, now
-    //   day, ground, sun 45°      | 1.25e-4 / 2.86e-4 | 4.27e-4 / 2.37e-3 | 5.31e-5 / 1.12e-4
-    //   day, 5 km, sun 30°        | 1.45e-4 / 4.12e-4 | 4.05e-4 / 1.45e-3 | 5.71e-5 / 1.66e-4
-    //   day, 5 km, sun 45°        | 1.54e-4 / 3.68e-4 | 3.9e-4 / 1.3e-3   | 5.69e-5 / 1.69e-4
-    //   sunset, ground, sun 88°   | 3.20e-4 / 1.36e-3 | 1.06e-3 / 6.53e-3 | 1.24e-4 / 9.18e-4
-    //   sunset, ground, sun 90°   | 2.30e-3 / 7.68e-3 | 4.06e-3 / 4.83e-2 | 5.58e-4 / 5.29e-3
-    //   twilight, ground, sun 94° | 2.43e-2 / 4.19e-1 | 9.93e-3 / 1.18e-1 | 7.23e-3 / 1.19e-1
+    // Measured, RMS / max: the former sky-view table (64 × 144 texels, horizon at v = ½,
+    // 64-segment midpoint march, f16 texels) and the current one (64 × 288, horizon at v = ⅔,
+    // 48-interval Simpson march, f16 value + residual), against the default 4D tables as
+    // baked with 12 view nodes per piece (main 5b79141) and as committed now (10 nodes: the
+    // 4D path loses 1.5–1.7× in RMS and up to 4× in max on these views, still 10⁻⁴-level):
+    //                             | 4D, 12 nodes      | 4D, 10 nodes      | sky-view, before  | sky-view, now
+    //   day, ground, sun 45°      | 1.25e-4 / 2.86e-4 | 1.91e-4 / 1.20e-3 | 4.27e-4 / 2.37e-3 | 5.31e-5 / 1.12e-4
+    //   day, 5 km, sun 30°        | 1.45e-4 / 4.12e-4 | 1.76e-4 / 6.39e-4 | 4.05e-4 / 1.45e-3 | 5.71e-5 / 1.66e-4
+    //   day, 5 km, sun 45°        | 1.54e-4 / 3.68e-4 | 1.87e-4 / 6.88e-4 | 3.9e-4 / 1.3e-3   | 5.69e-5 / 1.69e-4
+    //   sunset, ground, sun 88°   | 3.20e-4 / 1.36e-3 | 5.35e-4 / 1.66e-3 | 1.06e-3 / 6.53e-3 | 1.24e-4 / 9.18e-4
+    //   sunset, ground, sun 90°   | 2.30e-3 / 7.68e-3 | 2.96e-3 / 8.79e-3 | 4.06e-3 / 4.83e-2 | 5.58e-4 / 5.29e-3
+    //   twilight, ground, sun 94° | 2.43e-2 / 4.19e-1 | 2.45e-2 / 4.16e-1 | 9.93e-3 / 1.18e-1 | 7.23e-3 / 1.19e-1
     // (baker/examples/sky_view_study.rs has where the error comes from and the curve behind the
     // size and the intervals.) The claims, asserted:
     let by_name = |n: &str| results.iter().find(|r| r.0.starts_with(n)).unwrap();
     // By day no worse than the 4D tables, RMS and max (the claim; measured 2.4–2.7×
-    // better in RMS, 2.2–2.6× in max; the absolute bounds below catch a regression short of
+    // better in RMS, 2.2–2.6× in max against the 12-node tables, 3.1–3.6× and 3.8–11× against
+    // the committed ones; the absolute bounds below catch a regression short of
     // parity).
     for name in ["day, ground", "day, 5 km, sun 30", "day, 5 km, sun 45"] {
         let (_, lut4d, sky_view) = by_name(name);
