@@ -341,6 +341,51 @@ fn hot_path_matches_the_f64_path_on_a_grid() {
     assert!(lit > 100_000, "{lit} lit rays");
 }
 
+/// The whole-ray transmittance of the hot path (`Sky::transmittance` and
+/// `Sky::transmittance_batch`, which processes its views in groups of 4 vector lanes and the
+/// rest one by one) against the f64 path within [`hot_path_close`]'s bound on every
+/// atmosphere's small bake and the committed set: viewers at the ground, in the air, at the
+/// top and above the atmosphere; views straight up and down, horizontal, at the horizon
+/// cosine and 10⁻⁶ either side of it (where a ray flips between the ground and the top), and
+/// over the sphere. Then batches of every length from 0 to 9 views (a group of 4, two, and
+/// the remainders): each result equals its scalar call exactly.
+#[test]
+fn hot_path_transmittance_matches_the_f64_path_on_a_grid() {
+    let mut skies: Vec<(String, Sky)> = baked().iter().map(|(name, luts)| (name.to_string(), Sky::new(luts.clone()))).collect();
+    skies.push(("committed earth".into(), Sky::earth()));
+    let mut ground_rays = 0;
+    for (name, sky) in &skies {
+        let a = sky.atmosphere();
+        let top = (a.top_radius - a.bottom_radius) as f32;
+        for height in [0.0, 1.0, 300.0, 10_000.0, 0.5 * top, 0.99 * top, top, 2.0 * top] {
+            let r = a.bottom_radius + (height as f64).min(top as f64);
+            let horizon = horizon_mu(r, a.bottom_radius);
+            let mut mus = vec![-1.0, 0.0, 1.0, horizon, horizon - 1e-6, horizon + 1e-6];
+            mus.extend((0..=40).map(|i| -1.0 + 2.0 * i as f64 / 40.0));
+            let views: Vec<Vec3> = mus.iter().enumerate().map(|(i, &mu)| direction(mu.clamp(-1.0, 1.0), 0.9 * i as f64)).collect();
+            for &view in &views {
+                let full = sky.sample(height, view, Vec3::Z, None).transmittance;
+                hot_path_close(&format!("{name}: h {height} view {view}"), sky.transmittance(height, view, None), full).unwrap();
+                ground_rays += sky.view_hits_ground(height, view) as usize;
+            }
+            for n in 0..=9 {
+                let mut out = vec![Vec3::NAN; n];
+                sky.transmittance_batch(height, &views[..n], &mut out);
+                for (v, o) in views.iter().zip(&out) {
+                    assert_eq!(*o, sky.transmittance(height, *v, None), "{name}: h {height} view {v}: batch of {n}");
+                }
+            }
+            let mut out = vec![Vec3::NAN; views.len()];
+            sky.transmittance_batch(height, &views, &mut out);
+            for (v, o) in views.iter().zip(&out) {
+                assert_eq!(*o, sky.transmittance(height, *v, None), "{name}: h {height} view {v}: batch of {}", views.len());
+            }
+        }
+    }
+    // Both kinds of rays were compared (the ground rays take the two-lookup branch).
+    assert!(ground_rays > 500, "{ground_rays} ground rays");
+}
+
 /// The hot path on a set with multiple scattering (orders ≥ 2 added to the single
 /// scattering): equal to the f64 path within [`hot_path_close`]'s bound over a grid of
 /// heights (ground to space), views and suns (day, sunset, twilight, below the covered range).

@@ -82,6 +82,12 @@ impl Sky {
         Sky { luts, planet, hot }
     }
 
+    /// The hot path and the tables it reads (unit tests of `sky_f32.rs`).
+    #[cfg(test)]
+    pub(crate) fn hot_path(&self) -> (&HotPath, &Luts) {
+        (&self.hot, &self.luts)
+    }
+
     /// Loads a baked directory (see `docs/FORMAT.md`).
     pub fn load(dir: &Path) -> Result<Sky, LutError> {
         Ok(Sky::new(load_luts(dir)?))

@@ -103,6 +103,9 @@ pub(crate) struct HotPath {
     avx2: bool,
 }
 
+/// How many views the batch calls process together (as vector lanes where the CPU has them).
+const LANES: usize = 4;
+
 /// Distinguishes the hot paths of different sets in the per-thread caches ([`HotPath::id`]).
 static NEXT_ID: AtomicU64 = AtomicU64::new(0);
 
@@ -348,7 +351,9 @@ impl HotPath {
 
     /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): linear over
     /// the two nearest μ columns, the rows' weights over r, summed in f64 (see
-    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0.
+    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0. Each row's texel pair is one
+    /// 32-byte run: its two texels' 4 lanes widened to f64 and summed lane by lane (one f64x4
+    /// vector per texel where the CPU has AVX).
     #[inline(always)]
     fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
         let n = self.optical_depth_width;
@@ -358,32 +363,90 @@ impl HotPath {
         let i0 = floor_index(coordinate).min(n.saturating_sub(2));
         let f = if n < 2 { 0.0 } else { coordinate - i0 as i32 as f64 };
         let (offsets, wy, _) = rows;
-        // Lanes 0–3 the first texel's sum, 4–7 the second's.
-        let mut sum = [0.0f64; 8];
+        // The first texel's sum and the second's.
+        let mut a = [0.0f64; 4];
+        let mut b = [0.0f64; 4];
         for k in 0..3 {
             let pair = &self.optical_depth[offsets[k] + i0];
             let (wa, wb) = ((1.0 - f) * wy[k], f * wy[k]);
             for l in 0..4 {
-                sum[l] += wa * pair[l] as f64;
-                sum[4 + l] += wb * pair[4 + l] as f64;
+                a[l] += wa * pair[l] as f64;
+            }
+            for l in 0..4 {
+                b[l] += wb * pair[4 + l] as f64;
             }
         }
-        std::array::from_fn(|c| (sum[c] + sum[4 + c]).max(0.0))
+        let mut tau = [0.0f64; 4];
+        for c in 0..4 {
+            tau[c] = (a[c] + b[c]).max(0.0);
+        }
+        tau
     }
 
-    /// τ of the whole ray of zenith cosine `mu` (in [−1, 1]) from `origin`, to the ground or
-    /// the top (the ground decision is `geometry::ray_hits_ground`'s expression). One square root for a ray to the top, two for a ground ray, shared by its
-    /// two lookups: with D = (rμ)² − (r² − bottom²) and S = √(D + H²), the distance to the
-    /// top is −rμ + S along the ray and rμ + S backwards; a ground ray meets the ground at
-    /// zenith cosine −√D/bottom, from where the top is S − √D away.
+    /// The μ-axis unit coordinates of the optical-depth lookups of whole rays of zenith
+    /// cosines `mu` (each in [−1, 1]) from `origin`, lane by lane and branch-free (so that the
+    /// lanes vectorize): the near end's (at the viewer's rows; a ray to the top needs only
+    /// this one), the far end's (at the ground's rows, used by ground rays), and whether the
+    /// ray hits the ground (`geometry::ray_hits_ground`'s expression). With
+    /// D = (rμ)² − (r² − bottom²) and S = √(D + H²), the distance to the top is −rμ + S along
+    /// the ray and rμ + S backwards (a ground ray's τ is far − near: the near lookup looks up,
+    /// along −μ); a ground ray meets the ground at zenith cosine −√D/bottom, from where the
+    /// top is S − √D away.
     #[inline(always)]
-    fn whole_ray_tau(&self, origin: &RayOrigin, mu: f64) -> [f64; 4] {
-        let r_mu = origin.r * mu;
-        let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
-        let hits_ground = mu < 0.0 && discriminant >= 0.0;
-        let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
-        let root = if hits_ground { discriminant.max(0.0).sqrt() } else { 0.0 };
-        self.whole_ray_tau_from(origin, r_mu, hits_ground, s, root)
+    fn whole_ray_coordinates<const N: usize>(&self, origin: &RayOrigin, mu: [f64; N]) -> ([f64; N], [f64; N], [bool; N]) {
+        let mut near = [0.0f64; N];
+        let mut far = [0.0f64; N];
+        let mut hits_ground = [false; N];
+        for i in 0..N {
+            let r_mu = origin.r * mu[i];
+            let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
+            let ground = (mu[i] < 0.0) & (discriminant >= 0.0);
+            let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
+            let root = discriminant.max(0.0).sqrt();
+            let towards_top = if ground { r_mu } else { -r_mu };
+            near[i] = ((towards_top + s).max(0.0) - origin.d_min) * origin.inv_range;
+            far[i] = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
+            hits_ground[i] = ground;
+        }
+        (near, far, hits_ground)
+    }
+
+    /// τ of the whole rays of zenith cosines `mu` (each in [−1, 1]) from `origin`, to the
+    /// ground or the top, as −τ in f32 (the exponential's argument): one optical-depth lookup
+    /// for a ray to the top, two for a ground ray (far − near, in f64: both ends' τ can be
+    /// large where their difference is small).
+    #[inline(always)]
+    fn whole_ray_minus_tau<const N: usize>(&self, origin: &RayOrigin, mu: [f64; N]) -> [[f32; 4]; N] {
+        let (near, far, hits_ground) = self.whole_ray_coordinates(origin, mu);
+        // Loops, not closures: a closure is compiled without the AVX2 copy's features.
+        let mut minus_tau = [[0.0f32; 4]; N];
+        for i in 0..N {
+            let mut tau = self.optical_depth_at(&origin.rows, near[i]);
+            if hits_ground[i] {
+                let far = self.optical_depth_at(&self.ground_rows, far[i]);
+                for c in 0..4 {
+                    tau[c] = (far[c] - tau[c]).max(0.0);
+                }
+            }
+            for c in 0..4 {
+                minus_tau[i][c] = -tau[c] as f32;
+            }
+        }
+        minus_tau
+    }
+
+    /// The transmittance e^{−τ} of the whole rays of zenith cosines `mu` (each in [−1, 1])
+    /// from `origin`.
+    #[inline(always)]
+    fn whole_ray_transmittances<const N: usize>(&self, origin: &RayOrigin, mu: [f64; N]) -> [Vec3; N] {
+        // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
+        let minus_tau = self.whole_ray_minus_tau(origin, mu);
+        let mut out = [Vec3::ZERO; N];
+        for i in 0..N {
+            let t = exp4(minus_tau[i]);
+            out[i] = Vec3::new(t[0], t[1], t[2]);
+        }
+        out
     }
 
     /// [`HotPath::whole_ray_tau`] given rμ, the ground decision, S and (ground rays) √D.
@@ -461,10 +524,7 @@ impl HotPath {
     /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin`.
     #[inline(always)]
     fn whole_ray_transmittance(&self, origin: &RayOrigin, mu: f64) -> Vec3 {
-        let tau = self.whole_ray_tau(origin, mu);
-        // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
-        let t = exp4(tau.map(|t| -t as f32));
-        Vec3::new(t[0], t[1], t[2])
+        self.whole_ray_transmittances(origin, [mu])[0]
     }
 
     /// The transmittance of the ray (r, μ) over its first `distance` metres (None: whole);
@@ -508,9 +568,14 @@ impl HotPath {
             return;
         }
         let origin = self.ray_origin(luts, p.bottom_radius + h);
-        for (o, &v) in out.iter_mut().zip(views) {
-            let mu = unit(v).z;
-            *o = self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
+        let mut views_lanes = views.chunks_exact(LANES);
+        let mut out_lanes = out.chunks_exact_mut(LANES);
+        for (o, v) in (&mut out_lanes).zip(&mut views_lanes) {
+            let mu: [f64; LANES] = std::array::from_fn(|i| unit(v[i]).z.clamp(-1.0, 1.0));
+            o.copy_from_slice(&self.whole_ray_transmittances(&origin, mu));
+        }
+        for (o, &v) in out_lanes.into_remainder().iter_mut().zip(views_lanes.remainder()) {
+            *o = self.whole_ray_transmittance(&origin, unit(v).z.clamp(-1.0, 1.0));
         }
     }
 
@@ -1183,6 +1248,31 @@ mod tests {
                 ((f(x) as f64 - want) / want).abs()
             })
             .fold(0.0, f64::max)
+    }
+
+    /// The portable code (what a CPU without AVX2 runs) gives exactly the results of the
+    /// dispatched entry points (the AVX2 copies here, where the CPU has them): the same
+    /// operations, only vectorized, and no FMA contraction. Batches of 0 to 9 views (groups
+    /// of [`LANES`] and remainders) from the ground, the air, the top and above it.
+    #[cfg(feature = "embedded-luts")]
+    #[test]
+    fn portable_transmittance_equals_the_dispatched_one() {
+        let sky = crate::Sky::earth();
+        let (hot, luts) = sky.hot_path();
+        let views: Vec<Vec3> = (0..9).map(|i| Vec3::new((1.3 * i as f32).sin(), (1.3 * i as f32).cos(), 1.0 - 0.25 * i as f32)).collect();
+        for height in [0.0f32, 300.0, 60_000.0, 1e6] {
+            for n in 0..=views.len() {
+                let (mut a, mut b) = (vec![Vec3::NAN; n], vec![Vec3::NAN; n]);
+                hot.transmittance_batch(luts, height, &views[..n], &mut a);
+                hot.transmittance_batch_portable(luts, height, &views[..n], &mut b);
+                assert_eq!(a, b, "height {height}, {n} views");
+            }
+            for &v in &views {
+                for d in [None, Some(1000.0)] {
+                    assert_eq!(hot.transmittance(luts, height, v, d), hot.transmittance_portable(luts, height, v, d), "height {height} view {v} {d:?}");
+                }
+            }
+        }
     }
 
     #[test]
