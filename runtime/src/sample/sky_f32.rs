@@ -7,7 +7,7 @@
 //!   the sun (the height and sun-zenith texels, the sunlight at the viewer, the
 //!   optical-depth rows: [`RayOrigin`]); the batch calls build it once for all their views,
 //!   the scalar calls keep the last one per thread ([`HotPath::viewer_for`],
-//!   [`HotPath::origin_for`]: a loop of scalar calls from one viewer costs what a batch does).
+//!   [`HotPath::origin_cache`]: a loop of scalar calls from one viewer costs what a batch does).
 //! - **The ray's scalar geometry in f64**, the operations of `mapping.rs` and `lut.rs`
 //!   (cosines, ground/sky decision, table coordinates, texel choice) with their square roots
 //!   shared: D = (rμ)² − (r² − bottom²) decides the ground, S = √(D + H²) and √D give the
@@ -87,8 +87,9 @@ pub(crate) struct HotPath {
     optical_depth: Box<[[f32; 8]]>,
     /// Its width (μ texels).
     optical_depth_width: usize,
-    /// The optical-depth rows at the ground (the far end of every ground ray).
-    ground_rows: Rows,
+    /// The optical-depth table at the ground (the far end of every ground ray), as a
+    /// [`RadiusSlice`].
+    ground_slice: RadiusSlice,
     /// The ground end's μ-axis map: top − bottom (m, the shortest distance to the top) and
     /// 1/(H − (top − bottom)) (m⁻¹).
     ground_d_min: f64,
@@ -116,8 +117,10 @@ thread_local! {
     /// The last viewer a scalar `sky_radiance` built on this thread (see
     /// [`HotPath::viewer_for`]).
     static LAST_VIEWER: Cell<Option<(ViewerKey, DVec3, Viewer)>> = const { Cell::new(None) };
-    /// The last ray origin a scalar whole-ray `transmittance` built on this thread.
-    static LAST_ORIGIN: Cell<Option<((u64, u32), RayOrigin)>> = const { Cell::new(None) };
+    /// The last ray origin the whole-ray `transmittance` calls built on this thread, and its
+    /// [`RadiusSlice`] once a run of calls from that height asks for it (see
+    /// [`HotPath::origin_cache`]).
+    static LAST_ORIGIN: Cell<Option<Box<OriginCache>>> = const { Cell::new(None) };
 }
 
 /// Three optical-depth rows (offsets into the table), their weights, and ρ at their radius.
@@ -138,6 +141,60 @@ pub(crate) struct RayOrigin {
     d_min: f64,
     inv_range: f64,
 }
+
+/// The optical-depth table at one radius: each μ texel's three rows blended with their
+/// weights at that radius, Σ_k w_k·T_k (f64, lanes RGB and 0), plus the last texel once more
+/// (so that texel i0 + 1 is always there). A whole-ray lookup from that radius is then the
+/// linear blend of two adjacent entries instead of six texels; the direct lookup
+/// ([`HotPath::optical_depth_at`]) forms the same sums in the same order, so both give the
+/// same bits. 32 bytes per μ texel (8 KiB for the default 256).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RadiusSlice(Vec<[f64; 4]>);
+
+impl RadiusSlice {
+    /// The slice of the paired table `pairs` (width `width`) at `rows`.
+    fn new(pairs: &[[f32; 8]], width: usize, rows: &Rows) -> RadiusSlice {
+        let mut slice = RadiusSlice(Vec::new());
+        slice.fill(pairs, width, rows);
+        slice
+    }
+
+    /// Refills this slice (reusing its allocation) for `rows`.
+    fn fill(&mut self, pairs: &[[f32; 8]], width: usize, rows: &Rows) {
+        self.0.clear();
+        self.0.extend((0..width).map(|i| row_blend(pairs, rows, i, 0)));
+        self.0.push(row_blend(pairs, rows, width - 1, 0));
+    }
+}
+
+/// Texel `i`'s (`half` 0) or texel i + 1's (`half` 4) three rows of the paired table blended
+/// with the rows' weights: w₀T₀ + w₁T₁ + w₂T₂ in f64, in that order (see [`RadiusSlice`]).
+#[inline(always)]
+fn row_blend(pairs: &[[f32; 8]], rows: &Rows, i: usize, half: usize) -> [f64; 4] {
+    let (offsets, wy, _) = rows;
+    let t = offsets.map(|o| &pairs[o + i]);
+    let mut out = [0.0f64; 4];
+    for l in 0..4 {
+        out[l] = wy[0] * t[0][half + l] as f64 + wy[1] * t[1][half + l] as f64 + wy[2] * t[2][half + l] as f64;
+    }
+    out
+}
+
+/// A thread's cached ray origin for the whole-ray transmittance calls: the set and height it
+/// is for, how many calls in a row asked for it, and its [`RadiusSlice`] (valid once built).
+#[derive(Debug)]
+struct OriginCache {
+    key: (u64, u32),
+    origin: RayOrigin,
+    calls: usize,
+    slice: RadiusSlice,
+    slice_valid: bool,
+}
+
+/// How many whole-ray lookups from one height pay for building its [`RadiusSlice`] (a few
+/// hundred ns, against a few ns saved per lookup): the batch calls of at least this many
+/// views build it at once, a run of scalar calls from one height after this many calls.
+const SLICE_MIN_CALLS: usize = 64;
 
 /// What the hot path precomputes for one viewer height and sun: see [`HotPath::viewer`].
 #[derive(Clone, Copy, Debug)]
@@ -253,7 +310,7 @@ impl HotPath {
             mie_g: a.mie_g,
             optical_depth: optical_depth_pairs(luts),
             optical_depth_width: luts.sizes.optical_depth_mu as usize,
-            ground_rows: optical_depth_rows_at(&planet, h, luts, planet.bottom_radius),
+            ground_slice: RadiusSlice::new(&optical_depth_pairs(luts), luts.sizes.optical_depth_mu as usize, &optical_depth_rows_at(&planet, h, luts, planet.bottom_radius)),
             ground_d_min: d_min,
             ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
@@ -349,38 +406,46 @@ impl HotPath {
         }
     }
 
-    /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): linear over
-    /// the two nearest μ columns, the rows' weights over r, summed in f64 (see
-    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0. Each row's texel pair is one
-    /// 32-byte run: its two texels' 4 lanes widened to f64 and summed lane by lane (one f64x4
-    /// vector per texel where the CPU has AVX).
+    /// The μ texel pair of the μ-axis unit coordinate `x` (unclamped):
+    /// `texel_pair(texel_centre_from_unit(x, n), n)` with n the table's width, i.e. the texel
+    /// coordinate x·(n − 1), the first texel i0 (≤ n − 2; 0 in a 1-wide table) and the weight
+    /// of the second.
     #[inline(always)]
-    fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
+    fn mu_texel(&self, x: f64) -> (usize, f64) {
         let n = self.optical_depth_width;
-        // texel_pair(texel_centre_from_unit(x, n), n): the texel coordinate x·(n − 1), the
-        // pair (i0, i0 + 1) (one texel twice in a 1-wide table).
         let coordinate = x.clamp(0.0, 1.0) * (n - 1) as f64;
         let i0 = floor_index(coordinate).min(n.saturating_sub(2));
         let f = if n < 2 { 0.0 } else { coordinate - i0 as i32 as f64 };
-        let (offsets, wy, _) = rows;
-        // The first texel's sum and the second's.
-        let mut a = [0.0f64; 4];
-        let mut b = [0.0f64; 4];
-        for k in 0..3 {
-            let pair = &self.optical_depth[offsets[k] + i0];
-            let (wa, wb) = ((1.0 - f) * wy[k], f * wy[k]);
-            for l in 0..4 {
-                a[l] += wa * pair[l] as f64;
-            }
-            for l in 0..4 {
-                b[l] += wb * pair[4 + l] as f64;
-            }
+        (i0, f)
+    }
+
+    /// [`HotPath::mu_texel`] of every lane.
+    #[inline(always)]
+    fn mu_texels<const N: usize>(&self, x: [f64; N]) -> ([usize; N], [f64; N]) {
+        let mut texel = [0usize; N];
+        let mut weight = [0.0f64; N];
+        for i in 0..N {
+            (texel[i], weight[i]) = self.mu_texel(x[i]);
         }
-        let mut tau = [0.0f64; 4];
-        for c in 0..4 {
-            tau[c] = (a[c] + b[c]).max(0.0);
-        }
-        tau
+        (texel, weight)
+    }
+
+    /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): the rows'
+    /// weights over r (quadratic), linear over the two nearest μ columns, in f64 (see
+    /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0. The same sums in the same
+    /// order as a lookup in the [`RadiusSlice`] of `rows` ([`optical_depth_in`]).
+    #[inline(always)]
+    fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
+        let (i0, f) = self.mu_texel(x);
+        blend_mu(row_blend(&self.optical_depth, rows, i0, 0), row_blend(&self.optical_depth, rows, i0, 4), f)
+    }
+
+    /// τ to the top at the μ-axis unit coordinate `x` (unclamped) from a [`RadiusSlice`]: two
+    /// adjacent entries blended, the same bits as [`HotPath::optical_depth_at`] at its rows.
+    #[inline(always)]
+    fn optical_depth_in(&self, slice: &RadiusSlice, x: f64) -> [f64; 4] {
+        let (i0, f) = self.mu_texel(x);
+        blend_mu(slice.0[i0], slice.0[i0 + 1], f)
     }
 
     /// The μ-axis unit coordinates of the optical-depth lookups of whole rays of zenith
@@ -416,31 +481,36 @@ impl HotPath {
     /// for a ray to the top, two for a ground ray (far − near, in f64: both ends' τ can be
     /// large where their difference is small).
     #[inline(always)]
-    fn whole_ray_minus_tau<const N: usize>(&self, origin: &RayOrigin, mu: [f64; N]) -> [[f32; 4]; N] {
+    fn whole_ray_minus_tau<const N: usize>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [[f32; 4]; N] {
         let (near, far, hits_ground) = self.whole_ray_coordinates(origin, mu);
-        // Loops, not closures: a closure is compiled without the AVX2 copy's features.
+        // The texels of every lane first (vector lanes), then each lane's loads. Loops, not
+        // closures: a closure is compiled without the AVX2 copy's features.
+        let (near_texel, near_weight) = self.mu_texels(near);
+        let (far_texel, far_weight) = self.mu_texels(far);
+        let ground = &self.ground_slice.0;
         let mut minus_tau = [[0.0f32; 4]; N];
         for i in 0..N {
-            let mut tau = self.optical_depth_at(&origin.rows, near[i]);
-            if hits_ground[i] {
-                let far = self.optical_depth_at(&self.ground_rows, far[i]);
-                for c in 0..4 {
-                    tau[c] = (far[c] - tau[c]).max(0.0);
-                }
-            }
+            let (i0, f) = (near_texel[i], near_weight[i]);
+            let near = match slice {
+                Some(slice) => blend_mu(slice.0[i0], slice.0[i0 + 1], f),
+                None => blend_mu(row_blend(&self.optical_depth, &origin.rows, i0, 0), row_blend(&self.optical_depth, &origin.rows, i0, 4), f),
+            };
+            // The far end for every lane (two loads), kept for the ground rays: no branch.
+            let far = blend_mu(ground[far_texel[i]], ground[far_texel[i] + 1], far_weight[i]);
             for c in 0..4 {
-                minus_tau[i][c] = -tau[c] as f32;
+                let tau = if hits_ground[i] { (far[c] - near[c]).max(0.0) } else { near[c] };
+                minus_tau[i][c] = -tau as f32;
             }
         }
         minus_tau
     }
 
     /// The transmittance e^{−τ} of the whole rays of zenith cosines `mu` (each in [−1, 1])
-    /// from `origin`.
+    /// from `origin` (whose [`RadiusSlice`] `slice` is, where it was built).
     #[inline(always)]
-    fn whole_ray_transmittances<const N: usize>(&self, origin: &RayOrigin, mu: [f64; N]) -> [Vec3; N] {
+    fn whole_ray_transmittances<const N: usize>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [Vec3; N] {
         // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
-        let minus_tau = self.whole_ray_minus_tau(origin, mu);
+        let minus_tau = self.whole_ray_minus_tau(origin, slice, mu);
         let mut out = [Vec3::ZERO; N];
         for i in 0..N {
             let t = exp4(minus_tau[i]);
@@ -458,7 +528,7 @@ impl HotPath {
         }
         let x_viewer = ((r_mu + s).max(0.0) - origin.d_min) * origin.inv_range;
         let x_ground = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
-        let far = self.optical_depth_at(&self.ground_rows, x_ground);
+        let far = self.optical_depth_in(&self.ground_slice, x_ground);
         let near = self.optical_depth_at(&origin.rows, x_viewer);
         std::array::from_fn(|c| (far[c] - near[c]).max(0.0))
     }
@@ -505,8 +575,7 @@ impl HotPath {
         let p = &self.planet;
         let height = (height_f32 as f64).max(0.0);
         let (r, mu, advanced) = if p.bottom_radius + height <= p.top_radius {
-            let v = view.as_dvec3().normalize_or(DVec3::Z);
-            (p.bottom_radius + height, v.z, 0.0)
+            (p.bottom_radius + height, unit(view).z, 0.0)
         } else {
             let Some(e) = crate::sky::atmosphere_entry(&luts.atmosphere, height, view.as_dvec3(), DVec3::Z) else {
                 return Vec3::ONE;
@@ -514,17 +583,23 @@ impl HotPath {
             ((p.bottom_radius + e.height).min(p.top_radius), e.mu, e.advanced)
         };
         let Some(distance) = distance else {
-            let origin = if advanced == 0.0 { self.origin_for(luts, height_f32, r) } else { self.ray_origin(luts, r) };
-            return self.whole_ray_transmittance(&origin, mu.clamp(-1.0, 1.0));
+            if advanced != 0.0 {
+                return self.whole_ray_transmittance(&self.ray_origin(luts, r), None, mu.clamp(-1.0, 1.0));
+            }
+            let cache = self.origin_cache(luts, height_f32, r, 1);
+            let t = self.whole_ray_transmittance(&cache.origin, cache.slice_valid.then_some(&cache.slice), mu.clamp(-1.0, 1.0));
+            LAST_ORIGIN.set(Some(cache));
+            return t;
         };
         let rows = self.optical_depth_rows(luts, r);
         self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
     }
 
-    /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin`.
+    /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin` (and its
+    /// `slice`, where built).
     #[inline(always)]
-    fn whole_ray_transmittance(&self, origin: &RayOrigin, mu: f64) -> Vec3 {
-        self.whole_ray_transmittances(origin, [mu])[0]
+    fn whole_ray_transmittance(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: f64) -> Vec3 {
+        self.whole_ray_transmittances(origin, slice, [mu])[0]
     }
 
     /// The transmittance of the ray (r, μ) over its first `distance` metres (None: whole);
@@ -567,16 +642,21 @@ impl HotPath {
             }
             return;
         }
-        let origin = self.ray_origin(luts, p.bottom_radius + h);
+        let cache = self.origin_cache(luts, height, p.bottom_radius + h, views.len());
+        let (origin, slice) = (&cache.origin, cache.slice_valid.then_some(&cache.slice));
         let mut views_lanes = views.chunks_exact(LANES);
         let mut out_lanes = out.chunks_exact_mut(LANES);
         for (o, v) in (&mut out_lanes).zip(&mut views_lanes) {
-            let mu: [f64; LANES] = std::array::from_fn(|i| unit(v[i]).z.clamp(-1.0, 1.0));
-            o.copy_from_slice(&self.whole_ray_transmittances(&origin, mu));
+            let mut mu = [0.0f64; LANES];
+            for i in 0..LANES {
+                mu[i] = unit(v[i]).z.clamp(-1.0, 1.0);
+            }
+            o.copy_from_slice(&self.whole_ray_transmittances(origin, slice, mu));
         }
         for (o, &v) in out_lanes.into_remainder().iter_mut().zip(views_lanes.remainder()) {
-            *o = self.whole_ray_transmittance(&origin, unit(v).z.clamp(-1.0, 1.0));
+            *o = self.whole_ray_transmittance(origin, slice, unit(v).z.clamp(-1.0, 1.0));
         }
+        LAST_ORIGIN.set(Some(cache));
     }
 
     /// The normalized sun direction and the [`Viewer`] of a viewer at `height` (m, in the
@@ -601,19 +681,30 @@ impl HotPath {
         Some((sun, viewer))
     }
 
-    /// [`HotPath::ray_origin`] at r = bottom + `height` (m), from this thread's one-entry
-    /// cache as [`HotPath::viewer_for`].
+    /// This thread's [`OriginCache`] for a viewer at r = bottom + `height` (m, in the
+    /// atmosphere), taken out of its cell (the caller puts it back): the same one when the
+    /// last call asked for the same set and height, else refilled in place (no allocation
+    /// after a thread's first call). `calls` whole-ray lookups are about to use it: its
+    /// [`RadiusSlice`] is built once the calls from this height add up to
+    /// [`SLICE_MIN_CALLS`] (a batch that large at once, a loop of scalar calls after that
+    /// many); the results do not depend on it.
     #[inline(always)]
-    fn origin_for(&self, luts: &Luts, height: f32, r: f64) -> RayOrigin {
+    fn origin_cache(&self, luts: &Luts, height: f32, r: f64, calls: usize) -> Box<OriginCache> {
         let key = (self.id, height.to_bits());
-        if let Some((k, origin)) = LAST_ORIGIN.with(Cell::get) {
-            if k == key {
-                return origin;
+        let mut cache = match LAST_ORIGIN.take() {
+            Some(cache) if cache.key == key => cache,
+            Some(mut cache) => {
+                (cache.key, cache.origin, cache.calls, cache.slice_valid) = (key, self.ray_origin(luts, r), 0, false);
+                cache
             }
+            None => Box::new(OriginCache { key, origin: self.ray_origin(luts, r), calls: 0, slice: RadiusSlice::default(), slice_valid: false }),
+        };
+        cache.calls = cache.calls.saturating_add(calls);
+        if !cache.slice_valid && cache.calls >= SLICE_MIN_CALLS {
+            cache.slice.fill(&self.optical_depth, self.optical_depth_width, &cache.origin.rows);
+            cache.slice_valid = true;
         }
-        let origin = self.ray_origin(luts, r);
-        LAST_ORIGIN.with(|c| c.set(Some((key, origin))));
-        origin
+        cache
     }
 
     /// The per-viewer part of a radiance lookup, for a viewer at `height` (m, in the
@@ -846,6 +937,16 @@ enum Normalization {
     F32([f32; 3], [f32; 3]),
     Sun(SunModelNorm),
     F64([f64; 3], [f64; 3]),
+}
+
+/// τ between two adjacent μ texels' values `a` and `b` at weight `f` of `b`, ≥ 0 (f64).
+#[inline(always)]
+fn blend_mu(a: [f64; 4], b: [f64; 4], f: f64) -> [f64; 4] {
+    let mut tau = [0.0f64; 4];
+    for c in 0..4 {
+        tau[c] = ((1.0 - f) * a[c] + f * b[c]).max(0.0);
+    }
+    tau
 }
 
 /// [`HotPath::optical_depth`]: the table's texel pairs.
