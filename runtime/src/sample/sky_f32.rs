@@ -48,7 +48,7 @@ use crate::normalization::{
 use crate::phase::{mie_phase, rayleigh_phase};
 use crate::sky_f32_sun_model::{SunModel, SunModelNorm};
 use glam::{DVec3, Vec3, Vec4};
-use std::cell::Cell;
+use std::cell::{Cell, UnsafeCell};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The per-set constants of the hot path (see the module doc).
@@ -94,6 +94,13 @@ pub(crate) struct HotPath {
     /// 1/(H − (top − bottom)) (m⁻¹).
     ground_d_min: f64,
     ground_inv_range: f64,
+    /// The ground end's map to the μ texel coordinate: 1/(H − (top − bottom))·(n − 1), n the
+    /// optical-depth table's width (m⁻¹).
+    ground_texel_scale: f64,
+    /// The largest μ texel coordinate, n − 1, and the largest first texel of a pair,
+    /// max(n − 2, 0).
+    last_texel: f64,
+    last_first_texel: usize,
     /// H² = top² − bottom² (m²).
     horizon_squared: f64,
     /// This set's key in the per-thread caches of the scalar calls: unique per
@@ -120,7 +127,7 @@ thread_local! {
     /// The last ray origin the whole-ray `transmittance` calls built on this thread, and its
     /// [`RadiusSlice`] once a run of calls from that height asks for it (see
     /// [`HotPath::origin_cache`]).
-    static LAST_ORIGIN: Cell<Option<Box<OriginCache>>> = const { Cell::new(None) };
+    static LAST_ORIGIN: UnsafeCell<Option<OriginCache>> = const { UnsafeCell::new(None) };
 }
 
 /// Three optical-depth rows (offsets into the table), their weights, and ρ at their radius.
@@ -140,6 +147,10 @@ pub(crate) struct RayOrigin {
     /// empty, as `mapping::optical_depth_uv`'s 0).
     d_min: f64,
     inv_range: f64,
+    /// The same map to the μ texel coordinate: 1/(ρ + H − (top − r))·(n − 1) (m⁻¹).
+    texel_scale: f64,
+    /// top² − r² = (top − r)(top + r) (m², ≥ 0).
+    top2_minus_r2: f64,
 }
 
 /// The optical-depth table at one radius: each μ texel's three rows blended with their
@@ -313,6 +324,9 @@ impl HotPath {
             ground_slice: RadiusSlice::new(&optical_depth_pairs(luts), luts.sizes.optical_depth_mu as usize, &optical_depth_rows_at(&planet, h, luts, planet.bottom_radius)),
             ground_d_min: d_min,
             ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
+            ground_texel_scale: if h > d_min { 1.0 / (h - d_min) } else { 0.0 } * (luts.sizes.optical_depth_mu - 1) as f64,
+            last_texel: (luts.sizes.optical_depth_mu - 1) as f64,
+            last_first_texel: (luts.sizes.optical_depth_mu as usize).saturating_sub(2),
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             horizon_squared: (planet.top_radius - planet.bottom_radius) * (planet.top_radius + planet.bottom_radius),
             #[cfg(target_arch = "x86_64")]
@@ -403,6 +417,8 @@ impl HotPath {
             rows,
             d_min,
             inv_range: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 },
+            texel_scale: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 } * (self.optical_depth_width - 1) as f64,
+            top2_minus_r2: (p.top_radius - r) * (p.top_radius + r),
         }
     }
 
@@ -419,13 +435,17 @@ impl HotPath {
         (i0, f)
     }
 
-    /// [`HotPath::mu_texel`] of every lane.
+    /// The μ texel pairs of texel coordinates `coordinate` (unclamped; [`HotPath::mu_texel`]
+    /// of x with coordinate = x·(n − 1)), lane by lane: the first texel i0 (≤ n − 2; 0 in a
+    /// 1-wide table, whose coordinate clamps to 0) and the weight of the second.
     #[inline(always)]
-    fn mu_texels<const N: usize>(&self, x: [f64; N]) -> ([usize; N], [f64; N]) {
+    fn mu_texels<const N: usize>(&self, coordinate: [f64; N]) -> ([usize; N], [f64; N]) {
         let mut texel = [0usize; N];
         let mut weight = [0.0f64; N];
         for i in 0..N {
-            (texel[i], weight[i]) = self.mu_texel(x[i]);
+            let c = coordinate[i].clamp(0.0, self.last_texel);
+            texel[i] = floor_index(c).min(self.last_first_texel);
+            weight[i] = c - texel[i] as i32 as f64;
         }
         (texel, weight)
     }
@@ -448,7 +468,7 @@ impl HotPath {
         blend_mu(slice.0[i0], slice.0[i0 + 1], f)
     }
 
-    /// The μ-axis unit coordinates of the optical-depth lookups of whole rays of zenith
+    /// The μ texel coordinates (unclamped: the lookup clamps them) of the optical-depth lookups of whole rays of zenith
     /// cosines `mu` (each in [−1, 1]) from `origin`, lane by lane and branch-free (so that the
     /// lanes vectorize): the near end's (at the viewer's rows; a ray to the top needs only
     /// this one), the far end's (at the ground's rows, used by ground rays), and whether the
@@ -464,13 +484,16 @@ impl HotPath {
         let mut hits_ground = [false; N];
         for i in 0..N {
             let r_mu = origin.r * mu[i];
-            let discriminant = r_mu * r_mu - origin.r2_minus_bottom2;
+            let r_mu2 = r_mu * r_mu;
+            let discriminant = r_mu2 - origin.r2_minus_bottom2;
             let ground = (mu[i] < 0.0) & (discriminant >= 0.0);
-            let s = (discriminant + self.horizon_squared).max(0.0).sqrt();
+            // D + H² = (rμ)² + top² − r², ≥ 0.
+            let s = (r_mu2 + origin.top2_minus_r2).sqrt();
             let root = discriminant.max(0.0).sqrt();
             let towards_top = if ground { r_mu } else { -r_mu };
-            near[i] = ((towards_top + s).max(0.0) - origin.d_min) * origin.inv_range;
-            far[i] = ((s - root).max(0.0) - self.ground_d_min) * self.ground_inv_range;
+            // Distances below the map's minimum clamp to texel 0 (as the f64 path's max(0)).
+            near[i] = (towards_top + s - origin.d_min) * origin.texel_scale;
+            far[i] = (s - root - self.ground_d_min) * self.ground_texel_scale;
             hits_ground[i] = ground;
         }
         (near, far, hits_ground)
@@ -586,10 +609,9 @@ impl HotPath {
             if advanced != 0.0 {
                 return self.whole_ray_transmittance(&self.ray_origin(luts, r), None, mu.clamp(-1.0, 1.0));
             }
-            let cache = self.origin_cache(luts, height_f32, r, 1);
-            let t = self.whole_ray_transmittance(&cache.origin, cache.slice_valid.then_some(&cache.slice), mu.clamp(-1.0, 1.0));
-            LAST_ORIGIN.set(Some(cache));
-            return t;
+            // SAFETY: `cache` is dropped at this return, with no other call in between.
+            let cache = unsafe { self.origin_cache(luts, height_f32, r, 1) };
+            return self.whole_ray_transmittance(&cache.origin, cache.slice_valid.then_some(&cache.slice), mu.clamp(-1.0, 1.0));
         };
         let rows = self.optical_depth_rows(luts, r);
         self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
@@ -642,7 +664,9 @@ impl HotPath {
             }
             return;
         }
-        let cache = self.origin_cache(luts, height, p.bottom_radius + h, views.len());
+        // SAFETY: `cache` is dropped at this function's end; the loops below call no
+        // `origin_cache`.
+        let cache = unsafe { self.origin_cache(luts, height, p.bottom_radius + h, views.len()) };
         let (origin, slice) = (&cache.origin, cache.slice_valid.then_some(&cache.slice));
         let mut views_lanes = views.chunks_exact(LANES);
         let mut out_lanes = out.chunks_exact_mut(LANES);
@@ -656,7 +680,7 @@ impl HotPath {
         for (o, &v) in out_lanes.into_remainder().iter_mut().zip(views_lanes.remainder()) {
             *o = self.whole_ray_transmittance(origin, slice, unit(v).z.clamp(-1.0, 1.0));
         }
-        LAST_ORIGIN.set(Some(cache));
+
     }
 
     /// The normalized sun direction and the [`Viewer`] of a viewer at `height` (m, in the
@@ -682,23 +706,28 @@ impl HotPath {
     }
 
     /// This thread's [`OriginCache`] for a viewer at r = bottom + `height` (m, in the
-    /// atmosphere), taken out of its cell (the caller puts it back): the same one when the
-    /// last call asked for the same set and height, else refilled in place (no allocation
-    /// after a thread's first call). `calls` whole-ray lookups are about to use it: its
-    /// [`RadiusSlice`] is built once the calls from this height add up to
-    /// [`SLICE_MIN_CALLS`] (a batch that large at once, a loop of scalar calls after that
-    /// many); the results do not depend on it.
+    /// atmosphere): the same one when the last call asked for the same set and height, else
+    /// refilled in place (no allocation after a thread's first call and first slice).
+    /// `calls` whole-ray lookups are about to use it: its [`RadiusSlice`] is built once the
+    /// calls from this height add up to [`SLICE_MIN_CALLS`] (a batch that large at once, a
+    /// loop of scalar calls after that many); the results do not depend on it.
+    ///
+    /// A reference into the thread-local cell, without a `RefCell`'s borrow flag or a
+    /// `Cell`'s take and put back (a tenth of a scalar call's time).
+    ///
+    /// # Safety
+    /// The caller drops the reference before it returns and does not call this function
+    /// again while holding it (the whole-ray transmittance calls never re-enter).
     #[inline(always)]
-    fn origin_cache(&self, luts: &Luts, height: f32, r: f64, calls: usize) -> Box<OriginCache> {
+    unsafe fn origin_cache<'a>(&'a self, luts: &Luts, height: f32, r: f64, calls: usize) -> &'a OriginCache {
         let key = (self.id, height.to_bits());
-        let mut cache = match LAST_ORIGIN.take() {
-            Some(cache) if cache.key == key => cache,
-            Some(mut cache) => {
-                (cache.key, cache.origin, cache.calls, cache.slice_valid) = (key, self.ray_origin(luts, r), 0, false);
-                cache
-            }
-            None => Box::new(OriginCache { key, origin: self.ray_origin(luts, r), calls: 0, slice: RadiusSlice::default(), slice_valid: false }),
-        };
+        // SAFETY: the cell is this thread's, and by the contract above no other reference
+        // to its contents is alive.
+        let slot = unsafe { &mut *LAST_ORIGIN.with(|c| c.get()) };
+        let cache = slot.get_or_insert_with(|| OriginCache { key, origin: self.ray_origin(luts, r), calls: 0, slice: RadiusSlice::default(), slice_valid: false });
+        if cache.key != key {
+            (cache.key, cache.origin, cache.calls, cache.slice_valid) = (key, self.ray_origin(luts, r), 0, false);
+        }
         cache.calls = cache.calls.saturating_add(calls);
         if !cache.slice_valid && cache.calls >= SLICE_MIN_CALLS {
             cache.slice.fill(&self.optical_depth, self.optical_depth_width, &cache.origin.rows);
@@ -1181,18 +1210,19 @@ pub(crate) fn exp4(x: [f32; 4]) -> [f32; 4] {
     let y = unsafe {
         let splat = |v: f32| _mm_set1_ps(v);
         let x: __m128 = Vec4::from_array(x).into();
-        // max(lo, x) then min(hi, ·): NaN stays NaN, as `f32::clamp`.
-        let xc = _mm_min_ps(splat(88.0), _mm_max_ps(splat(-87.3), x));
-        let shifted = _mm_add_ps(_mm_mul_ps(xc, splat(std::f32::consts::LOG2_E)), splat(ROUNDING));
+        let shifted = _mm_add_ps(_mm_mul_ps(x, splat(std::f32::consts::LOG2_E)), splat(ROUNDING));
         let n = _mm_sub_ps(shifted, splat(ROUNDING));
         let n_int = _mm_sub_epi32(_mm_castps_si128(shifted), _mm_set1_epi32(ROUNDING.to_bits() as i32));
-        let g = _mm_sub_ps(_mm_sub_ps(xc, _mm_mul_ps(n, splat(0.693_359_4))), _mm_mul_ps(n, splat(-2.121_944_4e-4)));
+        let g = _mm_sub_ps(_mm_sub_ps(x, _mm_mul_ps(n, splat(0.693_359_4))), _mm_mul_ps(n, splat(-2.121_944_4e-4)));
         let scale = _mm_castsi128_ps(_mm_slli_epi32::<23>(_mm_add_epi32(n_int, _mm_set1_epi32(127))));
-        let mut p = splat(1.987_569_1e-4);
-        for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1] {
-            p = _mm_add_ps(_mm_mul_ps(p, g), splat(c));
-        }
-        let y = _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(p, g), g), g), splat(1.0)), scale);
+        // Estrin's scheme, as `exp_lanes`.
+        let g2 = _mm_mul_ps(g, g);
+        let g4 = _mm_mul_ps(g2, g2);
+        let t01 = _mm_add_ps(_mm_mul_ps(splat(EXP_C[0]), g), splat(EXP_C[1]));
+        let t23 = _mm_add_ps(_mm_mul_ps(splat(EXP_C[2]), g), splat(EXP_C[3]));
+        let t45 = _mm_add_ps(_mm_mul_ps(splat(EXP_C[4]), g), splat(EXP_C[5]));
+        let p = _mm_add_ps(_mm_add_ps(t45, _mm_mul_ps(g2, t23)), _mm_mul_ps(g4, t01));
+        let y = _mm_mul_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(p, g2), g), splat(1.0)), scale);
         let above = _mm_cmpgt_ps(x, splat(88.0));
         let y = _mm_or_ps(_mm_and_ps(above, splat(f32::INFINITY)), _mm_andnot_ps(above, y));
         let y = _mm_andnot_ps(_mm_cmplt_ps(x, splat(-87.3)), y);
@@ -1220,6 +1250,10 @@ fn exp_m1_4(x: [f32; 4]) -> [f32; 4] {
     Vec4::select(x.abs().cmplt(Vec4::splat(0.5)), small, large).to_array()
 }
 
+/// The coefficients of [`exp_lanes`]' polynomial (Cephes `expf`), highest degree first:
+/// e^g ≈ 1 + g + g²·Σ_k EXP_C[k]·g^(5−k) for |g| ≤ ln 2 / 2.
+const EXP_C: [f32; 6] = [1.987_569_1e-4, 1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1];
+
 /// 1.5·2²³: adding and subtracting it rounds an f32 of magnitude < 2²² to an integer (round
 /// to nearest), and the sum's low mantissa bits hold that integer.
 const ROUNDING: f32 = 12_582_912.0;
@@ -1238,27 +1272,26 @@ pub(crate) fn exp_f32(x: f32) -> f32 {
 /// same operations per lane, the same results as one lane at a time).
 #[inline(always)]
 pub(crate) fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
-    let mut xc = [0.0f32; N];
+    // Outside [−87.3, 88] the steps below give any value (no clamp on the dependency
+    // chain): the last step replaces it by 0 or +∞.
     let mut g = [0.0f32; N];
     let mut scale = [0.0f32; N];
     for i in 0..N {
-        xc[i] = x[i].clamp(-87.3, 88.0);
-        let shifted = xc[i] * std::f32::consts::LOG2_E + ROUNDING;
+        let shifted = x[i] * std::f32::consts::LOG2_E + ROUNDING;
         let n = shifted - ROUNDING;
         let n_int = (shifted.to_bits() as i32).wrapping_sub(ROUNDING.to_bits() as i32);
-        g[i] = xc[i] - n * 0.693_359_4 - n * -2.121_944_4e-4;
-        scale[i] = f32::from_bits(((n_int + 127) as u32) << 23);
+        g[i] = x[i] - n * 0.693_359_4 - n * -2.121_944_4e-4;
+        scale[i] = f32::from_bits((n_int.wrapping_add(127) as u32) << 23);
     }
     let mut out = [0.0f32; N];
     for i in 0..N {
         let g = g[i];
-        let mut p = 1.987_569_1e-4f32;
-        p = p * g + 1.398_199_9e-3;
-        p = p * g + 8.333_452e-3;
-        p = p * g + 4.166_579_6e-2;
-        p = p * g + 1.666_666_5e-1;
-        p = p * g + 5.000_000_1e-1;
-        let y = (p * g * g + g + 1.0) * scale[i];
+        // Σ c_k g^(5−k) by Estrin's scheme: three independent pairs, then g² and g⁴ (a
+        // shorter dependency chain than Horner's rule, the same polynomial).
+        let (g2, c) = (g * g, EXP_C);
+        let g4 = g2 * g2;
+        let p = (c[4] * g + c[5] + g2 * (c[2] * g + c[3])) + g4 * (c[0] * g + c[1]);
+        let y = (p * g2 + g + 1.0) * scale[i];
         out[i] = if x[i] < -87.3 {
             0.0
         } else if x[i] > 88.0 {
@@ -1374,6 +1407,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A lookup in a [`RadiusSlice`] gives the bits of the direct lookup over the same rows
+    /// (whichever a call takes depends on how many calls came before it from that height),
+    /// at every μ texel, between texels and beyond both ends, from the ground to the top.
+    #[cfg(feature = "embedded-luts")]
+    #[test]
+    fn radius_slice_lookups_equal_the_direct_ones() {
+        let sky = crate::Sky::earth();
+        let (hot, luts) = sky.hot_path();
+        let p = &hot.planet;
+        for k in 0..=20 {
+            let r = p.bottom_radius + (p.top_radius - p.bottom_radius) * k as f64 / 20.0;
+            let origin = hot.ray_origin(luts, r);
+            let slice = RadiusSlice::new(&hot.optical_depth, hot.optical_depth_width, &origin.rows);
+            for i in -10..=1010 {
+                let x = i as f64 / 1000.0 + 1e-4 * (i % 7) as f64;
+                assert_eq!(hot.optical_depth_in(&slice, x), hot.optical_depth_at(&origin.rows, x), "r {r} x {x}");
+            }
+        }
+        let ground = hot.ray_origin(luts, p.bottom_radius);
+        let slice = RadiusSlice::new(&hot.optical_depth, hot.optical_depth_width, &ground.rows);
+        assert_eq!(slice.0, hot.ground_slice.0);
     }
 
     #[test]
