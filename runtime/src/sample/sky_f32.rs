@@ -349,7 +349,7 @@ impl HotPath {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn transmittance_avx2(&self, luts: &Luts, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
-        self.transmittance_portable(luts, height, view, distance)
+        self.transmittance_with::<true>(luts, height, view, distance)
     }
 
     pub(crate) fn transmittance_batch(&self, luts: &Luts, height: f32, views: &[Vec3], out: &mut [Vec3]) {
@@ -364,7 +364,7 @@ impl HotPath {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn transmittance_batch_avx2(&self, luts: &Luts, height: f32, views: &[Vec3], out: &mut [Vec3]) {
-        self.transmittance_batch_portable(luts, height, views, out)
+        self.transmittance_batch_with::<true>(luts, height, views, out)
     }
 
     pub(crate) fn sky_radiance(&self, luts: &Luts, height: f32, view: Vec3, sun: Vec3) -> Vec3 {
@@ -504,7 +504,7 @@ impl HotPath {
     /// for a ray to the top, two for a ground ray (far − near, in f64: both ends' τ can be
     /// large where their difference is small).
     #[inline(always)]
-    fn whole_ray_minus_tau<const N: usize>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [[f32; 4]; N] {
+    fn whole_ray_minus_tau<const N: usize, const AVX2: bool>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [[f32; 4]; N] {
         let (near, far, hits_ground) = self.whole_ray_coordinates(origin, mu);
         // The texels of every lane first (vector lanes), then each lane's loads. Loops, not
         // closures: a closure is compiled without the AVX2 copy's features.
@@ -513,17 +513,16 @@ impl HotPath {
         let ground = &self.ground_slice.0;
         let mut minus_tau = [[0.0f32; 4]; N];
         for i in 0..N {
-            let (i0, f) = (near_texel[i], near_weight[i]);
-            let near = match slice {
-                Some(slice) => blend_mu(slice.0[i0], slice.0[i0 + 1], f),
-                None => blend_mu(row_blend(&self.optical_depth, &origin.rows, i0, 0), row_blend(&self.optical_depth, &origin.rows, i0, 4), f),
-            };
+            let (i0, j0) = (near_texel[i], far_texel[i]);
             // The far end for every lane (two loads), kept for the ground rays: no branch.
-            let far = blend_mu(ground[far_texel[i]], ground[far_texel[i] + 1], far_weight[i]);
-            for c in 0..4 {
-                let tau = if hits_ground[i] { (far[c] - near[c]).max(0.0) } else { near[c] };
-                minus_tau[i][c] = -tau as f32;
-            }
+            let far = (&ground[j0], &ground[j0 + 1], far_weight[i]);
+            minus_tau[i] = match slice {
+                Some(slice) => whole_ray_minus_tau_of::<AVX2>((&slice.0[i0], &slice.0[i0 + 1], near_weight[i]), far, hits_ground[i]),
+                None => {
+                    let (a, b) = (row_blend(&self.optical_depth, &origin.rows, i0, 0), row_blend(&self.optical_depth, &origin.rows, i0, 4));
+                    whole_ray_minus_tau_of::<AVX2>((&a, &b, near_weight[i]), far, hits_ground[i])
+                }
+            };
         }
         minus_tau
     }
@@ -531,9 +530,9 @@ impl HotPath {
     /// The transmittance e^{−τ} of the whole rays of zenith cosines `mu` (each in [−1, 1])
     /// from `origin` (whose [`RadiusSlice`] `slice` is, where it was built).
     #[inline(always)]
-    fn whole_ray_transmittances<const N: usize>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [Vec3; N] {
+    fn whole_ray_transmittances<const N: usize, const AVX2: bool>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: [f64; N]) -> [Vec3; N] {
         // All four lanes (the fourth is the table's zero lane): four equal lanes vectorize.
-        let minus_tau = self.whole_ray_minus_tau(origin, slice, mu);
+        let minus_tau = self.whole_ray_minus_tau::<N, AVX2>(origin, slice, mu);
         let mut out = [Vec3::ZERO; N];
         for i in 0..N {
             let t = exp4(minus_tau[i]);
@@ -594,7 +593,14 @@ impl HotPath {
     /// Transmittance of the view ray from a viewer at `height` (m) along `view` (ENU, any
     /// length): the whole ray, or its first `distance` metres. `Sky::transmittance`.
     #[inline(always)]
-    fn transmittance_portable(&self, luts: &Luts, height_f32: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
+    fn transmittance_portable(&self, luts: &Luts, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
+        self.transmittance_with::<false>(luts, height, view, distance)
+    }
+
+    /// [`HotPath::transmittance_portable`], with `AVX2` the AVX2 copy's explicit vectors
+    /// ([`whole_ray_minus_tau_of`]; the same numbers).
+    #[inline(always)]
+    fn transmittance_with<const AVX2: bool>(&self, luts: &Luts, height_f32: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
         let p = &self.planet;
         let height = (height_f32 as f64).max(0.0);
         let (r, mu, advanced) = if p.bottom_radius + height <= p.top_radius {
@@ -607,11 +613,11 @@ impl HotPath {
         };
         let Some(distance) = distance else {
             if advanced != 0.0 {
-                return self.whole_ray_transmittance(&self.ray_origin(luts, r), None, mu.clamp(-1.0, 1.0));
+                return self.whole_ray_transmittance::<AVX2>(&self.ray_origin(luts, r), None, mu.clamp(-1.0, 1.0));
             }
             // SAFETY: `cache` is dropped at this return, with no other call in between.
             let cache = unsafe { self.origin_cache(luts, height_f32, r, 1) };
-            return self.whole_ray_transmittance(&cache.origin, cache.slice_valid.then_some(&cache.slice), mu.clamp(-1.0, 1.0));
+            return self.whole_ray_transmittance::<AVX2>(&cache.origin, cache.slice_valid.then_some(&cache.slice), mu.clamp(-1.0, 1.0));
         };
         let rows = self.optical_depth_rows(luts, r);
         self.transmittance_from(luts, r, mu.clamp(-1.0, 1.0), Some(distance as f64 - advanced), &rows)
@@ -620,8 +626,8 @@ impl HotPath {
     /// The transmittance e^{−τ} of the whole ray of zenith cosine `mu` from `origin` (and its
     /// `slice`, where built).
     #[inline(always)]
-    fn whole_ray_transmittance(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: f64) -> Vec3 {
-        self.whole_ray_transmittances(origin, slice, [mu])[0]
+    fn whole_ray_transmittance<const AVX2: bool>(&self, origin: &RayOrigin, slice: Option<&RadiusSlice>, mu: f64) -> Vec3 {
+        self.whole_ray_transmittances::<1, AVX2>(origin, slice, [mu])[0]
     }
 
     /// The transmittance of the ray (r, μ) over its first `distance` metres (None: whole);
@@ -656,6 +662,13 @@ impl HotPath {
     /// [`HotPath::transmittance`] of the whole ray for many views from one viewer.
     #[inline(always)]
     fn transmittance_batch_portable(&self, luts: &Luts, height: f32, views: &[Vec3], out: &mut [Vec3]) {
+        self.transmittance_batch_with::<false>(luts, height, views, out)
+    }
+
+    /// [`HotPath::transmittance_batch_portable`], with `AVX2` as
+    /// [`HotPath::transmittance_with`].
+    #[inline(always)]
+    fn transmittance_batch_with<const AVX2: bool>(&self, luts: &Luts, height: f32, views: &[Vec3], out: &mut [Vec3]) {
         let p = &self.planet;
         let h = (height as f64).max(0.0);
         if p.bottom_radius + h > p.top_radius {
@@ -675,12 +688,11 @@ impl HotPath {
             for i in 0..LANES {
                 mu[i] = unit(v[i]).z.clamp(-1.0, 1.0);
             }
-            o.copy_from_slice(&self.whole_ray_transmittances(origin, slice, mu));
+            o.copy_from_slice(&self.whole_ray_transmittances::<LANES, AVX2>(origin, slice, mu));
         }
         for (o, &v) in out_lanes.into_remainder().iter_mut().zip(views_lanes.remainder()) {
-            *o = self.whole_ray_transmittance(origin, slice, unit(v).z.clamp(-1.0, 1.0));
+            *o = self.whole_ray_transmittance::<AVX2>(origin, slice, unit(v).z.clamp(-1.0, 1.0));
         }
-
     }
 
     /// The normalized sun direction and the [`Viewer`] of a viewer at `height` (m, in the
@@ -966,6 +978,57 @@ enum Normalization {
     F32([f32; 3], [f32; 3]),
     Sun(SunModelNorm),
     F64([f64; 3], [f64; 3]),
+}
+
+/// −τ in f32 (the exponential's argument) of one whole ray from its ends' lookups, each two
+/// adjacent μ texels' values and the weight of the second ([`blend_mu`]): a ground ray's τ is
+/// far − near (≥ 0), a ray to the top's the near end's. With `AVX2` (only the AVX2 copies set
+/// it) in f64x4 vectors, [`whole_ray_minus_tau_avx2`]: the same operations, the same results.
+#[inline(always)]
+fn whole_ray_minus_tau_of<const AVX2: bool>(near: (&[f64; 4], &[f64; 4], f64), far: (&[f64; 4], &[f64; 4], f64), hits_ground: bool) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if AVX2 {
+        // SAFETY: AVX2 is true only in the entry points' AVX2 copies, which run where
+        // `HotPath::new` found AVX2.
+        return unsafe { whole_ray_minus_tau_avx2(near, far, hits_ground) };
+    }
+    let near = blend_mu(*near.0, *near.1, near.2);
+    let far = blend_mu(*far.0, *far.1, far.2);
+    let mut minus_tau = [0.0f32; 4];
+    for c in 0..4 {
+        let tau = if hits_ground { (far[c] - near[c]).max(0.0) } else { near[c] };
+        minus_tau[c] = -tau as f32;
+    }
+    minus_tau
+}
+
+/// [`whole_ray_minus_tau_of`] in AVX vectors (the compiler splits the portable form's
+/// 4-lane f64 steps into scalar and 2-lane pieces).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn whole_ray_minus_tau_avx2(near: (&[f64; 4], &[f64; 4], f64), far: (&[f64; 4], &[f64; 4], f64), hits_ground: bool) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let near = blend_mu_avx2(near.0, near.1, near.2);
+    let far = blend_mu_avx2(far.0, far.1, far.2);
+    // max(x, 0) as `f64::max` (0 for NaN; a zero's sign may differ, which e^{−τ} ignores).
+    let ground = _mm256_max_pd(_mm256_sub_pd(far, near), _mm256_setzero_pd());
+    let mask = _mm256_castsi256_pd(_mm256_set1_epi64x(-(hits_ground as i64)));
+    let tau = _mm256_blendv_pd(near, ground, mask);
+    let minus_tau = _mm256_cvtpd_ps(_mm256_xor_pd(tau, _mm256_set1_pd(-0.0)));
+    Vec4::from(minus_tau).to_array()
+}
+
+/// [`blend_mu`] in an AVX vector.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn blend_mu_avx2(a: &[f64; 4], b: &[f64; 4], f: f64) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    // SAFETY: `a` and `b` are 4 f64 each (unaligned loads).
+    let (a, b) = unsafe { (_mm256_loadu_pd(a.as_ptr()), _mm256_loadu_pd(b.as_ptr())) };
+    let blend = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(1.0 - f), a), _mm256_mul_pd(_mm256_set1_pd(f), b));
+    _mm256_max_pd(blend, _mm256_setzero_pd())
 }
 
 /// τ between two adjacent μ texels' values `a` and `b` at weight `f` of `b`, ≥ 0 (f64).
