@@ -443,8 +443,10 @@ impl HotPath {
         let mut texel = [0usize; N];
         let mut weight = [0.0f64; N];
         for i in 0..N {
-            let c = coordinate[i].clamp(0.0, self.last_texel);
-            texel[i] = floor_index(c).min(self.last_first_texel);
+            // max then min (not `clamp`, which checks its bounds on every call; NaN gives 0).
+            let c = coordinate[i].max(0.0).min(self.last_texel);
+            // SAFETY: c is in [0, n − 1], finite and below 2³¹ (a table width).
+            texel[i] = (unsafe { c.to_int_unchecked::<i32>() } as usize).min(self.last_first_texel);
             weight[i] = c - texel[i] as i32 as f64;
         }
         (texel, weight)
@@ -515,9 +517,9 @@ impl HotPath {
         for i in 0..N {
             let (i0, j0) = (near_texel[i], far_texel[i]);
             // The far end for every lane (two loads), kept for the ground rays: no branch.
-            let far = (&ground[j0], &ground[j0 + 1], far_weight[i]);
+            let far = (pair_entry(ground, j0, 0), pair_entry(ground, j0, 1), far_weight[i]);
             minus_tau[i] = match slice {
-                Some(slice) => whole_ray_minus_tau_of::<AVX2>((&slice.0[i0], &slice.0[i0 + 1], near_weight[i]), far, hits_ground[i]),
+                Some(slice) => whole_ray_minus_tau_of::<AVX2>((pair_entry(&slice.0, i0, 0), pair_entry(&slice.0, i0, 1), near_weight[i]), far, hits_ground[i]),
                 None => {
                     let (a, b) = (row_blend(&self.optical_depth, &origin.rows, i0, 0), row_blend(&self.optical_depth, &origin.rows, i0, 4));
                     whole_ray_minus_tau_of::<AVX2>((&a, &b, near_weight[i]), far, hits_ground[i])
@@ -736,16 +738,27 @@ impl HotPath {
         // SAFETY: the cell is this thread's, and by the contract above no other reference
         // to its contents is alive.
         let slot = unsafe { &mut *LAST_ORIGIN.with(|c| c.get()) };
-        let cache = slot.get_or_insert_with(|| OriginCache { key, origin: self.ray_origin(luts, r), calls: 0, slice: RadiusSlice::default(), slice_valid: false });
-        if cache.key != key {
-            (cache.key, cache.origin, cache.calls, cache.slice_valid) = (key, self.ray_origin(luts, r), 0, false);
+        if !matches!(slot, Some(cache) if cache.key == key) {
+            self.reset_origin_cache(slot, luts, key, r);
         }
+        let Some(cache) = slot else { unreachable!("reset_origin_cache fills the slot") };
         cache.calls = cache.calls.saturating_add(calls);
         if !cache.slice_valid && cache.calls >= SLICE_MIN_CALLS {
             cache.slice.fill(&self.optical_depth, self.optical_depth_width, &cache.origin.rows);
             cache.slice_valid = true;
         }
         cache
+    }
+
+    /// Points `slot` at the set and height of `key` (radius `r`): a new origin, no calls yet,
+    /// no slice (its allocation kept).
+    #[cold]
+    fn reset_origin_cache(&self, slot: &mut Option<OriginCache>, luts: &Luts, key: (u64, u32), r: f64) {
+        let origin = self.ray_origin(luts, r);
+        match slot {
+            Some(cache) => (cache.key, cache.origin, cache.calls, cache.slice_valid) = (key, origin, 0, false),
+            None => *slot = Some(OriginCache { key, origin, calls: 0, slice: RadiusSlice::default(), slice_valid: false }),
+        }
     }
 
     /// The per-viewer part of a radiance lookup, for a viewer at `height` (m, in the
@@ -1029,6 +1042,18 @@ unsafe fn blend_mu_avx2(a: &[f64; 4], b: &[f64; 4], f: f64) -> std::arch::x86_64
     let (a, b) = unsafe { (_mm256_loadu_pd(a.as_ptr()), _mm256_loadu_pd(b.as_ptr())) };
     let blend = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(1.0 - f), a), _mm256_mul_pd(_mm256_set1_pd(f), b));
     _mm256_max_pd(blend, _mm256_setzero_pd())
+}
+
+/// Entry i0 + `k` (k = 0, 1) of a [`RadiusSlice`]'s values, for a first texel i0 from
+/// [`HotPath::mu_texels`] (≤ max(n − 2, 0) for a table n wide, whose slices hold n + 1
+/// entries: no bounds check needed, none made in release builds).
+#[inline(always)]
+fn pair_entry(slice: &[[f64; 4]], i0: usize, k: usize) -> &[f64; 4] {
+    debug_assert!(i0 + 1 < slice.len() && k < 2);
+    // SAFETY: i0 + k ≤ i0 + 1 ≤ max(n − 2, 0) + 1 < n + 1 = slice.len() (the slices of a set
+    // are built for its width: the ground's in `HotPath::new`, a viewer's in an
+    // `OriginCache` keyed by the set).
+    unsafe { slice.get_unchecked(i0 + k) }
 }
 
 /// τ between two adjacent μ texels' values `a` and `b` at weight `f` of `b`, ≥ 0 (f64).
