@@ -686,10 +686,7 @@ impl HotPath {
         let mut views_lanes = views.chunks_exact(LANES);
         let mut out_lanes = out.chunks_exact_mut(LANES);
         for (o, v) in (&mut out_lanes).zip(&mut views_lanes) {
-            let mut mu = [0.0f64; LANES];
-            for i in 0..LANES {
-                mu[i] = unit(v[i]).z.clamp(-1.0, 1.0);
-            }
+            let mu = view_zenith_cosines::<LANES>(v);
             o.copy_from_slice(&self.whole_ray_transmittances::<LANES, AVX2>(origin, slice, mu));
         }
         for (o, &v) in out_lanes.into_remainder().iter_mut().zip(views_lanes.remainder()) {
@@ -1135,6 +1132,22 @@ fn texels_4d(n_nu: usize, slice: usize, w: usize, h: usize, nu: f64, u_mu: f64, 
 #[inline(always)]
 fn floor_index(x: f64) -> usize {
     x as i32 as usize
+}
+
+/// The zenith cosines `unit(v).z` of `views`, clamped to [−1, 1], lane by lane and
+/// branch-free (so that the lanes vectorize; a single call is faster with [`unit`]'s
+/// predictable branch): the same values. rcp·0 = 0 exactly when rcp is finite (∞·0 and
+/// NaN·0 are NaN).
+#[inline(always)]
+fn view_zenith_cosines<const N: usize>(views: &[Vec3]) -> [f64; N] {
+    let mut mu = [0.0f64; N];
+    for i in 0..N {
+        let v = views[i].as_dvec3();
+        let rcp = v.length().recip();
+        let z = if (rcp > 0.0) & (rcp * 0.0 == 0.0) { v.z * rcp } else { 1.0 };
+        mu[i] = z.clamp(-1.0, 1.0);
+    }
+    mu
 }
 
 /// `view` normalized in f64, `DVec3::normalize_or(DVec3::Z)`'s exact values (the f64 path's
