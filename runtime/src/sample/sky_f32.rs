@@ -1494,13 +1494,19 @@ mod tests {
     fn portable_transmittance_equals_the_dispatched_one() {
         let sky = crate::Sky::earth();
         let (hot, luts) = sky.hot_path();
-        let views: Vec<Vec3> = (0..9).map(|i| Vec3::new((1.3 * i as f32).sin(), (1.3 * i as f32).cos(), 1.0 - 0.25 * i as f32)).collect();
+        let mut views: Vec<Vec3> = (0..9).map(|i| Vec3::new((1.3 * i as f32).sin(), (1.3 * i as f32).cos(), 1.0 - 0.25 * i as f32)).collect();
+        // Degenerate views (the zenith, as `unit`'s fallback) in lanes of their own.
+        views.extend([Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::new(0.0, 0.0, -1.0)]);
         for height in [0.0f32, 300.0, 60_000.0, 1e6] {
             for n in 0..=views.len() {
                 let (mut a, mut b) = (vec![Vec3::NAN; n], vec![Vec3::NAN; n]);
                 hot.transmittance_batch(luts, height, &views[..n], &mut a);
                 hot.transmittance_batch_portable(luts, height, &views[..n], &mut b);
                 assert_eq!(a, b, "height {height}, {n} views");
+                for (v, t) in views.iter().zip(&a) {
+                    assert_eq!(*t, hot.transmittance(luts, height, *v, None), "height {height} view {v}: batch of {n}");
+                    assert!(t.is_finite(), "height {height} view {v}: {t}");
+                }
             }
             for &v in &views {
                 for d in [None, Some(1000.0)] {
