@@ -37,6 +37,21 @@
 //! A set with multiple scattering adds its orders ≥ 2 from their own table over the same
 //! mapping (its own sizes: [`texels_4d`] picks the texels, [`InscatterTexels::linear`] blends
 //! them in f32), times the whole ray's opacity from the optical-depth table.
+//!
+//! **The whole-ray transmittance** (`transmittance` without a distance, and its batch) is
+//! one or two optical-depth lookups and a 4-lane exponential per ray:
+//! - the batch takes its views [`LANES`] at a time as lane arrays (normalization, the ground
+//!   decision, the square roots, the texel coordinates and indices in f64 vector lanes,
+//!   branch-free: [`HotPath::whole_ray_coordinates`], [`HotPath::mu_texels`]); the rest of
+//!   a batch, and the scalar call, run the same code with one lane;
+//! - a lookup from one radius is a blend of two entries of that radius' [`RadiusSlice`] (the
+//!   table's three rows already blended with their weights): the ground's is built per set,
+//!   a viewer's once its calls reach [`SLICE_MIN_CALLS`] (a large batch at once, a loop of
+//!   scalar calls from one height after that many, kept per thread in an [`OriginCache`]);
+//!   until then the direct lookup forms the same sums, so the results do not depend on it;
+//! - each ray's blend, far − near (ground rays) and f32 conversion run in f64x4 vectors in
+//!   the AVX2 copies ([`whole_ray_minus_tau_avx2`]; the portable form elsewhere, the same
+//!   numbers, tested), the sums in f64 (a ground ray's τ is the difference of two lookups).
 
 use crate::atmosphere::MiePhase;
 use crate::geometry::{distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground};
@@ -134,7 +149,7 @@ thread_local! {
 type Rows = ([usize; 3], [f64; 3], f64);
 
 /// What a whole-ray optical-depth lookup from one viewer radius shares between its rays (see
-/// [`HotPath::whole_ray_tau`]).
+/// [`HotPath::whole_ray_coordinates`] and [`HotPath::whole_ray_tau_from`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RayOrigin {
     /// Viewer radius (m), in [bottom, top].
@@ -455,7 +470,7 @@ impl HotPath {
     /// τ to the top over `rows` at the μ-axis unit coordinate `x` (unclamped): the rows'
     /// weights over r (quadratic), linear over the two nearest μ columns, in f64 (see
     /// [`HotPath::optical_depth_with_rows`]), ≥ 0; lane 3 is 0. The same sums in the same
-    /// order as a lookup in the [`RadiusSlice`] of `rows` ([`optical_depth_in`]).
+    /// order as a lookup in the [`RadiusSlice`] of `rows` ([`HotPath::optical_depth_in`]).
     #[inline(always)]
     fn optical_depth_at(&self, rows: &Rows, x: f64) -> [f64; 4] {
         let (i0, f) = self.mu_texel(x);
@@ -543,7 +558,9 @@ impl HotPath {
         out
     }
 
-    /// [`HotPath::whole_ray_tau`] given rμ, the ground decision, S and (ground rays) √D.
+    /// τ of the whole ray (the multiple scattering's opacity) from `origin` given rμ, the
+    /// ground decision, S and (ground rays) √D, as [`HotPath::whole_ray_coordinates`] defines
+    /// them: the viewer's end by the direct lookup, the ground's from its [`RadiusSlice`].
     #[inline(always)]
     fn whole_ray_tau_from(&self, origin: &RayOrigin, r_mu: f64, hits_ground: bool, s: f64, root: f64) -> [f64; 4] {
         if !hits_ground {
