@@ -1152,7 +1152,7 @@ fn floor_index(x: f64) -> usize {
 }
 
 /// The zenith cosines `unit(v).z` of `views`, clamped to [−1, 1], lane by lane and
-/// branch-free (so that the lanes vectorize; a single call is faster with [`unit`]'s
+/// branch-free (so that the lanes vectorize; a single call is faster with [`unit()`]'s
 /// predictable branch): the same values. rcp·0 = 0 exactly when rcp is finite (∞·0 and
 /// NaN·0 are NaN).
 #[inline(always)]
@@ -1369,7 +1369,7 @@ fn exp_m1_4(x: [f32; 4]) -> [f32; 4] {
 }
 
 /// The coefficients of [`exp_lanes`]' polynomial (Cephes `expf`), highest degree first:
-/// e^g ≈ 1 + g + g²·Σ_k EXP_C[k]·g^(5−k) for |g| ≤ ln 2 / 2.
+/// `e^g ≈ 1 + g + g²·Σ_k EXP_C[k]·g^(5−k)` for |g| ≤ ln 2 / 2.
 const EXP_C: [f32; 6] = [1.987_569_1e-4, 1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1];
 
 /// 1.5·2²³: adding and subtracting it rounds an f32 of magnitude < 2²² to an integer (round
