@@ -531,8 +531,10 @@ impl HotPath {
         let mut minus_tau = [[0.0f32; 4]; N];
         for i in 0..N {
             let (i0, j0) = (near_texel[i], far_texel[i]);
-            // The far end for every lane (two loads), kept for the ground rays: no branch.
-            let far = (pair_entry(ground, j0, 0), pair_entry(ground, j0, 1), far_weight[i]);
+            // The far end for every lane of a batch (two loads), kept for the ground rays: no
+            // branch; a single ray (the scalar call) reads it only if it hits the ground (a
+            // predictable branch in a loop over nearby views).
+            let far = (N > 1 || hits_ground[i]).then(|| (pair_entry(ground, j0, 0), pair_entry(ground, j0, 1), far_weight[i]));
             minus_tau[i] = match slice {
                 Some(slice) => whole_ray_minus_tau_of::<AVX2>((pair_entry(&slice.0, i0, 0), pair_entry(&slice.0, i0, 1), near_weight[i]), far, hits_ground[i]),
                 None => {
@@ -756,10 +758,12 @@ impl HotPath {
             self.reset_origin_cache(slot, luts, key, r);
         }
         let Some(cache) = slot else { unreachable!("reset_origin_cache fills the slot") };
-        cache.calls = cache.calls.saturating_add(calls);
-        if !cache.slice_valid && cache.calls >= SLICE_MIN_CALLS {
-            cache.slice.fill(&self.optical_depth, self.optical_depth_width, &cache.origin.rows);
-            cache.slice_valid = true;
+        if !cache.slice_valid {
+            cache.calls = cache.calls.saturating_add(calls);
+            if cache.calls >= SLICE_MIN_CALLS {
+                cache.slice.fill(&self.optical_depth, self.optical_depth_width, &cache.origin.rows);
+                cache.slice_valid = true;
+            }
         }
         cache
     }
@@ -1009,10 +1013,10 @@ enum Normalization {
 
 /// −τ in f32 (the exponential's argument) of one whole ray from its ends' lookups, each two
 /// adjacent μ texels' values and the weight of the second ([`blend_mu`]): a ground ray's τ is
-/// far − near (≥ 0), a ray to the top's the near end's. With `AVX2` (only the AVX2 copies set
+/// far − near (≥ 0), a ray to the top's the near end's (`far` may then be None). With `AVX2` (only the AVX2 copies set
 /// it) in f64x4 vectors, [`whole_ray_minus_tau_avx2`]: the same operations, the same results.
 #[inline(always)]
-fn whole_ray_minus_tau_of<const AVX2: bool>(near: (&[f64; 4], &[f64; 4], f64), far: (&[f64; 4], &[f64; 4], f64), hits_ground: bool) -> [f32; 4] {
+fn whole_ray_minus_tau_of<const AVX2: bool>(near: (&[f64; 4], &[f64; 4], f64), far: Option<(&[f64; 4], &[f64; 4], f64)>, hits_ground: bool) -> [f32; 4] {
     #[cfg(target_arch = "x86_64")]
     if AVX2 {
         // SAFETY: AVX2 is true only in the entry points' AVX2 copies, which run where
@@ -1020,10 +1024,13 @@ fn whole_ray_minus_tau_of<const AVX2: bool>(near: (&[f64; 4], &[f64; 4], f64), f
         return unsafe { whole_ray_minus_tau_avx2(near, far, hits_ground) };
     }
     let near = blend_mu(*near.0, *near.1, near.2);
-    let far = blend_mu(*far.0, *far.1, far.2);
+    let far = far.map(|far| blend_mu(*far.0, *far.1, far.2));
     let mut minus_tau = [0.0f32; 4];
     for c in 0..4 {
-        let tau = if hits_ground { (far[c] - near[c]).max(0.0) } else { near[c] };
+        let tau = match far {
+            Some(far) if hits_ground => (far[c] - near[c]).max(0.0),
+            _ => near[c],
+        };
         minus_tau[c] = -tau as f32;
     }
     minus_tau
@@ -1034,14 +1041,20 @@ fn whole_ray_minus_tau_of<const AVX2: bool>(near: (&[f64; 4], &[f64; 4], f64), f
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn whole_ray_minus_tau_avx2(near: (&[f64; 4], &[f64; 4], f64), far: (&[f64; 4], &[f64; 4], f64), hits_ground: bool) -> [f32; 4] {
+unsafe fn whole_ray_minus_tau_avx2(near: (&[f64; 4], &[f64; 4], f64), far: Option<(&[f64; 4], &[f64; 4], f64)>, hits_ground: bool) -> [f32; 4] {
     use std::arch::x86_64::*;
     let near = blend_mu_avx2(near.0, near.1, near.2);
-    let far = blend_mu_avx2(far.0, far.1, far.2);
-    // max(x, 0) as `f64::max` (0 for NaN; a zero's sign may differ, which e^{−τ} ignores).
-    let ground = _mm256_max_pd(_mm256_sub_pd(far, near), _mm256_setzero_pd());
-    let mask = _mm256_castsi256_pd(_mm256_set1_epi64x(-(hits_ground as i64)));
-    let tau = _mm256_blendv_pd(near, ground, mask);
+    let tau = match far {
+        Some(far) => {
+            let far = blend_mu_avx2(far.0, far.1, far.2);
+            // max(x, 0) as `f64::max` (0 for NaN; a zero's sign may differ, which e^{−τ}
+            // ignores).
+            let ground = _mm256_max_pd(_mm256_sub_pd(far, near), _mm256_setzero_pd());
+            let mask = _mm256_castsi256_pd(_mm256_set1_epi64x(-(hits_ground as i64)));
+            _mm256_blendv_pd(near, ground, mask)
+        }
+        None => near,
+    };
     let minus_tau = _mm256_cvtpd_ps(_mm256_xor_pd(tau, _mm256_set1_pd(-0.0)));
     Vec4::from(minus_tau).to_array()
 }
