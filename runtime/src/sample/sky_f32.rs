@@ -358,6 +358,13 @@ impl HotPath {
             // SAFETY: `HotPath::new` found AVX2 on this CPU.
             return unsafe { self.transmittance_avx2(luts, height, view, distance) };
         }
+        self.transmittance_baseline(luts, height, view, distance)
+    }
+
+    /// The portable copy as its own function, so that this dispatch saves no registers and
+    /// takes no stack before it jumps to one of the copies.
+    #[inline(never)]
+    fn transmittance_baseline(&self, luts: &Luts, height: f32, view: Vec3, distance: Option<f32>) -> Vec3 {
         self.transmittance_portable(luts, height, view, distance)
     }
 
