@@ -1,6 +1,7 @@
 //! `skylut verify`: passes on the default set, fails on a perturbed one and on a set baked from
 //! another atmosphere than the reference answers; computes, saves and re-reads reference
-//! answers; names bad arguments.
+//! answers; measures the total radiance against path-traced answers (and fails a set without
+//! its multiple scattering); names bad arguments.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -39,6 +40,39 @@ fn the_default_set_passes_against_the_committed_reference() {
     assert!(out.contains("all 3 targets met") && !out.contains("Some("), "{out}");
 }
 
+/// The committed path-traced answers of the Earth preset (all orders of scattering).
+fn earth_path_traced() -> String {
+    root("docs/accuracy/path_traced.csv")
+}
+
+#[test]
+fn the_default_set_passes_against_the_path_traced_answers() {
+    let o = skylut(&["verify", &root("runtime/luts/earth"), "--against", &earth_csv(), "--against-path-traced", &earth_path_traced()]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    for row in ["total-day ", "total-sunset ", "total-twilight "] {
+        assert!(out.lines().any(|l| l.starts_with(row) && l.ends_with("ok")), "no passing {row:?} row:\n{out}");
+    }
+    assert!(out.contains("with its multiple scattering") && out.contains("all 6 targets met"), "{out}");
+}
+
+#[test]
+fn a_set_without_its_multiple_scattering_fails_the_total_targets() {
+    let mut luts = skylut::load_luts(Path::new(&root("runtime/luts/earth"))).unwrap();
+    luts.set_multiple(None);
+    let dir = temp("single-only");
+    skylut::save_luts(&dir, &luts).unwrap();
+    let o = skylut(&["verify", dir.to_str().unwrap(), "--against", &earth_csv(), "--against-path-traced", &earth_path_traced()]);
+    let out = text(&o);
+    // The orders ≥ 2 are ~23 % of the sky's light by day (docs/ACCURACY.md): far above the
+    // total-day target of 2 %, while the single-scattering groups still pass.
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("single scattering only") && out.contains("total-day rms"), "{out}");
+    assert!(out.lines().any(|l| l.starts_with("day ") && l.ends_with("ok")), "{out}");
+    assert!(out.lines().any(|l| l.starts_with("total-day ") && l.ends_with("MISSED")), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_two_percent_brighter_inscatter_fails() {
     let mut luts = skylut::load_luts(Path::new(&root("runtime/luts/earth"))).unwrap().into_parts();
@@ -50,7 +84,7 @@ fn a_two_percent_brighter_inscatter_fails() {
     skylut::save_luts(&dir, &luts).unwrap();
     let o = skylut(&["verify", dir.to_str().unwrap(), "--against", &earth_csv()]);
     let out = text(&o);
-    // 2 % on every radiance is far above the day target (1 %; the default set measures 0.24 %).
+    // 2 % on every radiance is far above the day target (1 %; the default set measures 0.062 %).
     assert_eq!(o.status.code(), Some(1), "{out}");
     assert!(out.contains("targets missed") && out.contains("day rms") && out.contains("MISSED"), "{out}");
     // Transmittance comes from the untouched optical-depth table and still passes.
@@ -107,6 +141,8 @@ fn bad_arguments_are_named() {
         (vec!["--target", "day=abc"], "abc"),
         (vec!["--queries", "0"], "--queries 0"),
         (vec!["--against", "/nonexistent/ref.csv"], "/nonexistent/ref.csv"),
+        (vec!["--target", "total-day=2%"], "--against-path-traced"),
+        (vec!["--target", "total-dusk=2%"], "total-dusk"),
     ] {
         let mut all = vec!["verify", luts.as_str()];
         all.extend(args.iter().copied());
@@ -121,5 +157,13 @@ fn bad_arguments_are_named() {
     std::fs::write(dir.join("bad.csv"), lines.join("\n")).unwrap();
     let o = skylut(&["verify", &luts, "--against", dir.join("bad.csv").to_str().unwrap()]);
     assert!(!o.status.success() && text(&o).contains("line 8"), "{}", text(&o));
+    // Path-traced answers of another atmosphere (their stamp's config hash) are refused.
+    let traced = std::fs::read_to_string(earth_path_traced()).unwrap();
+    let (stamp, rest) = traced.split_once('\n').unwrap();
+    let other = stamp.replacen("config 8", "config 0", 1);
+    assert_ne!(other, stamp, "the stamp names the config: {stamp}");
+    std::fs::write(dir.join("other.csv"), format!("{other}\n{rest}")).unwrap();
+    let o = skylut(&["verify", &luts, "--against", &earth_csv(), "--against-path-traced", dir.join("other.csv").to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("another atmosphere") && text(&o).contains("path-traced"), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }

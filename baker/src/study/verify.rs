@@ -8,6 +8,7 @@
 
 use crate::accuracy::{lut_sample, reference_samples, relative_errors, ErrorStats, Query};
 use crate::eval::{eval_queries, sun_group, TRANSMITTANCE_FLOOR, TWILIGHT_FLOOR};
+use crate::reference::path_traced_cache::PathTracedRow;
 use crate::reference::Samples;
 use skylut::{Atmosphere, Luts, RaySample};
 use std::path::Path;
@@ -24,10 +25,22 @@ pub enum Group {
     Twilight,
     /// Transmittance of the view ray, where the reference is at least [`TRANSMITTANCE_FLOOR`].
     Transmittance,
+    /// The total sky radiance (single scattering plus the set's multiple scattering) against
+    /// the path tracer's answers ([`measure_total`]), sun ≤ 80°.
+    TotalDay,
+    /// The same, sun 80–90°.
+    TotalSunset,
+    /// The same, sun below the horizon (the path tracer's total ≥ [`TWILIGHT_FLOOR`]).
+    TotalTwilight,
 }
 
 impl Group {
-    pub const ALL: [Group; 4] = [Group::Day, Group::Sunset, Group::Twilight, Group::Transmittance];
+    pub const ALL: [Group; 7] =
+        [Group::Day, Group::Sunset, Group::Twilight, Group::Transmittance, Group::TotalDay, Group::TotalSunset, Group::TotalTwilight];
+    /// The groups measured against the float64 (single-scattering) reference ([`measure`]).
+    pub const SINGLE: [Group; 4] = [Group::Day, Group::Sunset, Group::Twilight, Group::Transmittance];
+    /// The groups measured against path-traced answers ([`measure_total`]).
+    pub const TOTAL: [Group; 3] = [Group::TotalDay, Group::TotalSunset, Group::TotalTwilight];
 
     /// The name on the command line and in the table.
     pub fn name(self) -> &'static str {
@@ -36,14 +49,21 @@ impl Group {
             Group::Sunset => "sunset",
             Group::Twilight => "twilight",
             Group::Transmittance => "transmittance",
+            Group::TotalDay => "total-day",
+            Group::TotalSunset => "total-sunset",
+            Group::TotalTwilight => "total-twilight",
         }
     }
 
     pub fn from_name(name: &str) -> Result<Group, String> {
-        Group::ALL
-            .into_iter()
-            .find(|g| g.name() == name)
-            .ok_or_else(|| format!("unknown group {name:?} (known: day, sunset, twilight, transmittance)"))
+        Group::ALL.into_iter().find(|g| g.name() == name).ok_or_else(|| {
+            format!("unknown group {name:?} (known: day, sunset, twilight, transmittance, total-day, total-sunset, total-twilight)")
+        })
+    }
+
+    /// Whether the group is measured against path-traced answers.
+    pub fn is_total(self) -> bool {
+        Group::TOTAL.contains(&self)
     }
 }
 
@@ -92,16 +112,30 @@ pub struct Target {
     pub bound: f64,
 }
 
-/// The targets used without `--target`: RMS bounds two to five times what the default Earth
-/// set measures against `docs/accuracy/reference.csv` (day 0.24 %, sunset 1.0 %,
-/// transmittance 0.10 %), so the default set passes with margin while a bake whose radiance is
-/// off by 1–2 % fails. Twilight has no default bound: the default tables' twilight error (~26 %
-/// RMS) is documented as inaccurate (`docs/ACCURACY.md`).
+/// The targets used without `--target`: RMS bounds that a bake whose radiance is off by 1–2 %
+/// misses, generous for sets of other atmospheres and smaller sizes than the default one (the
+/// default Earth set measures day 0.062 %, sunset 0.104 %, transmittance 0.099 % against
+/// `docs/accuracy/reference.csv`). Twilight has no default bound: the default set's 2.7 % RMS
+/// rests on the sun-attenuated normalization model, which dense atmospheres are baked without
+/// (`docs/ACCURACY.md`).
 pub fn default_targets() -> Vec<Target> {
     vec![
         Target { group: Group::Day, statistic: Statistic::Rms, bound: 0.01 },
         Target { group: Group::Sunset, statistic: Statistic::Rms, bound: 0.02 },
         Target { group: Group::Transmittance, statistic: Statistic::Rms, bound: 0.0025 },
+    ]
+}
+
+/// The targets added without `--target` when path-traced answers are given: RMS bounds of the
+/// total radiance about three times what the default set's multiple scattering measures against
+/// `docs/accuracy/path_traced.csv` (the committed `runtime/luts/earth`: day 0.61 %, sunset 0.85 %,
+/// twilight 3.9 %), so a set that lacks its multiple scattering fails (the orders ≥ 2 are ~23 %
+/// of the sky's light by day, `docs/ACCURACY.md`: without them total-day measures ~27 % RMS).
+pub fn default_total_targets() -> Vec<Target> {
+    vec![
+        Target { group: Group::TotalDay, statistic: Statistic::Rms, bound: 0.02 },
+        Target { group: Group::TotalSunset, statistic: Statistic::Rms, bound: 0.03 },
+        Target { group: Group::TotalTwilight, statistic: Statistic::Rms, bound: 0.12 },
     ]
 }
 
@@ -314,7 +348,7 @@ pub fn measure(luts: &Luts, reference: &ReferenceAnswers) -> (Vec<GroupResult>, 
             (group, radiance, transmittance)
         })
         .collect();
-    let results = Group::ALL
+    let results = Group::SINGLE
         .into_iter()
         .map(|group| {
             let errors: Vec<f64> = if group == Group::Transmittance {
@@ -326,6 +360,29 @@ pub fn measure(luts: &Luts, reference: &ReferenceAnswers) -> (Vec<GroupResult>, 
         })
         .collect();
     (results, pairs.len())
+}
+
+/// Errors of the total sky radiance of `luts` (single scattering plus its multiple scattering;
+/// a set without multiple scattering counts its single scattering alone) against path-traced
+/// answers (`skylut path-trace`), per [`Group::TOTAL`] group, over the rows inside the set's
+/// domain: the metric of the eval's multiple-scattering study
+/// ([`crate::study::multiple_study::total_errors`]: a row counts on a channel where the path
+/// tracer's relative standard error is ≤ ¼ of that group's bound there, so its noise cannot
+/// pass for the tables' error). Returns the results and the rows inside the domain.
+pub fn measure_total(luts: &Luts, rows: &[PathTracedRow]) -> (Vec<GroupResult>, usize) {
+    let inside: Vec<PathTracedRow> = rows.iter().filter(|r| in_domain(luts, &r.query)).cloned().collect();
+    let results = crate::study::multiple_study::total_errors(luts, &inside)
+        .into_iter()
+        .map(|(name, r)| {
+            let group = match name {
+                "day" => Group::TotalDay,
+                "sunset" => Group::TotalSunset,
+                _ => Group::TotalTwilight,
+            };
+            GroupResult { group, errors: r.all }
+        })
+        .collect();
+    (results, inside.len())
 }
 
 /// A target's outcome.

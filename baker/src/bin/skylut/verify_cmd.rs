@@ -1,7 +1,10 @@
 //! `skylut verify`: a baked set against the float64 reference (computed now or read from a
 //! CSV of reference answers), per query group, failing when a target is missed.
 
-use skylut_baker::study::verify::{default_targets, judge, measure, parse_targets, read_reference, table, ReferenceAnswers};
+use skylut_baker::reference::path_traced_cache::{load_path_traced, path_traced_config_hash};
+use skylut_baker::study::verify::{
+    default_targets, default_total_targets, judge, measure, measure_total, parse_targets, read_reference, table, ReferenceAnswers,
+};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -26,6 +29,12 @@ pub struct VerifyArgs {
     /// Also write the reference answers used to this CSV (to check later bakes in seconds).
     #[arg(long)]
     save_reference: Option<PathBuf>,
+    /// Also measure the total sky radiance (single + the set's multiple scattering) against
+    /// path-traced answers of the set's atmosphere (`skylut path-trace`'s CSV;
+    /// `docs/accuracy/path_traced.csv` for the Earth preset): groups total-day, total-sunset,
+    /// total-twilight. Default targets then add total-day=2%,total-sunset=3%,total-twilight=12%.
+    #[arg(long)]
+    against_path_traced: Option<PathBuf>,
 }
 
 /// Standard queries computed for `--against reference` without `--queries`.
@@ -34,8 +43,14 @@ const DEFAULT_REFERENCE_QUERIES: usize = 400;
 pub fn run(args: VerifyArgs) -> Result<(), String> {
     let targets = match &args.target {
         Some(text) => parse_targets(text).map_err(|e| format!("--target: {e}"))?,
+        None if args.against_path_traced.is_some() => default_targets().into_iter().chain(default_total_targets()).collect(),
         None => default_targets(),
     };
+    if args.against_path_traced.is_none() {
+        if let Some(t) = targets.iter().find(|t| t.group.is_total()) {
+            return Err(format!("--target {}: the total-* groups are measured against path-traced answers: add --against-path-traced FILE", t.group.name()));
+        }
+    }
     if args.queries == Some(0) {
         return Err("--queries 0: need at least one query".into());
     }
@@ -74,12 +89,33 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
     if let Some(path) = &args.save_reference {
         skylut_baker::eval::write_atomic(path, reference.to_csv().as_bytes()).map_err(|e| format!("--save-reference {}: {e}", path.display()))?;
     }
-    let (results, inside) = measure(&luts, &reference);
+    let (mut results, inside) = measure(&luts, &reference);
     if inside == 0 {
         return Err(format!("none of the {} queries lies inside the set's domain", reference.queries.len()));
     }
+    let mut total_source = None;
+    if let Some(path) = &args.against_path_traced {
+        let traced_hash = path_traced_config_hash(path).map_err(|e| format!("--against-path-traced {e}"))?;
+        if traced_hash != hash {
+            return Err(format!(
+                "{} was baked from another atmosphere (config {}) than the path-traced answers of {} (config {})",
+                args.dir.display(),
+                &hash[..16],
+                path.display(),
+                &traced_hash[..16.min(traced_hash.len())]
+            ));
+        }
+        let rows = load_path_traced(path).map_err(|e| format!("--against-path-traced {e}"))?;
+        let (total, inside) = measure_total(&luts, &rows);
+        results.extend(total);
+        let multiple = if luts.multiple().is_some() { "with its multiple scattering" } else { "single scattering only: the set has no multiple scattering" };
+        total_source = Some(format!("total radiance ({multiple}) against {} ({} path-traced queries, {inside} inside the set's domain)", path.display(), rows.len()));
+    }
     let outcomes = judge(&results, &targets);
     outln!("{} (config {}) against {source}, {inside} inside the set's domain:", args.dir.display(), &hash[..16]);
+    if let Some(line) = &total_source {
+        outln!("{line}");
+    }
     out!("{}", table(&results, &outcomes));
     if let Some(path) = &args.save_reference {
         outln!("wrote {}", path.display());
