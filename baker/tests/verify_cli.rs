@@ -74,6 +74,39 @@ fn a_set_without_its_multiple_scattering_fails_the_total_targets() {
 }
 
 #[test]
+fn a_custom_atmosphere_is_path_traced_and_verified_against_its_own_answers() {
+    let dir = temp("custom");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut atmosphere = skylut::Atmosphere::earth();
+    atmosphere.top_radius = atmosphere.bottom_radius + 80_000.0;
+    let config = dir.join("sky.toml");
+    std::fs::write(&config, atmosphere.to_toml_string()).unwrap();
+    let set = dir.join("set");
+    let bake = skylut(&[
+        "bake", "--config", config.to_str().unwrap(), "--backend", "cpu", "--sizes", "od_mu=64,od_r=16,nu=4,mu_s=16,mu=32,r=8",
+        "--multiple-sizes", "nu=2,mu_s=8,mu=16,r=4,irradiance_mu_s=8,irradiance_r=4,directions=4", "--out", set.to_str().unwrap(),
+    ]);
+    assert!(bake.status.success(), "{}", text(&bake));
+    let traced = dir.join("pt.csv");
+    let trace = skylut(&[
+        "path-trace", "--config", config.to_str().unwrap(), "--per-group", "1", "--paths", "65536", "--no-irradiance", "--quiet", "--out",
+        traced.to_str().unwrap(),
+    ]);
+    assert!(trace.status.success(), "{}", text(&trace));
+    // Loose targets: a small set, three path-traced queries (their Monte Carlo error decides
+    // which of them count).
+    let loose = "day=50%,sunset=80%,transmittance=10%,total-day=60%,total-sunset=80%";
+    let o = skylut(&["verify", set.to_str().unwrap(), "--queries", "16", "--target", loose, "--against-path-traced", traced.to_str().unwrap()]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("(3 path-traced queries, 3 inside the set's domain)"), "{out}");
+    // The Earth's answers are of another atmosphere.
+    let o = skylut(&["verify", set.to_str().unwrap(), "--queries", "4", "--target", loose, "--against-path-traced", &earth_path_traced()]);
+    assert!(!o.status.success() && text(&o).contains("another atmosphere"), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_two_percent_brighter_inscatter_fails() {
     let mut luts = skylut::load_luts(Path::new(&root("runtime/luts/earth"))).unwrap().into_parts();
     for v in luts.rayleigh.iter_mut().chain(luts.mie.iter_mut()).flatten() {

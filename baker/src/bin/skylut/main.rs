@@ -317,7 +317,8 @@ fn parse_multiple(method: &str, orders: u32, sizes: Option<&str>) -> Result<skyl
     Ok(options)
 }
 
-fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {
+/// The atmosphere of `--preset NAME` or `--config FILE.toml` (bake, path-trace).
+pub(crate) fn load_atmosphere(preset: Option<&str>, config: Option<&Path>) -> Result<Atmosphere, String> {
     match (preset, config) {
         (Some(name), _) => Atmosphere::preset(name).map_err(|e| e.to_string()),
         (None, Some(path)) => {

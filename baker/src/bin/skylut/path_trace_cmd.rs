@@ -19,9 +19,13 @@ pub struct PathTraceArgs {
     /// (`<stem>_irradiance.csv`).
     #[arg(long, default_value = "docs/accuracy/path_traced.csv")]
     out: PathBuf,
-    /// A built-in atmosphere: earth or paper.
-    #[arg(long, default_value = "earth")]
-    preset: String,
+    /// A built-in atmosphere: earth or paper (default earth).
+    #[arg(long, conflicts_with = "config")]
+    preset: Option<String>,
+    /// An atmosphere TOML file (as `skylut bake --config`): path-trace your own atmosphere, e.g.
+    /// for `skylut verify --against-path-traced`.
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// Queries per group (day, sunset, twilight).
     #[arg(long, default_value_t = 60)]
     per_group: usize,
@@ -114,7 +118,13 @@ pub fn run(args: PathTraceArgs) -> Result<(), String> {
         }
         return Ok(());
     }
-    let atmosphere = Atmosphere::preset(&args.preset).map_err(|e| format!("--preset {}: {e}", args.preset))?;
+    let atmosphere = match (&args.preset, &args.config) {
+        (None, None) => Atmosphere::earth(),
+        (preset, config) => crate::load_atmosphere(preset.as_deref(), config.as_deref()).map_err(|e| match preset {
+            Some(name) => format!("--preset {name}: {e}"),
+            None => format!("--config {e}"),
+        })?,
+    };
     let base = PathTracerSettings::new(args.paths.unwrap_or(args.pilot_paths), 0);
     let stamp = path_traced_stamp(&atmosphere, base.sun_samples);
     let queries = path_traced_queries(args.per_group, atmosphere.bottom_radius);
