@@ -252,7 +252,8 @@ pub struct Measured {
     pub table_bytes: u64,
     /// Bytes of the two EXR files (ZIP-compressed) on disk.
     pub file_bytes: u64,
-    /// Wall time of the GPU bake (both passes, upload and readback included), s.
+    /// Wall time of the GPU bake (both passes, upload and readback included), the faster of
+    /// two bakes (the first also builds the configuration's pipelines), s.
     pub bake_gpu_s: Option<f64>,
     /// Wall time of the CPU bake (float64 integrator, all cores), s.
     pub bake_cpu_s: Option<f64>,
@@ -274,8 +275,10 @@ pub fn table_bytes(sizes: &LutSizes, precision: Precision, has_mie: bool) -> u64
 }
 
 /// Bakes `options` on `gpu` if given and on the CPU if `cpu` (or when there is no GPU), timing
-/// each bake (wall time, s). Returns the GPU bake's tables when there is one — the product
-/// path — else the CPU bake's.
+/// each bake (wall time, s; on the GPU the faster of two bakes: the first builds the
+/// configuration's pipelines, which a single timed bake would charge to some configurations
+/// and not others). Returns the GPU bake's tables when there is one — the product path — else
+/// the CPU bake's.
 pub fn bake_timed(
     atmosphere: &Atmosphere,
     options: &BakeOptions,
@@ -287,10 +290,13 @@ pub fn bake_timed(
     // The nested-sun bake is CPU-only (see BakeOptions::nested_sun).
     let gpu = if options.nested_sun { None } else { gpu };
     if let Some(gpu) = gpu {
-        let start = Instant::now();
-        let (l, _) = bake_gpu(gpu, atmosphere, options).map_err(|e| format!("GPU bake: {e}"))?;
-        bake_gpu_s = Some(start.elapsed().as_secs_f64());
-        luts = Some(l);
+        for _ in 0..2 {
+            let start = Instant::now();
+            let (l, _) = bake_gpu(gpu, atmosphere, options).map_err(|e| format!("GPU bake: {e}"))?;
+            let seconds = start.elapsed().as_secs_f64();
+            bake_gpu_s = Some(bake_gpu_s.map_or(seconds, |s: f64| s.min(seconds)));
+            luts = Some(l);
+        }
     }
     let mut bake_cpu_s = None;
     if cpu || luts.is_none() {
