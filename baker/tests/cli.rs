@@ -233,3 +233,63 @@ fn sample_distance_rows_use_the_aerial_mode() {
     let out = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap(), "--aerial", "fog"]);
     assert!(!out.status.success() && stderr(&out).contains("\"fog\""));
 }
+
+/// The L columns (radiance) and, with the path tracer, the standard errors of a `sample` output.
+fn sample_columns(out: &Output) -> Vec<Vec<f64>> {
+    String::from_utf8_lossy(&out.stdout).lines().skip(1).map(|l| l.split(',').skip(5).map(|v| v.parse().unwrap()).collect()).collect()
+}
+
+#[test]
+fn sample_compares_like_with_like_against_the_references() {
+    let dir = temp("references");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("q.csv");
+    // Two daytime sky rows from the ground.
+    std::fs::write(&csv, "0,60,30,90\n1000,80,50,180\n").unwrap();
+    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = skylut(&args);
+        assert!(out.status.success(), "{extra:?}: {}", stderr(&out));
+        out
+    };
+    let total = sample_columns(&run(&[]));
+    let single = sample_columns(&run(&["--single"]));
+    let reference = run(&["--reference"]);
+    // The default set holds multiple scattering: the single-scattering reference says so.
+    assert!(stderr(&reference).contains("--single"), "{}", stderr(&reference));
+    let reference = sample_columns(&reference);
+    let traced = run(&["--reference", "path-traced", "--paths", "16384"]);
+    assert!(String::from_utf8_lossy(&traced.stdout).lines().next().unwrap().ends_with(",L_se_r,L_se_g,L_se_b"));
+    let traced = sample_columns(&traced);
+    for row in 0..2 {
+        for c in 0..3 {
+            // The tables' single scattering against the float64 integral: the default set's
+            // daytime p99 is 0.3 % (docs/ACCURACY.md); 1 % leaves room.
+            let (s, r) = (single[row][c], reference[row][c]);
+            assert!((s - r).abs() <= 0.01 * r, "row {row} c{c}: single {s} vs reference {r}");
+            // The orders ≥ 2 are ~23 % of the daytime sky: the total is clearly above it.
+            assert!(total[row][c] > 1.05 * s, "row {row} c{c}: total {} vs single {s}", total[row][c]);
+            // The total against the path tracer: within 4 standard errors plus the multiple
+            // table's daytime error (RMS 0.6 %, p99 1.3 %: 2 %).
+            let (t, mean, se) = (total[row][c], traced[row][c], traced[row][6 + c]);
+            assert!(se > 0.0 && (t - mean).abs() <= 4.0 * se + 0.02 * mean, "row {row} c{c}: tables {t} vs path-traced {mean} ± {se}");
+        }
+    }
+    // What the options refuse, naming the value.
+    std::fs::write(dir.join("d.csv"), "0,60,30,90,1000\n").unwrap();
+    for (args, needle) in [
+        (vec!["--reference", "photo"], "\"photo\""),
+        (vec!["--reference", "path-traced", "--paths", "0"], "--paths 0"),
+        (vec!["--single", "--aerial", "paper"], "--aerial paper"),
+    ] {
+        let mut all = vec!["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap()];
+        all.extend_from_slice(&args);
+        let o = skylut(&all);
+        assert!(!o.status.success() && stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+    let o = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", dir.join("d.csv").to_str().unwrap(), "--reference", "path-traced"]);
+    assert!(!o.status.success() && stderr(&o).contains("row 1"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -187,9 +187,21 @@ struct SampleArgs {
     /// are clamped to [0, top - bottom] (see above), zeniths must be in [0, 180], distances >= 0.
     #[arg(long)]
     queries: PathBuf,
-    /// Compute the values with the float64 reference integrator instead of the tables.
-    #[arg(long)]
-    reference: bool,
+    /// Compute the values with a reference instead of the tables: `single` (the default when
+    /// no value is given) the float64 single-scattering integral, which leaves out the multiple
+    /// scattering the set's own values include (compare it with `--single`); `path-traced` the
+    /// float64 path tracer, every order of scattering (sky rows only; `--paths` per row, with
+    /// the standard errors in three more columns L_se_r, L_se_g, L_se_b; the transmittance is
+    /// the float64 integral's).
+    #[arg(long, num_args = 0..=1, default_missing_value = "single", value_name = "single|path-traced")]
+    reference: Option<String>,
+    /// With `--reference path-traced`: paths per row (~25 µs each on one core by day).
+    #[arg(long, default_value_t = 65536)]
+    paths: u64,
+    /// The set's single scattering only, its multiple scattering left out: what `--reference`
+    /// (single) computes. Rows with distance_m are then the tables' segment (as `--aerial lut`).
+    #[arg(long, conflicts_with = "reference")]
+    single: bool,
     /// For rows with distance_m: the aerial-perspective mode (paper, exponential or lut) that
     /// gives L (inscatter over the segment) and T (its transmittance). Default lut.
     #[arg(long, default_value = "lut")]
@@ -549,32 +561,60 @@ fn sample(args: SampleArgs) -> Result<(), String> {
     let text = std::fs::read_to_string(&args.queries).map_err(|e| format!("{}: {e}", args.queries.display()))?;
     let queries = skylut_baker::study::sample_csv::parse_queries(&text).map_err(|e| format!("{}: {e}", args.queries.display()))?;
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
+    let path_traced = match args.reference.as_deref() {
+        None | Some("single") => false,
+        Some("path-traced") => true,
+        Some(other) => return Err(format!("--reference {other:?}: expected single or path-traced")),
+    };
+    if args.single && mode != skylut::AerialMode::Lut {
+        return Err(format!("--single with --aerial {}: the single scattering of a segment comes from the tables (--aerial lut)", args.aerial));
+    }
+    if path_traced {
+        if args.paths == 0 {
+            return Err("--paths 0: the path tracer needs at least one path per row".into());
+        }
+        if let Some(i) = queries.iter().position(|q| q.distance.is_some()) {
+            return Err(format!("{}: row {}: --reference path-traced answers sky rows only (no distance_m)", args.queries.display(), i + 1));
+        }
+    } else if args.reference.is_some() && luts.multiple().is_some() {
+        eprintln!(
+            "skylut: note: --reference is the float64 single-scattering integral; {} also holds multiple scattering, which its own values include: compare with --single, or use --reference path-traced for every order",
+            args.luts.display()
+        );
+    }
+    let progress = crate::progress::Progress::bar(if path_traced { queries.len() as u64 } else { 0 }, "path-traced rows");
+    let mut standard_errors = vec![[0.0f64; 3]; queries.len()];
     let answers: Vec<skylut::RaySample> = {
         use rayon::prelude::*;
-        queries
+        let rows: Vec<(skylut::RaySample, [f64; 3])> = queries
             .par_iter()
-            .map(|q| {
+            .enumerate()
+            .map(|(i, q)| {
                 let mu = q.view_zenith_deg.to_radians().cos();
                 let mu_s = q.sun_zenith_deg.to_radians().cos();
                 let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
-                if args.reference {
-                    return Ok(skylut_baker::reference::sky_sample(luts.atmosphere(), q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE));
+                let sample = sample_row(&luts, &args, mode, path_traced, i, q, mu, mu_s, nu)?;
+                if path_traced {
+                    progress.inc(1);
                 }
-                match q.distance {
-                    None => Ok(luts.sample(q.height, mu, mu_s, nu, None)),
-                    Some(d) => {
-                        let ap = skylut::aerial_perspective(&luts, mode, q.height, mu, mu_s, nu, d).map_err(|e| e.to_string())?;
-                        Ok(skylut::RaySample { radiance: ap.inscatter, transmittance: ap.transmittance })
-                    }
-                }
+                Ok(sample)
             })
-            .collect::<Result<_, String>>()?
+            .collect::<Result<_, String>>()?;
+        rows.into_iter()
+            .enumerate()
+            .map(|(i, (sample, se))| {
+                standard_errors[i] = se;
+                sample
+            })
+            .collect()
     };
-    let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b\n");
-    for (q, s) in queries.iter().zip(&answers) {
+    progress.finish();
+    let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b");
+    out += if path_traced { ",L_se_r,L_se_g,L_se_b\n" } else { "\n" };
+    for ((q, s), se) in queries.iter().zip(&answers).zip(&standard_errors) {
         let distance = q.distance.map_or(String::new(), |d| d.to_string());
         out.push_str(&format!(
-            "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
             q.height,
             q.view_zenith_deg,
             q.sun_zenith_deg,
@@ -587,7 +627,53 @@ fn sample(args: SampleArgs) -> Result<(), String> {
             s.transmittance[1],
             s.transmittance[2]
         ));
+        if path_traced {
+            out.push_str(&format!(",{:e},{:e},{:e}", se[0], se[1], se[2]));
+        }
+        out.push('\n');
     }
     out!("{out}");
     Ok(())
+}
+
+/// One row of `skylut sample`: the tables' answer (all orders, `--single`, or the aerial mode
+/// for rows with a distance) or a reference's, with the path tracer's standard errors (zero
+/// otherwise).
+#[allow(clippy::too_many_arguments)]
+fn sample_row(
+    luts: &skylut::Luts,
+    args: &SampleArgs,
+    mode: skylut::AerialMode,
+    path_traced: bool,
+    row: usize,
+    q: &skylut_baker::study::sample_csv::Query,
+    mu: f64,
+    mu_s: f64,
+    nu: f64,
+) -> Result<(skylut::RaySample, [f64; 3]), String> {
+    let atmosphere = luts.atmosphere();
+    if path_traced {
+        let settings = skylut_baker::reference::path_tracer::PathTracerSettings::new(args.paths, row as u64);
+        let traced = skylut_baker::reference::path_tracer::path_traced_sample(atmosphere, q.height, mu, mu_s, nu, settings);
+        let exact = skylut_baker::reference::sky_sample(atmosphere, q.height, mu, mu_s, nu, None, Samples::REFERENCE);
+        return Ok((skylut::RaySample { radiance: traced.total.mean, transmittance: exact.transmittance }, traced.total.standard_error));
+    }
+    if args.reference.is_some() {
+        return Ok((skylut_baker::reference::sky_sample(atmosphere, q.height, mu, mu_s, nu, q.distance, Samples::REFERENCE), [0.0; 3]));
+    }
+    if args.single {
+        return Ok((luts.sample_single(q.height, mu, mu_s, nu, q.distance), [0.0; 3]));
+    }
+    Ok((sample_tables(luts, mode, q, mu, mu_s, nu)?, [0.0; 3]))
+}
+
+/// The tables' answer to one row: the sky (all orders) or, with a distance, the aerial mode's.
+fn sample_tables(luts: &skylut::Luts, mode: skylut::AerialMode, q: &skylut_baker::study::sample_csv::Query, mu: f64, mu_s: f64, nu: f64) -> Result<skylut::RaySample, String> {
+    match q.distance {
+        None => Ok(luts.sample(q.height, mu, mu_s, nu, None)),
+        Some(d) => {
+            let ap = skylut::aerial_perspective(luts, mode, q.height, mu, mu_s, nu, d).map_err(|e| e.to_string())?;
+            Ok(skylut::RaySample { radiance: ap.inscatter, transmittance: ap.transmittance })
+        }
+    }
 }
