@@ -207,6 +207,16 @@ fn render_writes_png_and_exr() {
             assert!(exr.channel(c).unwrap().iter().all(|v| v.is_finite() && *v >= 0.0), "{view}: channel {c}");
         }
     }
+    // Against the float64 (single-scattering) reference: like with like only.
+    let o = skylut(&["render", "--view", "fisheye", "--sun-zenith", "45", "--size", "16x16", "--reference", "--diff", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success() && stderr(&o).contains("--single"), "{}", stderr(&o));
+    let o = skylut(&["render", "--view", "fisheye", "--sun-zenith", "45", "--size", "16x16", "--reference", "--diff", "--single", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rms: f64 = text.split("RMS ").nth(1).and_then(|t| t.split(' ').next()).and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("{text}"));
+    // The default set's daytime sky radiance: RMS 0.063 %, max 1.1 % over the eval's queries;
+    // the image adds the sun-zenith blend at one sun: 1 % RMS would be a broken renderer.
+    assert!(rms < 1.0, "image vs reference RMS {rms} %:\n{text}");
     let o = skylut(&["render", "--sun-zenith", "45", "--size", "12by4", "--out", out.to_str().unwrap()]);
     assert!(!o.status.success() && stderr(&o).contains("--size \"12by4\""), "{}", stderr(&o));
     let o = skylut(&["render", "--sun-zenith", "200", "--out", out.to_str().unwrap()]);

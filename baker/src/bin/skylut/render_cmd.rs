@@ -64,9 +64,14 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 10.0)]
     exposure: f32,
     /// Also render the same image on the CPU from the float64 integrator (slow: about a second
-    /// per thousand pixels on 2 cores) and write it as OUT-reference.png/.exr.
+    /// per thousand pixels on 2 cores) and write it as OUT-reference.png/.exr. The integrator is
+    /// single scattering: compare it with `--single` when the set holds multiple scattering.
     #[arg(long)]
     reference: bool,
+    /// Leave the set's multiple scattering out of the image (single scattering only, what
+    /// `--reference` integrates).
+    #[arg(long)]
+    single: bool,
     /// Render the built-in synthetic scene (mountain ranges from 3 to 80 km) in front of the
     /// sky, seen through the atmosphere with the --aerial mode.
     #[arg(long)]
@@ -225,10 +230,22 @@ fn sibling(out: &Path, suffix: &str, extension: &str) -> PathBuf {
 }
 
 pub fn run(args: RenderArgs) -> Result<(), String> {
-    let sky = match &args.luts {
+    let mut sky = match &args.luts {
         Some(dir) => Sky::load(dir).map_err(|e| e.to_string())?,
         None => Sky::earth(),
     };
+    let has_multiple = sky.luts().multiple().is_some();
+    if args.single && has_multiple {
+        let mut luts = sky.luts().clone();
+        luts.set_multiple(None);
+        sky = Sky::new(luts);
+    }
+    if args.diff && has_multiple && !args.single {
+        return Err(format!(
+            "--diff: the float64 reference is single scattering and {} holds multiple scattering too (about a quarter of the daytime sky): add --single to compare like with like",
+            args.luts.as_ref().map_or("the default Earth set".to_string(), |d| d.display().to_string())
+        ));
+    }
     let sun = sun_direction(&args)?;
     let view = view_of(&args, sun)?;
     let mode: skylut::AerialMode = args.aerial.parse().map_err(|e: skylut::AerialError| format!("--aerial: {e}"))?;
@@ -258,7 +275,10 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     if args.reference {
         let start = std::time::Instant::now();
         let reference = reference_image(&sky, &view, scene.as_ref());
-        outln!("rendered the float64 reference on the CPU in {:.1} s", start.elapsed().as_secs_f64());
+        outln!("rendered the float64 reference (single scattering) on the CPU in {:.1} s", start.elapsed().as_secs_f64());
+        if has_multiple && !args.single {
+            eprintln!("skylut: note: the reference image is single scattering; {} includes the set's multiple scattering (--single leaves it out)", args.out.display());
+        }
         let png = sibling(&args.out, "-reference", "png");
         write_png(&png, view.width, view.height, &tone_map_srgb(&reference))?;
         write_exr(&png.with_extension("exr"), view.width, view.height, &reference, &format!("{description}; float64 reference sky"))?;
