@@ -29,7 +29,8 @@ pub struct RenderArgs {
     luts: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "fisheye")]
     view: ViewArg,
-    /// Output PNG; the EXR is written beside it with the extension .exr.
+    /// Output PNG (its folder is created if missing); the EXR is written beside it with the
+    /// extension .exr.
     #[arg(long)]
     out: PathBuf,
     /// Image size WIDTHxHEIGHT in pixels (default 512x512; panoramas 1024x512).
@@ -267,6 +268,9 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         "skylut render: height {} m, sun ({:.6}, {:.6}, {:.6}) (ENU), exposure {}",
         view.height_m, sun.x, sun.y, sun.z, view.exposure
     );
+    if let Some(folder) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|e| format!("--out {}: {e}", folder.display()))?;
+    }
     write_png(&args.out, view.width, view.height, &tone_map_srgb(&image))?;
     let exr = args.out.with_extension("exr");
     write_exr(&exr, view.width, view.height, &image, &description)?;
