@@ -339,7 +339,7 @@ impl HotPath {
             ground_slice: RadiusSlice::new(&optical_depth_pairs(luts), luts.sizes.optical_depth_mu as usize, &optical_depth_rows_at(&planet, h, luts, planet.bottom_radius)),
             ground_d_min: d_min,
             ground_inv_range: if h > d_min { 1.0 / (h - d_min) } else { 0.0 },
-            ground_texel_scale: if h > d_min { 1.0 / (h - d_min) } else { 0.0 } * (luts.sizes.optical_depth_mu - 1) as f64,
+            ground_texel_scale: (if h > d_min { 1.0 / (h - d_min) } else { 0.0 }) * (luts.sizes.optical_depth_mu - 1) as f64,
             last_texel: (luts.sizes.optical_depth_mu - 1) as f64,
             last_first_texel: (luts.sizes.optical_depth_mu as usize).saturating_sub(2),
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
@@ -439,7 +439,7 @@ impl HotPath {
             rows,
             d_min,
             inv_range: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 },
-            texel_scale: if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 } * (self.optical_depth_width - 1) as f64,
+            texel_scale: (if d_max > d_min { 1.0 / (d_max - d_min) } else { 0.0 }) * (self.optical_depth_width - 1) as f64,
             top2_minus_r2: (p.top_radius - r) * (p.top_radius + r),
         }
     }
@@ -467,7 +467,8 @@ impl HotPath {
         for i in 0..N {
             // max then min (not `clamp`, which checks its bounds on every call; NaN gives 0).
             let c = coordinate[i].max(0.0).min(self.last_texel);
-            // SAFETY: c is in [0, n − 1], finite and below 2³¹ (a table width).
+            // SAFETY: c is in [0, n − 1] (finite: max turns NaN into 0) and n ≤ 4096
+            // (`LutSizes::validate`), so it fits an i32.
             texel[i] = (unsafe { c.to_int_unchecked::<i32>() } as usize).min(self.last_first_texel);
             weight[i] = c - texel[i] as i32 as f64;
         }
@@ -492,8 +493,9 @@ impl HotPath {
         blend_mu(slice.0[i0], slice.0[i0 + 1], f)
     }
 
-    /// The μ texel coordinates (unclamped: the lookup clamps them) of the optical-depth lookups of whole rays of zenith
-    /// cosines `mu` (each in [−1, 1]) from `origin`, lane by lane and branch-free (so that the
+    /// The μ texel coordinates (unclamped: [`HotPath::mu_texels`] clamps them) of the
+    /// optical-depth lookups of whole rays of zenith cosines `mu` (each in [−1, 1]) from
+    /// `origin`, lane by lane and branch-free (so that the
     /// lanes vectorize): the near end's (at the viewer's rows; a ray to the top needs only
     /// this one), the far end's (at the ground's rows, used by ground rays), and whether the
     /// ray hits the ground (`geometry::ray_hits_ground`'s expression). With
