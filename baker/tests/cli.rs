@@ -223,13 +223,19 @@ fn render_writes_png_and_exr() {
     assert!(!o.status.success() && stderr(&o).contains("--sun-zenith 200"), "{}", stderr(&o));
 }
 
+/// A fresh folder `name` holding `q.csv` with `rows`, and the committed default set: the
+/// inputs of a `skylut sample` test (folder, queries, tables).
+fn sample_inputs(name: &str, rows: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = temp(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("q.csv");
+    std::fs::write(&csv, rows).unwrap();
+    (dir, csv, Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth"))
+}
+
 #[test]
 fn sample_distance_rows_use_the_aerial_mode() {
-    let queries = temp("aerial-q");
-    std::fs::create_dir_all(&queries).unwrap();
-    let csv = queries.join("q.csv");
-    std::fs::write(&csv, "10,85,60,90,10000\n10,85,60,90,0\n").unwrap();
-    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
+    let (_, csv, luts) = sample_inputs("aerial-q", "10,85,60,90,10000\n10,85,60,90,0\n");
     let mut seen = Vec::new();
     for mode in ["paper", "exponential", "lut"] {
         let out = skylut(&["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap(), "--aerial", mode]);
@@ -251,12 +257,8 @@ fn sample_columns(out: &Output) -> Vec<Vec<f64>> {
 
 #[test]
 fn sample_compares_like_with_like_against_the_references() {
-    let dir = temp("references");
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("q.csv");
-    // Two daytime sky rows from the ground.
-    std::fs::write(&csv, "0,60,30,90\n1000,80,50,180\n").unwrap();
-    let luts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../runtime/luts/earth");
+    // Two daytime sky rows, from the ground and from 1 km.
+    let (dir, csv, luts) = sample_inputs("references", "0,60,30,90\n1000,80,50,180\n");
     let run = |extra: &[&str]| {
         let mut args = vec!["sample", "--luts", luts.to_str().unwrap(), "--queries", csv.to_str().unwrap()];
         args.extend_from_slice(extra);
