@@ -4,7 +4,9 @@
 //!
 //! The groups ([`group_of`]) split the day sky by sun height; errors are relative, per channel,
 //! with the floors of [`crate::eval`] (twilight radiance ≥ [`TWILIGHT_FLOOR`], transmittance ≥
-//! [`TRANSMITTANCE_FLOOR`]).
+//! [`TRANSMITTANCE_FLOOR`]). That reference is single scattering; [`measure_total`] measures
+//! the total radiance (single + the set's multiple scattering) against path-traced answers
+//! (`skylut path-trace`) in the groups [`Group::TOTAL`].
 
 use crate::accuracy::{lut_sample, reference_samples, relative_errors, ErrorStats, Query};
 use crate::eval::{eval_queries, sun_group, TRANSMITTANCE_FLOOR, TWILIGHT_FLOOR};

@@ -3,7 +3,7 @@
 //! ```text
 //! skylut bake --preset earth --out runtime/luts/earth
 //! skylut info runtime/luts/earth
-//! skylut sample --luts runtime/luts/earth --queries queries.csv [--reference]
+//! skylut sample --luts runtime/luts/earth --queries queries.csv [--single | --reference [single|path-traced]]
 //! ```
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -58,7 +58,9 @@ enum Command {
     /// write ACCURACY.md with CSV data and plots.
     Eval(eval_cmd::EvalArgs),
     /// Measure a baked set against the float64 reference (or a CSV of reference answers) per
-    /// query group (day, sunset, twilight, transmittance); exit 1 when a target is missed.
+    /// query group (day, sunset, twilight, transmittance), and its total radiance against
+    /// path-traced answers (total-day, total-sunset, total-twilight); exit 1 when a target is
+    /// missed.
     Verify(verify_cmd::VerifyArgs),
     /// Path-trace all orders of scattering (float64 Monte Carlo) for a stratified subset of the
     /// eval's queries and a ground-irradiance set; cache the answers with their standard errors,

@@ -1,5 +1,6 @@
 //! `skylut verify`: a baked set against the float64 reference (computed now or read from a
-//! CSV of reference answers), per query group, failing when a target is missed.
+//! CSV of reference answers) and, with `--against-path-traced`, its total radiance against
+//! path-traced answers, per query group, failing when a target is missed.
 
 use skylut_baker::reference::path_traced_cache::{load_path_traced, path_traced_config_hash};
 use skylut_baker::study::verify::{
