@@ -330,6 +330,13 @@ fn r_eff(a: &Atmosphere, range: f64, n: u32) -> f64 {
 
 /// Plans the smallest bake of `base` (an atmosphere preset) for `profile`.
 pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<Plan, ProfileError> {
+    plan_with_multiple_study(base, profile, model, MULTIPLE_CSV)
+}
+
+/// [`plan`] with the multiple-scattering choice read from `multiple_csv` (the CSV
+/// `skylut eval` writes, [`MULTIPLE_CSV`] being the committed one): the eval plans its profiles
+/// with the study it has just run, so that its report quotes that study's figures.
+pub fn plan_with_multiple_study(base: &Atmosphere, profile: &Profile, model: &ErrorModel, multiple_csv: &str) -> Result<Plan, ProfileError> {
     profile.validate()?;
     let mut reasons = Vec::new();
     let mut a = base.clone();
@@ -424,7 +431,7 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
         parameterization: Parameterization::HorizonAware,
         max_view_height: (covered < thickness).then_some(covered.max(1.0)),
     };
-    let (mut multiple, _) = choose_multiple(profile, &mut reasons)?;
+    let (mut multiple, _) = choose_multiple(profile, multiple_csv, &mut reasons)?;
     // A table over fewer heights: the multiple-scattering table covers the same heights as the
     // inscatter table (its mapping's domain), with no more height rows than it (at least 2).
     // First order, like the sizes: the errors of `choose_multiple` are of the full table.
@@ -456,14 +463,15 @@ pub fn plan(base: &Atmosphere, profile: &Profile, model: &ErrorModel) -> Result<
 pub const MULTIPLE_CSV: &str = include_str!("../../../docs/accuracy/multiple.csv");
 
 /// The multiple scattering of a profile: the one it names, else the cheapest configuration
-/// ([`bake_work`], not the measured CPU time, which a shared machine blurs by ±20 %) of
-/// [`MULTIPLE_CSV`] whose measured daytime RMS against the path tracer
+/// ([`bake_work`], not the measured CPU time, which a shared machine blurs by ±20 %) of the
+/// study `multiple_csv` (the committed [`MULTIPLE_CSV`] outside the eval) whose measured
+/// daytime RMS against the path tracer
 /// meets the target, whose sunset RMS is within twice it (issue 9's ratio of the two bounds),
 /// and — for a scene with twilight — whose twilight RMS is no worse than the default's by more
 /// than 5 %. The errors are of the default single-scattering tables plus that multiple
 /// scattering; a smaller single-scattering table adds its own error (the sizes' model).
 /// Returns the options and the measured bytes of their tables (0 when unknown or off).
-pub fn choose_multiple(profile: &Profile, reasons: &mut Vec<String>) -> Result<(crate::bake::MultipleOptions, u64), ProfileError> {
+pub fn choose_multiple(profile: &Profile, multiple_csv: &str, reasons: &mut Vec<String>) -> Result<(crate::bake::MultipleOptions, u64), ProfileError> {
     use crate::bake::MultipleOptions;
     let configs = crate::multiple_study::multiple_sweep(false);
     let options_of = |name: &str| configs.iter().find(|c| c.name == name).map(|c| c.options);
@@ -473,10 +481,10 @@ pub fn choose_multiple(profile: &Profile, reasons: &mut Vec<String>) -> Result<(
             return Ok((MultipleOptions::default(), 0));
         }
         let method = skylut::MultipleMethod::from_name(name).map_err(|e| bad("multiple_scattering", name, &e))?;
-        let bytes = multiple_rows(MULTIPLE_CSV).ok().and_then(|rows| rows.iter().find(|r| r.name == *name).map(|r| r.bytes)).unwrap_or(0);
+        let bytes = multiple_rows(multiple_csv).ok().and_then(|rows| rows.iter().find(|r| r.name == *name).map(|r| r.bytes)).unwrap_or(0);
         return Ok((MultipleOptions { method: Some(method), ..MultipleOptions::default_orders() }, bytes));
     }
-    let rows = multiple_rows(MULTIPLE_CSV).map_err(|e| bad("multiple_scattering", "(auto)", &e))?;
+    let rows = multiple_rows(multiple_csv).map_err(|e| bad("multiple_scattering", "(auto)", &e))?;
     let default_name = format!("orders-{}", crate::bake::multiple::DEFAULT_ORDERS);
     let default = rows.iter().find(|r| r.name == default_name).ok_or_else(|| bad("multiple_scattering", "(auto)", "the committed study has no default row"))?;
     let mut candidates: Vec<(&MultipleRow, f64)> = rows.iter().filter_map(|r| options_of(&r.name).map(|o| (r, bake_work(&o)))).collect();

@@ -3,7 +3,7 @@
 use skylut::Atmosphere;
 use skylut_baker::eval::{aerial_study, measure, reference_set, sweep, Backends, EvalResults};
 use skylut_baker::eval_report::{profile_section, sweep_csv, write_all, ProfileRow};
-use skylut_baker::profile::{domain_reference, plan, verify, ErrorModel, Profile};
+use skylut_baker::profile::{domain_reference, plan_with_multiple_study, verify, ErrorModel, Profile};
 use skylut_baker::gpu::Gpu;
 use crate::progress::Progress;
 use std::path::{Path, PathBuf};
@@ -121,56 +121,6 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         aerial_study(&default_luts)
     };
 
-    // Scene profiles, planned with the model of this run's sweep.
-    let model = ErrorModel::from_sweep_csv(&sweep_csv(&rows))?;
-    let mut profile_rows = Vec::new();
-    let mut profile_failures = Vec::new();
-    let profiles: Vec<Profile> = if args.quick {
-        vec![Profile { target_rms: 0.5, ..Profile::builtin("ground").map_err(|e| e.to_string())? }]
-    } else {
-        let day = |p: Profile| Profile { name: format!("{}+day", p.name), twilight: false, ..p };
-        let no_mie = |p: Profile| Profile { name: format!("{}+no-mie", p.name), mie: false, ..p };
-        let ground = Profile::builtin("ground").map_err(|e| e.to_string())?;
-        let flight = Profile::builtin("flight").map_err(|e| e.to_string())?;
-        let orbit = Profile::builtin("orbit").map_err(|e| e.to_string())?;
-        vec![ground.clone(), day(ground), flight.clone(), day(flight.clone()), no_mie(day(flight)), orbit]
-    };
-    let progress = Progress::bar(profiles.len() as u64, "scene profiles");
-    for profile in profiles {
-        progress.set_message(&format!("scene profile {}", profile.name));
-        // A profile that cannot be planned or baked is reported, not fatal: the sweep above
-        // took long to measure.
-        let plan = match plan(&atmosphere, &profile, &model) {
-            Ok(plan) => plan,
-            Err(e) => {
-                progress.inc(1);
-                progress.note(&format!("skylut: profile {}: {e}", profile.name));
-                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
-                continue;
-            }
-        };
-        let (q, r) = domain_reference(&plan, &atmosphere, (&queries, &reference));
-        let verified = match verify(&plan, gpu.as_ref(), backends.cpu, &q, &r) {
-            Ok((_, v)) => v,
-            Err(e) => {
-                progress.inc(1);
-                progress.note(&format!("skylut: profile {}: {e}", profile.name));
-                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
-                continue;
-            }
-        };
-        progress.inc(1);
-        progress.note(&format!(
-            "{:>20}: {:.3} MB, predicted {:.3} %, measured sky RMS {:.3} % over {} queries",
-            plan.profile.name,
-            plan.bytes as f64 / 1e6,
-            100.0 * plan.predicted_sky_rms,
-            100.0 * verified.errors.sky.all.rms,
-            verified.queries
-        ));
-        profile_rows.push(ProfileRow { plan, verified });
-    }
-    progress.finish();
     let full = rows.iter().find(|m| m.config.axis == "default");
     let mut extra = String::new();
     if !failed.is_empty() {
@@ -204,6 +154,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     // `skylut bake` writes), then the multiple-scattering sweep on top of the same single tables.
     let accuracy_dir = args.out.join("accuracy");
     let mut multiple_summary = String::new();
+    let mut multiple_csv = skylut_baker::profile::MULTIPLE_CSV.to_string();
     let shipped = {
         let _spinner = Progress::after_a_second("default multiple scattering");
         let options = skylut_baker::BakeOptions { multiple: skylut_baker::multiple_study::multiple_sweep(false).into_iter().find(|c| c.name == format!("orders-{}", skylut_baker::bake::multiple::DEFAULT_ORDERS)).map(|c| c.options).unwrap_or_default(), ..skylut_baker::BakeOptions::default() };
@@ -225,9 +176,61 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         progress.finish();
         extra += &skylut_baker::multiple_study::section(&measured, rows.len());
         multiple_summary = skylut_baker::multiple_study::summary(&measured);
-        skylut_baker::eval::write_atomic(&accuracy_dir.join("multiple.csv"), skylut_baker::multiple_study::csv(&measured).as_bytes())
+        multiple_csv = skylut_baker::multiple_study::csv(&measured);
+        skylut_baker::eval::write_atomic(&accuracy_dir.join("multiple.csv"), multiple_csv.as_bytes())
             .map_err(|e| format!("writing {}: {e}", accuracy_dir.join("multiple.csv").display()))?;
     }
+    // Scene profiles, planned with the model of this run's sweep and its multiple-scattering
+    // study (the committed one when the study did not run).
+    let model = ErrorModel::from_sweep_csv(&sweep_csv(&rows))?;
+    let mut profile_rows = Vec::new();
+    let mut profile_failures = Vec::new();
+    let profiles: Vec<Profile> = if args.quick {
+        vec![Profile { target_rms: 0.5, ..Profile::builtin("ground").map_err(|e| e.to_string())? }]
+    } else {
+        let day = |p: Profile| Profile { name: format!("{}+day", p.name), twilight: false, ..p };
+        let no_mie = |p: Profile| Profile { name: format!("{}+no-mie", p.name), mie: false, ..p };
+        let ground = Profile::builtin("ground").map_err(|e| e.to_string())?;
+        let flight = Profile::builtin("flight").map_err(|e| e.to_string())?;
+        let orbit = Profile::builtin("orbit").map_err(|e| e.to_string())?;
+        vec![ground.clone(), day(ground), flight.clone(), day(flight.clone()), no_mie(day(flight)), orbit]
+    };
+    let progress = Progress::bar(profiles.len() as u64, "scene profiles");
+    for profile in profiles {
+        progress.set_message(&format!("scene profile {}", profile.name));
+        // A profile that cannot be planned or baked is reported, not fatal: the sweep above
+        // took long to measure.
+        let plan = match plan_with_multiple_study(&atmosphere, &profile, &model, &multiple_csv) {
+            Ok(plan) => plan,
+            Err(e) => {
+                progress.inc(1);
+                progress.note(&format!("skylut: profile {}: {e}", profile.name));
+                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
+                continue;
+            }
+        };
+        let (q, r) = domain_reference(&plan, &atmosphere, (&queries, &reference));
+        let verified = match verify(&plan, gpu.as_ref(), backends.cpu, &q, &r) {
+            Ok((_, v)) => v,
+            Err(e) => {
+                progress.inc(1);
+                progress.note(&format!("skylut: profile {}: {e}", profile.name));
+                profile_failures.push(format!("- `{}`: {e}\n", profile.name));
+                continue;
+            }
+        };
+        progress.inc(1);
+        progress.note(&format!(
+            "{:>20}: {:.3} MB, predicted {:.3} %, measured sky RMS {:.3} % over {} queries",
+            plan.profile.name,
+            plan.bytes as f64 / 1e6,
+            100.0 * plan.predicted_sky_rms,
+            100.0 * verified.errors.sky.all.rms,
+            verified.queries
+        ));
+        profile_rows.push(ProfileRow { plan, verified });
+    }
+    progress.finish();
     extra += &profile_section(&profile_rows, full);
     if !profile_failures.is_empty() {
         extra += "Profiles that could not be planned or baked:\n\n";
