@@ -105,6 +105,7 @@ struct BakeArgs {
     backend: Backend,
     /// Table sizes as KEY=N pairs separated by commas, overriding the defaults:
     /// od_mu, od_r (optical depth), nu, mu_s, mu, r (inscatter). E.g. `nu=1,mu_s=32,mu=128,r=32`.
+    /// The multiple-scattering tables keep their own sizes: see --multiple-sizes.
     #[arg(long)]
     sizes: Option<String>,
     /// Quadrature counts as KEY=N pairs: optical_depth (Simpson intervals per piece of an
