@@ -11,11 +11,10 @@
 //! `STUDY=f cargo run --release -p skylut-baker --example sky_view_study`.
 
 use rayon::prelude::*;
-use skylut::geometry::{altitude_along_ray, distance_to_bottom, distance_to_top, horizon_mu, radius_along_ray, ray_hits_ground, sun_mu_along_ray, sun_visible_fraction};
+use skylut::geometry::{altitude_along_ray, horizon_mu, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
 use skylut::glam::{DVec3, Vec3};
 use skylut::phase::{mie_phase, rayleigh_phase};
-use skylut::sky::atmosphere_entry;
-use skylut::sky_view::{azimuth_cosine, sky_view_angles, sky_view_uv};
+use skylut::sky_view::{azimuth_cosine, sky_view_angles, sky_view_ray, sky_view_uv, SkyViewRay};
 use skylut::Sky;
 use skylut_baker::accuracy::{error_stats_above_peak, sky_view_case_views, SKY_VIEW_CASES};
 use skylut_baker::reference::{sky_sample, Samples};
@@ -47,15 +46,8 @@ struct Opts {
 
 fn march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64, o: Opts) -> [[f64; 3]; 2] {
     let a = sky.atmosphere();
-    let sin_view = (1.0 - mu * mu).max(0.0).sqrt();
-    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-    let view = DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu);
-    let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
-    let Some(e) = atmosphere_entry(a, height, view, sun) else { return [[0.0; 3]; 2] };
+    let Some(SkyViewRay { entry: e, r, length: d, .. }) = sky_view_ray(sky, height, mu, mu_s, cos_phi) else { return [[0.0; 3]; 2] };
     let bottom = a.bottom_radius;
-    let r = bottom + e.height;
-    let hits_ground = ray_hits_ground(r, e.mu, bottom);
-    let d = if hits_ground { distance_to_bottom(r, e.mu, bottom) } else { distance_to_top(r, e.mu, a.top_radius) };
     let n = o.steps as f64;
     let tx = |x: f64| match o.nodes {
         Nodes::Square => d * x * x,
@@ -136,8 +128,7 @@ fn sun_tr(sky: &Sky, r_t: f64, mu_s_t: f64, exact: bool) -> [f64; 3] {
         return skylut_baker::reference::sun_transmittance(a, rr, mu_s_t, 256);
     }
     let fraction = sun_visible_fraction(rr, mu_s_t, bottom, a.sun_angular_radius);
-    let m = mu_s_t.max(horizon_mu(rr, bottom));
-    sky.luts().optical_depth_to_top(rr, m).map(|tau| fraction * (-tau).exp())
+    sky.luts().sun_transmittance(rr, mu_s_t).map(|t| fraction * t)
 }
 
 #[derive(Clone, Copy)]

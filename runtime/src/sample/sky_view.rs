@@ -48,7 +48,7 @@ use crate::geometry::{distance_to_bottom, distance_to_top, horizon_mu, radius_al
 use crate::phase::{mie_phase, rayleigh_phase};
 use crate::frame::{pixel_ndc, Frame};
 use crate::render_cpu::sun_disk_radiance;
-use crate::sky::{atmosphere_entry, Sky};
+use crate::sky::{atmosphere_entry, Entry, Sky};
 use glam::{DVec3, Vec3};
 
 /// Default table size: 64 azimuths × 288 zenith angles (192 above the horizon), chosen by
@@ -141,6 +141,33 @@ pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
     (mu.clamp(-1.0, 1.0), cos_phi.clamp(-1.0, 1.0))
 }
 
+/// The view ray of a sky-view texel, as [`sky_view_march`] marches it: where it enters the
+/// atmosphere (the viewer itself when inside it), its radius there (m), whether it ends on the
+/// ground, and its length there to the ground or the top (m).
+#[derive(Clone, Copy, Debug)]
+pub struct SkyViewRay {
+    pub entry: Entry,
+    pub r: f64,
+    pub hits_ground: bool,
+    pub length: f64,
+}
+
+/// The [`SkyViewRay`] from `height` (m) with view zenith cosine `mu`, sun zenith cosine `mu_s`
+/// and azimuth cosine `cos_phi` between them; None when it misses the atmosphere.
+pub fn sky_view_ray(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) -> Option<SkyViewRay> {
+    let a = sky.atmosphere();
+    let sin_view = (1.0 - mu * mu).max(0.0).sqrt();
+    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
+    let view = DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu);
+    let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
+    let entry = atmosphere_entry(a, height, view, sun)?;
+    let bottom = a.bottom_radius;
+    let r = bottom + entry.height;
+    let hits_ground = ray_hits_ground(r, entry.mu, bottom);
+    let length = if hits_ground { distance_to_bottom(r, entry.mu, bottom) } else { distance_to_top(r, entry.mu, a.top_radius) };
+    Some(SkyViewRay { entry, r, hits_ground, length })
+}
+
 /// What a texel stores for one view ray from `height` (m), view zenith cosine `mu`, sun zenith
 /// cosine `mu_s`, azimuth cosine `cos_phi` between them, by the march of the module doc:
 /// the phase-free Rayleigh and Mie inscatter (W m⁻² nm⁻¹), the lit ground's radiance divided
@@ -150,15 +177,10 @@ pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
 pub fn sky_view_march(sky: &Sky, height: f64, mu: f64, mu_s: f64, cos_phi: f64) -> [[f64; 3]; 2] {
     let a = sky.atmosphere();
     let luts = sky.luts();
-    let sin_view = (1.0 - mu * mu).max(0.0).sqrt();
-    let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-    let view = DVec3::new(sin_view * cos_phi, sin_view * sin_phi, mu);
-    let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), 0.0, mu_s);
-    let Some(e) = atmosphere_entry(a, height, view, sun) else { return [[0.0; 3]; 2] };
+    let Some(SkyViewRay { entry: e, r, hits_ground, length: d }) = sky_view_ray(sky, height, mu, mu_s, cos_phi) else {
+        return [[0.0; 3]; 2];
+    };
     let bottom = a.bottom_radius;
-    let r = bottom + e.height;
-    let hits_ground = ray_hits_ground(r, e.mu, bottom);
-    let d = if hits_ground { distance_to_bottom(r, e.mu, bottom) } else { distance_to_top(r, e.mu, a.top_radius) };
     // Composite Simpson in x ∈ [0, 1] with t = d·x² (dt/dx = 2dx): SKY_VIEW_INTERVALS
     // intervals, one node more; the optical depth from the viewer to each node by the
     // three-point rule h/12·(−f₋₁ + 8f₀ + 5f₁) over the last interval (the trapezoid on the
@@ -222,20 +244,16 @@ fn simpson_weight(k: u32, m: u32) -> f64 {
 }
 
 /// Sunlight transmittance to radius `r` for a sun at zenith cosine `mu_s` (dimensionless),
-/// times the visible fraction of the disk: the optical-depth table along the sun's ray
-/// (grazing rays clamped to the horizon), or the fraction alone when the tables do not
-/// attenuate sunlight.
+/// times the visible fraction of the disk: [`crate::Luts::sun_transmittance`] (the
+/// optical-depth table along the sun's ray, grazing rays clamped to the horizon; 1 when the
+/// tables do not attenuate sunlight).
 fn sun_transmittance(sky: &Sky, r: f64, mu_s: f64) -> [f64; 3] {
     let a = sky.atmosphere();
     let fraction = sun_visible_fraction(r, mu_s, a.bottom_radius, a.sun_angular_radius);
     if fraction <= 0.0 {
         return [0.0; 3];
     }
-    if !a.sun_attenuation {
-        return [fraction; 3];
-    }
-    let mu = mu_s.max(horizon_mu(r, a.bottom_radius));
-    sky.luts().optical_depth_to_top(r, mu).map(|tau| fraction * (-tau).exp())
+    sky.luts().sun_transmittance(r, mu_s).map(|t| fraction * t)
 }
 
 /// A sky-view table for one viewer height and one sun: `size` texels of phase-free Rayleigh
