@@ -586,35 +586,25 @@ fn sample(args: SampleArgs) -> Result<(), String> {
         );
     }
     let progress = crate::progress::Progress::bar(if path_traced { queries.len() as u64 } else { 0 }, "path-traced rows");
-    let mut standard_errors = vec![[0.0f64; 3]; queries.len()];
-    let answers: Vec<skylut::RaySample> = {
+    // Each row's answer and its standard errors (zero but for the path tracer's).
+    let answers: Vec<(skylut::RaySample, [f64; 3])> = {
         use rayon::prelude::*;
-        let rows: Vec<(skylut::RaySample, [f64; 3])> = queries
+        queries
             .par_iter()
             .enumerate()
             .map(|(i, q)| {
-                let mu = q.view_zenith_deg.to_radians().cos();
-                let mu_s = q.sun_zenith_deg.to_radians().cos();
-                let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
-                let sample = sample_row(&luts, &args, mode, path_traced, i, q, mu, mu_s, nu)?;
+                let answer = sample_row(&luts, &args, mode, path_traced, i, q)?;
                 if path_traced {
                     progress.inc(1);
                 }
-                Ok(sample)
+                Ok(answer)
             })
-            .collect::<Result<_, String>>()?;
-        rows.into_iter()
-            .enumerate()
-            .map(|(i, (sample, se))| {
-                standard_errors[i] = se;
-                sample
-            })
-            .collect()
+            .collect::<Result<_, String>>()?
     };
     progress.finish();
     let mut out = String::from("height_m,view_zenith_deg,sun_zenith_deg,azimuth_deg,distance_m,L_r,L_g,L_b,T_r,T_g,T_b");
     out += if path_traced { ",L_se_r,L_se_g,L_se_b\n" } else { "\n" };
-    for ((q, s), se) in queries.iter().zip(&answers).zip(&standard_errors) {
+    for (q, (s, se)) in queries.iter().zip(&answers) {
         let distance = q.distance.map_or(String::new(), |d| d.to_string());
         out.push_str(&format!(
             "{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
@@ -642,7 +632,6 @@ fn sample(args: SampleArgs) -> Result<(), String> {
 /// One row of `skylut sample`: the tables' answer (all orders, `--single`, or the aerial mode
 /// for rows with a distance) or a reference's, with the path tracer's standard errors (zero
 /// otherwise).
-#[allow(clippy::too_many_arguments)]
 fn sample_row(
     luts: &skylut::Luts,
     args: &SampleArgs,
@@ -650,11 +639,11 @@ fn sample_row(
     path_traced: bool,
     row: usize,
     q: &skylut_baker::study::sample_csv::Query,
-    mu: f64,
-    mu_s: f64,
-    nu: f64,
 ) -> Result<(skylut::RaySample, [f64; 3]), String> {
     let atmosphere = luts.atmosphere();
+    let mu = q.view_zenith_deg.to_radians().cos();
+    let mu_s = q.sun_zenith_deg.to_radians().cos();
+    let nu = skylut::geometry::view_sun_cosine(mu, mu_s, q.azimuth_deg.to_radians());
     if path_traced {
         let settings = skylut_baker::reference::path_tracer::PathTracerSettings::new(args.paths, row as u64);
         let traced = skylut_baker::reference::path_tracer::path_traced_sample(atmosphere, q.height, mu, mu_s, nu, settings);

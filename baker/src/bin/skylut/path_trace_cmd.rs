@@ -3,7 +3,6 @@
 //! `path_traced_irradiance.csv`; `skylut_baker::reference::path_traced_cache` describes them).
 
 use crate::progress::Progress;
-use skylut::Atmosphere;
 use skylut_baker::eval::write_atomic;
 use skylut_baker::reference::path_traced_cache::{
     path_traced_csv, path_traced_irradiance_csv, path_traced_queries, path_traced_stamp, row_seed, PathTracedIrradianceRow, PathTracedRow,
@@ -118,13 +117,12 @@ pub fn run(args: PathTraceArgs) -> Result<(), String> {
         }
         return Ok(());
     }
-    let atmosphere = match (&args.preset, &args.config) {
-        (None, None) => Atmosphere::earth(),
-        (preset, config) => crate::load_atmosphere(preset.as_deref(), config.as_deref()).map_err(|e| match preset {
-            Some(name) => format!("--preset {name}: {e}"),
-            None => format!("--config {e}"),
-        })?,
-    };
+    // The Earth preset unless a preset or a file is named.
+    let preset = args.preset.as_deref().or(args.config.is_none().then_some("earth"));
+    let atmosphere = crate::load_atmosphere(preset, args.config.as_deref()).map_err(|e| match preset {
+        Some(name) => format!("--preset {name}: {e}"),
+        None => format!("--config {e}"),
+    })?;
     let base = PathTracerSettings::new(args.paths.unwrap_or(args.pilot_paths), 0);
     let stamp = path_traced_stamp(&atmosphere, base.sun_samples);
     let queries = path_traced_queries(args.per_group, atmosphere.bottom_radius);

@@ -6,7 +6,7 @@ use skylut_baker::reference::path_traced_cache::{load_path_traced, path_traced_c
 use skylut_baker::study::verify::{
     default_targets, default_total_targets, judge, measure, measure_total, parse_targets, read_reference, table, ReferenceAnswers,
 };
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct VerifyArgs {
@@ -73,13 +73,7 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
         let path = PathBuf::from(&args.against);
         let mut reference = read_reference(&path).map_err(|e| format!("--against {e}"))?;
         if reference.config_hash != hash {
-            return Err(format!(
-                "{} was baked from another atmosphere (config {}) than the reference answers of {} (config {})",
-                args.dir.display(),
-                &hash[..16],
-                path.display(),
-                &reference.config_hash[..16]
-            ));
+            return Err(another_atmosphere(&args.dir, &hash, "reference answers", &path, &reference.config_hash));
         }
         if let Some(n) = args.queries {
             reference = reference.truncated(n);
@@ -98,13 +92,7 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
     if let Some(path) = &args.against_path_traced {
         let traced_hash = path_traced_config_hash(path).map_err(|e| format!("--against-path-traced {e}"))?;
         if traced_hash != hash {
-            return Err(format!(
-                "{} was baked from another atmosphere (config {}) than the path-traced answers of {} (config {})",
-                args.dir.display(),
-                &hash[..16],
-                path.display(),
-                &traced_hash[..16.min(traced_hash.len())]
-            ));
+            return Err(another_atmosphere(&args.dir, &hash, "path-traced answers", path, &traced_hash));
         }
         let rows = load_path_traced(path).map_err(|e| format!("--against-path-traced {e}"))?;
         let (total, inside) = measure_total(&luts, &rows);
@@ -138,4 +126,11 @@ pub fn run(args: VerifyArgs) -> Result<(), String> {
     } else {
         Err(format!("{} of {} targets missed: {}", missed.len(), outcomes.len(), missed.join("; ")))
     }
+}
+
+/// The error for a set (`dir`, config hash `hash`) checked against `what` in `path`, computed
+/// for another atmosphere (config hash `other`); both hashes shortened to 16 digits.
+fn another_atmosphere(dir: &Path, hash: &str, what: &str, path: &Path, other: &str) -> String {
+    let short = |h: &str| h.chars().take(16).collect::<String>();
+    format!("{} was baked from another atmosphere (config {}) than the {what} of {} (config {})", dir.display(), short(hash), path.display(), short(other))
 }
