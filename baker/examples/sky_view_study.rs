@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, horizon_mu, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
 use skylut::glam::{DVec3, Vec3};
 use skylut::phase::{mie_phase, rayleigh_phase};
-use skylut::sky_view::{azimuth_cosine, sky_view_angles, sky_view_ray, sky_view_uv, SkyViewRay};
+use skylut::sky_view::{azimuth_cosine, sky_view_angles, sky_view_ray, sky_view_texel_pair, sky_view_uv, SkyViewRay};
 use skylut::Sky;
 use skylut_baker::accuracy::{error_stats_above_peak, sky_view_case_views, SKY_VIEW_CASES};
 use skylut_baker::reference::{sky_sample, Samples};
@@ -194,14 +194,9 @@ fn table(sky: &Sky, map: Map, height: f64, sun: DVec3, size: [u32; 2], o: Opts, 
 impl Table {
     fn parts(&self, view: DVec3, sun: DVec3) -> [[f64; 3]; 2] {
         let [u, v] = uv_of(self.map, self.radius, self.bottom, view.z, azimuth_cosine(view, sun));
-        let pair = |x: f64, n: u32| {
-            let p = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
-            let i0 = (p.floor() as u32).min(n - 2);
-            (i0, i0 + 1, p - i0 as f64)
-        };
         let (w, h) = (self.size[0], self.size[1]);
-        let (i0, i1, wu) = pair(u, w);
-        let (j0, j1, wv) = pair(v, h);
+        let (i0, i1, wu) = sky_view_texel_pair(u, w);
+        let (j0, j1, wv) = sky_view_texel_pair(v, h);
         let at = |i: u32, j: u32| self.texels[(j * w + i) as usize];
         let mut out = [[0.0; 3]; 2];
         for p in 0..2 {

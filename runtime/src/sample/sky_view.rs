@@ -141,6 +141,15 @@ pub fn sky_view_angles(r: f64, bottom: f64, uv: [f64; 2]) -> (f64, f64) {
     (mu.clamp(-1.0, 1.0), cos_phi.clamp(-1.0, 1.0))
 }
 
+/// The two texels a bilinear lookup of the sky-view table blends at unit coordinate `x` along
+/// an axis of `n` ≥ 2 texels, the table's texel k lying at x = k/(n − 1) (its first and last
+/// on the axis's ends), and the second's weight.
+pub fn sky_view_texel_pair(x: f64, n: u32) -> (u32, u32, f64) {
+    let p = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
+    let i0 = (p.floor() as u32).min(n - 2);
+    (i0, i0 + 1, p - i0 as f64)
+}
+
 /// The view ray of a sky-view texel, as [`sky_view_march`] marches it: where it enters the
 /// atmosphere (the viewer itself when inside it), its radius there (m), whether it ends on the
 /// ground, and its length there to the ground or the top (m).
@@ -341,14 +350,9 @@ impl SkyViewLut {
         let view = view.as_dvec3().normalize_or(DVec3::Z);
         let sun = self.sun.as_dvec3();
         let [u, v] = sky_view_uv(self.radius, self.bottom, view.z, azimuth_cosine(view, sun));
-        let pair = |x: f64, n: u32| {
-            let p = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
-            let i0 = (p.floor() as u32).min(n - 2);
-            (i0, i0 + 1, p - i0 as f64)
-        };
         let (w, h) = (self.size[0], self.size[1]);
-        let (i0, i1, wu) = pair(u, w);
-        let (j0, j1, wv) = pair(v, h);
+        let (i0, i1, wu) = sky_view_texel_pair(u, w);
+        let (j0, j1, wv) = sky_view_texel_pair(v, h);
         let corners = [self.parts(i0, j0), self.parts(i1, j0), self.parts(i0, j1), self.parts(i1, j1)];
         let part = |p: usize| {
             let top = corners[0][p] * (1.0 - wu) + corners[1][p] * wu;
