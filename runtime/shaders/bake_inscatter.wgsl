@@ -4,10 +4,11 @@
 //   from the viewer, integrated along the ray once at VIEW_PROFILE_INTERVALS + 1 samples per
 //   side of its lowest point, into a storage buffer;
 // - 2b (bake_single_scattering), one invocation per texel: the view ray is cut at its lowest
-//   point and at the planet's umbra and penumbra, each piece integrated by Gauss–Legendre in x
-//   with t = a + L·x²; the sun's transmittance to each node comes from the optical-depth table
-//   of pass 1 (a storage buffer, optical_depth_buffer.wgsl, read with the runtime's
-//   interpolation), the view ray's from the row's profile (linear between its samples).
+//   point and at the planet's umbra and penumbra, each piece outside the umbra (where no
+//   node sees the sun) integrated by Gauss–Legendre in x with t = a + L·x²; the sun's
+//   transmittance to each node comes from the optical-depth table of pass 1 (a storage
+//   buffer, optical_depth_buffer.wgsl, read with the runtime's interpolation), the view ray's
+//   from the row's profile (linear between its samples).
 // The twin of baker/src/bake/cpu.rs + quadrature.rs. Needs atmosphere, geometry, mapping,
 // integrate (sun_visible_fraction), normalization, sky and bake_common.
 
@@ -117,13 +118,16 @@ fn view_optical_depth(mu_index: u32, r_index: u32, ray: ViewRay, t: f32) -> vec3
 @compute @workgroup_size(8, 8, 1)
 fn bake_single_scattering(@builtin(global_invocation_id) invocation: vec3<u32>) {
     let s = bake.sizes.inscatter;
-    if (invocation.x >= s.x * s.y || invocation.y >= s.z || invocation.z >= s.w) {
+    if (invocation.y >= s.x * s.y || invocation.x >= s.z || invocation.z >= s.w) {
         return;
     }
-    // Consecutive invocations take consecutive ν slices of one sun zenith (texel x is
-    // ν_index·Nμs + μs_index): lavapipe runs them side by side in SIMD lanes, which then
-    // share the sun's elevation and mostly the same pieces (~4 % faster than μs-major).
-    let id = vec3<u32>((invocation.x % s.x) * s.y + invocation.x / s.x, invocation.y, invocation.z);
+    // Invocation x is the view zenith μ, y the sun (ν-major: y = μs_index·Nν + ν_index, texel
+    // x = ν_index·Nμs + μs_index), so lavapipe's SIMD lanes, consecutive in x, take neighbouring
+    // view rays of one sun: their rays cross the shadow at nearly the same places and take the
+    // same pieces. Lavapipe runs every branch while any lane takes it and a loop while any
+    // lane is in it, so similar lanes waste less: 10 % less CPU time than lanes across ν,
+    // which were 4 % faster than lanes across μs.
+    let id = vec3<u32>((invocation.y % s.x) * s.y + invocation.y / s.x, invocation.x, invocation.z);
     let a = bake.atmosphere;
     let p = bake_planet();
     let bottom = a.bottom_radius;
@@ -143,23 +147,42 @@ fn bake_single_scattering(@builtin(global_invocation_id) invocation: vec3<u32>) 
     cuts[1] = t_low;
     cuts[2] = d;
     var count = 3u;
-    for (var side = 0u; side < 2u; side = side + 1u) {
-        var alpha = a.sun_angular_radius;
-        if (side == 1u) {
-            alpha = -alpha;
-        }
-        let cone = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, alpha);
-        if (cone.z > 0.0) {
-            cuts[count] = cone.x;
-            cuts[count + 1u] = cone.y;
-            count = count + 2u;
+    let umbra = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, a.sun_angular_radius);
+    let penumbra = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, -a.sun_angular_radius);
+    if (umbra.z > 0.0) {
+        cuts[count] = umbra.x;
+        cuts[count + 1u] = umbra.y;
+        count = count + 2u;
+    }
+    if (penumbra.z > 0.0) {
+        cuts[count] = penumbra.x;
+        cuts[count + 1u] = penumbra.y;
+        count = count + 2u;
+    }
+    count = sort_distinct_cuts(&cuts, count);
+    // The pieces [umbra_first, umbra_end) lie in the umbra, where no node sees the sun: the
+    // loop below steps over them rather than meeting them (see sort_distinct_cuts).
+    var umbra_first = 0u;
+    var umbra_end = 0u;
+    if (umbra.z > 0.0) {
+        for (var i = 0u; i < count; i = i + 1u) {
+            if (cuts[i] == umbra.x) {
+                umbra_first = i;
+            }
+            if (cuts[i] == umbra.y) {
+                umbra_end = i;
+            }
         }
     }
-    sort_cuts(&cuts, count);
+    let pieces = count - 1u - (umbra_end - umbra_first);
 
     var rayleigh = vec3<f32>(0.0);
     var mie = vec3<f32>(0.0);
-    for (var piece = 0u; piece + 1u < count; piece = piece + 1u) {
+    for (var j = 0u; j < pieces; j = j + 1u) {
+        var piece = j;
+        if (j >= umbra_first) {
+            piece = j + umbra_end - umbra_first;
+        }
         let pa = cuts[piece];
         let pb = cuts[piece + 1u];
         let length = pb - pa;

@@ -161,8 +161,11 @@ fn model_disk_fraction(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, 
     return sun_disk_visible_fraction(r_t, h_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), p.bottom_radius, sun_angular_radius);
 }
 
-// Sorts the first `count` entries of a cut list (at most 8) in place.
-fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
+// Sorts the first `count` entries of a cut list (at most 8) in place and drops repeated cuts;
+// returns how many remain. The pieces between repeated cuts are empty, and a loop over the
+// pieces that never sees them is shorter: lavapipe runs every branch of a SIMD group whichever
+// lanes take it, but a loop only as long as some lane is still in it.
+fn sort_distinct_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) -> u32 {
     for (var i = 1u; i < count; i = i + 1u) {
         // j ≥ 1 is tested before cuts[j − 1] is read (a `j > 0u && cuts[j − 1u] > …` condition
         // may be compiled without the short circuit).
@@ -175,6 +178,14 @@ fn sort_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) {
             (*cuts)[j - 1u] = swap;
         }
     }
+    var distinct = min(count, 1u);
+    for (var i = 1u; i < count; i = i + 1u) {
+        if ((*cuts)[i] > (*cuts)[distinct - 1u]) {
+            (*cuts)[distinct] = (*cuts)[i];
+            distinct = distinct + 1u;
+        }
+    }
+    return distinct;
 }
 
 // The model's sunlight optical depth at radius r (altitude h, exact) for a sun at zenith
@@ -266,13 +277,13 @@ fn model_sunlit_piece(p: Planet, model: NormalizationModel, r: f32, h0: f32, mu:
     out.norm.mie = vec3<f32>(0.0);
     out.whole = out.norm;
     var m = m_a;
-    for (var side = 0u; side < 2u; side = side + 1u) {
+    // Only the sides of nonzero length (the loop's bounds, not a branch: see sort_distinct_cuts).
+    let first_side = select(0u, 1u, t_low <= a);
+    let end_side = select(2u, 1u, t_low >= b);
+    for (var side = first_side; side < end_side; side = side + 1u) {
         var length = b - t_low;
         if (side == 0u) {
             length = t_low - a;
-        }
-        if (length <= 0.0) {
-            continue;
         }
         let before = side == 0u;
         var n0 = model_node(p, model, r, h0, mu, mu_s, nu, t_low, length, before, 0.0, heights, columns);
@@ -351,7 +362,7 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
             cuts[count + 1u] = penumbra.y;
             count = count + 2u;
         }
-        sort_cuts(&cuts, count);
+        count = sort_distinct_cuts(&cuts, count);
     }
     var lit = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0));
     var whole = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0)); // the model without the shadow

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use skylut::geometry::{altitude_along_ray, distance_to_top, radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
 use skylut::lut::{planet_for, planet_of};
 use skylut::mapping::{inscatter_texel, optical_depth_r_mu, InscatterTexel};
-use skylut::normalization::{encode_inscatter, inscatter_normalization};
+use skylut::normalization::{encode_inscatter, inscatter_normalization, shadow_cone_interval};
 use skylut::{Atmosphere, LutParts, Luts};
 use std::time::Instant;
 
@@ -101,8 +101,10 @@ pub fn texel_single_scattering(tables: &Luts, t: &InscatterTexel, profile: &View
     // The ray's floored length and lowest point, as its profile has them.
     let (d, t_low) = (profile.d, profile.t_low);
     let cuts = view_ray_cuts(r, mu, mu_s, nu, d, bottom, a.sun_angular_radius);
+    // No node in the umbra sees the sun: its pieces are skipped.
+    let umbra = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, a.sun_angular_radius);
     let (mut rayleigh, mut mie) = ([0.0; 3], [0.0; 3]);
-    for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {
+    for (node, weight) in view_ray_nodes(&cuts, t_low, rule, umbra) {
         let r_t = radius_along_ray(r, mu, node).max(bottom);
         let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node, r_t);
         let fraction = sun_visible_fraction(r_t, mu_s_t, bottom, a.sun_angular_radius);

@@ -104,7 +104,8 @@ pub fn bake_gpu_reporting(
     let shader = single_scattering_shader();
     on_pass("optical_depth + single_scattering");
     let profile = Some(ViewProfile { rows: [s.inscatter_mu, s.inscatter_r] });
-    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [w, h, d], profile)?;
+    // Invocations over (μ, sun texel, r): SIMD lanes across μ (see bake_single_scattering).
+    run_after_optical_depth(&mut chain, atmosphere, options, &bake, &shader, "bake_single_scattering", &["rayleigh", "mie"], [h, w, d], profile)?;
     let passes_time = start.elapsed();
 
     // The optical-depth table first: the multiple-scattering passes decode the single

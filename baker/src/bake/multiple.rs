@@ -460,7 +460,7 @@ where
             let tau_viewer = luts.optical_depth_to_top(r, if t.ray_hits_ground { -mu } else { mu });
             let whole_ray = luts.optical_depth_segment(r, mu, d, t.ray_hits_ground);
             let mut sum = [0.0f64; 3];
-            for (node, weight) in view_ray_nodes(&cuts, t_low, rule) {
+            for (node, weight) in view_ray_nodes(&cuts, t_low, rule, None) {
                 let r_t = radius_along_ray(r, mu, node).max(bottom);
                 let mu_t = ((r * mu + node) / r_t).clamp(-1.0, 1.0);
                 let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node, r_t);
@@ -557,7 +557,7 @@ pub fn psi_ms(luts: &Luts, size: u32, bands: u32, rule: &[(f64, f64)]) -> PsiTab
                     }
                 };
                 let (mut l, mut f) = ([0.0f64; 3], [0.0f64; 3]);
-                for (node, weight) in view_ray_nodes(&[0.0, t_low, d], t_low, rule) {
+                for (node, weight) in view_ray_nodes(&[0.0, t_low, d], t_low, rule, None) {
                     let r_t = radius_along_ray(r, dir.mu, node).max(a.bottom_radius);
                     let mu_t = ((r * dir.mu + node) / r_t).clamp(-1.0, 1.0);
                     let mu_s_t = sun_mu_along_ray(r, mu_s, nu, node, r_t);

@@ -7,7 +7,8 @@
 //! transmittance × visible fraction of the sun disk — is smooth, so a Gauss–Legendre rule
 //! converges fast. Each piece [a, b] is integrated in x ∈ [0, 1] with t = a + (b − a)·x²
 //! (nodes crowd at the end nearer t*, where the air is densest, t = b − (b − a)·x² on the side
-//! before t*), Jacobian 2(b − a)·x. The default is 10 nodes per piece (`Samples::BAKE`):
+//! before t*), Jacobian 2(b − a)·x. The pieces inside the umbra are skipped: no node there
+//! sees any of the sun (tested: `sun_visible_fraction` is 0 inside the cone). The default is 10 nodes per piece (`Samples::BAKE`):
 //! `skylut eval`'s bake-samples configurations measure 8, 10, 12, 16 and 24 against the float64
 //! reference, and `tests/tests/accuracy.rs` asserts the default's errors.
 //!
@@ -68,13 +69,15 @@ pub fn view_ray_cuts(r: f64, mu: f64, mu_s: f64, nu: f64, d: f64, bottom: f64, s
     cuts
 }
 
-/// The nodes (t, weight) of the view ray [0, d], `rule` being [`gauss_legendre`]'s output.
-pub fn view_ray_nodes(cuts: &[f64], t_low: f64, rule: &[(f64, f64)]) -> Vec<(f64, f64)> {
+/// The nodes (t, weight) of the view ray [0, d], `rule` being [`gauss_legendre`]'s output,
+/// on each piece between consecutive `cuts` except those inside `skip` (the single-scattering
+/// bake's umbra: no node there sees any of the sun; the WGSL twin steps over the same pieces).
+pub fn view_ray_nodes(cuts: &[f64], t_low: f64, rule: &[(f64, f64)], skip: Option<(f64, f64)>) -> Vec<(f64, f64)> {
     let mut nodes = Vec::with_capacity(rule.len() * (cuts.len().max(1) - 1));
     for piece in cuts.windows(2) {
         let (a, b) = (piece[0], piece[1]);
         let length = b - a;
-        if length <= 0.0 {
+        if length <= 0.0 || skip.is_some_and(|(lo, hi)| a >= lo && b <= hi) {
             continue;
         }
         for &(x, w) in rule {
@@ -208,18 +211,65 @@ mod tests {
     }
 
     #[test]
+    fn no_point_of_the_umbra_sees_the_sun() {
+        // The bake skips the umbra's pieces, so the sun disk's visible fraction
+        // (`sun_visible_fraction`, a smoothstep in μs about the local horizon) must vanish
+        // inside the cone (`shadow_cone_interval`, a different closed form of the same
+        // shadow). Anything left there must stay far below the half-float storage's 5·10⁻⁴
+        // relative step: 10⁻⁶ of the full sun.
+        use skylut::geometry::{radius_along_ray, sun_mu_along_ray, sun_visible_fraction};
+        let (bottom, alpha) = (6_360_000.0, 0.004675);
+        let (mut worst, mut umbras) = (0.0f64, 0);
+        for i in 0..4000 {
+            let f = |k: u32| ((i as f64 + 0.5) * (0.618_033_988_75 * k as f64 + 0.1)).fract();
+            let r = bottom + 100_000.0 * f(1) * f(1);
+            let mu = 2.0 * f(2) - 1.0;
+            let mu_s = -0.25 * f(3);
+            let nu_max = ((1.0 - mu * mu) * (1.0 - mu_s * mu_s)).sqrt();
+            let nu = mu * mu_s + nu_max * (2.0 * f(4) - 1.0);
+            let d = if skylut::geometry::ray_hits_ground(r, mu, bottom) {
+                skylut::geometry::distance_to_bottom(r, mu, bottom)
+            } else {
+                skylut::geometry::distance_to_top(r, mu, bottom + 100_000.0)
+            };
+            if let Some((lo, hi)) = shadow_cone_interval(r, mu, mu_s, nu, bottom, d, alpha) {
+                umbras += 1;
+                for k in 0..=64 {
+                    let t = lo + (hi - lo) * k as f64 / 64.0;
+                    let r_t = radius_along_ray(r, mu, t).max(bottom);
+                    worst = worst.max(sun_visible_fraction(r_t, sun_mu_along_ray(r, mu_s, nu, t, r_t), bottom, alpha));
+                }
+            }
+        }
+        println!("umbra: {umbras} rays, largest visible fraction {worst:.2e}");
+        assert!(umbras > 1000, "{umbras} rays met the umbra");
+        assert!(worst < 1e-6, "a point of the umbra sees {worst} of the sun");
+    }
+
+    #[test]
     fn nodes_integrate_the_ray_length_and_stay_on_it() {
         let rule = gauss_legendre(12);
+        let mut umbras = 0;
         for (r, mu, mu_s, nu, d) in [
             (6_360_010.0, 0.01, -0.02, -0.9, 1_100_000.0),
             (6_400_000.0, -0.2, 0.5, 0.1, 300_000.0),
             (6_360_000.0, 1.0, 0.2, 0.2, 100_000.0),
         ] {
             let cuts = view_ray_cuts(r, mu, mu_s, nu, d, 6_360_000.0, 0.004675);
-            let nodes = view_ray_nodes(&cuts, (-r * mu).clamp(0.0, d), &rule);
+            let t_low = (-r * mu).clamp(0.0, d);
+            let nodes = view_ray_nodes(&cuts, t_low, &rule, None);
             let length: f64 = nodes.iter().map(|n| n.1).sum();
             assert!((length / d - 1.0).abs() < 1e-12, "{length} vs {d}");
             assert!(nodes.iter().all(|&(t, w)| t > 0.0 && t < d && w > 0.0));
+            // Skipping the umbra removes exactly its length and leaves no node inside it.
+            let umbra = shadow_cone_interval(r, mu, mu_s, nu, 6_360_000.0, d, 0.004675);
+            let lit = view_ray_nodes(&cuts, t_low, &rule, umbra);
+            let (lo, hi) = umbra.unwrap_or((0.0, 0.0));
+            let lit_length: f64 = lit.iter().map(|n| n.1).sum();
+            assert!((lit_length / (d - (hi - lo)) - 1.0).abs() < 1e-12, "{lit_length} vs {d} minus the umbra [{lo}, {hi}]");
+            assert!(lit.iter().all(|&(t, _)| t <= lo || t >= hi));
+            umbras += usize::from(umbra.is_some());
         }
+        assert!(umbras > 0, "no case meets the umbra");
     }
 }
