@@ -146,20 +146,9 @@ fn bake_single_scattering(@builtin(global_invocation_id) invocation: vec3<u32>) 
     cuts[0] = 0.0;
     cuts[1] = t_low;
     cuts[2] = d;
-    var count = 3u;
-    let umbra = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, a.sun_angular_radius);
-    let penumbra = shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, -a.sun_angular_radius);
-    if (umbra.z > 0.0) {
-        cuts[count] = umbra.x;
-        cuts[count + 1u] = umbra.y;
-        count = count + 2u;
-    }
-    if (penumbra.z > 0.0) {
-        cuts[count] = penumbra.x;
-        cuts[count + 1u] = penumbra.y;
-        count = count + 2u;
-    }
-    count = sort_distinct_cuts(&cuts, count);
+    let cones = shadow_cones(r, h0, mu, mu_s, nu, bottom, d, a.sun_angular_radius);
+    let count = add_cone_cuts(&cuts, 3u, cones);
+    let umbra = cones.umbra;
     // The pieces [umbra_first, umbra_end) lie in the umbra, where no node sees the sun: the
     // loop below steps over them rather than meeting them (see sort_distinct_cuts).
     var umbra_first = 0u;

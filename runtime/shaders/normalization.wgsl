@@ -188,6 +188,35 @@ fn sort_distinct_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) -> u32 {
     return distinct;
 }
 
+// The planet's umbra and penumbra on the ray (r, μ) of length d: shadow_cone_interval of
+// +α and −α (x, y the interval, z = 1 where the ray meets the cone).
+struct ShadowCones {
+    umbra: vec3<f32>,
+    penumbra: vec3<f32>,
+}
+
+fn shadow_cones(r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, bottom: f32, d: f32, sun_angular_radius: f32) -> ShadowCones {
+    return ShadowCones(shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, sun_angular_radius),
+                       shadow_cone_interval(r, h0, mu, mu_s, nu, bottom, d, -sun_angular_radius));
+}
+
+// Adds the ends of the cones the ray meets to its first `count` cuts, then sorts them and
+// drops repeats (sort_distinct_cuts); returns how many cuts there are.
+fn add_cone_cuts(cuts: ptr<function, array<f32, 8>>, count: u32, cones: ShadowCones) -> u32 {
+    var n = count;
+    if (cones.umbra.z > 0.0) {
+        (*cuts)[n] = cones.umbra.x;
+        (*cuts)[n + 1u] = cones.umbra.y;
+        n = n + 2u;
+    }
+    if (cones.penumbra.z > 0.0) {
+        (*cuts)[n] = cones.penumbra.x;
+        (*cuts)[n + 1u] = cones.penumbra.y;
+        n = n + 2u;
+    }
+    return sort_distinct_cuts(cuts, n);
+}
+
 // The model's sunlight optical depth at radius r (altitude h, exact) for a sun at zenith
 // cosine mu_s: the set's optical-depth table (sky.wgsl) along the sun ray, or along the grazing
 // ray below the local horizon. Twin of skylut::normalization::model_sun_optical_depth.
@@ -347,23 +376,13 @@ fn inscatter_normalization(p: Planet, model: NormalizationModel, r: f32, h0: f32
     cuts[0] = 0.0;
     cuts[1] = d;
     var count = 2u;
-    var umbra = vec3<f32>(0.0);
-    var penumbra = vec3<f32>(0.0);
+    var cones = ShadowCones(vec3<f32>(0.0), vec3<f32>(0.0));
     if (SKYLUT_SHADOW_MODEL) {
-        umbra = shadow_cone_interval(r, h0, mu, mu_s, nu, p.bottom_radius, d, sun_angular_radius);
-        penumbra = shadow_cone_interval(r, h0, mu, mu_s, nu, p.bottom_radius, d, -sun_angular_radius);
-        if (umbra.z > 0.0) {
-            cuts[count] = umbra.x;
-            cuts[count + 1u] = umbra.y;
-            count = count + 2u;
-        }
-        if (penumbra.z > 0.0) {
-            cuts[count] = penumbra.x;
-            cuts[count + 1u] = penumbra.y;
-            count = count + 2u;
-        }
-        count = sort_distinct_cuts(&cuts, count);
+        cones = shadow_cones(r, h0, mu, mu_s, nu, p.bottom_radius, d, sun_angular_radius);
+        count = add_cone_cuts(&cuts, count, cones);
     }
+    let umbra = cones.umbra;
+    let penumbra = cones.penumbra;
     var lit = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0));
     var whole = InscatterNorm(vec3<f32>(0.0), vec3<f32>(0.0)); // the model without the shadow
     var m_a = 0.0; // column from the viewer to the current cut, in units of c₀
