@@ -124,9 +124,9 @@ fn bake_single_scattering(@builtin(global_invocation_id) invocation: vec3<u32>) 
     // Invocation x is the view zenith μ, y the sun (ν-major: y = μs_index·Nν + ν_index, texel
     // x = ν_index·Nμs + μs_index), so lavapipe's SIMD lanes, consecutive in x, take neighbouring
     // view rays of one sun: their rays cross the shadow at nearly the same places and take the
-    // same pieces. Lavapipe runs every branch while any lane takes it and a loop while any
-    // lane is in it, so similar lanes waste less: 10 % less CPU time than lanes across ν,
-    // which were 4 % faster than lanes across μs.
+    // same pieces. Lavapipe runs a branch for all lanes whenever any lane takes it, and a
+    // loop while any lane is in it, so similar lanes waste less: 10 % less CPU time than lanes
+    // across ν, which were 4 % faster than lanes across μs.
     let id = vec3<u32>((invocation.y % s.x) * s.y + invocation.y / s.x, invocation.x, invocation.z);
     let a = bake.atmosphere;
     let p = bake_planet();

@@ -163,8 +163,8 @@ fn model_disk_fraction(p: Planet, r: f32, h0: f32, mu: f32, mu_s: f32, nu: f32, 
 
 // Sorts the first `count` entries of a cut list (at most 8) in place and drops repeated cuts;
 // returns how many remain. The pieces between repeated cuts are empty, and a loop over the
-// pieces that never sees them is shorter: lavapipe runs every branch of a SIMD group whichever
-// lanes take it, but a loop only as long as some lane is still in it.
+// pieces that never sees them is shorter: lavapipe runs a branch for its whole SIMD group
+// whenever any lane takes it, and a loop as long as any lane is still in it.
 fn sort_distinct_cuts(cuts: ptr<function, array<f32, 8>>, count: u32) -> u32 {
     for (var i = 1u; i < count; i = i + 1u) {
         // j ≥ 1 is tested before cuts[j − 1] is read (a `j > 0u && cuts[j − 1u] > …` condition

@@ -8,9 +8,10 @@
 //! converges fast. Each piece [a, b] is integrated in x ∈ [0, 1] with t = a + (b − a)·x²
 //! (nodes crowd at the end nearer t*, where the air is densest, t = b − (b − a)·x² on the side
 //! before t*), Jacobian 2(b − a)·x. The pieces inside the umbra are skipped: no node there
-//! sees any of the sun (tested: `sun_visible_fraction` is 0 inside the cone). The default is 10 nodes per piece (`Samples::BAKE`):
-//! `skylut eval`'s bake-samples configurations measure 8, 10, 12, 16 and 24 against the float64
-//! reference, and `tests/tests/accuracy.rs` asserts the default's errors.
+//! sees any of the sun (tested: `sun_visible_fraction` is 0 inside the cone). The default is
+//! 10 nodes per piece (`Samples::BAKE`): `skylut eval`'s bake-samples configurations measure
+//! 8, 10, 12, 16 and 24 against the float64 reference, and `tests/tests/accuracy.rs` asserts
+//! the default's errors.
 //!
 //! The sunlight's transmittance to each node comes from the optical-depth table; the view
 //! ray's, the same for every sun texel of one (μ, r) row, from the row's [`ViewProfile`]: the
