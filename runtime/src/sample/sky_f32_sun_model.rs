@@ -402,9 +402,7 @@ impl SunModel {
             // top, to rounding): the f64 lookup clamps r to the top but not the sun's cosine,
             // a form this one does not follow.
             for n in 0..NODES {
-                if q64[n] > self.above_top_q {
-                    y[n] = f64::NAN;
-                }
+                y[n] = if q64[n] > self.above_top_q { f64::NAN } else { y[n] };
             }
             let exact = self.sun_optical_depths(optical_depth, &x_mu, &x_rem, &y, &mut sun);
             if exact != 0 {
@@ -547,7 +545,12 @@ impl SunModel {
         let mut t = [0.0f32; NODES];
         for n in 0..NODES {
             let yn = y[n];
-            let j = ((yn + 0.5) as i32).clamp(1, h as i32 - 2);
+            // The row's index clamped in f64 first (max turns NaN into 1, as the saturating
+            // cast and clamp did): the conversion then needs no saturation and vectorizes.
+            let jf = (yn + 0.5).max(1.0).min((h - 2) as f64);
+            // SAFETY: jf is finite and in [1, h − 2] with h ≤ 4096 (`LutSizes::validate`), so
+            // it fits an i32.
+            let j = unsafe { jf.to_int_unchecked::<i32>() };
             let tn = yn - j as f64;
             let odd = yn.is_nan() || ((tn.abs() - 0.5).abs() < 1e-9 && yn > 0.5 && yn < (h - 1) as f64 - 0.5);
             exact |= (odd as u32) << n;
@@ -561,7 +564,9 @@ impl SunModel {
             // end of the axis (1 − f rounded from f would keep only f's digits above 2⁻²⁴).
             let from_end = x_rem[n] < 0.5;
             let c = if from_end { x_rem[n] } else { x_mu[n] } * (w - 1) as f32;
-            let k = (c as i32).min(w as i32 - 2);
+            // SAFETY: max(0) (NaN → 0, as the saturating cast gave) and min(w − 2) keep the
+            // value finite and in [0, w − 2] with w ≤ 4096 (`LutSizes::validate`): an i32.
+            let k = unsafe { c.max(0.0).min((w - 2) as f32).to_int_unchecked::<i32>() };
             let g = c - k as f32;
             let i0 = if from_end { w as i32 - 2 - k } else { k };
             let (wa, wb) = if from_end { (g, 1.0 - g) } else { (1.0 - g, g) };
@@ -573,17 +578,20 @@ impl SunModel {
         }
         let mut first = [[0.0f32; 4]; NODES];
         let mut rest = [[0.0f32; 4]; NODES];
+        debug_assert!(table.len() >= w * h);
         for n in 0..NODES {
             // τ = v₀ + Σ wᵢ(vᵢ − v₀), v₀ the first texel: the weights sum to 1, so the f32 sum
             // carries only the texels' differences (its rounding ~2⁻²⁴ of them, where a sum of
             // the values would round ~2⁻²⁴ of τ, 10² along grazing sunlight), and v₀ is added
             // in f64.
             let base = base[n] as usize;
-            let v0 = Vec4::from_slice(&table[base][..4]);
+            // SAFETY: base + r·w for r ≤ 2 is (j − 1 + r)·w + i0 with the row j in [1, h − 2]
+            // and i0 in [0, w − 2] (both clamped above), so below w·h = table.len().
+            let texel = |r: usize| unsafe { table.get_unchecked(base + r * w) };
+            let v0 = Vec4::from_slice(&texel(0)[..4]);
             let mut sum = Vec4::ZERO;
             for r in 0..3 {
-                // In range: j + 1 ≤ h − 1, i0 ≤ w − 2.
-                let pair = &table[base + r * w];
+                let pair = texel(r);
                 sum += (Vec4::from_slice(&pair[..4]) - v0) * weight[2 * r][n];
                 sum += (Vec4::from_slice(&pair[4..]) - v0) * weight[2 * r + 1][n];
             }
