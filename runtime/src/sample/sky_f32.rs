@@ -1555,6 +1555,42 @@ mod tests {
         }
     }
 
+    /// [`portable_transmittance_equals_the_dispatched_one`] for `sky_radiance` (scalar and
+    /// batch): the sun model's lanes, the shadow's pieces and the sun texels' clamped index
+    /// conversions run the same operations on a CPU without AVX2, so the bits must match.
+    /// Suns by day (60°), at sunset (88°, shadowed pieces) and in twilight (93°, three
+    /// pieces), viewers on the ground, in the air, at the top and in space.
+    #[cfg(feature = "embedded-luts")]
+    #[test]
+    fn portable_sky_radiance_equals_the_dispatched_one() {
+        let sky = crate::Sky::earth();
+        let (hot, luts) = sky.hot_path();
+        let mut views: Vec<Vec3> = (0..24)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 24.0;
+                let a = 2.4 * i as f32;
+                Vec3::new((1.0 - z * z).sqrt() * a.cos(), (1.0 - z * z).sqrt() * a.sin(), z)
+            })
+            .collect();
+        // Grazing views, just above and below the horizon.
+        views.extend([Vec3::new(1.0, 0.0, 0.001), Vec3::new(0.0, 1.0, -0.001), Vec3::new(-1.0, 0.0, -0.02)]);
+        for sun_zenith in [60f32, 88.0, 93.0] {
+            let sun = Vec3::new(0.0, sun_zenith.to_radians().sin(), sun_zenith.to_radians().cos());
+            for height in [0.0f32, 300.0, 12_000.0, 60_000.0, 1e6] {
+                let (mut a, mut b) = (vec![Vec3::NAN; views.len()], vec![Vec3::NAN; views.len()]);
+                hot.sky_radiance_batch(luts, height, &views, sun, &mut a);
+                hot.sky_radiance_batch_portable(luts, height, &views, sun, &mut b);
+                assert_eq!(a, b, "sun {sun_zenith}°, height {height}: batch");
+                for (&v, &batch) in views.iter().zip(&a) {
+                    let one = hot.sky_radiance(luts, height, v, sun);
+                    assert_eq!(one, hot.sky_radiance_portable(luts, height, v, sun), "sun {sun_zenith}°, height {height}, view {v}");
+                    assert_eq!(one, batch, "sun {sun_zenith}°, height {height}, view {v}: batch = scalar");
+                    assert!(one.is_finite() && one.min_element() >= 0.0, "sun {sun_zenith}°, height {height}, view {v}: {one}");
+                }
+            }
+        }
+    }
+
     /// A lookup in a [`RadiusSlice`] gives the bits of the direct lookup over the same rows
     /// (whichever a call takes depends on how many calls came before it from that height),
     /// at every μ texel, between texels and beyond both ends, from the ground to the top.
