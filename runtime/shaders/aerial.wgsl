@@ -296,7 +296,7 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     out.ratio_p = sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground);
     out.tau_p = vec3<f32>(0.0);
     if (SKYLUT_HAS_MULTIPLE) {
-        out.tau_p = sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground);
+        out.tau_p = sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), max(h_p, 0.0), mu_p, hits_ground);
     }
     out.inscatter = max(s.rayleigh - t * s_p.rayleigh, vec3<f32>(0.0)) * ph.x + max(s.mie - t * s_p.mie, vec3<f32>(0.0)) * ph.y;
     out.magnitude = (s.rayleigh + t * s_p.rayleigh) * ph.x + (s.mie + t * s_p.mie) * ph.y;

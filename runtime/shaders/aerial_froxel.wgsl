@@ -50,7 +50,7 @@ fn froxel_multiple(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
         let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
         let mu_s_p = clamp(sun_mu_along_ray(r, mu_s, nu, d, r_p), -1.0, 1.0);
         ratio_p = sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground);
-        tau_p = sky_whole_ray_optical_depth(r_p, mu_p, hits_ground);
+        tau_p = sky_whole_ray_optical_depth(r_p, h_p, mu_p, hits_ground);
     }
     return multiple_segment(ratio_x, ratio_p, transmittance, tau_p);
 }

@@ -179,16 +179,6 @@ fn multiple_uvwz(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: bool)
     return multiple_uvwz_at(bake_planet(), r, h, mu, mu_s, nu, hits_ground, multiple.grid);
 }
 
-// Optical depth of the whole ray (r, μ) to the ground or the top, from the optical-depth
-// table: what the multiple-scattering table is normalized by. Twin of
-// Luts::whole_ray_optical_depth.
-fn whole_ray_optical_depth(r: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
-    if (hits_ground) {
-        return sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, bake.atmosphere.bottom_radius), true);
-    }
-    return sky_optical_depth_to_top(r, mu);
-}
-
 // A multiple-scattering radiance encoded for the table: radiance / multiple_normalization of
 // the ray's optical depth, 0 where the ray has no opacity. Twin of
 // skylut::multiple::encode_multiple.
@@ -213,7 +203,7 @@ fn source_radiance(r: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_ground: boo
     let h_clamped = clamp(h, 0.0, p.top_radius - p.bottom_radius);
     let u = multiple_uvwz(r_clamped, h_clamped, mu, mu_s, nu, hits_ground);
     let stored = table_4d_texture(table_in, nu_pair(u.x, multiple.grid.inscatter.x), u);
-    return stored * multiple_normalization(whole_ray_optical_depth(r_clamped, mu, hits_ground));
+    return stored * multiple_normalization(sky_whole_ray_optical_depth(r_clamped, h_clamped, mu, hits_ground));
 }
 
 // The ground irradiance a bounce reflects at sun zenith cosine mu_s: the direct sun

@@ -301,7 +301,7 @@ fn sky_multiple_radiance(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_gr
         return vec3<f32>(0.0);
     }
     let r = clamp(r_in, p.bottom_radius, p.top_radius);
-    return sky_multiple_ratio(r, h, mu, mu_s, nu, hits_ground) * multiple_normalization(sky_whole_ray_optical_depth(r, mu, hits_ground));
+    return sky_multiple_ratio(r, h, mu, mu_s, nu, hits_ground) * multiple_normalization(sky_whole_ray_optical_depth(r, h, mu, hits_ground));
 }
 
 // The stored ratio S = M / (1 − T) of the multiple-scattering table at the ray (r, μ) of
@@ -345,13 +345,65 @@ fn sky_multiple_ratio(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_groun
     return max(sum, vec3<f32>(0.0));
 }
 
-// Optical depth of the whole ray (r, μ) to the ground or the top: twin of
-// Luts::whole_ray_optical_depth.
-fn sky_whole_ray_optical_depth(r: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
+// Optical depth of the whole ray (r, μ) from altitude h (given exactly: f32 cannot hold it
+// inside r) to the ground or the top, what the multiple-scattering table is normalized by:
+// twin of Luts::whole_ray_optical_depth. The ground distance from h, without r − R.
+fn sky_whole_ray_optical_depth(r: f32, h: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
     if (hits_ground) {
-        return sky_optical_depth_segment(r, mu, distance_to_bottom(r, mu, sky.planet.bottom_radius), true);
+        let q = h * (2.0 * sky.planet.bottom_radius + h);
+        let d = max(q / (-r * mu + sqrt(max((r * mu) * (r * mu) - q, 0.0))), 0.0);
+        return ground_ray_optical_depth(sky_normalization_model(), sky.planet, r, h, mu, d);
     }
     return sky_optical_depth_to_top(r, mu);
+}
+
+// Ground rays shorter than this (m) are normalized by the model's optical depth, longer than
+// twice it by the table's: twin of multiple::SHORT_GROUND_RAY.
+const SHORT_GROUND_RAY: f32 = 500.0;
+
+// Optical depth of the first d metres of the ray (r, μ) from altitude h in the normalization
+// model's exponential atmosphere (β_R e^{−h/H_R} + β_M e^{−h/H_M}), by 2-node Gauss–Legendre:
+// a sum without the table difference's cancellation. w = 0: the model has no column. Twin of
+// multiple::short_ray_optical_depth.
+fn short_ray_optical_depth(model: NormalizationModel, p: Planet, r: f32, h: f32, mu: f32, d: f32) -> vec4<f32> {
+    let has_mie = model.mie_column > 0.0;
+    if (model.reference_column <= 0.0 && !has_mie) {
+        return vec4<f32>(0.0);
+    }
+    let inv_h = vec2<f32>(1.0 / max(model_scale_height(p, max(model.reference_column, 0.0)), 1e-9),
+                          1.0 / max(model_mie_scale_height(p, max(model.mie_column, 0.0)), 1e-9));
+    let beta_r = select(vec3<f32>(0.0), model.rayleigh_scattering, model.reference_column > 0.0);
+    let beta_m = select(vec3<f32>(0.0), model.mie_extinction, has_mie);
+    let offset = 0.5 / sqrt(3.0);
+    var tau = vec3<f32>(0.0);
+    for (var i = 0u; i < 2u; i++) {
+        let x = select(0.5 + offset, 0.5 - offset, i == 0u);
+        let h_t = max(altitude_along_ray_from(r, h, mu, x * d, p.bottom_radius), 0.0);
+        tau = tau + 0.5 * d * (beta_r * exp(-h_t * inv_h.x) + beta_m * exp(-h_t * inv_h.y));
+    }
+    return vec4<f32>(tau, 1.0);
+}
+
+// The table's optical depth `table` of a ground ray of length d blended towards the model's
+// `short` below 2·SHORT_GROUND_RAY (a raised-cosine weight in d): twin of
+// multiple::ground_ray_normalization_depth.
+fn ground_ray_normalization_depth(table: vec3<f32>, short: vec4<f32>, d: f32) -> vec3<f32> {
+    if (short.w == 0.0) {
+        return table;
+    }
+    let x = clamp((d - SHORT_GROUND_RAY) / SHORT_GROUND_RAY, 0.0, 1.0);
+    let w = 0.5 - 0.5 * cos(SKY_PI * x);
+    return (1.0 - w) * short.xyz + w * table;
+}
+
+// The optical depth the multiple-scattering table normalizes the ground ray (r, μ) from
+// altitude h of length d by: twin of Luts::ground_ray_optical_depth.
+fn ground_ray_optical_depth(model: NormalizationModel, p: Planet, r: f32, h: f32, mu: f32, d: f32) -> vec3<f32> {
+    let table = sky_optical_depth_segment(r, mu, d, true);
+    if (d >= 2.0 * SHORT_GROUND_RAY) {
+        return table;
+    }
+    return ground_ray_normalization_depth(table, short_ray_optical_depth(model, p, r, h, mu, d), d);
 }
 
 // Multiple scattering of the segment x→p, M(x) − T·M(p), from the two rays' stored ratios, the
@@ -434,7 +486,7 @@ fn sky_luts_sample(height: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -
             let mu_p = clamp((r * mu + d) / r_p, -1.0, 1.0);
             let mu_s_p = sun_mu_along_ray(r, mu_s, nu, d, r_p);
             m = multiple_segment(sky_multiple_ratio(r, h, mu, mu_s, nu, hits_ground), sky_multiple_ratio(r_p, h_p, mu_p, mu_s_p, nu, hits_ground),
-                                 transmittance, sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), mu_p, hits_ground));
+                                 transmittance, sky_whole_ray_optical_depth(clamp(r_p, p.bottom_radius, p.top_radius), h_p, mu_p, hits_ground));
         } else {
             m = sky_multiple_radiance(r, h, mu, mu_s, nu, hits_ground);
         }

@@ -157,11 +157,13 @@ fn previous_format_version_asks_for_a_re_bake() {
 /// normalized without the sun-attenuated model) and 4 (the sun-attenuated model with a
 /// Chapman-function sunlight, not version 5's optical-depth table) and 5 (a multiple-scattering
 /// table whose ground rows are linear in the ray's length, not version 6's
-/// `multiple_ground_unit`) are refused too, naming the version and asking for a re-bake, never
-/// decoded with the wrong model or looked up at the wrong rows.
+/// `multiple_ground_unit`) and 6 (short ground rays of the multiple-scattering table normalized
+/// by the optical-depth table's difference alone, not version 7's model blend) are refused too,
+/// naming the version and asking for a re-bake, never decoded with the wrong model or looked
+/// up at the wrong rows.
 #[test]
-fn versions_2_to_5_ask_for_a_re_bake() {
-    for version in ["2", "3", "4", "5"] {
+fn versions_2_to_6_ask_for_a_re_bake() {
+    for version in ["2", "3", "4", "5", "6"] {
         let dir = baked(&format!("version{version}"), &Atmosphere::earth());
         for file in ["optical_depth.exr", "inscatter.exr"] {
             set_attribute(&dir.join(file), "skylut.format_version", version);

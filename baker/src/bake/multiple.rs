@@ -458,7 +458,7 @@ where
             let t_low = (-r * mu).clamp(0.0, d);
             let cuts = [0.0, t_low, d];
             let tau_viewer = luts.optical_depth_to_top(r, if t.ray_hits_ground { -mu } else { mu });
-            let whole_ray = luts.optical_depth_segment(r, mu, d, t.ray_hits_ground);
+            let whole_ray = if t.ray_hits_ground { luts.ground_ray_optical_depth(r, mu, d) } else { luts.optical_depth_segment(r, mu, d, false) };
             let mut sum = [0.0f64; 3];
             for (node, weight) in view_ray_nodes(&cuts, t_low, rule, None) {
                 let r_t = radius_along_ray(r, mu, node).max(bottom);

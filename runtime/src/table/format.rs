@@ -31,10 +31,15 @@ use std::path::{Path, PathBuf};
 /// with a message to re-bake too. Version 6 spaces the multiple-scattering table's ground rows
 /// by [`crate::mapping::multiple_ground_unit`] (their length's logarithm blended with the
 /// length) instead of linearly in the length: a version-5 set's ground rays would be looked up
-/// at the wrong rows, so it is refused with a message to re-bake.
-pub const FORMAT_VERSION: &str = "6";
+/// at the wrong rows, so it is refused with a message to re-bake. Version 7 normalizes the
+/// multiple-scattering table's ground rays shorter than 1 km by the model's optical depth
+/// blended with the table's ([`crate::multiple::ground_ray_normalization_depth`]) instead of
+/// the table's difference of two lookups alone (3–10 % off for the 1 m rays of the bottom
+/// row): a version-6 set's low rows would be decoded with another opacity than they were
+/// encoded with, so it is refused with a message to re-bake.
+pub const FORMAT_VERSION: &str = "7";
 /// Versions this skylut reads.
-pub const READABLE_VERSIONS: [&str; 1] = ["6"];
+pub const READABLE_VERSIONS: [&str; 1] = ["7"];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -543,6 +548,12 @@ fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutErr
         return Err(invalid(
             path,
             format!("format version \"5\" (multiple-scattering table with ground rows linear in the ray's length) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
+        ));
+    }
+    if version == "6" {
+        return Err(invalid(
+            path,
+            format!("format version \"6\" (multiple-scattering table normalized by the optical-depth table's difference alone on short ground rays) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
         ));
     }
     if !READABLE_VERSIONS.contains(&version) {

@@ -465,10 +465,22 @@ impl Luts {
     /// table): what the multiple-scattering table is normalized by.
     pub fn whole_ray_optical_depth(&self, r: f64, mu: f64, ray_hits_ground: bool) -> [f64; 3] {
         if ray_hits_ground {
-            self.optical_depth_segment(r, mu, distance_to_bottom(r, mu, self.atmosphere.bottom_radius), true)
+            self.ground_ray_optical_depth(r, mu, distance_to_bottom(r, mu, self.atmosphere.bottom_radius))
         } else {
             self.optical_depth_to_top(r, mu)
         }
+    }
+
+    /// The optical depth the multiple-scattering table normalizes the ground ray (r, μ) of
+    /// length `d` (m) by: the table's segment, blended towards the model's for short rays
+    /// ([`crate::multiple::ground_ray_normalization_depth`]).
+    pub fn ground_ray_optical_depth(&self, r: f64, mu: f64, d: f64) -> [f64; 3] {
+        let table = self.optical_depth_segment(r, mu, d, true);
+        if d >= 2.0 * crate::multiple::SHORT_GROUND_RAY {
+            return table;
+        }
+        let short = crate::multiple::short_ray_optical_depth(&self.normalization_model(), r, mu, d);
+        crate::multiple::ground_ray_normalization_depth(table, short, d)
     }
 
     /// Sky irradiance on a horizontal surface at radius r (m) for a sun at zenith cosine μs

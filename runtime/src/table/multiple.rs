@@ -249,6 +249,55 @@ pub fn multiple_segment(ratio_x: [f64; 3], ratio_p: [f64; 3], transmittance: [f6
     })
 }
 
+/// Ground rays shorter than this (m) are normalized by the model's optical depth
+/// ([`short_ray_optical_depth`]), rays longer than twice it by the optical-depth table's, and
+/// the two are blended by a raised-cosine weight in between ([`ground_ray_normalization_depth`]).
+pub const SHORT_GROUND_RAY: f64 = 500.0;
+
+/// Optical depth (per channel) of the first `d` metres (d ≤ ~1 km) of the ray (r, μ) in the
+/// normalization model's exponential atmosphere (`model`: β_R e^{−h/H_R} + β_M e^{−h/H_M},
+/// the scale heights of [`crate::normalization`]'s model), by 2-node Gauss–Legendre along the
+/// ray: a sum without cancellation, where the table's τ(r_d, −μ_d) − τ(r, −μ) is a difference
+/// of two optical depths ~10³ times larger (3–10 % off for the 1 m rays of the bottom row).
+/// `None` when the model has no column to attenuate by. Twin of `short_ray_optical_depth` in
+/// sky.wgsl.
+pub fn short_ray_optical_depth(model: &crate::normalization::NormalizationModel, r: f64, mu: f64, d: f64) -> Option<[f64; 3]> {
+    let planet = &model.planet;
+    let has_mie = model.mie_column > 0.0;
+    if model.reference_column <= 0.0 && !has_mie {
+        return None;
+    }
+    let inv_h = [
+        1.0 / crate::mapping::model_scale_height(planet, model.reference_column.max(0.0)).max(1e-9),
+        1.0 / crate::normalization::model_mie_scale_height(planet, model.mie_column.max(0.0)).max(1e-9),
+    ];
+    let beta_r = if model.reference_column > 0.0 { model.rayleigh_scattering } else { [0.0; 3] };
+    let beta_m = if has_mie { model.mie_extinction } else { [0.0; 3] };
+    // Nodes d/2·(1 ∓ 1/√3), weights d/2.
+    let offset = 0.5 / 3f64.sqrt();
+    let mut tau = [0.0f64; 3];
+    for x in [0.5 - offset, 0.5 + offset] {
+        let h = crate::geometry::altitude_along_ray(r, mu, x * d, planet.bottom_radius).max(0.0);
+        let (dr, dm) = ((-h * inv_h[0]).exp(), (-h * inv_h[1]).exp());
+        for c in 0..3 {
+            tau[c] += 0.5 * d * (beta_r[c] * dr + beta_m[c] * dm);
+        }
+    }
+    Some(tau)
+}
+
+/// The optical depth a ground ray of length `d` (m) is normalized by: the table's two-lookup
+/// `table` value blended towards the model's `short` one ([`short_ray_optical_depth`]) below
+/// 2·[`SHORT_GROUND_RAY`] (all of it below [`SHORT_GROUND_RAY`]; a raised-cosine weight in the
+/// length between, so the normalization stays smooth, C¹, across the rows). Twin of
+/// `ground_ray_normalization_depth` in sky.wgsl.
+pub fn ground_ray_normalization_depth(table: [f64; 3], short: Option<[f64; 3]>, d: f64) -> [f64; 3] {
+    let Some(short) = short else { return table };
+    let x = ((d - SHORT_GROUND_RAY) / SHORT_GROUND_RAY).clamp(0.0, 1.0);
+    let w = 0.5 - 0.5 * (std::f64::consts::PI * x).cos();
+    std::array::from_fn(|c| (1.0 - w) * short[c] + w * table[c])
+}
+
 /// Encodes a multiple-scattering radiance for the table: radiance / [`multiple_normalization`]
 /// (0 where the ray has no opacity: a vacuum holds no multiple scattering).
 pub fn encode_multiple(radiance: [f64; 3], optical_depth: [f64; 3]) -> [f64; 3] {
