@@ -155,32 +155,12 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
     let (c, _) = bake_cpu(atmosphere, &options);
     let (g, c) = (g.multiple().expect("GPU multiple tables"), c.multiple().expect("CPU multiple tables"));
     assert_eq!((g.method, c.method), (method, method));
-    // Rays shorter than SHORT_RAY: the bottom row's ground rays, 1 m up. The table stores
-    // L / (1 − T) and 1 − T ≈ τ there is the difference of two optical depths from the
-    // optical-depth table: near-vertical rays (1 − T ≈ 10⁻⁵ from two depths of ~0.3) keep ~2 of
-    // its digits in f32 (measured 1.3·10⁻³ relative on a 1.5 m ray, the same in the LUT method,
-    // whose sources need no other table), f64 all; nearly horizontal ones (format 6's ground
-    // rows put one 422 m long at μ = −0.0024 in these sizes) difference two depths of ~30 in
-    // blue for a τ of ~0.015: measured 1.8–2.8·10⁻³ in blue, the same in all three methods (the
-    // opacity, not the radiance), while the next row's 1 045 m ray is within 10⁻³. The lookups
-    // decode with the same f32 difference, so what is seen is the ray's L, not this.
-    let planet = skylut::lut::planet_for(atmosphere, &options.domain);
-    let sizes = options.multiple.sizes;
-    let lut_sizes = sizes.as_lut_sizes(&options.sizes);
-    let [w, h, _] = sizes.extent();
-    let lifted = planet.bottom_radius + skylut_baker::bake::multiple::GROUND_ROW_HEIGHT;
-    let long_ray = |i: usize| {
-        let i = i as u32;
-        let texel = [i % w, (i / w) % h, i / (w * h)];
-        let t = skylut::mapping::multiple_texel(&planet, texel, &lut_sizes);
-        let t = if texel[2] == 0 && t.ray_hits_ground {
-            skylut::mapping::multiple_texel_at(&planet, texel, &lut_sizes, lifted, planet.rho(lifted) / planet.inscatter_rho_max())
-        } else {
-            t
-        };
-        t.ray_length >= SHORT_RAY
-    };
-    compare_where(&format!("{} radiance", method.name()), &g.radiance, &c.radiance, MULTIPLE_FLOOR, long_ray);
+    // Every texel, the bottom row's 1 m ground rays included: their opacity 1 − T ≈ τ was the
+    // difference of two optical depths from the table (1 − T ≈ 10⁻⁵ from two depths of ~0.3,
+    // ~2 digits left in f32: 1.3·10⁻³ apart, so rays under 500 m were left out of this test)
+    // until format 7 took the τ of ground rays under 1 km from the model's sum instead
+    // (`multiple::short_ray_optical_depth`): measured since, 6.3·10⁻⁴ worst over all texels.
+    compare_above(&format!("{} radiance", method.name()), &g.radiance, &c.radiance, MULTIPLE_FLOOR);
     compare_above(&format!("{} irradiance", method.name()), &g.irradiance, &c.irradiance, MULTIPLE_FLOOR);
 }
 
@@ -197,10 +177,6 @@ fn check_multiple(atmosphere: &Atmosphere, method: MultipleMethod) {
 /// and f64 can disagree on whether the sun is inside the covered range: values that do not
 /// matter for an image.
 const MULTIPLE_FLOOR: f64 = 1e-5;
-
-/// Length (m) under which a multiple-scattering texel's ray is left out of the comparison (see
-/// `check_multiple`).
-const SHORT_RAY: f64 = 500.0;
 
 #[test]
 fn gpu_matches_cpu_two_orders() {

@@ -12,7 +12,9 @@
 //!   no forward peak), but it grows from 0 with the ray's length, and near the ground the
 //!   table's rows are far apart in length for ground rays: the table stores it divided by the
 //!   ray's opacity 1 − T (per channel, [`multiple_normalization`]), a smooth mean source
-//!   radiance, and a lookup multiplies the blend by the query ray's own 1 − T;
+//!   radiance, and a lookup multiplies the blend by the query ray's own 1 − T (for ground
+//!   rays shorter than 1 km, T from the normalization model's optical depth blended into the
+//!   table's, [`ground_ray_normalization_depth`]; format 7);
 //! - **irradiance** (2D, RGB): the sky irradiance E_sky(r, μs) on a horizontal surface at
 //!   radius r, ∫ L_sky(ω)·μ dω over the upper hemisphere, single and multiple scattering
 //!   (W m⁻² nm⁻¹; the direct sun is not in it, see [`crate::Luts::sun_irradiance`]).
@@ -366,6 +368,53 @@ mod tests {
             assert!((u * sizes.mu_s as f64 - 0.5 - x as f64).abs() < 1e-9, "{u}");
             assert!((v * sizes.r as f64 - 0.5 - y as f64).abs() < 1e-9, "{v}");
         }
+    }
+
+    /// The ground-ray optical depth the multiple-scattering table is normalized by, against a
+    /// direct integral of the Earth's extinction along the ray (2 048 midpoint nodes), for the
+    /// rays of viewers near the ground: before format 7 the table's difference of two lookups
+    /// was 3–11 % off for 1 m rays and 0.3–1.8 % for 10 m ones. Below 500 m it is the model's
+    /// alone: Earth's Rayleigh and Mie profiles are exponentials with the model's scale heights
+    /// (8 km, 1.2 km; its ozone is zero below 10 km), so what is left is the 2-node
+    /// Gauss–Legendre error, (d/H)⁴/4320 ≤ 10⁻⁴ for d ≤ 1 km over H_M; from 500 m to 1 km the
+    /// blend takes in the table's difference, whose error there is ≤ 6·10⁻⁴ (measured 2·10⁻⁴
+    /// to 6·10⁻⁴ on 0.5–2.5 km rays from 500 m). So 10⁻³, on the rays under 1 km (longer ones
+    /// are the table's alone, as before format 7).
+    #[cfg(feature = "embedded-luts")]
+    #[test]
+    fn short_ground_rays_have_the_direct_integrals_optical_depth() {
+        let sky = crate::Sky::earth();
+        let luts = sky.luts();
+        let a = luts.atmosphere();
+        let bottom = a.bottom_radius;
+        // Rays of the model alone and of the blend.
+        let mut cases = [0; 2];
+        for h in [1.0, 10.0, 100.0, 300.0, 500.0, 900.0] {
+            for mu in [-0.05f64, -0.2, -0.7, -1.0] {
+                let r = bottom + h;
+                let d = crate::geometry::distance_to_bottom(r, mu, bottom);
+                // Longer rays take the table's difference alone (≤ 1.3·10⁻³ off at 2 km).
+                if d >= 2.0 * SHORT_GROUND_RAY {
+                    continue;
+                }
+                cases[(d > SHORT_GROUND_RAY) as usize] += 1;
+                let n = 2048;
+                let mut direct = [0.0f64; 3];
+                for i in 0..n {
+                    let t = (i as f64 + 0.5) / n as f64 * d;
+                    let e = a.extinction_at(crate::geometry::altitude_along_ray(r, mu, t, bottom));
+                    for c in 0..3 {
+                        direct[c] += e[c] * d / n as f64;
+                    }
+                }
+                let tau = luts.whole_ray_optical_depth(r, mu, true);
+                for c in 0..3 {
+                    let error = (tau[c] / direct[c] - 1.0).abs();
+                    assert!(error < 1e-3, "h {h} m, μ {mu} (d {d:.1} m), channel {c}: τ {} against {} ({error:.2e})", tau[c], direct[c]);
+                }
+            }
+        }
+        assert!(cases[0] >= 8 && cases[1] >= 3, "{cases:?}");
     }
 
     #[test]
