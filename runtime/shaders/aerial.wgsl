@@ -61,19 +61,6 @@ struct AerialSegment {
     hits_ground: bool,
 }
 
-// Distance (m) to the ground along a ray (r, μ) that hits it, from the ray's altitude h (m):
-// the smaller root written h(2R + h) / (−rμ + √disc). geometry.wgsl's −rμ − √disc cancels in
-// f32 for a viewer near the ground (0.5 m of error on a 13 m ray from 10 m); this keeps f32
-// relative precision. Same value as distance_to_bottom.
-fn aerial_distance_to_bottom(r: f32, h: f32, mu: f32, bottom: f32) -> f32 {
-    let c = h * (2.0 * bottom + h);
-    let q = -r * mu + sqrt(max((r * mu) * (r * mu) - c, 0.0));
-    if (!(q > 0.0)) {
-        return 0.0;
-    }
-    return max(c / q, 0.0);
-}
-
 fn aerial_segment(height_in: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32) -> AerialSegment {
     let p = sky.planet;
     var s: AerialSegment;
@@ -85,7 +72,7 @@ fn aerial_segment(height_in: f32, mu_in: f32, mu_s: f32, nu: f32, distance: f32)
     s.hits_ground = ray_hits_ground(s.r, s.mu, p.bottom_radius);
     var full: f32;
     if (s.hits_ground) {
-        full = aerial_distance_to_bottom(s.r, s.height, s.mu, p.bottom_radius);
+        full = distance_to_bottom_from(s.r, s.height, s.mu, p.bottom_radius);
     } else {
         full = distance_to_top(s.r, s.mu, p.top_radius);
     }
@@ -268,7 +255,7 @@ fn aerial_lut_difference(r: f32, height: f32, mu: f32, mu_s: f32, nu: f32, dista
     let p = sky.planet;
     var full: f32;
     if (hits_ground) {
-        full = aerial_distance_to_bottom(r, height, mu, p.bottom_radius);
+        full = distance_to_bottom_from(r, height, mu, p.bottom_radius);
     } else {
         full = distance_to_top(r, mu, p.top_radius);
     }

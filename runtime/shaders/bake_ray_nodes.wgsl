@@ -29,9 +29,11 @@ fn bake_ray_nodes(@builtin(global_invocation_id) id: vec3<u32>) {
     let texel = multiple_texel(vec3<u32>(0u, id.y, id.z));
     let d = max(texel.ray_length, MIN_RAY_LENGTH);
     if (id.x == n) {
-        var tau = sky_optical_depth_segment(texel.r, texel.mu, d, false);
+        var tau: vec3<f32>;
         if (texel.hits_ground) {
             tau = ground_ray_optical_depth(sky_normalization_model(), sky.planet, texel.r, texel.h0, texel.mu, d);
+        } else {
+            tau = sky_optical_depth_segment(texel.r, texel.mu, d, false);
         }
         ray_nodes_out[ray_node_index(3u * n, id.y, id.z)] = vec4<f32>(tau, 0.0);
         return;

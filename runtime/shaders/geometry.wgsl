@@ -20,6 +20,18 @@ fn distance_to_bottom(r: f32, mu: f32, bottom: f32) -> f32 {
     return max((r - bottom) * (r + bottom) / (-r * mu + sqrt(max(discriminant, 0.0))), 0.0);
 }
 
+// The same from the ray's altitude h0 (m), given exactly (f32 cannot hold it inside r: its ulp
+// there is 0.5 m): h0(2R + h0) / (−rμ + √disc), f32's relative precision for a viewer a metre
+// up. For a ray that hits the ground.
+fn distance_to_bottom_from(r: f32, h0: f32, mu: f32, bottom: f32) -> f32 {
+    let c = h0 * (2.0 * bottom + h0);
+    let q = -r * mu + sqrt(max((r * mu) * (r * mu) - c, 0.0));
+    if (!(q > 0.0)) {
+        return 0.0;
+    }
+    return max(c / q, 0.0);
+}
+
 fn ray_hits_ground(r: f32, mu: f32, bottom: f32) -> bool {
     return mu < 0.0 && (r * mu) * (r * mu) - (r - bottom) * (r + bottom) >= 0.0;
 }

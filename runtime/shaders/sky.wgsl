@@ -347,11 +347,10 @@ fn sky_multiple_ratio(r_in: f32, h: f32, mu: f32, mu_s: f32, nu: f32, hits_groun
 
 // Optical depth of the whole ray (r, μ) from altitude h (given exactly: f32 cannot hold it
 // inside r) to the ground or the top, what the multiple-scattering table is normalized by:
-// twin of Luts::whole_ray_optical_depth. The ground distance from h, without r − R.
+// twin of Luts::whole_ray_optical_depth.
 fn sky_whole_ray_optical_depth(r: f32, h: f32, mu: f32, hits_ground: bool) -> vec3<f32> {
     if (hits_ground) {
-        let q = h * (2.0 * sky.planet.bottom_radius + h);
-        let d = max(q / (-r * mu + sqrt(max((r * mu) * (r * mu) - q, 0.0))), 0.0);
+        let d = distance_to_bottom_from(r, h, mu, sky.planet.bottom_radius);
         return ground_ray_optical_depth(sky_normalization_model(), sky.planet, r, h, mu, d);
     }
     return sky_optical_depth_to_top(r, mu);
@@ -384,26 +383,31 @@ fn short_ray_optical_depth(model: NormalizationModel, p: Planet, r: f32, h: f32,
     return vec4<f32>(tau, 1.0);
 }
 
-// The table's optical depth `table` of a ground ray of length d blended towards the model's
-// `short` below 2·SHORT_GROUND_RAY (a raised-cosine weight in d): twin of
-// multiple::ground_ray_normalization_depth.
-fn ground_ray_normalization_depth(table: vec3<f32>, short: vec4<f32>, d: f32) -> vec3<f32> {
-    if (short.w == 0.0) {
-        return table;
-    }
+// The weight of the table's optical depth in a ground ray's normalization: 0 below
+// SHORT_GROUND_RAY, 1 from twice it, a raised cosine in the length d between. Twin of
+// multiple::ground_ray_table_weight.
+fn ground_ray_table_weight(d: f32) -> f32 {
     let x = clamp((d - SHORT_GROUND_RAY) / SHORT_GROUND_RAY, 0.0, 1.0);
-    let w = 0.5 - 0.5 * cos(SKY_PI * x);
-    return (1.0 - w) * short.xyz + w * table;
+    return 0.5 - 0.5 * cos(SKY_PI * x);
 }
 
 // The optical depth the multiple-scattering table normalizes the ground ray (r, μ) from
-// altitude h of length d by: twin of Luts::ground_ray_optical_depth.
+// altitude h of length d by: the table's segment blended towards the model's by
+// ground_ray_table_weight, each looked up only where its weight is not 0. Twin of
+// Luts::ground_ray_optical_depth (multiple::ground_ray_normalization_depth).
 fn ground_ray_optical_depth(model: NormalizationModel, p: Planet, r: f32, h: f32, mu: f32, d: f32) -> vec3<f32> {
-    let table = sky_optical_depth_segment(r, mu, d, true);
     if (d >= 2.0 * SHORT_GROUND_RAY) {
-        return table;
+        return sky_optical_depth_segment(r, mu, d, true);
     }
-    return ground_ray_normalization_depth(table, short_ray_optical_depth(model, p, r, h, mu, d), d);
+    let short = short_ray_optical_depth(model, p, r, h, mu, d);
+    if (short.w == 0.0) {
+        return sky_optical_depth_segment(r, mu, d, true);
+    }
+    let w = ground_ray_table_weight(d);
+    if (w == 0.0) {
+        return short.xyz;
+    }
+    return (1.0 - w) * short.xyz + w * sky_optical_depth_segment(r, mu, d, true);
 }
 
 // Multiple scattering of the segment x→p, M(x) − T·M(p), from the two rays' stored ratios, the

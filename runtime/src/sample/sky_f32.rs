@@ -950,14 +950,22 @@ impl HotPath {
             let (w, h) = ((z.nu * z.mu_s) as usize, z.mu as usize);
             let texels = texels_4d(z.nu as usize, z.mu_s as usize, w, h, nu, u_mu_at(x_multiple, z.mu / 2), viewer.multiple_z, viewer.multiple_x);
             let stored = texels.linear(&m.radiance);
-            let mut tau = self.whole_ray_tau_from(&viewer.origin, r_mu, hits_ground, s_top, root);
-            if hits_ground && length < 2.0 * crate::multiple::SHORT_GROUND_RAY {
+            let table = || self.whole_ray_tau_from(&viewer.origin, r_mu, hits_ground, s_top, root);
+            let tau = if hits_ground && length < 2.0 * crate::multiple::SHORT_GROUND_RAY {
                 // A short ground ray: the model's optical depth blended in, in f64 as the f64
                 // path (`Luts::ground_ray_optical_depth`; rare: viewers below 1 km looking down).
-                let short = crate::multiple::short_ray_optical_depth(&self.model, r, mu, length);
-                let blended = crate::multiple::ground_ray_normalization_depth([tau[0], tau[1], tau[2]], short, length);
-                tau = [blended[0], blended[1], blended[2], 0.0];
-            }
+                let blended = crate::multiple::ground_ray_normalization_depth(
+                    || {
+                        let t = table();
+                        [t[0], t[1], t[2]]
+                    },
+                    || crate::multiple::short_ray_optical_depth(&self.model, r, mu, length),
+                    length,
+                );
+                [blended[0], blended[1], blended[2], 0.0]
+            } else {
+                table()
+            };
             let opacity = exp_m1_4(tau.map(|t| -t as f32));
             radiance += Vec3::new(-opacity[0] * stored[0], -opacity[1] * stored[1], -opacity[2] * stored[2]);
         }

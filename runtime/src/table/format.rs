@@ -40,6 +40,15 @@ use std::path::{Path, PathBuf};
 pub const FORMAT_VERSION: &str = "7";
 /// Versions this skylut reads.
 pub const READABLE_VERSIONS: [&str; 1] = ["7"];
+/// Earlier versions, refused with what changed since them and a request to re-bake.
+const RETIRED_VERSIONS: [(&str, &str); 6] = [
+    ("1", "skylut 0.1, inscatter normalized without the shadow model"),
+    ("2", "skylut 0.2–0.3: sun-zenith axis without the twilight stretch, inscatter normalized without the sun-attenuated model"),
+    ("3", "skylut 0.2–0.3: sun-zenith axis without the twilight stretch, inscatter normalized without the sun-attenuated model"),
+    ("4", "skylut 0.4: inscatter normalized by the sun-attenuated model with a Chapman-function sunlight"),
+    ("5", "multiple-scattering table with ground rows linear in the ray's length"),
+    ("6", "multiple-scattering table normalized by the optical-depth table's difference alone on short ground rays"),
+];
 /// The mapping identifier written into every table. For the default [`LutDomain`] the
 /// `skylut.mapping` attribute is exactly this; otherwise it is followed by
 /// ` parameterization=NAME` and/or ` max_view_height=METRES` for the inscatter table's
@@ -526,35 +535,8 @@ fn parse_sizes(path: &Path, text: &str) -> Result<LutSizes, LutError> {
 fn checked(path: &Path, image: TableImage, kind: &str) -> Result<Checked, LutError> {
     let attribute = |key: &str| image.attribute(key).ok_or_else(|| invalid(path, format!("not a skylut table: no {key} attribute")));
     let version = attribute("skylut.format_version")?;
-    if version == "1" {
-        return Err(invalid(
-            path,
-            format!("format version \"1\" (skylut 0.1, inscatter normalized without the shadow model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
-        ));
-    }
-    if version == "2" || version == "3" {
-        return Err(invalid(
-            path,
-            format!("format version {version:?} (skylut 0.2–0.3: sun-zenith axis without the twilight stretch, inscatter normalized without the sun-attenuated model) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
-        ));
-    }
-    if version == "4" {
-        return Err(invalid(
-            path,
-            format!("format version \"4\" (skylut 0.4: inscatter normalized by the sun-attenuated model with a Chapman-function sunlight) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
-        ));
-    }
-    if version == "5" {
-        return Err(invalid(
-            path,
-            format!("format version \"5\" (multiple-scattering table with ground rows linear in the ray's length) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
-        ));
-    }
-    if version == "6" {
-        return Err(invalid(
-            path,
-            format!("format version \"6\" (multiple-scattering table normalized by the optical-depth table's difference alone on short ground rays) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})"),
-        ));
+    if let Some((_, what)) = RETIRED_VERSIONS.iter().find(|(v, _)| *v == version) {
+        return Err(invalid(path, format!("format version {version:?} ({what}) is no longer read: re-bake it with `skylut bake` (this skylut reads {FORMAT_VERSION:?})")));
     }
     if !READABLE_VERSIONS.contains(&version) {
         return Err(invalid(path, format!("format version {version:?} is not supported (this skylut reads {READABLE_VERSIONS:?})")));

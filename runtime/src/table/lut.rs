@@ -475,12 +475,11 @@ impl Luts {
     /// length `d` (m) by: the table's segment, blended towards the model's for short rays
     /// ([`crate::multiple::ground_ray_normalization_depth`]).
     pub fn ground_ray_optical_depth(&self, r: f64, mu: f64, d: f64) -> [f64; 3] {
-        let table = self.optical_depth_segment(r, mu, d, true);
-        if d >= 2.0 * crate::multiple::SHORT_GROUND_RAY {
-            return table;
-        }
-        let short = crate::multiple::short_ray_optical_depth(&self.normalization_model(), r, mu, d);
-        crate::multiple::ground_ray_normalization_depth(table, short, d)
+        crate::multiple::ground_ray_normalization_depth(
+            || self.optical_depth_segment(r, mu, d, true),
+            || crate::multiple::short_ray_optical_depth(&self.normalization_model(), r, mu, d),
+            d,
+        )
     }
 
     /// Sky irradiance on a horizontal surface at radius r (m) for a sun at zenith cosine μs

@@ -288,15 +288,30 @@ pub fn short_ray_optical_depth(model: &crate::normalization::NormalizationModel,
     Some(tau)
 }
 
-/// The optical depth a ground ray of length `d` (m) is normalized by: the table's two-lookup
-/// `table` value blended towards the model's `short` one ([`short_ray_optical_depth`]) below
-/// 2·[`SHORT_GROUND_RAY`] (all of it below [`SHORT_GROUND_RAY`]; a raised-cosine weight in the
-/// length between, so the normalization stays smooth, C¹, across the rows). Twin of
-/// `ground_ray_normalization_depth` in sky.wgsl.
-pub fn ground_ray_normalization_depth(table: [f64; 3], short: Option<[f64; 3]>, d: f64) -> [f64; 3] {
-    let Some(short) = short else { return table };
+/// The weight of the table's optical depth in a ground ray's normalization (1 − it the model's):
+/// 0 below [`SHORT_GROUND_RAY`], 1 from twice it, a raised cosine in the length d (m) between,
+/// so the normalization stays smooth, C¹, across the rows. Twin of `ground_ray_table_weight`
+/// in sky.wgsl.
+pub fn ground_ray_table_weight(d: f64) -> f64 {
     let x = ((d - SHORT_GROUND_RAY) / SHORT_GROUND_RAY).clamp(0.0, 1.0);
-    let w = 0.5 - 0.5 * (std::f64::consts::PI * x).cos();
+    0.5 - 0.5 * (std::f64::consts::PI * x).cos()
+}
+
+/// The optical depth a ground ray of length `d` (m) is normalized by: the table's two-lookup
+/// value (`table`) blended towards the model's (`short`, [`short_ray_optical_depth`]) by
+/// [`ground_ray_table_weight`]. Each is evaluated only where its weight is not 0 (below
+/// [`SHORT_GROUND_RAY`] the table's lookups are skipped, from twice it the model). The WGSL
+/// twin is `ground_ray_optical_depth` in sky.wgsl.
+pub fn ground_ray_normalization_depth(table: impl FnOnce() -> [f64; 3], short: impl FnOnce() -> Option<[f64; 3]>, d: f64) -> [f64; 3] {
+    if d >= 2.0 * SHORT_GROUND_RAY {
+        return table();
+    }
+    let Some(short) = short() else { return table() };
+    let w = ground_ray_table_weight(d);
+    if w == 0.0 {
+        return short;
+    }
+    let table = table();
     std::array::from_fn(|c| (1.0 - w) * short[c] + w * table[c])
 }
 
